@@ -1,0 +1,2 @@
+//! Host links: serial, TCP, SocketCAN, SLCAN and KKL adapters behind one vehicle transport.
+#![forbid(unsafe_code)]

@@ -1,0 +1,14 @@
+//! Wire types shared by every obdkit protocol core: time, CAN identifiers and frames.
+//!
+//! Every sans-IO core in obdkit takes the current time as an [`Instant`] argument and
+//! answers with the next [`Instant`] at which it wants to be polled. Nothing in this
+//! crate (or any core) reads a clock: hosts pass `std::time::Instant` converted to
+//! microseconds, the firmware passes its timer, tests pass a virtual clock.
+#![no_std]
+#![forbid(unsafe_code)]
+
+pub mod can;
+pub mod time;
+
+pub use can::{CanFrame, CanId, FrameError};
+pub use time::{Duration, Instant};
