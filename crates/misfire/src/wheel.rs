@@ -107,6 +107,33 @@ impl Wheel {
         }
     }
 
+    /// Angle swept by the interval that ends at tooth `i` (from tooth `i - 1`, or from the
+    /// last tooth for `i == 0`), in millidegrees: the pitch, `(M + 1)` pitches across the
+    /// gap of an `N-M` wheel, half a pitch on both sides of the extra tooth of an `N+1`
+    /// wheel. Returns `None` for `i >= teeth()`.
+    pub const fn interval_mdeg(&self, i: u16) -> Option<u32> {
+        let Some(here) = self.tooth_angle_mdeg(i) else {
+            return None;
+        };
+        let prev_index = if i == 0 { self.teeth() - 1 } else { i - 1 };
+        let Some(prev) = self.tooth_angle_mdeg(prev_index) else {
+            return None;
+        };
+        Some(if here > prev {
+            here - prev
+        } else {
+            here + REV_MDEG - prev
+        })
+    }
+
+    /// Teeth missing from the gap (`M` of an `N-M` wheel; 0 for an `N+1` wheel).
+    pub const fn missing(&self) -> u16 {
+        match *self {
+            Wheel::MissingTooth { missing, .. } => missing,
+            Wheel::ExtraTooth { .. } => 0,
+        }
+    }
+
     /// Angle of tooth `i` (0-based from the reference, `i < teeth()`) in millidegrees.
     /// Returns `None` for `i >= teeth()`.
     pub const fn tooth_angle_mdeg(&self, i: u16) -> Option<u32> {
@@ -164,5 +191,11 @@ mod tests {
         assert_eq!(t.tooth_angle_mdeg(0), Some(0));
         assert_eq!(t.tooth_angle_mdeg(1), Some(15_000));
         assert_eq!(t.tooth_angle_mdeg(12), Some(345_000));
+        assert_eq!(w.interval_mdeg(0), Some(20_000));
+        assert_eq!(w.interval_mdeg(1), Some(10_000));
+        assert_eq!(t.interval_mdeg(0), Some(15_000));
+        assert_eq!(t.interval_mdeg(1), Some(15_000));
+        assert_eq!(t.interval_mdeg(2), Some(30_000));
+        assert_eq!(Wheel::W60_2.interval_mdeg(0), Some(18_000));
     }
 }

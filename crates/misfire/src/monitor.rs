@@ -1,0 +1,397 @@
+//! The misfire monitor core: tooth decoder -> 720-degree phase -> stroke windows -> per-stroke
+//! peaks -> residual -> one state per cycle -> Markov counters (thesis chapter 6, Figure 6.3).
+//!
+//! Sans-IO: [`Monitor::handle`] takes one [`ToothEvent`] and returns what happened
+//! ([`Output`]: a sync event, a finished stroke, a finished cycle). [`Monitor::poll_at`] says
+//! when to call [`Monitor::handle_timeout`] if no edge arrives (engine stalled). No clock,
+//! no allocation, integers only.
+
+use crate::config::{ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind, CYCLE_MDEG};
+use crate::decoder::{Decoded, SyncLossReason, ToothDecoder};
+use crate::event::{Channel, ToothEvent};
+use crate::markov::MarkovCounters;
+use crate::phase::{PhaseChange, PhaseTracker};
+use crate::residual::{residual, state_of};
+use crate::stroke::{StrokeAcc, StrokeObservation};
+use obd_wire::Instant;
+
+/// A synchronisation or phase event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SyncEvent {
+    /// The crank sync was lost (counted when it had been confirmed).
+    Lost(SyncLossReason),
+    /// The 720-degree phase became known.
+    PhaseAcquired,
+    /// A cam or igniter input contradicted the phase; it was re-set and the cycle dropped.
+    PhaseError,
+}
+
+/// One complete engine cycle (all N strokes seen in firing order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CycleObservation<const N: usize> {
+    /// Complete cycles before this one (learning cycles included).
+    pub index: u32,
+    /// Per-cylinder peaks `w` (the configured [`PeakKind`]), mdeg/s, by cylinder number - 1.
+    pub peaks: [u32; N],
+    /// Per-cylinder segment (mean window) speeds, mdeg/s, by cylinder number - 1.
+    pub segment_speeds: [u32; N],
+    /// Per-cylinder firing TDC times, ns, by cylinder number - 1.
+    pub tdc_time_ns: [u64; N],
+    /// Residual (Eq 6.8 or 6.18), mdeg/s, positive = lost speed, by cylinder number - 1.
+    pub residual: [i64; N],
+    /// The cycle's state (Eq 6.9) as a cylinder number, or `None` while learning the reference.
+    pub state: Option<u8>,
+}
+
+/// What one input did. Most crank edges produce nothing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Output<const N: usize> {
+    /// A sync or phase event.
+    pub sync: Option<SyncEvent>,
+    /// A power stroke that ended at this edge (the per-combustion-event hook).
+    pub stroke: Option<StrokeObservation>,
+    /// A cycle that ended at this edge.
+    pub cycle: Option<CycleObservation<N>>,
+}
+
+impl<const N: usize> Output<N> {
+    const NONE: Self = Output {
+        sync: None,
+        stroke: None,
+        cycle: None,
+    };
+}
+
+/// Where the monitor is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// Looking for the wheel's reference.
+    Searching,
+    /// Crank synced, waiting for the cam or an igniter pulse ("no phase").
+    NoPhase,
+    /// Phased, learning the model reference.
+    Learning,
+    /// Producing states.
+    Running,
+}
+
+/// The monitor for up to `N` cylinders (the configured count may be smaller).
+#[derive(Clone, Debug)]
+pub struct Monitor<const N: usize> {
+    cfg: MonitorConfig<N>,
+    decoder: ToothDecoder,
+    phase: PhaseTracker,
+    /// Crank angle of the last confirmed tooth.
+    last_crank: Option<u32>,
+    /// Cycle angle of the last edge when phased.
+    last_cycle: Option<u32>,
+    stroke: Option<StrokeAcc>,
+    peaks: [u32; N],
+    segments: [u32; N],
+    tdc: [u64; N],
+    mask: u16,
+    reference: [u32; N],
+    learn_sum: [u64; N],
+    learned: u16,
+    complete: u32,
+    markov: MarkovCounters<N>,
+}
+
+impl<const N: usize> Monitor<N> {
+    /// A monitor for a checked configuration, `F` seeded with ones (Eq 7.2).
+    pub fn new(cfg: MonitorConfig<N>) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        let decoder = ToothDecoder::with_tolerance(cfg.wheel, cfg.tolerance_permille)
+            .map_err(|_| ConfigError::Wheel)?;
+        let reference = match cfg.residual {
+            ResidualKind::ModelReference(Reference::Fixed(r)) => r,
+            _ => [0; N],
+        };
+        Ok(Monitor {
+            cfg,
+            decoder,
+            phase: PhaseTracker::new(),
+            last_crank: None,
+            last_cycle: None,
+            stroke: None,
+            peaks: [0; N],
+            segments: [0; N],
+            tdc: [0; N],
+            mask: 0,
+            reference,
+            learn_sum: [0; N],
+            learned: 0,
+            complete: 0,
+            markov: MarkovCounters::new(cfg.cylinders, true),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &MonitorConfig<N> {
+        &self.cfg
+    }
+
+    /// The Markov counters (F, state counts, cycle counter, decisions).
+    pub fn markov(&self) -> &MarkovCounters<N> {
+        &self.markov
+    }
+
+    /// Confirmed crank syncs lost.
+    pub fn sync_losses(&self) -> u32 {
+        self.decoder.sync_losses()
+    }
+
+    /// Crank syncs confirmed (first sync and re-syncs).
+    pub fn syncs(&self) -> u32 {
+        self.decoder.syncs()
+    }
+
+    /// Phase inputs that contradicted the phase.
+    pub fn phase_errors(&self) -> u32 {
+        self.phase.errors()
+    }
+
+    /// Complete cycles seen (learning cycles included).
+    pub fn complete_cycles(&self) -> u32 {
+        self.complete
+    }
+
+    /// The model reference in use (learned or fixed), by cylinder number - 1.
+    pub fn reference(&self) -> &[u32; N] {
+        &self.reference
+    }
+
+    /// Where the monitor is.
+    pub fn status(&self) -> Status {
+        if !self.decoder.is_confirmed() {
+            Status::Searching
+        } else if self.phase.revolution().is_none() {
+            Status::NoPhase
+        } else if self.learning() {
+            Status::Learning
+        } else {
+            Status::Running
+        }
+    }
+
+    fn learning(&self) -> bool {
+        matches!(self.cfg.residual, ResidualKind::ModelReference(Reference::Learn { cycles }) if self.learned < cycles)
+    }
+
+    /// When to call [`Self::handle_timeout`] if no edge arrives before (the stall deadline).
+    pub fn poll_at(&self) -> Option<Instant> {
+        self.decoder
+            .stall_deadline_ns()
+            .map(|ns| Instant(ns.div_ceil(1000)))
+    }
+
+    /// Time passed without an edge: declares a stall once the deadline is reached.
+    pub fn handle_timeout(&mut self, now: Instant) -> Output<N> {
+        match self.decoder.handle_timeout(now.0.saturating_mul(1000)) {
+            Some(Decoded::Lost { reason, .. }) => {
+                self.drop_all();
+                Output {
+                    sync: Some(SyncEvent::Lost(reason)),
+                    ..Output::NONE
+                }
+            }
+            _ => Output::NONE,
+        }
+    }
+
+    /// Feeds one edge.
+    pub fn handle(&mut self, ev: ToothEvent) -> Output<N> {
+        match ev.channel {
+            Channel::Crank => self.on_crank(ev.time_ns),
+            Channel::Cam => {
+                if self.cfg.phase != PhaseSource::Ignition {
+                    self.phase.on_cam();
+                }
+                Output::NONE
+            }
+            Channel::Ignition(c) => self.on_ignition(c),
+        }
+    }
+
+    fn drop_cycle(&mut self) {
+        self.stroke = None;
+        self.mask = 0;
+        self.markov.break_chain();
+    }
+
+    fn drop_all(&mut self) {
+        self.drop_cycle();
+        self.phase.reset();
+        self.last_crank = None;
+        self.last_cycle = None;
+    }
+
+    fn on_ignition(&mut self, c: u8) -> Output<N> {
+        if self.cfg.phase == PhaseSource::Cam || !self.decoder.is_confirmed() {
+            return Output::NONE;
+        }
+        let (Some(pos), Some(crank)) = (self.cfg.firing_position(c), self.last_crank) else {
+            return Output::NONE;
+        };
+        let tdc = self.cfg.tdc_angle_mdeg(pos);
+        let sync = match self.phase.on_ignition(crank, tdc) {
+            PhaseChange::None => None,
+            PhaseChange::Acquired => Some(SyncEvent::PhaseAcquired),
+            PhaseChange::Error => {
+                self.drop_cycle();
+                Some(SyncEvent::PhaseError)
+            }
+        };
+        if sync.is_some() {
+            self.last_cycle = self
+                .phase
+                .revolution()
+                .map(|r| crank + u32::from(r) * crate::wheel::REV_MDEG);
+        }
+        Output {
+            sync,
+            ..Output::NONE
+        }
+    }
+
+    fn on_crank(&mut self, time_ns: u64) -> Output<N> {
+        let prev_time = self.decoder.last_time_ns();
+        let tooth = match self.decoder.on_edge(time_ns) {
+            Decoded::Searching => return Output::NONE,
+            Decoded::Lost { reason, .. } => {
+                self.drop_all();
+                return Output {
+                    sync: Some(SyncEvent::Lost(reason)),
+                    ..Output::NONE
+                };
+            }
+            Decoded::Tooth(t) if !t.confirmed => return Output::NONE,
+            Decoded::Tooth(t) => t,
+        };
+        self.last_crank = Some(tooth.angle_mdeg);
+        let (change, cycle_angle) = self.phase.on_tooth(tooth.angle_mdeg, tooth.index == 0);
+        let mut out = Output::NONE;
+        match change {
+            PhaseChange::None => {}
+            PhaseChange::Acquired => out.sync = Some(SyncEvent::PhaseAcquired),
+            PhaseChange::Error => {
+                self.drop_cycle();
+                self.last_cycle = None;
+                out.sync = Some(SyncEvent::PhaseError);
+            }
+        }
+        let Some(c) = cycle_angle else {
+            self.last_cycle = None;
+            return out;
+        };
+        if let Some(c_prev) = self.last_cycle {
+            self.on_interval(c_prev, prev_time, tooth.period_ns, tooth.interval_mdeg, &mut out);
+        }
+        self.last_cycle = Some(c);
+        out
+    }
+
+    fn on_interval(&mut self, c_prev: u32, t_prev: u64, period: u32, interval: u32, out: &mut Output<N>) {
+        let mid = (c_prev + interval / 2) % CYCLE_MDEG;
+        let k = self.cfg.window_of(mid);
+        let tdc_k = self.cfg.tdc_angle_mdeg(k);
+        let rel = (mid + CYCLE_MDEG - tdc_k) % CYCLE_MDEG;
+        if let Some(s) = self.stroke.as_mut()
+            && usize::from(s.position) == k
+            && rel >= s.last_rel
+        {
+            s.add(period, interval, rel);
+            return;
+        }
+        // A window boundary (TDC of firing position k) inside or near this interval.
+        let mut d = i64::from((tdc_k + CYCLE_MDEG - c_prev) % CYCLE_MDEG);
+        if d > i64::from(CYCLE_MDEG / 2) {
+            d -= i64::from(CYCLE_MDEG);
+        }
+        let t_cross = (t_prev as i64)
+            .saturating_add(i64::from(period) * d / i64::from(interval.max(1)))
+            .max(0) as u64;
+        let n = usize::from(self.cfg.cylinders);
+        if let Some(s) = self.stroke.take() {
+            let follows = (usize::from(s.position) + 1) % n == k;
+            if s.valid && follows {
+                self.finish_stroke(&s, t_cross, out);
+            } else {
+                self.mask = 0;
+            }
+            if k == 0 {
+                self.mask = 0;
+            }
+            let mut acc = StrokeAcc::new(k as u8, t_cross, follows, rel);
+            acc.add(period, interval, rel);
+            self.stroke = Some(acc);
+        } else {
+            self.mask = 0;
+            let mut acc = StrokeAcc::new(k as u8, t_cross, false, rel);
+            acc.add(period, interval, rel);
+            self.stroke = Some(acc);
+        }
+    }
+
+    fn finish_stroke(&mut self, s: &StrokeAcc, end_ns: u64, out: &mut Output<N>) {
+        let n = usize::from(self.cfg.cylinders);
+        let pos = usize::from(s.position);
+        let cyl = self.cfg.firing_order[pos];
+        let window = CYCLE_MDEG / u32::from(self.cfg.cylinders);
+        let obs = s.finish(cyl, end_ns, window);
+        out.stroke = Some(obs);
+        let ci = usize::from(cyl) - 1;
+        self.peaks[ci] = match self.cfg.peak {
+            PeakKind::MaxSpeed => obs.max_speed,
+            PeakKind::LongestPeriod => obs.min_speed,
+        };
+        self.segments[ci] = obs.segment_speed;
+        self.tdc[ci] = obs.tdc_time_ns;
+        if pos == 0 {
+            self.mask = 0;
+        }
+        self.mask |= 1 << pos;
+        if pos == n - 1 {
+            let all = if n >= 16 { u16::MAX } else { (1u16 << n) - 1 };
+            if self.mask == all {
+                out.cycle = Some(self.finish_cycle());
+            }
+            self.mask = 0;
+        }
+    }
+
+    fn finish_cycle(&mut self) -> CycleObservation<N> {
+        let n = usize::from(self.cfg.cylinders);
+        let index = self.complete;
+        self.complete = self.complete.saturating_add(1);
+        let mut state = None;
+        let r;
+        if let ResidualKind::ModelReference(Reference::Learn { cycles }) = self.cfg.residual
+            && self.learned < cycles
+        {
+            for c in 0..n {
+                self.learn_sum[c] += u64::from(self.peaks[c]);
+            }
+            self.learned += 1;
+            if self.learned == cycles {
+                for c in 0..n {
+                    self.reference[c] = (self.learn_sum[c] / u64::from(cycles)) as u32;
+                }
+            }
+            r = [0; N];
+        } else {
+            r = residual(&self.cfg, &self.peaks, &self.reference);
+            let s = state_of(&r, n);
+            self.markov.record(s);
+            state = Some(s + 1);
+        }
+        CycleObservation {
+            index,
+            peaks: self.peaks,
+            segment_speeds: self.segments,
+            tdc_time_ns: self.tdc,
+            residual: r,
+            state,
+        }
+    }
+}
