@@ -415,7 +415,7 @@ mod tests {
     fn backwards_time_and_stall() {
         let w = Wheel::W36_1;
         let mut d = ToothDecoder::new(w).unwrap();
-        run(&mut d, edges(w, 2, 36_000_000, 10_000_000));
+        run(&mut d, edges(w, 3, 36_000_000, 10_000_000));
         assert!(d.is_confirmed());
         assert!(matches!(
             d.on_edge(5),

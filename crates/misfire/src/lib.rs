@@ -27,6 +27,9 @@ pub mod residual;
 pub mod stroke;
 pub mod wheel;
 
+#[cfg(feature = "std")]
+pub mod analysis;
+
 
 pub use config::{ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind, MAX_CYLINDERS};
 pub use decoder::{Decoded, SyncLossReason, ToothDecoder};
