@@ -29,6 +29,8 @@ pub mod wheel;
 
 #[cfg(feature = "std")]
 pub mod analysis;
+#[cfg(feature = "std")]
+pub mod io;
 
 
 pub use config::{ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind, MAX_CYLINDERS};
