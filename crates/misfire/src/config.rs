@@ -72,7 +72,7 @@ pub enum ConfigError {
     Cylinders,
     /// The firing order is not a permutation of `1..=cylinders` starting anywhere.
     FiringOrder,
-    /// The TDC offset is not below 720 degrees.
+    /// The TDC offset is not below 720 degrees, or the window shift not below 720/N.
     TdcOffset,
     /// The wheel is invalid or the tolerance is not in 1001..=1999 permille.
     Wheel,
@@ -99,11 +99,23 @@ pub struct MonitorConfig<const N: usize> {
     pub residual: ResidualKind<N>,
     /// Where the phase comes from.
     pub phase: PhaseSource,
+    /// Stroke windows start this many millidegrees after each firing TDC (may be negative,
+    /// `|shift| < 720/N`). 0 is the thesis's power stroke `[TDC, TDC + 720/N)`; a shift moves
+    /// the window to where a cylinder's combustion shows in the crank speed on a given engine
+    /// (the speed trough and peak lag the TDC by an engine-dependent angle).
+    pub window_shift_mdeg: i32,
 }
 
 impl<const N: usize> MonitorConfig<N> {
-    /// A configuration with the thesis's defaults: highest speed per stroke, uniform model
-    /// reference (Eq 6.7), phase from cam or igniter, firing order `1..=cylinders` until set.
+    /// A configuration with the defaults: the thesis's microcontroller peak (longest tooth
+    /// period, section 6.2.7), the uniform model reference (Eq 6.7), phase from cam or
+    /// igniter, firing order `1..=cylinders` until set, and windows shifted by half a
+    /// stroke (`360/N` degrees) after TDC. The shift is not in the thesis: on two independent
+    /// simulated engines (this crate's test generator and `engine-sim`) TDC-aligned windows
+    /// attribute a misfire to the *next* cylinder in firing order, because the crank-speed
+    /// trough lags the TDC; half a stroke puts the trough that follows a cylinder's stroke
+    /// well inside that cylinder's window (checked at idle; the lag grows with speed, see the
+    /// crate's docs).
     pub fn new(cylinders: u8, wheel: Wheel, tdc_offset_mdeg: u32) -> Self {
         let mut firing_order = [0u8; N];
         for (i, f) in firing_order.iter_mut().enumerate() {
@@ -115,9 +127,10 @@ impl<const N: usize> MonitorConfig<N> {
             tdc_offset_mdeg,
             wheel,
             tolerance_permille: crate::decoder::DEFAULT_TOLERANCE_PERMILLE,
-            peak: PeakKind::MaxSpeed,
+            peak: PeakKind::LongestPeriod,
             residual: ResidualKind::ModelReference(Reference::Uniform),
             phase: PhaseSource::Auto,
+            window_shift_mdeg: (CYCLE_MDEG / 2 / u32::from(cylinders.max(1))) as i32,
         }
     }
 
@@ -142,7 +155,9 @@ impl<const N: usize> MonitorConfig<N> {
             }
             seen |= 1 << c;
         }
-        if self.tdc_offset_mdeg >= CYCLE_MDEG {
+        if self.tdc_offset_mdeg >= CYCLE_MDEG
+            || self.window_shift_mdeg.unsigned_abs() >= CYCLE_MDEG / u32::from(self.cylinders)
+        {
             return Err(ConfigError::TdcOffset);
         }
         if self.wheel.validate().is_err() || !(1001..=1999).contains(&self.tolerance_permille) {
@@ -176,10 +191,18 @@ impl<const N: usize> MonitorConfig<N> {
         (a % u64::from(CYCLE_MDEG)) as u32
     }
 
-    /// Firing position whose power-stroke window `[TDC_k, TDC_k + 720/N)` holds cycle angle
-    /// `a` (mdeg).
+    /// Cycle angle (mdeg) where the window of firing position `k` starts: its TDC plus the
+    /// window shift.
+    pub fn window_start_mdeg(&self, k: usize) -> u32 {
+        let a = i64::from(self.tdc_angle_mdeg(k)) + i64::from(self.window_shift_mdeg);
+        a.rem_euclid(i64::from(CYCLE_MDEG)) as u32
+    }
+
+    /// Firing position whose window `[TDC_k + shift, TDC_k + shift + 720/N)` holds cycle
+    /// angle `a` (mdeg).
     pub fn window_of(&self, a: u32) -> usize {
-        let rel = (u64::from(a) + u64::from(CYCLE_MDEG) - u64::from(self.tdc_offset_mdeg))
+        let start = self.window_start_mdeg(0);
+        let rel = (u64::from(a) + u64::from(CYCLE_MDEG) - u64::from(start))
             % u64::from(CYCLE_MDEG);
         (rel * u64::from(self.cylinders.max(1)) / u64::from(CYCLE_MDEG)) as usize
     }
@@ -191,7 +214,9 @@ mod tests {
 
     #[test]
     fn windows_follow_the_firing_order() {
-        let c = MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
+        let mut c = MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
+        assert_eq!(c.window_shift_mdeg, 90_000);
+        c.window_shift_mdeg = 0;
         assert_eq!(c.validate(), Ok(()));
         assert_eq!(c.tdc_angle_mdeg(0), 90_000);
         assert_eq!(c.tdc_angle_mdeg(3), 630_000);
@@ -201,6 +226,14 @@ mod tests {
         assert_eq!(c.window_of(0), 3);
         assert_eq!(c.firing_position(2), Some(3));
         assert_eq!(c.firing_position(5), None);
+        let mut d = c;
+        d.window_shift_mdeg = -100_000;
+        assert_eq!(d.window_start_mdeg(0), 710_000);
+        assert_eq!(d.window_of(0), 0);
+        assert_eq!(d.window_of(169_999), 0);
+        assert_eq!(d.window_of(170_000), 1);
+        d.window_shift_mdeg = 180_000;
+        assert_eq!(d.validate(), Err(ConfigError::TdcOffset));
     }
 
     #[test]

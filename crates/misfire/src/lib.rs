@@ -31,6 +31,8 @@ pub mod wheel;
 pub mod analysis;
 #[cfg(feature = "std")]
 pub mod io;
+#[cfg(feature = "std")]
+pub mod report;
 
 
 pub use config::{ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind, MAX_CYLINDERS};

@@ -95,6 +95,8 @@ pub struct Monitor<const N: usize> {
     learned: u16,
     complete: u32,
     markov: MarkovCounters<N>,
+    /// The wheel's regular tooth pitch, mdeg.
+    pitch_mdeg: u32,
 }
 
 impl<const N: usize> Monitor<N> {
@@ -123,6 +125,12 @@ impl<const N: usize> Monitor<N> {
             learned: 0,
             complete: 0,
             markov: MarkovCounters::new(cfg.cylinders, true),
+            pitch_mdeg: match cfg.wheel {
+                crate::wheel::Wheel::MissingTooth { positions, .. }
+                | crate::wheel::Wheel::ExtraTooth { positions } => {
+                    crate::wheel::REV_MDEG / u32::from(positions)
+                }
+            },
         })
     }
 
@@ -292,15 +300,16 @@ impl<const N: usize> Monitor<N> {
     }
 
     fn on_interval(&mut self, c_prev: u32, t_prev: u64, period: u32, interval: u32, out: &mut Output<N>) {
+        let regular = interval == self.pitch_mdeg;
         let mid = (c_prev + interval / 2) % CYCLE_MDEG;
         let k = self.cfg.window_of(mid);
-        let tdc_k = self.cfg.tdc_angle_mdeg(k);
+        let tdc_k = self.cfg.window_start_mdeg(k);
         let rel = (mid + CYCLE_MDEG - tdc_k) % CYCLE_MDEG;
         if let Some(s) = self.stroke.as_mut()
             && usize::from(s.position) == k
             && rel >= s.last_rel
         {
-            s.add(period, interval, rel);
+            s.add(period, interval, rel, regular);
             return;
         }
         // A window boundary (TDC of firing position k) inside or near this interval.
@@ -323,12 +332,12 @@ impl<const N: usize> Monitor<N> {
                 self.mask = 0;
             }
             let mut acc = StrokeAcc::new(k as u8, t_cross, follows, rel);
-            acc.add(period, interval, rel);
+            acc.add(period, interval, rel, regular);
             self.stroke = Some(acc);
         } else {
             self.mask = 0;
             let mut acc = StrokeAcc::new(k as u8, t_cross, false, rel);
-            acc.add(period, interval, rel);
+            acc.add(period, interval, rel, regular);
             self.stroke = Some(acc);
         }
     }
@@ -338,7 +347,14 @@ impl<const N: usize> Monitor<N> {
         let pos = usize::from(s.position);
         let cyl = self.cfg.firing_order[pos];
         let window = CYCLE_MDEG / u32::from(self.cfg.cylinders);
-        let obs = s.finish(cyl, end_ns, window);
+        let mut obs = s.finish(cyl, end_ns, window);
+        // With a window shift, the TDC time is extrapolated at the window's mean speed.
+        let shift = i64::from(self.cfg.window_shift_mdeg);
+        if shift != 0 {
+            let dur = end_ns.saturating_sub(s.start_ns) as i64;
+            let back = shift.saturating_mul(dur) / i64::from(window);
+            obs.tdc_time_ns = (s.start_ns as i64).saturating_sub(back).max(0) as u64;
+        }
         out.stroke = Some(obs);
         let ci = usize::from(cyl) - 1;
         self.peaks[ci] = match self.cfg.peak {

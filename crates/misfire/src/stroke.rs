@@ -21,7 +21,8 @@ pub struct StrokeObservation {
     pub cylinder: u8,
     /// Position of the cylinder in the firing order (0 = first).
     pub position: u8,
-    /// Time of the cylinder's firing TDC (the window start), ns, interpolated between teeth.
+    /// Time of the cylinder's firing TDC, ns, interpolated between teeth (the window start;
+    /// extrapolated from it when the windows are shifted).
     pub tdc_time_ns: u64,
     /// Time of the window's end (the next cylinder's TDC), ns.
     pub end_time_ns: u64,
@@ -48,6 +49,7 @@ pub(crate) struct StrokeAcc {
     fast: (u32, u32),
     slow: (u32, u32),
     teeth: u16,
+    peaks: u16,
 }
 
 impl StrokeAcc {
@@ -60,11 +62,21 @@ impl StrokeAcc {
             fast: (u32::MAX, 1),
             slow: (0, 1),
             teeth: 0,
+            peaks: 0,
         }
     }
 
-    /// Adds one tooth interval (`period_ns` over `interval_mdeg`).
-    pub fn add(&mut self, period_ns: u32, interval_mdeg: u32, rel: u32) {
+    /// Adds one tooth interval (`period_ns` over `interval_mdeg`). Only `regular` intervals
+    /// (one nominal pitch) take part in the peaks: as the thesis's microcontroller algorithm
+    /// ignores its double tooth (section 6.2.7), the reference gap or half teeth are skipped,
+    /// because a real sensor's edge timing around them is biased.
+    pub fn add(&mut self, period_ns: u32, interval_mdeg: u32, rel: u32, regular: bool) {
+        self.last_rel = rel;
+        self.teeth = self.teeth.saturating_add(1);
+        if !regular {
+            return;
+        }
+        self.peaks = self.peaks.saturating_add(1);
         let p = u64::from(period_ns);
         let a = u64::from(interval_mdeg.max(1));
         // period / angle < fast.0 / fast.1  <=>  period * fast.1 < fast.0 * angle
@@ -74,18 +86,16 @@ impl StrokeAcc {
         if p * u64::from(self.slow.1) > u64::from(self.slow.0) * a {
             self.slow = (period_ns, interval_mdeg.max(1));
         }
-        self.teeth = self.teeth.saturating_add(1);
-        self.last_rel = rel;
     }
 
     /// Closes the stroke at `end_ns`.
     pub fn finish(&self, cylinder: u8, end_ns: u64, window_mdeg: u32) -> StrokeObservation {
-        let max_speed = if self.teeth == 0 {
+        let max_speed = if self.peaks == 0 {
             0
         } else {
             speed_mdeg_per_s(self.fast.1, u64::from(self.fast.0))
         };
-        let min_speed = if self.teeth == 0 {
+        let min_speed = if self.peaks == 0 {
             0
         } else {
             speed_mdeg_per_s(self.slow.1, u64::from(self.slow.0))
@@ -110,14 +120,15 @@ mod tests {
     #[test]
     fn peaks_are_normalised_by_tooth_angle() {
         let mut s = StrokeAcc::new(0, 0, true, 0);
-        s.add(2_000_000, 10_000, 1); // 5000 deg/s
-        s.add(3_000_000, 20_000, 2); // the gap: 6666 deg/s
-        s.add(2_500_000, 10_000, 3); // 4000 deg/s
-        let o = s.finish(3, 7_500_000, 180_000);
+        s.add(2_000_000, 10_000, 1, true); // 5000 deg/s
+        s.add(3_000_000, 20_000, 2, true); // 6666 deg/s (normalised by its angle)
+        s.add(1_000_000, 20_000, 2, false); // the gap: ignored
+        s.add(2_500_000, 10_000, 3, true); // 4000 deg/s
+        let o = s.finish(3, 8_500_000, 180_000);
         assert_eq!(o.max_speed, 6_666_666);
         assert_eq!(o.min_speed, 4_000_000);
-        assert_eq!(o.segment_speed, 24_000_000);
-        assert_eq!(o.teeth, 3);
+        assert_eq!(o.segment_speed, 21_176_470);
+        assert_eq!(o.teeth, 4);
         assert_eq!(speed_mdeg_per_s(10_000, 0), u32::MAX);
     }
 }

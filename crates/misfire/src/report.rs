@@ -1,0 +1,341 @@
+//! A whole event stream through the monitor, summarised for the CLI
+//! (`obdkit misfire analyze FILE ... [--json] [--events]`, issue 2): the Markov counters, the
+//! transition matrix (Eq 6.15), the limiting probability (Eq 6.17), `p(n)` for n = 2 and 10
+//! (Eq 6.16), eigenvalues, the data-based decision (section 6.2.7), the threshold decision
+//! (section 6.2.5) and one row per combustion event. Every per-cylinder array is indexed by
+//! cylinder number 1..N ascending.
+
+use crate::analysis::{eigenvalues, limiting_distribution, n_step, transition_matrix, Complex};
+use crate::config::{ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind, MAX_CYLINDERS};
+use crate::event::ToothEvent;
+use crate::io::event_csv::Metadata;
+use crate::monitor::Monitor;
+use crate::wheel::Wheel;
+use std::collections::BTreeMap;
+use std::fmt;
+#[allow(unused_imports)]
+use std::prelude::rust_2024::*;
+#[allow(unused_imports)]
+use std::{format, vec};
+
+/// Which residual the analysis uses (see [`ResidualKind`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub enum ResidualChoice {
+    /// Eq 6.7/6.8 with the uniform reference (the state is the lowest peak).
+    ModelUniform,
+    /// Eq 6.8 with the per-cylinder reference learned over the first `cycles` cycles.
+    ModelLearned {
+        /// Cycles to learn over.
+        cycles: u16,
+    },
+    /// Eq 6.8 with a given reference, deg/s, by cylinder number.
+    ModelFixed(Vec<f64>),
+    /// Eq 6.18, consecutive differences in firing order.
+    ConsecutiveDifference,
+}
+
+/// Settings of one analysis.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct AnalyzeConfig {
+    /// Cylinders (1..=12).
+    pub cylinders: u8,
+    /// Firing order (cylinder numbers).
+    pub firing_order: Vec<u8>,
+    /// The tone wheel.
+    #[serde(serialize_with = "ser_wheel")]
+    pub wheel: Wheel,
+    /// Cycle angle of cylinder 1's firing TDC, degrees (0 <= x < 720).
+    pub tdc_offset_deg: f64,
+    /// Per-stroke observation.
+    pub peak: PeakKind,
+    /// Residual.
+    pub residual: ResidualChoice,
+    /// Phase source.
+    pub phase: PhaseSource,
+    /// Limiting-probability threshold; `None` = `1/N + 0.1`.
+    pub threshold: Option<f64>,
+    /// Decoder ratio tolerance, permille.
+    pub tolerance_permille: u32,
+    /// Stroke windows start this many degrees after each TDC (see
+    /// [`MonitorConfig::window_shift_mdeg`]); 0 = the thesis's power stroke, default `360/N`.
+    pub window_shift_deg: f64,
+}
+
+fn ser_wheel<S: serde::Serializer>(w: &Wheel, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&w.to_string())
+}
+
+impl AnalyzeConfig {
+    /// The defaults of [`MonitorConfig::new`] (longest tooth period per stroke, uniform model
+    /// reference, phase from cam or igniter, windows half a stroke after TDC) for an engine.
+    pub fn new(cylinders: u8, firing_order: Vec<u8>, wheel: Wheel, tdc_offset_deg: f64) -> Self {
+        AnalyzeConfig {
+            cylinders,
+            firing_order,
+            wheel,
+            tdc_offset_deg,
+            peak: PeakKind::LongestPeriod,
+            residual: ResidualChoice::ModelUniform,
+            phase: PhaseSource::Auto,
+            threshold: None,
+            tolerance_permille: crate::decoder::DEFAULT_TOLERANCE_PERMILLE,
+            window_shift_deg: 360.0 / f64::from(cylinders.max(1)),
+        }
+    }
+
+    /// From a tooth-event file's metadata line; each setting the file lacks must be given by
+    /// the caller (`Err(Missing(key))` names the first one missing). Flags override later by
+    /// assigning the fields.
+    pub fn from_metadata(meta: &Metadata) -> Result<Self, AnalyzeError> {
+        let cylinders = meta.cylinders.ok_or(AnalyzeError::Missing("cylinders"))?;
+        let firing_order = meta.firing_order.clone().ok_or(AnalyzeError::Missing("firing_order"))?;
+        let wheel = meta.wheel.ok_or(AnalyzeError::Missing("wheel"))?;
+        let tdc = meta.tdc_offset_deg.ok_or(AnalyzeError::Missing("tdc_offset_deg"))?;
+        Ok(Self::new(cylinders, firing_order, wheel, tdc))
+    }
+
+    /// The threshold in use.
+    pub fn threshold(&self) -> f64 {
+        self.threshold
+            .unwrap_or(1.0 / f64::from(self.cylinders.max(1)) + 0.1)
+    }
+
+    fn monitor_config(&self) -> Result<MonitorConfig<MAX_CYLINDERS>, AnalyzeError> {
+        let tdc = self.tdc_offset_deg;
+        if !(0.0..720.0).contains(&tdc) {
+            return Err(AnalyzeError::Config(ConfigError::TdcOffset));
+        }
+        if self.firing_order.len() != usize::from(self.cylinders) {
+            return Err(AnalyzeError::Config(ConfigError::FiringOrder));
+        }
+        let mut c = MonitorConfig::<MAX_CYLINDERS>::new(self.cylinders, self.wheel, (tdc * 1000.0).round() as u32 % 720_000)
+            .with_firing_order(&self.firing_order);
+        c.peak = self.peak;
+        c.phase = self.phase;
+        c.tolerance_permille = self.tolerance_permille;
+        if !(self.window_shift_deg.is_finite() && self.window_shift_deg.abs() < 720.0) {
+            return Err(AnalyzeError::Config(ConfigError::TdcOffset));
+        }
+        c.window_shift_mdeg = (self.window_shift_deg * 1000.0).round() as i32;
+        c.residual = match &self.residual {
+            ResidualChoice::ModelUniform => ResidualKind::ModelReference(Reference::Uniform),
+            ResidualChoice::ModelLearned { cycles } => ResidualKind::ModelReference(Reference::Learn { cycles: *cycles }),
+            ResidualChoice::ModelFixed(v) => {
+                let mut r = [0u32; MAX_CYLINDERS];
+                if v.len() != usize::from(self.cylinders) {
+                    return Err(AnalyzeError::Config(ConfigError::Reference));
+                }
+                for (x, &d) in r.iter_mut().zip(v) {
+                    if !(d.is_finite() && d > 0.0 && d < 4.0e6) {
+                        return Err(AnalyzeError::Config(ConfigError::Reference));
+                    }
+                    *x = (d * 1000.0).round() as u32;
+                }
+                ResidualKind::ModelReference(Reference::Fixed(r))
+            }
+            ResidualChoice::ConsecutiveDifference => ResidualKind::ConsecutiveDifference,
+        };
+        c.validate().map_err(AnalyzeError::Config)?;
+        Ok(c)
+    }
+}
+
+/// Why an analysis produced no report.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum AnalyzeError {
+    /// A setting is missing (neither in the file nor given).
+    Missing(&'static str),
+    /// A setting is out of range.
+    Config(ConfigError),
+    /// The crank reference was never found (wrong wheel, or not a crank signal).
+    NoCrankSync,
+    /// Crank synced but no cam edge or igniter pulse gave the 720-degree phase.
+    NoPhase,
+    /// Phased, but not one complete engine cycle was seen.
+    NoCycles,
+}
+
+impl fmt::Display for AnalyzeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            AnalyzeError::Missing(k) => write!(f, "`{k}` is neither in the file's metadata nor given"),
+            AnalyzeError::Config(e) => write!(f, "bad setting: {e:?}"),
+            AnalyzeError::NoCrankSync => write!(
+                f,
+                "the crank reference was never found: wrong --wheel, or the crank rows are not one tooth each"
+            ),
+            AnalyzeError::NoPhase => write!(
+                f,
+                "no phase: the file has no cam edge and no igniter pulse, so strokes cannot be assigned to cylinders"
+            ),
+            AnalyzeError::NoCycles => write!(f, "no complete engine cycle in the file"),
+        }
+    }
+}
+
+impl std::error::Error for AnalyzeError {}
+
+/// One combustion event (a row of the `--events` file).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct EventRow {
+    /// The cylinder's firing TDC, µs, in the input's time base.
+    pub tdc_time_us: f64,
+    /// Cylinder number.
+    pub cylinder: u8,
+    /// The cycle's residual for this cylinder, deg/s (positive = lost speed).
+    pub metric: f64,
+    /// The thesis's per-event judgement: this cylinder was the cycle's state (Eq 6.9) and is
+    /// one of the run's suspect cylinders (the threshold decision).
+    pub misfire: bool,
+}
+
+/// One engine cycle that produced a state.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CycleRow {
+    /// The state (cylinder number).
+    pub state: u8,
+    /// Peaks, deg/s, by cylinder number.
+    pub peaks: Vec<f64>,
+    /// Residual, deg/s, by cylinder number.
+    pub residual: Vec<f64>,
+    /// Segment speeds, deg/s, by cylinder number.
+    pub segment_speeds: Vec<f64>,
+}
+
+/// The result of [`analyze`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Report {
+    /// Cylinders.
+    pub cylinders: u8,
+    /// Cycles that produced a state (the Markov chain's length).
+    pub cycles: u32,
+    /// Complete cycles including reference-learning ones.
+    pub complete_cycles: u32,
+    /// Confirmed crank syncs lost.
+    pub sync_losses: u32,
+    /// Crank syncs confirmed (first and re-syncs).
+    pub syncs: u32,
+    /// Cam/igniter inputs that contradicted the phase.
+    pub phase_errors: u32,
+    /// Cycles per state.
+    pub state_counts: Vec<u32>,
+    /// F (ones-seeded), rows = from.
+    pub transition_counts: Vec<Vec<u32>>,
+    /// P (Eq 6.15).
+    pub transition_matrix: Vec<Vec<f64>>,
+    /// pi (Eq 6.17).
+    pub limiting_probability: Vec<f64>,
+    /// p(n) from the uniform start, keys "2" and "10" (Eq 6.16).
+    pub p_n: BTreeMap<String, Vec<f64>>,
+    /// Eigenvalues of P.
+    pub eigenvalues: Vec<Complex>,
+    /// Section 6.2.7: cylinder with the largest diagonal element of F (None on a tie).
+    pub largest_diagonal: Option<u8>,
+    /// Threshold applied to the limiting probability.
+    pub threshold: f64,
+    /// Cylinders whose limiting probability exceeds the threshold; empty when healthy.
+    pub suspect_cylinders: Vec<u8>,
+    /// Model reference used (deg/s, by cylinder number), empty for the uniform reference.
+    pub reference: Vec<f64>,
+    /// One row per combustion event of a cycle that produced a state (for `--events`).
+    #[serde(skip)]
+    pub events: Vec<EventRow>,
+    /// One row per cycle that produced a state.
+    #[serde(skip)]
+    pub cycle_rows: Vec<CycleRow>,
+}
+
+/// Runs `events` through the monitor and summarises the run.
+pub fn analyze<I: IntoIterator<Item = ToothEvent>>(events: I, cfg: &AnalyzeConfig) -> Result<Report, AnalyzeError> {
+    let mc = cfg.monitor_config()?;
+    let mut m = Monitor::<MAX_CYLINDERS>::new(mc).map_err(AnalyzeError::Config)?;
+    let n = usize::from(cfg.cylinders);
+    let mut ever_synced = false;
+    let mut ever_phased = false;
+    let mut rows: Vec<CycleRow> = Vec::new();
+    let mut tdcs: Vec<Vec<u64>> = Vec::new();
+    let deg = |x: f64| x / 1000.0;
+    for ev in events {
+        let out = m.handle(ev);
+        if let Some(crate::monitor::SyncEvent::PhaseAcquired) = out.sync {
+            ever_phased = true;
+        }
+        ever_synced |= m.syncs() > 0;
+        if let Some(c) = out.cycle
+            && let Some(state) = c.state
+        {
+            rows.push(CycleRow {
+                state,
+                peaks: c.peaks[..n].iter().map(|&x| deg(f64::from(x))).collect(),
+                residual: c.residual[..n].iter().map(|&x| deg(x as f64)).collect(),
+                segment_speeds: c.segment_speeds[..n].iter().map(|&x| deg(f64::from(x))).collect(),
+            });
+            tdcs.push(c.tdc_time_ns[..n].to_vec());
+        }
+    }
+    if !ever_synced {
+        return Err(AnalyzeError::NoCrankSync);
+    }
+    if !ever_phased {
+        return Err(AnalyzeError::NoPhase);
+    }
+    if m.complete_cycles() == 0 {
+        return Err(AnalyzeError::NoCycles);
+    }
+    let mk = m.markov();
+    let f: Vec<Vec<u32>> = mk.transition_counts()[..n].iter().map(|r| r[..n].to_vec()).collect();
+    let p = transition_matrix(&f);
+    let pi = limiting_distribution(&p);
+    let mut p_n = BTreeMap::new();
+    for k in [2u64, 10] {
+        p_n.insert(k.to_string(), n_step(&p, k));
+    }
+    let threshold = cfg.threshold();
+    let suspect: Vec<u8> = (0..n).filter(|&i| pi[i] > threshold).map(|i| (i + 1) as u8).collect();
+    let mut events = Vec::with_capacity(rows.len() * n);
+    for (row, t) in rows.iter().zip(&tdcs) {
+        let mut ev: Vec<EventRow> = (0..n)
+            .map(|i| EventRow {
+                tdc_time_us: t[i] as f64 / 1000.0,
+                cylinder: (i + 1) as u8,
+                metric: row.residual[i],
+                misfire: row.state as usize == i + 1 && suspect.contains(&row.state),
+            })
+            .collect();
+        ev.sort_by(|a, b| a.tdc_time_us.total_cmp(&b.tdc_time_us));
+        events.extend(ev);
+    }
+    let reference = match cfg.residual {
+        ResidualChoice::ModelUniform | ResidualChoice::ConsecutiveDifference => Vec::new(),
+        _ => m.reference()[..n].iter().map(|&x| deg(f64::from(x))).collect(),
+    };
+    Ok(Report {
+        cylinders: cfg.cylinders,
+        cycles: mk.cycles(),
+        complete_cycles: m.complete_cycles(),
+        sync_losses: m.sync_losses(),
+        syncs: m.syncs(),
+        phase_errors: m.phase_errors(),
+        state_counts: mk.state_counts()[..n].to_vec(),
+        transition_counts: f,
+        eigenvalues: eigenvalues(&p),
+        transition_matrix: p,
+        limiting_probability: pi,
+        p_n,
+        largest_diagonal: mk.largest_diagonal().map(|i| i + 1),
+        threshold,
+        suspect_cylinders: suspect,
+        reference,
+        events,
+        cycle_rows: rows,
+    })
+}
+
+/// Writes the `--events` file: `tdc_time_us,cylinder,metric,misfire`.
+pub fn write_events_csv<W: std::io::Write>(w: &mut W, rows: &[EventRow]) -> std::io::Result<()> {
+    writeln!(w, "tdc_time_us,cylinder,metric,misfire")?;
+    for r in rows {
+        writeln!(w, "{:.3},{},{:.3},{}", r.tdc_time_us, r.cylinder, r.metric, u8::from(r.misfire))?;
+    }
+    Ok(())
+}
