@@ -411,3 +411,52 @@ impl<const N: usize> Monitor<N> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wheel::Wheel;
+
+    #[test]
+    fn size_of_the_monitor_state_for_four_cylinders() {
+        extern crate std;
+        let markov = core::mem::size_of::<MarkovCounters<4>>();
+        let total = core::mem::size_of::<Monitor<4>>();
+        let decoder = core::mem::size_of::<ToothDecoder>();
+        let config = core::mem::size_of::<MonitorConfig<4>>();
+        std::println!(
+            "size_of: MarkovCounters<4> = {markov} B, ToothDecoder = {decoder} B, \
+             MonitorConfig<4> = {config} B, Monitor<4> total = {total} B"
+        );
+        assert!(markov <= 128);
+        assert!(total <= 512, "{total}");
+    }
+
+    #[test]
+    fn no_phase_without_cam_or_igniter() {
+        let cfg = MonitorConfig::<4>::new(4, Wheel::W36_1, 0);
+        let mut m = Monitor::new(cfg).unwrap();
+        assert_eq!(m.status(), Status::Searching);
+        for k in 0..35 * 4u64 {
+            let i = k % 35;
+            let out = m.handle(ToothEvent::crank((k / 35) * 36_000_000 + i * 1_000_000 + 1));
+            assert_eq!(out.stroke, None);
+            assert_eq!(out.cycle, None);
+        }
+        assert_eq!(m.status(), Status::NoPhase);
+        m.handle(ToothEvent::cam(140_500_000));
+        for k in 4 * 35..4 * 35 + 36u64 {
+            let i = k % 35;
+            m.handle(ToothEvent::crank((k / 35) * 36_000_000 + i * 1_000_000 + 1));
+        }
+        assert_eq!(m.status(), Status::Running);
+        // The virtual clock: the stall deadline is 8 (M + 1) = 16 times the last period after
+        // the last edge; the last edge ended the 2 ms gap.
+        let last = m.decoder.last_time_ns();
+        assert_eq!(m.poll_at(), Some(Instant((last + 16 * 2_000_000).div_ceil(1000))));
+        let out = m.handle_timeout(m.poll_at().unwrap());
+        assert_eq!(out.sync, Some(SyncEvent::Lost(SyncLossReason::Stall)));
+        assert_eq!(m.status(), Status::Searching);
+        assert_eq!(m.sync_losses(), 1);
+    }
+}
