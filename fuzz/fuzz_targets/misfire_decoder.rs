@@ -14,7 +14,10 @@ fuzz_target!(|data: &[u8]| {
         0 => Wheel::W36_1,
         1 => Wheel::W60_2,
         2 => Wheel::THESIS_12_PLUS_1,
-        _ => Wheel::MissingTooth { positions: 4 + u16::from(data[1] % 100), missing: 1 },
+        _ => Wheel::MissingTooth {
+            positions: 4 + u16::from(data[1] % 100),
+            missing: 1,
+        },
     };
     let cylinders = 1 + data[2] % 12;
     let order: Vec<u8> = (1..=cylinders).collect();
@@ -24,13 +27,20 @@ fuzz_target!(|data: &[u8]| {
     let mut t = 0u64;
     for chunk in data[4..].chunks_exact(9) {
         let x = u64::from_le_bytes(chunk[..8].try_into().unwrap());
-        t = if x >> 63 == 1 { x } else { t.saturating_add(x % 10_000_000) };
+        t = if x >> 63 == 1 {
+            x
+        } else {
+            t.saturating_add(x % 10_000_000)
+        };
         let channel = match chunk[8] % 16 {
             0..=12 => Channel::Crank,
             13 => Channel::Cam,
             n => Channel::Ignition(n - 13),
         };
-        let _ = m.handle(ToothEvent { time_ns: t, channel });
+        let _ = m.handle(ToothEvent {
+            time_ns: t,
+            channel,
+        });
         if let Some(at) = m.poll_at() {
             let _ = m.handle_timeout(at);
         }

@@ -8,7 +8,7 @@
 #[path = "../tests/support/synth.rs"]
 mod synth;
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use misfire::{Channel, Monitor, MonitorConfig, ToothEvent, Wheel};
 use std::hint::black_box;
 
@@ -60,7 +60,9 @@ fn bench(c: &mut Criterion) {
     g.measurement_time(std::time::Duration::from_secs(3));
     g.throughput(Throughput::Elements(events.len() as u64));
     g.bench_function("monitor", |b| b.iter(|| run_monitor(black_box(&events))));
-    g.bench_function("baseline_sum_periods", |b| b.iter(|| sum_periods(black_box(&events))));
+    g.bench_function("baseline_sum_periods", |b| {
+        b.iter(|| sum_periods(black_box(&events)))
+    });
     g.finish();
 
     let mut g = c.benchmark_group("engine_cycles");
@@ -68,12 +70,16 @@ fn bench(c: &mut Criterion) {
     g.measurement_time(std::time::Duration::from_secs(3));
     g.throughput(Throughput::Elements(u64::from(cycles)));
     g.bench_function("monitor", |b| {
-        b.iter_batched(|| Monitor::new(config()).unwrap(), |mut m| {
-            for &e in &events {
-                black_box(m.handle(e));
-            }
-            m
-        }, BatchSize::LargeInput)
+        b.iter_batched(
+            || Monitor::new(config()).unwrap(),
+            |mut m| {
+                for &e in &events {
+                    black_box(m.handle(e));
+                }
+                m
+            },
+            BatchSize::LargeInput,
+        )
     });
     g.finish();
 }

@@ -13,6 +13,9 @@
 //!   through the monitor, serialisable for the CLI).
 #![no_std]
 #![forbid(unsafe_code)]
+// Matrix and per-cylinder code indexes several arrays with one index; iterator rewrites of
+// those loops read worse than the equations they implement.
+#![allow(clippy::needless_range_loop)]
 
 #[cfg(any(test, feature = "std"))]
 extern crate std;
@@ -34,8 +37,9 @@ pub mod io;
 #[cfg(feature = "std")]
 pub mod report;
 
-
-pub use config::{ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind, MAX_CYLINDERS};
+pub use config::{
+    ConfigError, MAX_CYLINDERS, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind,
+};
 pub use decoder::{Decoded, SyncLossReason, ToothDecoder};
 pub use event::{Channel, ToothEvent};
 pub use markov::MarkovCounters;
