@@ -1,5 +1,5 @@
 //! Runs a tooth-event CSV through the monitor and prints the report as JSON:
-//! `cargo run -p misfire --example analyze_csv -- FILE [max|longest] [uniform|diff|learn:K] [SHIFT_DEG]`
+//! `cargo run -p misfire --example analyze_csv -- FILE [max|longest] [uniform|diff|learn:K|ref:HEALTHY.csv] [SHIFT_DEG]`
 //! (engine settings from the file's metadata line).
 
 use misfire::PeakKind;
@@ -9,7 +9,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let path = args
         .first()
-        .ok_or("usage: analyze_csv FILE [max|longest] [uniform|diff|learn:K] [SHIFT_DEG]")?;
+        .ok_or("usage: analyze_csv FILE [max|longest] [uniform|diff|learn:K|ref:HEALTHY.csv] [SHIFT_DEG]")?;
     let file = misfire::io::event_csv::read_tooth_csv(&std::fs::read(path)?)?;
     let mut cfg = AnalyzeConfig::from_metadata(&file.meta)?;
     if let Some(p) = args.get(1) {
@@ -25,6 +25,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             x if x.starts_with("learn:") => ResidualChoice::ModelLearned {
                 cycles: x[6..].parse()?,
             },
+            x if x.starts_with("ref:") => {
+                // Learn the per-cylinder reference on a healthy file, then use it fixed.
+                let healthy = misfire::io::event_csv::read_tooth_csv(&std::fs::read(&x[4..])?)?;
+                let mut hc = cfg.clone();
+                hc.residual = ResidualChoice::ModelLearned { cycles: 200 };
+                if let Some(s) = args.get(3) {
+                    hc.window_shift_deg = s.parse()?;
+                }
+                ResidualChoice::ModelFixed(analyze(healthy.events, &hc)?.reference)
+            }
             _ => ResidualChoice::ModelUniform,
         };
     }

@@ -361,6 +361,25 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
     })
 }
 
+/// Learns the model reference `w_hat` of Eq 6.8 ("tuned offline on a healthy engine",
+/// section 6.2.3) as the per-cylinder mean peak over the first `cycles` complete cycles of a
+/// healthy run; use it as [`ResidualChoice::ModelFixed`] for later runs of the same engine
+/// (deg/s, by cylinder number). A fixed reference absorbs per-cylinder biases such as
+/// tone-wheel tooth-spacing error, which the uniform reference (Eq 6.7) cannot.
+pub fn learn_reference<I: IntoIterator<Item = ToothEvent>>(
+    healthy: I,
+    cfg: &AnalyzeConfig,
+    cycles: u16,
+) -> Result<Vec<f64>, AnalyzeError> {
+    let mut c = cfg.clone();
+    c.residual = ResidualChoice::ModelLearned { cycles };
+    let r = analyze(healthy, &c)?;
+    if r.complete_cycles < u32::from(cycles) {
+        return Err(AnalyzeError::NoCycles);
+    }
+    Ok(r.reference)
+}
+
 /// Writes the `--events` file: `tdc_time_us,cylinder,metric,misfire`.
 pub fn write_events_csv<W: std::io::Write>(w: &mut W, rows: &[EventRow]) -> std::io::Result<()> {
     writeln!(w, "tdc_time_us,cylinder,metric,misfire")?;

@@ -94,6 +94,12 @@ fn reference_learned_on_a_healthy_run_then_fixed() {
     );
     let mut faulty = Synth::new(4, &[1, 3, 4, 2], Wheel::W36_1, 1000.0);
     faulty.gains[0] = 0.7; // a weak cylinder 1
+    let learned = misfire::report::learn_reference(healthy.generate(200), &cfg(&healthy), 50).unwrap();
+    assert_eq!(learned, r.reference);
+    assert_eq!(
+        misfire::report::learn_reference(healthy.generate(20), &cfg(&healthy), 50),
+        Err(AnalyzeError::NoCycles)
+    );
     let mut c2 = cfg(&faulty);
     c2.residual = ResidualChoice::ModelFixed(r.reference.clone());
     let r2 = analyze(faulty.generate(200), &c2).unwrap();
