@@ -276,6 +276,11 @@ pub fn volts_csv_edges(bytes: &[u8], h: Hysteresis) -> Result<Vec<u64>, WaveErro
     Ok(out)
 }
 
+/// Edge times as crank tooth events (what [`crate::monitor::Monitor::handle`] takes).
+pub fn crank_events(edges_ns: &[u64]) -> Vec<crate::event::ToothEvent> {
+    edges_ns.iter().map(|&t| crate::event::ToothEvent::crank(t)).collect()
+}
+
 /// A 16-bit mono PCM WAV file of `samples` (full scale -1..1) — for tests and for exporting.
 pub fn write_wav_pcm16(sample_rate: u32, samples: &[f64]) -> Vec<u8> {
     let data_len = (samples.len() * 2) as u32;
