@@ -7,9 +7,9 @@ use misfire::report::{AnalyzeConfig, ResidualChoice, analyze};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args
-        .first()
-        .ok_or("usage: analyze_csv FILE [max|longest] [uniform|diff|learn:K|ref:HEALTHY.csv] [SHIFT_DEG]")?;
+    let path = args.first().ok_or(
+        "usage: analyze_csv FILE [max|longest] [uniform|diff|learn:K|ref:HEALTHY.csv] [SHIFT_DEG]",
+    )?;
     let file = misfire::io::event_csv::read_tooth_csv(&std::fs::read(path)?)?;
     let mut cfg = AnalyzeConfig::from_metadata(&file.meta)?;
     if let Some(p) = args.get(1) {

@@ -260,6 +260,44 @@ pub struct Report {
     pub cycle_rows: Vec<CycleRow>,
 }
 
+impl Report {
+    /// A few lines a mechanic can read: which cylinder, how sure, how much data.
+    pub fn summary(&self) -> String {
+        let n = f64::from(self.cylinders.max(1));
+        let mut out = String::new();
+        out.push_str(&format!(
+            "{} engine cycles analysed ({} crank sync losses, {} phase errors).\n",
+            self.cycles, self.sync_losses, self.phase_errors
+        ));
+        if self.suspect_cylinders.is_empty() {
+            let max = self
+                .limiting_probability
+                .iter()
+                .copied()
+                .fold(0.0, f64::max);
+            out.push_str(&format!(
+                "No misfiring cylinder: every cylinder's share is at most {:.0} % (even share {:.0} %, alarm above {:.0} %).\n",
+                100.0 * max,
+                100.0 / n,
+                100.0 * self.threshold
+            ));
+        } else {
+            for &c in &self.suspect_cylinders {
+                let p = self.limiting_probability[usize::from(c) - 1];
+                out.push_str(&format!(
+                    "Cylinder {c} is losing power: it is the weakest cylinder in {:.0} % of cycles in the long run (even share {:.0} %).\n",
+                    100.0 * p,
+                    100.0 / n
+                ));
+            }
+        }
+        if self.cycles < 400 {
+            out.push_str("Fewer than 400 cycles: the thesis needs 400-500 for a firm result; record longer.\n");
+        }
+        out
+    }
+}
+
 /// Runs `events` through the monitor and summarises the run.
 pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
     events: I,

@@ -31,6 +31,11 @@ fn healthy_engine_stays_near_uniform() {
     }
     let total: u32 = r.state_counts.iter().sum();
     assert_eq!(total, r.cycles);
+    assert!(
+        r.summary().contains("No misfiring cylinder"),
+        "{}",
+        r.summary()
+    );
 }
 
 #[test]
@@ -94,7 +99,8 @@ fn reference_learned_on_a_healthy_run_then_fixed() {
     );
     let mut faulty = Synth::new(4, &[1, 3, 4, 2], Wheel::W36_1, 1000.0);
     faulty.gains[0] = 0.7; // a weak cylinder 1
-    let learned = misfire::report::learn_reference(healthy.generate(200), &cfg(&healthy), 50).unwrap();
+    let learned =
+        misfire::report::learn_reference(healthy.generate(200), &cfg(&healthy), 50).unwrap();
     assert_eq!(learned, r.reference);
     assert_eq!(
         misfire::report::learn_reference(healthy.generate(20), &cfg(&healthy), 50),
@@ -242,6 +248,9 @@ fn events_rows_are_per_combustion_and_in_time_order() {
             .filter(|e| e.misfire)
             .all(|e| e.cylinder == 2)
     );
+    let text = r.summary();
+    assert!(text.contains("Cylinder 2 is losing power"), "{text}");
+    assert!(text.contains("Fewer than 400 cycles"), "{text}");
     let mut out = Vec::new();
     misfire::report::write_events_csv(&mut out, &r.events).unwrap();
     let text = String::from_utf8(out).unwrap();

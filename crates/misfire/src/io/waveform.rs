@@ -278,7 +278,10 @@ pub fn volts_csv_edges(bytes: &[u8], h: Hysteresis) -> Result<Vec<u64>, WaveErro
 
 /// Edge times as crank tooth events (what [`crate::monitor::Monitor::handle`] takes).
 pub fn crank_events(edges_ns: &[u64]) -> Vec<crate::event::ToothEvent> {
-    edges_ns.iter().map(|&t| crate::event::ToothEvent::crank(t)).collect()
+    edges_ns
+        .iter()
+        .map(|&t| crate::event::ToothEvent::crank(t))
+        .collect()
 }
 
 /// A 16-bit mono PCM WAV file of `samples` (full scale -1..1) — for tests and for exporting.
