@@ -1,0 +1,775 @@
+//! The tester (scan tool) side of the K-line data link: 5-baud and fast initialisation,
+//! paced requests with echo removal, response collection from several ECUs, negative
+//! response handling and the keep-alive (ISO 9141-2 §5, ISO 14230-2 §5, ISO 14230-4 §5-6,
+//! SAE J1979 §5.2 / §6).
+
+use crate::action::{LineAction, LineLevel};
+use crate::assembler::{Assembled, FrameAssembler};
+use crate::five_baud::runs;
+use crate::frame::{FrameError, Header, MAX_DATA, MAX_FRAME, OBD_FUNCTIONAL_ADDRESS, decode};
+use crate::protocol::{InitMode, KWP_KEY_BYTE_2, Protocol, classify_key_bytes};
+use crate::timing::*;
+use crate::tx::{Echo, Transmitter};
+use obd_wire::{Duration, Instant};
+
+/// ISO 14230-3 §5.1: StartCommunication service identifier.
+pub const START_COMMUNICATION: u8 = 0x81;
+/// ISO 14230-3 §5.1: StartCommunication positive response identifier.
+pub const START_COMMUNICATION_OK: u8 = 0xC1;
+/// ISO 14230-3 §4.4 / SAE J1979 §6.2: negative response service identifier.
+pub const NEGATIVE_RESPONSE: u8 = 0x7F;
+/// ISO 14230-3 §4.4 / SAE J1979 §6.2: "busy, repeat request".
+pub const NRC_BUSY_REPEAT: u8 = 0x21;
+/// ISO 14230-3 §4.4 / SAE J1979 §6.2: "request correctly received, response pending".
+pub const NRC_RESPONSE_PENDING: u8 = 0x78;
+/// SAE J1979 §6.2 / ISO 14230-4 §6.3: the keep-alive request, service 01 PID 00.
+pub const KEEP_ALIVE_REQUEST: [u8; 2] = [0x01, 0x00];
+
+const TICK: Duration = Duration::from_micros(1);
+
+/// What went wrong on the link.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinkError {
+    /// No sync byte within W1 max after the address (ISO 9141-2 §5.3.1).
+    NoSync,
+    /// The first byte after the address was not `0x55` (ISO 9141-2 §5.2.3).
+    BadSync(u8),
+    /// A key byte did not arrive within W2 / W3 max (ISO 9141-2 §5.3.1).
+    NoKeyBytes,
+    /// Key bytes that select neither ISO 9141-2 nor ISO 14230-4 (ISO 9141-2 §5.2.4).
+    UnsupportedKeyBytes([u8; 2]),
+    /// The inverted address did not arrive within W4 max (ISO 9141-2 §5.3.1).
+    NoInvertedAddress,
+    /// The byte after the inverted key byte was not the inverted address `0xCC`.
+    BadInvertedAddress(u8),
+    /// A byte came back different from the one sent: a collision or line fault
+    /// (ISO 9141-2 §5.1 half duplex).
+    EchoMismatch {
+        /// The byte sent.
+        sent: u8,
+        /// The byte read back.
+        got: u8,
+    },
+    /// The echo of a sent byte never came back.
+    EchoTimeout,
+    /// A byte arrived when none was expected.
+    UnexpectedByte(u8),
+    /// StartCommunication was refused with this negative response code (ISO 14230-2 §5.2.4.2).
+    StartCommunicationRejected(u8),
+    /// The answer to StartCommunication was neither positive nor negative.
+    BadStartCommunicationResponse,
+    /// No ECU answered within P2 max (ISO 9141-2 §5.3.2 / ISO 14230-4 Table 3).
+    NoResponse,
+    /// A received frame was malformed.
+    Frame(FrameError),
+    /// Every repeat of a request was answered `7F xx 21` (ISO 14230-4 §6.4).
+    BusyRepeatExhausted {
+        /// The service identifier of the request.
+        service: u8,
+    },
+    /// The keep-alive got no answer: the ECUs have dropped the session.
+    KeepAliveUnanswered,
+    /// More than P3 max passed without a request (the shell polled too late); the ECUs
+    /// have dropped the session (ISO 9141-2 §5.3.2).
+    SessionExpired,
+}
+
+/// Why a request was not accepted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RequestError {
+    /// The link is not initialised.
+    NotConnected,
+    /// A request is still in progress.
+    Busy,
+    /// The data does not fit the protocol's frame.
+    Frame(FrameError),
+}
+
+/// What the tester reports to the layer above.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Event {
+    /// Initialisation succeeded.
+    Connected {
+        /// The protocol the key bytes selected.
+        protocol: Protocol,
+        /// Key bytes 1 and 2.
+        key_bytes: [u8; 2],
+    },
+    /// One ECU's response frame (negative responses other than 0x21 / 0x78 included).
+    Response {
+        /// The responding ECU's source address.
+        source: u8,
+        /// The data field, service identifier first.
+        data: heapless::Vec<u8, MAX_DATA>,
+    },
+    /// The P2 window after the last response passed in silence: the request is over.
+    RequestDone {
+        /// How many response frames were reported.
+        responses: u8,
+    },
+    /// Something went wrong; after an initialisation error the tester is idle.
+    Error(LinkError),
+}
+
+enum State {
+    Idle,
+    WaitIdle {
+        mode: InitMode,
+        until: Instant,
+    },
+    Address {
+        runs: heapless::Vec<(LineLevel, u8), 10>,
+        idx: usize,
+        next: Instant,
+    },
+    AwaitSync {
+        deadline: Instant,
+    },
+    AwaitKb1 {
+        deadline: Instant,
+    },
+    AwaitKb2 {
+        kb1: u8,
+        deadline: Instant,
+    },
+    InvKb2 {
+        kb: [u8; 2],
+        protocol: Protocol,
+        tx: Transmitter,
+    },
+    AwaitInvAddr {
+        kb: [u8; 2],
+        protocol: Protocol,
+        deadline: Instant,
+    },
+    WakeLow {
+        until: Instant,
+    },
+    WakeHigh {
+        until: Instant,
+    },
+    StartComm {
+        tx: Transmitter,
+    },
+    StartCommResp {
+        deadline: Instant,
+    },
+    Ready {
+        since: Instant,
+    },
+    Sending {
+        tx: Transmitter,
+        keep_alive: bool,
+    },
+    Collecting {
+        deadline: Instant,
+        responses: u8,
+        busy: Option<u8>,
+        keep_alive: bool,
+    },
+}
+
+/// The tester state machine. Drive it with [`Tester::poll`] (until it returns `None`),
+/// [`Tester::on_byte`] for every received byte (echoes included), and read
+/// [`Tester::poll_event`]; call `poll` again at [`Tester::next_deadline`].
+pub struct Tester {
+    state: State,
+    timing: TesterTiming,
+    protocol: Option<Protocol>,
+    actions: heapless::Deque<LineAction, 8>,
+    events: heapless::Deque<Event, 8>,
+    asm: FrameAssembler,
+    request: heapless::Vec<u8, MAX_FRAME>,
+    request_pending: bool,
+    retries_left: u8,
+    dropped_events: u32,
+    last_rx: Instant,
+}
+
+impl Default for Tester {
+    fn default() -> Self {
+        Self::new(TesterTiming::default())
+    }
+}
+
+impl Tester {
+    /// An idle tester with the given timing choices.
+    pub fn new(timing: TesterTiming) -> Self {
+        Tester {
+            state: State::Idle,
+            timing,
+            protocol: None,
+            actions: heapless::Deque::new(),
+            events: heapless::Deque::new(),
+            asm: FrameAssembler::new(),
+            request: heapless::Vec::new(),
+            request_pending: false,
+            retries_left: 0,
+            dropped_events: 0,
+            last_rx: Instant::ZERO,
+        }
+    }
+
+    /// The timing choices.
+    pub fn timing(&self) -> &TesterTiming {
+        &self.timing
+    }
+
+    /// The protocol in use, once connected.
+    pub fn protocol(&self) -> Option<Protocol> {
+        self.protocol
+    }
+
+    /// True once initialised and until the session is lost.
+    pub fn is_connected(&self) -> bool {
+        self.protocol.is_some()
+    }
+
+    /// True if connected and no request is queued or in progress.
+    pub fn is_ready(&self) -> bool {
+        matches!(self.state, State::Ready { .. }) && !self.request_pending
+    }
+
+    /// Events dropped because the caller did not drain [`Tester::poll_event`].
+    pub fn dropped_events(&self) -> u32 {
+        self.dropped_events
+    }
+
+    /// Starts an initialisation at `now`: W5 of bus idle (ISO 9141-2 §5.3.1), then the
+    /// 5-baud address `0x33` or the fast-init wake-up pattern. Drops any session.
+    pub fn connect(&mut self, now: Instant, mode: InitMode) {
+        self.protocol = None;
+        self.request_pending = false;
+        self.asm.clear();
+        self.actions.clear();
+        self.push_action(LineAction::Release);
+        self.push_action(LineAction::SetBaud(BAUD));
+        self.state = State::WaitIdle {
+            mode,
+            until: now + W5,
+        };
+    }
+
+    /// Ends the session (the ECUs will time out after P3 max).
+    pub fn disconnect(&mut self) {
+        self.protocol = None;
+        self.request_pending = false;
+        self.asm.clear();
+        self.state = State::Idle;
+    }
+
+    /// Queues one request (data field, service identifier first). It is framed with the
+    /// protocol's functional request header (`68 6A F1` for ISO 9141-2, `Cx 33 F1` for
+    /// ISO 14230-4) and sent once P3 has passed since the last response.
+    pub fn request(&mut self, data: &[u8]) -> Result<(), RequestError> {
+        let protocol = self.protocol.ok_or(RequestError::NotConnected)?;
+        if !self.is_ready() {
+            return Err(RequestError::Busy);
+        }
+        self.request = frame_request(protocol, data).map_err(RequestError::Frame)?;
+        self.request_pending = true;
+        self.retries_left = self.timing.busy_retries;
+        Ok(())
+    }
+
+    /// The next event, if any.
+    pub fn poll_event(&mut self) -> Option<Event> {
+        self.events.pop_front()
+    }
+
+    fn push_action(&mut self, a: LineAction) {
+        // The queue holds at most two actions between polls, so it never overflows.
+        let _ = self.actions.push_back(a);
+    }
+
+    fn push_event(&mut self, e: Event) {
+        if self.events.push_back(e).is_err() {
+            self.dropped_events = self.dropped_events.saturating_add(1);
+        }
+    }
+
+    fn fail_init(&mut self, e: LinkError) {
+        self.push_event(Event::Error(e));
+        self.protocol = None;
+        self.asm.clear();
+        self.state = State::Idle;
+    }
+
+    /// When the core wants to be polled next (`Instant::ZERO`: at once).
+    pub fn next_deadline(&self) -> Option<Instant> {
+        if !self.actions.is_empty() {
+            return Some(Instant::ZERO);
+        }
+        match &self.state {
+            State::Idle => None,
+            State::WaitIdle { until, .. } => Some(*until),
+            State::Address { next, .. } => Some(*next),
+            State::AwaitSync { deadline }
+            | State::AwaitKb1 { deadline }
+            | State::AwaitKb2 { deadline, .. }
+            | State::AwaitInvAddr { deadline, .. } => Some(*deadline),
+            State::WakeLow { until } | State::WakeHigh { until } => Some(*until),
+            State::InvKb2 { tx, .. } | State::StartComm { tx } | State::Sending { tx, .. } => {
+                Some(tx.deadline())
+            }
+            State::StartCommResp { deadline } | State::Collecting { deadline, .. } => {
+                Some(self.asm.deadline().unwrap_or(*deadline))
+            }
+            State::Ready { since } => {
+                let due = if self.request_pending {
+                    *since + self.timing.p3
+                } else {
+                    *since + self.timing.keep_alive
+                };
+                Some(due.min(*since + P3_MAX))
+            }
+        }
+    }
+
+    /// Advances the timers to `now` and returns the next line action to perform, if any.
+    /// Call repeatedly until it returns `None`.
+    pub fn poll(&mut self, now: Instant) -> Option<LineAction> {
+        if let Some(a) = self.actions.pop_front() {
+            return Some(a);
+        }
+        for _ in 0..4 {
+            if !self.step(now) || !self.actions.is_empty() {
+                break;
+            }
+        }
+        self.actions.pop_front()
+    }
+
+    /// One timer-driven transition; true if the state changed.
+    fn step(&mut self, now: Instant) -> bool {
+        let state = core::mem::replace(&mut self.state, State::Idle);
+        let (next, changed) = match state {
+            State::Idle => (State::Idle, false),
+            State::WaitIdle { mode, until } if now >= until => match mode {
+                InitMode::FiveBaud => (
+                    State::Address {
+                        runs: runs(OBD_FUNCTIONAL_ADDRESS),
+                        idx: 0,
+                        next: until,
+                    },
+                    true,
+                ),
+                InitMode::Fast => {
+                    self.push_action(LineAction::Drive {
+                        level: LineLevel::Low,
+                        duration: T_INIL,
+                    });
+                    (State::WakeLow { until: until + T_INIL }, true)
+                }
+            },
+            State::Address { runs, idx, next } if now >= next => {
+                if let Some(&(level, bits)) = runs.get(idx) {
+                    let duration = Duration::from_micros(FIVE_BAUD_BIT.as_micros() * bits as u64);
+                    self.push_action(LineAction::Drive { level, duration });
+                    (
+                        State::Address {
+                            runs,
+                            idx: idx + 1,
+                            next: next + duration,
+                        },
+                        true,
+                    )
+                } else {
+                    self.push_action(LineAction::Release);
+                    (
+                        State::AwaitSync {
+                            deadline: next + W1_MAX + BYTE_TIME + TICK,
+                        },
+                        true,
+                    )
+                }
+            }
+            State::AwaitSync { deadline } if now >= deadline => {
+                self.fail_init(LinkError::NoSync);
+                return true;
+            }
+            State::AwaitKb1 { deadline } | State::AwaitKb2 { deadline, .. } if now >= deadline => {
+                self.fail_init(LinkError::NoKeyBytes);
+                return true;
+            }
+            State::AwaitInvAddr { deadline, .. } if now >= deadline => {
+                self.fail_init(LinkError::NoInvertedAddress);
+                return true;
+            }
+            State::WakeLow { until } if now >= until => {
+                let duration = Duration::from_micros(T_WUP.as_micros() - T_INIL.as_micros());
+                self.push_action(LineAction::Drive {
+                    level: LineLevel::High,
+                    duration,
+                });
+                (
+                    State::WakeHigh {
+                        until: until + duration,
+                    },
+                    true,
+                )
+            }
+            State::WakeHigh { until } if now >= until => {
+                self.push_action(LineAction::Release);
+                let req = start_communication_request();
+                (
+                    State::StartComm {
+                        tx: Transmitter::new(&req, until, self.timing.p4),
+                    },
+                    true,
+                )
+            }
+            State::InvKb2 {
+                kb,
+                protocol,
+                mut tx,
+            } => {
+                if tx.echo_timed_out(now) {
+                    self.fail_init(LinkError::EchoTimeout);
+                    return true;
+                }
+                let sent = tx.poll(now);
+                if let Some(b) = sent {
+                    self.push_action(LineAction::Send(b));
+                }
+                (State::InvKb2 { kb, protocol, tx }, sent.is_some())
+            }
+            State::StartComm { mut tx } => {
+                if tx.echo_timed_out(now) {
+                    self.fail_init(LinkError::EchoTimeout);
+                    return true;
+                }
+                let sent = tx.poll(now);
+                if let Some(b) = sent {
+                    self.push_action(LineAction::Send(b));
+                }
+                (State::StartComm { tx }, sent.is_some())
+            }
+            State::StartCommResp { deadline } => match self.asm.poll(now) {
+                Assembled::Complete => {
+                    self.finish_start_comm();
+                    return true;
+                }
+                Assembled::Truncated => {
+                    let e = decode(self.asm.bytes()).err().unwrap_or(FrameError::Empty);
+                    self.fail_init(LinkError::Frame(e));
+                    return true;
+                }
+                Assembled::Pending if self.asm.is_empty() && now >= deadline => {
+                    self.fail_init(LinkError::NoResponse);
+                    return true;
+                }
+                Assembled::Pending => (State::StartCommResp { deadline }, false),
+            },
+            State::Ready { since } => {
+                if now >= since + P3_MAX {
+                    self.fail_init(LinkError::SessionExpired);
+                    return true;
+                }
+                if self.request_pending && now >= since + self.timing.p3 {
+                    self.request_pending = false;
+                    let tx = Transmitter::new(&self.request, now, self.timing.p4);
+                    (
+                        State::Sending {
+                            tx,
+                            keep_alive: false,
+                        },
+                        true,
+                    )
+                } else if !self.request_pending && now >= since + self.timing.keep_alive {
+                    let proto = self.protocol.unwrap_or(Protocol::Iso9141);
+                    let req = frame_request(proto, &KEEP_ALIVE_REQUEST).unwrap_or_default();
+                    let tx = Transmitter::new(&req, now, self.timing.p4);
+                    (
+                        State::Sending {
+                            tx,
+                            keep_alive: true,
+                        },
+                        true,
+                    )
+                } else {
+                    (State::Ready { since }, false)
+                }
+            }
+            State::Sending { mut tx, keep_alive } => {
+                if tx.echo_timed_out(now) {
+                    self.push_event(Event::Error(LinkError::EchoTimeout));
+                    (State::Ready { since: now }, true)
+                } else {
+                    let sent = tx.poll(now);
+                    if let Some(b) = sent {
+                        self.push_action(LineAction::Send(b));
+                    }
+                    (State::Sending { tx, keep_alive }, sent.is_some())
+                }
+            }
+            State::Collecting {
+                deadline,
+                responses,
+                busy,
+                keep_alive,
+            } => {
+                let mut st = State::Collecting {
+                    deadline,
+                    responses,
+                    busy,
+                    keep_alive,
+                };
+                match self.asm.poll(now) {
+                    Assembled::Complete => {
+                        self.collect_frame(&mut st);
+                        self.state = st;
+                        return true;
+                    }
+                    Assembled::Truncated => {
+                        let e = decode(self.asm.bytes()).err().unwrap_or(FrameError::Empty);
+                        self.asm.clear();
+                        self.push_event(Event::Error(LinkError::Frame(e)));
+                        self.state = st;
+                        return true;
+                    }
+                    Assembled::Pending if self.asm.is_empty() && now >= deadline => {
+                        self.finish_collecting(now, responses, busy, keep_alive);
+                        return true;
+                    }
+                    Assembled::Pending => (st, false),
+                }
+            }
+            other => (other, false),
+        };
+        self.state = next;
+        changed
+    }
+
+    fn finish_start_comm(&mut self) {
+        let result = match decode(self.asm.bytes()) {
+            Err(e) => Err(LinkError::Frame(e)),
+            Ok(f) => match *f.data {
+                [START_COMMUNICATION_OK, kb1, KWP_KEY_BYTE_2, ..] => Ok([kb1, KWP_KEY_BYTE_2]),
+                [START_COMMUNICATION_OK, kb1, kb2, ..] => {
+                    Err(LinkError::UnsupportedKeyBytes([kb1, kb2]))
+                }
+                [NEGATIVE_RESPONSE, START_COMMUNICATION, code, ..] => {
+                    Err(LinkError::StartCommunicationRejected(code))
+                }
+                _ => Err(LinkError::BadStartCommunicationResponse),
+            },
+        };
+        let end = self.asm.last_byte();
+        self.asm.clear();
+        match result {
+            Ok(key_bytes) => {
+                self.protocol = Some(Protocol::KwpFast);
+                self.push_event(Event::Connected {
+                    protocol: Protocol::KwpFast,
+                    key_bytes,
+                });
+                self.state = State::Ready { since: end };
+            }
+            Err(e) => self.fail_init(e),
+        }
+    }
+
+    fn collect_frame(&mut self, st: &mut State) {
+        let State::Collecting {
+            deadline,
+            responses,
+            busy,
+            keep_alive,
+        } = st
+        else {
+            return;
+        };
+        let end = self.asm.last_byte();
+        *deadline = end + P2_MAX + BYTE_TIME + TICK;
+        match decode(self.asm.bytes()) {
+            Err(e) => self.push_event(Event::Error(LinkError::Frame(e))),
+            Ok(f) => match *f.data {
+                [NEGATIVE_RESPONSE, sid, NRC_BUSY_REPEAT] => *busy = Some(sid),
+                [NEGATIVE_RESPONSE, _, NRC_RESPONSE_PENDING] => {
+                    *deadline = end + P2_STAR_MAX + BYTE_TIME + TICK;
+                }
+                _ => {
+                    *responses = responses.saturating_add(1);
+                    if !*keep_alive {
+                        let mut data = heapless::Vec::new();
+                        let _ = data.extend_from_slice(f.data);
+                        let source = f.header.source().unwrap_or(0);
+                        self.push_event(Event::Response { source, data });
+                    }
+                }
+            },
+        }
+        self.asm.clear();
+    }
+
+    fn finish_collecting(&mut self, now: Instant, responses: u8, busy: Option<u8>, ka: bool) {
+        let since = if self.last_rx > Instant::ZERO {
+            self.last_rx
+        } else {
+            now
+        };
+        self.state = State::Ready { since };
+        if let Some(service) = busy {
+            if self.retries_left > 0 && !ka {
+                self.retries_left -= 1;
+                self.request_pending = true;
+                return;
+            }
+            if !ka {
+                self.push_event(Event::Error(LinkError::BusyRepeatExhausted { service }));
+                return;
+            }
+        }
+        if ka {
+            if responses == 0 && busy.is_none() {
+                self.fail_init(LinkError::KeepAliveUnanswered);
+            }
+            return;
+        }
+        if responses == 0 {
+            self.push_event(Event::Error(LinkError::NoResponse));
+        }
+        self.push_event(Event::RequestDone { responses });
+    }
+
+    /// A byte arrived from the line at `now` (the echo of our own bytes included).
+    pub fn on_byte(&mut self, now: Instant, byte: u8) {
+        self.last_rx = now;
+        let state = core::mem::replace(&mut self.state, State::Idle);
+        self.state = match state {
+            State::Idle => State::Idle,
+            State::WaitIdle { mode, .. } => State::WaitIdle {
+                mode,
+                until: now + W5,
+            },
+            // The tester's own 5-baud / wake-up levels as the UART sees them.
+            s @ (State::Address { .. } | State::WakeLow { .. } | State::WakeHigh { .. }) => s,
+            State::AwaitSync { .. } if byte == 0x55 => State::AwaitKb1 {
+                deadline: now + W2_MAX + BYTE_TIME + TICK,
+            },
+            State::AwaitSync { .. } => {
+                self.fail_init(LinkError::BadSync(byte));
+                return;
+            }
+            State::AwaitKb1 { .. } => State::AwaitKb2 {
+                kb1: byte,
+                deadline: now + W3_MAX + BYTE_TIME + TICK,
+            },
+            State::AwaitKb2 { kb1, .. } => match classify_key_bytes(kb1, byte) {
+                Some(protocol) => State::InvKb2 {
+                    kb: [kb1, byte],
+                    protocol,
+                    tx: Transmitter::new(&[!byte], now + self.timing.w4, self.timing.p4),
+                },
+                None => {
+                    self.fail_init(LinkError::UnsupportedKeyBytes([kb1, byte]));
+                    return;
+                }
+            },
+            State::InvKb2 {
+                kb,
+                protocol,
+                mut tx,
+            } => match tx.on_byte(now, byte) {
+                Echo::Done => State::AwaitInvAddr {
+                    kb,
+                    protocol,
+                    deadline: now + W4_MAX + BYTE_TIME + TICK,
+                },
+                Echo::More => State::InvKb2 { kb, protocol, tx },
+                Echo::Mismatch { sent, got } => {
+                    self.fail_init(LinkError::EchoMismatch { sent, got });
+                    return;
+                }
+                Echo::Unexpected(b) => {
+                    self.fail_init(LinkError::UnexpectedByte(b));
+                    return;
+                }
+            },
+            State::AwaitInvAddr { kb, protocol, .. } if byte == !OBD_FUNCTIONAL_ADDRESS => {
+                self.protocol = Some(protocol);
+                self.push_event(Event::Connected {
+                    protocol,
+                    key_bytes: kb,
+                });
+                State::Ready { since: now }
+            }
+            State::AwaitInvAddr { .. } => {
+                self.fail_init(LinkError::BadInvertedAddress(byte));
+                return;
+            }
+            State::StartComm { mut tx } => match tx.on_byte(now, byte) {
+                Echo::Done => State::StartCommResp {
+                    deadline: now + P2_MAX + BYTE_TIME + TICK,
+                },
+                Echo::More => State::StartComm { tx },
+                Echo::Mismatch { sent, got } => {
+                    self.fail_init(LinkError::EchoMismatch { sent, got });
+                    return;
+                }
+                Echo::Unexpected(b) => {
+                    self.fail_init(LinkError::UnexpectedByte(b));
+                    return;
+                }
+            },
+            State::StartCommResp { deadline } => {
+                if self.asm.push(now, byte) == Assembled::Complete {
+                    self.finish_start_comm();
+                    return;
+                }
+                State::StartCommResp { deadline }
+            }
+            State::Ready { .. } => {
+                self.push_event(Event::Error(LinkError::UnexpectedByte(byte)));
+                State::Ready { since: now }
+            }
+            State::Sending { mut tx, keep_alive } => match tx.on_byte(now, byte) {
+                Echo::Done => {
+                    self.asm.clear();
+                    State::Collecting {
+                        deadline: now + P2_MAX + BYTE_TIME + TICK,
+                        responses: 0,
+                        busy: None,
+                        keep_alive,
+                    }
+                }
+                Echo::More => State::Sending { tx, keep_alive },
+                Echo::Mismatch { sent, got } => {
+                    self.push_event(Event::Error(LinkError::EchoMismatch { sent, got }));
+                    State::Ready { since: now }
+                }
+                Echo::Unexpected(b) => {
+                    self.push_event(Event::Error(LinkError::UnexpectedByte(b)));
+                    State::Ready { since: now }
+                }
+            },
+            mut st @ State::Collecting { .. } => {
+                if self.asm.push(now, byte) == Assembled::Complete {
+                    self.collect_frame(&mut st);
+                }
+                st
+            }
+        };
+    }
+}
+
+/// The ISO 14230-2 §5.2.4.2 / ISO 14230-4 §5.2.2 StartCommunication request
+/// `C1 33 F1 81 66` (functional, length in the format byte).
+pub fn start_communication_request() -> heapless::Vec<u8, MAX_FRAME> {
+    frame_request(Protocol::KwpFast, &[START_COMMUNICATION]).unwrap_or_default()
+}
+
+/// Frames `data` as an OBD request for `protocol`: ISO 9141-2 §6 `68 6A F1` or
+/// ISO 14230-4 §5.2 `Cx 33 F1`, plus checksum.
+pub fn frame_request(
+    protocol: Protocol,
+    data: &[u8],
+) -> Result<heapless::Vec<u8, MAX_FRAME>, FrameError> {
+    let header = if protocol.is_kwp() {
+        Header::KWP_REQUEST
+    } else {
+        Header::ISO9141_REQUEST
+    };
+    crate::frame::Frame { header, data }.to_vec()
+}
