@@ -1,0 +1,144 @@
+//! The transport every obdkit backend implements (std only).
+//!
+//! A transport carries one SAE J1979 request to the vehicle functionally (ISO 15765-4
+//! functional address 7DF / 18DB33F1, ISO 9141-2 / ISO 14230-4 functional header 68 6A F1
+//! / C2 33 F1) and collects every ECU's answer within P2. Network-layer details (ISO-TP
+//! segmentation and flow control, K-line headers and checksums, echo removal, adapter
+//! prompts) stay inside the transport; what it hands back is J1979 message bytes.
+
+use std::string::String;
+use std::vec::Vec;
+
+use obd_wire::CanId;
+
+use crate::framing::Framing;
+
+/// Which ECU sent a reply.
+///
+/// Serialized (for `--json`) as its display form: `"7E8"`, `"18DAF110"`, `"10"`, `"?"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum EcuId {
+    /// ISO 15765-4: the response CAN identifier (7E8-7EF, or 18DAF1xx for 29-bit).
+    Can(CanId),
+    /// ISO 9141-2 / ISO 14230-4 / SAE J1850: the source address byte of the header
+    /// (e.g. 0x10 for the engine ECU, 0x18 for the transmission on many vehicles).
+    KLine(u8),
+    /// The backend cannot tell (e.g. an adapter with headers switched off).
+    Unknown,
+}
+
+impl core::fmt::Display for EcuId {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            EcuId::Can(CanId::Standard(id)) => write!(f, "{id:03X}"),
+            EcuId::Can(CanId::Extended(id)) => write!(f, "{id:08X}"),
+            EcuId::KLine(addr) => write!(f, "{addr:02X}"),
+            EcuId::Unknown => f.write_str("?"),
+        }
+    }
+}
+
+impl serde::Serialize for EcuId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+/// One J1979 message from one ECU.
+///
+/// `data` starts with the response service ID (request SID + 0x40, or 0x7F for a negative
+/// response) and holds no network-layer bytes: no ISO-TP PCI, no K-line header or checksum.
+/// On CAN each ECU sends one (reassembled) message per request. On K-line an ECU may send
+/// several messages for one request (DTC groups, InfoType sequence numbers); the transport
+/// returns each as its own `EcuReply`, in arrival order.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct EcuReply {
+    /// The ECU that sent the message.
+    pub ecu: EcuId,
+    /// The J1979 message bytes, response SID first.
+    pub data: Vec<u8>,
+}
+
+/// Why a transport could not complete a request.
+///
+/// "No ECU answered" is an error (`NoResponse`), not an empty `Vec`. Negative responses
+/// (`7F SID NRC`) are *not* transport errors: they are returned as replies and decoded by
+/// the J1979 layer, except 0x78 (response pending), which the transport waits out (P2*),
+/// and optionally 0x21 (busy, repeat request), which it may retry.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum TransportError {
+    /// No ECU answered within P2 (car off, ignition off, wrong protocol, cable unplugged).
+    NoResponse,
+    /// A reply started but did not complete in time (ISO 15765-2 N_Cr, K-line P1/P2 max),
+    /// or response-pending went on past the transport's limit.
+    Timeout,
+    /// The request cannot be sent by this transport (empty, or too long for it).
+    BadRequest(String),
+    /// A lower layer reported malformed traffic it could not recover from
+    /// (ISO-TP sequence error, K-line checksum, adapter "BUS ERROR", ...).
+    Protocol(String),
+    /// The adapter or link is gone (port closed, USB unplugged, socket reset).
+    Disconnected(String),
+    /// An operating-system I/O error, as text.
+    Io(String),
+}
+
+impl core::fmt::Display for TransportError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            TransportError::NoResponse => f.write_str("no ECU answered"),
+            TransportError::Timeout => f.write_str("reply timed out"),
+            TransportError::BadRequest(why) => write!(f, "request not sendable: {why}"),
+            TransportError::Protocol(why) => write!(f, "protocol error: {why}"),
+            TransportError::Disconnected(why) => write!(f, "adapter disconnected: {why}"),
+            TransportError::Io(why) => write!(f, "I/O error: {why}"),
+        }
+    }
+}
+
+impl std::error::Error for TransportError {}
+
+impl From<std::io::Error> for TransportError {
+    fn from(e: std::io::Error) -> Self {
+        use std::string::ToString;
+        match e.kind() {
+            std::io::ErrorKind::TimedOut => TransportError::Timeout,
+            std::io::ErrorKind::BrokenPipe
+            | std::io::ErrorKind::ConnectionReset
+            | std::io::ErrorKind::ConnectionAborted
+            | std::io::ErrorKind::NotConnected
+            | std::io::ErrorKind::UnexpectedEof => TransportError::Disconnected(e.to_string()),
+            _ => TransportError::Io(e.to_string()),
+        }
+    }
+}
+
+/// A link to the vehicle that carries SAE J1979 requests: implemented by every backend
+/// (ELM327, SocketCAN + ISO-TP, K-line adapter, the simulator, replay files).
+pub trait Transport {
+    /// Send one J1979 request (e.g. `[0x01, 0x0C]`) functionally and return every ECU's
+    /// reply (within P2, incl. response-pending handling done by the transport).
+    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError>;
+
+    /// Which framing the replies use (CAN count-byte forms vs K-line groups).
+    fn framing(&self) -> Framing;
+}
+
+impl<T: Transport + ?Sized> Transport for &mut T {
+    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+        (**self).request(req)
+    }
+    fn framing(&self) -> Framing {
+        (**self).framing()
+    }
+}
+
+impl<T: Transport + ?Sized> Transport for std::boxed::Box<T> {
+    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+        (**self).request(req)
+    }
+    fn framing(&self) -> Framing {
+        (**self).framing()
+    }
+}
