@@ -30,7 +30,8 @@ pub struct EcuConfig {
     /// Its source address in response headers (e.g. `0x10` engine, `0x18` transmission).
     pub address: u8,
     /// Whether it is the one that answers the 5-baud initialisation (ISO 9141-2 §5.2.3:
-    /// only one ECU sends sync and key bytes; the others listen).
+    /// only one ECU sends sync and key bytes; the others listen and open their session
+    /// on the inverted address). Every fast-init ECU answers StartCommunication.
     pub answers_init: bool,
     /// Its timing choices.
     pub timing: EcuTiming,
@@ -77,6 +78,8 @@ pub enum EcuError {
 }
 
 /// What the ECU reports to the simulator.
+// no_std without allocation: the response data lives inline (bounded by MAX_DATA).
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum EcuEvent {
     /// A session is open (inverted address sent, or StartCommunication answered).
@@ -99,9 +102,15 @@ enum State {
     Keys { tx: Transmitter },
     AwaitInvKb2 { deadline: Instant },
     InvAddr { tx: Transmitter },
+    Listen { deadline: Instant },
     AwaitStartComm,
     Session,
 }
+
+/// How long an ECU that does not answer the 5-baud init (ISO 9141-2 §5.2.3) listens for the
+/// inverted address that opens the session: W1 + W2 + W3 + 2 W4 maxima and five bytes,
+/// rounded up.
+const LISTEN_TIMEOUT: Duration = Duration::from_millis(500);
 
 /// One ECU on the simulated K-line. Feed it the tester's line levels
 /// ([`EcuResponder::on_line_level`]) and every byte on the line
@@ -208,7 +217,7 @@ impl EcuResponder {
             State::Sync { tx } | State::Keys { tx } | State::InvAddr { tx } => {
                 consider(tx.deadline())
             }
-            State::AwaitInvKb2 { deadline } => consider(*deadline),
+            State::AwaitInvKb2 { deadline } | State::Listen { deadline } => consider(*deadline),
             State::AwaitStartComm | State::Session => {
                 if let Some(t) = self.asm.deadline() {
                     consider(t);
@@ -240,6 +249,11 @@ impl EcuResponder {
                         tx: Transmitter::new(&[0x55], dec.end() + t.w1, t.p1),
                     }
                 }
+                Ok(OBD_FUNCTIONAL_ADDRESS) if self.config.protocol != Protocol::KwpFast => {
+                    State::Listen {
+                        deadline: dec.end() + LISTEN_TIMEOUT,
+                    }
+                }
                 Ok(_) => State::Asleep,
                 Err(e) => {
                     self.push_event(EcuEvent::Error(EcuError::FiveBaud(e)));
@@ -268,6 +282,7 @@ impl EcuResponder {
                 self.state = State::InvAddr { tx };
                 return a;
             }
+            State::Listen { deadline } if now >= deadline => State::Asleep,
             State::AwaitInvKb2 { deadline } if now >= deadline => {
                 self.push_event(EcuEvent::Error(EcuError::BadInvertedKeyByte(None)));
                 State::Asleep
@@ -458,6 +473,10 @@ impl EcuResponder {
             State::AwaitInvKb2 { .. } => {
                 self.push_event(EcuEvent::Error(EcuError::BadInvertedKeyByte(Some(byte))));
                 State::Asleep
+            }
+            State::Listen { .. } if byte == !OBD_FUNCTIONAL_ADDRESS => {
+                self.push_event(EcuEvent::Connected);
+                State::Session
             }
             State::InvAddr { mut tx } => match tx.on_byte(now, byte) {
                 Echo::Done => {

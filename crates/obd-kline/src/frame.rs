@@ -350,7 +350,10 @@ impl Frame<'_> {
                 length_byte,
             } => {
                 if n > MAX_DATA {
-                    return Err(FrameError::TooLong { len: n, max: MAX_DATA });
+                    return Err(FrameError::TooLong {
+                        len: n,
+                        max: MAX_DATA,
+                    });
                 }
                 let use_len_byte = length_byte || n > MAX_FORMAT_LEN;
                 let len_bits = if use_len_byte { 0 } else { n as u8 };

@@ -86,6 +86,8 @@ pub enum RequestError {
 }
 
 /// What the tester reports to the layer above.
+// no_std without allocation: the response data lives inline (bounded by MAX_DATA).
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Event {
     /// Initialisation succeeded.
@@ -225,9 +227,26 @@ impl Tester {
         self.protocol.is_some()
     }
 
-    /// True if connected and no request is queued or in progress.
+    /// True if connected and no request of the caller's is queued or in progress (a
+    /// keep-alive in progress does not count: a request waits for it).
     pub fn is_ready(&self) -> bool {
-        matches!(self.state, State::Ready { .. }) && !self.request_pending
+        let busy = matches!(
+            self.state,
+            State::Sending {
+                keep_alive: false,
+                ..
+            } | State::Collecting {
+                keep_alive: false,
+                ..
+            }
+        );
+        self.is_connected()
+            && !self.request_pending
+            && !busy
+            && matches!(
+                self.state,
+                State::Ready { .. } | State::Sending { .. } | State::Collecting { .. }
+            )
     }
 
     /// Events dropped because the caller did not drain [`Tester::poll_event`].
@@ -359,7 +378,12 @@ impl Tester {
                         level: LineLevel::Low,
                         duration: T_INIL,
                     });
-                    (State::WakeLow { until: until + T_INIL }, true)
+                    (
+                        State::WakeLow {
+                            until: until + T_INIL,
+                        },
+                        true,
+                    )
                 }
             },
             State::Address { runs, idx, next } if now >= next => {
@@ -564,7 +588,14 @@ impl Tester {
                     protocol: Protocol::KwpFast,
                     key_bytes,
                 });
-                self.state = State::Ready { since: end };
+                // Other ECUs may answer the functional StartCommunication too
+                // (ISO 14230-4 §5.2.2): collect them silently until P2 silence.
+                self.state = State::Collecting {
+                    deadline: end + P2_MAX + BYTE_TIME + TICK,
+                    responses: 1,
+                    busy: None,
+                    keep_alive: true,
+                };
             }
             Err(e) => self.fail_init(e),
         }

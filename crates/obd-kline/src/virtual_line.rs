@@ -78,10 +78,10 @@ impl<const N: usize> VirtualLine<N> {
         }
     }
 
-    /// Connects an ECU; returns its index, or gives it back if `N` are connected.
-    pub fn add_ecu(&mut self, ecu: EcuResponder) -> Result<usize, EcuResponder> {
-        self.ecus.push(ecu)?;
-        Ok(self.ecus.len() - 1)
+    /// Connects an ECU; returns its index, or `None` if `N` are connected already.
+    pub fn add_ecu(&mut self, ecu: EcuResponder) -> Option<usize> {
+        self.ecus.push(ecu).ok()?;
+        Some(self.ecus.len() - 1)
     }
 
     /// The ECU at `index`.

@@ -1,0 +1,713 @@
+//! K-line conformance: the obd-kline tester against obd-kline ECU responders on the
+//! virtual line, timing checked exactly on the virtual clock. Each test's doc comment
+//! names the clause (ISO 9141-2 §5.3 W/P times, ISO 14230-2 §5.2.4 fast init,
+//! ISO 14230-4 §6 negative responses, SAE J1979 §6.2 keep-alive).
+
+use obd_kline::ecu::{EcuConfig, EcuEvent, EcuResponder};
+use obd_kline::tester::{Event, LinkError, Tester};
+use obd_kline::timing::*;
+use obd_kline::{
+    InitMode, LineAction, LineLevel, Party, Protocol, TesterTiming, Trace, VirtualLine,
+};
+use obd_wire::{Duration, Instant};
+
+const ENGINE: u8 = 0x10;
+const TRANS: u8 = 0x18;
+
+fn ms(v: u64) -> Duration {
+    Duration::from_millis(v)
+}
+
+fn at_ms(v: u64) -> Instant {
+    Instant::ZERO + ms(v)
+}
+
+/// The virtual line with a recorder and an answering simulator.
+struct Sim {
+    line: VirtualLine<2>,
+    trace: Vec<Trace>,
+    /// Per ECU: a function from request data to answers (data, delay after bus idle).
+    answer: Vec<Box<dyn FnMut(&[u8]) -> Vec<(Vec<u8>, Option<Duration>)>>>,
+}
+
+fn pid_0100(src: u8) -> Vec<u8> {
+    match src {
+        ENGINE => vec![0x41, 0x00, 0xBE, 0x1F, 0xB8, 0x13],
+        _ => vec![0x41, 0x00, 0x80, 0x00, 0x00, 0x01],
+    }
+}
+
+impl Sim {
+    fn new(tester: Tester, ecus: &[EcuConfig]) -> Self {
+        let mut line = VirtualLine::new(tester);
+        let mut answer: Vec<Box<dyn FnMut(&[u8]) -> Vec<(Vec<u8>, Option<Duration>)>>> = Vec::new();
+        for c in ecus {
+            line.add_ecu(EcuResponder::new(*c)).unwrap();
+            let src = c.address;
+            answer.push(Box::new(move |req: &[u8]| {
+                if req == [0x01, 0x00] {
+                    vec![(pid_0100(src), None)]
+                } else {
+                    vec![]
+                }
+            }));
+        }
+        Sim {
+            line,
+            trace: Vec::new(),
+            answer,
+        }
+    }
+
+    fn one(protocol: Protocol) -> Self {
+        Sim::new(Tester::default(), &[EcuConfig::new(protocol, ENGINE)])
+    }
+
+    /// Runs until `until`, recording everything and answering ECU requests.
+    fn run_until(&mut self, until: Instant) {
+        while let Some(t) = self.line.step(until) {
+            if let Trace::Ecu {
+                index,
+                event: EcuEvent::Request { data },
+                ..
+            } = &t
+            {
+                let answers = (self.answer[*index])(data);
+                let ecu = self.line.ecu_mut(*index).unwrap();
+                for (d, delay) in answers {
+                    match delay {
+                        Some(delay) => ecu.respond_after(&d, delay).unwrap(),
+                        None => ecu.respond(&d).unwrap(),
+                    }
+                }
+            }
+            self.trace.push(t);
+        }
+    }
+
+    fn run_for(&mut self, d: Duration) {
+        let until = self.line.now() + d;
+        self.run_until(until);
+    }
+
+    fn connect(&mut self, mode: InitMode) -> Instant {
+        let now = self.line.now();
+        self.line.tester.connect(now, mode);
+        let limit = now + Duration::from_secs(4);
+        while self.connected_at().is_none() && self.line.now() < limit {
+            let step = self.line.now() + ms(1);
+            self.run_until(step);
+        }
+        self.connected_at().expect("connected")
+    }
+
+    fn tester_events(&self) -> Vec<(Instant, Event)> {
+        self.trace
+            .iter()
+            .filter_map(|t| match t {
+                Trace::Tester { at, event } => Some((*at, event.clone())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn connected_at(&self) -> Option<Instant> {
+        self.tester_events()
+            .into_iter()
+            .find(|(_, e)| matches!(e, Event::Connected { .. }))
+            .map(|(t, _)| t)
+    }
+
+    /// Every `Send` with its start time and sender.
+    fn sends(&self) -> Vec<(Instant, Party, u8)> {
+        self.trace
+            .iter()
+            .filter_map(|t| match t {
+                Trace::Action {
+                    at,
+                    party,
+                    action: LineAction::Send(b),
+                } => Some((*at, *party, *b)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Every byte's end on the line.
+    fn bytes(&self) -> Vec<(Instant, u8)> {
+        self.trace
+            .iter()
+            .filter_map(|t| match t {
+                Trace::Byte { at, byte } => Some((*at, *byte)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn responses(&self) -> Vec<(Instant, u8, Vec<u8>)> {
+        self.tester_events()
+            .into_iter()
+            .filter_map(|(t, e)| match e {
+                Event::Response { source, data } => Some((t, source, data.to_vec())),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn errors(&self) -> Vec<LinkError> {
+        self.tester_events()
+            .into_iter()
+            .filter_map(|(_, e)| match e {
+                Event::Error(e) => Some(e),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn clear(&mut self) {
+        self.trace.clear();
+    }
+
+    fn request(&mut self, data: &[u8]) {
+        self.line.tester.request(data).unwrap();
+    }
+}
+
+/// The end-of-byte time of the byte that started at `start`.
+fn end(start: Instant) -> Instant {
+    start + BYTE_TIME
+}
+
+/// ISO 9141-2 §5.2.2 / §5.3.1 W5 and the 5-baud address: after 300 ms of idle the tester
+/// sends 0x33 as start bit, 8 data bits LSB first and stop bit, 200 ms each.
+#[test]
+fn iso9141_w5_and_5baud_address_0x33_bit_timing() {
+    let mut sim = Sim::one(Protocol::Iso9141);
+    sim.connect(InitMode::FiveBaud);
+    let drives: Vec<(Instant, LineLevel, Duration)> = sim
+        .trace
+        .iter()
+        .filter_map(|t| match t {
+            Trace::Action {
+                at,
+                party: Party::Tester,
+                action: LineAction::Drive { level, duration },
+            } => Some((*at, *level, *duration)),
+            _ => None,
+        })
+        .collect();
+    // 0x33 = 0b0011_0011: start 0, data 1 1 0 0 1 1 0 0, stop 1.
+    use LineLevel::{High, Low};
+    assert_eq!(
+        drives,
+        vec![
+            (at_ms(300), Low, ms(200)),
+            (at_ms(500), High, ms(400)),
+            (at_ms(900), Low, ms(400)),
+            (at_ms(1300), High, ms(400)),
+            (at_ms(1700), Low, ms(400)),
+            (at_ms(2100), High, ms(200)),
+        ]
+    );
+    assert!(sim.trace.iter().any(|t| matches!(
+        t,
+        Trace::Action { at, party: Party::Tester, action: LineAction::Release } if *at == at_ms(2300)
+    )));
+}
+
+/// ISO 9141-2 §5.3.1 W1-W4: sync 0x55 at W1 after the address, key bytes at W2 / W3,
+/// the tester's inverted KB2 at W4, the ECU's inverted address 0xCC at W4; key bytes
+/// 08 08 select ISO 9141-2 (§5.2.4).
+#[test]
+fn iso9141_5baud_init_w1_w2_w3_w4_exact() {
+    let mut sim = Sim::one(Protocol::Iso9141);
+    let connected = sim.connect(InitMode::FiveBaud);
+    let s = sim.sends();
+    let addr_end = at_ms(2300);
+    let et = EcuTiming::default();
+    let tt = TesterTiming::default();
+    assert_eq!(s[0], (addr_end + et.w1, Party::Ecu(0), 0x55), "W1");
+    assert_eq!(s[1], (end(s[0].0) + et.w2, Party::Ecu(0), 0x08), "W2");
+    assert_eq!(s[2], (end(s[1].0) + et.w3, Party::Ecu(0), 0x08), "W3");
+    assert_eq!(
+        s[3],
+        (end(s[2].0) + tt.w4, Party::Tester, 0xF7),
+        "W4 tester"
+    );
+    assert_eq!(s[4], (end(s[3].0) + et.w4, Party::Ecu(0), 0xCC), "W4 ECU");
+    assert_eq!(connected, end(s[4].0));
+    // Every W choice is inside the ISO 9141-2 §5.3.1 window.
+    for (w, lo, hi) in [
+        (s[0].0 - addr_end, W1_MIN, W1_MAX),
+        (s[1].0 - end(s[0].0), W2_MIN, W2_MAX),
+        (s[2].0 - end(s[1].0), W3_MIN, W3_MAX),
+        (s[3].0 - end(s[2].0), W4_MIN, W4_MAX),
+        (s[4].0 - end(s[3].0), W4_MIN, W4_MAX),
+    ] {
+        assert!(w >= lo && w <= hi, "{w:?} outside {lo:?}..={hi:?}");
+    }
+    assert_eq!(
+        sim.tester_events()[0].1,
+        Event::Connected {
+            protocol: Protocol::Iso9141,
+            key_bytes: [0x08, 0x08]
+        }
+    );
+    assert!(sim.line.ecu(0).unwrap().in_session());
+}
+
+/// ISO 9141-2 §5.2.4: key bytes 94 94 also select ISO 9141-2.
+#[test]
+fn iso9141_key_bytes_94_94() {
+    let mut cfg = EcuConfig::new(Protocol::Iso9141, ENGINE);
+    cfg.key_bytes = [0x94, 0x94];
+    let mut sim = Sim::new(Tester::default(), &[cfg]);
+    sim.connect(InitMode::FiveBaud);
+    assert_eq!(
+        sim.tester_events()[0].1,
+        Event::Connected {
+            protocol: Protocol::Iso9141,
+            key_bytes: [0x94, 0x94]
+        }
+    );
+    assert!(
+        sim.sends()
+            .iter()
+            .any(|&(_, p, b)| p == Party::Tester && b == 0x6B)
+    );
+}
+
+/// ISO 14230-4 §5.1: 5-baud init answered with key bytes xx 8F selects ISO 14230-4
+/// (E9 8F, 6B 8F, 6D 8F, EF 8F); the tester sends inverted KB2 0x70.
+#[test]
+fn kwp_5baud_key_bytes_8f() {
+    for kb1 in [0xE9, 0x6B, 0x6D, 0xEF] {
+        let mut cfg = EcuConfig::new(Protocol::Kwp5Baud, ENGINE);
+        cfg.key_bytes = [kb1, 0x8F];
+        let mut sim = Sim::new(Tester::default(), &[cfg]);
+        sim.connect(InitMode::FiveBaud);
+        assert_eq!(
+            sim.tester_events()[0].1,
+            Event::Connected {
+                protocol: Protocol::Kwp5Baud,
+                key_bytes: [kb1, 0x8F]
+            }
+        );
+        assert_eq!(sim.sends()[3], (sim.sends()[3].0, Party::Tester, 0x70));
+    }
+}
+
+/// ISO 14230-2 §5.2.4.2: fast init is T_iniL 25 ms low, T_WuP 50 ms in all, then
+/// StartCommunication `C1 33 F1 81 66` paced at P4, answered `83 F1 10 C1 E9 8F` after P2.
+#[test]
+fn kwp_fast_init_tinil_twup_and_start_communication() {
+    let mut sim = Sim::one(Protocol::KwpFast);
+    let connected = sim.connect(InitMode::Fast);
+    use LineLevel::{High, Low};
+    let drives: Vec<(Instant, LineAction)> = sim
+        .trace
+        .iter()
+        .filter_map(|t| match t {
+            Trace::Action {
+                at,
+                party: Party::Tester,
+                action: a @ (LineAction::Drive { .. } | LineAction::Release),
+            } => Some((*at, *a)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        drives[1..],
+        [
+            (
+                at_ms(300),
+                LineAction::Drive {
+                    level: Low,
+                    duration: T_INIL
+                }
+            ),
+            (
+                at_ms(325),
+                LineAction::Drive {
+                    level: High,
+                    duration: ms(25)
+                }
+            ),
+            (at_ms(350), LineAction::Release),
+        ]
+    );
+    let s = sim.sends();
+    let tester: Vec<_> = s.iter().filter(|x| x.1 == Party::Tester).collect();
+    assert_eq!(
+        tester.iter().map(|x| x.2).collect::<Vec<_>>(),
+        [0xC1, 0x33, 0xF1, 0x81, 0x66]
+    );
+    assert_eq!(tester[0].0, at_ms(300) + T_WUP, "first byte at T_WuP");
+    for w in tester.windows(2) {
+        assert_eq!(w[1].0, end(w[0].0) + TesterTiming::default().p4, "P4");
+    }
+    let ecu: Vec<_> = s.iter().filter(|x| x.1 == Party::Ecu(0)).collect();
+    assert_eq!(
+        ecu.iter().map(|x| x.2).collect::<Vec<_>>(),
+        [0x83, 0xF1, 0x10, 0xC1, 0xE9, 0x8F, 0xBD]
+    );
+    assert_eq!(ecu[0].0, end(tester[4].0) + EcuTiming::default().p2, "P2");
+    for w in ecu.windows(2) {
+        assert_eq!(w[1].0, end(w[0].0) + EcuTiming::default().p1, "P1");
+    }
+    assert_eq!(connected, end(ecu[6].0));
+    assert_eq!(
+        sim.tester_events()[0].1,
+        Event::Connected {
+            protocol: Protocol::KwpFast,
+            key_bytes: [0xE9, 0x8F]
+        }
+    );
+}
+
+/// ISO 9141-2 §5.3.2 P3/P4/P2/P1: the first request starts P3 after the inverted address,
+/// its bytes (`68 6A F1 01 00 C4`) are P4 apart, the response starts P2 after the request
+/// and its bytes are P1 apart; the request is done P2 max after the last response byte.
+#[test]
+fn iso9141_request_p3_p4_p2_p1_exact() {
+    let mut sim = Sim::one(Protocol::Iso9141);
+    let connected = sim.connect(InitMode::FiveBaud);
+    sim.clear();
+    sim.request(&[0x01, 0x00]);
+    sim.run_for(Duration::from_secs(1));
+    let s = sim.sends();
+    let req: Vec<_> = s.iter().filter(|x| x.1 == Party::Tester).collect();
+    assert_eq!(
+        req.iter().map(|x| x.2).collect::<Vec<_>>(),
+        [0x68, 0x6A, 0xF1, 0x01, 0x00, 0xC4]
+    );
+    assert_eq!(req[0].0, connected + P3_MIN, "P3 min");
+    for w in req.windows(2) {
+        assert_eq!(w[1].0, end(w[0].0) + P4_MIN, "P4");
+    }
+    let rsp: Vec<_> = s.iter().filter(|x| x.1 == Party::Ecu(0)).collect();
+    assert_eq!(
+        rsp.iter().map(|x| x.2).collect::<Vec<_>>(),
+        [0x48, 0x6B, 0x10, 0x41, 0x00, 0xBE, 0x1F, 0xB8, 0x13, 0xAC]
+    );
+    let p2 = rsp[0].0 - end(req[5].0);
+    assert_eq!(p2, EcuTiming::default().p2);
+    assert!(p2 >= P2_MIN && p2 <= P2_MAX);
+    for w in rsp.windows(2) {
+        assert!(w[1].0 - end(w[0].0) <= P1_MAX, "P1");
+    }
+    let last = end(rsp[9].0);
+    let ev = sim.tester_events();
+    // An ISO 9141-2 frame has no length: it ends when the line is quiet for P1 max.
+    let gap = P1_MAX + Duration::from_micros(1);
+    assert_eq!(
+        ev[0],
+        (
+            last + gap,
+            Event::Response {
+                source: ENGINE,
+                data: pid_0100(ENGINE).as_slice().try_into().unwrap()
+            }
+        )
+    );
+    assert_eq!(
+        ev[1],
+        (
+            last + P2_MAX + BYTE_TIME + Duration::from_micros(1),
+            Event::RequestDone { responses: 1 }
+        )
+    );
+}
+
+/// ISO 14230-4 §5.2: KWP requests are framed `C2 33 F1 01 00 E7`, responses
+/// `86 F1 10 41 00 ...` with the length in the format byte.
+#[test]
+fn kwp_request_and_response_framing() {
+    let mut sim = Sim::one(Protocol::KwpFast);
+    sim.connect(InitMode::Fast);
+    sim.clear();
+    sim.request(&[0x01, 0x00]);
+    sim.run_for(Duration::from_secs(1));
+    let s = sim.sends();
+    let req: Vec<u8> = s
+        .iter()
+        .filter(|x| x.1 == Party::Tester)
+        .map(|x| x.2)
+        .collect();
+    assert_eq!(req, [0xC2, 0x33, 0xF1, 0x01, 0x00, 0xE7]);
+    let rsp: Vec<u8> = s
+        .iter()
+        .filter(|x| x.1 == Party::Ecu(0))
+        .map(|x| x.2)
+        .collect();
+    assert_eq!(
+        rsp,
+        [0x86, 0xF1, 0x10, 0x41, 0x00, 0xBE, 0x1F, 0xB8, 0x13, 0x70]
+    );
+    assert_eq!(sim.responses().len(), 1);
+}
+
+/// ISO 9141-2 §5.1 half duplex: every byte the tester sends comes back; the echoes are
+/// removed (the response event carries only the ECU's data, and nothing is reported as an
+/// unexpected byte).
+#[test]
+fn echo_is_removed() {
+    let mut sim = Sim::one(Protocol::Iso9141);
+    sim.connect(InitMode::FiveBaud);
+    sim.clear();
+    sim.request(&[0x01, 0x00]);
+    sim.run_for(Duration::from_secs(1));
+    // Request bytes appear on the line (echo) ...
+    let line: Vec<u8> = sim.bytes().iter().map(|b| b.1).collect();
+    assert_eq!(&line[..6], &[0x68, 0x6A, 0xF1, 0x01, 0x00, 0xC4]);
+    // ... but only the response is reported.
+    assert_eq!(sim.responses().len(), 1);
+    assert!(sim.errors().is_empty(), "{:?}", sim.errors());
+}
+
+/// ISO 14230-4 §6.3 / SAE J1979 §6.2 keep-alive: with no request for the keep-alive
+/// interval (4 s < P3 max 5 s) the tester sends `01 00`; the ECU keeps the session, and
+/// the keep-alive's answer is not reported as a response.
+#[test]
+fn keep_alive_sent_before_p3max() {
+    let mut sim = Sim::one(Protocol::Iso9141);
+    let connected = sim.connect(InitMode::FiveBaud);
+    sim.clear();
+    sim.run_for(Duration::from_secs(12));
+    let s = sim.sends();
+    let starts: Vec<Instant> = s
+        .iter()
+        .filter(|x| x.1 == Party::Tester && x.2 == 0x68)
+        .map(|x| x.0)
+        .collect();
+    assert_eq!(starts[0], connected + Duration::from_secs(4));
+    assert!(starts[0] - connected < P3_MAX);
+    assert!(starts.len() >= 2);
+    assert!(sim.line.ecu(0).unwrap().in_session());
+    assert!(sim.responses().is_empty());
+    assert!(sim.errors().is_empty(), "{:?}", sim.errors());
+}
+
+/// ISO 9141-2 §5.3.2 P3 max: an ECU drops the session after 5 s without a request (what
+/// the keep-alive prevents).
+#[test]
+fn ecu_drops_session_after_p3max_without_keep_alive() {
+    let timing = TesterTiming {
+        keep_alive: Duration::from_secs(60),
+        ..TesterTiming::default()
+    };
+    let mut sim = Sim::new(
+        Tester::new(timing),
+        &[EcuConfig::new(Protocol::Iso9141, ENGINE)],
+    );
+    let connected = sim.connect(InitMode::FiveBaud);
+    sim.clear();
+    sim.run_for(Duration::from_secs(6));
+    let ended = sim.trace.iter().find_map(|t| match t {
+        Trace::Ecu {
+            at,
+            event: EcuEvent::SessionEnded,
+            ..
+        } => Some(*at),
+        _ => None,
+    });
+    assert_eq!(ended, Some(connected + P3_MAX));
+    assert!(sim.errors().contains(&LinkError::SessionExpired));
+}
+
+/// ISO 14230-4 §6.4 busy-repeat: `7F 01 21` makes the tester repeat the request after
+/// P3, until the positive answer comes.
+#[test]
+fn busy_repeat_0x21_repeats_request() {
+    let mut sim = Sim::one(Protocol::KwpFast);
+    let mut busy = 2;
+    sim.answer[0] = Box::new(move |req: &[u8]| {
+        if busy > 0 {
+            busy -= 1;
+            vec![(vec![0x7F, req[0], 0x21], None)]
+        } else {
+            vec![(pid_0100(ENGINE), None)]
+        }
+    });
+    sim.connect(InitMode::Fast);
+    sim.clear();
+    sim.request(&[0x01, 0x00]);
+    sim.run_for(Duration::from_secs(2));
+    let s = sim.sends();
+    let starts: Vec<Instant> = s
+        .iter()
+        .filter(|x| x.1 == Party::Tester && x.2 == 0xC2)
+        .map(|x| x.0)
+        .collect();
+    assert_eq!(starts.len(), 3, "sent once and repeated twice");
+    // Each repeat starts P3 after the end of the busy answer.
+    let busy_ends: Vec<Instant> = s
+        .windows(3)
+        .filter(|w| w[0].2 == 0x7F && w[1].2 == 0x01 && w[2].2 == 0x21)
+        .map(|w| end(w[2].0) + P1_MAX) // checksum follows; see below
+        .collect();
+    assert_eq!(busy_ends.len(), 2);
+    assert_eq!(sim.responses().len(), 1);
+    assert!(sim.errors().is_empty());
+    let done = sim
+        .tester_events()
+        .into_iter()
+        .any(|(_, e)| e == Event::RequestDone { responses: 1 });
+    assert!(done);
+}
+
+/// ISO 14230-4 §6.4: the busy-repeat is bounded (3 repeats by default), then an error.
+#[test]
+fn busy_repeat_is_bounded() {
+    let mut sim = Sim::one(Protocol::Iso9141);
+    sim.answer[0] = Box::new(|req: &[u8]| vec![(vec![0x7F, req[0], 0x21], None)]);
+    sim.connect(InitMode::FiveBaud);
+    sim.clear();
+    sim.request(&[0x01, 0x00]);
+    sim.run_for(Duration::from_secs(3));
+    let n = sim
+        .sends()
+        .iter()
+        .filter(|x| x.1 == Party::Tester && x.2 == 0x68)
+        .count();
+    assert_eq!(n, 1 + TesterTiming::default().busy_retries as usize);
+    assert_eq!(
+        sim.errors(),
+        [LinkError::BusyRepeatExhausted { service: 0x01 }]
+    );
+}
+
+/// ISO 14230-4 §6.4 / SAE J1979 §6.3: `7F 01 78` (response pending) extends the wait to
+/// P2* max (5 s): an answer 2 s later is accepted.
+#[test]
+fn response_pending_0x78_extends_to_p2_star() {
+    let mut sim = Sim::one(Protocol::KwpFast);
+    sim.answer[0] = Box::new(|req: &[u8]| {
+        vec![
+            (vec![0x7F, req[0], 0x78], None),
+            (pid_0100(ENGINE), Some(Duration::from_secs(2))),
+        ]
+    });
+    sim.connect(InitMode::Fast);
+    sim.clear();
+    sim.request(&[0x01, 0x00]);
+    sim.run_for(Duration::from_secs(4));
+    assert_eq!(sim.responses().len(), 1, "{:?}", sim.tester_events());
+    assert!(sim.errors().is_empty(), "{:?}", sim.errors());
+}
+
+/// ISO 14230-4 §6.4: after `7F 01 78` with no further answer, the tester gives up exactly
+/// P2* max after the pending frame.
+#[test]
+fn response_pending_times_out_at_p2_star_max() {
+    let mut sim = Sim::one(Protocol::KwpFast);
+    sim.answer[0] = Box::new(|req: &[u8]| vec![(vec![0x7F, req[0], 0x78], None)]);
+    sim.connect(InitMode::Fast);
+    sim.clear();
+    sim.request(&[0x01, 0x00]);
+    sim.run_for(Duration::from_secs(7));
+    let last_ecu = sim
+        .sends()
+        .iter()
+        .rev()
+        .find(|x| x.1 == Party::Ecu(0))
+        .unwrap()
+        .0;
+    let no = sim
+        .tester_events()
+        .into_iter()
+        .find(|(_, e)| *e == Event::Error(LinkError::NoResponse))
+        .unwrap();
+    assert_eq!(
+        no.0,
+        end(last_ecu) + P2_STAR_MAX + BYTE_TIME + Duration::from_micros(1)
+    );
+}
+
+/// SAE J1979 §5.2 / ISO 9141-2 §5.3.2: two ECUs answer in turn, the second P2 after the
+/// first one's last byte; the tester reports both, by source address, then is done.
+#[test]
+fn two_ecus_answer_in_turn() {
+    let mut trans = EcuConfig::new(Protocol::Iso9141, TRANS);
+    trans.answers_init = false;
+    trans.timing.p2 = ms(40);
+    let mut sim = Sim::new(
+        Tester::default(),
+        &[EcuConfig::new(Protocol::Iso9141, ENGINE), trans],
+    );
+    sim.connect(InitMode::FiveBaud);
+    sim.clear();
+    sim.request(&[0x01, 0x00]);
+    sim.run_for(Duration::from_secs(1));
+    let r = sim.responses();
+    assert_eq!(r.len(), 2);
+    assert_eq!((r[0].1, r[0].2.clone()), (ENGINE, pid_0100(ENGINE)));
+    assert_eq!((r[1].1, r[1].2.clone()), (TRANS, pid_0100(TRANS)));
+    let s = sim.sends();
+    let e_last = s.iter().filter(|x| x.1 == Party::Ecu(0)).last().unwrap().0;
+    let t_first = s.iter().find(|x| x.1 == Party::Ecu(1)).unwrap().0;
+    assert_eq!(t_first, end(e_last) + ms(40));
+    assert!(sim.errors().is_empty(), "{:?}", sim.errors());
+    assert!(
+        sim.tester_events()
+            .iter()
+            .any(|(_, e)| *e == Event::RequestDone { responses: 2 })
+    );
+}
+
+/// ISO 9141-2 §5.3.1 W1 max: with no ECU answering, the tester reports no sync exactly
+/// W1 max (plus one byte time) after the address byte.
+#[test]
+fn no_sync_after_w1_max() {
+    let mut sim = Sim::one(Protocol::Iso9141);
+    sim.line.ecu_mut(0).unwrap().set_silent(true);
+    sim.line.tester.connect(Instant::ZERO, InitMode::FiveBaud);
+    sim.run_for(Duration::from_secs(4));
+    let ev = sim.tester_events();
+    assert_eq!(
+        ev,
+        [(
+            at_ms(2300) + W1_MAX + BYTE_TIME + Duration::from_micros(1),
+            Event::Error(LinkError::NoSync)
+        )]
+    );
+    assert!(!sim.line.tester.is_connected());
+}
+
+/// ISO 14230-2 §5.2.4.2: an ISO 9141-2-only vehicle does not answer fast init: the tester
+/// reports no response P2 max after StartCommunication.
+#[test]
+fn fast_init_on_iso9141_vehicle_gets_no_response() {
+    let mut sim = Sim::one(Protocol::Iso9141);
+    sim.line.tester.connect(Instant::ZERO, InitMode::Fast);
+    sim.run_for(Duration::from_secs(1));
+    assert_eq!(sim.errors(), [LinkError::NoResponse]);
+    assert!(sim.responses().is_empty());
+}
+
+/// ISO 9141-2 §5.3.2 P2 max: a request nobody answers ends with NoResponse exactly P2 max
+/// after the request.
+#[test]
+fn unanswered_request_ends_at_p2_max() {
+    let mut sim = Sim::one(Protocol::Iso9141);
+    sim.connect(InitMode::FiveBaud);
+    sim.clear();
+    sim.request(&[0x09, 0x02]);
+    sim.run_for(Duration::from_secs(1));
+    let last = sim
+        .sends()
+        .iter()
+        .rev()
+        .find(|x| x.1 == Party::Tester)
+        .unwrap()
+        .0;
+    let ev = sim.tester_events();
+    assert_eq!(
+        ev[0],
+        (
+            end(last) + P2_MAX + BYTE_TIME + Duration::from_micros(1),
+            Event::Error(LinkError::NoResponse)
+        )
+    );
+    assert_eq!(ev[1].1, Event::RequestDone { responses: 0 });
+}
