@@ -540,13 +540,15 @@ fn busy_repeat_0x21_repeats_request() {
         .map(|x| x.0)
         .collect();
     assert_eq!(starts.len(), 3, "sent once and repeated twice");
-    // Each repeat starts P3 after the end of the busy answer.
+    // Each repeat starts P3 after the end of the busy answer (its checksum byte).
     let busy_ends: Vec<Instant> = s
-        .windows(3)
+        .windows(4)
         .filter(|w| w[0].2 == 0x7F && w[1].2 == 0x01 && w[2].2 == 0x21)
-        .map(|w| end(w[2].0) + P1_MAX) // checksum follows; see below
+        .map(|w| end(w[3].0))
         .collect();
     assert_eq!(busy_ends.len(), 2);
+    assert_eq!(starts[1], busy_ends[0] + P3_MIN);
+    assert_eq!(starts[2], busy_ends[1] + P3_MIN);
     assert_eq!(sim.responses().len(), 1);
     assert!(sim.errors().is_empty());
     let done = sim
