@@ -22,12 +22,17 @@ fn at_ms(v: u64) -> Instant {
     Instant::ZERO + ms(v)
 }
 
+/// Answers to one request: (data, delay after bus idle; `None` = the ECU's P2).
+type Answers = Vec<(Vec<u8>, Option<Duration>)>;
+/// A simulated ECU application.
+type Answerer = Box<dyn FnMut(&[u8]) -> Answers>;
+
 /// The virtual line with a recorder and an answering simulator.
 struct Sim {
     line: VirtualLine<2>,
     trace: Vec<Trace>,
     /// Per ECU: a function from request data to answers (data, delay after bus idle).
-    answer: Vec<Box<dyn FnMut(&[u8]) -> Vec<(Vec<u8>, Option<Duration>)>>>,
+    answer: Vec<Answerer>,
 }
 
 fn pid_0100(src: u8) -> Vec<u8> {
@@ -40,7 +45,7 @@ fn pid_0100(src: u8) -> Vec<u8> {
 impl Sim {
     fn new(tester: Tester, ecus: &[EcuConfig]) -> Self {
         let mut line = VirtualLine::new(tester);
-        let mut answer: Vec<Box<dyn FnMut(&[u8]) -> Vec<(Vec<u8>, Option<Duration>)>>> = Vec::new();
+        let mut answer: Vec<Answerer> = Vec::new();
         for c in ecus {
             line.add_ecu(EcuResponder::new(*c)).unwrap();
             let src = c.address;
@@ -646,7 +651,7 @@ fn two_ecus_answer_in_turn() {
     assert_eq!((r[0].1, r[0].2.clone()), (ENGINE, pid_0100(ENGINE)));
     assert_eq!((r[1].1, r[1].2.clone()), (TRANS, pid_0100(TRANS)));
     let s = sim.sends();
-    let e_last = s.iter().filter(|x| x.1 == Party::Ecu(0)).last().unwrap().0;
+    let e_last = s.iter().rfind(|x| x.1 == Party::Ecu(0)).unwrap().0;
     let t_first = s.iter().find(|x| x.1 == Party::Ecu(1)).unwrap().0;
     assert_eq!(t_first, end(e_last) + ms(40));
     assert!(sim.errors().is_empty(), "{:?}", sim.errors());

@@ -149,7 +149,7 @@ fn typed_errors() {
 fn header() -> impl Strategy<Value = Header> {
     prop_oneof![
         (any::<u8>(), any::<u8>()).prop_map(|(target, source)| Header::Iso9141 {
-            priority: 0x48 | 0x20 * (target & 1),
+            priority: 0x48 | (0x20 * (target & 1)),
             target,
             source
         }),
