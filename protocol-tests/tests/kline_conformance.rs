@@ -718,3 +718,57 @@ fn unanswered_request_ends_at_p2_max() {
     );
     assert_eq!(ev[1].1, Event::RequestDone { responses: 0 });
 }
+
+/// ISO 14230-4 §5.2.2: every ECU answers the functional StartCommunication; the tester
+/// connects once, takes the second answer silently, and then hears both ECUs.
+#[test]
+fn fast_init_two_ecus_both_answer_start_communication() {
+    let mut trans = EcuConfig::new(Protocol::KwpFast, TRANS);
+    trans.timing.p2 = ms(40);
+    let mut sim = Sim::new(
+        Tester::default(),
+        &[EcuConfig::new(Protocol::KwpFast, ENGINE), trans],
+    );
+    sim.connect(InitMode::Fast);
+    sim.run_for(ms(200));
+    assert!(sim.line.ecu(0).unwrap().in_session());
+    assert!(sim.line.ecu(1).unwrap().in_session());
+    assert!(sim.errors().is_empty(), "{:?}", sim.errors());
+    sim.clear();
+    sim.request(&[0x01, 0x00]);
+    sim.run_for(Duration::from_secs(1));
+    let src: Vec<u8> = sim.responses().iter().map(|r| r.1).collect();
+    assert_eq!(src, [ENGINE, TRANS]);
+}
+
+/// ISO 14230-2 §5.2.4.2.3: the ECU accepts a wake-up low of T_iniL ±1 ms only.
+#[test]
+fn ecu_accepts_tinil_within_tolerance_only() {
+    let sc = [0xC1, 0x33, 0xF1, 0x81, 0x66];
+    for (low_us, answers) in [
+        (25_000, true),
+        (25_900, true),
+        (24_100, true),
+        (27_000, false),
+        (30_000, false),
+    ] {
+        let mut ecu = EcuResponder::new(EcuConfig::new(Protocol::KwpFast, ENGINE));
+        ecu.on_line_level(Instant::ZERO, LineLevel::Low);
+        let mut now = Instant(low_us);
+        ecu.on_line_level(now, LineLevel::High);
+        now = Instant(50_000);
+        for b in sc {
+            ecu.on_byte(now, b);
+            now += ms(6);
+        }
+        let mut sent = None;
+        for _ in 0..100 {
+            if let Some(a) = ecu.poll(now) {
+                sent = Some(a);
+                break;
+            }
+            now += ms(1);
+        }
+        assert_eq!(sent.is_some(), answers, "low {low_us} µs");
+    }
+}
