@@ -224,7 +224,7 @@ impl EcuResponder {
                 }
                 if let Some(tx) = &self.tx {
                     consider(tx.deadline());
-                } else if let Some((_, delay)) = self.queue.front() {
+                } else if let (true, Some((_, delay))) = (self.asm.is_empty(), self.queue.front()) {
                     consider(self.last_activity + *delay);
                 }
                 consider(self.last_activity + P3_MAX);
