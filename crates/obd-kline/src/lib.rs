@@ -8,6 +8,27 @@
 //! - [`tester`]: the scan-tool side (initialisation, requests, responses, keep-alive).
 //! - [`ecu`]: the ECU side, for the simulated vehicle.
 //! - [`virtual_line`]: a tester and ECUs wired together on a virtual clock.
+//!
+//! A shell runs the tester like this (any UART with break control, e.g. a KKL cable):
+//!
+//! ```text
+//! tester.connect(now, InitMode::FiveBaud);
+//! loop {
+//!     while let Some(a) = tester.poll(now()) {
+//!         match a {
+//!             LineAction::SetBaud(b) => uart.set_baud(b),
+//!             LineAction::Drive { level: Low, .. } => uart.set_break(true),
+//!             LineAction::Drive { level: High, .. } | LineAction::Release => uart.set_break(false),
+//!             LineAction::Send(b) => uart.write(b),
+//!         }
+//!     }
+//!     while let Some(e) = tester.poll_event() { /* Connected, Response, RequestDone, Error */ }
+//!     match uart.read_until(tester.next_deadline()) {
+//!         Some(byte) => tester.on_byte(now(), byte), // echoes too
+//!         None => {}                                 // deadline reached: poll again
+//!     }
+//! }
+//! ```
 #![no_std]
 #![forbid(unsafe_code)]
 
