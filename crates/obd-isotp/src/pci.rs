@@ -247,7 +247,7 @@ impl<'a> Repr<'a> {
                 let sf_dl = frame.sf_dl();
                 let header = frame.sf_header_len();
                 let valid = if can_dl <= 8 {
-                    header == 1 && sf_dl >= 1 && sf_dl as usize <= can_dl - 1
+                    header == 1 && sf_dl >= 1 && (sf_dl as usize) < can_dl
                 } else {
                     header == 2 && sf_dl >= 1 && sf_dl as usize <= can_dl - 2
                 };
