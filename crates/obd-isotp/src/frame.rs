@@ -14,7 +14,11 @@ pub fn build(id: CanId, repr: &Repr<'_>, config: &Config) -> Result<CanFrame, Pc
     let n = repr.emit(&mut buf[..tx_dl])?;
     if tx_dl > 8 {
         // With padding on, short frames are padded to 8 as on classic CAN.
-        let min = if config.padding.is_some() { n.max(8) } else { n };
+        let min = if config.padding.is_some() {
+            n.max(8)
+        } else {
+            n
+        };
         let len = obd_wire::can::FD_LENGTHS
             .iter()
             .copied()

@@ -57,15 +57,33 @@ fn vin_multi_frame_byte_exact() {
     assert_eq!(
         bytes,
         [
-            (From::Sender, &[0x10, 0x14, 0x49, 0x02, 0x01, b'1', b'G', b'1'][..]),
-            (From::Receiver, &[0x30, 0x00, 0x00, 0xAA, 0xAA, 0xAA, 0xAA, 0xAA][..]),
-            (From::Sender, &[0x21, b'J', b'C', b'5', b'4', b'4', b'4', b'R'][..]),
-            (From::Sender, &[0x22, b'7', b'2', b'5', b'2', b'3', b'6', b'7'][..]),
+            (
+                From::Sender,
+                &[0x10, 0x14, 0x49, 0x02, 0x01, b'1', b'G', b'1'][..]
+            ),
+            (
+                From::Receiver,
+                &[0x30, 0x00, 0x00, 0xAA, 0xAA, 0xAA, 0xAA, 0xAA][..]
+            ),
+            (
+                From::Sender,
+                &[0x21, b'J', b'C', b'5', b'4', b'4', b'4', b'R'][..]
+            ),
+            (
+                From::Sender,
+                &[0x22, b'7', b'2', b'5', b'2', b'3', b'6', b'7'][..]
+            ),
         ]
     );
     assert_eq!(log.frames[1].2.id(), TESTER);
     assert_eq!(r.message(), Some(&vin[..]));
-    assert_eq!(log.receiver_events, [Event::FirstFrameReceived { len: 20 }, Event::Received { len: 20 }]);
+    assert_eq!(
+        log.receiver_events,
+        [
+            Event::FirstFrameReceived { len: 20 },
+            Event::Received { len: 20 }
+        ]
+    );
 }
 
 #[test]
@@ -117,7 +135,10 @@ fn empty_and_oversized_messages_are_refused() {
         s.send(&[0; 17]),
         Err(SendError::TooLong { len: 17, max: 16 })
     );
-    assert_eq!(s.send_functional(&[0; 8]), Err(SendError::NeedsSegmentation));
+    assert_eq!(
+        s.send_functional(&[0; 8]),
+        Err(SendError::NeedsSegmentation)
+    );
     s.send(&[1; 10]).unwrap();
     assert_eq!(s.send(&[1]), Err(SendError::Busy));
 }
