@@ -379,7 +379,17 @@ fn iso15765_4_short_dlc_frames_are_ignored() {
 struct Bus<'a> {
     now: Instant,
     log: Vec<(Instant, CanFrame)>,
-    ecus: Vec<(EcuEndpoint<256>, &'a [u8], Duration, Option<Instant>)>,
+    ecus: Vec<SimEcu<'a>>,
+}
+
+/// One ECU on the simulated bus: its endpoint, its canned response and reply delay, when
+/// the reply is due, and every event its endpoint reported.
+struct SimEcu<'a> {
+    endpoint: EcuEndpoint<256>,
+    response: &'a [u8],
+    delay: Duration,
+    due: Option<Instant>,
+    events: Vec<Event>,
 }
 
 impl<'a> Bus<'a> {
@@ -392,8 +402,13 @@ impl<'a> Bus<'a> {
     }
 
     fn ecu(&mut self, addressing: Addressing, ecu: u8, response: &'a [u8], delay: Duration) {
-        let e = EcuEndpoint::new(Config::OBD, addressing, ecu).unwrap();
-        self.ecus.push((e, response, delay, None));
+        self.ecus.push(SimEcu {
+            endpoint: EcuEndpoint::new(Config::OBD, addressing, ecu).unwrap(),
+            response,
+            delay,
+            due: None,
+            events: Vec::new(),
+        });
     }
 
     /// Runs until the request is finished.
@@ -404,17 +419,18 @@ impl<'a> Bus<'a> {
                 if let Some(f) = req.poll(self.now) {
                     out.push(f);
                 }
-                for (ecu, response, delay, due) in self.ecus.iter_mut() {
-                    while let Some(ev) = ecu.next_event() {
-                        if ev == (Event::Received { len: 2 }) {
-                            *due = Some(self.now + *delay);
+                for ecu in self.ecus.iter_mut() {
+                    while let Some(ev) = ecu.endpoint.next_event() {
+                        if let Event::Received { .. } = ev {
+                            ecu.due = Some(self.now + ecu.delay);
                         }
+                        ecu.events.push(ev);
                     }
-                    if due.is_some_and(|d| d <= self.now) {
-                        *due = None;
-                        ecu.respond(response).unwrap();
+                    if ecu.due.is_some_and(|d| d <= self.now) {
+                        ecu.due = None;
+                        ecu.endpoint.respond(ecu.response).unwrap();
                     }
-                    if let Some(f) = ecu.poll(self.now) {
+                    if let Some(f) = ecu.endpoint.poll(self.now) {
                         out.push(f);
                     }
                 }
@@ -424,8 +440,8 @@ impl<'a> Bus<'a> {
                 for f in out {
                     self.log.push((self.now, f));
                     req.on_frame(self.now, &f);
-                    for (ecu, ..) in self.ecus.iter_mut() {
-                        ecu.on_frame(self.now, &f);
+                    for ecu in self.ecus.iter_mut() {
+                        ecu.endpoint.on_frame(self.now, &f);
                     }
                 }
             }
@@ -433,8 +449,11 @@ impl<'a> Bus<'a> {
                 return;
             }
             let mut next = req.next_deadline();
-            for (ecu, _, _, due) in &self.ecus {
-                for d in [ecu.next_deadline(), *due].into_iter().flatten() {
+            for ecu in &self.ecus {
+                for d in [ecu.endpoint.next_deadline(), ecu.due]
+                    .into_iter()
+                    .flatten()
+                {
                     next = Some(next.map_or(d, |n| n.min(d)));
                 }
             }
@@ -726,4 +745,84 @@ fn iso15765_2_9_6_4_3_sequence_error_reported_per_ecu() {
         })
     );
     assert_eq!(r[1].result, Ok(&[0x41, 0x00][..]));
+}
+
+/// SAE J1979 / ISO 15765-4 P2*CAN per ECU: each ECU's response-pending extends the wait
+/// for that ECU only; once it answers, its P2*CAN no longer holds the window open.
+#[test]
+fn iso15765_4_response_pending_is_per_ecu() {
+    let mut req: ObdRequest<8, 64> = ObdRequest::new(
+        Config::OBD,
+        Addressing::Standard11,
+        Target::Functional,
+        &[0x04],
+    )
+    .unwrap();
+    let (a, b) = (CanId::Standard(0x7E8), CanId::Standard(0x7E9));
+    req.poll(t(0)).unwrap();
+    req.on_frame(t(10), &frame(a, &[0x03, 0x7F, 0x04, 0x78]));
+    req.on_frame(t(1000), &frame(b, &[0x03, 0x7F, 0x04, 0x78]));
+    // B answers finally; A still owes its answer until t(10) + 5 s.
+    req.on_frame(t(1100), &frame(b, &[0x01, 0x44]));
+    assert_eq!(req.next_deadline(), Some(t(10) + P2_STAR_CAN));
+    req.poll(t(10) + P2_STAR_CAN);
+    assert!(req.is_finished());
+    assert_eq!(req.still_pending().collect::<Vec<_>>(), [0]);
+    let r: Vec<_> = req.responses().collect();
+    assert_eq!(r.len(), 1);
+    assert_eq!(r[0].response_id, b);
+}
+
+/// ISO 15765-4 §6.3.2.2 end to end on the simulated bus, 11-bit: two ECU endpoints send
+/// multi-frame VINs at the same time; the tester reassembles both and sends each its flow
+/// control on 0x7E0 / 0x7E1, and each ECU receives only its own.
+#[test]
+fn iso15765_4_two_ecu_endpoints_answer_vin_11_bit() {
+    let mut vin_a = vec![0x49, 0x02, 0x01];
+    vin_a.extend_from_slice(b"WVWZZZ1KZAW000001");
+    let mut vin_b = vec![0x49, 0x02, 0x01];
+    vin_b.extend_from_slice(b"WVWZZZ1KZAW000002");
+    let mut bus = Bus::new(t(0));
+    bus.ecu(Addressing::Standard11, 0, &vin_a, Duration::from_millis(2));
+    bus.ecu(Addressing::Standard11, 1, &vin_b, Duration::from_millis(2));
+    let mut req: ObdRequest<8, 256> = ObdRequest::new(
+        Config::OBD,
+        Addressing::Standard11,
+        Target::Functional,
+        &[0x09, 0x02],
+    )
+    .unwrap();
+    bus.run(&mut req);
+    let ids: Vec<u32> = bus.log.iter().map(|(_, f)| f.id().raw()).collect();
+    assert_eq!(ids[0], 0x7DF);
+    // Both first frames go out at the same instant, then both flow controls.
+    assert_eq!(ids[1..5], [0x7E8, 0x7E9, 0x7E0, 0x7E1]);
+    let r: Vec<_> = req.responses().collect();
+    assert_eq!(r.len(), 2);
+    assert_eq!(r[0].result, Ok(&vin_a[..]));
+    assert_eq!(r[1].result, Ok(&vin_b[..]));
+    for ecu in &bus.ecus {
+        assert_eq!(ecu.events, [Event::Received { len: 2 }, Event::Sent]);
+        assert_eq!(ecu.endpoint.request(), Some(&[0x09, 0x02][..]));
+    }
+}
+
+/// ISO 15765-2 §9.5.2 TX_DL: a TX_DL that is not a CAN FD length falls back to classic
+/// 8-byte frames instead of producing unencodable frames.
+#[test]
+fn iso15765_2_9_5_2_invalid_tx_dl_falls_back_to_classic() {
+    let config = Config {
+        tx_dl: 10,
+        ..Config::OBD
+    };
+    let mut s: Sender<64> = Sender::new(config, ECU_TX);
+    let mut r: Receiver<64> = Receiver::new(config, TESTER_TX);
+    s.send(&[5; 8]).unwrap();
+    let ff = s.poll(t(0)).unwrap();
+    assert!(!ff.is_fd());
+    assert_eq!(ff.data()[..2], [0x10, 0x08]);
+    r.on_frame(t(0), &ff);
+    s.on_frame(t(0), &r.poll(t(0)).unwrap());
+    r.on_frame(t(0), &s.poll(t(0)).unwrap());
+    assert_eq!(r.message(), Some(&[5; 8][..]));
 }

@@ -47,17 +47,17 @@ impl Config {
     };
 
     /// Payload bytes in a single frame of this channel: 7 on classic CAN, TX_DL - 2 on FD.
-    pub const fn single_frame_capacity(&self) -> usize {
-        if self.tx_dl <= 8 {
-            7
-        } else {
-            self.tx_dl as usize - 2
+    /// An invalid `tx_dl` counts as 8 ([`Config::effective_tx_dl`]).
+    pub fn single_frame_capacity(&self) -> usize {
+        match self.effective_tx_dl() {
+            8 => 7,
+            dl => dl - 2,
         }
     }
 
     /// True if frames are sent as CAN FD.
-    pub const fn is_fd(&self) -> bool {
-        self.tx_dl > 8
+    pub fn is_fd(&self) -> bool {
+        self.effective_tx_dl() > 8
     }
 
     /// The TX_DL actually used: 8 unless `tx_dl` is a valid CAN FD length above 8.

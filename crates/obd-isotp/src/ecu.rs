@@ -15,6 +15,7 @@ use crate::pci::{Frame, PciType};
 #[derive(Debug)]
 pub struct EcuEndpoint<const N: usize> {
     functional_id: CanId,
+    response_id: CanId,
     channel: Channel<N, N>,
 }
 
@@ -26,13 +27,14 @@ impl<const N: usize> EcuEndpoint<N> {
         let response = addressing.response_id(ecu)?;
         Some(EcuEndpoint {
             functional_id: addressing.functional_request_id(),
+            response_id: response,
             channel: Channel::new(config, response, physical),
         })
     }
 
     /// The ID this ECU answers from.
-    pub fn response_id(&mut self) -> CanId {
-        self.channel.sender().tx_id()
+    pub const fn response_id(&self) -> CanId {
+        self.response_id
     }
 
     /// Handles a frame from the bus (only the functional and own physical request IDs).

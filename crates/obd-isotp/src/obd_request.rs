@@ -57,6 +57,8 @@ struct Slot<const N: usize> {
     response_id: CanId,
     receiver: Receiver<N>,
     state: SlotState,
+    /// End of P2*CAN after this ECU's last response-pending.
+    pending_until: Instant,
     error: Option<Error>,
 }
 
@@ -95,7 +97,6 @@ pub struct ObdRequest<const E: usize, const N: usize> {
     sender: Sender<REQUEST_MAX>,
     slots: Vec<Slot<N>, E>,
     phase: Phase,
-    pending_until: Option<Instant>,
     failure: Option<RequestError>,
     ignored: u32,
 }
@@ -132,7 +133,6 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
             sender,
             slots: Vec::new(),
             phase: Phase::Sending,
-            pending_until: None,
             failure: None,
             ignored: 0,
         })
@@ -194,11 +194,14 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
         next
     }
 
+    /// The response window's end: P2CAN after the last frame, or later while an ECU owes a
+    /// final response after response-pending (its own P2*CAN).
     fn window_end(&self, deadline: Instant) -> Instant {
-        match self.pending_until {
-            Some(p) if self.slots.iter().any(|s| s.state == SlotState::Pending) => deadline.max(p),
-            _ => deadline,
-        }
+        self.slots
+            .iter()
+            .filter(|s| s.state == SlotState::Pending)
+            .map(|s| s.pending_until)
+            .fold(deadline, Instant::max)
     }
 
     /// The next frame to transmit (the request, or a flow control to an ECU); also closes
@@ -218,7 +221,7 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
             if out.is_none() {
                 out = slot.receiver.poll(now);
             }
-            Self::drain_slot(slot, now, &mut self.pending_until);
+            Self::drain_slot(slot, now);
         }
         if let Phase::Waiting { deadline } = self.phase {
             let busy = self.slots.iter().any(|s| s.receiver.is_busy());
@@ -259,7 +262,7 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
         }
     }
 
-    fn drain_slot(slot: &mut Slot<N>, now: Instant, pending_until: &mut Option<Instant>) {
+    fn drain_slot(slot: &mut Slot<N>, now: Instant) {
         while let Some(event) = slot.receiver.next_event() {
             match event {
                 Event::Received { .. } => {
@@ -269,8 +272,7 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
                         && msg[2] == NRC_RESPONSE_PENDING
                     {
                         slot.state = SlotState::Pending;
-                        let until = now + P2_STAR_CAN;
-                        *pending_until = Some(pending_until.map_or(until, |p| p.max(until)));
+                        slot.pending_until = now + P2_STAR_CAN;
                     } else {
                         slot.state = SlotState::Done;
                         slot.error = None;
@@ -313,6 +315,7 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
                     response_id: frame.id(),
                     receiver: Receiver::new(self.config, fc_id),
                     state: SlotState::Open,
+                    pending_until: now,
                     error: None,
                 };
                 if self.slots.push(slot).is_err() {
@@ -327,7 +330,7 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
             return;
         }
         slot.receiver.on_frame(now, frame);
-        Self::drain_slot(slot, now, &mut self.pending_until);
+        Self::drain_slot(slot, now);
         // Every frame from an ECU keeps the window open for another P2CAN.
         if let Phase::Waiting { deadline } = self.phase {
             self.phase = Phase::Waiting {
