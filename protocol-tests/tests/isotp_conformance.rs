@@ -826,3 +826,59 @@ fn iso15765_2_9_5_2_invalid_tx_dl_falls_back_to_classic() {
     r.on_frame(t(0), &s.poll(t(0)).unwrap());
     assert_eq!(r.message(), Some(&[5; 8][..]));
 }
+
+/// ISO 15765-2 §9.7 N_Ar at OBD level: with transmit confirmation, a confirmation goes to
+/// the ECU whose flow control was sent last, and the other ECU's FC times out alone.
+#[test]
+fn iso15765_2_9_7_n_ar_confirmation_is_per_ecu() {
+    let config = Config {
+        tx_confirm: true,
+        ..Config::OBD
+    };
+    let mut req: ObdRequest<8, 64> = ObdRequest::new(
+        config,
+        Addressing::Standard11,
+        Target::Functional,
+        &[0x09, 0x02],
+    )
+    .unwrap();
+    req.poll(t(0)).unwrap();
+    req.on_tx_done(t(0));
+    let (a, b) = (CanId::Standard(0x7E8), CanId::Standard(0x7E9));
+    req.on_frame(t(1), &frame(a, &[0x10, 0x09, 1, 2, 3, 4, 5, 6]));
+    req.on_frame(t(1), &frame(b, &[0x10, 0x09, 1, 2, 3, 4, 5, 6]));
+    assert_eq!(req.poll(t(1)).unwrap().id(), CanId::Standard(0x7E0));
+    req.on_tx_done(t(2));
+    assert_eq!(req.poll(t(2)).unwrap().id(), CanId::Standard(0x7E1));
+    // No confirmation for 0x7E1's FC: it fails at exactly N_Ar.
+    req.on_frame(t(3), &frame(a, &[0x21, 7, 8, 9]));
+    req.poll(just_before(t(2) + N_AR));
+    req.poll(t(2) + N_AR);
+    req.poll(t(3) + P2_CAN);
+    assert!(req.is_finished());
+    let r: Vec<_> = req.responses().collect();
+    assert_eq!(r[0].result, Ok(&[1, 2, 3, 4, 5, 6, 7, 8, 9][..]));
+    assert_eq!(r[1].result, Err(Error::TimeoutAr));
+}
+
+/// SAE J1979: a response-pending NRC only counts for the service that was requested;
+/// `7F <other SID> 78` is an ordinary (final) negative response.
+#[test]
+fn iso15765_4_response_pending_must_match_the_request_sid() {
+    let mut req: ObdRequest<8, 64> = ObdRequest::new(
+        Config::OBD,
+        Addressing::Standard11,
+        Target::Functional,
+        &[0x04],
+    )
+    .unwrap();
+    req.poll(t(0)).unwrap();
+    req.on_frame(
+        t(10),
+        &frame(CanId::Standard(0x7E8), &[0x03, 0x7F, 0x01, 0x78]),
+    );
+    req.poll(t(10) + P2_CAN);
+    assert!(req.is_finished());
+    let r: Vec<_> = req.responses().collect();
+    assert_eq!(r[0].result, Ok(&[0x7F, 0x01, 0x78][..]));
+}

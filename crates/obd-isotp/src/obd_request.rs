@@ -99,6 +99,10 @@ pub struct ObdRequest<const E: usize, const N: usize> {
     phase: Phase,
     failure: Option<RequestError>,
     ignored: u32,
+    /// The request's service ID, to match response-pending NRCs against.
+    sid: u8,
+    /// Which slot produced the last frame from `poll` (`None`: the request sender).
+    last_tx: Option<usize>,
 }
 
 impl<const E: usize, const N: usize> ObdRequest<E, N> {
@@ -135,6 +139,8 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
             phase: Phase::Sending,
             failure: None,
             ignored: 0,
+            sid: payload.first().copied().unwrap_or(0),
+            last_tx: None,
         })
     }
 
@@ -211,17 +217,22 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
             let out = self.sender.poll(now);
             self.drain_sender(now);
             if out.is_some() {
+                self.last_tx = None;
                 return out;
             }
         }
         // One frame per call: slots after the one that produced a frame are polled on the
         // next call, which next_deadline() asks for at once.
         let mut out = None;
-        for slot in self.slots.iter_mut() {
+        let sid = self.sid;
+        for (i, slot) in self.slots.iter_mut().enumerate() {
             if out.is_none() {
                 out = slot.receiver.poll(now);
+                if out.is_some() {
+                    self.last_tx = Some(i);
+                }
             }
-            Self::drain_slot(slot, now);
+            Self::drain_slot(slot, now, sid);
         }
         if let Phase::Waiting { deadline } = self.phase {
             let busy = self.slots.iter().any(|s| s.receiver.is_busy());
@@ -235,12 +246,15 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
     /// Reports that the last frame from [`ObdRequest::poll`] is on the bus (only needed
     /// with [`Config::tx_confirm`]).
     pub fn on_tx_done(&mut self, now: Instant) {
-        if self.phase == Phase::Sending {
-            self.sender.on_tx_done(now);
-            self.drain_sender(now);
-        } else {
-            for slot in self.slots.iter_mut() {
-                slot.receiver.on_tx_done(now);
+        match self.last_tx {
+            None => {
+                self.sender.on_tx_done(now);
+                self.drain_sender(now);
+            }
+            Some(i) => {
+                if let Some(slot) = self.slots.get_mut(i) {
+                    slot.receiver.on_tx_done(now);
+                }
             }
         }
     }
@@ -262,13 +276,14 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
         }
     }
 
-    fn drain_slot(slot: &mut Slot<N>, now: Instant) {
+    fn drain_slot(slot: &mut Slot<N>, now: Instant, sid: u8) {
         while let Some(event) = slot.receiver.next_event() {
             match event {
                 Event::Received { .. } => {
                     let msg = slot.receiver.message().unwrap_or(&[]);
                     if msg.len() >= 3
                         && msg[0] == NEGATIVE_RESPONSE
+                        && msg[1] == sid
                         && msg[2] == NRC_RESPONSE_PENDING
                     {
                         slot.state = SlotState::Pending;
@@ -330,7 +345,7 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
             return;
         }
         slot.receiver.on_frame(now, frame);
-        Self::drain_slot(slot, now);
+        Self::drain_slot(slot, now, self.sid);
         // Every frame from an ECU keeps the window open for another P2CAN.
         if let Phase::Waiting { deadline } = self.phase {
             self.phase = Phase::Waiting {
