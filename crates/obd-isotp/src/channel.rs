@@ -17,6 +17,8 @@ pub struct Channel<const TX: usize, const RX: usize> {
     rx_id: CanId,
     sender: Sender<TX>,
     receiver: Receiver<RX>,
+    /// True if the last frame from `poll` was the receiver's flow control.
+    last_was_fc: bool,
 }
 
 impl<const TX: usize, const RX: usize> Channel<TX, RX> {
@@ -26,6 +28,7 @@ impl<const TX: usize, const RX: usize> Channel<TX, RX> {
             rx_id,
             sender: Sender::new(config, tx_id),
             receiver: Receiver::new(config, tx_id),
+            last_was_fc: false,
         }
     }
 
@@ -77,13 +80,21 @@ impl<const TX: usize, const RX: usize> Channel<TX, RX> {
 
     /// The next frame to transmit: the receiver's flow control first, then the sender's.
     pub fn poll(&mut self, now: Instant) -> Option<CanFrame> {
-        self.receiver.poll(now).or_else(|| self.sender.poll(now))
+        if let Some(fc) = self.receiver.poll(now) {
+            self.last_was_fc = true;
+            return Some(fc);
+        }
+        let frame = self.sender.poll(now);
+        if frame.is_some() {
+            self.last_was_fc = false;
+        }
+        frame
     }
 
-    /// Reports that the last frame from [`Channel::poll`] is on the bus. `was_fc` says
-    /// whether it was the receiver's flow control.
-    pub fn on_tx_done(&mut self, now: Instant, was_fc: bool) {
-        if was_fc {
+    /// Reports that the last frame from [`Channel::poll`] is on the bus (only needed with
+    /// [`Config::tx_confirm`]); it is routed to the half that produced that frame.
+    pub fn on_tx_done(&mut self, now: Instant) {
+        if self.last_was_fc {
             self.receiver.on_tx_done(now);
         } else {
             self.sender.on_tx_done(now);

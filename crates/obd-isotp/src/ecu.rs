@@ -65,8 +65,8 @@ impl<const N: usize> EcuEndpoint<N> {
     }
 
     /// Reports that the last frame from [`EcuEndpoint::poll`] is on the bus.
-    pub fn on_tx_done(&mut self, now: Instant, was_fc: bool) {
-        self.channel.on_tx_done(now, was_fc);
+    pub fn on_tx_done(&mut self, now: Instant) {
+        self.channel.on_tx_done(now);
     }
 
     /// When to call [`EcuEndpoint::poll`] next.

@@ -228,3 +228,39 @@ fn tx_confirmation_gates_the_next_frame() {
     s.on_tx_done(t1);
     assert_eq!(s.next_deadline(), Some(t1 + Duration::from_millis(75)));
 }
+
+/// Two full-duplex channels send multi-frame messages to each other at the same time, with
+/// transmit confirmation routed to the half that produced each frame (ISO 15765-2 §9.8.3
+/// full duplex).
+#[test]
+fn full_duplex_channels_with_tx_confirmation() {
+    use obd_isotp::Channel;
+    let config = Config {
+        tx_confirm: true,
+        ..Config::OBD
+    };
+    let mut tester: Channel<64, 64> = Channel::new(config, TESTER, ECU);
+    let mut ecu: Channel<64, 64> = Channel::new(config, ECU, TESTER);
+    let a: Vec<u8> = (0..30).collect();
+    let b: Vec<u8> = (100..140).collect();
+    tester.send(&a).unwrap();
+    ecu.send(&b).unwrap();
+    let mut now = Instant::ZERO;
+    for _ in 0..1000 {
+        if let Some(f) = tester.poll(now) {
+            tester.on_tx_done(now);
+            ecu.on_frame(now, &f);
+        }
+        if let Some(f) = ecu.poll(now) {
+            ecu.on_tx_done(now);
+            tester.on_frame(now, &f);
+        }
+        now += Duration::from_micros(100);
+    }
+    assert_eq!(ecu.message(), Some(&a[..]));
+    assert_eq!(tester.message(), Some(&b[..]));
+    let ev: Vec<Event> = std::iter::from_fn(|| tester.next_event()).collect();
+    assert!(ev.contains(&Event::Sent));
+    assert!(ev.contains(&Event::Received { len: 40 }));
+    assert!(!ev.iter().any(|e| matches!(e, Event::Error(_))));
+}
