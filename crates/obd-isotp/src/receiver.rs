@@ -240,6 +240,15 @@ impl<const N: usize> Receiver<N> {
     }
 
     fn on_cf(&mut self, now: Instant, sn: u8, data: &[u8]) {
+        // A CF can only follow a flow control that is on the bus: an outstanding transmit
+        // confirmation is implied by it.
+        if let State::Confirm {
+            then: After::AwaitCf,
+            ..
+        } = self.state
+        {
+            self.transmitted(now, After::AwaitCf);
+        }
         let State::AwaitCf { .. } = self.state else {
             return;
         };

@@ -183,6 +183,15 @@ impl<const N: usize> Sender<N> {
     /// effect; everything else is ignored, as ISO 15765-2 §9.8.3 (Table 23) requires for
     /// a sender.
     pub fn on_frame(&mut self, now: Instant, frame: &CanFrame) {
+        // A flow control can only answer a frame that is on the bus: if the driver's
+        // transmit confirmation is still outstanding, the FC implies it.
+        if let State::Confirm {
+            then: After::AwaitFc,
+            ..
+        } = self.state
+        {
+            self.transmitted(now, After::AwaitFc);
+        }
         let State::AwaitFc { .. } = self.state else {
             return;
         };

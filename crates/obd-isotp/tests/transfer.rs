@@ -264,3 +264,26 @@ fn full_duplex_channels_with_tx_confirmation() {
     assert!(ev.contains(&Event::Received { len: 40 }));
     assert!(!ev.iter().any(|e| matches!(e, Event::Error(_))));
 }
+
+/// A flow control (or CF) that arrives before the driver's transmit confirmation implies
+/// the confirmation: the transfer goes on instead of waiting for N_As / N_Ar.
+#[test]
+fn late_transmit_confirmation_is_implied_by_the_answer() {
+    let config = Config {
+        tx_confirm: true,
+        ..Config::OBD
+    };
+    let mut s: Sender<64> = Sender::new(config, ECU);
+    let mut r: Receiver<64> = Receiver::new(config, TESTER);
+    s.send(&[3; 20]).unwrap();
+    let t0 = Instant(0);
+    let ff = s.poll(t0).unwrap();
+    r.on_frame(t0, &ff);
+    let fc = r.poll(t0).unwrap();
+    s.on_frame(t0, &fc);
+    let cf = s.poll(t0).unwrap();
+    assert_eq!(cf.data()[0], 0x21);
+    r.on_frame(t0, &cf);
+    // The receiver is now waiting for CF 2 with N_Cr, not for an FC confirmation.
+    assert_eq!(r.next_deadline(), Some(t0 + Duration::from_millis(150)));
+}
