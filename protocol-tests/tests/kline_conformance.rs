@@ -475,22 +475,50 @@ fn echo_is_removed() {
 /// the keep-alive's answer is not reported as a response.
 #[test]
 fn keep_alive_sent_before_p3max() {
-    let mut sim = Sim::one(Protocol::Iso9141);
-    let connected = sim.connect(InitMode::FiveBaud);
-    sim.clear();
-    sim.run_for(Duration::from_secs(12));
-    let s = sim.sends();
-    let starts: Vec<Instant> = s
-        .iter()
-        .filter(|x| x.1 == Party::Tester && x.2 == 0x68)
-        .map(|x| x.0)
-        .collect();
-    assert_eq!(starts[0], connected + Duration::from_secs(4));
-    assert!(starts[0] - connected < P3_MAX);
-    assert!(starts.len() >= 2);
-    assert!(sim.line.ecu(0).unwrap().in_session());
-    assert!(sim.responses().is_empty());
-    assert!(sim.errors().is_empty(), "{:?}", sim.errors());
+    for (protocol, mode, frame) in [
+        (
+            Protocol::Iso9141,
+            InitMode::FiveBaud,
+            [0x68, 0x6A, 0xF1, 0x01, 0x00, 0xC4],
+        ),
+        (
+            Protocol::KwpFast,
+            InitMode::Fast,
+            [0xC2, 0x33, 0xF1, 0x01, 0x00, 0xE7],
+        ),
+    ] {
+        let mut sim = Sim::one(protocol);
+        let connected = sim.connect(mode);
+        sim.clear();
+        sim.run_for(Duration::from_secs(12));
+        let tester: Vec<(Instant, u8)> = sim
+            .sends()
+            .iter()
+            .filter(|x| x.1 == Party::Tester)
+            .map(|x| (x.0, x.2))
+            .collect();
+        assert_eq!(tester[..6].iter().map(|x| x.1).collect::<Vec<_>>(), frame);
+        let starts: Vec<Instant> = tester
+            .iter()
+            .filter(|x| x.1 == frame[0])
+            .map(|x| x.0)
+            .collect();
+        assert_eq!(starts[0], connected + Duration::from_secs(4));
+        assert!(starts[0] - connected < P3_MAX);
+        assert_eq!(starts.len(), 2);
+        // The next keep-alive follows 4 s after the last byte of the previous answer.
+        let answer_end = sim
+            .sends()
+            .iter()
+            .filter(|x| x.1 == Party::Ecu(0) && x.0 < starts[1])
+            .map(|x| end(x.0))
+            .max()
+            .unwrap();
+        assert_eq!(starts[1], answer_end + Duration::from_secs(4));
+        assert!(sim.line.ecu(0).unwrap().in_session());
+        assert!(sim.responses().is_empty());
+        assert!(sim.errors().is_empty(), "{:?}", sim.errors());
+    }
 }
 
 /// ISO 9141-2 §5.3.2 P3 max: an ECU drops the session after 5 s without a request (what
@@ -770,5 +798,56 @@ fn ecu_accepts_tinil_within_tolerance_only() {
             now += ms(1);
         }
         assert_eq!(sent.is_some(), answers, "low {low_us} µs");
+    }
+}
+
+/// ISO 14230-2 §5.2.4.2: an ECU refusing StartCommunication (`7F 81 10`) leaves the tester
+/// idle with a typed error.
+#[test]
+fn start_communication_refused_by_ecu() {
+    let mut cfg = EcuConfig::new(Protocol::KwpFast, ENGINE);
+    cfg.refuse_start_communication = Some(0x10);
+    let mut sim = Sim::new(Tester::default(), &[cfg]);
+    sim.line.tester.connect(Instant::ZERO, InitMode::Fast);
+    sim.run_for(Duration::from_secs(1));
+    assert_eq!(sim.errors(), [LinkError::StartCommunicationRejected(0x10)]);
+    assert!(!sim.line.tester.is_connected());
+    assert!(!sim.line.ecu(0).unwrap().in_session());
+}
+
+/// ISO 9141-2 §5.3.1 W1 window edge: a sync byte that starts exactly W1 max after the
+/// address is accepted; one that starts 1 ms later is not.
+#[test]
+fn w1_max_is_accepted_and_w1_max_plus_1ms_is_not() {
+    for (w1, ok) in [(W1_MAX, true), (W1_MAX + ms(1), false), (W1_MIN, true)] {
+        let mut cfg = EcuConfig::new(Protocol::Iso9141, ENGINE);
+        cfg.timing.w1 = w1;
+        let mut sim = Sim::new(Tester::default(), &[cfg]);
+        sim.line.tester.connect(Instant::ZERO, InitMode::FiveBaud);
+        sim.run_for(Duration::from_secs(4));
+        assert_eq!(sim.line.tester.is_connected(), ok, "W1 {w1:?}");
+        if !ok {
+            assert_eq!(sim.errors()[0], LinkError::NoSync);
+        }
+    }
+}
+
+/// ISO 9141-2 §5.3.2 P2 window edge: an answer starting exactly P2 max after the request
+/// is taken; one starting 1 ms later is NoResponse.
+#[test]
+fn p2_max_is_accepted_and_p2_max_plus_1ms_is_not() {
+    for (p2, ok) in [(P2_MAX, true), (P2_MAX + ms(1), false), (P2_MIN, true)] {
+        let mut cfg = EcuConfig::new(Protocol::KwpFast, ENGINE);
+        cfg.timing.p2 = P2_MIN;
+        let mut sim = Sim::new(Tester::default(), &[cfg]);
+        sim.answer[0] = Box::new(move |_req: &[u8]| vec![(pid_0100(ENGINE), Some(p2))]);
+        sim.connect(InitMode::Fast);
+        sim.clear();
+        sim.request(&[0x01, 0x00]);
+        sim.run_for(Duration::from_secs(1));
+        assert_eq!(sim.responses().len(), usize::from(ok), "P2 {p2:?}");
+        if !ok {
+            assert!(sim.errors().contains(&LinkError::NoResponse));
+        }
     }
 }

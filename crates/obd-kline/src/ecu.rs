@@ -35,6 +35,9 @@ pub struct EcuConfig {
     pub answers_init: bool,
     /// Its timing choices.
     pub timing: EcuTiming,
+    /// Fault injection: answer StartCommunication with `7F 81 code` instead of the key
+    /// bytes (ISO 14230-2 §5.2.4.2), and stay without a session.
+    pub refuse_start_communication: Option<u8>,
 }
 
 impl EcuConfig {
@@ -49,6 +52,7 @@ impl EcuConfig {
             address,
             answers_init: true,
             timing: EcuTiming::default(),
+            refuse_start_communication: None,
         }
     }
 }
@@ -345,6 +349,11 @@ impl EcuResponder {
                 self.queue.clear();
                 if matches!(self.state, State::AwaitStartComm) {
                     if d.as_slice() == [START_COMMUNICATION] {
+                        if let Some(code) = self.config.refuse_start_communication {
+                            let _ = self.respond_negative(START_COMMUNICATION, code);
+                            self.asm.clear();
+                            return;
+                        }
                         let kb = self.config.key_bytes;
                         let _ = self.respond(&[START_COMMUNICATION_OK, kb[0], kb[1]]);
                         self.state = State::Session;
