@@ -95,6 +95,13 @@ fn print_init_figures() {
             ms(d.unwrap())
         );
     }
+    println!(
+        "  memory: Tester {} B, EcuResponder {} B, Event {} B, VirtualLine<2> {} B",
+        std::mem::size_of::<Tester>(),
+        std::mem::size_of::<EcuResponder>(),
+        std::mem::size_of::<Event>(),
+        std::mem::size_of::<VirtualLine<2>>()
+    );
     // A failed attempt: what auto-detection pays for a protocol the vehicle lacks.
     let (_, fail_5) = virtual_init(Protocol::Iso9141, Protocol::KwpFast);
     let (_, fail_fast) = virtual_init(Protocol::KwpFast, Protocol::Iso9141);

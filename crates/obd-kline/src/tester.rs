@@ -310,6 +310,7 @@ impl Tester {
     fn fail_init(&mut self, e: LinkError) {
         self.push_event(Event::Error(e));
         self.protocol = None;
+        self.request_pending = false;
         self.asm.clear();
         self.state = State::Idle;
     }
