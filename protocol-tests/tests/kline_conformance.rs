@@ -299,6 +299,19 @@ fn kwp_5baud_key_bytes_8f() {
             }
         );
         assert_eq!(sim.sends()[3], (sim.sends()[3].0, Party::Tester, 0x70));
+        // After a 5-baud init with xx 8F the messages use ISO 14230-4 headers.
+        sim.clear();
+        sim.request(&[0x01, 0x00]);
+        sim.run_for(Duration::from_secs(1));
+        let req: Vec<u8> = sim
+            .sends()
+            .iter()
+            .filter(|x| x.1 == Party::Tester)
+            .map(|x| x.2)
+            .collect();
+        assert_eq!(req, [0xC2, 0x33, 0xF1, 0x01, 0x00, 0xE7]);
+        assert_eq!(sim.responses()[0].1, ENGINE);
+        assert_eq!(sim.responses()[0].2, pid_0100(ENGINE));
     }
 }
 
