@@ -101,6 +101,26 @@ impl AnalyzeConfig {
         Ok(Self::new(cylinders, firing_order, wheel, tdc))
     }
 
+    /// Flags over metadata (issue 2: "metadata comment keys are defaults; flags override
+    /// them"): each `Some` argument wins over the file's key; a setting in neither gives
+    /// `Err(Missing(key))`.
+    pub fn resolve(
+        meta: &Metadata,
+        cylinders: Option<u8>,
+        firing_order: Option<Vec<u8>>,
+        wheel: Option<Wheel>,
+        tdc_offset_deg: Option<f64>,
+    ) -> Result<Self, AnalyzeError> {
+        let merged = Metadata {
+            cylinders: cylinders.or(meta.cylinders),
+            firing_order: firing_order.or_else(|| meta.firing_order.clone()),
+            wheel: wheel.or(meta.wheel),
+            tdc_offset_deg: tdc_offset_deg.or(meta.tdc_offset_deg),
+            other: Vec::new(),
+        };
+        Self::from_metadata(&merged)
+    }
+
     /// The threshold in use.
     pub fn threshold(&self) -> f64 {
         self.threshold

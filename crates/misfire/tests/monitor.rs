@@ -270,3 +270,35 @@ fn events_rows_are_per_combustion_and_in_time_order() {
     }
     assert!(json["p_n"].get("2").is_some() && json["p_n"].get("10").is_some());
 }
+
+#[test]
+fn flags_override_metadata() {
+    let meta = misfire::io::event_csv::read_tooth_csv(
+        b"# wheel=36-1 cylinders=4 firing_order=1-3-4-2 tdc_offset_deg=90\ntime_us,channel\n",
+    )
+    .unwrap()
+    .meta;
+    let c = AnalyzeConfig::resolve(&meta, None, None, Some(Wheel::W60_2), None).unwrap();
+    assert_eq!(
+        (c.cylinders, c.wheel, c.tdc_offset_deg),
+        (4, Wheel::W60_2, 90.0)
+    );
+    assert_eq!(c.firing_order, vec![1, 3, 4, 2]);
+    let empty = misfire::io::event_csv::Metadata::default();
+    assert_eq!(
+        AnalyzeConfig::resolve(&empty, Some(4), None, None, None).unwrap_err(),
+        AnalyzeError::Missing("firing_order")
+    );
+    let bad = AnalyzeConfig::resolve(
+        &empty,
+        Some(4),
+        Some(vec![1, 2, 2, 4]),
+        Some(Wheel::W36_1),
+        Some(0.0),
+    )
+    .unwrap();
+    assert!(matches!(
+        analyze(Vec::new(), &bad),
+        Err(AnalyzeError::Config(_))
+    ));
+}
