@@ -79,6 +79,10 @@ enum State {
         index: u16,
         last_period: u32,
         confirmed: bool,
+        /// Angle of tooth `index` and of the interval ending at it (cached: one division
+        /// per edge instead of five).
+        angle: u32,
+        interval: u32,
     },
 }
 
@@ -245,10 +249,16 @@ impl ToothDecoder {
                 index,
                 last_period,
                 confirmed,
+                angle,
+                interval: prev_interval,
             } => {
                 let next = if index + 1 >= teeth { 0 } else { index + 1 };
-                let interval = self.interval(next);
-                let prev_interval = self.interval(index);
+                let next_angle = self.angle(next);
+                let interval = if next_angle > angle {
+                    next_angle - angle
+                } else {
+                    next_angle + crate::wheel::REV_MDEG - angle
+                };
                 if self.ratio_ok(period, interval, last_period, prev_interval) {
                     let now_confirmed = confirmed || next == 0;
                     if now_confirmed && !confirmed {
@@ -258,10 +268,12 @@ impl ToothDecoder {
                         index: next,
                         last_period: period,
                         confirmed: now_confirmed,
+                        angle: next_angle,
+                        interval,
                     };
                     Decoded::Tooth(Tooth {
                         index: next,
-                        angle_mdeg: self.angle(next),
+                        angle_mdeg: next_angle,
                         interval_mdeg: interval,
                         period_ns: period,
                         time_ns,
@@ -283,6 +295,8 @@ impl ToothDecoder {
                 index: 0,
                 last_period: period,
                 confirmed: false,
+                angle: 0,
+                interval: self.interval(0),
             };
             Decoded::Tooth(Tooth {
                 index: 0,
@@ -445,6 +459,29 @@ mod tests {
             })
         ));
         assert_eq!(d.sync_losses(), 2);
+    }
+
+    #[test]
+    fn cached_intervals_equal_the_wheel_s() {
+        for w in [
+            Wheel::W36_1,
+            Wheel::W60_2,
+            Wheel::THESIS_12_PLUS_1,
+            Wheel::MissingTooth {
+                positions: 7,
+                missing: 2,
+            },
+        ] {
+            let mut d = ToothDecoder::new(w).unwrap();
+            let ns = 7_000_000u64 * u64::from(w.teeth());
+            for t in edges(w, 4, ns, 0) {
+                if let Decoded::Tooth(tooth) = d.on_edge(t) {
+                    assert_eq!(Some(tooth.interval_mdeg), w.interval_mdeg(tooth.index));
+                    assert_eq!(Some(tooth.angle_mdeg), w.tooth_angle_mdeg(tooth.index));
+                }
+            }
+            assert!(d.is_confirmed(), "{w}");
+        }
     }
 
     #[test]

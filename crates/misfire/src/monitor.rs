@@ -99,6 +99,8 @@ pub struct Monitor<const N: usize> {
     markov: MarkovCounters<N>,
     /// The wheel's regular tooth pitch, mdeg.
     pitch_mdeg: u32,
+    /// Window start (cycle angle, mdeg) of each firing position.
+    starts: [u32; N],
 }
 
 impl<const N: usize> Monitor<N> {
@@ -127,6 +129,13 @@ impl<const N: usize> Monitor<N> {
             learned: 0,
             complete: 0,
             markov: MarkovCounters::new(cfg.cylinders, true),
+            starts: {
+                let mut st = [0u32; N];
+                for (k, x) in st.iter_mut().enumerate().take(usize::from(cfg.cylinders)) {
+                    *x = cfg.window_start_mdeg(k);
+                }
+                st
+            },
             pitch_mdeg: match cfg.wheel {
                 crate::wheel::Wheel::MissingTooth { positions, .. }
                 | crate::wheel::Wheel::ExtraTooth { positions } => {
@@ -317,8 +326,11 @@ impl<const N: usize> Monitor<N> {
     ) {
         let regular = interval == self.pitch_mdeg;
         let mid = (c_prev + interval / 2) % CYCLE_MDEG;
-        let k = self.cfg.window_of(mid);
-        let tdc_k = self.cfg.window_start_mdeg(k);
+        // Window index: one division (the starts are precomputed).
+        let rel0 = (u64::from(mid) + u64::from(CYCLE_MDEG) - u64::from(self.starts[0]))
+            % u64::from(CYCLE_MDEG);
+        let k = ((rel0 * u64::from(self.cfg.cylinders)) / u64::from(CYCLE_MDEG)) as usize;
+        let tdc_k = self.starts[k.min(N - 1)];
         let rel = (mid + CYCLE_MDEG - tdc_k) % CYCLE_MDEG;
         if let Some(s) = self.stroke.as_mut()
             && usize::from(s.position) == k
