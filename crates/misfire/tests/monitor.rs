@@ -302,3 +302,37 @@ fn flags_override_metadata() {
         Err(AnalyzeError::Config(_))
     ));
 }
+
+#[test]
+fn a_spurious_cam_edge_is_a_phase_error_not_a_wrong_cycle() {
+    let mut s = Synth::new(4, &[1, 3, 4, 2], Wheel::W36_1, 1000.0);
+    s.gains[1] = 0.0;
+    let mut ev = s.generate(100);
+    let clean = analyze(ev.clone(), &cfg(&s)).unwrap();
+    // A cam edge half a cycle away from the real ones, in cycle 50.
+    let cams: Vec<usize> = ev
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.channel == Channel::Cam)
+        .map(|(i, _)| i)
+        .collect();
+    let mid = (cams[50] + cams[51]) / 2;
+    let mut spurious = ev[mid];
+    spurious.channel = Channel::Cam;
+    ev.insert(mid + 1, spurious);
+    let r = analyze(ev, &cfg(&s)).unwrap();
+    assert_eq!(r.phase_errors, 2);
+    assert!(
+        r.cycles + 2 >= clean.cycles && r.cycles < clean.cycles,
+        "{} vs {}",
+        r.cycles,
+        clean.cycles
+    );
+    assert_eq!(r.suspect_cylinders, vec![2]);
+    assert_eq!(
+        r.state_counts[0] + r.state_counts[2] + r.state_counts[3],
+        0,
+        "{:?}",
+        r.state_counts
+    );
+}
