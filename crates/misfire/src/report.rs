@@ -281,6 +281,25 @@ pub struct Report {
 }
 
 impl Report {
+    /// The state of every cycle (cylinder numbers), for [`crate::analysis::convergence`] and
+    /// [`crate::analysis::reliability`].
+    pub fn states(&self) -> Vec<u8> {
+        self.cycle_rows.iter().map(|r| r.state).collect()
+    }
+
+    /// Residual rows (deg/s, one per cycle) for [`crate::analysis::histogram`].
+    pub fn residual_rows(&self) -> Vec<Vec<f64>> {
+        self.cycle_rows.iter().map(|r| r.residual.clone()).collect()
+    }
+
+    /// This run as one labelled instance of the ROC study ([`crate::analysis::roc`]).
+    pub fn labelled(&self, faulty: Vec<u8>) -> crate::analysis::roc::LabelledRun {
+        crate::analysis::roc::LabelledRun {
+            transition_counts: self.transition_counts.clone(),
+            faulty,
+        }
+    }
+
     /// A few lines a mechanic can read: which cylinder, how sure, how much data.
     pub fn summary(&self) -> String {
         let n = f64::from(self.cylinders.max(1));

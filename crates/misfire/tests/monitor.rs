@@ -336,3 +336,44 @@ fn a_spurious_cam_edge_is_a_phase_error_not_a_wrong_cycle() {
         r.state_counts
     );
 }
+
+#[test]
+fn analysis_views_of_runs_roc_convergence_histograms_reliability() {
+    use misfire::analysis::{convergence, histogram, reliability, roc};
+    let mut runs = Vec::new();
+    let mut faulty_states = Vec::new();
+    let mut faulty_rows = Vec::new();
+    for seed in 0..6u64 {
+        let mut s = Synth::new(4, &[1, 3, 4, 2], Wheel::W36_1, 900.0);
+        s.seed = seed;
+        let truth = if seed % 2 == 0 {
+            s.misfire_prob[(seed % 4) as usize] = 0.5;
+            vec![(seed % 4 + 1) as u8]
+        } else {
+            vec![]
+        };
+        let r = analyze(s.generate(150), &cfg(&s)).unwrap();
+        if seed == 0 {
+            faulty_states = r.states();
+            faulty_rows = r.residual_rows();
+        }
+        runs.push(r.labelled(truth));
+    }
+    let study = roc::roc_study(&runs);
+    assert!((study[0].2 - 0.5).abs() < 1e-9, "n = 0 is chance");
+    assert!(study[3].2 > 0.95, "limit: {}", study[3].2);
+    assert!(
+        study[2].2 >= study[1].2 - 1e-9,
+        "n = 10 at least as good as n = 2"
+    );
+    // Figure 7.7: pi of the faulty cylinder (1) converges upwards.
+    let c = convergence::pi_over_cycles(&faulty_states, 4, 25);
+    assert!(c.last().unwrap().1[0] > 0.4 && c.last().unwrap().1[0] > c[0].1[0]);
+    // Figure 7.4: the misfiring cylinder's residual histogram is shifted.
+    let h = histogram::residual_histograms(&faulty_rows, 20);
+    assert!(h[0].mean > h[1].mean && h[0].mean > h[2].mean && h[0].mean > h[3].mean);
+    // Section 7.5.4: cylinder 1's reliability ends lower than cylinder 3's.
+    let r1 = reliability::reliability(&faulty_states, 1, 20);
+    let r3 = reliability::reliability(&faulty_states, 3, 20);
+    assert!(r1.last().unwrap().reliability < r3.last().unwrap().reliability);
+}
