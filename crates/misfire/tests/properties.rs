@@ -105,29 +105,6 @@ proptest! {
     }
 
     #[test]
-    fn fixed_point_limit_matches_the_f64_analysis(
-        n in 2usize..=6,
-        counts in proptest::collection::vec(0u32..500, 36),
-    ) {
-        // Ones-seeded counts (irreducible), as the monitor keeps them.
-        let mut f = [[0u32; 6]; 6];
-        let mut rows = vec![vec![0u32; n]; n];
-        for i in 0..n {
-            for j in 0..n {
-                f[i][j] = 1 + counts[i * 6 + j];
-                rows[i][j] = f[i][j];
-            }
-        }
-        let m = misfire::MarkovCounters::<6>::from_counts(n as u8, f);
-        let q = m.limiting_q30(200_000);
-        let pi = misfire::analysis::limiting_distribution(&misfire::analysis::transition_matrix(&rows));
-        for i in 0..n {
-            let x = f64::from(q[i]) / f64::from(misfire::markov::Q30_ONE);
-            prop_assert!((x - pi[i]).abs() < 5e-4, "{i}: {x} vs {}", pi[i]);
-        }
-    }
-
-    #[test]
     fn tooth_csv_reader_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
         let _ = misfire::io::event_csv::read_tooth_csv(&bytes);
     }
@@ -167,5 +144,33 @@ proptest! {
         b.extend_from_slice(&bytes);
         let h = Hysteresis::new(1.0, 0.5, Polarity::Falling).unwrap();
         let _ = misfire::io::waveform::volts_csv_edges(&b, h);
+    }
+}
+
+proptest! {
+    // Each case iterates the fixed point until it settles (slow in a debug build).
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    #[test]
+    fn fixed_point_limit_matches_the_f64_analysis(
+        n in 2usize..=6,
+        counts in proptest::collection::vec(0u32..500, 36),
+    ) {
+        // Ones-seeded counts (irreducible), as the monitor keeps them.
+        let mut f = [[0u32; 6]; 6];
+        let mut rows = vec![vec![0u32; n]; n];
+        for i in 0..n {
+            for j in 0..n {
+                f[i][j] = 1 + counts[i * 6 + j];
+                rows[i][j] = f[i][j];
+            }
+        }
+        let m = misfire::MarkovCounters::<6>::from_counts(n as u8, f);
+        let q = m.limiting_q30(200_000);
+        let pi = misfire::analysis::limiting_distribution(&misfire::analysis::transition_matrix(&rows));
+        for i in 0..n {
+            let x = f64::from(q[i]) / f64::from(misfire::markov::Q30_ONE);
+            prop_assert!((x - pi[i]).abs() < 5e-4, "{i}: {x} vs {}", pi[i]);
+        }
     }
 }
