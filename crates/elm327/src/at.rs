@@ -142,10 +142,16 @@ fn t(s: &'static str) -> impl Fn(&[u8]) -> Res<'_, &[u8]> {
     move |i| tag(s.as_bytes()).parse(i)
 }
 
-fn flag<'a>(name: &'static str, f: fn(bool) -> AtCommand) -> impl Parser<&'a [u8], Output = AtCommand, Error = nom::error::Error<&'a [u8]>> {
+fn flag<'a>(
+    name: &'static str,
+    f: fn(bool) -> AtCommand,
+) -> impl Parser<&'a [u8], Output = AtCommand, Error = nom::error::Error<&'a [u8]>> {
     preceded(
         tag(name.as_bytes()),
-        alt((value(f(false), tag(&b"0"[..])), value(f(true), tag(&b"1"[..])))),
+        alt((
+            value(f(false), tag(&b"0"[..])),
+            value(f(true), tag(&b"1"[..])),
+        )),
     )
 }
 
@@ -273,7 +279,10 @@ fn protocol_cmds(i: &[u8]) -> Res<'_, AtCommand> {
         value(AtCommand::DescribeProtocol, t("DP")),
         map(preceded(t("SH"), header), AtCommand::SetHeader),
         map(preceded(t("ST"), byte), AtCommand::SetTimeout),
-        map(preceded(t("CRA"), opt(filter)), AtCommand::CanReceiveAddress),
+        map(
+            preceded(t("CRA"), opt(filter)),
+            AtCommand::CanReceiveAddress,
+        ),
         flow_control,
     ))
     .parse(i)
@@ -303,7 +312,10 @@ fn command(i: &[u8]) -> Res<'_, AtCommand> {
 /// The command line with spaces removed and letters upper-cased, as the ELM327 reads it.
 pub fn normalize<const N: usize>(line: &[u8]) -> Option<Vec<u8, N>> {
     let mut out = Vec::new();
-    for c in line.iter().filter(|c| **c != b' ' && **c != b'\r' && **c != b'\n') {
+    for c in line
+        .iter()
+        .filter(|c| **c != b' ' && **c != b'\r' && **c != b'\n')
+    {
         out.push(c.to_ascii_uppercase()).ok()?;
     }
     Some(out)
@@ -314,9 +326,7 @@ impl AtCommand {
     pub fn parse(line: &[u8]) -> Result<AtCommand, AtError> {
         let norm: Vec<u8, MAX_AT_LINE> = normalize(line).ok_or(AtError::TooLong)?;
         let body = norm.strip_prefix(b"AT").ok_or(AtError::NotAt)?;
-        command(body)
-            .map(|(_, c)| c)
-            .map_err(|_| AtError::Unknown)
+        command(body).map(|(_, c)| c).map_err(|_| AtError::Unknown)
     }
 
     /// The compact command text the host sends (without the CR), e.g. `ATSP6`.
@@ -348,12 +358,7 @@ impl AtCommand {
             C::AllowLong(false) => s.write_str("NL"),
             C::SetProtocol { auto, protocol } => match protocol {
                 None => s.write_str("SP0"),
-                Some(p) => write!(
-                    s,
-                    "SP{}{}",
-                    if *auto { "A" } else { "" },
-                    p.digit() as char
-                ),
+                Some(p) => write!(s, "SP{}{}", if *auto { "A" } else { "" }, p.digit() as char),
             },
             C::TryProtocol { auto, protocol } => write!(
                 s,
@@ -428,12 +433,21 @@ mod tests {
                 protocol: None
             })
         );
-        assert_eq!(AtCommand::parse(b"ATDPN"), Ok(AtCommand::DescribeProtocolNumber));
+        assert_eq!(
+            AtCommand::parse(b"ATDPN"),
+            Ok(AtCommand::DescribeProtocolNumber)
+        );
         assert_eq!(AtCommand::parse(b"ATDP"), Ok(AtCommand::DescribeProtocol));
         assert_eq!(AtCommand::parse(b"ATD"), Ok(AtCommand::Defaults));
         assert_eq!(AtCommand::parse(b"ATD1"), Ok(AtCommand::Dlc(true)));
-        assert_eq!(AtCommand::parse(b"AT AT2"), Ok(AtCommand::AdaptiveTiming(2)));
-        assert_eq!(AtCommand::parse(b"ATST FF"), Ok(AtCommand::SetTimeout(0xFF)));
+        assert_eq!(
+            AtCommand::parse(b"AT AT2"),
+            Ok(AtCommand::AdaptiveTiming(2))
+        );
+        assert_eq!(
+            AtCommand::parse(b"ATST FF"),
+            Ok(AtCommand::SetTimeout(0xFF))
+        );
         assert_eq!(
             AtCommand::parse(b"AT SH 7E0"),
             Ok(AtCommand::SetHeader(HeaderBytes {
@@ -443,7 +457,9 @@ mod tests {
         );
         assert_eq!(
             AtCommand::parse(b"ATFCSD300000"),
-            Ok(AtCommand::FlowControlData(Vec::from_slice(&[0x30, 0, 0]).unwrap()))
+            Ok(AtCommand::FlowControlData(
+                Vec::from_slice(&[0x30, 0, 0]).unwrap()
+            ))
         );
         assert_eq!(AtCommand::parse(b"ATI"), Ok(AtCommand::Identify));
         assert_eq!(AtCommand::parse(b"AT@1"), Ok(AtCommand::Describe));
@@ -466,6 +482,9 @@ mod tests {
             panic!()
         };
         assert!(f.matches(0x7E8) && f.matches(0x7EF) && !f.matches(0x7D8));
-        assert_eq!(AtCommand::CanReceiveAddress(Some(f)).encode().as_str(), "ATCRA7EX");
+        assert_eq!(
+            AtCommand::CanReceiveAddress(Some(f)).encode().as_str(),
+            "ATCRA7EX"
+        );
     }
 }

@@ -1,1 +1,209 @@
-//! placeholder
+//! obdkit's own commands for the misfire tap, spoken over the same serial link as ELM327.
+//!
+//! # Why the `OBK` prefix
+//! An ELM327 reads a line starting with `AT` as a command and every other line as hex
+//! request bytes (`0-9`, `A-F`); STN11xx chips add the `ST` commands. A line starting with
+//! `O` is neither: a genuine ELM327 or STN answers it `?`, so no existing app sends one and
+//! no existing command can be mistaken for ours, nor ours for theirs. (`OK` is avoided as
+//! it is a reply; `X` commands exist on some clones.)
+//!
+//! # Commands and replies (spaces in commands are ignored, as for AT commands)
+//! - `OBKI`: identity, one line `OBDKIT TAP 1`.
+//! - `OBKT`: stream crank tooth events, one line each, until any character is received:
+//!   `T tttttttt nnnn`: time in µs (low 32 bits, hex) and tooth index (hex).
+//! - `OBKM`: the monitor's latest per-cylinder results, one line each, then the prompt
+//!   (`NO DATA` when there are none): `M c pppp nnnnnnnn`: cylinder (1-based, hex digit),
+//!   misfire probability in 1/10000 (hex), misfires counted (hex).
+//! - `OBKMS`: the same lines streamed as the monitor produces them, until any character.
+//!
+//! Streams stop with `BUFFER FULL` when the host does not read fast enough.
+
+use obd_wire::Instant;
+
+use crate::hex::digit_value;
+
+/// One crank tooth event, as the tap streams it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ToothRecord {
+    /// When the tooth edge was seen.
+    pub time: Instant,
+    /// Tooth index on the wheel (0 = first tooth after the gap).
+    pub tooth: u16,
+}
+
+/// One cylinder's monitor result.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CylinderRecord {
+    /// Cylinder number, 1-based (1-15).
+    pub cylinder: u8,
+    /// Misfire probability in units of 1/10000.
+    pub probability: u16,
+    /// Misfires counted since the monitor started.
+    pub misfires: u32,
+}
+
+/// Where the tap's data comes from (the firmware implements it over the misfire monitor).
+pub trait TapSource {
+    /// The next tooth event not yet streamed, if any.
+    fn next_tooth(&mut self) -> Option<ToothRecord> {
+        None
+    }
+    /// The next per-cylinder result not yet reported, if any.
+    fn next_cylinder(&mut self) -> Option<CylinderRecord> {
+        None
+    }
+}
+
+/// One obdkit tap command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TapCommand {
+    /// `OBKI`.
+    Identify,
+    /// `OBKT`.
+    StreamTeeth,
+    /// `OBKM`.
+    Monitor,
+    /// `OBKMS`.
+    StreamMonitor,
+}
+
+/// The identity line `OBKI` prints.
+pub const TAP_IDENTITY: &str = "OBDKIT TAP 1";
+
+impl TapCommand {
+    /// Parse a normalised (upper-case, spaces removed) command line; `None` if it is not
+    /// an `OBK` line, `Some(Err(()))` for an unknown `OBK` command.
+    pub fn parse(norm: &[u8]) -> Option<Result<TapCommand, ()>> {
+        let rest = norm.strip_prefix(b"OBK")?;
+        Some(match rest {
+            b"I" => Ok(TapCommand::Identify),
+            b"T" => Ok(TapCommand::StreamTeeth),
+            b"M" => Ok(TapCommand::Monitor),
+            b"MS" => Ok(TapCommand::StreamMonitor),
+            _ => Err(()),
+        })
+    }
+
+    /// The command text the host sends (without the CR).
+    pub const fn encode(self) -> &'static str {
+        match self {
+            TapCommand::Identify => "OBKI",
+            TapCommand::StreamTeeth => "OBKT",
+            TapCommand::Monitor => "OBKM",
+            TapCommand::StreamMonitor => "OBKMS",
+        }
+    }
+}
+
+/// One line of tap output, as the host reads it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TapLine {
+    /// `T ...`.
+    Tooth {
+        /// Time in µs, low 32 bits.
+        time_low: u32,
+        /// Tooth index.
+        tooth: u16,
+    },
+    /// `M ...`.
+    Cylinder(CylinderRecord),
+}
+
+fn hex_field(f: &[u8], n: usize) -> Option<u32> {
+    if f.len() != n {
+        return None;
+    }
+    f.iter()
+        .try_fold(0u32, |a, c| Some(a << 4 | digit_value(*c)? as u32))
+}
+
+/// Read one tap output line.
+pub fn parse_tap_line(line: &[u8]) -> Option<TapLine> {
+    let mut f = crate::reply::status::trim(line).split(|c| *c == b' ');
+    match f.next()? {
+        b"T" => {
+            let time_low = hex_field(f.next()?, 8)?;
+            let tooth = hex_field(f.next()?, 4)? as u16;
+            f.next()
+                .is_none()
+                .then_some(TapLine::Tooth { time_low, tooth })
+        }
+        b"M" => {
+            let cylinder = hex_field(f.next()?, 1)? as u8;
+            let probability = hex_field(f.next()?, 4)? as u16;
+            let misfires = hex_field(f.next()?, 8)?;
+            f.next()
+                .is_none()
+                .then_some(TapLine::Cylinder(CylinderRecord {
+                    cylinder,
+                    probability,
+                    misfires,
+                }))
+        }
+        _ => None,
+    }
+}
+
+/// Write a tooth line (without the line end).
+pub fn write_tooth(out: &mut crate::dongle::output::Output, r: &ToothRecord) {
+    out.raw(b"T ");
+    write_hex(out, r.time.as_micros() as u32, 8);
+    out.raw(b" ");
+    write_hex(out, r.tooth as u32, 4);
+}
+
+/// Write a cylinder line (without the line end).
+pub fn write_cylinder(out: &mut crate::dongle::output::Output, r: &CylinderRecord) {
+    out.raw(b"M ");
+    write_hex(out, r.cylinder as u32, 1);
+    out.raw(b" ");
+    write_hex(out, r.probability as u32, 4);
+    out.raw(b" ");
+    write_hex(out, r.misfires, 8);
+}
+
+fn write_hex(out: &mut crate::dongle::output::Output, v: u32, n: usize) {
+    let mut buf = [0u8; 8];
+    for (k, slot) in buf[..n].iter_mut().enumerate() {
+        *slot = crate::hex::nibble((v >> (4 * (n - 1 - k))) as u8);
+    }
+    out.raw(&buf[..n]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn commands_and_lines_round_trip() {
+        for c in [
+            TapCommand::Identify,
+            TapCommand::StreamTeeth,
+            TapCommand::Monitor,
+            TapCommand::StreamMonitor,
+        ] {
+            assert_eq!(TapCommand::parse(c.encode().as_bytes()), Some(Ok(c)));
+        }
+        assert_eq!(TapCommand::parse(b"OBKX"), Some(Err(())));
+        assert_eq!(TapCommand::parse(b"ATZ"), None);
+        let mut out = crate::dongle::output::Output::default();
+        let rec = CylinderRecord {
+            cylinder: 3,
+            probability: 9_000,
+            misfires: 17,
+        };
+        write_cylinder(&mut out, &rec);
+        let mut buf = [0u8; 64];
+        let n = out.drain_into(&mut buf);
+        assert_eq!(&buf[..n], b"M 3 2328 00000011");
+        assert_eq!(parse_tap_line(&buf[..n]), Some(TapLine::Cylinder(rec)));
+        assert_eq!(
+            parse_tap_line(b"T 0001E240 0023"),
+            Some(TapLine::Tooth {
+                time_low: 123_456,
+                tooth: 0x23
+            })
+        );
+        assert_eq!(parse_tap_line(b"T 1 2"), None);
+    }
+}

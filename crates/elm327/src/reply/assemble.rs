@@ -275,7 +275,8 @@ mod tests {
 
     #[test]
     fn headers_off_multiframe_vin() {
-        let reply = b"014\r0: 49 02 01 31 44 34\r1: 47 50 30 30 52 35 35\r2: 42 31 32 33 34 35 36\r\r";
+        let reply =
+            b"014\r0: 49 02 01 31 44 34\r1: 47 50 30 30 52 35 35\r2: 42 31 32 33 34 35 36\r\r";
         let r = parse_response(reply, &fmt(Protocol::Can11_500, false, true)).unwrap();
         assert_eq!(r.messages.len(), 1);
         assert_eq!(&r.messages[0].data[..], VIN);
@@ -298,7 +299,10 @@ mod tests {
     fn caf_off_shows_pci_and_padding() {
         let reply = b"06 41 00 BE 3F A8 13 00\r";
         let r = parse_response(reply, &fmt(Protocol::Can11_500, false, false)).unwrap();
-        assert_eq!(&r.messages[0].data[..], &[0x41, 0x00, 0xBE, 0x3F, 0xA8, 0x13]);
+        assert_eq!(
+            &r.messages[0].data[..],
+            &[0x41, 0x00, 0xBE, 0x3F, 0xA8, 0x13]
+        );
     }
 
     #[test]

@@ -91,7 +91,10 @@ fn spaces(i: &[u8]) -> Res<'_, &[u8]> {
 /// The `n:` prefix of a multi-frame segment line.
 fn segment_prefix(i: &[u8]) -> Res<'_, u8> {
     map(
-        terminated(take_while_m_n(1, 1, is_hex), preceded(spaces, tag(&b":"[..]))),
+        terminated(
+            take_while_m_n(1, 1, is_hex),
+            preceded(spaces, tag(&b":"[..])),
+        ),
         |d: &[u8]| digit_value(d[0]).unwrap_or(0),
     )
     .parse(i)
@@ -291,7 +294,8 @@ mod tests {
         };
         assert_eq!((index, bytes.len()), (1, 7));
         assert_eq!(
-            parse_data_line(b"2:4750", &fmt).map(|l| matches!(l, DataLine::Segment { index: 2, .. })),
+            parse_data_line(b"2:4750", &fmt)
+                .map(|l| matches!(l, DataLine::Segment { index: 2, .. })),
             Ok(true)
         );
     }
@@ -299,7 +303,10 @@ mod tests {
     #[test]
     fn garbage_is_typed() {
         assert_eq!(parse_data_line(b"41 0G", &CAN11_H), Err(DataError::NotHex));
-        assert_eq!(parse_data_line(b"7E8 0", &CAN11_H), Err(DataError::OddDigits));
+        assert_eq!(
+            parse_data_line(b"7E8 0", &CAN11_H),
+            Err(DataError::OddDigits)
+        );
         assert_eq!(parse_data_line(b"7E", &CAN11_H), Err(DataError::Short));
     }
 }

@@ -137,7 +137,10 @@ fn whole_error(i: &[u8]) -> Res<'_, AdapterError> {
 /// Trim ASCII spaces and control characters from both ends of a line.
 pub fn trim(line: &[u8]) -> &[u8] {
     let start = line.iter().position(|c| *c > b' ').unwrap_or(line.len());
-    let end = line.iter().rposition(|c| *c > b' ').map_or(start, |p| p + 1);
+    let end = line
+        .iter()
+        .rposition(|c| *c > b' ')
+        .map_or(start, |p| p + 1);
     &line[start..end]
 }
 

@@ -41,7 +41,9 @@ pub fn parse_identity(line: &[u8]) -> Option<Identity<'_>> {
     let version = &line[at + 2..];
     let chip_ok = !chip.is_empty() && chip.iter().all(|c| c.is_ascii_alphanumeric());
     let ver_ok = version.first().is_some_and(u8::is_ascii_digit)
-        && version.iter().all(|c| c.is_ascii_alphanumeric() || *c == b'.');
+        && version
+            .iter()
+            .all(|c| c.is_ascii_alphanumeric() || *c == b'.');
     (chip_ok && ver_ok).then_some(Identity { chip, version })
 }
 
@@ -134,7 +136,10 @@ mod tests {
     #[test]
     fn identities() {
         let id = parse_identity(b"ELM327 v1.4b").unwrap();
-        assert_eq!((id.chip, id.version_number()), (&b"ELM327"[..], Some((1, 4))));
+        assert_eq!(
+            (id.chip, id.version_number()),
+            (&b"ELM327"[..], Some((1, 4)))
+        );
         assert!(parse_identity(b"STN1110 v4.0.1").unwrap().is_stn());
         assert_eq!(parse_identity(b"41 00 BE"), None);
         assert_eq!(
@@ -168,7 +173,9 @@ mod tests {
         assert_eq!(parse_dpn(b"AA").unwrap().protocol, Some(Protocol::J1939));
         assert_eq!(parse_dpn(b"0").unwrap().protocol, None);
         assert_eq!(
-            parse_dp(b"AUTO, ISO 15765-4 (CAN 11/500)").unwrap().protocol,
+            parse_dp(b"AUTO, ISO 15765-4 (CAN 11/500)")
+                .unwrap()
+                .protocol,
             Some(Protocol::Can11_500)
         );
     }

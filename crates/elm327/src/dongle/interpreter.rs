@@ -1,0 +1,808 @@
+//! The ELM327 command interpreter: line buffer, AT commands, OBD requests with protocol
+//! search, reply formatting, timeouts (ELM327 data sheet, "Communicating with the ELM327",
+//! "AT commands", "OBD commands", "Setting timeouts", "Multiline responses").
+
+use heapless::Vec;
+use obd_wire::{CanFrame, CanId, Duration, Instant};
+
+use super::bus::{BusFault, ObdBus, RxFrame, TxFrame};
+use super::output::Output;
+use super::settings::Settings;
+use crate::at::{AtCommand, HeaderBytes};
+use crate::hex::{digit_value, nibble};
+use crate::protocol::{Family, Protocol, SEARCH_ORDER};
+use crate::reply::assemble::{j1850_crc, sum_check};
+use crate::reply::status::AdapterError;
+use crate::tap::{TAP_IDENTITY, TapCommand, TapSource, write_cylinder, write_tooth};
+
+/// The version line `AT Z`, `AT WS` and `AT I` print: the string apps look for.
+pub const IDENTITY: &str = "ELM327 v1.5";
+/// The device description `AT @1` prints.
+pub const DESCRIPTION: &str = "OBDKIT MISFIRE TAP";
+/// The longest command line kept (spaces are not stored, as on the ELM327); longer → `?`.
+pub const MAX_LINE: usize = 64;
+/// Streams stop with `BUFFER FULL` when less output space than this is left.
+const STREAM_RESERVE: usize = 64;
+/// How often a tap stream wants to be polled.
+const STREAM_PERIOD: Duration = Duration::from_millis(5);
+/// Multi-frame messages tracked at once for the response count.
+const MAX_OPEN: usize = 8;
+
+#[derive(Debug)]
+struct Request {
+    data: Vec<u8, 8>,
+    expected: Option<u8>,
+    candidates: Vec<Protocol, 12>,
+    searching: bool,
+    protocol: Protocol,
+    sent_at: Instant,
+    deadline: Instant,
+    messages: u8,
+    frames: u16,
+    open: Vec<(u32, i16), MAX_OPEN>,
+}
+
+#[derive(Debug)]
+enum Mode {
+    Idle,
+    Request(Request),
+    Monitor,
+    TapTeeth(Instant),
+    TapMonitor(Instant),
+}
+
+/// The dongle's ELM327 interpreter: feed it serial bytes ([`receive`](Self::receive)), bus
+/// frames ([`on_frame`](Self::on_frame)) and the time ([`poll`](Self::poll) at
+/// [`poll_at`](Self::poll_at)); take its serial output with [`read_output`](Self::read_output).
+#[derive(Debug)]
+pub struct Interpreter {
+    settings: Settings,
+    out: Output,
+    line: Vec<u8, MAX_LINE>,
+    line_overflow: bool,
+    last: Vec<u8, MAX_LINE>,
+    mode: Mode,
+    active: Option<Protocol>,
+    latency: Option<Duration>,
+    low_power: bool,
+}
+
+impl Default for Interpreter {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn fault_error(f: BusFault) -> AdapterError {
+    match f {
+        BusFault::Unsupported => AdapterError::UnableToConnect,
+        BusFault::InitFailed => AdapterError::BusInitError,
+        BusFault::CanError => AdapterError::CanError,
+        BusFault::Busy => AdapterError::BusBusy,
+        BusFault::Wiring => AdapterError::BusError,
+        BusFault::Feedback => AdapterError::FbError,
+    }
+}
+
+impl Interpreter {
+    /// An interpreter with the power-on settings; nothing printed yet.
+    pub fn new() -> Self {
+        Interpreter {
+            settings: Settings::default(),
+            out: Output::default(),
+            line: Vec::new(),
+            line_overflow: false,
+            last: Vec::new(),
+            mode: Mode::Idle,
+            active: None,
+            latency: None,
+            low_power: false,
+        }
+    }
+
+    /// Print the power-on banner (`\r\rELM327 v1.5\r\r>`), as the chip does at reset.
+    pub fn power_on(&mut self) {
+        self.out.eol();
+        self.out.eol();
+        self.out.line(IDENTITY.as_bytes());
+        self.out.prompt();
+    }
+
+    /// The current settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The protocol found by the last search or set and answered, if any.
+    pub fn active_protocol(&self) -> Option<Protocol> {
+        self.active
+    }
+
+    /// True (once) after `AT LP`: the caller may enter its low-power mode.
+    pub fn take_low_power_request(&mut self) -> bool {
+        core::mem::take(&mut self.low_power)
+    }
+
+    /// True when output waits to be sent.
+    pub fn has_output(&self) -> bool {
+        !self.out.is_empty()
+    }
+
+    /// Move output bytes into `buf`; returns how many.
+    pub fn read_output(&mut self, buf: &mut [u8]) -> usize {
+        self.out.drain_into(buf)
+    }
+
+    /// True while no request, monitor or stream is running.
+    pub fn is_idle(&self) -> bool {
+        matches!(self.mode, Mode::Idle)
+    }
+
+    /// When [`poll`](Self::poll) must be called next (a response timeout or a stream tick).
+    pub fn poll_at(&self) -> Option<Instant> {
+        match &self.mode {
+            Mode::Request(r) => Some(r.deadline),
+            Mode::TapTeeth(t) | Mode::TapMonitor(t) => Some(*t),
+            Mode::Idle | Mode::Monitor => None,
+        }
+    }
+
+    /// Bytes received on the serial link.
+    pub fn receive<E: ObdBus + TapSource>(&mut self, input: &[u8], now: Instant, env: &mut E) {
+        for &b in input {
+            if !self.is_idle() {
+                // Any character stops a running operation (data sheet: "STOPPED").
+                if matches!(self.mode, Mode::Request(_)) {
+                    self.out.line(AdapterError::Stopped.text().as_bytes());
+                }
+                self.mode = Mode::Idle;
+                self.out.prompt();
+                continue;
+            }
+            if self.settings.echo {
+                self.out.raw(&[b]);
+            }
+            match b {
+                b'\r' => self.execute(now, env),
+                b' ' | b'\n' | 0 => {}
+                _ => {
+                    if self.line.push(b.to_ascii_uppercase()).is_err() {
+                        self.line_overflow = true;
+                    }
+                }
+            }
+        }
+    }
+
+    fn sync_output_format(&mut self) {
+        self.out.linefeeds = self.settings.linefeeds;
+        self.out.spaces = self.settings.spaces;
+    }
+
+    fn finish(&mut self) {
+        self.mode = Mode::Idle;
+        self.out.prompt();
+    }
+
+    fn error(&mut self, e: AdapterError) {
+        self.out.line(e.text().as_bytes());
+        self.finish();
+    }
+
+    fn execute<E: ObdBus + TapSource>(&mut self, now: Instant, env: &mut E) {
+        let overflow = core::mem::take(&mut self.line_overflow);
+        let mut line = core::mem::take(&mut self.line);
+        if overflow {
+            return self.error(AdapterError::Unknown);
+        }
+        if line.is_empty() {
+            // A bare CR repeats the last command (data sheet, "OBD commands").
+            if self.last.is_empty() {
+                return self.finish();
+            }
+            line = self.last.clone();
+        } else {
+            self.last = line.clone();
+        }
+        if line.starts_with(b"AT") {
+            match AtCommand::parse(&line) {
+                Ok(cmd) => self.at_command(cmd, env),
+                Err(_) => self.error(AdapterError::Unknown),
+            }
+        } else if let Some(tap) = TapCommand::parse(&line) {
+            match tap {
+                Ok(cmd) => self.tap_command(cmd, now, env),
+                Err(()) => self.error(AdapterError::Unknown),
+            }
+        } else {
+            self.obd_request(&line, now, env);
+        }
+    }
+
+    fn ok(&mut self) {
+        self.out.line(b"OK");
+        self.finish();
+    }
+
+    fn reset(&mut self, env: &mut impl ObdBus) {
+        env.close();
+        self.settings = Settings::default();
+        self.active = None;
+        self.latency = None;
+        self.last.clear();
+        self.sync_output_format();
+        self.out.eol();
+        self.out.eol();
+        self.out.line(IDENTITY.as_bytes());
+        self.finish();
+    }
+
+    fn at_command<E: ObdBus + TapSource>(&mut self, cmd: AtCommand, env: &mut E) {
+        use AtCommand as C;
+        let s = &mut self.settings;
+        match cmd {
+            C::Reset | C::WarmStart => return self.reset(env),
+            C::Defaults => {
+                env.close();
+                self.settings = Settings::default();
+                self.active = None;
+            }
+            C::Identify => {
+                self.out.line(IDENTITY.as_bytes());
+                return self.finish();
+            }
+            C::Describe => {
+                self.out.line(DESCRIPTION.as_bytes());
+                return self.finish();
+            }
+            C::Echo(v) => s.echo = v,
+            C::Linefeeds(v) => s.linefeeds = v,
+            C::Spaces(v) => s.spaces = v,
+            C::Headers(v) => s.headers = v,
+            C::Dlc(v) => s.dlc = v,
+            C::Memory(v) => s.memory = v,
+            C::AllowLong(v) => s.allow_long = v,
+            C::Responses(v) => s.responses = v,
+            C::SetProtocol { auto, protocol } => {
+                s.auto = auto;
+                s.protocol = protocol;
+                self.active = None;
+                self.latency = None;
+                env.close();
+            }
+            C::TryProtocol { auto, protocol } => {
+                s.auto = auto;
+                s.protocol = Some(protocol);
+                self.active = None;
+                self.latency = None;
+                env.close();
+            }
+            C::DescribeProtocol => {
+                let auto = s.auto;
+                match self.active.or(s.protocol) {
+                    Some(p) => {
+                        if auto {
+                            self.out.raw(b"AUTO, ");
+                        }
+                        self.out.line(p.description().as_bytes());
+                    }
+                    None => self.out.line(b"AUTO"),
+                }
+                return self.finish();
+            }
+            C::DescribeProtocolNumber => {
+                let auto = s.auto;
+                match self.active.or(s.protocol) {
+                    Some(p) => {
+                        if auto {
+                            self.out.raw(b"A");
+                        }
+                        self.out.line(&[p.digit()]);
+                    }
+                    None => self.out.line(b"A0"),
+                }
+                return self.finish();
+            }
+            C::ReadVoltage => {
+                let Some(mv) = env.supply_millivolts() else {
+                    return self.error(AdapterError::Unknown);
+                };
+                let tenths = (mv + 50) / 100;
+                let mut buf: Vec<u8, 8> = Vec::new();
+                let whole = (tenths / 10).min(99);
+                if whole >= 10 {
+                    let _ = buf.push(b'0' + (whole / 10) as u8);
+                }
+                let _ = buf.push(b'0' + (whole % 10) as u8);
+                let _ = buf.push(b'.');
+                let _ = buf.push(b'0' + (tenths % 10) as u8);
+                let _ = buf.push(b'V');
+                self.out.line(&buf);
+                return self.finish();
+            }
+            C::SetTimeout(v) => s.timeout = v,
+            C::AdaptiveTiming(m) => s.adaptive = m,
+            C::CanAutoFormat(v) => s.caf = v,
+            C::CanFlowControl(v) => s.cfc = v,
+            C::SetHeader(h) => s.header = Some(h),
+            C::CanReceiveAddress(f) => s.receive_filter = f,
+            C::FlowControlHeader(h) => s.fc_header = Some(h),
+            C::FlowControlData(d) => s.fc_data = d,
+            C::FlowControlMode(m) => s.fc_mode = m,
+            C::MonitorAll => {
+                if self.active.or(s.protocol).is_none() {
+                    return self.error(AdapterError::UnableToConnect);
+                }
+                self.mode = Mode::Monitor;
+                return;
+            }
+            C::ProtocolClose => {
+                self.active = None;
+                env.close();
+            }
+            C::LowPower => self.low_power = true,
+        }
+        self.sync_output_format();
+        self.ok();
+    }
+
+    fn tap_command<E: TapSource>(&mut self, cmd: TapCommand, now: Instant, env: &mut E) {
+        match cmd {
+            TapCommand::Identify => {
+                self.out.line(TAP_IDENTITY.as_bytes());
+                self.finish();
+            }
+            TapCommand::Monitor => {
+                let mut any = false;
+                for _ in 0..16 {
+                    let Some(r) = env.next_cylinder() else { break };
+                    write_cylinder(&mut self.out, &r);
+                    self.out.eol();
+                    any = true;
+                }
+                if !any {
+                    self.out.line(AdapterError::NoData.text().as_bytes());
+                }
+                self.finish();
+            }
+            TapCommand::StreamTeeth => self.mode = Mode::TapTeeth(now),
+            TapCommand::StreamMonitor => self.mode = Mode::TapMonitor(now),
+        }
+    }
+
+    fn obd_request<E: ObdBus>(&mut self, line: &[u8], now: Instant, env: &mut E) {
+        let mut digits: Vec<u8, MAX_LINE> = Vec::new();
+        for c in line {
+            match digit_value(*c) {
+                Some(v) => {
+                    let _ = digits.push(v);
+                }
+                None => return self.error(AdapterError::Unknown),
+            }
+        }
+        let expected = if digits.len() % 2 == 1 {
+            digits.pop().filter(|n| *n > 0)
+        } else {
+            None
+        };
+        let mut data: Vec<u8, 8> = Vec::new();
+        for pair in digits.chunks(2) {
+            if data.push(pair[0] << 4 | pair[1]).is_err() {
+                return self.error(AdapterError::Unknown);
+            }
+        }
+        let max = if self.settings.caf { 7 } else { 8 };
+        if data.is_empty() || data.len() > max || (digits.len() % 2 == 1 && expected.is_none()) {
+            return self.error(AdapterError::Unknown);
+        }
+        let s = &self.settings;
+        let (candidates, searching): (Vec<Protocol, 12>, bool) = match (self.active, s.protocol) {
+            (Some(p), _) => (Vec::from_slice(&[p]).unwrap_or_default(), false),
+            (None, Some(p)) if !s.auto => (Vec::from_slice(&[p]).unwrap_or_default(), false),
+            (None, first) => {
+                let mut v: Vec<Protocol, 12> = Vec::new();
+                if let Some(p) = first {
+                    let _ = v.push(p);
+                }
+                for p in SEARCH_ORDER {
+                    if Some(p) != first {
+                        let _ = v.push(p);
+                    }
+                }
+                (v, true)
+            }
+        };
+        if searching {
+            self.out.line(b"SEARCHING...");
+        }
+        let first = candidates.first().copied().unwrap_or(Protocol::Can11_500);
+        self.mode = Mode::Request(Request {
+            data,
+            expected,
+            candidates,
+            searching,
+            protocol: first,
+            sent_at: now,
+            deadline: now,
+            messages: 0,
+            frames: 0,
+            open: Vec::new(),
+        });
+        self.try_next(now, env);
+    }
+
+    /// Send the request on the next candidate protocol, or give up.
+    fn try_next<E: ObdBus>(&mut self, now: Instant, env: &mut E) {
+        loop {
+            let Mode::Request(r) = &mut self.mode else {
+                return;
+            };
+            if r.candidates.is_empty() {
+                return self.error(AdapterError::UnableToConnect);
+            }
+            let p = r.candidates.remove(0);
+            let searching = r.searching;
+            r.protocol = p;
+            if p.needs_init() && self.active != Some(p) {
+                if !searching {
+                    self.out.raw(b"BUS INIT: ...");
+                }
+                let res = env.init(p, now);
+                if !searching {
+                    self.out.line(if res.is_ok() { b"OK" } else { b"ERROR" });
+                }
+                if res.is_err() {
+                    if searching {
+                        continue;
+                    }
+                    return self.finish();
+                }
+            }
+            let Mode::Request(r) = &mut self.mode else {
+                return;
+            };
+            let mut buf: Vec<u8, 16> = Vec::new();
+            let frame = match request_frame(&self.settings, p, &r.data, &mut buf) {
+                Some(f) => f,
+                None => {
+                    if searching {
+                        continue;
+                    }
+                    return self.error(AdapterError::Unknown);
+                }
+            };
+            match env.transmit(p, frame, now) {
+                Ok(()) => {
+                    r.sent_at = now;
+                    r.deadline = now + self.settings.response_timeout();
+                    r.messages = 0;
+                    r.frames = 0;
+                    r.open.clear();
+                    if !self.settings.responses {
+                        self.finish();
+                    }
+                    return;
+                }
+                Err(_) if searching => continue,
+                Err(f) => return self.error(fault_error(f)),
+            }
+        }
+    }
+
+    /// Time passed: a response timeout or a stream tick.
+    pub fn poll<E: ObdBus + TapSource>(&mut self, now: Instant, env: &mut E) {
+        match &mut self.mode {
+            Mode::Request(r) if now >= r.deadline => {
+                if r.frames > 0 {
+                    self.finish();
+                } else if r.searching && !r.candidates.is_empty() {
+                    self.try_next(now, env);
+                } else if r.searching {
+                    self.error(AdapterError::UnableToConnect);
+                } else {
+                    self.error(AdapterError::NoData);
+                }
+            }
+            Mode::TapTeeth(next) if now >= *next => {
+                *next = now + STREAM_PERIOD;
+                while self.out.free() >= STREAM_RESERVE {
+                    let Some(t) = env.next_tooth() else { return };
+                    write_tooth(&mut self.out, &t);
+                    self.out.eol();
+                }
+                self.error(AdapterError::BufferFull);
+            }
+            Mode::TapMonitor(next) if now >= *next => {
+                *next = now + STREAM_PERIOD;
+                while self.out.free() >= STREAM_RESERVE {
+                    let Some(c) = env.next_cylinder() else { return };
+                    write_cylinder(&mut self.out, &c);
+                    self.out.eol();
+                }
+                self.error(AdapterError::BufferFull);
+            }
+            _ => {}
+        }
+    }
+
+    /// A frame arrived on the bus.
+    pub fn on_frame<E: ObdBus>(&mut self, frame: RxFrame<'_>, now: Instant, env: &mut E) {
+        match &self.mode {
+            Mode::Monitor => {
+                if self.out.free() < STREAM_RESERVE {
+                    return self.error(AdapterError::BufferFull);
+                }
+                match frame {
+                    RxFrame::Can(f) => self.print_can(&f, true),
+                    RxFrame::NonCan(b) => self.print_non_can(b, true),
+                }
+            }
+            Mode::Request(r) => {
+                let protocol = r.protocol;
+                let accepted = match frame {
+                    RxFrame::Can(f) => protocol.is_can() && self.accepts(protocol, f.id()),
+                    RxFrame::NonCan(b) => !protocol.is_can() && b.len() >= 4,
+                };
+                if !accepted {
+                    return;
+                }
+                let complete = match frame {
+                    RxFrame::Can(f) => {
+                        self.flow_control(protocol, &f, now, env);
+                        self.print_can(&f, false);
+                        self.count_can(&f)
+                    }
+                    RxFrame::NonCan(b) => {
+                        self.print_non_can(b, false);
+                        true
+                    }
+                };
+                self.after_frame(complete, now);
+            }
+            _ => {}
+        }
+    }
+
+    fn accepts(&self, protocol: Protocol, id: CanId) -> bool {
+        match (self.settings.receive_filter, id) {
+            (Some(f), id) => f.matches(id.raw()) && (f.digits == 8) == id.is_extended(),
+            (None, CanId::Standard(id)) => {
+                protocol.family() == Family::Can11 && (0x7E8..=0x7EF).contains(&id)
+            }
+            (None, CanId::Extended(id)) => {
+                protocol.family() == Family::Can29 && id & 0x1FFF_FF00 == 0x18DA_F100
+            }
+        }
+    }
+
+    /// Update the message count; true when a message completed.
+    fn count_can(&mut self, f: &CanFrame) -> bool {
+        let Mode::Request(r) = &mut self.mode else {
+            return false;
+        };
+        let d = f.data();
+        let id = f.id().raw();
+        let Some(&pci) = d.first() else { return false };
+        match pci >> 4 {
+            0 => true,
+            1 => {
+                let len = ((pci as i16 & 0x0F) << 8) | *d.get(1).unwrap_or(&0) as i16;
+                r.open.retain(|(o, _)| *o != id);
+                let _ = r.open.push((id, len - 6));
+                false
+            }
+            2 => match r.open.iter().position(|(o, _)| *o == id) {
+                Some(i) => {
+                    r.open[i].1 -= 7;
+                    if r.open[i].1 <= 0 {
+                        r.open.remove(i);
+                        true
+                    } else {
+                        false
+                    }
+                }
+                None => false,
+            },
+            _ => false,
+        }
+    }
+
+    fn after_frame(&mut self, complete: bool, now: Instant) {
+        let Mode::Request(r) = &mut self.mode else {
+            return;
+        };
+        if r.frames == 0 {
+            if r.searching {
+                self.active = Some(r.protocol);
+            } else if self.active.is_none() {
+                self.active = Some(r.protocol);
+            }
+            let lat = now - r.sent_at;
+            self.latency = Some(match self.latency {
+                Some(old) => Duration((old.0 * 3 + lat.0) / 4),
+                None => lat,
+            });
+        }
+        r.frames = r.frames.saturating_add(1);
+        if complete {
+            r.messages = r.messages.saturating_add(1);
+        }
+        if r.expected.is_some_and(|n| r.messages >= n) && r.open.is_empty() {
+            return self.finish();
+        }
+        let st = self.settings.response_timeout();
+        let wait = match (self.settings.adaptive, self.latency) {
+            // Adaptive timing (data sheet "AT1"/"AT2"; the algorithm is not published):
+            // obdkit waits for further responses a multiple of the learned latency.
+            (1, Some(l)) if r.open.is_empty() => Duration(l.0 * 2) + Duration::from_millis(10),
+            (2, Some(l)) if r.open.is_empty() => l + Duration::from_millis(4),
+            _ => st,
+        };
+        r.deadline = now + wait.min(st);
+    }
+
+    fn flow_control<E: ObdBus>(
+        &mut self,
+        protocol: Protocol,
+        f: &CanFrame,
+        now: Instant,
+        env: &mut E,
+    ) {
+        let s = &self.settings;
+        if !s.cfc || f.data().first().is_none_or(|p| p >> 4 != 1) {
+            return;
+        }
+        let auto_id = match f.id() {
+            CanId::Standard(id) => CanId::Standard(id.wrapping_sub(8) & 0x7FF),
+            CanId::Extended(id) => {
+                CanId::Extended(0x18DA_0000 | (id & 0xFF) << 8 | (id >> 8) & 0xFF)
+            }
+        };
+        let id = match (s.fc_mode, s.fc_header) {
+            (1, Some(h)) => header_id(protocol, h).unwrap_or(auto_id),
+            _ => auto_id,
+        };
+        let mut data = [0u8; 8];
+        if s.fc_mode != 0 && !s.fc_data.is_empty() {
+            data[..s.fc_data.len()].copy_from_slice(&s.fc_data);
+        } else {
+            data[0] = 0x30;
+        }
+        if let Ok(fc) = CanFrame::new(id, &data) {
+            // A flow control that cannot be sent shows up as the ECU's silence: NO DATA.
+            let _ = env.transmit(protocol, TxFrame::Can(fc), now);
+        }
+    }
+
+    fn print_can(&mut self, f: &CanFrame, monitor: bool) {
+        let s = &self.settings;
+        let d = f.data();
+        let (headers, caf, dlc) = (s.headers || monitor, s.caf && !monitor, s.dlc);
+        if headers {
+            match f.id() {
+                CanId::Standard(id) => self.out.digits(id as u32, 3),
+                CanId::Extended(id) => self.out.bytes(&id.to_be_bytes()),
+            }
+            if dlc {
+                self.out.digits(d.len() as u32, 1);
+            }
+        }
+        let pci = d.first().copied().unwrap_or(0);
+        if headers || !caf {
+            let shown = if caf && pci >> 4 == 0 {
+                &d[..(1 + (pci & 0x0F) as usize).min(d.len())]
+            } else {
+                d
+            };
+            self.out.bytes(shown);
+            return self.out.eol();
+        }
+        match pci >> 4 {
+            0 => {
+                let len = (pci & 0x0F) as usize;
+                self.out.bytes(&d[1..(1 + len).min(d.len())]);
+                self.out.eol();
+            }
+            1 if d.len() >= 2 => {
+                let len = ((pci as u32 & 0x0F) << 8) | d[1] as u32;
+                self.out.digits(len, 3);
+                self.out.eol();
+                self.out.raw(b"0:");
+                self.out.bytes(&d[2..]);
+                self.out.eol();
+            }
+            2 => {
+                self.out.raw(&[nibble(pci), b':']);
+                self.out.bytes(&d[1..]);
+                self.out.eol();
+            }
+            _ => {}
+        }
+    }
+
+    fn print_non_can(&mut self, b: &[u8], monitor: bool) {
+        let protocol = match &self.mode {
+            Mode::Request(r) => r.protocol,
+            _ => self
+                .active
+                .or(self.settings.protocol)
+                .unwrap_or(Protocol::Iso9141),
+        };
+        let (body, check) = b.split_at(b.len().saturating_sub(1));
+        let ok = match protocol {
+            Protocol::J1850Pwm | Protocol::J1850Vpw => j1850_crc(body) == check[0],
+            _ => sum_check(body) == check.first().copied().unwrap_or(0),
+        };
+        if self.settings.headers || monitor {
+            self.out.bytes(b);
+        } else {
+            let start = if b[0] & 0x80 != 0 && b[0] & 0x3F == 0 {
+                4
+            } else {
+                3
+            };
+            self.out.bytes(body.get(start..).unwrap_or(&[]));
+        }
+        if !ok {
+            self.out
+                .token(AdapterError::DataErrorMarked.text().as_bytes());
+        }
+        self.out.eol();
+    }
+}
+
+/// The CAN ID an `AT SH` / `AT FC SH` header means on `protocol`.
+fn header_id(protocol: Protocol, h: HeaderBytes) -> Option<CanId> {
+    match (protocol.family(), h.digits) {
+        (Family::Can11, 3) => CanId::standard(h.value as u16),
+        (Family::Can29, 8) => CanId::extended(h.value),
+        // 6 digits on 29-bit CAN: the priority byte stays at its default 0x18 (AT CP).
+        (Family::Can29, 6) => CanId::extended(0x1800_0000 | h.value),
+        _ => None,
+    }
+}
+
+/// The request frame for `data` on `protocol` with the current header settings.
+fn request_frame<'a>(
+    s: &Settings,
+    protocol: Protocol,
+    data: &[u8],
+    buf: &'a mut Vec<u8, 16>,
+) -> Option<TxFrame<'a>> {
+    match protocol.family() {
+        Family::Can11 | Family::Can29 => {
+            let id = match s.header {
+                Some(h) => header_id(protocol, h)?,
+                None if protocol.family() == Family::Can11 => CanId::Standard(0x7DF),
+                None => CanId::Extended(0x18DB_33F1),
+            };
+            let mut frame = [0u8; 8];
+            let len = if s.caf {
+                frame[0] = data.len() as u8;
+                frame[1..1 + data.len()].copy_from_slice(data);
+                8
+            } else {
+                frame[..data.len()].copy_from_slice(data);
+                data.len()
+            };
+            CanFrame::new(id, &frame[..len]).ok().map(TxFrame::Can)
+        }
+        Family::NonCan => {
+            let header: [u8; 3] = match s.header {
+                Some(HeaderBytes { digits: 6, value }) => {
+                    let b = value.to_be_bytes();
+                    [b[1], b[2], b[3]]
+                }
+                Some(_) => return None,
+                None => match protocol {
+                    Protocol::J1850Pwm => [0x61, 0x6A, 0xF1],
+                    Protocol::Kwp5Baud | Protocol::KwpFast => [0xC0 | data.len() as u8, 0x33, 0xF1],
+                    _ => [0x68, 0x6A, 0xF1],
+                },
+            };
+            buf.extend_from_slice(&header).ok()?;
+            buf.extend_from_slice(data).ok()?;
+            Some(TxFrame::NonCan(buf))
+        }
+    }
+}

@@ -1,0 +1,12 @@
+//! The dongle side: a `no_std`, allocation-free, sans-IO ELM327 command interpreter (the
+//! firmware and `obdkit emulate` run it). Bytes from the serial link go in with the current
+//! time; bytes to send back come out; bus traffic goes through the caller's [`ObdBus`].
+
+pub mod bus;
+pub mod interpreter;
+pub mod output;
+pub mod settings;
+
+pub use bus::{BusFault, ObdBus, RxFrame, TxFrame};
+pub use interpreter::{DESCRIPTION, IDENTITY, Interpreter};
+pub use settings::Settings;
