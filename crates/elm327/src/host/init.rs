@@ -1,0 +1,509 @@
+//! Reset, init, protocol detection and speed-up detection as a sans-IO state machine.
+//!
+//! The sequence (ELM327 data sheet, "Using the ELM327", "Selecting protocols"):
+//! `AT Z` (identity), `AT E0`, `AT L0`, `AT S0`, `AT H1`, `AT SP 0` (or the chosen
+//! protocol), `AT AT1`, `01 00` (the search), `AT DPN` (or `AT DP`); if the search finds
+//! nothing, `AT TP n` + `01 00` for each protocol of [`SEARCH_ORDER`]. Then each speed-up
+//! is tried and kept only if its reply reads the same as without it: the response count
+//! (`01 00 n`), a tuned `AT ST`, several PIDs in one request (`01 00 20`, CAN only, when
+//! PID 0x20 is supported) and the bare-CR repeat. Commands a clone answers `?` fall back
+//! to the behaviour without them.
+
+use heapless::{String, Vec};
+use obd_wire::{Duration, Instant};
+
+use super::exchange::{ExchangeError, MAX_COMMAND, MAX_REPLY, is_ok};
+use super::request::command_for;
+use super::session::{Capabilities, Quirks, Session};
+use crate::at::AtCommand;
+use crate::protocol::{Protocol, SEARCH_ORDER};
+use crate::reply::values::{find_identity, parse_dp, parse_dpn};
+use crate::reply::{AdapterError, Line, ReplyError, Response, classify, lines, parse_response};
+
+/// What to try during init.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Config {
+    /// The protocol to use, `None` for the adapter's automatic search.
+    pub protocol: Option<Protocol>,
+    /// Turn spaces off (`AT S0`): fewer bytes per reply.
+    pub spaces_off: bool,
+    /// Adaptive timing mode to ask for (0 = leave at the adapter default).
+    pub adaptive: u8,
+    /// Try the expected-response-count suffix.
+    pub count_suffix: bool,
+    /// Try a tuned `AT ST` (needs the count suffix to measure the ECU latency).
+    pub tune_timeout: bool,
+    /// Try several PIDs per service 01 request on CAN.
+    pub multi_pid: bool,
+    /// Try the bare-CR repeat.
+    pub repeat: bool,
+    /// Time allowed for `AT Z`.
+    pub reset_timeout: Duration,
+    /// Time allowed for setup commands and requests.
+    pub command_timeout: Duration,
+    /// Time allowed for the first request (the protocol search; K-line inits take seconds).
+    pub search_timeout: Duration,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            protocol: None,
+            spaces_off: true,
+            adaptive: 1,
+            count_suffix: true,
+            tune_timeout: true,
+            multi_pid: true,
+            repeat: true,
+            reset_timeout: Duration::from_secs(3),
+            command_timeout: Duration::from_secs(2),
+            search_timeout: Duration::from_secs(20),
+        }
+    }
+}
+
+impl Config {
+    /// Every speed-up off: the plain, slowest, most compatible session.
+    pub fn plain() -> Self {
+        Config {
+            adaptive: 0,
+            count_suffix: false,
+            tune_timeout: false,
+            multi_pid: false,
+            repeat: false,
+            ..Config::default()
+        }
+    }
+}
+
+/// Why init failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InitError {
+    /// No identity line after `AT Z` (twice): not an ELM327, wrong baud rate, no power.
+    NoAdapter,
+    /// An essential setup command did not complete.
+    Link(ExchangeError),
+    /// An essential setup command was refused (`?`).
+    Refused,
+    /// No protocol answered `01 00`; the last adapter error seen.
+    NoVehicle(Option<AdapterError>),
+    /// The protocol could not be read back (`AT DPN` and `AT DP` both unreadable).
+    UnknownProtocol,
+    /// The `01 00` reply could not be read.
+    BadProbe(ReplyError),
+}
+
+/// A completed exchange as the state machine sees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reply<'a> {
+    /// The reply text (echo removed).
+    pub text: &'a [u8],
+    /// The reply carried an echo of the command.
+    pub echoed: bool,
+}
+
+/// What the shell does next.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Step {
+    /// Send this command (no CR; empty = bare CR) and feed its reply to [`Init::step`].
+    Send {
+        /// The command line.
+        command: Vec<u8, MAX_COMMAND>,
+        /// Time to wait for its prompt.
+        timeout: Duration,
+    },
+    /// Init is over.
+    Done(Result<Session, InitError>),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stage {
+    Reset,
+    Echo,
+    Linefeeds,
+    Spaces,
+    Headers,
+    SetProtocol,
+    Adaptive,
+    Probe,
+    TryProtocol(usize),
+    TryProbe(usize),
+    Dpn,
+    Dp,
+    CountSuffix,
+    Timeout,
+    MultiPid,
+    Repeat1,
+    Repeat2,
+    Done,
+}
+
+/// The init state machine. Call [`step`](Self::step) with `None` first, then with each
+/// reply, until it returns [`Step::Done`].
+#[derive(Debug)]
+pub struct Init {
+    cfg: Config,
+    stage: Stage,
+    resets: u8,
+    session: Session,
+    probe: Vec<u8, MAX_REPLY>,
+    pid20: bool,
+    sent_at: Instant,
+    last_error: Option<AdapterError>,
+    after_e0: bool,
+}
+
+fn first_error(text: &[u8]) -> Option<AdapterError> {
+    lines(text).find_map(|l| match classify(l) {
+        Line::Error(e) => Some(e),
+        _ => None,
+    })
+}
+
+fn essential(r: Result<&[u8], ExchangeError>) -> Result<&[u8], InitError> {
+    r.map_err(InitError::Link)
+}
+
+fn refused(text: &[u8]) -> bool {
+    first_error(text) == Some(AdapterError::Unknown)
+}
+
+fn at(cmd: AtCommand) -> Vec<u8, MAX_COMMAND> {
+    let mut v = Vec::new();
+    let _ = v.extend_from_slice(cmd.encode().as_bytes());
+    v
+}
+
+impl Init {
+    /// A new init run.
+    pub fn new(cfg: Config) -> Self {
+        Init {
+            cfg,
+            stage: Stage::Reset,
+            resets: 0,
+            session: Session {
+                identity: String::new(),
+                protocol: Protocol::Can11_500,
+                headers: false,
+                ecus: 0,
+                latency: None,
+                caps: Capabilities::default(),
+                quirks: Quirks::default(),
+            },
+            probe: Vec::new(),
+            pid20: false,
+            sent_at: Instant::ZERO,
+            last_error: None,
+            after_e0: false,
+        }
+    }
+
+    /// Advance with the reply to the last command (`None` on the first call).
+    pub fn step(&mut self, reply: Option<Result<Reply<'_>, ExchangeError>>, now: Instant) -> Step {
+        if let Some(r) = reply {
+            if let Ok(r) = &r {
+                if r.echoed && self.after_e0 {
+                    self.session.quirks.echo_despite_e0 = true;
+                }
+            }
+            if let Err(e) = self.handle(r.map(|r| r.text), now) {
+                self.stage = Stage::Done;
+                return Step::Done(Err(e));
+            }
+        }
+        if self.stage == Stage::Done {
+            return Step::Done(Ok(self.session.clone()));
+        }
+        self.sent_at = now;
+        let (command, timeout) = self.command();
+        Step::Send { command, timeout }
+    }
+
+    fn command(&self) -> (Vec<u8, MAX_COMMAND>, Duration) {
+        use AtCommand as C;
+        let c = &self.cfg;
+        let t = c.command_timeout;
+        let probe = || {
+            let mut v = Vec::new();
+            let _ = v.extend_from_slice(b"0100");
+            v
+        };
+        match self.stage {
+            Stage::Reset => (at(C::Reset), c.reset_timeout),
+            Stage::Echo => (at(C::Echo(false)), t),
+            Stage::Linefeeds => (at(C::Linefeeds(false)), t),
+            Stage::Spaces => (at(C::Spaces(false)), t),
+            Stage::Headers => (at(C::Headers(true)), t),
+            Stage::SetProtocol => (
+                at(C::SetProtocol {
+                    auto: c.protocol.is_none(),
+                    protocol: c.protocol,
+                }),
+                t,
+            ),
+            Stage::Adaptive => (at(C::AdaptiveTiming(c.adaptive.min(2))), t),
+            Stage::Probe | Stage::TryProbe(_) => (probe(), c.search_timeout),
+            Stage::TryProtocol(i) => (
+                at(C::TryProtocol {
+                    auto: false,
+                    protocol: SEARCH_ORDER[i],
+                }),
+                t,
+            ),
+            Stage::Dpn => (at(C::DescribeProtocolNumber), t),
+            Stage::Dp => (at(C::DescribeProtocol), t),
+            Stage::CountSuffix => {
+                let mut v = probe();
+                let _ = v.push(crate::hex::nibble(self.session.ecus));
+                (v, t)
+            }
+            Stage::Timeout => (at(C::SetTimeout(self.tuned_timeout())), t),
+            Stage::MultiPid => {
+                let mut s = self.session.clone();
+                s.caps.repeat = false;
+                let mut v = Vec::new();
+                let _ = v.extend_from_slice(b"010020");
+                if s.caps.count_suffix {
+                    let _ = v.push(crate::hex::nibble(s.ecus));
+                }
+                (v, t)
+            }
+            Stage::Repeat1 => {
+                let mut s = self.session.clone();
+                s.caps.repeat = false;
+                (command_for(&s, &[0x01, 0x00], None).unwrap_or_default(), t)
+            }
+            Stage::Repeat2 => (Vec::new(), t),
+            Stage::Done => (Vec::new(), t),
+        }
+    }
+
+    /// `AT ST` from the measured latency: four times it plus 20 ms, within 100-200 ms
+    /// (ISO 15765-4 gives ECUs P2 = 50 ms; the floor keeps slow gateways answered).
+    fn tuned_timeout(&self) -> u8 {
+        let lat = self.session.latency.map_or(200, |l| l.as_millis());
+        let ms = 4 * lat + 20;
+        (ms.div_ceil(4)).clamp(0x19, 0x32) as u8
+    }
+
+    fn parse(&self, text: &[u8]) -> Result<Response, ReplyError> {
+        parse_response(text, &self.session.reply_format())
+    }
+
+    fn same_as_probe(&self, r: &Response) -> bool {
+        r.messages.len() == self.session.ecus as usize
+            && r.messages.iter().all(|m| m.data.starts_with(&[0x41, 0x00]))
+    }
+
+    fn after_probe(&mut self) -> Result<(), InitError> {
+        let r = parse_response(&self.probe, &self.session.reply_format())
+            .map_err(InitError::BadProbe)?;
+        self.session.ecus = r.messages.len().min(15) as u8;
+        self.pid20 = r
+            .messages
+            .iter()
+            .any(|m| m.data.len() >= 6 && m.data[..2] == [0x41, 0x00] && m.data[5] & 1 != 0);
+        self.stage = if self.cfg.count_suffix && self.session.ecus > 0 {
+            Stage::CountSuffix
+        } else {
+            self.after_timing()
+        };
+        Ok(())
+    }
+
+    fn after_timing(&self) -> Stage {
+        if self.cfg.multi_pid && self.pid20 && self.session.protocol.is_can() {
+            Stage::MultiPid
+        } else {
+            self.after_multi()
+        }
+    }
+
+    fn after_multi(&self) -> Stage {
+        if self.cfg.repeat {
+            Stage::Repeat1
+        } else {
+            Stage::Done
+        }
+    }
+
+    fn handle(
+        &mut self,
+        reply: Result<&[u8], ExchangeError>,
+        now: Instant,
+    ) -> Result<(), InitError> {
+        let q = &mut self.session.quirks;
+        let caps = &mut self.session.caps;
+        match self.stage {
+            Stage::Reset => match reply.ok().and_then(find_identity) {
+                Some(id) => {
+                    self.session.identity.clear();
+                    for &c in id.chip.iter().chain(b" v").chain(id.version) {
+                        let _ = self.session.identity.push(c as char);
+                    }
+                    self.stage = Stage::Echo;
+                }
+                None => {
+                    self.resets += 1;
+                    if self.resets >= 2 {
+                        return Err(InitError::NoAdapter);
+                    }
+                }
+            },
+            Stage::Echo => {
+                let t = essential(reply)?;
+                if refused(t) {
+                    q.refused += 1;
+                }
+                self.after_e0 = true;
+                self.stage = Stage::Linefeeds;
+            }
+            Stage::Linefeeds => {
+                let t = essential(reply)?;
+                if refused(t) {
+                    q.refused += 1;
+                }
+                self.stage = if self.cfg.spaces_off {
+                    Stage::Spaces
+                } else {
+                    Stage::Headers
+                };
+            }
+            Stage::Spaces => {
+                let t = essential(reply)?;
+                if !is_ok(t) {
+                    q.spaces_forced = true;
+                    q.refused += 1;
+                }
+                self.stage = Stage::Headers;
+            }
+            Stage::Headers => {
+                let t = essential(reply)?;
+                self.session.headers = is_ok(t);
+                if !self.session.headers {
+                    q.no_headers = true;
+                    q.refused += 1;
+                }
+                self.stage = Stage::SetProtocol;
+            }
+            Stage::SetProtocol => {
+                if !is_ok(essential(reply)?) {
+                    return Err(InitError::Refused);
+                }
+                self.stage = if self.cfg.adaptive > 0 {
+                    Stage::Adaptive
+                } else {
+                    Stage::Probe
+                };
+            }
+            Stage::Adaptive => {
+                if reply.is_ok_and(is_ok) {
+                    caps.adaptive = self.cfg.adaptive.min(2);
+                } else {
+                    q.refused += 1;
+                }
+                self.stage = Stage::Probe;
+            }
+            Stage::Probe | Stage::TryProbe(_) => {
+                let ok_text = match reply {
+                    Ok(t) => match first_error(t) {
+                        None => Some(t),
+                        Some(e) => {
+                            self.last_error = Some(e);
+                            None
+                        }
+                    },
+                    Err(_) => None,
+                };
+                match (ok_text, self.stage) {
+                    (Some(t), Stage::Probe) => {
+                        self.probe.clear();
+                        let _ = self.probe.extend_from_slice(t);
+                        self.stage = Stage::Dpn;
+                    }
+                    (Some(t), Stage::TryProbe(i)) => {
+                        self.probe.clear();
+                        let _ = self.probe.extend_from_slice(t);
+                        self.session.protocol = SEARCH_ORDER[i];
+                        return self.after_probe();
+                    }
+                    (None, Stage::Probe) if self.cfg.protocol.is_none() => {
+                        self.stage = Stage::TryProtocol(0)
+                    }
+                    (None, Stage::TryProbe(i)) if i + 1 < SEARCH_ORDER.len() => {
+                        self.stage = Stage::TryProtocol(i + 1)
+                    }
+                    _ => return Err(InitError::NoVehicle(self.last_error)),
+                }
+            }
+            Stage::TryProtocol(i) => {
+                essential(reply)?;
+                self.stage = Stage::TryProbe(i);
+            }
+            Stage::Dpn | Stage::Dp => {
+                let stage = self.stage;
+                let report = reply.ok().and_then(|t| {
+                    let line = lines(t).next()?;
+                    if stage == Stage::Dpn {
+                        parse_dpn(line)
+                    } else {
+                        parse_dp(line)
+                    }
+                });
+                match report.and_then(|r| r.protocol) {
+                    Some(p) => {
+                        self.session.protocol = p;
+                        return self.after_probe();
+                    }
+                    None if stage == Stage::Dpn => {
+                        q.no_dpn = true;
+                        self.stage = Stage::Dp;
+                    }
+                    None => return Err(InitError::UnknownProtocol),
+                }
+            }
+            Stage::CountSuffix => {
+                if let Ok(r) = reply.map(|t| self.parse(t)) {
+                    if r.as_ref().is_ok_and(|r| self.same_as_probe(r)) {
+                        self.session.caps.count_suffix = true;
+                        self.session.latency = Some(now - self.sent_at);
+                    }
+                }
+                self.stage = if self.session.caps.count_suffix && self.cfg.tune_timeout {
+                    Stage::Timeout
+                } else {
+                    self.after_timing()
+                };
+            }
+            Stage::Timeout => {
+                if reply.is_ok_and(is_ok) {
+                    self.session.caps.timeout = Some(self.tuned_timeout());
+                }
+                self.stage = self.after_timing();
+            }
+            Stage::MultiPid => {
+                if let Ok(Ok(r)) = reply.map(|t| self.parse(t)) {
+                    self.session.caps.multi_pid = r.messages.iter().any(|m| {
+                        m.data.len() == 11 && m.data[..2] == [0x41, 0x00] && m.data[6] == 0x20
+                    });
+                }
+                self.stage = self.after_multi();
+            }
+            Stage::Repeat1 => {
+                essential(reply)?;
+                self.stage = Stage::Repeat2;
+            }
+            Stage::Repeat2 => {
+                if let Ok(Ok(r)) = reply.map(|t| self.parse(t)) {
+                    self.session.caps.repeat = r
+                        .messages
+                        .first()
+                        .is_some_and(|m| m.data.starts_with(&[0x41, 0x00]));
+                }
+                self.stage = Stage::Done;
+            }
+            Stage::Done => {}
+        }
+        Ok(())
+    }
+}
