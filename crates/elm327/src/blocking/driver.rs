@@ -1,0 +1,300 @@
+//! The blocking ELM327 driver: commands, init, requests, re-init after an adapter reset.
+
+use std::io::{ErrorKind, Read, Write};
+use std::vec::Vec;
+
+use obd_wire::Duration;
+
+use super::clock::{Clock, StdClock};
+use crate::host::exchange::{Exchange, ExchangeError, Progress};
+use crate::host::init::{Config, Init, InitError, Reply, Step};
+use crate::host::request::{RequestError, command_for};
+use crate::host::session::Session;
+use crate::reply::values::find_identity;
+use crate::reply::{AdapterError, Line, ReplyError, Response, classify, lines, parse_response};
+
+/// Why a driver call failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DriverError {
+    /// The link reported an I/O error.
+    Io(ErrorKind),
+    /// The link is closed (end of file: TCP peer gone, pseudo-terminal closed).
+    Disconnected,
+    /// No prompt in time, or a reply too long.
+    Exchange(ExchangeError),
+    /// Init failed.
+    Init(InitError),
+    /// The reply was an error message or could not be read.
+    Reply(ReplyError),
+    /// The request cannot be sent.
+    Request(RequestError),
+}
+
+/// Counters for benchmarks and diagnostics.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Command lines written.
+    pub commands: u64,
+    /// Bytes written.
+    pub bytes_written: u64,
+    /// Bytes read.
+    pub bytes_read: u64,
+    /// Re-inits after an adapter reset.
+    pub reinits: u32,
+    /// Drains after a timeout or an out-of-step reply.
+    pub resyncs: u32,
+}
+
+/// How long the link must be quiet for a drain to end, and the most a drain takes.
+const QUIET: Duration = Duration::from_millis(50);
+const DRAIN_MAX: Duration = Duration::from_secs(1);
+const POLL_WAIT: Duration = Duration::from_millis(1);
+
+/// An ELM327 adapter on a link.
+#[derive(Debug)]
+pub struct Elm327<L, C = StdClock> {
+    link: L,
+    clock: C,
+    x: Exchange,
+    cfg: Config,
+    session: Option<Session>,
+    last_request: Option<Vec<u8>>,
+    stats: Stats,
+}
+
+fn reset_seen(reply: &[u8]) -> bool {
+    lines(reply).any(|l| classify(l) == Line::Error(AdapterError::LvReset))
+        || find_identity(reply).is_some()
+}
+
+impl<L: Read + Write> Elm327<L, StdClock> {
+    /// A driver on `link` with real time.
+    pub fn new(link: L, cfg: Config) -> Self {
+        Self::with_clock(link, cfg, StdClock::default())
+    }
+}
+
+impl<L: Read + Write, C: Clock> Elm327<L, C> {
+    /// A driver on `link` with `clock`.
+    pub fn with_clock(link: L, cfg: Config, clock: C) -> Self {
+        Elm327 {
+            link,
+            clock,
+            x: Exchange::new(),
+            cfg,
+            session: None,
+            last_request: None,
+            stats: Stats::default(),
+        }
+    }
+
+    /// The session, once initialised.
+    pub fn session(&self) -> Option<&Session> {
+        self.session.as_ref()
+    }
+
+    /// Counters.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// Stop sending several PIDs per request (the fallback when an adapter refuses them).
+    pub fn disable_multi_pid(&mut self) {
+        if let Some(s) = self.session.as_mut() {
+            s.caps.multi_pid = false;
+        }
+    }
+
+    /// The link back.
+    pub fn into_inner(self) -> L {
+        self.link
+    }
+
+    /// The link.
+    pub fn link_mut(&mut self) -> &mut L {
+        &mut self.link
+    }
+
+    /// Read and drop everything until the link is quiet for 50 ms (at most 1 s).
+    pub fn drain(&mut self) -> Result<(), DriverError> {
+        let start = self.clock.now();
+        let mut last = start;
+        let mut buf = [0u8; 256];
+        loop {
+            let now = self.clock.now();
+            if now - last >= QUIET || now - start >= DRAIN_MAX {
+                self.x.mark_synced();
+                return Ok(());
+            }
+            match self.link.read(&mut buf) {
+                Ok(0) => return Err(DriverError::Disconnected),
+                Ok(n) => {
+                    self.stats.bytes_read += n as u64;
+                    self.x.receive(&buf[..n]);
+                    last = self.clock.now();
+                }
+                Err(e) if is_idle(e.kind()) => self.clock.wait(POLL_WAIT),
+                Err(e) => return Err(DriverError::Io(e.kind())),
+            }
+        }
+    }
+
+    /// Send one command line (no CR; empty = bare CR) and read its reply up to the prompt.
+    /// Returns the reply with the echo removed. After a timeout the next call drains first.
+    pub fn command(&mut self, cmd: &[u8], timeout: Duration) -> Result<Vec<u8>, DriverError> {
+        // The adapter's "last command" changes: a bare CR would no longer repeat a request.
+        self.last_request = None;
+        self.exchange(cmd, timeout).map(|(r, _)| r)
+    }
+
+    fn exchange(&mut self, cmd: &[u8], timeout: Duration) -> Result<(Vec<u8>, bool), DriverError> {
+        if self.x.desynced() {
+            self.stats.resyncs += 1;
+            self.drain()?;
+        }
+        let out = self
+            .x
+            .start(cmd, self.clock.now(), timeout)
+            .map_err(DriverError::Exchange)?;
+        self.link
+            .write_all(&out)
+            .and_then(|_| self.link.flush())
+            .map_err(|e| DriverError::Io(e.kind()))?;
+        self.stats.commands += 1;
+        self.stats.bytes_written += out.len() as u64;
+        let mut buf = [0u8; 512];
+        loop {
+            if let Progress::Failed(e) = self.x.poll(self.clock.now()) {
+                return Err(DriverError::Exchange(e));
+            }
+            match self.link.read(&mut buf) {
+                Ok(0) => return Err(DriverError::Disconnected),
+                Ok(n) => {
+                    self.stats.bytes_read += n as u64;
+                    match self.x.receive(&buf[..n]) {
+                        Progress::Done => {
+                            return Ok((self.x.reply().to_vec(), self.x.echo_seen()));
+                        }
+                        Progress::Failed(e) => return Err(DriverError::Exchange(e)),
+                        Progress::Pending => {}
+                    }
+                }
+                Err(e) if is_idle(e.kind()) => self.clock.wait(POLL_WAIT),
+                Err(e) => return Err(DriverError::Io(e.kind())),
+            }
+        }
+    }
+
+    /// Reset and initialise the adapter, detect the protocol and the speed-ups.
+    pub fn init(&mut self) -> Result<&Session, DriverError> {
+        self.session = None;
+        self.last_request = None;
+        let mut init = Init::new(self.cfg);
+        let mut step = init.step(None, self.clock.now());
+        loop {
+            match step {
+                Step::Done(Ok(s)) => {
+                    self.session = Some(s);
+                    return self
+                        .session
+                        .as_ref()
+                        .ok_or(DriverError::Init(InitError::NoAdapter));
+                }
+                Step::Done(Err(e)) => return Err(DriverError::Init(e)),
+                Step::Send { command, timeout } => {
+                    let r = match self.exchange(&command, timeout) {
+                        Ok(r) => Ok(r),
+                        Err(DriverError::Exchange(e)) => Err(e),
+                        Err(e) => return Err(e),
+                    };
+                    let now = self.clock.now();
+                    step = match &r {
+                        Ok((text, echoed)) => init.step(
+                            Some(Ok(Reply {
+                                text,
+                                echoed: *echoed,
+                            })),
+                            now,
+                        ),
+                        Err(e) => init.step(Some(Err(*e)), now),
+                    };
+                }
+            }
+        }
+    }
+
+    fn reinit(&mut self) -> Result<(), DriverError> {
+        self.stats.reinits += 1;
+        self.drain()?;
+        self.init().map(|_| ())
+    }
+
+    /// Send one OBD request (up to 7 bytes) and assemble its reply. Initialises first if
+    /// needed; after an adapter reset (`LV RESET`, a banner mid-session) re-initialises and
+    /// retries once; a speed-up the adapter refuses is switched off and the request retried.
+    pub fn request(&mut self, req: &[u8]) -> Result<Response, DriverError> {
+        if self.session.is_none() {
+            self.init()?;
+        }
+        let mut retried = false;
+        loop {
+            let session = self
+                .session
+                .as_ref()
+                .ok_or(DriverError::Init(InitError::NoAdapter))?;
+            let cmd = command_for(session, req, self.last_request.as_deref())
+                .map_err(DriverError::Request)?;
+            let fmt = session.reply_format();
+            let used_repeat = cmd.is_empty();
+            let used_suffix = crate::host::request::expected_count(session, req).is_some();
+            let reply = match self.exchange(&cmd, self.cfg.command_timeout) {
+                Ok((r, _)) => r,
+                Err(e) => {
+                    self.last_request = None;
+                    return Err(e);
+                }
+            };
+            if reset_seen(&reply) {
+                if retried {
+                    return Err(DriverError::Reply(ReplyError::Adapter(
+                        AdapterError::LvReset,
+                    )));
+                }
+                retried = true;
+                self.reinit()?;
+                continue;
+            }
+            match parse_response(&reply, &fmt) {
+                Ok(r) => {
+                    self.last_request = Some(req.to_vec());
+                    return Ok(r);
+                }
+                Err(ReplyError::Adapter(AdapterError::Unknown))
+                    if !retried && (used_repeat || used_suffix) =>
+                {
+                    // Fallback: the adapter refused a speed-up; stop using it.
+                    if let Some(s) = self.session.as_mut() {
+                        if used_repeat {
+                            s.caps.repeat = false;
+                        } else {
+                            s.caps.count_suffix = false;
+                        }
+                    }
+                    self.last_request = None;
+                    retried = true;
+                }
+                Err(e) => {
+                    self.last_request = None;
+                    return Err(DriverError::Reply(e));
+                }
+            }
+        }
+    }
+}
+
+fn is_idle(kind: ErrorKind) -> bool {
+    matches!(
+        kind,
+        ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted
+    )
+}
