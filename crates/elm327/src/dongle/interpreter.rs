@@ -108,6 +108,15 @@ impl Interpreter {
         self.out.prompt();
     }
 
+    /// A supply brown-out reset (the firmware's low-voltage detector fired): print
+    /// `LV RESET`, lose every setting and print the banner, as the ELM327 does.
+    pub fn brown_out(&mut self, env: &mut impl ObdBus) {
+        self.mode = Mode::Idle;
+        self.line.clear();
+        self.out.line(AdapterError::LvReset.text().as_bytes());
+        self.reset(env);
+    }
+
     /// The current settings.
     pub fn settings(&self) -> &Settings {
         &self.settings

@@ -74,8 +74,8 @@ impl Output {
                 return;
             }
         }
-        if !bytes.is_empty() {
-            self.first_on_line = false;
+        if let Some(last) = bytes.last() {
+            self.first_on_line = matches!(last, b'\r' | b'\n' | b'>');
         }
     }
 
