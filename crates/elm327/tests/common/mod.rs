@@ -362,7 +362,19 @@ impl MemLink {
     fn collect(&mut self) {
         let out = self.dongle.take_output();
         let out = if self.quirks.strip_spaces {
-            out.replace(' ', "")
+            // Only hex data lines lose their spaces (as on clones that ignore AT S1).
+            out.split('\r')
+                .map(|l| {
+                    if l.chars()
+                        .all(|c| c.is_ascii_hexdigit() || c == ' ' || c == ':')
+                    {
+                        l.replace(' ', "")
+                    } else {
+                        l.to_string()
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join("\r")
         } else {
             out
         };

@@ -1,0 +1,269 @@
+//! The host driver against the dongle interpreter in memory (driver ↔ interpreter ↔ a fake
+//! bus answering fixed J1979 bytes), on a virtual clock.
+
+mod common;
+
+use common::{CloneQuirks, MemLink, VIN, VirtualClock, can_vehicle, vehicle};
+use elm327::Protocol;
+use elm327::blocking::{DriverError, EcuAddress, Elm327, Framing, Transport, TransportError};
+use elm327::host::{Config, ExchangeError, InitError};
+use obd_wire::Duration;
+
+fn driver(link: MemLink, cfg: Config) -> Elm327<MemLink, VirtualClock> {
+    let clock = link.clock();
+    Elm327::with_clock(link, cfg, clock)
+}
+
+const SIX: [u8; 7] = [0x01, 0x04, 0x05, 0x0B, 0x0C, 0x0D, 0x11];
+
+#[test]
+fn init_detects_can11_and_every_speed_up() {
+    let mut d = driver(MemLink::new(can_vehicle()), Config::default());
+    let s = d.init().unwrap().clone();
+    assert_eq!(s.identity.as_str(), "ELM327 v1.5");
+    assert_eq!(s.protocol, Protocol::Can11_500);
+    assert!(s.headers);
+    assert_eq!(s.ecus, 2);
+    assert!(s.caps.count_suffix && s.caps.multi_pid && s.caps.repeat);
+    assert_eq!(s.caps.adaptive, 1);
+    assert_eq!(s.caps.timeout, Some(0x19));
+    assert!(!s.quirks.echo_despite_e0);
+    assert_eq!(d.framing(), Framing::Can11);
+    let st = d.link_mut().dongle.interp.settings().clone();
+    assert!(!st.echo && !st.spaces && st.headers && st.timeout == 0x19);
+}
+
+#[test]
+fn requests_single_multi_frame_multi_ecu_and_multi_pid() {
+    let mut d = driver(MemLink::new(can_vehicle()), Config::default());
+    let r = Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
+    assert_eq!(r.len(), 1);
+    assert_eq!(r[0].ecu, EcuAddress::Can(0x7E8));
+    assert_eq!(r[0].data, vec![0x41, 0x0C, 0x1A, 0xF8]);
+    let r = Transport::request(&mut d, &[0x01, 0x00]).unwrap();
+    assert_eq!(r.len(), 2);
+    assert_eq!(r[1].ecu, EcuAddress::Can(0x7E9));
+    let vin = Transport::request(&mut d, &[0x09, 0x02]).unwrap();
+    assert_eq!(&vin[0].data[3..], VIN);
+    let six = Transport::request(&mut d, &SIX).unwrap();
+    assert_eq!(
+        six[0].data,
+        vec![
+            0x41, 0x04, 0x7F, 0x05, 0x7B, 0x0B, 0x65, 0x0C, 0x1A, 0xF8, 0x0D, 0x32, 0x11, 0x26
+        ]
+    );
+    // Repeating the same request uses the bare CR.
+    let before = d.stats().bytes_written;
+    Transport::request(&mut d, &SIX).unwrap();
+    assert_eq!(d.stats().bytes_written - before, 1);
+    assert_eq!(
+        Transport::request(&mut d, &[0x01, 0x42]),
+        Err(TransportError::NoResponse)
+    );
+}
+
+#[test]
+fn plain_session_gives_the_same_answers() {
+    let mut fast = driver(MemLink::new(can_vehicle()), Config::default());
+    let mut plain = driver(MemLink::new(can_vehicle()), Config::plain());
+    let s = plain.init().unwrap();
+    assert!(!s.caps.count_suffix && !s.caps.multi_pid && !s.caps.repeat);
+    for req in [&SIX[..], &[0x09, 0x02], &[0x03], &[0x01, 0x00]] {
+        assert_eq!(
+            Transport::request(&mut fast, req).unwrap(),
+            Transport::request(&mut plain, req).unwrap(),
+            "{req:02X?}"
+        );
+    }
+}
+
+#[test]
+fn other_protocols_are_detected() {
+    for p in [Protocol::Iso9141, Protocol::Can29_500, Protocol::Can11_250] {
+        let mut d = driver(MemLink::new(vehicle(p)), Config::default());
+        let s = d.init().unwrap();
+        assert_eq!(s.protocol, p);
+        assert_eq!(s.caps.multi_pid, p.is_can(), "{p:?}");
+        let r = Transport::request(&mut d, &[0x01, 0x0D]).unwrap();
+        assert_eq!(r[0].data, vec![0x41, 0x0D, 0x32]);
+        let want = if p.is_can() {
+            EcuAddress::Can(if p == Protocol::Can29_500 {
+                0x18DA_F110
+            } else {
+                0x7E8
+            })
+        } else {
+            EcuAddress::Node(0x10)
+        };
+        assert_eq!(r[0].ecu, want);
+    }
+}
+
+#[test]
+fn search_failure_falls_back_to_try_protocol_loop() {
+    // A clone whose automatic search never succeeds: ATSP0 + 0100 answered UNABLE TO
+    // CONNECT; the driver walks ATTPn + 0100.
+    let mut link = MemLink::new(vehicle(Protocol::Can29_250));
+    link.quirks = CloneQuirks {
+        refuse: vec!["ATSP0"],
+        ..CloneQuirks::default()
+    };
+    let mut d = driver(link, Config::default());
+    assert_eq!(d.init(), Err(DriverError::Init(InitError::Refused)));
+    let mut d = driver(
+        MemLink::new(vehicle(Protocol::Can29_250)),
+        Config::default(),
+    );
+    d.link_mut().quirks.refuse = vec!["0100"];
+    // Every 0100 is refused: the whole TP loop runs and reports no vehicle.
+    assert_eq!(
+        d.init(),
+        Err(DriverError::Init(InitError::NoVehicle(Some(
+            elm327::reply::AdapterError::Unknown
+        ))))
+    );
+}
+
+#[test]
+fn clone_quirks_fall_back() {
+    let mut link = MemLink::new(can_vehicle());
+    link.quirks = CloneQuirks {
+        echo_always: true,
+        refuse: vec!["ATS0", "ATDPN", "ATAT1"],
+        refuse_count_suffix: true,
+        refuse_bare_cr: true,
+        strip_spaces: false,
+    };
+    let mut d = driver(link, Config::default());
+    let s = d.init().unwrap().clone();
+    assert!(s.quirks.echo_despite_e0 && s.quirks.spaces_forced && s.quirks.no_dpn);
+    assert_eq!(s.protocol, Protocol::Can11_500);
+    assert!(!s.caps.count_suffix && !s.caps.repeat);
+    assert_eq!(s.caps.adaptive, 0);
+    let r = Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
+    assert_eq!(r[0].data, vec![0x41, 0x0C, 0x1A, 0xF8]);
+    let r = Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
+    assert_eq!(r[0].data, vec![0x41, 0x0C, 0x1A, 0xF8]);
+}
+
+#[test]
+fn missing_spaces_clone_reads_the_same() {
+    let mut link = MemLink::new(can_vehicle());
+    link.quirks.strip_spaces = true;
+    link.quirks.refuse = vec!["ATS0"];
+    let mut d = driver(link, Config::default());
+    d.init().unwrap();
+    let vin = Transport::request(&mut d, &[0x09, 0x02]).unwrap();
+    assert_eq!(&vin[0].data[3..], VIN);
+}
+
+#[test]
+fn pulled_cable_ends_in_a_typed_timeout() {
+    let mut d = driver(MemLink::new(can_vehicle()), Config::default());
+    d.init().unwrap();
+    d.link_mut().cut = true;
+    let clock = d.link_mut().clock();
+    let t0 = clock.0.get();
+    assert_eq!(
+        d.request(&[0x01, 0x0C]).unwrap_err(),
+        DriverError::Exchange(ExchangeError::Timeout)
+    );
+    let waited = Duration(clock.0.get() - t0);
+    // The stated timeout (virtual clock), plus at most one poll interval.
+    assert!(waited >= Duration::from_secs(2) && waited <= Duration::from_millis(2_002));
+    // The cable comes back: the driver drains, resynchronises and works again.
+    d.link_mut().cut = false;
+    let r = d.request(&[0x01, 0x0D]).unwrap();
+    assert_eq!(&r.messages[0].data[..], &[0x41, 0x0D, 0x32]);
+    assert!(d.stats().resyncs >= 1);
+}
+
+#[test]
+fn closed_link_is_disconnected() {
+    let mut d = driver(MemLink::new(can_vehicle()), Config::default());
+    d.init().unwrap();
+    d.link_mut().eof = true;
+    assert_eq!(
+        d.request(&[0x01, 0x0C]).unwrap_err(),
+        DriverError::Disconnected
+    );
+}
+
+#[test]
+fn lv_reset_mid_session_reinitialises() {
+    let mut d = driver(MemLink::new(can_vehicle()), Config::default());
+    d.init().unwrap();
+    let link = d.link_mut();
+    link.dongle.interp.brown_out(&mut link.dongle.bus);
+    let r = Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
+    assert_eq!(r[0].data, vec![0x41, 0x0C, 0x1A, 0xF8]);
+    assert_eq!(d.stats().reinits, 1);
+    assert!(
+        !d.link_mut().dongle.interp.settings().echo,
+        "re-init turned echo off again"
+    );
+}
+
+#[test]
+fn banner_mid_session_reinitialises() {
+    let mut d = driver(MemLink::new(can_vehicle()), Config::default());
+    d.init().unwrap();
+    let link = d.link_mut();
+    link.dongle.interp = elm327::dongle::Interpreter::new();
+    link.dongle.interp.power_on();
+    let r = Transport::request(&mut d, &[0x09, 0x02]).unwrap();
+    assert_eq!(&r[0].data[3..], VIN);
+    assert_eq!(d.stats().reinits, 1);
+}
+
+struct Endless;
+
+impl std::io::Read for Endless {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let pattern = b"41 00 BE 3F A8 13\r";
+        let n = buf.len().min(pattern.len());
+        buf[..n].copy_from_slice(&pattern[..n]);
+        Ok(n)
+    }
+}
+
+impl std::io::Write for Endless {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn reply_that_never_ends_times_out() {
+    let clock = VirtualClock(Default::default());
+    // Every read takes 1 ms of virtual time.
+    struct Slow(Endless, VirtualClock);
+    impl std::io::Read for Slow {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            self.1.0.set(self.1.0.get() + 1_000);
+            self.0.read(buf)
+        }
+    }
+    impl std::io::Write for Slow {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0.write(buf)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut d = Elm327::with_clock(Slow(Endless, clock.clone()), Config::default(), clock);
+    let e = d.command(b"0100", Duration::from_millis(500)).unwrap_err();
+    assert!(matches!(
+        e,
+        DriverError::Exchange(ExchangeError::Timeout | ExchangeError::Overflow)
+    ));
+    assert_eq!(
+        d.init().unwrap_err(),
+        DriverError::Init(InitError::NoAdapter),
+        "an endless stream is no adapter, and init ends"
+    );
+}
