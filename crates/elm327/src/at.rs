@@ -174,14 +174,19 @@ fn header(i: &[u8]) -> Res<'_, HeaderBytes> {
     .parse(i)
 }
 
+fn protocol_digit(i: &[u8]) -> Res<'_, u8> {
+    map_opt(take_while_m_n(1, 1, is_hex), |d: &[u8]| {
+        digit_value(d[0]).filter(|n| *n <= 12)
+    })
+    .parse(i)
+}
+
+/// `h` or `Ah`; a lone `A` is protocol A (J1939), as in `AT SP A`.
 fn protocol_arg(i: &[u8]) -> Res<'_, (bool, u8)> {
-    map_opt(
-        (opt(tag(&b"A"[..])), take_while_m_n(1, 1, is_hex)),
-        |(a, d): (Option<&[u8]>, &[u8])| {
-            let n = digit_value(d[0])?;
-            (n <= 12).then_some((a.is_some(), n))
-        },
-    )
+    alt((
+        map(preceded(tag(&b"A"[..]), protocol_digit), |n| (true, n)),
+        map(protocol_digit, |n| (false, n)),
+    ))
     .parse(i)
 }
 

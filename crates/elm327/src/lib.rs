@@ -18,6 +18,8 @@ pub mod at;
 #[cfg(feature = "std")]
 pub mod blocking;
 pub mod dongle;
+#[doc(hidden)]
+pub mod fuzz_entry;
 pub mod hex;
 pub mod host;
 pub mod protocol;

@@ -1,0 +1,107 @@
+//! Entry points shared by the fuzz targets (`fuzz/fuzz_targets/elm327_*.rs`) and the
+//! property tests: arbitrary bytes in, every invariant checked with a panic.
+
+use obd_wire::{CanFrame, CanId, Duration, Instant};
+
+use crate::at::AtCommand;
+use crate::dongle::{BusFault, Interpreter, ObdBus, RxFrame, TxFrame};
+use crate::protocol::{ALL, Protocol};
+use crate::reply::values::{parse_dp, parse_dpn, parse_identity, parse_voltage};
+use crate::reply::{ReplyFormat, classify, lines, parse_response};
+use crate::tap::{TapSource, parse_tap_line};
+
+/// The reply grammar on arbitrary bytes: the first two bytes choose the session format,
+/// the rest is the reply. Also checks that every line the AT grammar accepts survives an
+/// encode / parse round trip.
+pub fn reply(data: &[u8]) {
+    let (fmt, body) = match data {
+        [a, b, rest @ ..] => (
+            ReplyFormat {
+                protocol: ALL[*a as usize % ALL.len()],
+                headers: b & 1 != 0,
+                caf: b & 2 != 0,
+                dlc: b & 4 != 0,
+            },
+            rest,
+        ),
+        _ => return,
+    };
+    if let Ok(r) = parse_response(body, &fmt) {
+        assert!(!r.messages.is_empty());
+    }
+    for line in lines(body) {
+        let _ = classify(line);
+        let _ = parse_identity(line).map(|i| i.version_number());
+        let _ = parse_voltage(line);
+        let _ = parse_dpn(line);
+        let _ = parse_dp(line);
+        let _ = parse_tap_line(line);
+        if let Ok(cmd) = AtCommand::parse(line) {
+            assert_eq!(AtCommand::parse(cmd.encode().as_bytes()), Ok(cmd));
+        }
+    }
+}
+
+/// A bus that accepts everything on CAN 11/500 and answers nothing by itself.
+struct FuzzBus;
+
+impl TapSource for FuzzBus {}
+
+impl ObdBus for FuzzBus {
+    fn transmit(&mut self, p: Protocol, _: TxFrame<'_>, _: Instant) -> Result<(), BusFault> {
+        if p == Protocol::Can11_500 || p == Protocol::Iso9141 {
+            Ok(())
+        } else {
+            Err(BusFault::Unsupported)
+        }
+    }
+    fn init(&mut self, p: Protocol, _: Instant) -> Result<(), BusFault> {
+        if p == Protocol::Iso9141 {
+            Ok(())
+        } else {
+            Err(BusFault::InitFailed)
+        }
+    }
+    fn close(&mut self) {}
+    fn supply_millivolts(&mut self) -> Option<u32> {
+        Some(12_000)
+    }
+}
+
+/// The interpreter on arbitrary bytes: each chunk is a control byte and up to 8 bytes that
+/// go to the serial input, arrive as a CAN or K-line frame, or let time pass. After every
+/// step the output is drained and the interpreter must not ask to be polled in the past.
+pub fn interpreter(data: &[u8]) {
+    let mut i = Interpreter::new();
+    let mut bus = FuzzBus;
+    let mut now = Instant(0);
+    let mut out = [0u8; 256];
+    let mut rest = data;
+    while let [c, tail @ ..] = rest {
+        let n = ((*c >> 2) as usize % 9).min(tail.len());
+        let (chunk, tail) = tail.split_at(n);
+        rest = tail;
+        match c & 3 {
+            0 => i.receive(chunk, now, &mut bus),
+            1 => {
+                if let Ok(f) = CanFrame::new(CanId::Standard(0x7E8 | (*c as u16 >> 5)), chunk) {
+                    i.on_frame(RxFrame::Can(f), now, &mut bus);
+                }
+            }
+            2 => i.on_frame(RxFrame::NonCan(chunk), now, &mut bus),
+            _ => {
+                now += Duration::from_millis(*c as u64);
+                i.poll(now, &mut bus);
+                assert!(i.poll_at().is_none_or(|t| t > now));
+            }
+        }
+        while i.read_output(&mut out) > 0 {}
+    }
+    // Long after every deadline, nothing is left pending in the past.
+    now += Duration::from_secs(60);
+    for _ in 0..20 {
+        i.poll(now, &mut bus);
+        while i.read_output(&mut out) > 0 {}
+    }
+    assert!(i.poll_at().is_none_or(|t| t > now));
+}
