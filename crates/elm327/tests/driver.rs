@@ -5,8 +5,10 @@ mod common;
 
 use common::{CloneQuirks, MemLink, VIN, VirtualClock, can_vehicle, vehicle};
 use elm327::Protocol;
-use elm327::blocking::{DriverError, EcuAddress, Elm327, Framing, Transport, TransportError};
+use elm327::blocking::{DriverError, Elm327};
 use elm327::host::{Config, ExchangeError, InitError};
+use obd_service::{EcuId, Framing, Transport, TransportError};
+use obd_wire::CanId;
 use obd_wire::Duration;
 
 fn driver(link: MemLink, cfg: Config) -> Elm327<MemLink, VirtualClock> {
@@ -28,7 +30,7 @@ fn init_detects_can11_and_every_speed_up() {
     assert_eq!(s.caps.adaptive, 1);
     assert_eq!(s.caps.timeout, Some(0x19));
     assert!(!s.quirks.echo_despite_e0);
-    assert_eq!(d.framing(), Framing::Can11);
+    assert_eq!(d.framing(), Framing::Can);
     let st = d.link_mut().dongle.interp.settings().clone();
     assert!(!st.echo && !st.spaces && st.headers && st.timeout == 0x19);
 }
@@ -38,11 +40,11 @@ fn requests_single_multi_frame_multi_ecu_and_multi_pid() {
     let mut d = driver(MemLink::new(can_vehicle()), Config::default());
     let r = Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
     assert_eq!(r.len(), 1);
-    assert_eq!(r[0].ecu, EcuAddress::Can(0x7E8));
+    assert_eq!(r[0].ecu, EcuId::Can(CanId::Standard(0x7E8)));
     assert_eq!(r[0].data, vec![0x41, 0x0C, 0x1A, 0xF8]);
     let r = Transport::request(&mut d, &[0x01, 0x00]).unwrap();
     assert_eq!(r.len(), 2);
-    assert_eq!(r[1].ecu, EcuAddress::Can(0x7E9));
+    assert_eq!(r[1].ecu, EcuId::Can(CanId::Standard(0x7E9)));
     let vin = Transport::request(&mut d, &[0x09, 0x02]).unwrap();
     assert_eq!(&vin[0].data[3..], VIN);
     let six = Transport::request(&mut d, &SIX).unwrap();
@@ -87,13 +89,13 @@ fn other_protocols_are_detected() {
         let r = Transport::request(&mut d, &[0x01, 0x0D]).unwrap();
         assert_eq!(r[0].data, vec![0x41, 0x0D, 0x32]);
         let want = if p.is_can() {
-            EcuAddress::Can(if p == Protocol::Can29_500 {
-                0x18DA_F110
+            EcuId::Can(if p == Protocol::Can29_500 {
+                CanId::Extended(0x18DA_F110)
             } else {
-                0x7E8
+                CanId::Standard(0x7E8)
             })
         } else {
-            EcuAddress::Node(0x10)
+            EcuId::KLine(0x10)
         };
         assert_eq!(r[0].ecu, want);
     }

@@ -1,6 +1,6 @@
 //! The blocking host shell (feature `std`): drives the sans-IO [`host`](crate::host) core over
 //! any `std::io::Read + Write` link (serial port, TCP socket, pseudo-terminal) with a
-//! deadline per read, and offers the result as a J1979 transport.
+//! deadline per read, and offers the result as the J1979 transport `obd_service::Transport`.
 //!
 //! The link's `read` must return within a short time when no data comes (a serial port's
 //! timeout, `TcpStream::set_read_timeout`): `Err(TimedOut | WouldBlock)` or `Ok(n)`. `Ok(0)`
@@ -12,4 +12,4 @@ pub mod transport;
 
 pub use clock::{Clock, StdClock};
 pub use driver::{DriverError, Elm327, Stats};
-pub use transport::{EcuAddress, EcuReply, Framing, Transport, TransportError};
+pub use transport::transport_error;

@@ -1,124 +1,78 @@
-//! The ELM327 driver as a J1979 transport: one request in, one reply per ECU out.
-//!
-//! `obd-service` (branch `service`) is to define `obd_service::Transport`; until it lands
-//! on `main` this module defines the same shape locally, to be replaced by an `impl` of
-//! that trait.
+//! The ELM327 driver as the J1979 transport (`obd_service::Transport`): one request in, one
+//! reply per ECU (per message on K-line) out.
 
 use std::collections::BTreeMap;
+use std::format;
 use std::io::{Read, Write};
+use std::string::ToString;
 use std::vec::Vec;
 
-use obd_wire::CanId;
+use obd_service::{EcuId, EcuReply, Framing, Transport, TransportError};
 
 use super::clock::Clock;
 use super::driver::{DriverError, Elm327};
-use crate::protocol::Family;
+use crate::host::{ExchangeError, InitError};
 use crate::reply::{AdapterError, Header, ReplyError, Response};
 
-/// Who sent a reply.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum EcuAddress {
-    /// A CAN identifier (`7E8`, `18DAF110`).
-    Can(u32),
-    /// A J1850 / K-line source address (`10`).
-    Node(u8),
-    /// Headers were off: the sender is not known.
-    Unknown,
-}
-
-impl From<Option<Header>> for EcuAddress {
-    fn from(h: Option<Header>) -> Self {
-        match h {
-            Some(Header::Can(CanId::Standard(id))) => EcuAddress::Can(id as u32),
-            Some(Header::Can(CanId::Extended(id))) => EcuAddress::Can(id),
-            Some(Header::NonCan { source, .. }) => EcuAddress::Node(source),
-            None => EcuAddress::Unknown,
-        }
+fn ecu_id(h: Option<Header>) -> EcuId {
+    match h {
+        Some(Header::Can(id)) => EcuId::Can(id),
+        Some(Header::NonCan { source, .. }) => EcuId::KLine(source),
+        None => EcuId::Unknown,
     }
 }
 
-/// One ECU's reply to a request: the J1979 message (`41 0C 1A F8`).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct EcuReply {
-    /// The sender.
-    pub ecu: EcuAddress,
-    /// The message bytes, service ID first.
-    pub data: Vec<u8>,
-}
-
-/// How the vehicle's messages are framed (decides e.g. how DTC lists are counted).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Framing {
-    /// ISO 15765-4 CAN, 11-bit identifiers.
-    Can11,
-    /// ISO 15765-4 CAN, 29-bit identifiers.
-    Can29,
-    /// SAE J1850, ISO 9141-2 or ISO 14230-4: one message per response line.
-    NonCan,
-}
-
-/// Why a request failed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TransportError {
-    /// No ECU answered (`NO DATA`).
-    NoResponse,
-    /// The adapter printed an error message.
-    Adapter(AdapterError),
-    /// The reply could not be read.
-    Malformed(ReplyError),
-    /// The adapter did not finish its reply in time.
-    Timeout,
-    /// The link is gone or failed, or init failed.
-    Link(DriverError),
-}
-
-impl From<DriverError> for TransportError {
-    fn from(e: DriverError) -> Self {
-        match e {
-            DriverError::Reply(ReplyError::Adapter(AdapterError::NoData)) => {
-                TransportError::NoResponse
-            }
-            DriverError::Reply(ReplyError::Adapter(a)) => TransportError::Adapter(a),
-            DriverError::Reply(r) => TransportError::Malformed(r),
-            DriverError::Exchange(crate::host::ExchangeError::Timeout) => TransportError::Timeout,
-            other => TransportError::Link(other),
+/// The transport error for a driver error.
+pub fn transport_error(e: DriverError) -> TransportError {
+    use AdapterError as A;
+    match e {
+        DriverError::Reply(ReplyError::Adapter(A::NoData | A::UnableToConnect)) => {
+            TransportError::NoResponse
         }
+        DriverError::Reply(ReplyError::Adapter(A::Internal(c))) => {
+            TransportError::Protocol(format!("adapter: ERR{c:02X}"))
+        }
+        DriverError::Reply(ReplyError::Adapter(a)) => {
+            TransportError::Protocol(format!("adapter: {}", a.text()))
+        }
+        DriverError::Reply(r) => TransportError::Protocol(format!("unreadable reply: {r:?}")),
+        DriverError::Exchange(ExchangeError::Timeout) => TransportError::Timeout,
+        DriverError::Exchange(x) => TransportError::Protocol(format!("exchange: {x:?}")),
+        DriverError::Disconnected => TransportError::Disconnected("link closed".to_string()),
+        DriverError::Io(kind) => TransportError::Io(kind.to_string()),
+        DriverError::Init(InitError::NoVehicle(_)) => TransportError::NoResponse,
+        DriverError::Init(InitError::NoAdapter) => {
+            TransportError::Disconnected("no ELM327 identity after ATZ".to_string())
+        }
+        DriverError::Init(InitError::Link(ExchangeError::Timeout)) => TransportError::Timeout,
+        DriverError::Init(i) => TransportError::Protocol(format!("adapter init: {i:?}")),
+        DriverError::Request(r) => TransportError::BadRequest(format!("{r:?}")),
     }
-}
-
-/// A J1979 transport (the shape `obd_service::Transport` is to have).
-pub trait Transport {
-    /// Send one request (service ID first) and collect every ECU's reply.
-    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError>;
-    /// The framing of the vehicle's protocol.
-    fn framing(&self) -> Framing;
 }
 
 fn replies(r: Response) -> Vec<EcuReply> {
     r.messages
         .into_iter()
         .map(|m| EcuReply {
-            ecu: m.source.into(),
+            ecu: ecu_id(m.source),
             data: m.data.to_vec(),
         })
         .collect()
 }
 
 impl<L: Read + Write, C: Clock> Elm327<L, C> {
-    /// Several service 01 PIDs as one request when the adapter and vehicle take it, or one
-    /// request per PID merged per ECU into the multi-PID reply form `41 p1 d.. p2 d..`.
+    /// One request per PID, merged per ECU into the multi-PID reply form `41 p1 d.. p2 d..`
+    /// (the fallback when several PIDs per request are not available).
     fn split_pids(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
-        let mut merged: BTreeMap<EcuAddress, Vec<u8>> = BTreeMap::new();
-        let mut order: Vec<EcuAddress> = Vec::new();
-        let mut any = false;
+        let mut merged: BTreeMap<EcuId, Vec<u8>> = BTreeMap::new();
+        let mut order: Vec<EcuId> = Vec::new();
         for &pid in &req[1..] {
             let part = match self.request(&[0x01, pid]) {
                 Ok(r) => r,
                 Err(DriverError::Reply(ReplyError::Adapter(AdapterError::NoData))) => continue,
-                Err(e) => return Err(e.into()),
+                Err(e) => return Err(transport_error(e)),
             };
             for m in replies(part) {
-                any = true;
                 let entry = merged.entry(m.ecu).or_insert_with(|| {
                     order.push(m.ecu);
                     std::vec![0x41]
@@ -126,7 +80,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 entry.extend_from_slice(m.data.get(1..).unwrap_or(&[]));
             }
         }
-        if !any {
+        if order.is_empty() {
             return Err(TransportError::NoResponse);
         }
         Ok(order
@@ -140,9 +94,11 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
 }
 
 impl<L: Read + Write, C: Clock> Transport for Elm327<L, C> {
+    /// Service 01 requests with several PIDs go out as one line when the session detected
+    /// that this works (CAN), otherwise one PID at a time, merged.
     fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
         if self.session().is_none() {
-            self.init()?;
+            self.init().map_err(transport_error)?;
         }
         let multi = req.first() == Some(&0x01) && req.len() > 2;
         if multi
@@ -159,15 +115,14 @@ impl<L: Read + Write, C: Clock> Transport for Elm327<L, C> {
                 self.disable_multi_pid();
                 self.split_pids(req)
             }
-            Err(e) => Err(e.into()),
+            Err(e) => Err(transport_error(e)),
         }
     }
 
     fn framing(&self) -> Framing {
-        match self.session().map(|s| s.protocol.family()) {
-            Some(Family::Can29) => Framing::Can29,
-            Some(Family::NonCan) => Framing::NonCan,
-            _ => Framing::Can11,
+        match self.session().map(|s| s.protocol.is_can()) {
+            Some(false) => Framing::KLine,
+            _ => Framing::Can,
         }
     }
 }

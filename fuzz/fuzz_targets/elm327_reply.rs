@@ -1,0 +1,8 @@
+//! The ELM327 reply grammar (data lines, status and error lines, identity / voltage /
+//! protocol lines, AT command round trip) never panics on arbitrary bytes.
+#![no_main]
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    elm327::fuzz_entry::reply(data);
+});
