@@ -621,11 +621,8 @@ impl Interpreter {
             return;
         };
         if r.frames == 0 {
-            if r.searching {
-                self.active = Some(r.protocol);
-            } else if self.active.is_none() {
-                self.active = Some(r.protocol);
-            }
+            // The first answer makes the protocol the active one (search or set protocol).
+            self.active = Some(r.protocol);
             let lat = now - r.sent_at;
             self.latency = Some(match self.latency {
                 Some(old) => Duration((old.0 * 3 + lat.0) / 4),
