@@ -181,6 +181,38 @@ fn pulled_cable_ends_in_a_typed_timeout() {
 }
 
 #[test]
+fn late_reply_after_a_host_timeout_is_not_taken_for_the_next() {
+    let cfg = Config {
+        command_timeout: Duration::from_millis(100),
+        ..Config::default()
+    };
+    let mut d = driver(MemLink::new(can_vehicle()), cfg);
+    d.init().unwrap();
+    // The ECU is slow once: the adapter answers after the host gave up.
+    d.link_mut().dongle.bus.latency = Duration::from_millis(150);
+    assert_eq!(
+        d.request(&[0x01, 0x0C]).unwrap_err(),
+        DriverError::Exchange(ExchangeError::Timeout)
+    );
+    d.link_mut().dongle.bus.latency = Duration::from_millis(8);
+    let r = d.request(&[0x01, 0x0D]).unwrap();
+    assert_eq!(&r.messages[0].data[..], &[0x41, 0x0D, 0x32]);
+    assert_eq!(d.stats().resyncs, 1);
+    assert_eq!(d.stats().stale_messages, 1, "the late 41 0C was dropped");
+}
+
+#[test]
+fn answers_matches_request_and_negative_responses() {
+    use elm327::blocking::driver::answers;
+    assert!(answers(&[0x01, 0x0C], &[0x41, 0x0C, 0x1A, 0xF8]));
+    assert!(!answers(&[0x01, 0x0D], &[0x41, 0x0C, 0x1A, 0xF8]));
+    assert!(answers(&[0x03], &[0x43, 0x00]));
+    assert!(answers(&[0x09, 0x02], &[0x7F, 0x09, 0x12]));
+    assert!(!answers(&[0x09, 0x02], &[0x7F, 0x01, 0x12]));
+    assert!(!answers(&[0x01, 0x00], &[]));
+}
+
+#[test]
 fn closed_link_is_disconnected() {
     let mut d = driver(MemLink::new(can_vehicle()), Config::default());
     d.init().unwrap();

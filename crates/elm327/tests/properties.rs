@@ -104,6 +104,14 @@ proptest! {
     }
 }
 
+#[test]
+fn fuzz_regressions() {
+    // An empty CAN frame during a request (found by fuzz/elm327_interpreter).
+    elm327::fuzz_entry::interpreter(&[
+        0x10, 0x31, 0x31, 0x00, 0x0d, 0x0d, 0x0d, 0x5d, 0x28, 0xfd, 0xff,
+    ]);
+}
+
 /// A link that answers every write with fixed garbage, then nothing.
 struct Garbage {
     data: Vec<u8>,

@@ -43,6 +43,8 @@ pub struct Stats {
     pub reinits: u32,
     /// Drains after a timeout or an out-of-step reply.
     pub resyncs: u32,
+    /// Messages dropped because they answered an earlier request.
+    pub stale_messages: u32,
 }
 
 /// How long the link must be quiet for a drain to end, and the most a drain takes.
@@ -139,6 +141,19 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
         }
     }
 
+    /// After a timeout the adapter may still be busy and answer late: stop it with one
+    /// space (any character stops an ELM327 operation: `STOPPED`; an idle ELM327 ignores
+    /// spaces) and drop everything until the link is quiet.
+    fn resync(&mut self) -> Result<(), DriverError> {
+        self.stats.resyncs += 1;
+        self.link
+            .write_all(b" ")
+            .and_then(|_| self.link.flush())
+            .map_err(|e| DriverError::Io(e.kind()))?;
+        self.stats.bytes_written += 1;
+        self.drain()
+    }
+
     /// Send one command line (no CR; empty = bare CR) and read its reply up to the prompt.
     /// Returns the reply with the echo removed. After a timeout the next call drains first.
     pub fn command(&mut self, cmd: &[u8], timeout: Duration) -> Result<Vec<u8>, DriverError> {
@@ -149,8 +164,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
 
     fn exchange(&mut self, cmd: &[u8], timeout: Duration) -> Result<(Vec<u8>, bool), DriverError> {
         if self.x.desynced() {
-            self.stats.resyncs += 1;
-            self.drain()?;
+            self.resync()?;
         }
         let out = self
             .x
@@ -265,7 +279,22 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 continue;
             }
             match parse_response(&reply, &fmt) {
-                Ok(r) => {
+                Ok(mut r) => {
+                    let before = r.messages.len();
+                    r.messages.retain(|m| answers(req, &m.data));
+                    self.stats.stale_messages += (before - r.messages.len()) as u32;
+                    if r.messages.is_empty() {
+                        // Only a late answer to an earlier request came (a slow ECU): ask
+                        // again once; then it is gone.
+                        self.last_request = None;
+                        if retried {
+                            return Err(DriverError::Reply(ReplyError::Adapter(
+                                AdapterError::NoData,
+                            )));
+                        }
+                        retried = true;
+                        continue;
+                    }
                     self.last_request = Some(req.to_vec());
                     return Ok(r);
                 }
@@ -289,6 +318,25 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 }
             }
         }
+    }
+}
+
+/// True when `msg` answers `req` (SAE J1979: response SID = request SID + 0x40 and the
+/// PID / InfoType / MID / TID echoed, or a negative response `7F SID NRC`), false for a
+/// late answer to an earlier request.
+pub fn answers(req: &[u8], msg: &[u8]) -> bool {
+    let (Some(&sid), Some(&rsid)) = (req.first(), msg.first()) else {
+        return false;
+    };
+    if rsid == 0x7F {
+        return msg.get(1) == Some(&sid);
+    }
+    if rsid != sid.wrapping_add(0x40) {
+        return false;
+    }
+    match (sid, req.get(1)) {
+        (0x01 | 0x02 | 0x05 | 0x06 | 0x08 | 0x09, Some(pid)) => msg.get(1) == Some(pid),
+        _ => true,
     }
 }
 

@@ -683,6 +683,10 @@ impl Interpreter {
     fn print_can(&mut self, f: &CanFrame, monitor: bool) {
         let s = &self.settings;
         let d = f.data();
+        if d.is_empty() {
+            // A frame without data carries no OBD message (remote-frame-like noise).
+            return;
+        }
         let (headers, caf, dlc) = (s.headers || monitor, s.caf && !monitor, s.dlc);
         if headers {
             match f.id() {
@@ -727,6 +731,9 @@ impl Interpreter {
     }
 
     fn print_non_can(&mut self, b: &[u8], monitor: bool) {
+        if b.is_empty() {
+            return;
+        }
         let protocol = match &self.mode {
             Mode::Request(r) => r.protocol,
             _ => self
@@ -736,8 +743,10 @@ impl Interpreter {
         };
         let (body, check) = b.split_at(b.len().saturating_sub(1));
         let ok = match protocol {
-            Protocol::J1850Pwm | Protocol::J1850Vpw => j1850_crc(body) == check[0],
-            _ => sum_check(body) == check.first().copied().unwrap_or(0),
+            Protocol::J1850Pwm | Protocol::J1850Vpw => {
+                Some(j1850_crc(body)) == check.first().copied()
+            }
+            _ => Some(sum_check(body)) == check.first().copied(),
         };
         if self.settings.headers || monitor {
             self.out.bytes(b);

@@ -254,6 +254,11 @@ impl Dongle {
 
     /// Move the clock to the next bus frame or interpreter deadline and handle it.
     pub fn advance(&mut self) -> bool {
+        self.advance_by(Duration(u64::MAX))
+    }
+
+    /// Like [`advance`](Self::advance), but move the clock by at most `max`.
+    pub fn advance_by(&mut self, max: Duration) -> bool {
         let next = match (self.bus.next_time(), self.interp.poll_at()) {
             (Some(a), Some(b)) => a.min(b),
             (a, b) => match a.or(b) {
@@ -261,6 +266,7 @@ impl Dongle {
                 None => return false,
             },
         };
+        let next = next.min(self.now() + max);
         if next.0 > self.clock.get() {
             self.clock.set(next.0);
         }
@@ -403,6 +409,12 @@ impl Write for MemLink {
             return Ok(buf.len());
         }
         for &b in buf {
+            if b == b' ' && self.line.is_empty() && !self.dongle.interp.is_idle() {
+                let now = self.dongle.now();
+                self.dongle.interp.receive(b" ", now, &mut self.dongle.bus);
+                self.collect();
+                continue;
+            }
             if b != b'\r' {
                 self.line.push(b);
                 continue;
@@ -441,10 +453,9 @@ impl Read for MemLink {
             return Err(io::ErrorKind::TimedOut.into());
         }
         self.collect();
-        while self.pending.is_empty() && !self.dongle.interp.is_idle() {
-            if !self.dongle.advance() {
-                break;
-            }
+        // Time passes by at most 1 ms per read, so the host's deadlines stay meaningful.
+        if self.pending.is_empty() && !self.dongle.interp.is_idle() {
+            self.dongle.advance_by(Duration::from_millis(1));
             self.collect();
         }
         if self.pending.is_empty() {
