@@ -40,7 +40,7 @@ fn run(protocol: Protocol, latency: Duration, cfg: Config) -> (f64, f64) {
 
 fn main() {
     let all = Config::default();
-    let variants: [(&str, Config); 6] = [
+    let variants: [(&str, Config); 7] = [
         ("all speed-ups", all),
         (
             "no count suffix",
@@ -67,8 +67,17 @@ fn main() {
         (
             "no adaptive/ATST",
             Config {
-                adaptive: 0,
+                adaptive: Some(0),
                 tune_timeout: false,
+                ..all
+            },
+        ),
+        (
+            "no suffix, no AT",
+            Config {
+                count_suffix: false,
+                tune_timeout: false,
+                adaptive: Some(0),
                 ..all
             },
         ),

@@ -27,8 +27,9 @@ pub struct Config {
     pub protocol: Option<Protocol>,
     /// Turn spaces off (`AT S0`): fewer bytes per reply.
     pub spaces_off: bool,
-    /// Adaptive timing mode to ask for (0 = leave at the adapter default).
-    pub adaptive: u8,
+    /// Adaptive timing mode to set with `AT AT0/1/2` (`None`: leave the adapter's default,
+    /// which is AT1 on an ELM327).
+    pub adaptive: Option<u8>,
     /// Try the expected-response-count suffix.
     pub count_suffix: bool,
     /// Try a tuned `AT ST` (needs the count suffix to measure the ECU latency).
@@ -50,7 +51,7 @@ impl Default for Config {
         Config {
             protocol: None,
             spaces_off: true,
-            adaptive: 1,
+            adaptive: Some(1),
             count_suffix: true,
             tune_timeout: true,
             multi_pid: true,
@@ -63,10 +64,11 @@ impl Default for Config {
 }
 
 impl Config {
-    /// Every speed-up off: the plain, slowest, most compatible session.
+    /// Every speed-up off (adaptive timing explicitly off too): the plain, slowest, most
+    /// compatible session.
     pub fn plain() -> Self {
         Config {
-            adaptive: 0,
+            adaptive: Some(0),
             count_suffix: false,
             tune_timeout: false,
             multi_pid: false,
@@ -241,7 +243,7 @@ impl Init {
                 }),
                 t,
             ),
-            Stage::Adaptive => (at(C::AdaptiveTiming(c.adaptive.min(2))), t),
+            Stage::Adaptive => (at(C::AdaptiveTiming(c.adaptive.unwrap_or(1).min(2))), t),
             Stage::Probe | Stage::TryProbe(_) => (probe(), c.search_timeout),
             Stage::TryProtocol(i) => (
                 at(C::TryProtocol {
@@ -390,7 +392,7 @@ impl Init {
                 if !is_ok(essential(reply)?) {
                     return Err(InitError::Refused);
                 }
-                self.stage = if self.cfg.adaptive > 0 {
+                self.stage = if self.cfg.adaptive.is_some() {
                     Stage::Adaptive
                 } else {
                     Stage::Probe
@@ -398,7 +400,7 @@ impl Init {
             }
             Stage::Adaptive => {
                 if reply.is_ok_and(is_ok) {
-                    caps.adaptive = self.cfg.adaptive.min(2);
+                    caps.adaptive = self.cfg.adaptive.unwrap_or(1).min(2);
                 } else {
                     q.refused += 1;
                 }

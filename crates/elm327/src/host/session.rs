@@ -16,7 +16,7 @@ pub struct Capabilities {
     pub multi_pid: bool,
     /// A bare CR repeats the last command.
     pub repeat: bool,
-    /// Adaptive timing mode accepted (`AT AT1` / `AT AT2`), 0 if refused.
+    /// Adaptive timing mode set and accepted (`AT AT0/1/2`); 0 if refused or not set.
     pub adaptive: u8,
     /// The tuned `AT ST` value accepted, if any.
     pub timeout: Option<u8>,
