@@ -39,6 +39,13 @@ fn run(protocol: Protocol, latency: Duration, cfg: Config) -> (f64, f64) {
 }
 
 fn main() {
+    println!(
+        "memory: dongle Interpreter {} B, host Exchange {} B, Init {} B, assembled Response {} B",
+        core::mem::size_of::<elm327::dongle::Interpreter>(),
+        core::mem::size_of::<elm327::host::Exchange>(),
+        core::mem::size_of::<elm327::host::Init>(),
+        core::mem::size_of::<elm327::reply::Response>(),
+    );
     let all = Config::default();
     let variants: [(&str, Config); 7] = [
         ("all speed-ups", all),

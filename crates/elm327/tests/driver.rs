@@ -54,7 +54,9 @@ fn requests_single_multi_frame_multi_ecu_and_multi_pid() {
             0x41, 0x04, 0x7F, 0x05, 0x7B, 0x0B, 0x65, 0x0C, 0x1A, 0xF8, 0x0D, 0x32, 0x11, 0x26
         ]
     );
-    // Repeating the same request uses the bare CR.
+    // Repeating the same request line uses the bare CR (the second time the count digit
+    // changed: only one ECU answers these PIDs).
+    Transport::request(&mut d, &SIX).unwrap();
     let before = d.stats().bytes_written;
     Transport::request(&mut d, &SIX).unwrap();
     assert_eq!(d.stats().bytes_written - before, 1);
@@ -300,4 +302,22 @@ fn reply_that_never_ends_times_out() {
         DriverError::Init(InitError::NoAdapter),
         "an endless stream is no adapter, and init ends"
     );
+}
+
+#[test]
+fn count_suffix_learns_how_many_ecus_answer_each_pid() {
+    // Two ECUs answer 01 00, only the engine answers 01 0C.
+    let mut d = driver(MemLink::new(can_vehicle()), Config::default());
+    d.init().unwrap();
+    let clock = d.link_mut().clock();
+    let t0 = clock.0.get();
+    Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
+    let first = clock.0.get() - t0;
+    let t1 = clock.0.get();
+    Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
+    let second = clock.0.get() - t1;
+    // First time the suffix is 2 and the adapter waits for a second answer (its adaptive
+    // wait after the engine's); then the suffix is 1 and it returns at the first answer.
+    assert!(second + 20_000 <= first, "{first} µs then {second} µs");
+    assert_eq!(d.stats().stale_messages, 0);
 }

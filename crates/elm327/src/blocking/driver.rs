@@ -1,5 +1,6 @@
 //! The blocking ELM327 driver: commands, init, requests, re-init after an adapter reset.
 
+use std::collections::BTreeMap;
 use std::io::{ErrorKind, Read, Write};
 use std::vec::Vec;
 
@@ -60,9 +61,14 @@ pub struct Elm327<L, C = StdClock> {
     x: Exchange,
     cfg: Config,
     session: Option<Session>,
+    /// The last request line sent (what a bare CR repeats).
     last_request: Option<Vec<u8>>,
+    learned: BTreeMap<Vec<u8>, u8>,
     stats: Stats,
 }
+
+/// Requests whose responder count is remembered.
+const MAX_LEARNED: usize = 256;
 
 fn reset_seen(reply: &[u8]) -> bool {
     lines(reply).any(|l| classify(l) == Line::Error(AdapterError::LvReset))
@@ -86,6 +92,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
             cfg,
             session: None,
             last_request: None,
+            learned: BTreeMap::new(),
             stats: Stats::default(),
         }
     }
@@ -203,6 +210,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
     pub fn init(&mut self) -> Result<&Session, DriverError> {
         self.session = None;
         self.last_request = None;
+        self.learned.clear();
         let mut init = Init::new(self.cfg);
         let mut step = init.step(None, self.clock.now());
         loop {
@@ -256,11 +264,13 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 .session
                 .as_ref()
                 .ok_or(DriverError::Init(InitError::NoAdapter))?;
-            let cmd = command_for(session, req, self.last_request.as_deref())
+            let learned = self.learned.get(req).copied();
+            let line = command_for(session, req, None, learned).map_err(DriverError::Request)?;
+            let cmd = command_for(session, req, self.last_request.as_deref(), learned)
                 .map_err(DriverError::Request)?;
             let fmt = session.reply_format();
             let used_repeat = cmd.is_empty();
-            let used_suffix = crate::host::request::expected_count(session, req).is_some();
+            let used_suffix = crate::host::request::expected_count(session, req, learned).is_some();
             let reply = match self.exchange(&cmd, self.cfg.command_timeout) {
                 Ok((r, _)) => r,
                 Err(e) => {
@@ -295,7 +305,13 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                         retried = true;
                         continue;
                     }
-                    self.last_request = Some(req.to_vec());
+                    self.last_request = Some(line.to_vec());
+                    if req.first() == Some(&0x01) && self.learned.len() < MAX_LEARNED {
+                        // How many ECUs answer this PID: the next count suffix waits for
+                        // exactly them (a PID only the engine ECU has returns at once).
+                        self.learned
+                            .insert(req.to_vec(), r.messages.len().min(15) as u8);
+                    }
                     return Ok(r);
                 }
                 Err(ReplyError::Adapter(AdapterError::Unknown))

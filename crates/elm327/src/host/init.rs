@@ -273,7 +273,10 @@ impl Init {
             Stage::Repeat1 => {
                 let mut s = self.session.clone();
                 s.caps.repeat = false;
-                (command_for(&s, &[0x01, 0x00], None).unwrap_or_default(), t)
+                (
+                    command_for(&s, &[0x01, 0x00], None, None).unwrap_or_default(),
+                    t,
+                )
             }
             Stage::Repeat2 => (Vec::new(), t),
             Stage::Done => (Vec::new(), t),
