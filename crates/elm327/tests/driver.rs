@@ -321,3 +321,24 @@ fn count_suffix_learns_how_many_ecus_answer_each_pid() {
     assert!(second + 20_000 <= first, "{first} µs then {second} µs");
     assert_eq!(d.stats().stale_messages, 0);
 }
+
+#[test]
+fn adapter_busy_at_connect_is_stopped_and_reset() {
+    let mut link = MemLink::new(can_vehicle());
+    // The adapter is in the middle of a protocol search when the host connects.
+    link.dongle.bus.silent = true;
+    let now = link.dongle.now();
+    link.dongle
+        .interp
+        .receive(b"0100\r", now, &mut link.dongle.bus);
+    let _ = link.dongle.take_output();
+    link.dongle.bus.silent = false;
+    let mut d = driver(link, Config::default());
+    let s = d.init().unwrap().clone();
+    assert_eq!(s.protocol, Protocol::Can11_500);
+    assert_eq!(
+        d.stats().resyncs,
+        1,
+        "the first ATZ met STOPPED, the link was drained"
+    );
+}

@@ -223,7 +223,14 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                         .ok_or(DriverError::Init(InitError::NoAdapter));
                 }
                 Step::Done(Err(e)) => return Err(DriverError::Init(e)),
-                Step::Send { command, timeout } => {
+                Step::Send {
+                    command,
+                    timeout,
+                    resync,
+                } => {
+                    if resync {
+                        self.resync()?;
+                    }
                     let r = match self.exchange(&command, timeout) {
                         Ok(r) => Ok(r),
                         Err(DriverError::Exchange(e)) => Err(e),

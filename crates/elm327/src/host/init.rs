@@ -81,7 +81,8 @@ impl Config {
 /// Why init failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InitError {
-    /// No identity line after `AT Z` (twice): not an ELM327, wrong baud rate, no power.
+    /// No identity line after `AT Z` (three tries, the link drained between them): not an
+    /// ELM327, wrong baud rate, no power.
     NoAdapter,
     /// An essential setup command did not complete.
     Link(ExchangeError),
@@ -113,6 +114,9 @@ pub enum Step {
         command: Vec<u8, MAX_COMMAND>,
         /// Time to wait for its prompt.
         timeout: Duration,
+        /// Stop whatever the adapter is doing and drain the link first (the previous reply
+        /// was out of step, e.g. the adapter was busy when `AT Z` was sent).
+        resync: bool,
     },
     /// Init is over.
     Done(Result<Session, InitError>),
@@ -218,7 +222,11 @@ impl Init {
         }
         self.sent_at = now;
         let (command, timeout) = self.command();
-        Step::Send { command, timeout }
+        Step::Send {
+            command,
+            timeout,
+            resync: self.stage == Stage::Reset && self.resets > 0,
+        }
     }
 
     fn command(&self) -> (Vec<u8, MAX_COMMAND>, Duration) {
@@ -350,7 +358,7 @@ impl Init {
                 }
                 None => {
                     self.resets += 1;
-                    if self.resets >= 2 {
+                    if self.resets >= 3 {
                         return Err(InitError::NoAdapter);
                     }
                 }
