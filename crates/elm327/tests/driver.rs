@@ -342,3 +342,19 @@ fn adapter_busy_at_connect_is_stopped_and_reset() {
         "the first ATZ met STOPPED, the link was drained"
     );
 }
+
+#[test]
+fn multi_pid_detected_without_pid_20() {
+    let mut ecu = common::FakeEcu::engine(0x7E8);
+    ecu.answers
+        .insert(vec![0x01, 0x00], vec![0x41, 0x00, 0xBE, 0x3F, 0xA8, 0x12]);
+    let bus = common::FakeBus::new(Protocol::Can11_500, vec![ecu]);
+    let mut d = driver(MemLink::new(bus), Config::default());
+    assert!(d.init().unwrap().caps.multi_pid);
+    let sent = &d.link_mut().dongle.bus.sent;
+    assert!(
+        sent.iter()
+            .any(|(_, b, _)| b[..4] == [0x03, 0x01, 0x0C, 0x0D]),
+        "tested with PIDs 0C and 0D"
+    );
+}

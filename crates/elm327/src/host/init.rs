@@ -153,7 +153,8 @@ pub struct Init {
     resets: u8,
     session: Session,
     probe: Vec<u8, MAX_REPLY>,
-    pid20: bool,
+    /// Two supported PIDs with their SAE J1979 data lengths, to try in one request.
+    pid_pair: Option<[(u8, usize); 2]>,
     sent_at: Instant,
     last_error: Option<AdapterError>,
     after_e0: bool,
@@ -164,6 +165,35 @@ fn first_error(text: &[u8]) -> Option<AdapterError> {
         Line::Error(e) => Some(e),
         _ => None,
     })
+}
+
+/// SAE J1979 PIDs of fixed length the multi-PID test may use: (PID, data bytes).
+const KNOWN_PIDS: [(u8, usize); 8] = [
+    (0x0C, 2),
+    (0x0D, 1),
+    (0x05, 1),
+    (0x04, 1),
+    (0x0B, 1),
+    (0x0F, 1),
+    (0x11, 1),
+    (0x01, 4),
+];
+
+/// Two PIDs to try in one request from a PID 00 bitmap (SAE J1979 PID 00: bit 7 of byte A is
+/// PID 01, ..., bit 0 of byte D is PID 20): PIDs 00 and 20 when 20 is supported, else two
+/// supported PIDs of known length.
+fn pid_pair(bitmap: &[u8]) -> Option<[(u8, usize); 2]> {
+    let supported = |pid: u8| {
+        let bit = (pid - 1) as usize;
+        bitmap
+            .get(bit / 8)
+            .is_some_and(|b| b & (0x80 >> (bit % 8)) != 0)
+    };
+    if supported(0x20) {
+        return Some([(0x00, 4), (0x20, 4)]);
+    }
+    let mut it = KNOWN_PIDS.iter().copied().filter(|(p, _)| supported(*p));
+    Some([it.next()?, it.next()?])
 }
 
 fn essential(r: Result<&[u8], ExchangeError>) -> Result<&[u8], InitError> {
@@ -197,7 +227,7 @@ impl Init {
                 quirks: Quirks::default(),
             },
             probe: Vec::new(),
-            pid20: false,
+            pid_pair: None,
             sent_at: Instant::ZERO,
             last_error: None,
             after_e0: false,
@@ -271,8 +301,11 @@ impl Init {
             Stage::MultiPid => {
                 let mut s = self.session.clone();
                 s.caps.repeat = false;
-                let mut v = Vec::new();
-                let _ = v.extend_from_slice(b"010020");
+                let mut v: Vec<u8, MAX_COMMAND> = Vec::new();
+                let _ = v.extend_from_slice(b"01");
+                for (pid, _) in self.pid_pair.unwrap_or([(0, 4), (0x20, 4)]) {
+                    let _ = v.extend_from_slice(&crate::hex::byte_digits(pid));
+                }
                 if s.caps.count_suffix {
                     let _ = v.push(crate::hex::nibble(s.ecus));
                 }
@@ -312,10 +345,11 @@ impl Init {
         let r = parse_response(&self.probe, &self.session.reply_format())
             .map_err(InitError::BadProbe)?;
         self.session.ecus = r.messages.len().min(15) as u8;
-        self.pid20 = r
+        self.pid_pair = r
             .messages
             .iter()
-            .any(|m| m.data.len() >= 6 && m.data[..2] == [0x41, 0x00] && m.data[5] & 1 != 0);
+            .find(|m| m.data.len() >= 6 && m.data[..2] == [0x41, 0x00])
+            .and_then(|m| pid_pair(&m.data[2..6]));
         self.stage = if self.cfg.count_suffix && self.session.ecus > 0 {
             Stage::CountSuffix
         } else {
@@ -325,7 +359,7 @@ impl Init {
     }
 
     fn after_timing(&self) -> Stage {
-        if self.cfg.multi_pid && self.pid20 && self.session.protocol.is_can() {
+        if self.cfg.multi_pid && self.pid_pair.is_some() && self.session.protocol.is_can() {
             Stage::MultiPid
         } else {
             self.after_multi()
@@ -496,9 +530,13 @@ impl Init {
             }
             Stage::MultiPid => {
                 if let Ok(Ok(r)) = reply.map(|t| self.parse(t)) {
-                    self.session.caps.multi_pid = r.messages.iter().any(|m| {
-                        m.data.len() == 11 && m.data[..2] == [0x41, 0x00] && m.data[6] == 0x20
-                    });
+                    if let Some([(p1, l1), (p2, l2)]) = self.pid_pair {
+                        self.session.caps.multi_pid = r.messages.iter().any(|m| {
+                            m.data.len() == 3 + l1 + l2
+                                && m.data[..2] == [0x41, p1]
+                                && m.data[2 + l1] == p2
+                        });
+                    }
                 }
                 self.stage = self.after_multi();
             }
