@@ -1,20 +1,68 @@
 //! SAE J1979 / ISO 15031-5 diagnostic services 01-0A: requests, decoders, DTC codec.
 //!
-//! The core is `#![no_std]` and allocation-free: request builders return bounded
-//! [`heapless::Vec`]s, decoders take the bytes of one J1979 message (starting with the
-//! response service ID, e.g. `41 0C 1A F8`) and return typed values or a typed error.
-//! The `std` feature adds the [`Transport`] trait every backend implements and the
-//! [`Client`] that drives it.
+//! The core is `#![no_std]` and allocation-free: request builders ([`request`]) return
+//! bounded [`heapless::Vec`]s; decoders take the bytes of one J1979 message (starting with
+//! the response service ID, e.g. `41 0C 1A F8`) and return typed values or a typed
+//! [`DecodeError`], never panicking on any input.
+//!
+//! | service | request | decoder |
+//! |---|---|---|
+//! | 01 current data | [`request::current_data`] | [`pid::current_data`], [`pid::decode_pid`] |
+//! | 02 freeze frame | [`request::freeze_frame`] | [`pid::freeze_frame_data`] |
+//! | 03 / 07 / 0A DTCs | [`request::dtcs`] | [`dtc_list::dtcs`] |
+//! | 04 clear | [`request::clear_dtcs`] | [`clear::check_clear_response`] |
+//! | 05 O2 monitoring | [`request::o2_monitoring`] | [`o2::o2_result`] |
+//! | 06 monitor results | [`request::on_board_monitoring`] | [`mode06::can_results`], [`mode06::kline_result`] |
+//! | 08 control | [`request::control`] | [`clear::check_control_response`] |
+//! | 09 vehicle info | [`request::vehicle_info`] | [`vehinfo`] |
+//!
+//! The `std` feature (default) adds the [`Transport`] trait every backend implements, the
+//! [`Client`] that drives it, user DTC description files and serde `Serialize` on the
+//! decoded types. Firmware uses `default-features = false`.
 #![no_std]
 #![forbid(unsafe_code)]
 
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod bitmap;
+pub mod clear;
+pub mod describe;
+pub mod dtc;
+pub mod dtc_list;
+pub mod error;
 pub mod framing;
+pub mod mode06;
+pub mod monitor;
+pub mod nrc;
+pub mod o2;
+pub mod pid;
+pub mod request;
+pub mod scaling;
+pub mod sid;
+pub mod unit;
+pub mod vehinfo;
+
+#[cfg(feature = "std")]
+pub mod client;
+#[cfg(feature = "std")]
+pub mod describe_user;
 #[cfg(feature = "std")]
 pub mod transport;
 
+pub use bitmap::SupportedSet;
+pub use describe::{Description, describe};
+pub use dtc::{Dtc, DtcSystem, ParseDtcError};
+pub use dtc_list::DtcKind;
+pub use error::DecodeError;
 pub use framing::Framing;
+pub use monitor::{Ignition, Monitor, MonitorState, MonitorStatus};
+pub use nrc::{NegativeResponse, Nrc};
+pub use pid::{PidData, PidInfo, Value, decode_pid, parse_pid, pid_info};
+pub use unit::Unit;
+pub use vehinfo::Vin;
+
+#[cfg(feature = "std")]
+pub use describe_user::DtcDescriptions;
 #[cfg(feature = "std")]
 pub use transport::{EcuId, EcuReply, Transport, TransportError};

@@ -1,0 +1,91 @@
+//! Splitting a whole service 01 / 02 response into its PIDs (ISO 15031-5 §6.2.4 / §6.3.4:
+//! on CAN one response may carry up to six PIDs, `41 0C 1A F8 0D 32`).
+
+use super::data::{PidData, decode};
+use super::pid_info;
+use crate::error::DecodeError;
+use crate::nrc::expect_positive;
+use crate::sid;
+
+/// One PID of a response.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "std", derive(serde::Serialize))]
+pub struct PidItem {
+    /// The PID.
+    pub pid: u8,
+    /// The freeze frame number (service 02 only).
+    pub frame: Option<u8>,
+    /// The decoded data.
+    pub data: PidData,
+}
+
+/// Iterator over the PIDs of one response; stops after the first error.
+#[derive(Clone, Debug)]
+pub struct PidIter<'a> {
+    rest: &'a [u8],
+    with_frame: bool,
+    offset: usize,
+    failed: bool,
+}
+
+/// Decode a service 01 response (`41 PID data [PID data]...`).
+pub fn current_data(msg: &[u8]) -> Result<PidIter<'_>, DecodeError> {
+    let rest = expect_positive(msg, sid::CURRENT_DATA)?;
+    start(rest, false)
+}
+
+/// Decode a service 02 response (`42 PID FRAME data [PID FRAME data]...`).
+pub fn freeze_frame_data(msg: &[u8]) -> Result<PidIter<'_>, DecodeError> {
+    let rest = expect_positive(msg, sid::FREEZE_FRAME)?;
+    start(rest, true)
+}
+
+fn start(rest: &[u8], with_frame: bool) -> Result<PidIter<'_>, DecodeError> {
+    if rest.is_empty() {
+        return Err(DecodeError::TooShort {
+            needed: 2,
+            found: 1,
+        });
+    }
+    Ok(PidIter {
+        rest,
+        with_frame,
+        offset: 1,
+        failed: false,
+    })
+}
+
+impl Iterator for PidIter<'_> {
+    type Item = Result<PidItem, DecodeError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.failed || self.rest.is_empty() {
+            return None;
+        }
+        let result = self.step();
+        if result.is_err() {
+            self.failed = true;
+        }
+        Some(result)
+    }
+}
+
+impl PidIter<'_> {
+    fn step(&mut self) -> Result<PidItem, DecodeError> {
+        let pid = self.rest[0];
+        let head = if self.with_frame { 2 } else { 1 };
+        let info = pid_info(pid).ok_or(DecodeError::UnknownPid(pid))?;
+        let total = head + info.len as usize;
+        if self.rest.len() < total {
+            return Err(DecodeError::TooShort {
+                needed: self.offset + total,
+                found: self.offset + self.rest.len(),
+            });
+        }
+        let frame = self.with_frame.then(|| self.rest[1]);
+        let data = decode(info, &self.rest[head..total])?;
+        self.rest = &self.rest[total..];
+        self.offset += total;
+        Ok(PidItem { pid, frame, data })
+    }
+}
