@@ -63,6 +63,8 @@ pub use unit::Unit;
 pub use vehinfo::Vin;
 
 #[cfg(feature = "std")]
+pub use client::{ClearConfirmation, Client, ClientError};
+#[cfg(feature = "std")]
 pub use describe_user::DtcDescriptions;
 #[cfg(feature = "std")]
 pub use transport::{EcuId, EcuReply, Transport, TransportError};
