@@ -32,6 +32,8 @@ pub mod dtc;
 pub mod dtc_list;
 pub mod error;
 pub mod framing;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod mode06;
 pub mod monitor;
 pub mod nrc;
