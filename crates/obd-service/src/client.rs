@@ -17,6 +17,7 @@ use crate::error::DecodeError;
 use crate::framing::Framing;
 use crate::mode06::{self, KLineMode06, KLineTestResult, MisfireResult, Mode06Item, TestResult};
 use crate::monitor::MonitorStatus;
+use crate::nrc::{Nrc, negative_response};
 use crate::pid::{self, PidData, PidItem};
 use crate::request::{self, MAX_PIDS_PER_REQUEST, RequestError};
 use crate::sid;
@@ -171,6 +172,9 @@ impl ClearConfirmation {
     }
 }
 
+/// How often the client repeats a request that every ECU answered with NRC 0x21.
+pub const BUSY_REPEATS: usize = 3;
+
 /// A J1979 client over a transport.
 #[derive(Debug)]
 pub struct Client<T: Transport> {
@@ -215,13 +219,25 @@ impl<T: Transport> Client<T> {
         self.transport.framing()
     }
 
-    /// Send a request; an empty answer is [`TransportError::NoResponse`].
+    /// Send a request; an empty answer is [`TransportError::NoResponse`]. When every ECU
+    /// answers "busy, repeat request" (NRC 0x21, ISO 14230-3 / ISO 14229-1) the request is
+    /// repeated, at most [`BUSY_REPEATS`] times; the transport keeps the inter-request
+    /// timing (P3min).
     fn exchange(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, ClientError> {
-        let replies = self.transport.request(req)?;
-        if replies.is_empty() {
-            return Err(ClientError::Transport(TransportError::NoResponse));
+        let mut attempt = 0;
+        loop {
+            let replies = self.transport.request(req)?;
+            if replies.is_empty() {
+                return Err(ClientError::Transport(TransportError::NoResponse));
+            }
+            let all_busy = replies.iter().all(|r| {
+                negative_response(&r.data).is_some_and(|n| n.nrc == Nrc::BusyRepeatRequest)
+            });
+            if !all_busy || attempt == BUSY_REPEATS {
+                return Ok(replies);
+            }
+            attempt += 1;
         }
-        Ok(replies)
     }
 
     /// Decode each ECU's messages with `f`; ECUs whose answer fails go to the failure list.

@@ -16,6 +16,8 @@ struct Scripted {
     framing: Framing,
     script: HashMap<Vec<u8>, Vec<EcuReply>>,
     log: Vec<Vec<u8>>,
+    /// Answer this many requests with NRC 0x21 first.
+    busy: usize,
 }
 
 impl Scripted {
@@ -24,6 +26,7 @@ impl Scripted {
             framing,
             script: HashMap::new(),
             log: Vec::new(),
+            busy: 0,
         }
     }
     fn on(&mut self, req: &[u8], replies: &[(EcuId, &[u8])]) -> &mut Self {
@@ -41,6 +44,13 @@ impl Scripted {
 impl Transport for Scripted {
     fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
         self.log.push(req.to_vec());
+        if self.busy > 0 {
+            self.busy -= 1;
+            return Ok(vec![EcuReply {
+                ecu: ENGINE,
+                data: vec![0x7F, req[0], 0x21],
+            }]);
+        }
         self.script
             .get(req)
             .cloned()
@@ -362,4 +372,30 @@ fn decoded_types_serialize_for_json() {
     let d = c.dtcs(DtcKind::Stored).unwrap();
     let json = serde_json::to_string(&d).unwrap();
     assert_eq!(json, r#"[{"ecu":"7E8","kind":"Stored","dtcs":["P0303"]}]"#);
+}
+
+#[test]
+fn busy_repeat_is_retried_a_bounded_number_of_times() {
+    let mut t = Scripted::new(Framing::Can);
+    t.on(&[0x01, 0x0D], &[(ENGINE, &[0x41, 0x0D, 0x32])]);
+    t.busy = 2;
+    let mut c = Client::new(t);
+    let r = c.read_pids(&[0x0D]).unwrap();
+    assert_eq!(r[0].data.first_value().unwrap().value, 50.0);
+    assert_eq!(c.transport_mut().log.len(), 3);
+    // Busy for ever: the fourth answer is reported as the ECU's refusal.
+    c.transport_mut().busy = usize::MAX;
+    c.transport_mut().log.clear();
+    match c.read_pids(&[0x0D]) {
+        Err(ClientError::Rejected(f)) => {
+            assert!(
+                matches!(f[0].error, DecodeError::Negative(n) if n.nrc == Nrc::BusyRepeatRequest)
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(
+        c.transport_mut().log.len(),
+        1 + obd_service::client::BUSY_REPEATS
+    );
 }
