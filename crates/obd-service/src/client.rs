@@ -312,10 +312,19 @@ impl<T: Transport> Client<T> {
             Framing::Can => MAX_PIDS_PER_REQUEST,
             Framing::KLine => 1,
         };
+        // PIDs without a table entry go alone, so that their unknown length cannot spoil
+        // the split of a multi-PID answer.
+        let (known, unknown): (Vec<u8>, Vec<u8>) =
+            pids.iter().partition(|&&p| pid::pid_info(p).is_some());
+        let chunks = known
+            .chunks(per_request)
+            .chain(unknown.chunks(1))
+            .map(<[u8]>::to_vec)
+            .collect::<Vec<_>>();
         let mut out = Vec::new();
         let mut failures = Vec::new();
         let mut last_transport_error = None;
-        for chunk in pids.chunks(per_request) {
+        for chunk in &chunks {
             let req = request::current_data(chunk)?;
             let answers = self.per_ecu(&req, |msgs| {
                 let mut items = Vec::new();

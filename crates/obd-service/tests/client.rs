@@ -399,3 +399,21 @@ fn busy_repeat_is_retried_a_bounded_number_of_times() {
         1 + obd_service::client::BUSY_REPEATS
     );
 }
+
+#[test]
+fn unknown_pids_are_sent_alone_and_kept_raw() {
+    let mut t = Scripted::new(Framing::Can);
+    t.on(
+        &[0x01, 0x0C, 0x0D],
+        &[(ENGINE, &[0x41, 0x0C, 0x1A, 0xF8, 0x0D, 0x32])],
+    )
+    .on(&[0x01, 0x9A], &[(ENGINE, &[0x41, 0x9A, 0x01, 0x02, 0x03])]);
+    let mut c = Client::new(t);
+    let r = c.read_pids(&[0x0C, 0x9A, 0x0D]).unwrap();
+    assert_eq!(r.len(), 3);
+    assert!(matches!(&r[2].data, PidData::Raw(b) if b.as_slice() == [1, 2, 3]));
+    assert_eq!(
+        c.into_inner().log,
+        vec![vec![0x01, 0x0C, 0x0D], vec![0x01, 0x9A]]
+    );
+}

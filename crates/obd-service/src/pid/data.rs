@@ -67,7 +67,12 @@ pub enum PidData {
     PowerTakeOff(bool),
     /// PID 51.
     FuelType(FuelType),
+    /// A PID this crate does not know, alone in its message: the data bytes as sent.
+    Raw(heapless::Vec<u8, MAX_RAW>),
 }
+
+/// The most data bytes kept for an unknown PID.
+pub const MAX_RAW: usize = 32;
 
 pub(super) fn decode(info: &PidInfo, data: &[u8]) -> Result<PidData, DecodeError> {
     let len = info.len as usize;

@@ -71,10 +71,37 @@ impl Iterator for PidIter<'_> {
 }
 
 impl PidIter<'_> {
+    /// A PID this crate has no entry for: as the first (and so, for a single-PID request,
+    /// only) PID of a message its data is the rest of the message, kept raw; after other
+    /// PIDs its length is unknown and the message cannot be split further.
+    fn unknown(&mut self, pid: u8, head: usize) -> Result<PidItem, DecodeError> {
+        if self.offset != 1 {
+            return Err(DecodeError::UnknownPid(pid));
+        }
+        if self.rest.len() < head {
+            return Err(DecodeError::TooShort {
+                needed: self.offset + head,
+                found: self.offset + self.rest.len(),
+            });
+        }
+        let frame = self.with_frame.then(|| self.rest[1]);
+        let raw =
+            heapless::Vec::from_slice(&self.rest[head..]).map_err(|_| DecodeError::TooMany)?;
+        self.offset += self.rest.len();
+        self.rest = &[];
+        Ok(PidItem {
+            pid,
+            frame,
+            data: PidData::Raw(raw),
+        })
+    }
+
     fn step(&mut self) -> Result<PidItem, DecodeError> {
         let pid = self.rest[0];
         let head = if self.with_frame { 2 } else { 1 };
-        let info = pid_info(pid).ok_or(DecodeError::UnknownPid(pid))?;
+        let Some(info) = pid_info(pid) else {
+            return self.unknown(pid, head);
+        };
         let total = head + info.len as usize;
         if self.rest.len() < total {
             return Err(DecodeError::TooShort {

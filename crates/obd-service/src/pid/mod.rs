@@ -6,7 +6,7 @@ mod iter;
 pub mod states;
 mod table;
 
-pub use data::{PidData, Value, Values};
+pub use data::{MAX_RAW, PidData, Value, Values};
 pub use iter::{PidItem, PidIter, current_data, freeze_frame_data};
 pub use table::PIDS;
 
