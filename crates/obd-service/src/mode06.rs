@@ -328,6 +328,19 @@ pub const fn mid_name(mid: u8) -> &'static str {
     }
 }
 
+/// The name of test `tid` of monitor `mid` where J1979 standardises it: the misfire TIDs
+/// 0B / 0C of MIDs A1-AD, the oxygen sensor TIDs 01-0A of MIDs 01-10 (the service 05
+/// tests), and "manufacturer-defined test" for TIDs 80-FE; "" otherwise.
+pub const fn tid_name(mid: u8, tid: u8) -> &'static str {
+    match (mid, tid) {
+        (0xA1..=0xAD, 0x0B) => "misfire count, EWMA of the last 10 driving cycles",
+        (0xA1..=0xAD, 0x0C) => "misfire count, last / current driving cycle",
+        (0x01..=0x10, 0x01..=0x0A) => crate::o2::tid_info(tid).0,
+        (_, 0x80..=0xFE) => "manufacturer-defined test",
+        _ => "",
+    }
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;
@@ -376,6 +389,12 @@ mod tests {
         assert!((r.value - 0x0B00 as f32 / 32768.0).abs() < 1e-6);
         assert_eq!(r.misfire(), None);
         assert_eq!(mid_name(r.mid), "catalyst monitor bank 1");
+        assert_eq!(tid_name(r.mid, r.tid), "manufacturer-defined test");
+        assert_eq!(
+            tid_name(0xA4, 0x0C),
+            "misfire count, last / current driving cycle"
+        );
+        assert_eq!(tid_name(0x01, 0x05), "rich to lean sensor switch time");
     }
 
     #[test]
