@@ -372,6 +372,16 @@ fn decoded_types_serialize_for_json() {
     let d = c.dtcs(DtcKind::Stored).unwrap();
     let json = serde_json::to_string(&d).unwrap();
     assert_eq!(json, r#"[{"ecu":"7E8","kind":"Stored","dtcs":["P0303"]}]"#);
+    c.transport_mut().on(&[0x01, 0x0C], &[(ENGINE, &[0x41, 0x0C, 0x1A, 0xF8])]);
+    c.transport_mut().on(&[0x01, 0x01], &[(ENGINE, &[0x41, 0x01, 0x81, 0x07, 0x65, 0x00])]);
+    let r = c.read_pids(&[0x0C]).unwrap();
+    let json = serde_json::to_value(&r).unwrap();
+    assert_eq!(json[0]["data"]["Values"][0]["short"], "rpm");
+    assert_eq!(json[0]["data"]["Values"][0]["value"], 1726.0);
+    assert_eq!(json[0]["data"]["Values"][0]["unit"], "Rpm");
+    let m = serde_json::to_value(c.readiness().unwrap()).unwrap();
+    assert_eq!(m[0]["value"]["mil"], true);
+    assert_eq!(m[0]["value"]["monitors"][0]["monitor"], "Misfire");
 }
 
 #[test]
