@@ -18,6 +18,7 @@ use crate::framing::Framing;
 use crate::mode06::{self, KLineMode06, KLineTestResult, MisfireResult, Mode06Item, TestResult};
 use crate::monitor::MonitorStatus;
 use crate::nrc::{Nrc, negative_response};
+use crate::o2::{O2Item, O2TestResult, o2_result};
 use crate::pid::{self, PidData, PidItem};
 use crate::request::{self, MAX_PIDS_PER_REQUEST, RequestError};
 use crate::sid;
@@ -577,6 +578,41 @@ impl<T: Transport> Client<T> {
         Ok(out.into_values().collect())
     }
 
+    /// Service 05 oxygen sensor test results of sensor `sensor` (K-line vehicles only; on
+    /// CAN these tests are in service 06): the supported TIDs first (`05 00 00`), then one
+    /// request per supported TID.
+    pub fn o2_monitoring(
+        &mut self,
+        sensor: u8,
+    ) -> Result<Vec<EcuValue<Vec<O2TestResult>>>, ClientError> {
+        let supported = self.supported(sid::O2_MONITORING)?;
+        let all = supported
+            .values()
+            .fold(SupportedSet::new(), |acc, s| acc.union(s));
+        let mut out: BTreeMap<EcuId, Vec<O2TestResult>> =
+            supported.keys().map(|&e| (e, Vec::new())).collect();
+        for tid in all.iter(true) {
+            let Ok(answers) = self.per_ecu(&request::o2_monitoring(tid, sensor), |msgs| {
+                let mut v = Vec::new();
+                for m in msgs {
+                    if let O2Item::Result(r) = o2_result(m)? {
+                        v.push(r);
+                    }
+                }
+                Ok(v)
+            }) else {
+                continue;
+            };
+            for a in answers {
+                out.entry(a.ecu).or_default().extend(a.value);
+            }
+        }
+        Ok(out
+            .into_iter()
+            .map(|(ecu, value)| EcuValue { ecu, value })
+            .collect())
+    }
+
     /// Clear emission-related diagnostic information (service 04) in every ECU. Returns the
     /// ECUs that confirmed; fails if none did (e.g. all answered `7F 04 22` because the
     /// engine is running).
@@ -640,8 +676,8 @@ fn decode_range(
             },
         },
         sid::VEHICLE_INFO => vehinfo::supported(framing, msg),
-        sid::O2_MONITORING => match crate::o2::o2_result(msg)? {
-            crate::o2::O2Item::Supported { bitmap } => Ok(bitmap),
+        sid::O2_MONITORING => match o2_result(msg)? {
+            O2Item::Supported { bitmap } => Ok(bitmap),
             _ => Err(wrong(msg.get(1).copied().unwrap_or(0))),
         },
         other => Err(DecodeError::WrongService {

@@ -372,8 +372,12 @@ fn decoded_types_serialize_for_json() {
     let d = c.dtcs(DtcKind::Stored).unwrap();
     let json = serde_json::to_string(&d).unwrap();
     assert_eq!(json, r#"[{"ecu":"7E8","kind":"Stored","dtcs":["P0303"]}]"#);
-    c.transport_mut().on(&[0x01, 0x0C], &[(ENGINE, &[0x41, 0x0C, 0x1A, 0xF8])]);
-    c.transport_mut().on(&[0x01, 0x01], &[(ENGINE, &[0x41, 0x01, 0x81, 0x07, 0x65, 0x00])]);
+    c.transport_mut()
+        .on(&[0x01, 0x0C], &[(ENGINE, &[0x41, 0x0C, 0x1A, 0xF8])]);
+    c.transport_mut().on(
+        &[0x01, 0x01],
+        &[(ENGINE, &[0x41, 0x01, 0x81, 0x07, 0x65, 0x00])],
+    );
     let r = c.read_pids(&[0x0C]).unwrap();
     let json = serde_json::to_value(&r).unwrap();
     assert_eq!(json[0]["data"]["Values"][0]["short"], "rpm");
@@ -425,5 +429,32 @@ fn unknown_pids_are_sent_alone_and_kept_raw() {
     assert_eq!(
         c.into_inner().log,
         vec![vec![0x01, 0x0C, 0x0D], vec![0x01, 0x9A]]
+    );
+}
+
+#[test]
+fn o2_monitoring_on_kline() {
+    let mut t = Scripted::new(Framing::KLine);
+    // TIDs 01 and 05 supported.
+    t.on(
+        &[0x05, 0x00, 0x00],
+        &[(K_ENGINE, &[0x45, 0x00, 0x01, 0x88, 0x00, 0x00, 0x00])],
+    )
+    .on(
+        &[0x05, 0x01, 0x01],
+        &[(K_ENGINE, &[0x45, 0x01, 0x01, 0x5A])],
+    )
+    .on(
+        &[0x05, 0x05, 0x01],
+        &[(K_ENGINE, &[0x45, 0x05, 0x01, 0x40, 0x00, 0x32])],
+    );
+    let mut c = Client::new(t);
+    let r = c.o2_monitoring(0x01).unwrap();
+    assert_eq!(r.len(), 1);
+    assert_eq!(r[0].value.len(), 2);
+    assert!((r[0].value[0].value - 0.45).abs() < 1e-6);
+    assert!(
+        !r[0].value[1].passed,
+        "0.256 s switch time above the 0.2 s limit"
     );
 }
