@@ -19,6 +19,31 @@
 //! The `std` feature (default) adds the [`Transport`] trait every backend implements, the
 //! [`Client`] that drives it, user DTC description files and serde `Serialize` on the
 //! decoded types. Firmware uses `default-features = false`.
+//!
+//! ```
+//! # #[cfg(feature = "std")] {
+//! use obd_service::{Client, EcuId, EcuReply, Framing, Transport, TransportError};
+//!
+//! /// A one-ECU vehicle that only knows engine speed.
+//! struct OneEcu;
+//! impl Transport for OneEcu {
+//!     fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+//!         match req {
+//!             [0x01, 0x0C] => Ok(vec![EcuReply { ecu: EcuId::KLine(0x10), data: vec![0x41, 0x0C, 0x1A, 0xF8] }]),
+//!             _ => Err(TransportError::NoResponse),
+//!         }
+//!     }
+//!     fn framing(&self) -> Framing {
+//!         Framing::KLine
+//!     }
+//! }
+//!
+//! let mut client = Client::new(OneEcu);
+//! let readings = client.read_pids(&[obd_service::parse_pid("rpm").unwrap()]).unwrap();
+//! let rpm = readings[0].data.first_value().unwrap();
+//! assert_eq!((rpm.value, rpm.unit.symbol()), (1726.0, "rpm"));
+//! # }
+//! ```
 #![no_std]
 #![forbid(unsafe_code)]
 
@@ -65,7 +90,10 @@ pub use unit::Unit;
 pub use vehinfo::Vin;
 
 #[cfg(feature = "std")]
-pub use client::{ClearConfirmation, Client, ClientError};
+pub use client::{
+    ClearConfirmation, Client, ClientError, EcuDtcs, EcuFailure, EcuMode06, EcuValue, FreezeFrame,
+    PidReading,
+};
 #[cfg(feature = "std")]
 pub use describe_user::DtcDescriptions;
 #[cfg(feature = "std")]
