@@ -44,14 +44,58 @@ impl serde::Serialize for EcuId {
     }
 }
 
-/// One J1979 message from one ECU.
+/// Why a string is not an [`EcuId`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParseEcuIdError;
+
+impl core::fmt::Display for ParseEcuIdError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("an ECU id is 2 (K-line), 3 (11-bit CAN) or 8 (29-bit CAN) hex digits, or ?")
+    }
+}
+
+impl std::error::Error for ParseEcuIdError {}
+
+impl core::str::FromStr for EcuId {
+    type Err = ParseEcuIdError;
+
+    /// The inverse of `Display`: `"10"` K-line, `"7E8"` 11-bit, `"18DAF110"` 29-bit, `"?"`.
+    fn from_str(s: &str) -> Result<Self, ParseEcuIdError> {
+        let s = s.trim();
+        if s == "?" {
+            return Ok(EcuId::Unknown);
+        }
+        if !s.bytes().all(|b| b.is_ascii_hexdigit()) {
+            return Err(ParseEcuIdError);
+        }
+        let v = u32::from_str_radix(s, 16).map_err(|_| ParseEcuIdError)?;
+        match s.len() {
+            2 => Ok(EcuId::KLine(v as u8)),
+            3 => CanId::standard(v as u16)
+                .map(EcuId::Can)
+                .ok_or(ParseEcuIdError),
+            8 => CanId::extended(v).map(EcuId::Can).ok_or(ParseEcuIdError),
+            _ => Err(ParseEcuIdError),
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for EcuId {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = <std::borrow::Cow<'de, str> as serde::Deserialize>::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// One J1979 message from one ECU. Serialize / Deserialize (for session recordings and
+/// replay) as `{"ecu":"7E8","data":[65,12,26,248]}`.
 ///
 /// `data` starts with the response service ID (request SID + 0x40, or 0x7F for a negative
 /// response) and holds no network-layer bytes: no ISO-TP PCI, no K-line header or checksum.
 /// On CAN each ECU sends one (reassembled) message per request. On K-line an ECU may send
 /// several messages for one request (DTC groups, InfoType sequence numbers); the transport
 /// returns each as its own `EcuReply`, in arrival order.
-#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct EcuReply {
     /// The ECU that sent the message.
     pub ecu: EcuId,
@@ -140,5 +184,47 @@ impl<T: Transport + ?Sized> Transport for std::boxed::Box<T> {
     }
     fn framing(&self) -> Framing {
         (**self).framing()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::string::ToString;
+
+    #[test]
+    fn ecu_ids_round_trip_as_text_and_json() {
+        for id in [
+            EcuId::Can(CanId::Standard(0x7E8)),
+            EcuId::Can(CanId::Extended(0x18DA_F110)),
+            EcuId::KLine(0x10),
+            EcuId::Unknown,
+        ] {
+            assert_eq!(id.to_string().parse(), Ok(id));
+        }
+        assert!("7E".parse::<EcuId>().is_ok());
+        assert!("800".parse::<EcuId>().is_err());
+        assert!("2FFFFFFF".parse::<EcuId>().is_err());
+        assert!("+10".parse::<EcuId>().is_err());
+        assert!("12345".parse::<EcuId>().is_err());
+        let r = EcuReply {
+            ecu: EcuId::Can(CanId::Standard(0x7E8)),
+            data: std::vec![0x41, 0x0C, 0x1A, 0xF8],
+        };
+        let json = serde_json::to_string(&r).unwrap();
+        assert_eq!(json, r#"{"ecu":"7E8","data":[65,12,26,248]}"#);
+        assert_eq!(serde_json::from_str::<EcuReply>(&json).unwrap(), r);
+        assert!(serde_json::from_str::<EcuReply>(r#"{"ecu":"xyz","data":[]}"#).is_err());
+    }
+
+    #[test]
+    fn io_errors_map_to_transport_errors() {
+        let e: TransportError = std::io::Error::from(std::io::ErrorKind::TimedOut).into();
+        assert_eq!(e, TransportError::Timeout);
+        let e: TransportError = std::io::Error::from(std::io::ErrorKind::BrokenPipe).into();
+        assert!(matches!(e, TransportError::Disconnected(_)));
+        let e: TransportError = std::io::Error::other("x").into();
+        assert!(matches!(e, TransportError::Io(_)));
+        assert_eq!(TransportError::NoResponse.to_string(), "no ECU answered");
     }
 }
