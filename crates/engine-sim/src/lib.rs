@@ -1,2 +1,29 @@
-//! Hybrid (switched second-order) engine model producing crank tone-wheel tooth timing, with misfire scenarios.
+//! Hybrid (switched second-order) engine model producing crank tone-wheel tooth timing, with
+//! misfire scenarios: the model of *Misfire fault detection in spark ignition engine using
+//! hybrid model* (2010), chapter 5, with the parameters of its Table 7.1 and the scenarios of
+//! its sections 7.3 - 7.5. Equation numbers in the docs are the thesis's.
+//!
+//! ```
+//! use engine_sim::{simulate, CylinderFault, EngineConfig, FiringOrder};
+//! use misfire::Wheel;
+//!
+//! let mut cfg = EngineConfig::new(FiringOrder::parse("1-3-4-2").unwrap(), Wheel::W36_1, 800.0);
+//! cfg.set_fault(3, CylinderFault { misfire_probability: 1.0, gain: 1.0 });
+//! let out = simulate(&cfg, 10).unwrap();
+//! assert_eq!(out.events.iter().filter(|e| e.channel == misfire::Channel::Cam).count(), 10);
+//! assert!(out.combustions.iter().filter(|c| c.cylinder == 3).all(|c| c.misfire));
+//! ```
 #![forbid(unsafe_code)]
+
+pub mod config;
+pub mod engine;
+pub mod firing;
+pub mod params;
+pub mod rng;
+pub mod sensor;
+
+pub use config::{ConfigError, CylinderFault, EngineConfig, NoiseParams};
+pub use engine::{Calibration, CombustionEvent, SimOutput, Simulator, simulate};
+pub use firing::{FiringOrder, FiringOrderError};
+pub use params::ModelParams;
+pub use sensor::SensorParams;
