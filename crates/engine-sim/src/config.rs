@@ -159,7 +159,7 @@ impl std::error::Error for ConfigError {}
 
 impl EngineConfig {
     /// A healthy engine with `firing_order` and `wheel` at `rpm`, Table 7.1 model, load 1,
-    /// cylinder 1's TDC at cycle angle 90, cam edge 60 degrees before cycle angle 0, no
+    /// cylinder 1's TDC at cycle angle 90, cam edge 57 degrees before cycle angle 0, no
     /// igniter channel, default noise and sensor, 4 % fluctuation at 800 rpm, idle governor
     /// gain 0.5, seed 0.
     pub fn new(firing_order: FiringOrder, wheel: Wheel, rpm: f64) -> Self {
@@ -170,7 +170,7 @@ impl EngineConfig {
             rpm,
             load: 1.0,
             tdc_offset_deg: 90.0,
-            cam_before_deg: 60.0,
+            cam_before_deg: 57.0,
             ignition_advance_deg: None,
             model: ModelParams::table_7_1(),
             faults: vec![CylinderFault::HEALTHY; n],

@@ -1,0 +1,58 @@
+//! Property tests: any valid configuration yields a well-formed, deterministic stream.
+
+use engine_sim::{CylinderFault, EngineConfig, FiringOrder, simulate};
+use misfire::{Channel, Wheel};
+use proptest::prelude::*;
+
+fn config() -> impl Strategy<Value = EngineConfig> {
+    (
+        prop::sample::select(vec![3u8, 4, 5, 6, 8]),
+        prop::sample::select(vec!["12+1", "36-1", "60-2", "24-1"]),
+        600.0f64..7000.0,
+        any::<u64>(),
+        prop::collection::vec((0.0f64..=1.0, 0.5f64..=1.0), 8),
+        0.0f64..720.0,
+        1.0f64..359.0,
+    )
+        .prop_map(|(n, wheel, rpm, seed, faults, tdc, cam)| {
+            let mut cfg = EngineConfig::new(
+                FiringOrder::common(n).unwrap(),
+                Wheel::parse(wheel).unwrap(),
+                rpm,
+            );
+            cfg.seed = seed;
+            cfg.tdc_offset_deg = tdc;
+            cfg.cam_before_deg = cam;
+            cfg.ignition_advance_deg = Some(12.0);
+            for (i, (p, g)) in faults.into_iter().take(usize::from(n)).enumerate() {
+                cfg.faults[i] = CylinderFault {
+                    misfire_probability: p,
+                    gain: g,
+                };
+            }
+            cfg
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn stream_is_well_formed(cfg in config()) {
+        let out = simulate(&cfg, 3).unwrap();
+        prop_assert!(out.events.windows(2).all(|w| w[0].time_ns <= w[1].time_ns));
+        let cams = out.events.iter().filter(|e| e.channel == Channel::Cam).count();
+        prop_assert_eq!(cams, 3);
+        let teeth = out.events.iter().filter(|e| e.channel == Channel::Crank).count();
+        let per_cycle = 2 * usize::from(cfg.wheel.teeth());
+        prop_assert!(teeth >= 3 * per_cycle && teeth <= 4 * per_cycle);
+        let n = cfg.cylinders();
+        prop_assert_eq!(out.combustions.iter().filter(|c| c.cycle >= 0 && c.cycle < 2).count(), 2 * n);
+        for c in &out.combustions {
+            let f = cfg.faults[usize::from(c.cylinder) - 1];
+            if f.misfire_probability == 0.0 { prop_assert!(!c.misfire); }
+            if f.misfire_probability == 1.0 { prop_assert!(c.misfire); }
+        }
+        prop_assert_eq!(simulate(&cfg, 3).unwrap(), out);
+    }
+}
