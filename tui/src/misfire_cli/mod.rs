@@ -1,6 +1,7 @@
 //! `obdkit misfire ...`: the simulator and the tooth-event CSV on the command line
 //! (issue 2, "CLI"). One entry point, [`run`], taking [`MisfireArgs`].
 
+mod baseline;
 mod simulate;
 mod tooth_csv;
 
