@@ -1,12 +1,16 @@
 //! `obdkit misfire ...`: the simulator and the tooth-event CSV on the command line
 //! (issue 2, "CLI"). One entry point, [`run`], taking [`MisfireArgs`].
 
+mod analyze;
 mod baseline;
+mod reproduce;
 mod simulate;
 mod tooth_csv;
 
 use clap::{Args, Subcommand};
 
+pub use analyze::AnalyzeArgs;
+pub use reproduce::ReproduceArgs;
 pub use simulate::SimulateArgs;
 
 /// `obdkit misfire`.
@@ -22,11 +26,19 @@ pub struct MisfireArgs {
 pub enum MisfireCommand {
     /// Simulate an engine (the thesis's hybrid model) and write its tooth-event CSV.
     Simulate(SimulateArgs),
+    /// Analyse a tooth-event CSV with the Markov misfire monitor (exit 1 if a cylinder is
+    /// flagged).
+    Analyze(AnalyzeArgs),
+    /// Rerun the thesis's simulated Tables 7.3-7.5, the ROC study and the baseline; write
+    /// Markdown.
+    Reproduce(ReproduceArgs),
 }
 
 /// Runs `obdkit misfire ...`; returns the process exit code.
 pub fn run(args: MisfireArgs) -> anyhow::Result<i32> {
     match args.command {
         MisfireCommand::Simulate(a) => simulate::run(&a),
+        MisfireCommand::Analyze(a) => analyze::run(&a),
+        MisfireCommand::Reproduce(a) => reproduce::run(&a),
     }
 }

@@ -1,0 +1,213 @@
+//! `obdkit misfire analyze FILE`: a tooth-event CSV through the misfire monitor
+//! (`misfire::report::analyze`: the thesis's Markov method, chapters 6 and 7), printed as a
+//! mechanic's summary or as JSON, optionally with one row per combustion event.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+
+use anyhow::{Context, anyhow};
+use clap::{Args, ValueEnum};
+use misfire::io::event_csv::read_tooth_csv;
+use misfire::report::{AnalyzeConfig, Report, ResidualChoice, analyze, write_events_csv};
+use misfire::{PeakKind, Wheel};
+
+/// Which per-stroke value is the observation (thesis 6.2.1 / 6.2.7).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PeakArg {
+    /// The highest speed of each stroke.
+    MaxSpeed,
+    /// The longest tooth period (lowest speed) of each stroke (the microcontroller variant).
+    LongestPeriod,
+}
+
+/// Which residual turns peaks into a state (Eq 6.8 or Eq 6.18).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ResidualArg {
+    /// Eq 6.8 with a uniform reference.
+    Uniform,
+    /// Eq 6.8 with a per-cylinder reference learned over the first 50 cycles.
+    Learned,
+    /// Eq 6.18, differences of consecutive strokes in firing order.
+    Difference,
+}
+
+/// `obdkit misfire analyze`.
+#[derive(Args, Debug, Clone)]
+pub struct AnalyzeArgs {
+    /// The tooth-event CSV (see docs/tooth-event-csv.md).
+    pub file: PathBuf,
+    /// Number of cylinders (default: the file's metadata).
+    #[arg(long)]
+    pub cylinders: Option<u8>,
+    /// Firing order, e.g. 1-3-4-2 (default: the file's metadata).
+    #[arg(long)]
+    pub firing_order: Option<String>,
+    /// Tone wheel, e.g. 36-1 or 12+1 (default: the file's metadata).
+    #[arg(long)]
+    pub wheel: Option<String>,
+    /// Cycle angle of cylinder 1's firing TDC, degrees (default: the file's metadata).
+    #[arg(long)]
+    pub tdc_offset: Option<f64>,
+    /// Stroke window shift after TDC, degrees (default: the monitor's).
+    #[arg(long)]
+    pub window_shift: Option<f64>,
+    /// Per-stroke observation (default: the monitor's).
+    #[arg(long, value_enum)]
+    pub peak: Option<PeakArg>,
+    /// Residual (default: the monitor's).
+    #[arg(long, value_enum)]
+    pub residual: Option<ResidualArg>,
+    /// Limiting-probability threshold above which a cylinder is a suspect (default 1/N + 0.1).
+    #[arg(long)]
+    pub threshold: Option<f64>,
+    /// Print one JSON object instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Write one row per combustion event: tdc_time_us,cylinder,metric,misfire.
+    #[arg(long)]
+    pub events: Option<PathBuf>,
+}
+
+/// The analysis settings: the file's metadata, overridden by the flags.
+pub fn settings(
+    a: &AnalyzeArgs,
+    meta: &misfire::io::event_csv::Metadata,
+) -> anyhow::Result<AnalyzeConfig> {
+    let mut meta = meta.clone();
+    if let Some(c) = a.cylinders {
+        meta.cylinders = Some(c);
+    }
+    if let Some(s) = &a.firing_order {
+        let fo =
+            engine_sim::FiringOrder::parse(s).map_err(|e| anyhow!("--firing-order {s}: {e}"))?;
+        meta.firing_order = Some(fo.as_slice().to_vec());
+    }
+    if let Some(s) = &a.wheel {
+        meta.wheel = Some(Wheel::parse(s).map_err(|e| anyhow!("--wheel {s}: {e:?}"))?);
+    }
+    if let Some(t) = a.tdc_offset {
+        meta.tdc_offset_deg = Some(t);
+    }
+    // Without a firing order, 1..N.
+    if meta.firing_order.is_none()
+        && let Some(n) = meta.cylinders
+    {
+        meta.firing_order = Some((1..=n).collect());
+    }
+    let mut cfg =
+        AnalyzeConfig::from_metadata(&meta).map_err(|e| anyhow!("{e} (give it as a flag)"))?;
+    if let Some(s) = a.window_shift {
+        cfg.window_shift_deg = s;
+    }
+    if let Some(p) = a.peak {
+        cfg.peak = match p {
+            PeakArg::MaxSpeed => PeakKind::MaxSpeed,
+            PeakArg::LongestPeriod => PeakKind::LongestPeriod,
+        };
+    }
+    if let Some(r) = a.residual {
+        cfg.residual = match r {
+            ResidualArg::Uniform => ResidualChoice::ModelUniform,
+            ResidualArg::Learned => ResidualChoice::ModelLearned { cycles: 50 },
+            ResidualArg::Difference => ResidualChoice::ConsecutiveDifference,
+        };
+    }
+    if let Some(t) = a.threshold {
+        if !(t.is_finite() && t > 0.0 && t < 1.0) {
+            anyhow::bail!("--threshold must be between 0 and 1");
+        }
+        cfg.threshold = Some(t);
+    }
+    Ok(cfg)
+}
+
+/// A summary a mechanic can act on.
+pub fn summary(r: &Report, cfg: &AnalyzeConfig) -> String {
+    let mut s = String::new();
+    let n = usize::from(r.cylinders);
+    let even = 1.0 / n as f64;
+    s.push_str(&format!(
+        "Analysed {} engine cycles ({} cylinders, wheel {}, firing order {}).\n",
+        r.cycles,
+        r.cylinders,
+        cfg.wheel,
+        cfg.firing_order
+            .iter()
+            .map(u8::to_string)
+            .collect::<Vec<_>>()
+            .join("-")
+    ));
+    if r.sync_losses > 0 || r.phase_errors > 0 {
+        s.push_str(&format!(
+            "Signal: crank sync was lost {} time(s) and recovered; {} cam/igniter contradiction(s).\n",
+            r.sync_losses, r.phase_errors
+        ));
+    }
+    if r.cycles < 100 {
+        s.push_str("Note: fewer than 100 cycles; the result is not yet reliable (the thesis uses 400-500).\n");
+    }
+    s.push('\n');
+    s.push_str("Cylinder  weakest-stroke share  \n");
+    for i in 0..n {
+        let p = r.limiting_probability.get(i).copied().unwrap_or(0.0);
+        let bar = "#".repeat((p * 40.0).round() as usize);
+        s.push_str(&format!(
+            "   {:>2}        {:>5.1} %   {bar}\n",
+            i + 1,
+            p * 100.0
+        ));
+    }
+    s.push_str(&format!(
+        "\n(A healthy engine shares about {:.0} % per cylinder; above {:.0} % a cylinder is flagged.)\n",
+        even * 100.0,
+        r.threshold * 100.0
+    ));
+    if r.suspect_cylinders.is_empty() {
+        s.push_str("Verdict: no misfiring cylinder found.\n");
+    } else {
+        for &c in &r.suspect_cylinders {
+            let p = r.limiting_probability[usize::from(c) - 1];
+            let how = if p > 0.8 {
+                "almost every cycle: a dead cylinder (check plug, coil, injector, compression)"
+            } else if p > 0.5 {
+                "most cycles: frequent misfire or a weak cylinder"
+            } else {
+                "more often than the others: occasional misfire or a slightly weak cylinder"
+            };
+            s.push_str(&format!(
+                "Verdict: cylinder {c} is the weakest in {how} ({:.0} % vs {:.0} % expected).\n",
+                p * 100.0,
+                even * 100.0
+            ));
+        }
+    }
+    s
+}
+
+/// Runs the command: exit code 0 when healthy, 1 when a cylinder is flagged.
+pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
+    let bytes =
+        std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
+    let file = read_tooth_csv(&bytes).map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
+    let cfg = settings(a, &file.meta)?;
+    let report = analyze(file.events.iter().copied(), &cfg)
+        .map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
+    if let Some(p) = &a.events {
+        let f = File::create(p).with_context(|| format!("cannot create {}", p.display()))?;
+        let mut w = BufWriter::new(f);
+        write_events_csv(&mut w, &report.events)
+            .and_then(|_| w.flush())
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print!("{}", summary(&report, &cfg));
+    }
+    Ok(if report.suspect_cylinders.is_empty() {
+        0
+    } else {
+        1
+    })
+}
