@@ -5,7 +5,6 @@ mod analyze;
 mod baseline;
 mod reproduce;
 mod simulate;
-mod tooth_csv;
 
 use clap::{Args, Subcommand};
 

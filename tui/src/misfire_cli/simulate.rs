@@ -11,7 +11,7 @@ use clap::Args;
 use engine_sim::{CylinderFault, EngineConfig, FiringOrder, SimOutput, Simulator};
 use misfire::Wheel;
 
-use super::tooth_csv;
+use misfire::io::event_csv::{Metadata, write_tooth_csv};
 
 /// `obdkit misfire simulate`.
 #[derive(Args, Debug, Clone)]
@@ -83,6 +83,17 @@ pub struct SimulateArgs {
     /// Output tooth-event CSV (`-` = standard output).
     #[arg(short, long)]
     pub output: PathBuf,
+}
+
+/// Decimal microseconds of `ns`, exact (`2095.0`, `2095.5`, `0.125`), as the tooth CSV.
+fn format_us(ns: u64) -> String {
+    let (us, frac) = (ns / 1000, ns % 1000);
+    if frac == 0 {
+        format!("{us}.0")
+    } else {
+        let f = format!("{frac:03}");
+        format!("{us}.{}", f.trim_end_matches('0'))
+    }
 }
 
 /// Parses `CYL:VALUE`.
@@ -160,23 +171,25 @@ pub fn config(a: &SimulateArgs) -> anyhow::Result<EngineConfig> {
 }
 
 /// The metadata line of a simulated file: what analyze needs, then the scenario.
-pub fn metadata(a: &SimulateArgs, cfg: &EngineConfig) -> Vec<(&'static str, String)> {
-    let mut m = vec![
-        ("wheel", cfg.wheel.to_string()),
-        ("cylinders", cfg.cylinders().to_string()),
-        ("firing_order", cfg.firing_order.to_string()),
-        ("tdc_offset_deg", format!("{}", cfg.tdc_offset_deg)),
-        ("source", "engine-sim".to_string()),
-        ("rpm", format!("{}", cfg.rpm)),
-        ("seed", cfg.seed.to_string()),
+pub fn metadata(a: &SimulateArgs, cfg: &EngineConfig) -> Metadata {
+    let mut other = vec![
+        ("source".to_string(), "engine-sim".to_string()),
+        ("rpm".to_string(), format!("{}", cfg.rpm)),
+        ("seed".to_string(), cfg.seed.to_string()),
     ];
     if !a.misfire.is_empty() {
-        m.push(("misfire", a.misfire.join(",")));
+        other.push(("misfire".to_string(), a.misfire.join(",")));
     }
     if !a.weak.is_empty() {
-        m.push(("weak", a.weak.join(",")));
+        other.push(("weak".to_string(), a.weak.join(",")));
     }
-    m
+    Metadata {
+        wheel: Some(cfg.wheel),
+        cylinders: u8::try_from(cfg.cylinders()).ok(),
+        firing_order: Some(cfg.firing_order.as_slice().to_vec()),
+        tdc_offset_deg: Some(cfg.tdc_offset_deg),
+        other,
+    }
 }
 
 fn open(path: &PathBuf) -> anyhow::Result<Box<dyn Write>> {
@@ -195,7 +208,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<i32> {
     let mut out = SimOutput::default();
     sim.run_cycles(a.cycles, &mut out);
     let mut w = open(&a.output)?;
-    tooth_csv::write(&mut w, &metadata(a, &cfg), &out.events)
+    write_tooth_csv(&mut w, &metadata(a, &cfg), &out.events)
         .and_then(|_| w.flush())
         .with_context(|| format!("cannot write {}", a.output.display()))?;
     if let Some(p) = &a.truth {
@@ -205,7 +218,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<i32> {
             writeln!(
                 t,
                 "{},{},{}",
-                tooth_csv::format_us(c.tdc_time_ns),
+                format_us(c.tdc_time_ns),
                 c.cylinder,
                 u8::from(c.misfire)
             )?;
