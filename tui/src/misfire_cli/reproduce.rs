@@ -11,9 +11,9 @@ use std::path::PathBuf;
 use anyhow::{Context, anyhow};
 use clap::Args;
 use engine_sim::{CylinderFault, EngineConfig, FiringOrder, NoiseParams, SensorParams, simulate};
+use misfire::Wheel;
 use misfire::analysis::roc::{LabelledRun, RocPoint, auc, roc_study};
-use misfire::report::{AnalyzeConfig, ResidualChoice, analyze};
-use misfire::{PeakKind, Wheel};
+use misfire::report::{AnalyzeConfig, analyze};
 
 use super::baseline::{Templates, cycle_waveforms};
 
@@ -258,7 +258,6 @@ fn tpr_at(points: &[RocPoint], fpr: f64) -> f64 {
 
 struct RocResult {
     rows: Vec<(String, f64, f64, f64)>,
-    runs: usize,
 }
 
 fn roc(c: &Condition, a: &ReproduceArgs) -> anyhow::Result<RocResult> {
@@ -319,10 +318,7 @@ fn roc(c: &Condition, a: &ReproduceArgs) -> anyhow::Result<RocResult> {
         tpr_at(&pts, 0.05),
         tpr_at(&pts, 0.2),
     ));
-    Ok(RocResult {
-        rows,
-        runs: runs.len(),
-    })
+    Ok(RocResult { rows })
 }
 
 /// Runs everything and writes the Markdown report.
@@ -447,32 +443,33 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<i32> {
     }
     let _ = writeln!(md, "## Shape\n\n{shape}");
 
-    // ROC study on condition B.
-    let c = &conditions()[1];
-    let r = roc(c, a)?;
     let _ = writeln!(
         md,
         "## ROC study (section 7.4, Figure 7.8) and baseline (section 7.6)\n\n\
-         Condition {}. {} runs of {} cycles: {} healthy and {} per cylinder with {:.0} % random \
+         Per condition: {} runs of {} cycles, {} healthy and {} per cylinder with {:.0} % random \
          misfire of that cylinder. Every (run, cylinder) pair is one instance, positive when that \
          cylinder misfires. Markov score: that cylinder's p(n) = p(0) P^n (Eq 7.16, p(0) uniform). \
          Baseline score: the fraction of the run's cycles whose speed waveform (one sample per \
          tooth interval) correlates best (Eq 7.17) with that cylinder's misfire template, among \
          templates for healthy and for each single-cylinder misfire, averaged over 100 training \
          cycles of separate runs and normalised to zero mean and unit power (section 3.3.2).\n",
-        c.name,
-        r.runs,
+        5 * a.roc_runs,
         a.roc_window,
         a.roc_runs,
         a.roc_runs,
         a.roc_rate * 100.0
     );
-    let _ = writeln!(
-        md,
-        "| method | AUC | TPR at FPR <= 0.05 | TPR at FPR <= 0.2 |\n|---|---|---|---|"
-    );
-    for (name, area, t5, t20) in &r.rows {
-        let _ = writeln!(md, "| {name} | {area:.3} | {t5:.3} | {t20:.3} |");
+    for c in &conditions() {
+        let r = roc(c, a)?;
+        let _ = writeln!(md, "### Condition {}\n", c.name);
+        let _ = writeln!(
+            md,
+            "| method | AUC | TPR at FPR <= 0.05 | TPR at FPR <= 0.2 |\n|---|---|---|---|"
+        );
+        for (name, area, t5, t20) in &r.rows {
+            let _ = writeln!(md, "| {name} | {area:.3} | {t5:.3} | {t20:.3} |");
+        }
+        let _ = writeln!(md);
     }
     let _ = writeln!(
         md,
@@ -480,14 +477,25 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<i32> {
     );
     let _ = writeln!(
         md,
-        "## Variation\n\nThe monitor's other settings give different numbers on the same data; run \
-         `obdkit misfire simulate ... -o run.csv` and `obdkit misfire analyze run.csv --peak ... \
-         --residual ... --window-shift ...` to compare. Settings that are not the default: peak \
-         `{:?}` / `{:?}`, residuals `{:?}`, `{:?}`, `ModelLearned`.\n",
-        PeakKind::MaxSpeed,
-        PeakKind::LongestPeriod,
-        ResidualChoice::ModelUniform,
-        ResidualChoice::ConsecutiveDifference
+        "## Reading these numbers\n\n\
+         - Condition A is the thesis's own setting and reproduces its shape: healthy near 1/4, \
+         the faulty cylinder rising with the misfire rate, the non-adjacent double fault 1 + 3 \
+         splitting. With these settings the misfire's share lands partly on the cylinder that \
+         fires before it (cylinder 4 for cylinder 1, cylinder 1 for cylinder 2); the thesis spreads \
+         it evenly. In the model a missing combustion lowers the speed for several strokes (its \
+         slow pole is 1/b = 5 per second, Table 7.1), and the 90 degree default window shift \
+         reaches into the next cylinder's stroke.\n\
+         - Condition B is what a real sensor delivers. Fixed tooth-spacing errors and the 36-1 gap \
+         give each stroke window its own systematic bias, which the uniform reference (Eq 6.7) \
+         does not remove, so a healthy engine can look unbalanced. The seed draws new spacing \
+         errors, so the two healthy rows differ. The thesis leaves tooth-spacing correction open \
+         (section 6.2.6); a per-cylinder reference learned on a healthy engine (`--residual \
+         learned`, Eq 6.8 \"tuned offline\") removes most of the bias (it learns from the first 50 cycles of the file, which must then be healthy). With firing order \
+         1-3-4-2, cylinders 1 and 3 fire one after the other, and the double fault collapses onto \
+         the second of them.\n\
+         - Other monitor settings give other numbers on the same data. To compare, run \
+         `obdkit misfire simulate ... -o run.csv`, then `obdkit misfire analyze run.csv --peak \
+         max-speed|longest-period --residual uniform|learned|difference --window-shift DEG`.\n"
     );
     std::fs::write(&a.output, md)
         .with_context(|| format!("cannot write {}", a.output.display()))?;
