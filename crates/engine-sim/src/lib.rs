@@ -18,6 +18,7 @@
 pub mod config;
 pub mod engine;
 pub mod firing;
+pub mod fuzz_entry;
 pub mod params;
 pub mod rng;
 pub mod sensor;

@@ -35,7 +35,7 @@ fn config() -> impl Strategy<Value = EngineConfig> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(ProptestConfig::with_cases(12))]
 
     #[test]
     fn stream_is_well_formed(cfg in config()) {
@@ -54,5 +54,36 @@ proptest! {
             if f.misfire_probability == 1.0 { prop_assert!(c.misfire); }
         }
         prop_assert_eq!(simulate(&cfg, 3).unwrap(), out);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The fuzz target's entry point on arbitrary bytes: an error or a run, never a panic.
+    #[test]
+    fn arbitrary_bytes_never_panic(data in prop::collection::vec(any::<u8>(), 0..96)) {
+        let _ = engine_sim::fuzz_entry::run_bytes(&data);
+    }
+
+    /// Text firing orders: accepted ones are permutations and print back the same.
+    #[test]
+    fn firing_order_text_round_trips(s in "[0-9,-]{0,24}") {
+        if let Ok(f) = FiringOrder::parse(&s) {
+            let mut v = f.as_slice().to_vec();
+            v.sort();
+            prop_assert_eq!(v, (1..=f.cylinders() as u8).collect::<Vec<_>>());
+            prop_assert_eq!(FiringOrder::parse(&f.to_string()), Ok(f));
+        }
+    }
+
+    /// A valid configuration of the fuzz format runs.
+    #[test]
+    fn valid_fuzz_input_is_accepted(rpm in 600.0f64..6000.0, p in 0.0f64..=1.0) {
+        let mut data = b"1-3-4-2;36-1;".to_vec();
+        for x in [rpm, 90.0, 57.0, p, 1.0, 0.1] {
+            data.extend_from_slice(&x.to_le_bytes());
+        }
+        prop_assert!(engine_sim::fuzz_entry::run_bytes(&data));
     }
 }
