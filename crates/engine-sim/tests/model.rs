@@ -410,3 +410,34 @@ fn rejects_bad_configurations() {
     bad.cam_before_deg = 0.0;
     assert!(Simulator::new(bad).is_err());
 }
+
+/// Standard deviation of the per-stroke speed change over cycles >= 5.
+fn delta_sd(out: &SimOutput) -> f64 {
+    let d: Vec<f64> = stroke_deltas(out, 10.0, 5).iter().map(|x| x.2).collect();
+    let m = d.iter().sum::<f64>() / d.len() as f64;
+    (d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / d.len() as f64).sqrt()
+}
+
+#[test]
+fn rough_road_adds_stroke_to_stroke_variation_and_stays_deterministic() {
+    let mut cfg = quiet("1-3-4-2", Wheel::W36_1, 1500.0);
+    cfg.seed = 4;
+    let smooth = simulate(&cfg, 40).unwrap();
+    cfg.noise.rough_road = 0.5;
+    let rough = simulate(&cfg, 40).unwrap();
+    assert_eq!(rough, simulate(&cfg, 40).unwrap());
+    let (s, r) = (delta_sd(&smooth), delta_sd(&rough));
+    assert!(r > 5.0 * s.max(1e-12), "smooth {s} rough {r}");
+}
+
+#[test]
+fn lighter_load_fluctuates_less() {
+    let pp = |load: f64| {
+        let mut cfg = quiet("1-3-4-2", Wheel::W36_1, 800.0);
+        cfg.load = load;
+        Simulator::new(cfg).unwrap().calibration().healthy_pp_rad_s
+    };
+    let (full, half) = (pp(1.0), pp(0.5));
+    // Eq 5.16 is linear in its input: half the power, half the fluctuation.
+    assert!((half / full - 0.5).abs() < 0.01, "{half} / {full}");
+}
