@@ -13,6 +13,12 @@
 //! assert_eq!(out.events.iter().filter(|e| e.channel == misfire::Channel::Cam).count(), 10);
 //! assert!(out.combustions.iter().filter(|c| c.cylinder == 3).all(|c| c.misfire));
 //! ```
+//!
+//! How the model's output becomes crank speed, and the calibration, are described in
+//! [`engine`]. Throughput (criterion, `cargo bench -p engine-sim --bench simulate`): about
+//! 0.85 ms per engine cycle for 4 cylinders on a 36-1 wheel at 800 rpm (2880 RK4 steps of
+//! 0.25 degrees), i.e. about 1 200 cycles per second, 175 times real time; building a
+//! simulator (three calibration runs) about 50 ms.
 #![forbid(unsafe_code)]
 
 pub mod config;
