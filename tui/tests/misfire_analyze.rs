@@ -72,10 +72,10 @@ fn a_dead_cylinder_is_found_from_the_metadata_alone() {
         .arg(&events)
         .output()
         .unwrap();
-    // Exit code 1: a cylinder is flagged.
+    // Exit code 4: a cylinder is flagged.
     assert_eq!(
         r.status.code(),
-        Some(1),
+        Some(4),
         "{}",
         String::from_utf8_lossy(&r.stderr)
     );
@@ -139,7 +139,7 @@ fn the_summary_names_the_cylinder_and_flags_override_metadata() {
         .arg(&run)
         .output()
         .unwrap();
-    assert_eq!(r.status.code(), Some(1));
+    assert_eq!(r.status.code(), Some(4));
     let text = String::from_utf8(r.stdout).unwrap();
     assert!(text.contains("Verdict: cylinder 2"), "{text}");
     // A wrong wheel on the command line overrides the file's and is reported, not a panic.

@@ -185,7 +185,8 @@ pub fn summary(r: &Report, cfg: &AnalyzeConfig) -> String {
     s
 }
 
-/// Runs the command: exit code 0 when healthy, 1 when a cylinder is flagged.
+/// Runs the command: exit code 0 when no cylinder is flagged, 4 when one is (1 to 3 are
+/// the rest of obdkit's codes: vehicle error, usage error, refused for safety).
 pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
     let bytes =
         std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
@@ -208,6 +209,6 @@ pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
     Ok(if report.suspect_cylinders.is_empty() {
         0
     } else {
-        1
+        4
     })
 }

@@ -25,7 +25,7 @@ pub struct MisfireArgs {
 pub enum MisfireCommand {
     /// Simulate an engine (the thesis's hybrid model) and write its tooth-event CSV.
     Simulate(SimulateArgs),
-    /// Analyse a tooth-event CSV with the Markov misfire monitor (exit 1 if a cylinder is
+    /// Analyse a tooth-event CSV with the Markov misfire monitor (exit 4 if a cylinder is
     /// flagged).
     Analyze(AnalyzeArgs),
     /// Rerun the thesis's simulated Tables 7.3-7.5, the ROC study and the baseline; write
