@@ -8,6 +8,11 @@
 //!   index from the wheel's reference), [`phase`] (720-degree phase from cam or igniter),
 //!   [`stroke`] (per-cylinder windows and peaks), [`residual`] (Eq 6.8 / 6.18, Eq 6.9),
 //!   [`markov`] (F, counts, decisions), tied together by [`monitor::Monitor`].
+//! - Part 2 (issue 3, `no_std` too): [`profile`] (tooth-spacing / window corrections learned
+//!   on a healthy stretch), [`classify`] (per-combustion-event misfire flags), [`regulation`]
+//!   (200 / 1000-revolution windows, P030n / P0300, pending / confirmed / MIL, Mode 06),
+//!   [`cusum`] (per-cylinder sequential early warning), tied together by
+//!   [`detector::Detector`].
 //! - `std` feature: [`analysis`] (P, pi, p(n), eigenvalues, convergence, ROC, histograms,
 //!   reliability), [`io`] (tooth-event CSV, waveforms to edges) and [`report`] (a whole run
 //!   through the monitor, serialisable for the CLI).
@@ -20,12 +25,17 @@
 #[cfg(any(test, feature = "std"))]
 extern crate std;
 
+pub mod classify;
 pub mod config;
+pub mod cusum;
 pub mod decoder;
+pub mod detector;
 pub mod event;
 pub mod markov;
 pub mod monitor;
 pub mod phase;
+pub mod profile;
+pub mod regulation;
 pub mod residual;
 pub mod stroke;
 pub mod wheel;
@@ -45,4 +55,13 @@ pub use event::{Channel, ToothEvent};
 pub use markov::MarkovCounters;
 pub use monitor::{CycleObservation, Monitor, Output, Status, SyncEvent};
 pub use stroke::StrokeObservation;
+
+pub use classify::{ClassifierConfig, EventClassifier, EventVerdict, Gate};
+pub use cusum::{Cusum, CusumConfig};
+pub use detector::{Detector, DetectorConfig, DetectorOutput};
+pub use profile::{Profile, ProfileLearner, Q16_ONE};
+pub use regulation::{
+    CodeSet, CodeStatus, MisfireCode, Mode06Test, RegulationConfig, RegulationEvent,
+    RegulationMonitor,
+};
 pub use wheel::{Wheel, WheelError};

@@ -128,46 +128,59 @@ impl<const N: usize> MarkovCounters<N> {
     /// steps (stops earlier when nothing changes). The lazy chain has the same stationary
     /// distribution as `P` and converges even when `P` is periodic; a zero row of `F` is
     /// treated as uniform. With `F` seeded with ones the chain is irreducible and the result
-    /// is the unique `pi` to within about `N / (1 - |lambda_2|)` units of 2^-30 (`u64`/`u128`
-    /// integer arithmetic only).
+    /// is the unique `pi` to within about `N / (1 - |lambda_2|)` units of 2^-30.
+    ///
+    /// Cost: `P` is formed once per call in Q32 (one 64-bit reciprocal per row, then
+    /// multiplies and shifts), so each iteration is `N^2` 32 x 32 -> 64-bit multiplies and
+    /// shifts, no division.
     pub fn limiting_q30(&self, max_iters: u32) -> [u32; N] {
         let n = usize::from(self.n);
-        let mut pi = [0u64; N];
         if n == 0 {
             return [0; N];
         }
-        for p in pi.iter_mut().take(n) {
-            *p = u64::from(Q30_ONE) / n as u64;
-        }
-        let mut rows = [0u64; N];
+        // P in Q32 (p_ij <= 2^32), from one reciprocal 2^63 / row_i per row.
+        let mut p = [[0u64; N]; N];
         for i in 0..n {
-            rows[i] = self.f[i][..n].iter().map(|&x| u64::from(x)).sum();
+            let row: u64 = self.f[i][..n].iter().map(|&x| u64::from(x)).sum();
+            if row == 0 {
+                let u = (1u64 << 32) / n as u64;
+                for x in p[i].iter_mut().take(n) {
+                    *x = u;
+                }
+                continue;
+            }
+            // recip = 2^63 / row (<= 2^63); p = f * recip / 2^31, with f <= row so p <= 2^32.
+            let recip = (1u64 << 63) / row;
+            for j in 0..n {
+                let prod = u128::from(self.f[i][j]) * u128::from(recip);
+                p[i][j] = (prod >> 31) as u64;
+            }
         }
+        let mut pi = [0u64; N];
+        for x in pi.iter_mut().take(n) {
+            *x = u64::from(Q30_ONE) / n as u64;
+        }
+        let target = u64::from(Q30_ONE);
         for _ in 0..max_iters {
             let mut next = [0u64; N];
             for i in 0..n {
-                let half = pi[i] / 2;
+                let half = pi[i] >> 1;
                 next[i] += pi[i] - half;
-                if rows[i] == 0 {
-                    for x in next.iter_mut().take(n) {
-                        *x += half / n as u64;
-                    }
-                } else {
-                    for j in 0..n {
-                        next[j] += ((u128::from(half) * u128::from(self.f[i][j]))
-                            / u128::from(rows[i])) as u64;
-                    }
+                // half < 2^30 and p_ij <= 2^32: the product fits in 64 bits.
+                for j in 0..n {
+                    next[j] += (half * p[i][j]) >> 32;
                 }
             }
             // Renormalise the truncation loss onto the largest component.
-            let sum: u64 = next[..n].iter().sum();
-            let target = u64::from(Q30_ONE);
+            let mut sum = 0u64;
+            let mut k = 0;
+            for j in 0..n {
+                sum += next[j];
+                if next[j] > next[k] {
+                    k = j;
+                }
+            }
             if sum < target {
-                let (k, _) = next[..n]
-                    .iter()
-                    .enumerate()
-                    .max_by_key(|(_, v)| **v)
-                    .unwrap_or((0, &0));
                 next[k] += target - sum;
             }
             if next == pi {

@@ -33,7 +33,8 @@ pub enum SyncEvent {
 pub struct CycleObservation<const N: usize> {
     /// Complete cycles before this one (learning cycles included).
     pub index: u32,
-    /// Per-cylinder peaks `w` (the configured [`PeakKind`]), mdeg/s, by cylinder number - 1.
+    /// Per-cylinder peaks `w` (the configured [`PeakKind`], with the profile's peak correction
+    /// applied when one is set), mdeg/s, by cylinder number - 1.
     pub peaks: [u32; N],
     /// Per-cylinder segment (mean window) speeds, mdeg/s, by cylinder number - 1.
     pub segment_speeds: [u32; N],
@@ -101,6 +102,8 @@ pub struct Monitor<const N: usize> {
     pitch_mdeg: u32,
     /// Window start (cycle angle, mdeg) of each firing position.
     starts: [u32; N],
+    /// Profile correction of the peaks (Q16, by cylinder number - 1), see [`crate::profile`].
+    peak_q16: [u32; N],
 }
 
 impl<const N: usize> Monitor<N> {
@@ -136,6 +139,7 @@ impl<const N: usize> Monitor<N> {
                 }
                 st
             },
+            peak_q16: [crate::profile::Q16_ONE; N],
             pitch_mdeg: match cfg.wheel {
                 crate::wheel::Wheel::MissingTooth { positions, .. }
                 | crate::wheel::Wheel::ExtraTooth { positions } => {
@@ -143,6 +147,18 @@ impl<const N: usize> Monitor<N> {
                 }
             },
         })
+    }
+
+    /// Applies a learned profile's peak corrections (Q16, by cylinder number - 1) to every
+    /// later cycle's peaks before the residual (issue 3, item 2): the thesis's states then no
+    /// longer pile onto the cylinders a tooth-spacing error favours.
+    pub fn set_peak_correction(&mut self, q16: [u32; N]) {
+        self.peak_q16 = q16;
+    }
+
+    /// The peak corrections in use (Q16; all `Q16_ONE` = none).
+    pub fn peak_correction(&self) -> &[u32; N] {
+        &self.peak_q16
     }
 
     /// The configuration.
@@ -325,13 +341,14 @@ impl<const N: usize> Monitor<N> {
         out: &mut Output<N>,
     ) {
         let regular = interval == self.pitch_mdeg;
-        let mid = (c_prev + interval / 2) % CYCLE_MDEG;
-        // Window index: one division (the starts are precomputed).
-        let rel0 = (u64::from(mid) + u64::from(CYCLE_MDEG) - u64::from(self.starts[0]))
-            % u64::from(CYCLE_MDEG);
-        let k = ((rel0 * u64::from(self.cfg.cylinders)) / u64::from(CYCLE_MDEG)) as usize;
+        // Per-tooth path: 32-bit arithmetic only (a 64-bit division is a library call on a
+        // Cortex-M3); angles are below 2 * 720 000 mdeg, so wrapping is a compare-subtract.
+        let mid = wrap_cycle(c_prev + interval / 2);
+        let rel0 = wrap_cycle(mid + CYCLE_MDEG - self.starts[0]);
+        // Window index: one 32-bit division (rel0 * 12 < 2^24).
+        let k = (rel0 * u32::from(self.cfg.cylinders) / CYCLE_MDEG) as usize;
         let tdc_k = self.starts[k.min(N - 1)];
-        let rel = (mid + CYCLE_MDEG - tdc_k) % CYCLE_MDEG;
+        let rel = wrap_cycle(mid + CYCLE_MDEG - tdc_k);
         if let Some(s) = self.stroke.as_mut()
             && usize::from(s.position) == k
             && rel >= s.last_rel
@@ -340,7 +357,7 @@ impl<const N: usize> Monitor<N> {
             return;
         }
         // A window boundary (TDC of firing position k) inside or near this interval.
-        let mut d = i64::from((tdc_k + CYCLE_MDEG - c_prev) % CYCLE_MDEG);
+        let mut d = i64::from(wrap_cycle(tdc_k + CYCLE_MDEG - c_prev));
         if d > i64::from(CYCLE_MDEG / 2) {
             d -= i64::from(CYCLE_MDEG);
         }
@@ -384,10 +401,11 @@ impl<const N: usize> Monitor<N> {
         }
         out.stroke = Some(obs);
         let ci = usize::from(cyl) - 1;
-        self.peaks[ci] = match self.cfg.peak {
+        let raw = match self.cfg.peak {
             PeakKind::MaxSpeed => obs.max_speed,
             PeakKind::LongestPeriod => obs.min_speed,
         };
+        self.peaks[ci] = crate::profile::Profile::<N>::apply(raw, self.peak_q16[ci]);
         self.segments[ci] = obs.segment_speed;
         self.tdc[ci] = obs.tdc_time_ns;
         if pos == 0 {
@@ -437,6 +455,15 @@ impl<const N: usize> Monitor<N> {
             state,
         }
     }
+}
+
+/// `a mod 720 000` for `a < 3 * 720 000` without a division.
+#[inline]
+fn wrap_cycle(mut a: u32) -> u32 {
+    while a >= CYCLE_MDEG {
+        a -= CYCLE_MDEG;
+    }
+    a
 }
 
 #[cfg(test)]

@@ -24,7 +24,10 @@ pub struct StrokeObservation {
     /// Time of the cylinder's firing TDC, ns, interpolated between teeth (the window start;
     /// extrapolated from it when the windows are shifted).
     pub tdc_time_ns: u64,
-    /// Time of the window's end (the next cylinder's TDC), ns.
+    /// Time of the window's start, ns (equal to `tdc_time_ns` without a window shift; the
+    /// previous window's `end_time_ns` when the strokes are consecutive).
+    pub start_time_ns: u64,
+    /// Time of the window's end (the next window's start), ns.
     pub end_time_ns: u64,
     /// Highest instantaneous (tooth) speed in the window.
     pub max_speed: u32,
@@ -104,6 +107,7 @@ impl StrokeAcc {
             cylinder,
             position: self.position,
             tdc_time_ns: self.start_ns,
+            start_time_ns: self.start_ns,
             end_time_ns: end_ns,
             max_speed,
             min_speed,

@@ -1,0 +1,265 @@
+//! The part-2 detector (issue 3): the thesis's [`Monitor`] plus profile learning, the
+//! per-event classifier, the regulation state machine and the per-cylinder CUSUM, fed one
+//! tooth event at a time (sans-IO, `no_std`, no allocation).
+//!
+//! Gating: without a profile the detector first learns one on the running engine, which must
+//! be healthy then (`learn_cycles` cycles for the corrections, as many again for the metric
+//! spread); no event is judged or counted until the profile is in place. A profile learned
+//! before (the CLI's `misfire learn`, or a dongle's stored one) skips that.
+//!
+//! What an ECU (e.g. `ecu-sim`) calls: [`Detector::handle`] for each crank / cam edge,
+//! [`Detector::handle_timeout`] at [`Detector::poll_at`], [`Detector::end_trip`] at key off;
+//! then [`Detector::regulation`] gives the codes ([`RegulationMonitor::codes`]: pending for
+//! Mode 07, confirmed for Mode 03, [`RegulationMonitor::mil_on`] for PID 01) and Mode 06
+//! ([`RegulationMonitor::mode06`] for OBDMIDs $A1 - $AD), and
+//! [`RegulationMonitor::clear_codes`] is Mode 04.
+
+use crate::classify::{ClassifierConfig, EventClassifier, EventVerdict};
+use crate::config::{ConfigError, MonitorConfig};
+use crate::cusum::{Cusum, CusumConfig};
+use crate::event::ToothEvent;
+use crate::monitor::{Monitor, Output, SyncEvent};
+use crate::profile::{Profile, ProfileLearner};
+use crate::regulation::{RegulationConfig, RegulationEvent, RegulationMonitor};
+use obd_wire::Instant;
+
+/// Everything the detector needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DetectorConfig<const N: usize> {
+    /// The thesis monitor (engine geometry, wheel, peak and residual).
+    pub monitor: MonitorConfig<N>,
+    /// The per-event classifier.
+    pub classifier: ClassifierConfig,
+    /// Regulation thresholds.
+    pub regulation: RegulationConfig,
+    /// The early-warning CUSUM.
+    pub cusum: CusumConfig,
+    /// Cycles to learn the profile over when none is given.
+    pub learn_cycles: u32,
+}
+
+impl<const N: usize> DetectorConfig<N> {
+    /// Defaults around a monitor configuration: default classifier and CUSUM, 1 % / 10 %
+    /// regulation rates, 200 learning cycles.
+    pub fn new(monitor: MonitorConfig<N>) -> Self {
+        DetectorConfig {
+            monitor,
+            classifier: ClassifierConfig::default(),
+            regulation: RegulationConfig::new(monitor.cylinders),
+            cusum: CusumConfig::default(),
+            learn_cycles: 200,
+        }
+    }
+}
+
+/// What one edge did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DetectorOutput<const N: usize> {
+    /// The thesis monitor's output (sync events, the stroke, the cycle and its state).
+    pub monitor: Output<N>,
+    /// The classifier's verdict on the stroke that ended here.
+    pub verdict: Option<EventVerdict>,
+    /// What the regulation windows did with it.
+    pub regulation: Option<RegulationEvent>,
+    /// A cylinder (1-based) whose CUSUM alarmed at this event.
+    pub early_warning: Option<u8>,
+    /// The profile, when learning finished at this edge (persist it).
+    pub learned: Option<Profile<N>>,
+}
+
+/// The detector for up to `N` cylinders.
+#[derive(Clone, Debug)]
+pub struct Detector<const N: usize> {
+    monitor: Monitor<N>,
+    classifier: EventClassifier<N>,
+    learner: Option<ProfileLearner<N>>,
+    regulation: RegulationMonitor<N>,
+    cusum: Cusum<N>,
+    misfires: [u32; N],
+    judged: [u32; N],
+}
+
+impl<const N: usize> Detector<N> {
+    /// A detector that learns its profile first (`profile = None`) or uses a given one.
+    pub fn new(cfg: DetectorConfig<N>, profile: Option<Profile<N>>) -> Result<Self, ConfigError> {
+        let monitor = Monitor::new(cfg.monitor)?;
+        let n = cfg.monitor.cylinders;
+        let mut d = Detector {
+            monitor,
+            classifier: EventClassifier::new(n, cfg.classifier),
+            learner: None,
+            regulation: RegulationMonitor::new(cfg.regulation),
+            cusum: Cusum::new(n, cfg.cusum),
+            misfires: [0; N],
+            judged: [0; N],
+        };
+        match profile {
+            Some(p) if p.cylinders == n && p.is_plausible() => d.install(p),
+            Some(_) => return Err(ConfigError::Reference),
+            None => d.learner = Some(ProfileLearner::new(n, cfg.learn_cycles)),
+        }
+        Ok(d)
+    }
+
+    fn install(&mut self, p: Profile<N>) {
+        self.monitor.set_peak_correction(p.peak_q16);
+        self.classifier.set_profile(p);
+    }
+
+    /// The thesis monitor (Markov counters, sync counts, status).
+    pub fn monitor(&self) -> &Monitor<N> {
+        &self.monitor
+    }
+
+    /// The classifier (gate, threshold, baselines, profile).
+    pub fn classifier(&self) -> &EventClassifier<N> {
+        &self.classifier
+    }
+
+    /// The regulation state machine (windows, codes, MIL, Mode 06).
+    pub fn regulation(&self) -> &RegulationMonitor<N> {
+        &self.regulation
+    }
+
+    /// Mutable regulation state (Mode 04 clears codes).
+    pub fn regulation_mut(&mut self) -> &mut RegulationMonitor<N> {
+        &mut self.regulation
+    }
+
+    /// The early-warning CUSUMs.
+    pub fn cusum(&self) -> &Cusum<N> {
+        &self.cusum
+    }
+
+    /// Still learning the profile.
+    pub fn learning(&self) -> bool {
+        self.learner.is_some()
+    }
+
+    /// Judged events and misfires per cylinder since the start (by cylinder number - 1).
+    pub fn counts(&self) -> (&[u32; N], &[u32; N]) {
+        (&self.judged, &self.misfires)
+    }
+
+    /// When to call [`Self::handle_timeout`] (the monitor's stall deadline).
+    pub fn poll_at(&self) -> Option<Instant> {
+        self.monitor.poll_at()
+    }
+
+    /// No edge by `now`.
+    pub fn handle_timeout(&mut self, now: Instant) -> Output<N> {
+        let out = self.monitor.handle_timeout(now);
+        if out.sync.is_some() {
+            self.classifier.reset_history();
+        }
+        out
+    }
+
+    /// Key off: ends the regulation trip.
+    pub fn end_trip(&mut self) {
+        self.regulation.end_trip();
+    }
+
+    /// Feeds one edge.
+    pub fn handle(&mut self, ev: ToothEvent) -> DetectorOutput<N> {
+        let m = self.monitor.handle(ev);
+        let mut out = DetectorOutput {
+            monitor: m,
+            verdict: None,
+            regulation: None,
+            early_warning: None,
+            learned: None,
+        };
+        if matches!(m.sync, Some(SyncEvent::Lost(_) | SyncEvent::PhaseError)) {
+            self.classifier.reset_history();
+        }
+        if let Some(learner) = self.learner.as_mut() {
+            if let Some(c) = m.cycle.as_ref()
+                && learner.corrections().is_none()
+                && let Some(p) = learner.add_cycle(c)
+            {
+                self.classifier.set_profile(p);
+            }
+            if let Some(s) = m.stroke.as_ref()
+                && learner.corrections().is_some()
+                && let Some(d) = self.classifier.learning_deviation(s)
+                && let Some(p) = learner.add_metric_deviation(d)
+            {
+                self.learner = None;
+                self.install(p);
+                out.learned = Some(p);
+            }
+            return out;
+        }
+        if let Some(s) = m.stroke.as_ref() {
+            let v = self.classifier.on_stroke(s);
+            out.verdict = Some(v);
+            if !v.suspended {
+                let ci = usize::from(v.cylinder) - 1;
+                self.judged[ci] = self.judged[ci].saturating_add(1);
+                if v.misfire {
+                    self.misfires[ci] = self.misfires[ci].saturating_add(1);
+                }
+                out.regulation = Some(self.regulation.on_event(v.cylinder, v.misfire));
+                if self.cusum.on_event(v.cylinder, v.misfire) {
+                    out.early_warning = Some(v.cylinder);
+                }
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::event::ToothEvent;
+    use crate::wheel::Wheel;
+
+    #[test]
+    fn a_detector_learns_first_and_judges_nothing_before() {
+        let mc = MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
+        let mut cfg = DetectorConfig::new(mc);
+        cfg.learn_cycles = 5;
+        let mut d = Detector::new(cfg, None).unwrap();
+        assert!(d.learning());
+        // A steady 36-1 wheel at 1000 rpm (6 deg/ms): teeth every 10 deg, cam once per cycle.
+        let tooth_ns = 10_000_000 / 6;
+        let mut t = 1_000_000u64;
+        let mut learned = None;
+        let mut verdicts = 0;
+        for k in 0..(36 * 2 * 40u64) {
+            let pos = k % 36;
+            if k % 72 == 60 {
+                d.handle(ToothEvent::cam(t + 1));
+            }
+            if pos != 35 {
+                let o = d.handle(ToothEvent::crank(t));
+                if let Some(p) = o.learned {
+                    learned = Some(p);
+                }
+                if let Some(v) = o.verdict {
+                    assert!(learned.is_some());
+                    assert!(!v.misfire);
+                    verdicts += 1;
+                }
+            }
+            t += tooth_ns;
+        }
+        let p = learned.unwrap_or_else(|| {
+            panic!(
+                "profile learned: {} cycles, {:?}",
+                d.monitor().complete_cycles(),
+                d.monitor().status()
+            )
+        });
+        assert!(!d.learning());
+        assert_eq!(p.cycles, 5);
+        assert!(verdicts > 20, "{verdicts}");
+        assert_eq!(d.regulation().trip_counts(), &[0; 4]);
+        // A given profile must fit the engine.
+        assert!(Detector::new(cfg, Some(Profile::identity(3, 0))).is_err());
+        assert!(Detector::new(cfg, Some(p)).is_ok());
+    }
+}
