@@ -48,7 +48,7 @@ impl Default for ClassifierConfig {
     /// spread weight 1/256, baselines 1/64, rough road at 1.5 thresholds held for 2 cycles.
     fn default() -> Self {
         ClassifierConfig {
-            threshold_x10: 60,
+            threshold_x10: 150,
             floor_ppm: 200,
             spread_shift: 8,
             baseline_shift: 6,

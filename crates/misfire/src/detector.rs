@@ -39,7 +39,7 @@ pub struct DetectorConfig<const N: usize> {
 }
 
 impl<const N: usize> DetectorConfig<N> {
-    /// Defaults around a monitor configuration: default classifier and CUSUM, 1 % / 10 %
+    /// Defaults around a monitor configuration: default classifier and CUSUM, 0.5 % / 10 %
     /// regulation rates, 200 learning cycles.
     pub fn new(monitor: MonitorConfig<N>) -> Self {
         DetectorConfig {

@@ -147,7 +147,7 @@ pub struct RegulationConfig {
     /// Cylinders (1..=N).
     pub cylinders: u8,
     /// Emissions threshold: misfire rate over 1000 revolutions, per mille of combustions
-    /// (10 = 1 %, about 20 misfires per 1000 revolutions on 4 cylinders).
+    /// (5 = 0.5 %: more than 10 misfires per 1000 revolutions on 4 cylinders).
     pub emission_permille: u16,
     /// Catalyst-damage threshold: misfire rate over 200 revolutions, per mille. Regulation
     /// lets it depend on speed and load (a manufacturer's table); one value here.
@@ -155,11 +155,14 @@ pub struct RegulationConfig {
 }
 
 impl RegulationConfig {
-    /// 1 % emissions rate, 10 % catalyst-damage rate.
+    /// 0.5 % emissions rate, 10 % catalyst-damage rate. The emissions rate is set below the
+    /// issue's 1 % goal so that a 1 % misfire (about 20 per 1000 revolutions on 4 cylinders,
+    /// Poisson) exceeds it in one window with 99.5 % probability; a manufacturer sets it from
+    /// the rate that raises emissions 1.5 times the standard.
     pub fn new(cylinders: u8) -> Self {
         RegulationConfig {
             cylinders,
-            emission_permille: 10,
+            emission_permille: 5,
             catalyst_permille: 100,
         }
     }
@@ -684,7 +687,7 @@ mod tests {
         assert_eq!((b.tid, c.tid, b.unit_scaling), (0x0B, 0x0C, 0x24));
         assert_eq!(c.value, 10);
         assert_eq!(b.value, 0);
-        assert_eq!(c.max, 20);
+        assert_eq!(c.max, 10);
         m.end_trip();
         // After the trip: EWMA 0.1 * 10 = 1; $0C shows the last trip until the next counts.
         let [b, c] = m.mode06(0xA4).unwrap();

@@ -1,0 +1,8 @@
+//! Evaluation of misfire part 2 (issue 3) on the engine simulator: profile learning, the
+//! per-event classifier against ground truth, the regulation windows, the CUSUM early warning
+//! and the thesis's views on the same runs; `misfire-performance` writes
+//! `docs/misfire-performance.md` from it.
+#![forbid(unsafe_code)]
+
+pub mod run;
+pub mod scenarios;
