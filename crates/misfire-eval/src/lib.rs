@@ -4,5 +4,6 @@
 //! `docs/misfire-performance.md` from it.
 #![forbid(unsafe_code)]
 
+pub mod compare;
 pub mod run;
 pub mod scenarios;

@@ -89,6 +89,9 @@ pub struct Outcome {
     pub largest_diagonal: Option<u8>,
     /// Per-cylinder states of the thesis monitor, in cycle order (1-based).
     pub states: Vec<u8>,
+    /// Per cycle (same order as `states`): the profile-corrected segment speeds, deg/s, by
+    /// cylinder number - 1.
+    pub segments: Vec<[f64; 4]>,
     /// The primary code at the end of the run (pending or confirmed), e.g. P0303.
     pub dtc: Option<regulation::MisfireCode>,
     /// Sync losses of the monitor.
@@ -115,12 +118,12 @@ impl Outcome {
 }
 
 /// Finds the truth of cylinder `cyl` whose TDC is nearest `t_ns` (within `tol_ns`).
-fn nearest<'a>(
-    by_cyl: &'a [Vec<CombustionEvent>],
+fn nearest(
+    by_cyl: &[Vec<CombustionEvent>],
     cyl: u8,
     t_ns: u64,
     tol_ns: u64,
-) -> Option<&'a CombustionEvent> {
+) -> Option<&CombustionEvent> {
     let v = by_cyl.get(usize::from(cyl).checked_sub(1)?)?;
     let i = v.partition_point(|c| c.tdc_time_ns < t_ns);
     [i.checked_sub(1), Some(i)]
@@ -138,9 +141,21 @@ pub fn score(
     learn_cycles: u32,
     cycles: u64,
 ) -> Result<Outcome, String> {
+    score_with(cfg, profile, learn_cycles, cycles, |_| {})
+}
+
+/// [`score`] with the simulated edges altered by `mutate` first (e.g. an electrical glitch).
+pub fn score_with(
+    cfg: &EngineConfig,
+    profile: Profile<4>,
+    learn_cycles: u32,
+    cycles: u64,
+    mutate: impl FnOnce(&mut SimOutput),
+) -> Result<Outcome, String> {
     let dc = detector_config(cfg);
     let mut d = Detector::new(dc, Some(profile)).map_err(|e| format!("{e:?}"))?;
-    let sim = simulate(cfg, u64::from(learn_cycles) + cycles)?;
+    let mut sim = simulate(cfg, u64::from(learn_cycles) + cycles)?;
+    mutate(&mut sim);
     let n = cfg.cylinders();
     let mut by_cyl: Vec<Vec<CombustionEvent>> = vec![Vec::new(); n];
     for c in &sim.combustions {
@@ -172,6 +187,12 @@ pub fn score(
             && let Some(s) = c.state
         {
             states.push(s);
+            out.segments.push(core::array::from_fn(|i| {
+                f64::from(Profile::<4>::apply(
+                    c.segment_speeds[i],
+                    profile.segment_q16[i],
+                )) / 1000.0
+            }));
         }
         if let Some(v) = o.verdict {
             match nearest(&by_cyl, v.cylinder, v.tdc_time_ns, tol) {

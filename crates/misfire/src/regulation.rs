@@ -108,7 +108,9 @@ impl CodeSet {
     pub fn contains(&self, code: MisfireCode) -> bool {
         match code {
             MisfireCode::Multiple => self.multiple,
-            MisfireCode::Cylinder(c) => c >= 1 && c <= 16 && self.cylinders & (1 << (c - 1)) != 0,
+            MisfireCode::Cylinder(c) => {
+                (1..=16).contains(&c) && self.cylinders & (1 << (c - 1)) != 0
+            }
         }
     }
 

@@ -1,0 +1,489 @@
+//! Writes `docs/misfire-performance.md`: issue 3's comparison run on the engine simulator.
+//!
+//! `cargo run --release -p misfire-eval --bin misfire-performance [-- --quick] [-- --out PATH]`
+
+use std::fmt::Write as _;
+use std::process::ExitCode;
+
+use engine_sim::{CylinderFault, EngineConfig};
+use misfire::cusum::{CusumConfig, average_run_length};
+use misfire::regulation::{CodeSet, MisfireCode};
+use misfire::{Profile, ToothEvent};
+use misfire_eval::compare::{self, METHODS, Templates, WINDOW_CYCLES, WindowScore};
+use misfire_eval::run::{self, Outcome};
+use misfire_eval::scenarios::{goal_engine, with_misfire};
+
+const LEARN: u32 = 200;
+
+struct Ctx {
+    quick: bool,
+    doc: String,
+}
+
+fn learned(cfg: &EngineConfig) -> Result<Profile<4>, String> {
+    run::learn(cfg, LEARN)
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1} %", 100.0 * x)
+}
+
+fn pct_digits(x: f64, digits: usize) -> String {
+    format!("{:.*} %", digits, 100.0 * x)
+}
+
+type Step = fn(&mut Ctx) -> Result<(), String>;
+
+fn speeds_label(rpm: f64, load: f64) -> String {
+    format!("{rpm:.0} rpm, load {load:.1}")
+}
+
+/// Per-event detection over speed.
+fn per_event(ctx: &mut Ctx) -> Result<(), String> {
+    let points: &[(f64, f64)] = &[
+        (800.0, 1.0),
+        (800.0, 0.3),
+        (1200.0, 1.0),
+        (1600.0, 1.0),
+        (2000.0, 1.0),
+        (2500.0, 1.0),
+        (3000.0, 1.0),
+        (4000.0, 1.0),
+        (6000.0, 0.3),
+    ];
+    let cycles = if ctx.quick { 200 } else { 600 };
+    let d = &mut ctx.doc;
+    writeln!(d, "## 1. Per-event detection over speed and load\n").ok();
+    writeln!(
+        d,
+        "Cylinder 3 misfires 20 % of its combustions (random); {cycles} scored cycles per point; \
+         detection = flagged misfires / true misfires among judged events; false events = \
+         flagged healthy events / judged healthy events; the misfire signal is the median \
+         deviation of true misfires, the noise the 99.9th percentile of |deviation| of healthy \
+         events.\n"
+    )
+    .ok();
+    writeln!(
+        d,
+        "| operating point | detection | false events | suspended | misfire signal (ppm) | healthy noise (ppm) | threshold (ppm) |"
+    )
+    .ok();
+    writeln!(d, "|---|---|---|---|---|---|---|").ok();
+    for &(rpm, load) in points {
+        let base = goal_engine(rpm, load, 21);
+        let p = learned(&base)?;
+        let o = run::score(&with_misfire(base, 3, 0.2), p, LEARN, cycles)?;
+        let (judged, pos, tp, fp) = o.confusion();
+        let neg = judged - pos;
+        let mut mis: Vec<i32> = o
+            .events
+            .iter()
+            .filter(|e| e.truth && !e.suspended)
+            .map(|e| e.deviation_ppm)
+            .collect();
+        mis.sort_unstable();
+        let mut ok: Vec<u32> = o
+            .events
+            .iter()
+            .filter(|e| !e.truth && !e.suspended)
+            .map(|e| e.deviation_ppm.unsigned_abs())
+            .collect();
+        ok.sort_unstable();
+        let med = mis.get(mis.len() / 2).copied().unwrap_or(0);
+        let q999 = ok
+            .get(((ok.len() as f64 - 1.0) * 0.999) as usize)
+            .copied()
+            .unwrap_or(0);
+        let thr = o.events.last().map_or(0, |e| e.threshold_ppm);
+        writeln!(
+            d,
+            "| {} | {} ({tp}/{pos}) | {} ({fp}/{neg}) | {} | {med} | {q999} | {thr} |",
+            speeds_label(rpm, load),
+            pct(tp as f64 / pos.max(1) as f64),
+            pct_digits(fp as f64 / neg.max(1) as f64, 2),
+            pct(o.suspended_share()),
+        )
+        .ok();
+    }
+    writeln!(d).ok();
+    Ok(())
+}
+
+fn windows_of(o: &Outcome) -> Vec<(CodeSet, bool)> {
+    o.emission_windows.clone()
+}
+
+/// Window-level study: isolation of a 1 % misfire, false alarms, ROC of the four methods.
+fn windows(ctx: &mut Ctx) -> Result<(), String> {
+    let speeds: &[f64] = &[800.0, 2000.0, 3000.0, 4000.0];
+    let (pos_w, neg_w_idle, neg_w) = if ctx.quick { (4, 10, 4) } else { (20, 100, 20) };
+    let mut rows = Vec::new();
+    let mut roc_rows = Vec::new();
+    for &rpm in speeds {
+        let base = goal_engine(rpm, 1.0, 31);
+        let p = learned(&base)?;
+        // Templates for the baseline: healthy and continuous misfire of each cylinder.
+        let mut train = vec![run::score(&goal_engine(rpm, 1.0, 131), p, LEARN, 100)?];
+        for c in 1..=4u8 {
+            train.push(run::score(
+                &with_misfire(goal_engine(rpm, 1.0, 131), c, 1.0),
+                p,
+                LEARN,
+                100,
+            )?);
+        }
+        let t = Templates::train(&train, 4);
+        let nw = if rpm == 800.0 { neg_w_idle } else { neg_w };
+        let healthy = run::score(&base, p, LEARN, (nw * WINDOW_CYCLES) as u64 + 2)?;
+        let faulty = run::score(
+            &with_misfire(base.clone(), 3, 0.04),
+            p,
+            LEARN,
+            (pos_w * WINDOW_CYCLES) as u64 + 2,
+        )?;
+        let hw = windows_of(&healthy);
+        let fw = windows_of(&faulty);
+        let false_alarms = hw.iter().filter(|(_, ex)| *ex).count();
+        let isolated = fw
+            .iter()
+            .filter(|(s, ex)| *ex && s.primary() == Some(MisfireCode::Cylinder(3)))
+            .count();
+        let (j, pos, tp, fp) = faulty.confusion();
+        rows.push(format!(
+            "| {rpm:.0} | {} ({isolated}/{}) | {false_alarms}/{} | {} | {} |",
+            pct(isolated as f64 / fw.len().max(1) as f64),
+            fw.len(),
+            hw.len(),
+            pct(tp as f64 / pos.max(1) as f64),
+            pct_digits(fp as f64 / (j - pos).max(1) as f64, 3),
+        ));
+        let neg: Vec<[WindowScore; 4]> = compare::window_scores(&healthy, &t, 4);
+        let posw: Vec<[WindowScore; 4]> = compare::window_scores(&faulty, &t, 4);
+        for (m, name) in METHODS.iter().enumerate() {
+            let ns: Vec<WindowScore> = neg.iter().map(|w| w[m]).collect();
+            let ps: Vec<WindowScore> = posw.iter().map(|w| w[m]).collect();
+            let r = compare::roc(&ns, &ps, 3);
+            let named = ps.iter().filter(|s| s.cylinder == 3).count();
+            roc_rows.push(format!(
+                "| {rpm:.0} | {name} | {:.3} | {} | {} | {} |",
+                compare::auc(&r),
+                pct(compare::tpr_at_zero_fpr(&r)),
+                pct(named as f64 / ps.len().max(1) as f64),
+                roc_points(&r),
+            ));
+        }
+    }
+    let d = &mut ctx.doc;
+    writeln!(
+        d,
+        "## 2. One cylinder misfiring 1 % of the engine's combustions\n"
+    )
+    .ok();
+    writeln!(
+        d,
+        "Cylinder 3 misfires 4 % of its combustions (1 % of all, about 20 per 1000 \
+         revolutions), {pos_w} consecutive 1000-revolution windows per speed; healthy: \
+         {neg_w_idle} windows at 800 rpm, {neg_w} at the other speeds (same engine, same \
+         learned profile). Isolated = the window exceeds the emissions rate (0.5 %) and the \
+         90 % / 10 % rule names P0303 alone.\n"
+    )
+    .ok();
+    writeln!(
+        d,
+        "| rpm | isolated in one window | healthy windows with an exceedance | per-event detection | false events |"
+    )
+    .ok();
+    writeln!(d, "|---|---|---|---|---|").ok();
+    for r in rows {
+        writeln!(d, "{r}").ok();
+    }
+    writeln!(
+        d,
+        "\n### ROC over windows, the four methods on the same data\n"
+    )
+    .ok();
+    writeln!(
+        d,
+        "Negatives: the healthy windows; positives: the misfiring windows, counted as detected \
+         only when the method names cylinder 3. Score per window: see each method's name. \
+         `named` = share of misfiring windows where the method's top cylinder is 3 (no \
+         threshold). Points: (FPR, TPR) at a few thresholds.\n"
+    )
+    .ok();
+    writeln!(
+        d,
+        "| rpm | method | AUC | TPR at FPR 0 | named | ROC points |"
+    )
+    .ok();
+    writeln!(d, "|---|---|---|---|---|---|").ok();
+    for r in roc_rows {
+        writeln!(d, "{r}").ok();
+    }
+    writeln!(d).ok();
+    Ok(())
+}
+
+fn roc_points(r: &[compare::RocPoint]) -> String {
+    let step = (r.len() / 5).max(1);
+    r.iter()
+        .step_by(step)
+        .map(|p| format!("({:.2}, {:.2})", p.fpr, p.tpr))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// First cycle at which a method names the faulty cylinder on the cumulative states.
+fn thesis_delay(states: &[u8], faulty: u8, threshold: f64) -> (Option<usize>, Option<usize>) {
+    let mut lim = None;
+    let mut diag = None;
+    for k in 2..=states.len() {
+        let s = &states[..k];
+        if lim.is_none() {
+            let w = compare::limiting(s, 4);
+            if w.cylinder == faulty && w.score > threshold {
+                lim = Some(k);
+            }
+        }
+        if diag.is_none() {
+            let f = compare::counts_of(s, 4);
+            let i = usize::from(faulty) - 1;
+            if (0..4).all(|j| j == i || f[i][i] > f[j][j]) {
+                diag = Some(k);
+            }
+        }
+    }
+    (lim, diag)
+}
+
+fn opt(x: Option<impl std::fmt::Display>) -> String {
+    x.map_or("never".into(), |v| v.to_string())
+}
+
+/// Detection delays and the CUSUM's run lengths.
+fn delays(ctx: &mut Ctx) -> Result<(), String> {
+    let points: &[(f64, f64)] = &[
+        (800.0, 1.0),
+        (2000.0, 1.0),
+        (3000.0, 1.0),
+        (4000.0, 1.0),
+        (6000.0, 0.3),
+    ];
+    let mut rows = Vec::new();
+    for &(rpm, load) in points {
+        let base = goal_engine(rpm, load, 41);
+        let p = learned(&base)?;
+        let o = run::score(&with_misfire(base.clone(), 2, 1.0), p, LEARN, 60)?;
+        let first_flag = o
+            .events
+            .iter()
+            .find(|e| e.cylinder == 2 && e.flagged)
+            .map(|e| e.cycle + 1);
+        let (lim, diag) = thesis_delay(&o.states, 2, 0.35);
+        let r = run::score(&with_misfire(base, 2, 0.04), p, LEARN, 1000)?;
+        rows.push(format!(
+            "| {} | {} | {} | {} | {} | {} |",
+            speeds_label(rpm, load),
+            opt(first_flag),
+            opt(o.cusum_alarm_cycle[1].map(|c| c + 1)),
+            opt(lim),
+            opt(diag),
+            opt(r.cusum_alarm_cycle[1].map(|c| c + 1)),
+        ));
+    }
+    let cfg = CusumConfig::default();
+    let d = &mut ctx.doc;
+    writeln!(
+        d,
+        "## 3. Detection delay (engine cycles from the fault's start)\n"
+    )
+    .ok();
+    writeln!(
+        d,
+        "Continuous misfire of cylinder 2 from the first scored cycle; thesis views on the \
+         cumulative ones-seeded F (limiting probability of cylinder 2 above 1/N + 0.1; largest \
+         diagonal uniquely cylinder 2); CUSUM = the new per-cylinder CUSUM on the classifier's \
+         flags; last column: random 4 % misfire of cylinder 2 (1 % of the engine), CUSUM.\n"
+    )
+    .ok();
+    writeln!(
+        d,
+        "| operating point | first flag | CUSUM alarm | thesis pi > 0.35 | thesis largest diagonal | CUSUM, 4 % random |"
+    )
+    .ok();
+    writeln!(d, "|---|---|---|---|---|---|").ok();
+    for r in rows {
+        writeln!(d, "{r}").ok();
+    }
+    writeln!(
+        d,
+        "\n### CUSUM run lengths (exact, from its integer Markov chain)\n\n\
+         Weights `up = {}`, `down = {}`, `h = {}` (p0 = 0.001 against p1 = 0.04). Run lengths \
+         in events of one cylinder = engine cycles.\n",
+        cfg.up, cfg.down, cfg.h
+    )
+    .ok();
+    writeln!(d, "| flag rate p | average run length (cycles) |").ok();
+    writeln!(d, "|---|---|").ok();
+    for p in [0.0001, 0.0005, 0.001, 0.002, 0.01, 0.04, 0.1, 0.2, 1.0] {
+        writeln!(d, "| {p} | {:.4e} |", average_run_length(&cfg, p)).ok();
+    }
+    writeln!(d).ok();
+    Ok(())
+}
+
+/// Issue 3's hard cases at idle and at 2000 rpm.
+fn hard_cases(ctx: &mut Ctx) -> Result<(), String> {
+    let cycles = if ctx.quick { 1020 } else { 2040 };
+    let mut rows = Vec::new();
+    for &rpm in &[800.0, 2000.0] {
+        let base = goal_engine(rpm, 1.0, 51);
+        let p = learned(&base)?;
+        let mut random = base.clone();
+        for c in 1..=4 {
+            random = with_misfire(random, c, 0.02);
+        }
+        let paired = with_misfire(with_misfire(base.clone(), 1, 0.04), 4, 0.04);
+        let mut weak = base.clone();
+        weak.set_fault(
+            4,
+            CylinderFault {
+                misfire_probability: 0.0,
+                gain: 0.9,
+            },
+        );
+        let mut rough = base.clone();
+        rough.noise.rough_road = 0.5;
+        let cases: Vec<(&str, EngineConfig)> = vec![
+            ("random misfire, 2 % in every cylinder", random),
+            ("paired cylinders 1 and 4 (360 deg apart), 4 % each", paired),
+            ("weak cylinder 4 (90 % power), no misfire", weak),
+            (
+                "rough road (random load torque, sd 50 % of the combustion input), healthy",
+                rough,
+            ),
+        ];
+        for (name, cfg) in cases {
+            let o = run::score(&cfg, p, LEARN, cycles)?;
+            rows.push(case_row(rpm, name, &o));
+        }
+        // Electrical glitch: a spurious crank edge in the middle of the scored run.
+        let o = run::score_with(
+            &with_misfire(base.clone(), 3, 0.04),
+            p,
+            LEARN,
+            cycles,
+            |sim| {
+                let k = sim.events.len() * 3 / 4;
+                let t = (sim.events[k].time_ns + sim.events[k + 1].time_ns) / 2;
+                sim.events.insert(k + 1, ToothEvent::crank(t));
+            },
+        )?;
+        rows.push(case_row(
+            rpm,
+            "glitch (one spurious crank edge) with 4 % misfire in cylinder 3",
+            &o,
+        ));
+    }
+    let d = &mut ctx.doc;
+    writeln!(d, "## 4. Hard cases ({cycles} cycles each)\n").ok();
+    writeln!(
+        d,
+        "| rpm | case | true misfires per cylinder | flagged per cylinder | false events | suspended | codes | sync losses |"
+    )
+    .ok();
+    writeln!(d, "|---|---|---|---|---|---|---|---|").ok();
+    for r in rows {
+        writeln!(d, "{r}").ok();
+    }
+    writeln!(d).ok();
+    Ok(())
+}
+
+fn case_row(rpm: f64, name: &str, o: &Outcome) -> String {
+    let mut truth = [0u32; 4];
+    let mut flagged = [0u32; 4];
+    let mut fp = 0;
+    for e in o.events.iter().filter(|e| !e.suspended) {
+        let c = usize::from(e.cylinder) - 1;
+        truth[c] += u32::from(e.truth);
+        flagged[c] += u32::from(e.flagged);
+        fp += u32::from(e.flagged && !e.truth);
+    }
+    let codes: Vec<String> = o
+        .emission_windows
+        .iter()
+        .filter(|(_, ex)| *ex)
+        .map(|(s, _)| {
+            let mut v = Vec::new();
+            if s.multiple {
+                v.push("P0300".to_string());
+            }
+            for c in 1..=4u8 {
+                if s.contains(MisfireCode::Cylinder(c)) {
+                    v.push(MisfireCode::Cylinder(c).as_str().to_string());
+                }
+            }
+            v.join("+")
+        })
+        .collect();
+    format!(
+        "| {rpm:.0} | {name} | {truth:?} | {flagged:?} | {fp} | {} | {} | {} |",
+        pct(o.suspended_share()),
+        if codes.is_empty() {
+            "none".to_string()
+        } else {
+            codes.join(", ")
+        },
+        o.sync_losses
+    )
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let out = args
+        .iter()
+        .position(|a| a == "--out")
+        .and_then(|i| args.get(i + 1).cloned())
+        .unwrap_or_else(|| "docs/misfire-performance.md".into());
+    let mut ctx = Ctx {
+        quick,
+        doc: String::new(),
+    };
+    let t0 = std::time::Instant::now();
+    writeln!(
+        ctx.doc,
+        "# Misfire detection performance (issue 3)\n\n\
+         Generated by `cargo run --release -p misfire-eval --bin misfire-performance{}` \
+         (deterministic: fixed seeds). Engine: `engine-sim` (the thesis's hybrid model), 4 \
+         cylinders, firing order 1-3-4-2, 36-1 wheel, 3 % cycle-to-cycle variation, the \
+         thesis's 10 % speed noise, 0.05 deg tooth-spacing error (sd), 0.5 us timer with \
+         0.1 us jitter. Each engine's profile is learned on the first {LEARN} + {LEARN} cycles of \
+         a healthy run with the same seed (same tone wheel); scoring starts after them. \
+         Detector: `misfire::Detector` with its defaults (classifier threshold 15 mean \
+         absolute deviations, CUSUM p0 = 0.001 / p1 = 0.04, emissions rate 0.5 %, catalyst \
+         rate 10 %).\n",
+        if quick { " -- --quick" } else { "" }
+    )
+    .ok();
+    let steps: [Step; 4] = [per_event, windows, delays, hard_cases];
+    for step in steps {
+        if let Err(e) = step(&mut ctx) {
+            eprintln!("misfire-performance: {e}");
+            return ExitCode::FAILURE;
+        }
+        eprintln!("misfire-performance: section done at {:.0?}", t0.elapsed());
+    }
+    writeln!(
+        ctx.doc,
+        "Wall time of this run: {:.0} s.",
+        t0.elapsed().as_secs_f64()
+    )
+    .ok();
+    if let Err(e) = std::fs::write(&out, &ctx.doc) {
+        eprintln!("misfire-performance: {out}: {e}");
+        return ExitCode::FAILURE;
+    }
+    print!("{}", ctx.doc);
+    ExitCode::SUCCESS
+}
