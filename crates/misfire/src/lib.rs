@@ -12,7 +12,7 @@
 //!   on a healthy stretch), [`classify`] (per-combustion-event misfire flags), [`regulation`]
 //!   (200 / 1000-revolution windows, P030n / P0300, pending / confirmed / MIL, Mode 06),
 //!   [`cusum`] (per-cylinder sequential early warning), tied together by
-//!   [`detector::Detector`].
+//!   [`detector::Detector`]; with `std`, [`live`] (the live crank tap on the host).
 //! - `std` feature: [`analysis`] (P, pi, p(n), eigenvalues, convergence, ROC, histograms,
 //!   reliability), [`io`] (tooth-event CSV, waveforms to edges) and [`report`] (a whole run
 //!   through the monitor, serialisable for the CLI).
@@ -44,6 +44,8 @@ pub mod wheel;
 pub mod analysis;
 #[cfg(feature = "std")]
 pub mod io;
+#[cfg(feature = "std")]
+pub mod live;
 #[cfg(feature = "std")]
 pub mod report;
 
