@@ -1,0 +1,2 @@
+//! Frame render benchmark (filled in below).
+fn main() {}

@@ -1,0 +1,211 @@
+//! The command line (clap 4 derive): global `--device`, `--sim`, `--json`, and the headless
+//! subcommands of issue 6 item 3. With no subcommand, `obdkit` opens the terminal UI.
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::device::DeviceSpec;
+use crate::pid::Pid;
+
+/// The text after `obdkit --help`: examples, device syntax and the exit codes
+/// (the exit-code part equals [`crate::exit::EXIT_CODES_HELP`], checked by a test).
+pub const AFTER_HELP: &str = concat!(
+    "Examples:\n",
+    "  obdkit --sim                                terminal UI on the simulated car (cylinder 3 misfires)\n",
+    "  obdkit                                      terminal UI; pick the adapter on the Connect screen\n",
+    "  obdkit --device elm327:/dev/ttyUSB0 scan    protocol, ECUs, VIN, MIL, DTC count\n",
+    "  obdkit dtc --pending --permanent --device elm327+tcp://192.168.0.10:35000\n",
+    "  obdkit dtc --clear --yes --device socketcan:can0\n",
+    "  obdkit live rpm coolant 0D --interval 200 --count 50 --json --sim\n",
+    "  obdkit vin --device kkl:/dev/ttyUSB0\n",
+    "\n",
+    "Devices (--device):\n",
+    "  elm327:/dev/ttyUSB0[@38400]   ELM327 on USB / Bluetooth serial (baud searched if omitted)\n",
+    "  elm327+tcp://HOST:PORT        ELM327 WiFi adapter\n",
+    "  socketcan:can0                Linux SocketCAN interface\n",
+    "  slcan:/dev/ttyACM0[@BAUD]     SLCAN (Lawicel) USB-CAN stick\n",
+    "  kkl:/dev/ttyUSB0              raw K-line (KKL) cable\n",
+    "  sim[:SCENARIO]                built-in simulated vehicle (default scenario misfire3)\n",
+    "  replay:FILE                   a recorded session\n",
+    "\n",
+    "Exit codes:\n",
+    "  0  ok\n",
+    "  1  vehicle or adapter error (no answer, car off, cable wrong, device not supported)\n",
+    "  2  usage error (bad option, bad device string, unknown PID)\n",
+    "  3  refused for safety (e.g. clearing codes without --yes)"
+);
+
+/// obdkit: OBD-II scan tool with a live per-cylinder misfire monitor.
+///
+/// Without a subcommand, opens the terminal UI.
+#[derive(Debug, Parser)]
+#[command(name = "obdkit", version, about, long_about = None, after_help = AFTER_HELP)]
+pub struct Cli {
+    /// The adapter (see "Devices" below); headless commands need it unless --sim is given
+    #[arg(long, global = true, value_name = "DEVICE")]
+    pub device: Option<DeviceSpec>,
+
+    /// Use the built-in simulated vehicle (same as --device sim:misfire3)
+    #[arg(long, global = true)]
+    pub sim: bool,
+
+    /// Print machine-readable JSON instead of text (headless commands)
+    #[arg(long, global = true)]
+    pub json: bool,
+
+    /// What to do; none = the terminal UI
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The headless subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Protocol, ECUs, VIN, MIL state, DTC count and readiness
+    Scan,
+    /// Read trouble codes (stored by default), or clear them
+    Dtc(DtcArgs),
+    /// Print live values of service 01 PIDs
+    Live(LiveArgs),
+    /// Print the vehicle identification number
+    Vin,
+    /// Print service 06 on-board monitor results (min / max, pass / fail)
+    Mode06,
+    /// Print the freeze frames (service 02)
+    Freeze,
+}
+
+/// `obdkit dtc`.
+#[derive(Debug, Args)]
+pub struct DtcArgs {
+    /// Also read pending codes (service 07)
+    #[arg(long)]
+    pub pending: bool,
+    /// Also read permanent codes (service 0A)
+    #[arg(long)]
+    pub permanent: bool,
+    /// Clear codes (service 04): also erases freeze frames and readiness monitors; needs --yes
+    #[arg(long)]
+    pub clear: bool,
+    /// Confirm --clear (switch the engine off, ignition on, first)
+    #[arg(long, requires = "clear")]
+    pub yes: bool,
+}
+
+/// `obdkit live`.
+#[derive(Debug, Args)]
+pub struct LiveArgs {
+    /// PIDs by hex number (0C) or name (rpm, speed, coolant, load, maf, ...)
+    #[arg(required = true, value_name = "PID")]
+    pub pids: Vec<Pid>,
+    /// Milliseconds between reads
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(10..=3_600_000))]
+    pub interval: u64,
+    /// Stop after this many reads (default: until interrupted)
+    #[arg(long)]
+    pub count: Option<u64>,
+}
+
+impl Cli {
+    /// The device to use: `--device`, else the simulator if `--sim`, else none.
+    pub fn device_spec(&self) -> Option<DeviceSpec> {
+        match (&self.device, self.sim) {
+            (Some(d), _) => Some(d.clone()),
+            (None, true) => Some(DeviceSpec::Sim {
+                scenario: crate::device::spec::DEFAULT_SIM_SCENARIO.into(),
+            }),
+            (None, false) => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("obdkit").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn clap_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn globals_before_or_after_the_subcommand() {
+        let a = parse(&["--json", "--device", "socketcan:can0", "scan"]).unwrap();
+        let b = parse(&["scan", "--device", "socketcan:can0", "--json"]).unwrap();
+        for c in [a, b] {
+            assert!(c.json);
+            assert_eq!(
+                c.device,
+                Some(DeviceSpec::SocketCan {
+                    interface: "can0".into()
+                })
+            );
+            assert!(matches!(c.command, Some(Command::Scan)));
+        }
+        let c = parse(&["vin", "--sim"]).unwrap();
+        assert_eq!(c.device_spec(), Some("sim:misfire3".parse().unwrap()));
+    }
+
+    #[test]
+    fn no_subcommand_is_the_tui() {
+        let c = parse(&["--sim"]).unwrap();
+        assert!(c.command.is_none() && c.sim);
+        assert!(parse(&[]).unwrap().device_spec().is_none());
+    }
+
+    #[test]
+    fn live_takes_hex_and_names() {
+        let c = parse(&[
+            "live",
+            "rpm",
+            "0D",
+            "0x05",
+            "--interval",
+            "200",
+            "--count",
+            "3",
+        ])
+        .unwrap();
+        let Some(Command::Live(l)) = c.command else {
+            panic!("not live")
+        };
+        assert_eq!(l.pids, vec![Pid(0x0C), Pid(0x0D), Pid(0x05)]);
+        assert_eq!((l.interval, l.count), (200, Some(3)));
+        assert!(parse(&["live"]).is_err());
+        assert!(parse(&["live", "revs"]).is_err());
+        assert!(parse(&["live", "rpm", "--interval", "0"]).is_err());
+    }
+
+    #[test]
+    fn dtc_flags() {
+        let c = parse(&["dtc", "--pending", "--permanent"]).unwrap();
+        let Some(Command::Dtc(d)) = c.command else {
+            panic!()
+        };
+        assert!(d.pending && d.permanent && !d.clear && !d.yes);
+        // --yes alone is meaningless and rejected.
+        assert!(parse(&["dtc", "--yes"]).is_err());
+        assert!(parse(&["dtc", "--clear", "--yes"]).is_ok());
+    }
+
+    #[test]
+    fn bad_device_is_a_usage_error() {
+        let e = parse(&["scan", "--device", "bluetooth:x"]).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("unknown device kind"), "{e}");
+    }
+
+    #[test]
+    fn help_shows_examples_and_exit_codes() {
+        assert!(AFTER_HELP.ends_with(crate::exit::EXIT_CODES_HELP));
+        let help = Cli::command().render_help().to_string();
+        assert!(
+            help.contains("obdkit --sim") && help.contains("Exit codes"),
+            "{help}"
+        );
+    }
+}

@@ -1,0 +1,8 @@
+//! Devices: the `--device` syntax, opening a device, and listing the devices on this machine.
+
+pub mod list;
+pub mod open;
+pub mod spec;
+
+pub use open::{DeviceError, open};
+pub use spec::{DeviceSpec, SpecError};

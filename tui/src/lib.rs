@@ -1,0 +1,17 @@
+//! obdkit: OBD-II scan tool with a live per-cylinder misfire monitor — the library behind the
+//! `obdkit` binary: command line, devices, the vehicle worker, the headless commands and the
+//! terminal UI screens (issue 6).
+#![forbid(unsafe_code)]
+
+pub mod app;
+pub mod cli;
+pub mod device;
+pub mod exit;
+pub mod headless;
+pub mod history;
+pub mod pid;
+pub mod terminal;
+pub mod ui;
+pub mod units;
+pub mod vehicle;
+pub mod worker;

@@ -1,0 +1,60 @@
+//! The terminal loop: crossterm input, ratatui drawing, the worker's events, ~20 frames per
+//! second at most; resizing redraws on the next frame.
+
+use std::io;
+use std::time::{Duration, Instant};
+
+use crossterm::event::{self, Event as TermEvent, KeyEventKind};
+
+use crate::app::App;
+use crate::device::{self, DeviceSpec};
+use crate::worker::Worker;
+
+/// How long the loop waits for a key before drawing again.
+pub const FRAME: Duration = Duration::from_millis(50);
+
+/// Run the terminal UI until the user quits; connect to `start` first if given.
+pub fn run(start: Option<DeviceSpec>) -> io::Result<()> {
+    let (mut choices, note) = device::list::serial_choices();
+    choices.extend(device::list::fixed_choices());
+    let mut app = App::new(choices, note);
+    let worker = Worker::spawn(Box::new(device::open));
+    if let Some(spec) = start {
+        for r in app.start_with(spec) {
+            worker.send(r);
+        }
+    }
+    let mut terminal = ratatui::init();
+    let result = (|| -> io::Result<()> {
+        loop {
+            for ev in worker.poll() {
+                for r in app.apply(ev) {
+                    worker.send(r);
+                }
+            }
+            for r in app.tick(Instant::now()) {
+                worker.send(r);
+            }
+            terminal.draw(|f| app.render(f))?;
+            if app.quit {
+                return Ok(());
+            }
+            if event::poll(FRAME)? {
+                match event::read()? {
+                    TermEvent::Key(k) if k.kind == KeyEventKind::Press => {
+                        for r in app.handle_key(k) {
+                            worker.send(r);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            if app.quit {
+                return Ok(());
+            }
+        }
+    })();
+    ratatui::restore();
+    worker.shutdown();
+    result
+}

@@ -1,0 +1,396 @@
+//! Live data screen: choose service 01 PIDs, see values in metric or imperial units, gauges,
+//! sparklines and a chart over time, with the measured refresh rate. History is bounded
+//! ([`crate::history`]), so memory does not grow with time.
+
+use std::time::Duration;
+
+use crossterm::event::{KeyCode, KeyEvent};
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Style};
+use ratatui::symbols::Marker;
+use ratatui::text::Line;
+use ratatui::widgets::{
+    Axis, Block, Chart, Dataset, Gauge, GraphType, List, ListItem, ListState, Paragraph, Sparkline,
+};
+
+use super::Screen;
+use super::common::{not_connected, selected};
+use crate::history::{DEFAULT_CAPACITY, History};
+use crate::pid::{PID_NAMES, Pid};
+use crate::units::{self, Unit, UnitSystem};
+use crate::vehicle::LiveValue;
+use crate::worker::Request;
+
+/// At most this many PIDs are polled together.
+pub const MAX_LIVE_PIDS: usize = 8;
+/// At most this many value series are kept (multi-value PIDs give several).
+pub const MAX_SERIES: usize = 16;
+
+/// One value series.
+pub struct Series {
+    /// The PID it comes from.
+    pub pid: Pid,
+    /// Its name.
+    pub name: String,
+    /// Its SI unit.
+    pub unit: Unit,
+    /// The bounded history.
+    pub history: History,
+}
+
+/// The Live data screen's state.
+pub struct LiveScreen {
+    /// Whether a device is connected.
+    pub connected: bool,
+    available: Vec<Pid>,
+    cursor: usize,
+    chosen: Vec<Pid>,
+    /// Whether live polling runs.
+    pub running: bool,
+    interval_ms: u64,
+    rate_hz: f64,
+    units: UnitSystem,
+    series: Vec<Series>,
+    error: Option<String>,
+}
+
+const KEYS: &[(&str, &str)] = &[
+    ("Up / Down", "move in the PID list"),
+    ("Space", "choose / drop a PID (up to 8)"),
+    ("s", "start / stop reading"),
+    ("+ / -", "slower / faster refresh"),
+    ("u", "metric / imperial units"),
+];
+
+impl Default for LiveScreen {
+    fn default() -> Self {
+        LiveScreen {
+            connected: false,
+            available: PID_NAMES.iter().map(|e| e.pid).collect(),
+            cursor: 0,
+            chosen: vec![Pid(0x0C), Pid(0x05)],
+            running: false,
+            interval_ms: 250,
+            rate_hz: 0.0,
+            units: UnitSystem::Metric,
+            series: Vec::new(),
+            error: None,
+        }
+    }
+}
+
+/// A gauge range for a unit (J1979 ranges clipped to what an engine shows).
+fn gauge_range(unit: Unit) -> (f64, f64) {
+    match unit {
+        Unit::Rpm => (0.0, 8000.0),
+        Unit::KmPerHour => (0.0, 250.0),
+        Unit::Celsius => (-40.0, 150.0),
+        Unit::Percent => (0.0, 100.0),
+        Unit::KiloPascal => (0.0, 255.0),
+        Unit::GramsPerSecond => (0.0, 300.0),
+        Unit::Volts => (0.0, 18.0),
+        Unit::Degrees => (-64.0, 64.0),
+        _ => (0.0, 1.0),
+    }
+}
+
+impl LiveScreen {
+    /// The PIDs the car supports (replaces the default list; unsupported chosen PIDs drop).
+    pub fn set_supported(&mut self, pids: Vec<Pid>) {
+        let pids: Vec<Pid> = pids.into_iter().filter(|p| p.0 % 0x20 != 0).collect();
+        if pids.is_empty() {
+            return;
+        }
+        self.chosen.retain(|p| pids.contains(p));
+        self.available = pids;
+        self.cursor = 0;
+    }
+
+    /// The chosen PIDs.
+    pub fn chosen(&self) -> &[Pid] {
+        &self.chosen
+    }
+
+    /// The series (for tests and the memory figure).
+    pub fn series(&self) -> &[Series] {
+        &self.series
+    }
+
+    /// The request that starts polling with the current choice.
+    pub fn start_request(&self) -> Request {
+        Request::StartLive {
+            pids: self.chosen.clone(),
+            interval: Duration::from_millis(self.interval_ms),
+        }
+    }
+
+    /// One live read from the worker.
+    pub fn apply(&mut self, at: f64, values: Result<Vec<LiveValue>, String>, rate_hz: f64) {
+        self.rate_hz = rate_hz;
+        match values {
+            Err(e) => self.error = Some(e),
+            Ok(values) => {
+                self.error = None;
+                for v in values {
+                    if let Some(s) = self
+                        .series
+                        .iter_mut()
+                        .find(|s| s.pid == v.pid && s.name == v.name)
+                    {
+                        s.history.push((at, v.value));
+                    } else if self.series.len() < MAX_SERIES {
+                        let mut h = History::new(DEFAULT_CAPACITY);
+                        h.push((at, v.value));
+                        self.series.push(Series {
+                            pid: v.pid,
+                            name: v.name,
+                            unit: v.unit,
+                            history: h,
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    fn fmt_value(&self, s: &Series) -> String {
+        match s.history.last() {
+            None => "-".into(),
+            Some((_, v)) => {
+                let (x, sym) = units::display(v, s.unit, self.units);
+                format!("{x:.1} {sym}")
+            }
+        }
+    }
+
+    fn render_values(&self, frame: &mut Frame, area: Rect) {
+        let rate = if self.running {
+            format!(
+                "{:.1} reads/s (every {} ms asked)",
+                self.rate_hz, self.interval_ms
+            )
+        } else {
+            "stopped - press s to start".into()
+        };
+        let unit_name = match self.units {
+            UnitSystem::Metric => "metric",
+            UnitSystem::Imperial => "imperial",
+        };
+        let mut lines = vec![Line::from(format!("Refresh: {rate}   Units: {unit_name}"))];
+        if let Some(e) = &self.error {
+            lines.push(Line::styled(e.clone(), Style::new().fg(Color::Red)));
+        }
+        for s in &self.series {
+            lines.push(Line::from(format!(
+                "{:<30} {:>14}",
+                s.name,
+                self.fmt_value(s)
+            )));
+        }
+        if self.series.is_empty() && self.running {
+            lines.push(Line::from("waiting for the first value..."));
+        }
+        frame.render_widget(
+            Paragraph::new(lines).block(Block::bordered().title(" Values ")),
+            area,
+        );
+    }
+
+    fn render_gauges(&self, frame: &mut Frame, area: Rect) {
+        let shown: Vec<&Series> = self.series.iter().take(3).collect();
+        if shown.is_empty() {
+            return;
+        }
+        let areas = Layout::vertical(shown.iter().map(|_| Constraint::Length(3))).split(area);
+        for (s, a) in shown.iter().zip(areas.iter()) {
+            let Some((_, v)) = s.history.last() else {
+                continue;
+            };
+            let (lo, hi) = gauge_range(s.unit);
+            let (lo, hi) = if s.unit == Unit::None || s.unit == Unit::Count {
+                s.history
+                    .range()
+                    .map(|(a, b)| (a.min(0.0), b.max(1.0)))
+                    .unwrap_or((lo, hi))
+            } else {
+                (lo, hi)
+            };
+            let ratio = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
+            let g = Gauge::default()
+                .block(Block::bordered().title(format!(" {} ", s.name)))
+                .gauge_style(Style::new().fg(Color::Cyan))
+                .ratio(if ratio.is_finite() { ratio } else { 0.0 })
+                .label(self.fmt_value(s));
+            frame.render_widget(g, *a);
+        }
+    }
+
+    fn render_sparklines(&self, frame: &mut Frame, area: Rect) {
+        let shown: Vec<&Series> = self.series.iter().take(4).collect();
+        if shown.is_empty() {
+            return;
+        }
+        let areas = Layout::vertical(shown.iter().map(|_| Constraint::Length(3))).split(area);
+        for (s, a) in shown.iter().zip(areas.iter()) {
+            let (lo, _) = s.history.range().unwrap_or((0.0, 0.0));
+            let width = a.width.saturating_sub(2) as usize;
+            let data: Vec<u64> = s
+                .history
+                .iter()
+                .rev()
+                .take(width)
+                .collect::<Vec<_>>()
+                .into_iter()
+                .rev()
+                .map(|(_, v)| ((v - lo) * 100.0).max(0.0) as u64)
+                .collect();
+            let sp = Sparkline::default()
+                .block(Block::bordered().title(format!(" {} trend ", s.name)))
+                .style(Style::new().fg(Color::Green))
+                .data(&data);
+            frame.render_widget(sp, *a);
+        }
+    }
+
+    fn render_chart(&self, frame: &mut Frame, area: Rect) {
+        let Some(s) = self.series.first() else {
+            frame.render_widget(Block::bordered().title(" Chart "), area);
+            return;
+        };
+        let pts: Vec<(f64, f64)> = s
+            .history
+            .iter()
+            .map(|&(t, v)| (t, units::display(v, s.unit, self.units).0))
+            .collect();
+        let (t0, t1) = (
+            pts.first().map_or(0.0, |p| p.0),
+            pts.last().map_or(1.0, |p| p.0),
+        );
+        let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+        let (lo, hi) = pts
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        let (lo, hi) = if hi > lo {
+            (lo, hi)
+        } else {
+            (lo - 1.0, lo + 1.0)
+        };
+        let sym = units::display(0.0, s.unit, self.units).1;
+        let ds = Dataset::default()
+            .name(s.name.clone())
+            .marker(Marker::Braille)
+            .graph_type(GraphType::Line)
+            .style(Style::new().fg(Color::Yellow))
+            .data(&pts);
+        let chart = Chart::new(vec![ds])
+            .block(Block::bordered().title(format!(" {} over time ({sym}) ", s.name)))
+            .x_axis(
+                Axis::default()
+                    .bounds([t0, t1])
+                    .labels([format!("{t0:.0}s"), format!("{t1:.0}s")]),
+            )
+            .y_axis(
+                Axis::default()
+                    .bounds([lo, hi])
+                    .labels([format!("{lo:.0}"), format!("{hi:.0}")]),
+            );
+        frame.render_widget(chart, area);
+    }
+}
+
+impl Screen for LiveScreen {
+    fn render(&self, frame: &mut Frame, area: Rect) {
+        if !self.connected {
+            return not_connected(frame, area, " Live data ");
+        }
+        let [list_area, main] =
+            Layout::horizontal([Constraint::Length(34), Constraint::Min(20)]).areas(area);
+        let items: Vec<ListItem> = self
+            .available
+            .iter()
+            .map(|p| {
+                let mark = if self.chosen.contains(p) {
+                    "[x]"
+                } else {
+                    "[ ]"
+                };
+                ListItem::new(format!("{mark} {p} {}", p.label()))
+            })
+            .collect();
+        let list = List::new(items)
+            .block(
+                Block::bordered().title(format!(" PIDs ({}/{MAX_LIVE_PIDS}) ", self.chosen.len())),
+            )
+            .highlight_style(selected());
+        let mut st = ListState::default().with_selected(Some(self.cursor));
+        frame.render_stateful_widget(list, list_area, &mut st);
+
+        let n = self.series.len().clamp(1, 4) as u16;
+        let [top, mid, chart] = Layout::vertical([
+            Constraint::Length(n + 3),
+            Constraint::Length(3 * n.min(3)),
+            Constraint::Min(6),
+        ])
+        .areas(main);
+        let [gauges, sparks] =
+            Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)]).areas(mid);
+        self.render_values(frame, top);
+        self.render_gauges(frame, gauges);
+        self.render_sparklines(frame, sparks);
+        self.render_chart(frame, chart);
+    }
+
+    fn handle_key(&mut self, key: KeyEvent) -> Vec<Request> {
+        if !self.connected {
+            return Vec::new();
+        }
+        let restart = |s: &Self| {
+            if s.running {
+                vec![s.start_request()]
+            } else {
+                Vec::new()
+            }
+        };
+        match key.code {
+            KeyCode::Up | KeyCode::Char('k') => self.cursor = self.cursor.saturating_sub(1),
+            KeyCode::Down | KeyCode::Char('j') => {
+                self.cursor = (self.cursor + 1).min((self.available.len()).saturating_sub(1))
+            }
+            KeyCode::Char(' ') | KeyCode::Enter => {
+                if let Some(&p) = self.available.get(self.cursor) {
+                    if let Some(i) = self.chosen.iter().position(|&c| c == p) {
+                        self.chosen.remove(i);
+                        self.series.retain(|s| s.pid != p);
+                    } else if self.chosen.len() < MAX_LIVE_PIDS {
+                        self.chosen.push(p);
+                    }
+                    return restart(self);
+                }
+            }
+            KeyCode::Char('s') => {
+                self.running = !self.running;
+                return if self.running {
+                    vec![self.start_request()]
+                } else {
+                    vec![Request::StopLive]
+                };
+            }
+            KeyCode::Char('+') => {
+                self.interval_ms = (self.interval_ms * 2).min(10_000);
+                return restart(self);
+            }
+            KeyCode::Char('-') => {
+                self.interval_ms = (self.interval_ms / 2).max(50);
+                return restart(self);
+            }
+            KeyCode::Char('u') => self.units = self.units.toggled(),
+            _ => {}
+        }
+        Vec::new()
+    }
+
+    fn keys(&self) -> &'static [(&'static str, &'static str)] {
+        KEYS
+    }
+}

@@ -1,0 +1,171 @@
+//! Mode 06 screen: on-board monitor test results with min / max and pass / fail
+//! (SAE J1979 service 06), and the misfire counts per cylinder (MIDs A2-AD, TIDs 0B / 0C).
+
+use crossterm::event::{KeyCode, KeyEvent};
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Paragraph, Row, Table, TableState};
+
+use super::Screen;
+use super::common::{error_panel, header, loading, not_connected, selected};
+use crate::vehicle::Mode06Result;
+use crate::worker::Request;
+
+/// TID of the EWMA misfire count over the last 10 driving cycles (J1979 Appendix E).
+pub const TID_MISFIRE_EWMA: u8 = 0x0B;
+/// TID of the misfire count of the last / current driving cycle.
+pub const TID_MISFIRE_CYCLE: u8 = 0x0C;
+
+/// The Mode 06 screen's state.
+#[derive(Default)]
+pub struct Mode06Screen {
+    /// Whether a device is connected.
+    pub connected: bool,
+    /// The last results read, or the error.
+    pub data: Option<Result<Vec<Mode06Result>, String>>,
+    cursor: usize,
+}
+
+const KEYS: &[(&str, &str)] = &[("Up / Down", "scroll"), ("r", "read again")];
+
+/// Per-cylinder misfire counts from Mode 06 results: `(cylinder, ewma, this cycle)`.
+pub fn misfire_counts(results: &[Mode06Result]) -> Vec<(u8, Option<f64>, Option<f64>)> {
+    let mut out: Vec<(u8, Option<f64>, Option<f64>)> = Vec::new();
+    for r in results {
+        let Some(cyl) = r.misfire_cylinder() else {
+            continue;
+        };
+        let entry = match out.iter_mut().find(|e| e.0 == cyl) {
+            Some(e) => e,
+            None => {
+                out.push((cyl, None, None));
+                out.last_mut().expect("just pushed")
+            }
+        };
+        match r.tid {
+            TID_MISFIRE_EWMA => entry.1 = Some(r.value),
+            TID_MISFIRE_CYCLE => entry.2 = Some(r.value),
+            _ => {}
+        }
+    }
+    out.sort_by_key(|e| e.0);
+    out
+}
+
+impl Screen for Mode06Screen {
+    fn render(&self, frame: &mut Frame, area: Rect) {
+        let title = " Mode 06 monitor results ";
+        if !self.connected {
+            return not_connected(frame, area, title);
+        }
+        let results = match &self.data {
+            None => return loading(frame, area, title),
+            Some(Err(e)) => return error_panel(frame, area, title, e),
+            Some(Ok(r)) => r,
+        };
+        let counts = misfire_counts(results);
+        let [table_area, mis_area] = Layout::vertical([
+            Constraint::Min(5),
+            Constraint::Length(counts.len() as u16 + 3),
+        ])
+        .areas(area);
+        let rows: Vec<Row> = results
+            .iter()
+            .map(|r| {
+                let verdict = if r.passed() {
+                    Span::styled("pass", Style::new().fg(Color::Green))
+                } else {
+                    Span::styled("FAIL", Style::new().fg(Color::Red))
+                };
+                Row::new(vec![
+                    Span::raw(r.ecu.clone()),
+                    Span::raw(format!("{:02X}", r.mid)),
+                    Span::raw(format!("{:02X}", r.tid)),
+                    Span::raw(r.name.clone()),
+                    Span::raw(format!("{:.3}", r.value)),
+                    Span::raw(format!("{:.3}", r.min)),
+                    Span::raw(format!("{:.3}", r.max)),
+                    verdict,
+                ])
+            })
+            .collect();
+        let failed = results.iter().filter(|r| !r.passed()).count();
+        let table = Table::new(
+            rows,
+            [
+                Constraint::Length(4),
+                Constraint::Length(3),
+                Constraint::Length(3),
+                Constraint::Min(20),
+                Constraint::Length(10),
+                Constraint::Length(10),
+                Constraint::Length(10),
+                Constraint::Length(6),
+            ],
+        )
+        .header(
+            Row::new(vec![
+                "ECU", "MID", "TID", "Test", "Value", "Min", "Max", "Result",
+            ])
+            .style(header()),
+        )
+        .row_highlight_style(selected())
+        .block(Block::bordered().title(format!(
+            "{title}- {} tests, {failed} failed ",
+            results.len()
+        )));
+        let mut st =
+            TableState::default().with_selected((!results.is_empty()).then_some(self.cursor));
+        frame.render_stateful_widget(table, table_area, &mut st);
+
+        let mut lines = vec![Line::styled(
+            "Cylinder   misfires (avg of last 10 cycles)   misfires (this cycle)",
+            header(),
+        )];
+        if counts.is_empty() {
+            lines.push(Line::from(
+                "The ECU reports no per-cylinder misfire counts (MIDs A2-AD).",
+            ));
+        }
+        for (cyl, ewma, cur) in &counts {
+            let f = |v: &Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.0}"));
+            lines.push(Line::from(format!(
+                "{cyl:>8}   {:>34}   {:>21}",
+                f(ewma),
+                f(cur)
+            )));
+        }
+        frame.render_widget(
+            Paragraph::new(lines).block(Block::bordered().title(" Misfire counts per cylinder ")),
+            mis_area,
+        );
+    }
+
+    fn handle_key(&mut self, key: KeyEvent) -> Vec<Request> {
+        if !self.connected {
+            return Vec::new();
+        }
+        let n = match &self.data {
+            Some(Ok(r)) => r.len(),
+            _ => 0,
+        };
+        match key.code {
+            KeyCode::Up | KeyCode::Char('k') => self.cursor = self.cursor.saturating_sub(1),
+            KeyCode::Down | KeyCode::Char('j') => {
+                self.cursor = (self.cursor + 1).min((n).saturating_sub(1))
+            }
+            KeyCode::Char('r') => {
+                self.data = None;
+                return vec![Request::Mode06];
+            }
+            _ => {}
+        }
+        Vec::new()
+    }
+
+    fn keys(&self) -> &'static [(&'static str, &'static str)] {
+        KEYS
+    }
+}

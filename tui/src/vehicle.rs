@@ -1,0 +1,295 @@
+//! The vehicle session API the worker and the headless commands call, and the plain data it
+//! returns (the screens' view models).
+//!
+//! A [`Vehicle`] is what an opened device gives: SAE J1979 services 01-0A behind one object.
+//! It is implemented over `obd_service::Client` once that crate is on main; until then
+//! [`crate::device::open`] reports every device as not yet supported and no data is invented.
+
+use core::fmt;
+
+use serde::Serialize;
+
+use crate::pid::Pid;
+use crate::units::Unit;
+
+/// Why a vehicle request failed.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub enum VehicleError {
+    /// The adapter answered but no ECU did: ignition off, engine off on some cars, or the
+    /// adapter is not plugged into the car's OBD socket.
+    NoResponse(String),
+    /// The adapter itself failed: port gone, cable pulled, garbage, timeout.
+    Adapter(String),
+    /// The ECU refused the request (negative response, SAE J1979 §6.2 / ISO 14229 NRC).
+    Refused(String),
+    /// This device cannot do this (e.g. misfire data without a crank tap).
+    NotAvailable(String),
+}
+
+impl fmt::Display for VehicleError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            VehicleError::NoResponse(m) => write!(
+                f,
+                "no ECU answered ({m}). Is the ignition on and the adapter plugged into the OBD socket?"
+            ),
+            VehicleError::Adapter(m) => write!(f, "adapter error: {m}. Check the cable and port."),
+            VehicleError::Refused(m) => write!(f, "the ECU refused the request: {m}"),
+            VehicleError::NotAvailable(m) => write!(f, "not available with this device: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for VehicleError {}
+
+/// What the adapter and the car said when the connection was made.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Identity {
+    /// The adapter's identity string (e.g. `ELM327 v1.5`, `obdkit dongle 0.1`).
+    pub adapter: String,
+    /// Battery voltage at the OBD socket (pin 16), if the adapter measures it.
+    pub battery_volts: Option<f32>,
+    /// The detected protocol, e.g. `ISO 15765-4 CAN 11/500`.
+    pub protocol: String,
+}
+
+/// One ECU that answered (SAE J1979 §5: address on CAN 7E8-7EF, on K-line the source address).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Ecu {
+    /// The responder's address as the protocol names it (`7E8`, `10`).
+    pub address: String,
+    /// The ECU name from service 09 InfoType 0A, if reported.
+    pub name: Option<String>,
+}
+
+/// One readiness monitor from service 01 PID 01 (SAE J1979 Appendix B, PID 01 bytes B-D).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Readiness {
+    /// The monitor's name (`Misfire`, `Catalyst`, ...).
+    pub name: String,
+    /// `false`: the vehicle has no such monitor.
+    pub supported: bool,
+    /// `true`: the monitor has run to completion since the codes were cleared.
+    pub complete: bool,
+}
+
+/// The overview screen and `obdkit scan`: what every mechanic looks at first.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Overview {
+    /// Vehicle identification number (service 09 InfoType 02), if reported.
+    pub vin: Option<String>,
+    /// The protocol in use.
+    pub protocol: String,
+    /// The ECUs that answered 01 00.
+    pub ecus: Vec<Ecu>,
+    /// Malfunction indicator lamp state (PID 01 byte A bit 7).
+    pub mil_on: bool,
+    /// Number of confirmed emission-related DTCs (PID 01 byte A bits 0-6).
+    pub dtc_count: u8,
+    /// Readiness monitors (PID 01 bytes B-D).
+    pub readiness: Vec<Readiness>,
+}
+
+/// Which DTC list (services 03, 07, 0A of SAE J1979).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum DtcKind {
+    /// Service 03: confirmed (stored) codes.
+    Stored,
+    /// Service 07: pending codes (this or the last drive cycle).
+    Pending,
+    /// Service 0A: permanent codes (cannot be cleared by service 04).
+    Permanent,
+}
+
+impl DtcKind {
+    /// The word the screens use.
+    pub fn label(self) -> &'static str {
+        match self {
+            DtcKind::Stored => "stored",
+            DtcKind::Pending => "pending",
+            DtcKind::Permanent => "permanent",
+        }
+    }
+}
+
+/// One trouble code with its plain-language description.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Dtc {
+    /// The code as printed (`P0303`, SAE J2012 format).
+    pub code: String,
+    /// Plain-language description, if known.
+    pub description: Option<String>,
+    /// Which list it came from.
+    pub kind: DtcKind,
+}
+
+/// All trouble codes of one ECU.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EcuDtcs {
+    /// The ECU's address.
+    pub ecu: String,
+    /// Codes of every requested kind.
+    pub codes: Vec<Dtc>,
+}
+
+/// One decoded value (service 01 live data or service 02 freeze frame).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LiveValue {
+    /// The PID.
+    pub pid: Pid,
+    /// The value's name (multi-value PIDs give several names).
+    pub name: String,
+    /// The value in the SI unit J1979 defines.
+    pub value: f64,
+    /// Its unit.
+    pub unit: Unit,
+}
+
+/// A service 02 freeze frame: the snapshot stored when a DTC set.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FreezeFrame {
+    /// The ECU's address.
+    pub ecu: String,
+    /// The DTC that caused the frame (service 02 PID 02).
+    pub dtc: Option<String>,
+    /// The values stored in the frame.
+    pub values: Vec<LiveValue>,
+}
+
+/// One service 06 test result (SAE J1979 §6.6 and Appendix E/F).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Mode06Result {
+    /// The ECU's address.
+    pub ecu: String,
+    /// On-board monitor ID (OBDMID).
+    pub mid: u8,
+    /// Test ID.
+    pub tid: u8,
+    /// What is tested, in words.
+    pub name: String,
+    /// The measured value, scaled.
+    pub value: f64,
+    /// The lower limit.
+    pub min: f64,
+    /// The upper limit.
+    pub max: f64,
+    /// The unit after scaling.
+    pub unit: Unit,
+}
+
+impl Mode06Result {
+    /// J1979 §6.6: a test passes when `min <= value <= max`.
+    pub fn passed(&self) -> bool {
+        self.min <= self.value && self.value <= self.max
+    }
+
+    /// For the misfire MIDs A2-AD (cylinders 1-12), the cylinder number.
+    pub fn misfire_cylinder(&self) -> Option<u8> {
+        (0xA2..=0xAD).contains(&self.mid).then(|| self.mid - 0xA1)
+    }
+}
+
+/// The misfire view: obdkit's estimate and the ECU's own counts (thesis ch. 6-7, issue 3).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct MisfireView {
+    /// Where the tooth events come from (`dongle crank tap`, `file run.csv`, `simulator`).
+    pub source: String,
+    /// Engine cycles analysed.
+    pub cycles: u64,
+    /// Sync losses of the tooth decoder.
+    pub sync_losses: u64,
+    /// Limiting probability pi per cylinder 1..N (thesis Eq 6.17).
+    pub limiting_probability: Vec<f64>,
+    /// Misfire rate per cylinder 1..N (fraction of that cylinder's combustions flagged).
+    pub misfire_rate: Vec<f64>,
+    /// Transition counts F, N x N (thesis Eq 7.2, ones-seeded).
+    pub transition_counts: Vec<Vec<u32>>,
+    /// Convergence of pi: (cycle, pi per cylinder) samples (thesis Figure 7.7).
+    pub convergence: Vec<(u64, Vec<f64>)>,
+    /// The decision threshold on pi.
+    pub threshold: f64,
+    /// Early warnings (CUSUM/SPRT alarms), in words.
+    pub warnings: Vec<String>,
+    /// The ECU's Mode 06 misfire counts per cylinder 1..N (MIDs A2.., TID 0B), if read.
+    pub ecu_counts: Vec<Option<u32>>,
+}
+
+/// Proof that the user confirmed clearing codes (service 04). Only [`ClearConfirmation::typed`]
+/// (the TUI's typed confirmation) and [`ClearConfirmation::from_cli_flag`] (`--yes`) make one.
+#[derive(Debug)]
+pub struct ClearConfirmation {
+    _private: (),
+}
+
+/// The word the user types in the TUI to confirm clearing.
+pub const CLEAR_WORD: &str = "CLEAR";
+
+impl ClearConfirmation {
+    /// A confirmation if the user typed exactly [`CLEAR_WORD`].
+    pub fn typed(input: &str) -> Option<Self> {
+        (input.trim() == CLEAR_WORD).then_some(ClearConfirmation { _private: () })
+    }
+
+    /// A confirmation if the user passed `--yes` on the command line.
+    pub fn from_cli_flag(yes: bool) -> Option<Self> {
+        yes.then_some(ClearConfirmation { _private: () })
+    }
+}
+
+/// SAE J1979 services 01-0A on one opened device, as the screens and commands need them.
+pub trait Vehicle: Send {
+    /// Adapter identity, battery voltage and protocol.
+    fn identity(&mut self) -> Result<Identity, VehicleError>;
+    /// VIN, ECUs, MIL, DTC count, readiness (services 01 PID 01, 09).
+    fn overview(&mut self) -> Result<Overview, VehicleError>;
+    /// Trouble codes of the given kinds from every ECU (services 03, 07, 0A).
+    fn dtcs(&mut self, kinds: &[DtcKind]) -> Result<Vec<EcuDtcs>, VehicleError>;
+    /// Freeze frame 0 of every ECU that has one (service 02).
+    fn freeze_frames(&mut self) -> Result<Vec<FreezeFrame>, VehicleError>;
+    /// The service 01 PIDs the car supports (PIDs 00, 20, 40 ... bitmaps).
+    fn supported_pids(&mut self) -> Result<Vec<Pid>, VehicleError>;
+    /// Current values of these PIDs (service 01).
+    fn read_pids(&mut self, pids: &[Pid]) -> Result<Vec<LiveValue>, VehicleError>;
+    /// On-board monitor test results (service 06).
+    fn mode06(&mut self) -> Result<Vec<Mode06Result>, VehicleError>;
+    /// Clear DTCs, freeze frames and readiness (service 04); needs the user's confirmation.
+    fn clear_dtcs(&mut self, confirmation: ClearConfirmation) -> Result<(), VehicleError>;
+    /// The misfire monitor's current view, or `NotAvailable` when the device has no crank tap.
+    fn misfire(&mut self) -> Result<MisfireView, VehicleError>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clear_needs_the_exact_word() {
+        assert!(ClearConfirmation::typed("CLEAR").is_some());
+        assert!(ClearConfirmation::typed(" CLEAR ").is_some());
+        assert!(ClearConfirmation::typed("clear").is_none());
+        assert!(ClearConfirmation::typed("y").is_none());
+        assert!(ClearConfirmation::typed("").is_none());
+        assert!(ClearConfirmation::from_cli_flag(false).is_none());
+        assert!(ClearConfirmation::from_cli_flag(true).is_some());
+    }
+
+    #[test]
+    fn mode06_pass_fail_and_cylinder() {
+        let mut r = Mode06Result {
+            ecu: "7E8".into(),
+            mid: 0xA4,
+            tid: 0x0B,
+            name: "misfire".into(),
+            value: 3.0,
+            min: 0.0,
+            max: 10.0,
+            unit: Unit::Count,
+        };
+        assert!(r.passed());
+        assert_eq!(r.misfire_cylinder(), Some(3));
+        r.value = 11.0;
+        assert!(!r.passed());
+        r.mid = 0xA1;
+        assert_eq!(r.misfire_cylinder(), None);
+    }
+}

@@ -1,0 +1,303 @@
+//! The vehicle worker: one thread owns the opened [`Vehicle`] and does all adapter I/O; the UI
+//! sends [`Request`]s and polls [`Event`]s without ever blocking, so a slow or dead adapter
+//! shows as "busy" or an error, never as a frozen screen.
+
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, TryRecvError};
+use std::thread::{self, JoinHandle};
+use std::time::{Duration, Instant};
+
+use crate::device::{DeviceError, DeviceSpec};
+use crate::pid::Pid;
+use crate::vehicle::{
+    ClearConfirmation, DtcKind, EcuDtcs, FreezeFrame, Identity, LiveValue, MisfireView,
+    Mode06Result, Overview, Vehicle, VehicleError,
+};
+
+/// What the UI asks the worker to do.
+#[derive(Debug)]
+pub enum Request {
+    /// Open a device and identify adapter and car.
+    Connect(DeviceSpec),
+    /// Close the device.
+    Disconnect,
+    /// Re-read the overview.
+    Overview,
+    /// Read stored, pending and permanent codes and the freeze frames.
+    Dtcs,
+    /// Read the supported service 01 PIDs.
+    SupportedPids,
+    /// Poll these PIDs every `interval` until [`Request::StopLive`].
+    StartLive {
+        /// PIDs to read.
+        pids: Vec<Pid>,
+        /// Time between the starts of two reads.
+        interval: Duration,
+    },
+    /// Stop live polling.
+    StopLive,
+    /// Read service 06 results.
+    Mode06,
+    /// Read the misfire monitor's view.
+    Misfire,
+    /// Clear codes (service 04) with the user's confirmation.
+    Clear(ClearConfirmation),
+}
+
+/// What the worker reports back.
+#[derive(Debug)]
+pub enum Event {
+    /// The worker started a request (shown as the busy indicator).
+    Busy(&'static str),
+    /// The worker finished the request it was busy with.
+    Idle,
+    /// A connection step (`opening elm327:/dev/ttyUSB0`, `detecting protocol`).
+    Progress(String),
+    /// Connected: adapter identity, battery voltage, protocol.
+    Connected(Identity),
+    /// The device could not be opened or the car did not answer.
+    ConnectFailed(String),
+    /// The device was closed.
+    Disconnected,
+    /// Result of [`Request::Overview`] (also sent after connecting).
+    Overview(Result<Overview, VehicleError>),
+    /// Result of [`Request::Dtcs`].
+    Dtcs(
+        Result<Vec<EcuDtcs>, VehicleError>,
+        Result<Vec<FreezeFrame>, VehicleError>,
+    ),
+    /// Result of [`Request::SupportedPids`].
+    SupportedPids(Result<Vec<Pid>, VehicleError>),
+    /// One live read.
+    Live {
+        /// Seconds since [`Request::StartLive`].
+        at: f64,
+        /// The values, or why the read failed.
+        values: Result<Vec<LiveValue>, VehicleError>,
+        /// Measured reads per second (averaged).
+        rate_hz: f64,
+    },
+    /// Result of [`Request::Mode06`].
+    Mode06(Result<Vec<Mode06Result>, VehicleError>),
+    /// Result of [`Request::Misfire`].
+    Misfire(Result<MisfireView, VehicleError>),
+    /// Result of [`Request::Clear`].
+    Cleared(Result<(), VehicleError>),
+    /// A request that needs a connection came while disconnected.
+    NotConnected,
+}
+
+/// How the worker opens devices (the product passes [`crate::device::open`]).
+pub type Opener = Box<dyn FnMut(&DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError> + Send>;
+
+/// The UI's end of the worker.
+pub struct Worker {
+    tx: Option<Sender<Request>>,
+    rx: Receiver<Event>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl Worker {
+    /// Start the worker thread.
+    pub fn spawn(opener: Opener) -> Self {
+        let (req_tx, req_rx) = mpsc::channel();
+        let (ev_tx, ev_rx) = mpsc::channel();
+        let handle = thread::Builder::new()
+            .name("obdkit-vehicle".into())
+            .spawn(move || run(opener, req_rx, ev_tx))
+            .ok();
+        Worker {
+            tx: Some(req_tx),
+            rx: ev_rx,
+            handle,
+        }
+    }
+
+    /// Queue a request; never blocks.
+    pub fn send(&self, request: Request) {
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(request);
+        }
+    }
+
+    /// Every event that has arrived; never blocks.
+    pub fn poll(&self) -> Vec<Event> {
+        let mut out = Vec::new();
+        loop {
+            match self.rx.try_recv() {
+                Ok(ev) => out.push(ev),
+                Err(TryRecvError::Empty) | Err(TryRecvError::Disconnected) => return out,
+            }
+        }
+    }
+
+    /// Wait up to `timeout` for the next event (tests and headless use).
+    pub fn recv_timeout(&self, timeout: Duration) -> Option<Event> {
+        self.rx.recv_timeout(timeout).ok()
+    }
+
+    /// Stop the worker. Waits for it only if it is not stuck inside an adapter call, so quitting
+    /// never hangs on a dead adapter (a stuck thread ends with the process).
+    pub fn shutdown(mut self) {
+        self.tx = None;
+        if let Some(h) = self.handle.take() {
+            if h.is_finished() {
+                let _ = h.join();
+            }
+        }
+    }
+}
+
+struct Live {
+    pids: Vec<Pid>,
+    interval: Duration,
+    started: Instant,
+    next: Instant,
+    last_done: Option<Instant>,
+    rate_hz: f64,
+}
+
+fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
+    let mut vehicle: Option<Box<dyn Vehicle>> = None;
+    let mut live: Option<Live> = None;
+    loop {
+        let req = match &live {
+            Some(l) if vehicle.is_some() => {
+                let wait = l.next.saturating_duration_since(Instant::now());
+                match rx.recv_timeout(wait) {
+                    Ok(r) => Some(r),
+                    Err(RecvTimeoutError::Timeout) => None,
+                    Err(RecvTimeoutError::Disconnected) => return,
+                }
+            }
+            _ => match rx.recv() {
+                Ok(r) => Some(r),
+                Err(_) => return,
+            },
+        };
+        let send = |e: Event| tx.send(e).is_ok();
+        match req {
+            None => {
+                if let (Some(v), Some(l)) = (vehicle.as_mut(), live.as_mut()) {
+                    send(Event::Busy("reading live data"));
+                    let values = v.read_pids(&l.pids);
+                    let now = Instant::now();
+                    if let Some(prev) = l.last_done {
+                        let dt = now.duration_since(prev).as_secs_f64();
+                        if dt > 0.0 {
+                            let inst = 1.0 / dt;
+                            l.rate_hz = if l.rate_hz == 0.0 {
+                                inst
+                            } else {
+                                0.8 * l.rate_hz + 0.2 * inst
+                            };
+                        }
+                    }
+                    l.last_done = Some(now);
+                    l.next = (l.next + l.interval).max(now);
+                    let at = now.duration_since(l.started).as_secs_f64();
+                    send(Event::Idle);
+                    if !send(Event::Live {
+                        at,
+                        values,
+                        rate_hz: l.rate_hz,
+                    }) {
+                        return;
+                    }
+                }
+            }
+            Some(Request::Connect(spec)) => {
+                live = None;
+                vehicle = None;
+                send(Event::Busy("connecting"));
+                send(Event::Progress(format!("opening {spec}")));
+                match opener(&spec) {
+                    Err(e) => {
+                        send(Event::Idle);
+                        send(Event::ConnectFailed(e.to_string()));
+                    }
+                    Ok(mut v) => {
+                        send(Event::Progress(
+                            "identifying adapter and detecting protocol".into(),
+                        ));
+                        match v.identity() {
+                            Err(e) => {
+                                send(Event::Idle);
+                                send(Event::ConnectFailed(e.to_string()));
+                            }
+                            Ok(id) => {
+                                send(Event::Progress(format!("connected: {}", id.protocol)));
+                                send(Event::Connected(id));
+                                send(Event::Overview(v.overview()));
+                                send(Event::Idle);
+                                vehicle = Some(v);
+                            }
+                        }
+                    }
+                }
+            }
+            Some(Request::Disconnect) => {
+                live = None;
+                vehicle = None;
+                send(Event::Disconnected);
+            }
+            Some(Request::StopLive) => live = None,
+            Some(Request::StartLive { pids, interval }) => {
+                if vehicle.is_none() {
+                    send(Event::NotConnected);
+                } else {
+                    let now = Instant::now();
+                    live = Some(Live {
+                        pids,
+                        interval: interval.max(Duration::from_millis(10)),
+                        started: now,
+                        next: now,
+                        last_done: None,
+                        rate_hz: 0.0,
+                    });
+                }
+            }
+            Some(other) => {
+                let Some(v) = vehicle.as_mut() else {
+                    send(Event::NotConnected);
+                    continue;
+                };
+                let ev = match other {
+                    Request::Overview => {
+                        send(Event::Busy("reading overview"));
+                        Event::Overview(v.overview())
+                    }
+                    Request::Dtcs => {
+                        send(Event::Busy("reading trouble codes"));
+                        let codes =
+                            v.dtcs(&[DtcKind::Stored, DtcKind::Pending, DtcKind::Permanent]);
+                        Event::Dtcs(codes, v.freeze_frames())
+                    }
+                    Request::SupportedPids => {
+                        send(Event::Busy("reading supported PIDs"));
+                        Event::SupportedPids(v.supported_pids())
+                    }
+                    Request::Mode06 => {
+                        send(Event::Busy("reading Mode 06 results"));
+                        Event::Mode06(v.mode06())
+                    }
+                    Request::Misfire => {
+                        send(Event::Busy("reading misfire monitor"));
+                        Event::Misfire(v.misfire())
+                    }
+                    Request::Clear(c) => {
+                        send(Event::Busy("clearing trouble codes"));
+                        Event::Cleared(v.clear_dtcs(c))
+                    }
+                    Request::Connect(_)
+                    | Request::Disconnect
+                    | Request::StartLive { .. }
+                    | Request::StopLive => continue,
+                };
+                send(Event::Idle);
+                if !send(ev) {
+                    return;
+                }
+            }
+        }
+    }
+}
