@@ -32,9 +32,7 @@ pub fn status(frame: &mut Frame, area: Rect, connection: &str, busy: Option<(&st
     if let Some((what, secs)) = busy {
         if secs >= STUCK_AFTER_S {
             spans.push(Span::styled(
-                format!(
-                    " adapter not answering: {what} for {secs:.0} s - check the cable; 1 then d disconnects "
-                ),
+                format!(" no answer for {secs:.0} s ({what}) - check the cable "),
                 Style::new().fg(Color::Black).bg(Color::Yellow),
             ));
         } else {

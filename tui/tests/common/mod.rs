@@ -1,0 +1,253 @@
+//! Test fixtures: view-model data written by hand for the tests, and a scripted `Vehicle`
+//! that returns it (test code only; the product never invents vehicle data).
+#![allow(dead_code, missing_docs)]
+
+use std::sync::{Arc, Mutex};
+
+use obdkit::pid::Pid;
+use obdkit::units::Unit;
+use obdkit::vehicle::*;
+
+pub fn identity() -> Identity {
+    Identity {
+        adapter: "ELM327 v1.5".into(),
+        battery_volts: Some(12.6),
+        protocol: "ISO 15765-4 CAN 11/500".into(),
+    }
+}
+
+pub fn overview() -> Overview {
+    Overview {
+        vin: Some("1HGCM82633A004352".into()),
+        protocol: "ISO 15765-4 CAN 11/500".into(),
+        ecus: vec![
+            Ecu {
+                address: "7E8".into(),
+                name: Some("ECM-EngineControl".into()),
+            },
+            Ecu {
+                address: "7E9".into(),
+                name: None,
+            },
+        ],
+        mil_on: true,
+        dtc_count: 1,
+        readiness: vec![
+            Readiness {
+                name: "Misfire".into(),
+                supported: true,
+                complete: true,
+            },
+            Readiness {
+                name: "Catalyst".into(),
+                supported: true,
+                complete: false,
+            },
+            Readiness {
+                name: "EGR/VVT system".into(),
+                supported: false,
+                complete: false,
+            },
+        ],
+    }
+}
+
+pub fn dtcs() -> Vec<EcuDtcs> {
+    vec![
+        EcuDtcs {
+            ecu: "7E8".into(),
+            codes: vec![
+                Dtc {
+                    code: "P0303".into(),
+                    description: Some("Cylinder 3 misfire detected".into()),
+                    kind: DtcKind::Stored,
+                },
+                Dtc {
+                    code: "P0171".into(),
+                    description: None,
+                    kind: DtcKind::Pending,
+                },
+            ],
+        },
+        EcuDtcs {
+            ecu: "7E9".into(),
+            codes: vec![],
+        },
+    ]
+}
+
+pub fn value(pid: u8, name: &str, value: f64, unit: Unit) -> LiveValue {
+    LiveValue {
+        pid: Pid(pid),
+        name: name.into(),
+        value,
+        unit,
+    }
+}
+
+pub fn freeze() -> Vec<FreezeFrame> {
+    vec![FreezeFrame {
+        ecu: "7E8".into(),
+        dtc: Some("P0303".into()),
+        values: vec![
+            value(0x0C, "Engine speed", 812.0, Unit::Rpm),
+            value(0x05, "Coolant temperature", 88.0, Unit::Celsius),
+        ],
+    }]
+}
+
+pub fn mode06() -> Vec<Mode06Result> {
+    let r = |mid, tid, name: &str, value, max| Mode06Result {
+        ecu: "7E8".into(),
+        mid,
+        tid,
+        name: name.into(),
+        value,
+        min: 0.0,
+        max,
+        unit: Unit::Count,
+    };
+    vec![
+        r(0x21, 0x80, "Catalyst B1 oxygen storage", 0.62, 1.0),
+        r(0xA4, 0x0B, "Misfire cylinder 3 (avg 10 cycles)", 37.0, 20.0),
+        r(0xA4, 0x0C, "Misfire cylinder 3 (this cycle)", 41.0, 65535.0),
+        r(0xA2, 0x0B, "Misfire cylinder 1 (avg 10 cycles)", 0.0, 20.0),
+    ]
+}
+
+pub fn misfire() -> MisfireView {
+    MisfireView {
+        source: "test fixture".into(),
+        cycles: 2000,
+        sync_losses: 1,
+        limiting_probability: vec![0.0645, 0.0645, 0.6452, 0.2258],
+        misfire_rate: vec![0.0, 0.001, 0.31, 0.0],
+        transition_counts: vec![
+            vec![1, 1, 36, 2],
+            vec![1, 1, 36, 2],
+            vec![1, 1, 36, 2],
+            vec![1, 1, 30, 10],
+        ],
+        convergence: vec![
+            (0, vec![0.25; 4]),
+            (1000, vec![0.1, 0.1, 0.55, 0.25]),
+            (2000, vec![0.0645, 0.0645, 0.6452, 0.2258]),
+        ],
+        threshold: 0.4,
+        warnings: vec!["cylinder 3 CUSUM alarm at cycle 412".into()],
+        ecu_counts: vec![Some(0), None, Some(37), Some(0)],
+    }
+}
+
+/// A vehicle that answers from the fixtures and records what it was asked.
+pub struct ScriptedVehicle {
+    pub calls: Arc<Mutex<Vec<String>>>,
+    pub rpm: f64,
+}
+
+impl ScriptedVehicle {
+    pub fn new() -> (Self, Arc<Mutex<Vec<String>>>) {
+        let calls = Arc::new(Mutex::new(Vec::new()));
+        (
+            ScriptedVehicle {
+                calls: calls.clone(),
+                rpm: 800.0,
+            },
+            calls,
+        )
+    }
+    fn log(&self, s: &str) {
+        self.calls.lock().unwrap().push(s.to_string());
+    }
+}
+
+impl Vehicle for ScriptedVehicle {
+    fn identity(&mut self) -> Result<Identity, VehicleError> {
+        self.log("identity");
+        Ok(identity())
+    }
+    fn overview(&mut self) -> Result<Overview, VehicleError> {
+        self.log("overview");
+        Ok(overview())
+    }
+    fn dtcs(&mut self, kinds: &[DtcKind]) -> Result<Vec<EcuDtcs>, VehicleError> {
+        self.log(&format!("dtcs {kinds:?}"));
+        let mut d = dtcs();
+        for e in &mut d {
+            e.codes.retain(|c| kinds.contains(&c.kind));
+        }
+        Ok(d)
+    }
+    fn freeze_frames(&mut self) -> Result<Vec<FreezeFrame>, VehicleError> {
+        self.log("freeze");
+        Ok(freeze())
+    }
+    fn supported_pids(&mut self) -> Result<Vec<Pid>, VehicleError> {
+        self.log("supported");
+        Ok(vec![Pid(0x00), Pid(0x05), Pid(0x0C), Pid(0x0D)])
+    }
+    fn read_pids(&mut self, pids: &[Pid]) -> Result<Vec<LiveValue>, VehicleError> {
+        self.log("read_pids");
+        self.rpm += 10.0;
+        Ok(pids
+            .iter()
+            .map(|p| match p.0 {
+                0x0C => value(0x0C, "Engine speed", self.rpm, Unit::Rpm),
+                0x05 => value(0x05, "Coolant temperature", 90.0, Unit::Celsius),
+                n => value(n, "Vehicle speed", 0.0, Unit::KmPerHour),
+            })
+            .collect())
+    }
+    fn mode06(&mut self) -> Result<Vec<Mode06Result>, VehicleError> {
+        self.log("mode06");
+        Ok(mode06())
+    }
+    fn clear_dtcs(&mut self, _c: ClearConfirmation) -> Result<(), VehicleError> {
+        self.log("clear");
+        Ok(())
+    }
+    fn misfire(&mut self) -> Result<MisfireView, VehicleError> {
+        self.log("misfire");
+        Ok(misfire())
+    }
+}
+
+/// A vehicle whose adapter never answers: every call blocks until the test ends.
+pub struct HungVehicle(pub std::sync::mpsc::Receiver<()>);
+
+impl HungVehicle {
+    fn hang(&self) -> VehicleError {
+        let _ = self.0.recv();
+        VehicleError::Adapter("released".into())
+    }
+}
+
+impl Vehicle for HungVehicle {
+    fn identity(&mut self) -> Result<Identity, VehicleError> {
+        Ok(identity())
+    }
+    fn overview(&mut self) -> Result<Overview, VehicleError> {
+        Err(self.hang())
+    }
+    fn dtcs(&mut self, _: &[DtcKind]) -> Result<Vec<EcuDtcs>, VehicleError> {
+        Err(self.hang())
+    }
+    fn freeze_frames(&mut self) -> Result<Vec<FreezeFrame>, VehicleError> {
+        Err(self.hang())
+    }
+    fn supported_pids(&mut self) -> Result<Vec<Pid>, VehicleError> {
+        Err(self.hang())
+    }
+    fn read_pids(&mut self, _: &[Pid]) -> Result<Vec<LiveValue>, VehicleError> {
+        Err(self.hang())
+    }
+    fn mode06(&mut self) -> Result<Vec<Mode06Result>, VehicleError> {
+        Err(self.hang())
+    }
+    fn clear_dtcs(&mut self, _: ClearConfirmation) -> Result<(), VehicleError> {
+        Err(self.hang())
+    }
+    fn misfire(&mut self) -> Result<MisfireView, VehicleError> {
+        Err(self.hang())
+    }
+}

@@ -1,0 +1,424 @@
+//! Snapshot tests of every screen on ratatui's TestBackend: render, then compare the buffer's
+//! text lines. Set OBDKIT_WRITE_CAPTURES=1 to also write them to docs/captures/ for the
+//! mechanics' guide.
+#![allow(missing_docs)]
+
+mod common;
+
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use obdkit::app::{App, Tab};
+use obdkit::device::list::fixed_choices;
+use obdkit::vehicle::VehicleError;
+use obdkit::worker::{Event, Request};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+
+fn lines(app: &App, w: u16, h: u16) -> Vec<String> {
+    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+    t.draw(|f| app.render(f)).unwrap();
+    let buf = t.backend().buffer().clone();
+    (0..h)
+        .map(|y| {
+            let mut s = String::new();
+            for x in 0..w {
+                s.push_str(buf[(x, y)].symbol());
+            }
+            s.trim_end().to_string()
+        })
+        .collect()
+}
+
+fn capture(name: &str, l: &[String]) {
+    if std::env::var_os("OBDKIT_WRITE_CAPTURES").is_some() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/captures");
+        std::fs::create_dir_all(dir).unwrap();
+        std::fs::write(format!("{dir}/{name}.txt"), l.join("\n") + "\n").unwrap();
+    }
+}
+
+fn has(l: &[String], needle: &str) -> bool {
+    l.iter().any(|x| x.contains(needle))
+}
+
+fn assert_has(l: &[String], needles: &[&str]) {
+    for n in needles {
+        assert!(has(l, n), "missing {n:?} in screen:\n{}", l.join("\n"));
+    }
+}
+
+fn key(c: char) -> KeyEvent {
+    KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE)
+}
+
+fn code(c: KeyCode) -> KeyEvent {
+    KeyEvent::new(c, KeyModifiers::NONE)
+}
+
+fn connected_app() -> App {
+    let mut app = App::new(fixed_choices(), None);
+    let spec = "sim".parse().unwrap();
+    app.start_with(spec);
+    app.apply(Event::Progress("opening sim:misfire3".into()));
+    app.apply(Event::Connected(common::identity()));
+    app.apply(Event::Overview(Ok(common::overview())));
+    app
+}
+
+#[test]
+fn connect_screen_idle() {
+    let app = App::new(fixed_choices(), None);
+    let l = lines(&app, 100, 20);
+    capture("connect-idle", &l);
+    assert_eq!(
+        l[0],
+        " 1 Connect | 2 Overview | 3 Trouble codes | 4 Live data | 5 Mode 06 | 6 Misfire"
+    );
+    assert_has(
+        &l,
+        &[
+            "> WiFi ELM327 (TCP 192.168.0.10:35000)",
+            "SocketCAN can0",
+            "Built-in simulator (misfire3",
+            "Choose the adapter and press Enter.",
+            " not connected  ? help  q quit",
+        ],
+    );
+}
+
+#[test]
+fn connect_screen_failure_explains() {
+    let mut app = App::new(fixed_choices(), None);
+    app.start_with("sim".parse().unwrap());
+    app.apply(Event::ConnectFailed(
+        "no ECU answered (NO DATA). Is the ignition on and the adapter plugged into the OBD socket?".into(),
+    ));
+    let l = lines(&app, 100, 20);
+    capture("connect-car-off", &l);
+    assert_has(
+        &l,
+        &[
+            "Connection failed",
+            "switch the ignition on",
+            "push the plug fully into the OBD socket",
+        ],
+    );
+}
+
+#[test]
+fn connect_screen_connected_shows_identity_and_battery() {
+    let app = connected_app();
+    let l = lines(&app, 100, 20);
+    capture("connect-connected", &l);
+    assert_has(
+        &l,
+        &[
+            "Connected",
+            "Adapter:  ELM327 v1.5",
+            "Protocol: ISO 15765-4 CAN 11/500",
+            "Battery:  12.6 V",
+            "connected sim:misfire3 (ISO 15765-4 CAN 11/500)",
+        ],
+    );
+}
+
+#[test]
+fn connect_screen_typed_device_string() {
+    let mut app = App::new(fixed_choices(), None);
+    app.handle_key(key('e'));
+    for c in "slcan".chars() {
+        app.handle_key(key(c));
+    }
+    // `q` while typing is text, not quit.
+    app.handle_key(key('q'));
+    assert!(!app.quit);
+    let r = app.handle_key(code(KeyCode::Enter));
+    assert!(r.is_empty());
+    let l = lines(&app, 100, 20);
+    assert_has(&l, &["> slcanq_", "unknown device kind `slcanq`"]);
+    for _ in 0..1 {
+        app.handle_key(code(KeyCode::Backspace));
+    }
+    for c in ":/dev/ttyACM0".chars() {
+        app.handle_key(key(c));
+    }
+    let r = app.handle_key(code(KeyCode::Enter));
+    assert!(matches!(&r[..], [Request::Connect(s)] if s.to_string() == "slcan:/dev/ttyACM0"));
+}
+
+#[test]
+fn overview_screen() {
+    let mut app = connected_app();
+    app.handle_key(key('2'));
+    assert_eq!(app.tab, Tab::Overview);
+    let l = lines(&app, 100, 20);
+    capture("overview", &l);
+    assert_has(
+        &l,
+        &[
+            "VIN        1HGCM82633A004352",
+            "ECUs       7E8 (ECM-EngineControl), 7E9",
+            "MIL        ON  (check engine lamp lit)",
+            "DTCs       1 confirmed",
+            "Misfire",
+            "complete",
+            "NOT READY",
+            "not on this car",
+        ],
+    );
+}
+
+#[test]
+fn screens_say_not_connected() {
+    let mut app = App::new(fixed_choices(), None);
+    for c in ['2', '3', '4', '5', '6'] {
+        assert!(app.handle_key(key(c)).is_empty());
+        let l = lines(&app, 80, 12);
+        assert_has(&l, &["Not connected.", "Press 1 for the Connect screen"]);
+    }
+}
+
+#[test]
+fn dtc_screen_with_freeze_frame() {
+    let mut app = connected_app();
+    let r = app.handle_key(key('3'));
+    assert!(matches!(&r[..], [Request::Dtcs]));
+    app.apply(Event::Dtcs(Ok(common::dtcs()), Ok(common::freeze())));
+    let l = lines(&app, 110, 16);
+    capture("trouble-codes", &l);
+    assert_has(
+        &l,
+        &[
+            "Trouble codes - 2 on 2 ECUs",
+            "7E8  stored    P0303  Cylinder 3 misfire detected",
+            "7E8  pending   P0171  (no description)",
+            "ECU 7E8, stored by P0303",
+            "Engine speed",
+            "812.0 rpm",
+        ],
+    );
+}
+
+#[test]
+fn clearing_needs_the_typed_word() {
+    let mut app = connected_app();
+    app.handle_key(key('3'));
+    app.apply(Event::Dtcs(Ok(common::dtcs()), Ok(common::freeze())));
+    app.handle_key(key('c'));
+    let l = lines(&app, 110, 24);
+    capture("clear-confirm", &l);
+    assert_has(
+        &l,
+        &[
+            "ERASES the freeze frames",
+            "RESETS every readiness monitor",
+            "ENGINE OFF",
+            "type CLEAR",
+        ],
+    );
+    // "yes" is not enough; q is typed, not quit.
+    for c in "yesq".chars() {
+        assert!(app.handle_key(key(c)).is_empty());
+    }
+    assert!(app.handle_key(code(KeyCode::Enter)).is_empty());
+    assert!(!app.quit);
+    assert_has(&lines(&app, 110, 24), &["Not cleared: type exactly CLEAR"]);
+    for c in "CLEAR".chars() {
+        app.handle_key(key(c));
+    }
+    let r = app.handle_key(code(KeyCode::Enter));
+    assert!(matches!(&r[..], [Request::Clear(_)]));
+    let follow = app.apply(Event::Cleared(Ok(())));
+    assert!(matches!(&follow[..], [Request::Dtcs, Request::Overview]));
+    // Esc cancels a started dialog without a request.
+    app.apply(Event::Dtcs(Ok(common::dtcs()), Ok(common::freeze())));
+    app.handle_key(key('c'));
+    assert!(app.handle_key(code(KeyCode::Esc)).is_empty());
+    assert!(!has(&lines(&app, 110, 24), "type CLEAR"));
+}
+
+#[test]
+fn live_screen_values_gauges_chart() {
+    let mut app = connected_app();
+    app.apply(Event::SupportedPids(Ok(vec![
+        obdkit::pid::Pid(0x00),
+        obdkit::pid::Pid(0x05),
+        obdkit::pid::Pid(0x0C),
+        obdkit::pid::Pid(0x0D),
+    ])));
+    app.handle_key(key('4'));
+    let r = app.handle_key(key('s'));
+    assert!(matches!(&r[..], [Request::StartLive { pids, .. }] if pids.len() == 2));
+    for i in 0..40 {
+        app.apply(Event::Live {
+            at: i as f64 * 0.25,
+            values: Ok(vec![
+                common::value(
+                    0x0C,
+                    "Engine speed",
+                    800.0 + (i % 10) as f64 * 20.0,
+                    obdkit::units::Unit::Rpm,
+                ),
+                common::value(
+                    0x05,
+                    "Coolant temperature",
+                    90.0,
+                    obdkit::units::Unit::Celsius,
+                ),
+            ]),
+            rate_hz: 4.0,
+        });
+    }
+    let l = lines(&app, 120, 36);
+    capture("live", &l);
+    assert_has(
+        &l,
+        &[
+            "[x] 05 Coolant temperature",
+            "[x] 0C Engine speed",
+            "[ ] 0D Vehicle speed",
+            "Refresh: 4.0 reads/s",
+            "Units: metric",
+            "Engine speed over time (rpm)",
+            "Coolant temperature trend",
+            "90.0 °C",
+        ],
+    );
+    app.handle_key(key('u'));
+    let l = lines(&app, 120, 36);
+    assert_has(&l, &["Units: imperial", "194.0 °F"]);
+    // A failed read shows the error, not a frozen value table.
+    app.apply(Event::Live {
+        at: 11.0,
+        values: Err(VehicleError::Adapter("port closed".into())),
+        rate_hz: 4.0,
+    });
+    assert_has(&lines(&app, 120, 36), &["adapter error: port closed"]);
+}
+
+#[test]
+fn mode06_screen_pass_fail_and_misfire_counts() {
+    let mut app = connected_app();
+    let r = app.handle_key(key('5'));
+    assert!(matches!(&r[..], [Request::Mode06]));
+    app.apply(Event::Mode06(Ok(common::mode06())));
+    let l = lines(&app, 110, 20);
+    capture("mode06", &l);
+    assert_has(
+        &l,
+        &[
+            "4 tests, 1 failed",
+            "FAIL",
+            "pass",
+            "Misfire counts per cylinder",
+        ],
+    );
+    let row3 = l.iter().find(|x| x.contains("│       3 ")).cloned();
+    assert!(row3.is_some_and(|r| r.contains("41")), "{}", l.join("\n"));
+}
+
+#[test]
+fn misfire_screen_verdict_bars_matrix_chart() {
+    let mut app = connected_app();
+    let r = app.handle_key(key('6'));
+    assert!(matches!(&r[..], [Request::Misfire]));
+    app.apply(Event::Misfire(Ok(common::misfire())));
+    let l = lines(&app, 120, 36);
+    capture("misfire", &l);
+    assert_has(
+        &l,
+        &[
+            "cylinder 3: misfire likely, 0.65 (threshold 0.40)",
+            "early warning: cylinder 3 CUSUM alarm at cycle 412",
+            "engine cycles: 2000",
+            "healthy = 0.25 each; threshold 0.40",
+            "0.645",
+            "31.0 %",
+            "Transition counts F",
+            "Convergence of pi over engine cycles",
+        ],
+    );
+    let cyl3 = l.iter().find(|x| x.contains("0.645")).unwrap();
+    assert!(cyl3.contains("37"), "ECU count beside estimate: {cyl3}");
+}
+
+#[test]
+fn misfire_screen_healthy_and_unavailable() {
+    let mut app = connected_app();
+    app.handle_key(key('6'));
+    let mut v = common::misfire();
+    v.limiting_probability = vec![0.25, 0.26, 0.24, 0.25];
+    v.warnings.clear();
+    app.apply(Event::Misfire(Ok(v)));
+    assert_has(
+        &lines(&app, 120, 36),
+        &["no misfire detected: highest is cylinder 2 at 0.26, below the threshold 0.40"],
+    );
+    app.apply(Event::Misfire(Err(VehicleError::NotAvailable(
+        "no crank tap on an ELM327".into(),
+    ))));
+    let l = lines(&app, 120, 20);
+    capture("misfire-unavailable", &l);
+    assert_has(
+        &l,
+        &["not available with this device: no crank tap", "crank"],
+    );
+}
+
+#[test]
+fn help_overlay_and_navigation() {
+    let mut app = App::new(fixed_choices(), None);
+    app.handle_key(key('?'));
+    let l = lines(&app, 100, 30);
+    capture("help", &l);
+    assert_has(
+        &l,
+        &[
+            "Help",
+            "1-6",
+            "Tab / Shift-Tab",
+            "q",
+            "Enter",
+            "connect to the chosen device",
+        ],
+    );
+    // q closes the overlay, it does not quit.
+    app.handle_key(key('q'));
+    assert!(!app.quit && !app.help);
+    app.handle_key(code(KeyCode::Tab));
+    assert_eq!(app.tab, Tab::Overview);
+    app.handle_key(code(KeyCode::BackTab));
+    app.handle_key(code(KeyCode::BackTab));
+    assert_eq!(app.tab, Tab::Misfire);
+    app.handle_key(key('q'));
+    assert!(app.quit);
+}
+
+#[test]
+fn busy_and_stuck_adapter_in_status_line() {
+    let mut app = connected_app();
+    let t0 = std::time::Instant::now();
+    app.tick(t0);
+    app.apply(Event::Busy("reading trouble codes"));
+    assert_has(&lines(&app, 120, 10), &["reading trouble codes..."]);
+    app.tick(t0 + std::time::Duration::from_secs(12));
+    assert_has(
+        &lines(&app, 120, 10),
+        &["no answer for 12 s (reading trouble codes) - check the cable"],
+    );
+    app.apply(Event::Idle);
+    assert!(!has(&lines(&app, 120, 10), "no answer"));
+}
+
+#[test]
+fn every_screen_renders_at_tiny_and_large_sizes() {
+    let mut app = connected_app();
+    app.apply(Event::Dtcs(Ok(common::dtcs()), Ok(common::freeze())));
+    app.apply(Event::Mode06(Ok(common::mode06())));
+    app.apply(Event::Misfire(Ok(common::misfire())));
+    for c in ['1', '2', '3', '4', '5', '6'] {
+        app.handle_key(key(c));
+        for (w, h) in [(1, 1), (20, 5), (40, 12), (80, 24), (200, 60)] {
+            let _ = lines(&app, w, h);
+        }
+    }
+}
