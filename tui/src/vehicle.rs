@@ -48,7 +48,7 @@ pub struct Identity {
     /// The adapter's identity string (e.g. `ELM327 v1.5`, `obdkit dongle 0.1`).
     pub adapter: String,
     /// Battery voltage at the OBD socket (pin 16), if the adapter measures it.
-    pub battery_volts: Option<f32>,
+    pub battery_volts: Option<f64>,
     /// The detected protocol, e.g. `ISO 15765-4 CAN 11/500`.
     pub protocol: String,
 }

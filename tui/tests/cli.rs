@@ -1,0 +1,210 @@
+//! The headless commands end to end: the real binary (`CARGO_BIN_EXE_obdkit`) for usage,
+//! safety refusals and device errors, and `headless::run` on a scripted vehicle for the
+//! output of every command.
+#![allow(missing_docs)]
+
+mod common;
+
+use std::process::Command as Proc;
+
+use clap::Parser;
+use obdkit::cli::Cli;
+use obdkit::device::{DeviceError, DeviceSpec};
+use obdkit::exit::Exit;
+use obdkit::vehicle::Vehicle;
+
+fn bin(args: &[&str]) -> (i32, String, String) {
+    let out = Proc::new(env!("CARGO_BIN_EXE_obdkit"))
+        .args(args)
+        .output()
+        .expect("run obdkit");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn help_lists_examples_devices_and_exit_codes() {
+    let (code, out, _) = bin(&["--help"]);
+    assert_eq!(code, 0);
+    for s in [
+        "obdkit --sim",
+        "elm327+tcp://HOST:PORT",
+        "Exit codes:",
+        "3  refused for safety",
+        "scan",
+        "dtc",
+        "live",
+        "mode06",
+        "freeze",
+    ] {
+        assert!(out.contains(s), "missing {s} in:\n{out}");
+    }
+}
+
+#[test]
+fn clear_without_yes_is_refused_with_exit_3() {
+    let (code, out, err) = bin(&["dtc", "--clear", "--sim"]);
+    assert_eq!(code, 3);
+    assert!(out.is_empty());
+    assert!(
+        err.contains("erases the freeze frames") && err.contains("Switch the engine off"),
+        "{err}"
+    );
+    let (code, out, _) = bin(&["--json", "dtc", "--clear", "--device", "socketcan:can0"]);
+    assert_eq!(code, 3);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["error"]["kind"], "refused");
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(bin(&["scan"]).0, 2, "no device");
+    let (code, _, err) = bin(&["scan", "--device", "bluetooth:x"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown device kind"), "{err}");
+    let (code, _, err) = bin(&["live", "revs", "--sim"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("neither a hex PID"), "{err}");
+    assert_eq!(bin(&["frobnicate"]).0, 2);
+}
+
+#[test]
+fn unsupported_device_exits_1_with_the_reason() {
+    let (code, _, err) = bin(&["scan", "--sim"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("sim:misfire3: not yet supported"), "{err}");
+    // --json before or after the subcommand gives the same JSON error object.
+    for args in [
+        &["--json", "vin", "--device", "elm327:/dev/ttyUSB0"][..],
+        &["vin", "--device", "elm327:/dev/ttyUSB0", "--json"][..],
+    ] {
+        let (code, out, _) = bin(args);
+        assert_eq!(code, 1);
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(v["error"]["kind"], "device");
+    }
+}
+
+fn run(args: &[&str]) -> (Exit, String, Vec<String>) {
+    let cli = Cli::try_parse_from(std::iter::once("obdkit").chain(args.iter().copied())).unwrap();
+    let (v, calls) = common::ScriptedVehicle::new();
+    let mut v = Some(v);
+    let mut open = move |_: &DeviceSpec| -> Result<Box<dyn Vehicle>, DeviceError> {
+        Ok(Box::new(v.take().unwrap()))
+    };
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let code = obdkit::headless::run(
+        &cli,
+        cli.command.as_ref().unwrap(),
+        &mut open,
+        &mut out,
+        &mut err,
+    );
+    let calls = calls.lock().unwrap().clone();
+    (code, String::from_utf8(out).unwrap(), calls)
+}
+
+#[test]
+fn scan_text_and_json() {
+    let (code, out, _) = run(&["scan", "--sim"]);
+    assert_eq!(code, Exit::Ok);
+    for s in [
+        "adapter   ELM327 v1.5",
+        "battery   12.6 V",
+        "protocol  ISO 15765-4 CAN 11/500",
+        "ECUs      7E8, 7E9",
+        "VIN       1HGCM82633A004352",
+        "MIL       ON",
+        "DTCs      1",
+        "Catalyst                     NOT READY",
+    ] {
+        assert!(out.contains(s), "missing {s} in:\n{out}");
+    }
+    let (_, out, _) = run(&["scan", "--sim", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["overview"]["vin"], "1HGCM82633A004352");
+    assert_eq!(v["overview"]["mil_on"], true);
+    assert_eq!(v["adapter"]["battery_volts"], 12.6);
+}
+
+#[test]
+fn dtc_kinds_and_clear() {
+    let (code, out, calls) = run(&["dtc", "--sim"]);
+    assert_eq!(code, Exit::Ok);
+    assert!(
+        out.contains("7E8  stored    P0303  Cylinder 3 misfire detected"),
+        "{out}"
+    );
+    assert!(!out.contains("P0171"));
+    assert_eq!(calls, ["dtcs [Stored]"]);
+    let (_, out, calls) = run(&["dtc", "--pending", "--permanent", "--sim"]);
+    assert!(out.contains("pending   P0171  (no description)"), "{out}");
+    assert_eq!(calls, ["dtcs [Stored, Pending, Permanent]"]);
+    let (code, out, calls) = run(&["dtc", "--clear", "--yes", "--sim"]);
+    assert_eq!(code, Exit::Ok);
+    assert!(out.contains("cleared"));
+    assert_eq!(calls, ["clear"]);
+}
+
+#[test]
+fn live_counts_and_json_lines() {
+    let (code, out, calls) = run(&[
+        "live",
+        "rpm",
+        "05",
+        "--interval",
+        "10",
+        "--count",
+        "3",
+        "--sim",
+    ]);
+    assert_eq!(code, Exit::Ok);
+    assert_eq!(out.lines().count(), 3, "{out}");
+    assert!(
+        out.lines()
+            .next()
+            .unwrap()
+            .contains("Engine speed=810.00 rpm  Coolant temperature=90.00 °C"),
+        "{out}"
+    );
+    assert_eq!(calls.iter().filter(|c| *c == "read_pids").count(), 3);
+    let (_, out, _) = run(&[
+        "--json",
+        "live",
+        "rpm",
+        "--count",
+        "2",
+        "--interval",
+        "10",
+        "--sim",
+    ]);
+    for line in out.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(v["values"][0]["pid"], 12);
+        assert_eq!(v["values"][0]["unit"], "Rpm");
+    }
+}
+
+#[test]
+fn vin_mode06_freeze() {
+    let (code, out, _) = run(&["vin", "--sim"]);
+    assert_eq!((code, out.as_str()), (Exit::Ok, "1HGCM82633A004352\n"));
+    let (_, out, _) = run(&["mode06", "--sim"]);
+    assert!(
+        out.contains("A4   0B   Misfire cylinder 3 (avg 10 cycles)"),
+        "{out}"
+    );
+    assert!(
+        out.lines().filter(|l| l.ends_with("FAIL")).count() == 1,
+        "{out}"
+    );
+    let (_, out, _) = run(&["freeze", "--sim"]);
+    assert!(out.contains("ECU 7E8 freeze frame (set by P0303)"), "{out}");
+    assert!(out.contains("812.00 rpm"), "{out}");
+    let (_, out, _) = run(&["--json", "mode06", "--sim"]);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v.as_array().unwrap().len(), 4);
+}

@@ -1,0 +1,154 @@
+//! The vehicle worker: all I/O on its own thread, the UI side never blocks.
+#![allow(missing_docs)]
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use obdkit::device::{DeviceError, DeviceSpec};
+use obdkit::pid::Pid;
+use obdkit::vehicle::{ClearConfirmation, Vehicle};
+use obdkit::worker::{Event, Request, Worker};
+
+const WAIT: Duration = Duration::from_secs(10);
+
+fn scripted() -> (Worker, std::sync::Arc<std::sync::Mutex<Vec<String>>>) {
+    let (v, calls) = common::ScriptedVehicle::new();
+    let mut v = Some(v);
+    let w = Worker::spawn(Box::new(move |_spec: &DeviceSpec| {
+        v.take()
+            .map(|v| Box::new(v) as Box<dyn Vehicle>)
+            .ok_or(DeviceError::Open("already opened".into()))
+    }));
+    (w, calls)
+}
+
+/// Wait for the first event matching `f`, collecting the ones before it.
+fn until(w: &Worker, f: impl Fn(&Event) -> bool) -> (Event, Vec<Event>) {
+    let deadline = Instant::now() + WAIT;
+    let mut seen = Vec::new();
+    while Instant::now() < deadline {
+        if let Some(ev) = w.recv_timeout(Duration::from_millis(100)) {
+            if f(&ev) {
+                return (ev, seen);
+            }
+            seen.push(ev);
+        }
+    }
+    panic!("event not seen; got {seen:?}");
+}
+
+#[test]
+fn connect_reports_progress_identity_and_overview() {
+    let (w, calls) = scripted();
+    w.send(Request::Connect("sim".parse().unwrap()));
+    let (ev, before) = until(&w, |e| matches!(e, Event::Overview(_)));
+    assert!(matches!(ev, Event::Overview(Ok(o)) if o.vin.as_deref() == Some("1HGCM82633A004352")));
+    assert!(
+        before
+            .iter()
+            .any(|e| matches!(e, Event::Progress(p) if p == "opening sim:misfire3"))
+    );
+    assert!(
+        before
+            .iter()
+            .any(|e| matches!(e, Event::Connected(id) if id.adapter == "ELM327 v1.5"))
+    );
+    assert_eq!(
+        calls.lock().unwrap()[..2],
+        ["identity".to_string(), "overview".to_string()]
+    );
+    w.shutdown();
+}
+
+#[test]
+fn unsupported_device_fails_with_the_reason() {
+    let w = Worker::spawn(Box::new(obdkit::device::open));
+    w.send(Request::Connect("sim".parse().unwrap()));
+    let (ev, _) = until(&w, |e| matches!(e, Event::ConnectFailed(_)));
+    let Event::ConnectFailed(m) = ev else {
+        unreachable!()
+    };
+    assert!(m.contains("not yet supported"), "{m}");
+    // Requests before a connection are answered, not ignored.
+    w.send(Request::Dtcs);
+    until(&w, |e| matches!(e, Event::NotConnected));
+    w.shutdown();
+}
+
+#[test]
+fn live_polls_until_stopped() {
+    let (w, calls) = scripted();
+    w.send(Request::Connect("sim".parse().unwrap()));
+    until(&w, |e| matches!(e, Event::Overview(_)));
+    w.send(Request::StartLive {
+        pids: vec![Pid(0x0C), Pid(0x05)],
+        interval: Duration::from_millis(10),
+    });
+    let mut ats = Vec::new();
+    for _ in 0..5 {
+        let (ev, _) = until(&w, |e| matches!(e, Event::Live { .. }));
+        let Event::Live { at, values, .. } = ev else {
+            unreachable!()
+        };
+        let values = values.unwrap();
+        assert_eq!(values.len(), 2);
+        assert_eq!(values[0].pid, Pid(0x0C));
+        ats.push(at);
+    }
+    assert!(ats.windows(2).all(|p| p[1] >= p[0]), "{ats:?}");
+    w.send(Request::StopLive);
+    // Other requests are served between live reads.
+    w.send(Request::Mode06);
+    let (ev, _) = until(&w, |e| matches!(e, Event::Mode06(_)));
+    assert!(matches!(ev, Event::Mode06(Ok(r)) if r.len() == 4));
+    let reads = calls
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|c| *c == "read_pids")
+        .count();
+    assert!(reads >= 5);
+    w.shutdown();
+}
+
+#[test]
+fn dtcs_freeze_and_clear() {
+    let (w, calls) = scripted();
+    w.send(Request::Connect("sim".parse().unwrap()));
+    until(&w, |e| matches!(e, Event::Overview(_)));
+    w.send(Request::Dtcs);
+    let (ev, _) = until(&w, |e| matches!(e, Event::Dtcs(..)));
+    let Event::Dtcs(codes, freeze) = ev else {
+        unreachable!()
+    };
+    assert_eq!(codes.unwrap()[0].codes.len(), 2);
+    assert_eq!(freeze.unwrap()[0].dtc.as_deref(), Some("P0303"));
+    w.send(Request::Clear(ClearConfirmation::typed("CLEAR").unwrap()));
+    until(&w, |e| matches!(e, Event::Cleared(Ok(()))));
+    assert!(calls.lock().unwrap().contains(&"clear".to_string()));
+    w.shutdown();
+}
+
+#[test]
+fn a_dead_adapter_never_blocks_the_ui_side() {
+    let (_release, hang_rx) = std::sync::mpsc::channel::<()>();
+    let mut v = Some(common::HungVehicle(hang_rx));
+    let w = Worker::spawn(Box::new(move |_s: &DeviceSpec| {
+        v.take()
+            .map(|v| Box::new(v) as Box<dyn Vehicle>)
+            .ok_or(DeviceError::Open("x".into()))
+    }));
+    w.send(Request::Connect("sim".parse().unwrap()));
+    // identity answers; overview hangs forever: the worker reports Busy, the UI keeps polling.
+    until(&w, |e| matches!(e, Event::Connected(_)));
+    // poll() returns at once every time (a blocking poll would hang this test forever).
+    for _ in 0..50 {
+        for ev in w.poll() {
+            assert!(!matches!(ev, Event::Overview(_)), "hung call cannot answer");
+        }
+    }
+    w.send(Request::Dtcs); // queued, not blocking
+    // shutdown does not join the stuck thread (joining would hang this test forever).
+    w.shutdown();
+}
