@@ -21,7 +21,8 @@ impl Tmux {
     }
 
     fn screen(&self) -> String {
-        String::from_utf8_lossy(&self.cmd(&["capture-pane", "-p", "-t", "obdkit"]).stdout).into_owned()
+        String::from_utf8_lossy(&self.cmd(&["capture-pane", "-p", "-t", "obdkit"]).stdout)
+            .into_owned()
     }
 
     /// Wait until the screen contains `needle` (the wait is bounded so a broken binary fails the
@@ -66,8 +67,22 @@ fn start(args: &str) -> Option<Tmux> {
         socket: format!("obdkit-test-{}-{}", std::process::id(), args.len()),
     };
     let cmd = format!("{} {args}", env!("CARGO_BIN_EXE_obdkit"));
-    let out = t.cmd(&["new-session", "-d", "-s", "obdkit", "-x", "120", "-y", "40", &cmd]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = t.cmd(&[
+        "new-session",
+        "-d",
+        "-s",
+        "obdkit",
+        "-x",
+        "120",
+        "-y",
+        "40",
+        &cmd,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     Some(t)
 }
 
@@ -97,7 +112,11 @@ fn sim_tui_navigates_helps_and_quits() {
     t.keys(&["q"]);
     let deadline = Instant::now() + Duration::from_secs(20);
     while t.alive() {
-        assert!(Instant::now() < deadline, "obdkit did not quit on q:\n{}", t.screen());
+        assert!(
+            Instant::now() < deadline,
+            "obdkit did not quit on q:\n{}",
+            t.screen()
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
 }
