@@ -233,21 +233,21 @@ impl LiveScreen {
         }
         let areas = Layout::vertical(shown.iter().map(|_| Constraint::Length(3))).split(area);
         for (s, a) in shown.iter().zip(areas.iter()) {
-            let (lo, _) = s.history.range().unwrap_or((0.0, 0.0));
+            let (lo, hi) = s.history.range().unwrap_or((0.0, 0.0));
+            let span = if hi > lo { hi - lo } else { 1.0 };
             let width = a.width.saturating_sub(2) as usize;
+            let skip = s.history.len().saturating_sub(width);
+            // 13..=100 so a flat signal shows as a low line rather than nothing.
             let data: Vec<u64> = s
                 .history
                 .iter()
-                .rev()
-                .take(width)
-                .collect::<Vec<_>>()
-                .into_iter()
-                .rev()
-                .map(|(_, v)| ((v - lo) * 100.0).max(0.0) as u64)
+                .skip(skip)
+                .map(|(_, v)| 13 + ((v - lo) / span * 87.0).clamp(0.0, 87.0) as u64)
                 .collect();
             let sp = Sparkline::default()
                 .block(Block::bordered().title(format!(" {} trend ", s.name)))
                 .style(Style::new().fg(Color::Green))
+                .max(100)
                 .data(&data);
             frame.render_widget(sp, *a);
         }

@@ -213,6 +213,7 @@ impl MisfireScreen {
             .collect();
         let chart_w = Chart::new(datasets)
             .block(Block::bordered().title(" Convergence of pi over engine cycles "))
+            .hidden_legend_constraints((Constraint::Ratio(1, 2), Constraint::Ratio(1, 2)))
             .x_axis(
                 Axis::default()
                     .bounds([0.0, x_max])
