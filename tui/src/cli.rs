@@ -17,6 +17,8 @@ pub const AFTER_HELP: &str = concat!(
     "  obdkit dtc --clear --yes --device socketcan:can0\n",
     "  obdkit live rpm coolant 0D --interval 200 --count 50 --json --sim\n",
     "  obdkit vin --device kkl:/dev/ttyUSB0\n",
+    "  obdkit --device elm327:/dev/ttyUSB0 --record visit.obdrec   record a session\n",
+    "  obdkit --device replay:visit.obdrec                          look at it again later\n",
     "\n",
     "Devices (--device):\n",
     "  elm327:/dev/ttyUSB0[@38400]   ELM327 on USB / Bluetooth serial (baud searched if omitted)\n",
@@ -25,7 +27,7 @@ pub const AFTER_HELP: &str = concat!(
     "  slcan:/dev/ttyACM0[@BAUD]     SLCAN (Lawicel) USB-CAN stick\n",
     "  kkl:/dev/ttyUSB0              raw K-line (KKL) cable\n",
     "  sim[:SCENARIO]                built-in simulated vehicle (default scenario misfire3)\n",
-    "  replay:FILE                   a recorded session\n",
+    "  replay:FILE                   a session recorded with --record FILE\n",
     "\n",
     "Exit codes:\n",
     "  0  ok\n",
@@ -51,6 +53,11 @@ pub struct Cli {
     /// Print machine-readable JSON instead of text (headless commands)
     #[arg(long, global = true)]
     pub json: bool,
+
+    /// Record the session (every request and decoded answer) to FILE, appended and flushed as
+    /// it happens; replay it later with --device replay:FILE
+    #[arg(long, global = true, value_name = "FILE")]
+    pub record: Option<std::path::PathBuf>,
 
     /// What to do; none = the terminal UI
     #[command(subcommand)]

@@ -10,6 +10,7 @@ pub mod exit;
 pub mod headless;
 pub mod history;
 pub mod pid;
+pub mod record;
 pub mod terminal;
 pub mod ui;
 pub mod units;

@@ -9,7 +9,7 @@ use obdkit::exit::Exit;
 fn main() {
     let cli = Cli::parse();
     let code = match &cli.command {
-        None => match obdkit::terminal::run(cli.device_spec()) {
+        None => match obdkit::terminal::run(cli.device_spec(), cli.record.clone()) {
             Ok(()) => Exit::Ok,
             Err(e) => {
                 eprintln!("obdkit: terminal error: {e}");
@@ -17,7 +17,7 @@ fn main() {
             }
         },
         Some(cmd) => {
-            let mut open = obdkit::device::open;
+            let mut open = obdkit::device::open::opener(cli.record.clone());
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();
             obdkit::headless::run(&cli, cmd, &mut open, &mut stdout.lock(), &mut stderr.lock())

@@ -7,7 +7,9 @@ use core::str::FromStr;
 use crate::units::Unit;
 
 /// A service 01 parameter identifier (SAE J1979 Appendix B).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub struct Pid(pub u8);
 
 /// One entry of the short-name table: PID, CLI name, display name, unit.

@@ -2,6 +2,7 @@
 //! second at most; resizing redraws on the next frame.
 
 use std::io;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use crossterm::event::{self, Event as TermEvent, KeyEventKind};
@@ -13,12 +14,13 @@ use crate::worker::Worker;
 /// How long the loop waits for a key before drawing again.
 pub const FRAME: Duration = Duration::from_millis(50);
 
-/// Run the terminal UI until the user quits; connect to `start` first if given.
-pub fn run(start: Option<DeviceSpec>) -> io::Result<()> {
+/// Run the terminal UI until the user quits; connect to `start` first if given, and record
+/// the session to `record` if given.
+pub fn run(start: Option<DeviceSpec>, record: Option<PathBuf>) -> io::Result<()> {
     let (mut choices, note) = device::list::serial_choices();
     choices.extend(device::list::fixed_choices());
     let mut app = App::new(choices, note);
-    let worker = Worker::spawn(Box::new(device::open));
+    let worker = Worker::spawn(Box::new(device::open::opener(record)));
     if let Some(spec) = start {
         for r in app.start_with(spec) {
             worker.send(r);

@@ -1,10 +1,10 @@
 //! Units of decoded values and the metric / imperial display conversion (SAE J1979 Appendix B
 //! gives every PID in SI units; imperial is a display choice).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The unit of a decoded value, as SAE J1979 defines it for the PID or Mode 06 test.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Unit {
     /// No unit (counts, states).
     None,

@@ -7,13 +7,13 @@
 
 use core::fmt;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::pid::Pid;
 use crate::units::Unit;
 
 /// Why a vehicle request failed.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum VehicleError {
     /// The adapter answered but no ECU did: ignition off, engine off on some cars, or the
     /// adapter is not plugged into the car's OBD socket.
@@ -43,7 +43,7 @@ impl fmt::Display for VehicleError {
 impl std::error::Error for VehicleError {}
 
 /// What the adapter and the car said when the connection was made.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Identity {
     /// The adapter's identity string (e.g. `ELM327 v1.5`, `obdkit dongle 0.1`).
     pub adapter: String,
@@ -54,7 +54,7 @@ pub struct Identity {
 }
 
 /// One ECU that answered (SAE J1979 §5: address on CAN 7E8-7EF, on K-line the source address).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Ecu {
     /// The responder's address as the protocol names it (`7E8`, `10`).
     pub address: String,
@@ -63,7 +63,7 @@ pub struct Ecu {
 }
 
 /// One readiness monitor from service 01 PID 01 (SAE J1979 Appendix B, PID 01 bytes B-D).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Readiness {
     /// The monitor's name (`Misfire`, `Catalyst`, ...).
     pub name: String,
@@ -74,7 +74,7 @@ pub struct Readiness {
 }
 
 /// The overview screen and `obdkit scan`: what every mechanic looks at first.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Overview {
     /// Vehicle identification number (service 09 InfoType 02), if reported.
     pub vin: Option<String>,
@@ -91,7 +91,7 @@ pub struct Overview {
 }
 
 /// Which DTC list (services 03, 07, 0A of SAE J1979).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum DtcKind {
     /// Service 03: confirmed (stored) codes.
     Stored,
@@ -113,7 +113,7 @@ impl DtcKind {
 }
 
 /// One trouble code with its plain-language description.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Dtc {
     /// The code as printed (`P0303`, SAE J2012 format).
     pub code: String,
@@ -124,7 +124,7 @@ pub struct Dtc {
 }
 
 /// All trouble codes of one ECU.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EcuDtcs {
     /// The ECU's address.
     pub ecu: String,
@@ -133,7 +133,7 @@ pub struct EcuDtcs {
 }
 
 /// One decoded value (service 01 live data or service 02 freeze frame).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LiveValue {
     /// The PID.
     pub pid: Pid,
@@ -146,7 +146,7 @@ pub struct LiveValue {
 }
 
 /// A service 02 freeze frame: the snapshot stored when a DTC set.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FreezeFrame {
     /// The ECU's address.
     pub ecu: String,
@@ -157,7 +157,7 @@ pub struct FreezeFrame {
 }
 
 /// One service 06 test result (SAE J1979 §6.6 and Appendix E/F).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Mode06Result {
     /// The ECU's address.
     pub ecu: String,
@@ -190,7 +190,7 @@ impl Mode06Result {
 }
 
 /// The misfire view: obdkit's estimate and the ECU's own counts (thesis ch. 6-7, issue 3).
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct MisfireView {
     /// Where the tooth events come from (`dongle crank tap`, `file run.csv`, `simulator`).
     pub source: String,

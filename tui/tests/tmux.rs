@@ -3,6 +3,8 @@
 //! installed. Uses its own tmux server socket, so it never touches a user's sessions.
 #![allow(missing_docs)]
 
+mod common;
+
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -58,6 +60,15 @@ impl Drop for Tmux {
     }
 }
 
+/// With OBDKIT_WRITE_CAPTURES set, keep the screen as docs/captures/NAME.txt.
+fn capture(name: &str, screen: &str) {
+    if std::env::var_os("OBDKIT_WRITE_CAPTURES").is_some() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/captures");
+        std::fs::create_dir_all(dir).unwrap();
+        std::fs::write(format!("{dir}/{name}.txt"), screen).unwrap();
+    }
+}
+
 fn start(args: &str) -> Option<Tmux> {
     if Command::new("tmux").arg("-V").output().is_err() {
         println!("SKIPPED: tmux is not installed, the end-to-end TUI test cannot run");
@@ -93,6 +104,7 @@ fn sim_tui_navigates_helps_and_quits() {
     assert!(s.contains("Devices"), "{s}");
     // The simulator is not wired into this build yet: the Connect screen says so plainly.
     let s = t.wait_for("Connection failed");
+    capture("tmux-sim-connect", &s);
     assert!(s.contains("sim:misfire3: not yet supported"), "{s}");
     t.keys(&["2"]);
     t.wait_for("Press 1 for the Connect screen");
@@ -119,4 +131,49 @@ fn sim_tui_navigates_helps_and_quits() {
         );
         std::thread::sleep(Duration::from_millis(50));
     }
+}
+
+#[test]
+fn replayed_session_fills_the_screens() {
+    use obdkit::pid::Pid;
+    use obdkit::record::{Recorder, RecordingVehicle};
+    use obdkit::vehicle::{DtcKind, Vehicle};
+    let path = std::env::temp_dir().join(format!("obdkit-tmux-{}.obdrec", std::process::id()));
+    let _ = std::fs::remove_file(&path);
+    {
+        let (v, _) = common::ScriptedVehicle::new();
+        let mut rec = RecordingVehicle::new(v, Recorder::create(&path).unwrap());
+        rec.identity().unwrap();
+        rec.overview().unwrap();
+        rec.supported_pids().unwrap();
+        rec.dtcs(&[DtcKind::Stored, DtcKind::Pending, DtcKind::Permanent])
+            .unwrap();
+        rec.freeze_frames().unwrap();
+        for _ in 0..50 {
+            rec.read_pids(&[Pid(0x0C), Pid(0x05)]).unwrap();
+        }
+        rec.mode06().unwrap();
+        rec.misfire().unwrap();
+    }
+    let Some(t) = start(&format!("--device replay:{}", path.display())) else {
+        return;
+    };
+    let s = t.wait_for("Connected");
+    assert!(s.contains("Adapter:  replay of"), "{s}");
+    t.keys(&["2"]);
+    let s = t.wait_for("VIN        1HGCM82633A004352");
+    assert!(s.contains("NOT READY"), "{s}");
+    t.keys(&["3"]);
+    t.wait_for("Cylinder 3 misfire detected");
+    t.keys(&["4", "s"]);
+    t.wait_for("reads/s");
+    t.wait_for("Engine speed over time (rpm)");
+    // 20 reads later the recorded engine speed is 1000 rpm.
+    let s = t.wait_for("1000.0 rpm");
+    capture("tmux-replay-live", &s);
+    t.keys(&["6"]);
+    t.wait_for("cylinder 3: misfire likely, 0.65 (threshold 0.40)");
+    capture("tmux-replay-misfire", &t.screen());
+    t.keys(&["q"]);
+    let _ = std::fs::remove_file(path);
 }

@@ -9,14 +9,17 @@
 //! | `slcan:` | `crates/backends` SLCAN link | not yet supported |
 //! | `kkl:` | `crates/backends` KKL link + K-line transport | not yet supported |
 //! | `sim[:SCENARIO]` | `crates/ecu-sim` + `backends::sim::open` | not yet supported |
-//! | `replay:FILE` | the session recording format (issue 6 item 4) | not yet supported |
+//! | `replay:FILE` | a recording made with `--record FILE` ([`crate::record`]) | **supported** |
 //!
 //! Each unsupported kind fails with [`DeviceError::NotSupported`] naming the missing part; no
 //! device is ever faked.
 
 use core::fmt;
 
+use std::path::{Path, PathBuf};
+
 use super::spec::DeviceSpec;
+use crate::record::{Recorder, RecordingVehicle, ReplayVehicle};
 use crate::vehicle::Vehicle;
 
 /// Why a device could not be opened.
@@ -59,16 +62,46 @@ fn missing_part(spec: &DeviceSpec) -> &'static str {
         DeviceSpec::Slcan { .. } => "the SLCAN backend is not wired in yet",
         DeviceSpec::Kkl { .. } => "the K-line (KKL) backend is not wired in yet",
         DeviceSpec::Sim { .. } => "the simulated vehicle is not wired in yet",
-        DeviceSpec::Replay { .. } => "session recording and replay are not implemented yet",
+        DeviceSpec::Replay { .. } => "recordings are opened by `open` itself",
     }
 }
 
 /// Open a device. Blocks while the adapter is initialised; call it from the worker thread.
 pub fn open(spec: &DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError> {
-    Err(DeviceError::NotSupported {
-        device: spec.to_string(),
-        reason: missing_part(spec),
-    })
+    match spec {
+        DeviceSpec::Replay { file } => ReplayVehicle::open(Path::new(file))
+            .map(|v| Box::new(v) as Box<dyn Vehicle>)
+            .map_err(|e| DeviceError::Open(format!("{file}: {e}"))),
+        _ => Err(DeviceError::NotSupported {
+            device: spec.to_string(),
+            reason: missing_part(spec),
+        }),
+    }
+}
+
+/// [`open`], recording the session to `record` (appended, flushed per request) if given.
+pub fn open_recording(
+    spec: &DeviceSpec,
+    record: Option<&Path>,
+) -> Result<Box<dyn Vehicle>, DeviceError> {
+    let v = open(spec)?;
+    match record {
+        None => Ok(v),
+        Some(path) => {
+            let rec = Recorder::create(path).map_err(|e| {
+                DeviceError::Open(format!("cannot record to {}: {e}", path.display()))
+            })?;
+            Ok(Box::new(RecordingVehicle::new(v, rec)))
+        }
+    }
+}
+
+/// The opener the worker and the headless commands use: [`open_recording`] with a fixed
+/// recording path.
+pub fn opener(
+    record: Option<PathBuf>,
+) -> impl FnMut(&DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError> + Send + 'static {
+    move |spec| open_recording(spec, record.as_deref())
 }
 
 #[cfg(test)]
@@ -83,8 +116,8 @@ mod tests {
             e.contains("sim:misfire3") && e.contains("not yet supported"),
             "{e}"
         );
-        let spec: DeviceSpec = "replay:x.rec".parse().unwrap();
+        let spec: DeviceSpec = "replay:/nonexistent/x.rec".parse().unwrap();
         let e = open(&spec).err().unwrap().to_string();
-        assert!(e.contains("replay"), "{e}");
+        assert!(e.contains("/nonexistent/x.rec"), "{e}");
     }
 }
