@@ -18,7 +18,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// Record a short session of the scripted vehicle: identity, overview, codes, two live reads.
-pub fn record_session(path: &PathBuf) {
+pub fn record_session(path: &std::path::Path) {
     let (v, _) = common::ScriptedVehicle::new();
     let mut rec = RecordingVehicle::new(v, Recorder::create(path).unwrap());
     rec.identity().unwrap();
@@ -130,7 +130,7 @@ fn binary_replays_scan_and_live() {
         .collect();
     assert_eq!(lines.len(), 3, "{s}");
     assert_eq!(lines[0]["values"][0]["value"], 810.0);
-    assert_eq!(lines[2]["error"]["kind"], "no_response");
+    assert_eq!(lines[2]["error"]["kind"], "not_available");
     // Recording a replay (--record) writes a new, valid recording.
     let again = tmp("again.obdrec");
     let out = Command::new(env!("CARGO_BIN_EXE_obdkit"))

@@ -168,8 +168,9 @@ fn replayed_session_fills_the_screens() {
     t.keys(&["4", "s"]);
     t.wait_for("reads/s");
     t.wait_for("Engine speed over time (rpm)");
-    // 20 reads later the recorded engine speed is 1000 rpm.
-    let s = t.wait_for("1000.0 rpm");
+    // After the 50 recorded reads the screen keeps the last value and says the replay ended.
+    let s = t.wait_for("end of the recording");
+    assert!(s.contains("1300.0 rpm"), "{s}");
     capture("tmux-replay-live", &s);
     t.keys(&["6"]);
     t.wait_for("cylinder 3: misfire likely, 0.65 (threshold 0.40)");

@@ -81,7 +81,7 @@ impl ReplayVehicle {
     }
 
     fn ended(&self) -> VehicleError {
-        VehicleError::NoResponse(format!("end of the recording {}", self.name))
+        VehicleError::NotAvailable(format!("end of the recording {}", self.name))
     }
 }
 
