@@ -30,15 +30,33 @@ impl Tmux {
     /// Wait until the screen contains `needle` (the wait is bounded so a broken binary fails the
     /// test instead of hanging it; nothing is asserted about how long it took).
     fn wait_for(&self, needle: &str) -> String {
+        self.wait_all(&[needle])
+    }
+
+    /// Wait until one capture holds every needle (a capture can catch a half-drawn frame).
+    fn wait_all(&self, needles: &[&str]) -> String {
         let deadline = Instant::now() + Duration::from_secs(20);
         loop {
             let s = self.screen();
-            if s.contains(needle) {
+            if needles.iter().all(|n| s.contains(n)) {
                 return s;
             }
             if Instant::now() > deadline {
-                panic!("{needle:?} never appeared; screen:\n{s}");
+                panic!("{needles:?} never all appeared; screen:\n{s}");
             }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// Wait until a complete frame (status line drawn) no longer shows `needle`.
+    fn wait_gone(&self, needle: &str) {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            let s = self.screen();
+            if !s.contains(needle) && s.contains("q quit") {
+                break;
+            }
+            assert!(Instant::now() < deadline, "{needle:?} never went away");
             std::thread::sleep(Duration::from_millis(50));
         }
     }
@@ -100,27 +118,31 @@ fn start(args: &str) -> Option<Tmux> {
 #[test]
 fn sim_tui_navigates_helps_and_quits() {
     let Some(t) = start("--sim") else { return };
-    let s = t.wait_for("1 Connect");
-    assert!(s.contains("Devices"), "{s}");
+    t.wait_all(&["1 Connect", "Devices"]);
     // The simulator is not wired into this build yet: the Connect screen says so plainly.
-    let s = t.wait_for("Connection failed");
+    let s = t.wait_all(&[
+        "Connection failed",
+        "sim:misfire3: not yet supported",
+        "q quit",
+    ]);
     capture("tmux-sim-connect", &s);
-    assert!(s.contains("sim:misfire3: not yet supported"), "{s}");
     t.keys(&["2"]);
     t.wait_for("Press 1 for the Connect screen");
     t.keys(&["?"]);
-    let s = t.wait_for("Help");
-    assert!(s.contains("Tab / Shift-Tab"), "{s}");
-    t.keys(&["Escape"]);
+    t.wait_all(&["Help", "Tab / Shift-Tab"]);
+    // `?` closes the overlay (an Escape directly followed by a key would read as Alt+key).
+    t.keys(&["?"]);
+    t.wait_gone("Tab / Shift-Tab");
     t.keys(&["1", "e"]);
     t.wait_for("Device string:");
     t.keys(&["-l", "kkl:"]);
     t.keys(&["Enter"]);
     t.wait_for("`kkl` needs a target");
     t.keys(&["Escape"]);
+    t.wait_gone("Device string:");
     // Resize: the UI redraws at the new size.
     t.cmd(&["resize-window", "-t", "obdkit", "-x", "80", "-y", "24"]);
-    t.wait_for("1 Connect");
+    t.wait_all(&["1 Connect", "q quit"]);
     t.keys(&["q"]);
     let deadline = Instant::now() + Duration::from_secs(20);
     while t.alive() {
@@ -158,23 +180,24 @@ fn replayed_session_fills_the_screens() {
     let Some(t) = start(&format!("--device replay:{}", path.display())) else {
         return;
     };
-    let s = t.wait_for("Connected");
-    assert!(s.contains("Adapter:  replay of"), "{s}");
+    t.wait_all(&["Connected", "Adapter:  replay of"]);
     t.keys(&["2"]);
-    let s = t.wait_for("VIN        1HGCM82633A004352");
-    assert!(s.contains("NOT READY"), "{s}");
+    t.wait_all(&["VIN        1HGCM82633A004352", "NOT READY"]);
     t.keys(&["3"]);
     t.wait_for("Cylinder 3 misfire detected");
     t.keys(&["4", "s"]);
     t.wait_for("reads/s");
     t.wait_for("Engine speed over time (rpm)");
     // After the 50 recorded reads the screen keeps the last value and says the replay ended.
-    let s = t.wait_for("end of the recording");
-    assert!(s.contains("1300.0 rpm"), "{s}");
+    let s = t.wait_all(&["end of the recording", "1300.0 rpm", "q quit"]);
     capture("tmux-replay-live", &s);
     t.keys(&["6"]);
-    t.wait_for("cylinder 3: misfire likely, 0.65 (threshold 0.40)");
-    capture("tmux-replay-misfire", &t.screen());
+    let s = t.wait_all(&[
+        "cylinder 3: misfire likely, 0.65 (threshold 0.40)",
+        "Convergence",
+        "q quit",
+    ]);
+    capture("tmux-replay-misfire", &s);
     t.keys(&["q"]);
     let _ = std::fs::remove_file(path);
 }
