@@ -16,6 +16,7 @@ pub const AFTER_HELP: &str = concat!(
     "  obdkit dtc --pending --permanent --device elm327+tcp://192.168.0.10:35000\n",
     "  obdkit dtc --clear --yes --device socketcan:can0\n",
     "  obdkit live rpm coolant 0D --interval 200 --count 50 --json --sim\n",
+    "  obdkit live rpm maf --csv --device elm327:/dev/ttyUSB0 > drive.csv\n",
     "  obdkit vin --device kkl:/dev/ttyUSB0\n",
     "  obdkit --device elm327:/dev/ttyUSB0 --record visit.obdrec   record a session\n",
     "  obdkit --device replay:visit.obdrec                          look at it again later\n",
@@ -110,6 +111,9 @@ pub struct LiveArgs {
     /// Stop after this many reads (default: until interrupted)
     #[arg(long)]
     pub count: Option<u64>,
+    /// Print CSV (t_s, then one column per value with its unit) instead of text
+    #[arg(long, conflicts_with = "json")]
+    pub csv: bool,
 }
 
 impl Cli {

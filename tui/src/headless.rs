@@ -10,6 +10,7 @@ use serde::Serialize;
 use crate::cli::{Cli, Command, DtcArgs, LiveArgs};
 use crate::device::{DeviceError, DeviceSpec};
 use crate::exit::Exit;
+use crate::export;
 use crate::units::{self, UnitSystem};
 use crate::vehicle::{ClearConfirmation, DtcKind, Vehicle, VehicleError};
 
@@ -261,7 +262,17 @@ fn live(o: &mut Out<'_>, v: &mut dyn Vehicle, args: &LiveArgs) -> Exit {
             Err(e) => return o.vehicle_error(&e),
             Ok(values) => {
                 let t = start.elapsed().as_secs_f64();
-                if o.json {
+                if args.csv {
+                    if n == 0 {
+                        let cols = values.iter().map(|x| (x.name.clone(), x.unit));
+                        let _ = writeln!(o.out, "{}", export::header(cols, UnitSystem::Metric));
+                    }
+                    let mut line = format!("{t:.3}");
+                    for x in &values {
+                        line.push_str(&format!(",{}", x.value));
+                    }
+                    let _ = writeln!(o.out, "{line}");
+                } else if o.json {
                     let line = serde_json::json!({ "t_s": t, "values": values });
                     let _ = writeln!(o.out, "{line}");
                 } else {

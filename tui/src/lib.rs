@@ -7,6 +7,7 @@ pub mod app;
 pub mod cli;
 pub mod device;
 pub mod exit;
+pub mod export;
 pub mod headless;
 pub mod history;
 pub mod pid;

@@ -208,3 +208,26 @@ fn vin_mode06_freeze() {
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert_eq!(v.as_array().unwrap().len(), 4);
 }
+
+#[test]
+fn live_csv() {
+    let (code, out, _) = run(&[
+        "live",
+        "rpm",
+        "coolant",
+        "--csv",
+        "--count",
+        "2",
+        "--interval",
+        "10",
+        "--sim",
+    ]);
+    assert_eq!(code, Exit::Ok);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines[0], "t_s,Engine speed (rpm),Coolant temperature (°C)");
+    assert_eq!(lines.len(), 3);
+    assert!(
+        lines[1].ends_with(",810,90") && lines[2].ends_with(",820,90"),
+        "{out}"
+    );
+}

@@ -286,6 +286,25 @@ fn live_screen_values_gauges_chart() {
     app.handle_key(key('u'));
     let l = lines(&app, 120, 36);
     assert_has(&l, &["Units: imperial", "194.0 °F"]);
+    // x exports the history as CSV, in the units shown.
+    let dir = std::env::temp_dir().join(format!("obdkit-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    app.live.export_dir = dir.clone();
+    app.handle_key(key('x'));
+    assert_has(&lines(&app, 120, 36), &["saved "]);
+    let file = std::fs::read_dir(&dir)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let csv = std::fs::read_to_string(&file).unwrap();
+    assert!(
+        csv.starts_with("t_s,Engine speed (rpm),Coolant temperature (°F)\n0.000,800,194\n"),
+        "{csv}"
+    );
+    assert_eq!(csv.lines().count(), 41);
+    std::fs::remove_dir_all(dir).unwrap();
     // A failed read shows the error, not a frozen value table.
     app.apply(Event::Live {
         at: 11.0,

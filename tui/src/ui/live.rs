@@ -53,6 +53,9 @@ pub struct LiveScreen {
     units: UnitSystem,
     series: Vec<Series>,
     error: Option<String>,
+    /// Where `x` writes the CSV export (the current directory by default).
+    pub export_dir: std::path::PathBuf,
+    note: Option<String>,
 }
 
 const KEYS: &[(&str, &str)] = &[
@@ -61,6 +64,7 @@ const KEYS: &[(&str, &str)] = &[
     ("s", "start / stop reading"),
     ("+ / -", "slower / faster refresh"),
     ("u", "metric / imperial units"),
+    ("x", "export the history to a CSV file"),
 ];
 
 impl Default for LiveScreen {
@@ -76,6 +80,8 @@ impl Default for LiveScreen {
             units: UnitSystem::Metric,
             series: Vec::new(),
             error: None,
+            export_dir: std::path::PathBuf::from("."),
+            note: None,
         }
     }
 }
@@ -154,6 +160,26 @@ impl LiveScreen {
         }
     }
 
+    /// Write the history as CSV into [`LiveScreen::export_dir`]; returns the file written.
+    pub fn export_csv(&mut self) -> std::io::Result<std::path::PathBuf> {
+        let cols: Vec<crate::export::Column> = self
+            .series
+            .iter()
+            .map(|s| crate::export::Column {
+                name: &s.name,
+                unit: s.unit,
+                history: &s.history,
+            })
+            .collect();
+        let csv = crate::export::live_csv(&cols, self.units);
+        let stamp = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs());
+        let path = self.export_dir.join(format!("obdkit-live-{stamp}.csv"));
+        std::fs::write(&path, csv)?;
+        Ok(path)
+    }
+
     fn fmt_value(&self, s: &Series) -> String {
         match s.history.last() {
             None => "-".into(),
@@ -180,6 +206,9 @@ impl LiveScreen {
         let mut lines = vec![Line::from(format!("Refresh: {rate}   Units: {unit_name}"))];
         if let Some(e) = &self.error {
             lines.push(Line::styled(e.clone(), Style::new().fg(Color::Red)));
+        }
+        if let Some(n) = &self.note {
+            lines.push(Line::styled(n.clone(), Style::new().fg(Color::Green)));
         }
         for s in &self.series {
             lines.push(Line::from(format!(
@@ -326,7 +355,7 @@ impl Screen for LiveScreen {
         let mut st = ListState::default().with_selected(Some(self.cursor));
         frame.render_stateful_widget(list, list_area, &mut st);
 
-        let n = self.series.len().clamp(1, 4) as u16;
+        let n = self.series.len().clamp(1, 4) as u16 + u16::from(self.note.is_some());
         let [top, mid, chart] = Layout::vertical([
             Constraint::Length(n + 3),
             Constraint::Length(3 * n.min(3)),
@@ -385,6 +414,12 @@ impl Screen for LiveScreen {
                 return restart(self);
             }
             KeyCode::Char('u') => self.units = self.units.toggled(),
+            KeyCode::Char('x') => {
+                self.note = Some(match self.export_csv() {
+                    Ok(p) => format!("saved {}", p.display()),
+                    Err(e) => format!("export failed: {e}"),
+                });
+            }
             _ => {}
         }
         Vec::new()
