@@ -8,6 +8,7 @@ pub mod cli;
 pub mod device;
 pub mod exit;
 pub mod export;
+pub mod fuzzing;
 pub mod headless;
 pub mod history;
 pub mod pid;
