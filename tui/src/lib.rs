@@ -13,6 +13,7 @@ pub mod headless;
 pub mod history;
 pub mod pid;
 pub mod record;
+pub mod svg;
 pub mod terminal;
 pub mod ui;
 pub mod units;

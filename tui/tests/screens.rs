@@ -304,6 +304,14 @@ fn live_screen_values_gauges_chart() {
         "{csv}"
     );
     assert_eq!(csv.lines().count(), 41);
+    app.handle_key(key('g'));
+    let svg = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "svg"))
+        .unwrap();
+    let svg = std::fs::read_to_string(svg).unwrap();
+    assert_eq!(svg.matches("<polyline").count(), 2);
     std::fs::remove_dir_all(dir).unwrap();
     // A failed read shows the error, not a frozen value table.
     app.apply(Event::Live {

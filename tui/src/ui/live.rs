@@ -65,6 +65,7 @@ const KEYS: &[(&str, &str)] = &[
     ("+ / -", "slower / faster refresh"),
     ("u", "metric / imperial units"),
     ("x", "export the history to a CSV file"),
+    ("g", "export the chart to an SVG file"),
 ];
 
 impl Default for LiveScreen {
@@ -177,6 +178,26 @@ impl LiveScreen {
             .map_or(0, |d| d.as_secs());
         let path = self.export_dir.join(format!("obdkit-live-{stamp}.csv"));
         std::fs::write(&path, csv)?;
+        Ok(path)
+    }
+
+    /// Write the chart of every value as SVG into [`LiveScreen::export_dir`].
+    pub fn export_svg(&mut self) -> std::io::Result<std::path::PathBuf> {
+        let cols: Vec<crate::export::Column> = self
+            .series
+            .iter()
+            .map(|s| crate::export::Column {
+                name: &s.name,
+                unit: s.unit,
+                history: &s.history,
+            })
+            .collect();
+        let svg = crate::svg::chart("obdkit live data", &cols, self.units);
+        let stamp = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs());
+        let path = self.export_dir.join(format!("obdkit-live-{stamp}.svg"));
+        std::fs::write(&path, svg)?;
         Ok(path)
     }
 
@@ -414,6 +435,12 @@ impl Screen for LiveScreen {
                 return restart(self);
             }
             KeyCode::Char('u') => self.units = self.units.toggled(),
+            KeyCode::Char('g') => {
+                self.note = Some(match self.export_svg() {
+                    Ok(p) => format!("saved {}", p.display()),
+                    Err(e) => format!("export failed: {e}"),
+                });
+            }
             KeyCode::Char('x') => {
                 self.note = Some(match self.export_csv() {
                     Ok(p) => format!("saved {}", p.display()),
