@@ -158,7 +158,11 @@ impl App {
             Tab::Mode06 if self.mode06.data.is_none() => vec![Request::Mode06],
             Tab::Misfire => {
                 self.last_misfire = Some(self.now);
-                vec![Request::Misfire]
+                if self.mode06.data.is_none() {
+                    vec![Request::Mode06, Request::Misfire]
+                } else {
+                    vec![Request::Misfire]
+                }
             }
             _ => Vec::new(),
         }
@@ -249,7 +253,26 @@ impl App {
                 .live
                 .apply(at, values.map_err(|e| e.to_string()), rate_hz),
             Event::Mode06(r) => self.mode06.data = Some(r.map_err(|e| e.to_string())),
-            Event::Misfire(r) => self.misfire.data = Some(r.map_err(|e| e.to_string())),
+            Event::Misfire(r) => {
+                let mut r = r.map_err(|e| e.to_string());
+                // The ECU's own counts beside obdkit's estimate: if the view has none, take
+                // them from the Mode 06 results read on screen 5 (MIDs A2-AD, TID 0B).
+                if let (Ok(v), Some(Ok(results))) = (&mut r, &self.mode06.data) {
+                    if v.ecu_counts.iter().all(Option::is_none) {
+                        let counts = crate::ui::mode06::misfire_counts(results);
+                        v.ecu_counts = (1..=v.limiting_probability.len() as u8)
+                            .map(|c| {
+                                counts
+                                    .iter()
+                                    .find(|e| e.0 == c)
+                                    .and_then(|e| e.1)
+                                    .map(|x| x as u32)
+                            })
+                            .collect();
+                    }
+                }
+                self.misfire.data = Some(r);
+            }
             Event::Cleared(r) => {
                 self.dtc.message = Some(match r {
                     Ok(()) => (

@@ -347,7 +347,7 @@ fn mode06_screen_pass_fail_and_misfire_counts() {
 fn misfire_screen_verdict_bars_matrix_chart() {
     let mut app = connected_app();
     let r = app.handle_key(key('6'));
-    assert!(matches!(&r[..], [Request::Misfire]));
+    assert!(matches!(&r[..], [Request::Mode06, Request::Misfire]));
     app.apply(Event::Misfire(Ok(common::misfire())));
     let l = lines(&app, 120, 36);
     capture("misfire", &l);
@@ -448,4 +448,37 @@ fn every_screen_renders_at_tiny_and_large_sizes() {
             let _ = lines(&app, w, h);
         }
     }
+}
+
+#[test]
+fn misfire_screen_takes_ecu_counts_from_mode06() {
+    let mut app = connected_app();
+    app.apply(Event::Mode06(Ok(common::mode06())));
+    let r = app.handle_key(key('6'));
+    assert!(matches!(&r[..], [Request::Misfire]));
+    let mut v = common::misfire();
+    v.ecu_counts = vec![];
+    app.apply(Event::Misfire(Ok(v)));
+    let l = lines(&app, 120, 36);
+    let row = |c: &str| {
+        l.iter()
+            .find(|x| x.starts_with(&format!("│{c}    ")))
+            .cloned()
+            .unwrap()
+    };
+    assert!(
+        row("3").trim_end_matches('│').trim_end().ends_with("37"),
+        "{}",
+        l.join("\n")
+    );
+    assert!(
+        row("1").trim_end_matches('│').trim_end().ends_with(" 0"),
+        "{}",
+        l.join("\n")
+    );
+    assert!(
+        row("2").trim_end_matches('│').trim_end().ends_with("-"),
+        "{}",
+        l.join("\n")
+    );
 }
