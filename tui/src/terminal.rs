@@ -26,7 +26,7 @@ pub fn run(start: Option<DeviceSpec>, record: Option<PathBuf>) -> io::Result<()>
             worker.send(r);
         }
     }
-    let mut terminal = ratatui::init();
+    let mut terminal = ratatui::try_init()?;
     let result = (|| -> io::Result<()> {
         loop {
             for ev in worker.poll() {

@@ -231,3 +231,18 @@ fn live_csv() {
         "{out}"
     );
 }
+
+#[test]
+fn tui_without_a_terminal_fails_cleanly() {
+    let out = Proc::new(env!("CARGO_BIN_EXE_obdkit"))
+        .arg("--sim")
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("obdkit: terminal error") && !err.contains("panicked"),
+        "{err}"
+    );
+}
