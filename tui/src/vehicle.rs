@@ -2,8 +2,10 @@
 //! returns (the screens' view models).
 //!
 //! A [`Vehicle`] is what an opened device gives: SAE J1979 services 01-0A behind one object.
-//! It is implemented over `obd_service::Client` once that crate is on main; until then
-//! [`crate::device::open`] reports every device as not yet supported and no data is invented.
+//! [`crate::device::service_vehicle::ServiceVehicle`] implements it over `obd_service::Client`
+//! for any J1979 transport; [`crate::record::ReplayVehicle`] for a recorded session. Devices
+//! whose transport is not in this build fail to open ([`crate::device::open`]): no data is
+//! ever invented.
 
 use core::fmt;
 

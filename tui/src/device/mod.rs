@@ -2,6 +2,7 @@
 
 pub mod list;
 pub mod open;
+pub mod service_vehicle;
 pub mod spec;
 
 pub use open::{DeviceError, open};

@@ -1,10 +1,12 @@
 //! Opening a [`DeviceSpec`] as a [`Vehicle`].
 //!
-//! What each kind needs, and whether this build has it:
+//! Every kind but `replay:` needs an `obd_service::Transport` from its backend, wrapped in
+//! [`super::service_vehicle::ServiceVehicle`] (the J1979 layer, wired and tested). What each
+//! kind needs, and whether this build has it:
 //!
-//! | kind | needs | this build |
+//! | kind | transport from | this build |
 //! |---|---|---|
-//! | `elm327:` / `elm327+tcp://` | `crates/elm327` host driver + `obd-service` client | not yet supported |
+//! | `elm327:` / `elm327+tcp://` | `crates/elm327` host driver | not yet supported |
 //! | `socketcan:` | `crates/backends` SocketCAN link + ISO-TP transport | not yet supported |
 //! | `slcan:` | `crates/backends` SLCAN link | not yet supported |
 //! | `kkl:` | `crates/backends` KKL link + K-line transport | not yet supported |
@@ -56,7 +58,7 @@ impl std::error::Error for DeviceError {}
 fn missing_part(spec: &DeviceSpec) -> &'static str {
     match spec {
         DeviceSpec::Elm327Serial { .. } | DeviceSpec::Elm327Tcp { .. } => {
-            "the ELM327 driver and the J1979 client are not wired in yet"
+            "the ELM327 driver is not wired in yet"
         }
         DeviceSpec::SocketCan { .. } => "the SocketCAN backend is not wired in yet",
         DeviceSpec::Slcan { .. } => "the SLCAN backend is not wired in yet",

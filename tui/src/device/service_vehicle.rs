@@ -1,0 +1,284 @@
+//! The [`Vehicle`] over any `obd_service::Transport`: SAE J1979 services 01-0A through
+//! `obd_service::Client`, with the client's decoded results turned into the screens' view
+//! models (DTC descriptions from `obd_service::describe`, Mode 06 names from its MID / TID
+//! tables, readiness from PID 01).
+
+use std::collections::BTreeMap;
+
+use obd_service as svc;
+use obd_service::{Client, ClientError, Transport, TransportError};
+
+use crate::pid::Pid;
+use crate::units::Unit;
+use crate::vehicle::{
+    ClearConfirmation, Dtc, DtcKind, Ecu, EcuDtcs, FreezeFrame, Identity, LiveValue, MisfireView,
+    Mode06Result, Overview, Readiness, Vehicle, VehicleError,
+};
+
+/// A vehicle reached through a J1979 transport.
+pub struct ServiceVehicle<T: Transport> {
+    client: Client<T>,
+    identity: Identity,
+}
+
+impl<T: Transport> ServiceVehicle<T> {
+    /// A vehicle on `transport`; `identity` is what the backend learnt while opening it
+    /// (adapter name, battery voltage, detected protocol).
+    pub fn new(transport: T, identity: Identity) -> Self {
+        ServiceVehicle {
+            client: Client::new(transport),
+            identity,
+        }
+    }
+}
+
+/// The client's errors in the words the screens use.
+pub fn vehicle_error(e: ClientError) -> VehicleError {
+    match e {
+        ClientError::Transport(TransportError::NoResponse) => {
+            VehicleError::NoResponse("no reply within P2".into())
+        }
+        ClientError::Transport(t) => VehicleError::Adapter(t.to_string()),
+        ClientError::Rejected(_) => VehicleError::Refused(e.to_string()),
+        ClientError::Request(r) => VehicleError::Adapter(format!("request not sent: {r}")),
+    }
+}
+
+/// A decoded J1979 value as a [`LiveValue`]: SI units map one to one; milli- units are scaled
+/// to the base unit; any other unit keeps its symbol in the name and shows as a plain number.
+pub fn live_value(pid: u8, v: &svc::Value) -> LiveValue {
+    let x = f64::from(v.value);
+    let (value, unit) = match v.unit {
+        svc::Unit::None | svc::Unit::Boolean => (x, Unit::None),
+        svc::Unit::Count => (x, Unit::Count),
+        svc::Unit::Percent => (x, Unit::Percent),
+        svc::Unit::Celsius => (x, Unit::Celsius),
+        svc::Unit::KiloPascal => (x, Unit::KiloPascal),
+        svc::Unit::Pascal => (x / 1000.0, Unit::KiloPascal),
+        svc::Unit::Rpm => (x, Unit::Rpm),
+        svc::Unit::KmPerHour => (x, Unit::KmPerHour),
+        svc::Unit::Kilometre => (x, Unit::Kilometres),
+        svc::Unit::Degree => (x, Unit::Degrees),
+        svc::Unit::GramsPerSecond => (x, Unit::GramsPerSecond),
+        svc::Unit::Volt => (x, Unit::Volts),
+        svc::Unit::MilliVolt => (x / 1000.0, Unit::Volts),
+        svc::Unit::Second => (x, Unit::Seconds),
+        svc::Unit::MilliSecond => (x / 1000.0, Unit::Seconds),
+        svc::Unit::Minute => (x, Unit::Minutes),
+        other => {
+            return LiveValue {
+                pid: Pid(pid),
+                name: format!("{} ({})", v.name, other.symbol()),
+                value: x,
+                unit: Unit::None,
+            };
+        }
+    };
+    LiveValue {
+        pid: Pid(pid),
+        name: v.name.to_string(),
+        value,
+        unit,
+    }
+}
+
+fn values(pid: u8, data: &svc::PidData) -> Vec<LiveValue> {
+    match data {
+        svc::PidData::Values(vs) => vs.iter().map(|v| live_value(pid, v)).collect(),
+        _ => Vec::new(),
+    }
+}
+
+fn their_kind(k: DtcKind) -> svc::DtcKind {
+    match k {
+        DtcKind::Stored => svc::DtcKind::Stored,
+        DtcKind::Pending => svc::DtcKind::Pending,
+        DtcKind::Permanent => svc::DtcKind::Permanent,
+    }
+}
+
+impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
+    fn identity(&mut self) -> Result<Identity, VehicleError> {
+        Ok(self.identity.clone())
+    }
+
+    fn overview(&mut self) -> Result<Overview, VehicleError> {
+        let supported = self.client.supported_pids().map_err(vehicle_error)?;
+        let names: BTreeMap<String, String> = self
+            .client
+            .ecu_names()
+            .map(|v| {
+                v.into_iter()
+                    .map(|e| (e.ecu.to_string(), e.value))
+                    .collect()
+            })
+            .unwrap_or_default();
+        let ecus = supported
+            .keys()
+            .map(|id| Ecu {
+                address: id.to_string(),
+                name: names.get(&id.to_string()).cloned(),
+            })
+            .collect();
+        let vin = self.client.vin().ok().map(|v| v.as_str().to_string());
+        let status = self.client.readiness().map_err(vehicle_error)?;
+        let mil_on = status.iter().any(|s| s.value.mil == Some(true));
+        let dtc_count = status
+            .iter()
+            .map(|s| s.value.dtc_count.unwrap_or(0))
+            .fold(0u8, u8::saturating_add);
+        // Readiness of the first ECU that reports it (the engine ECU answers first on CAN).
+        let readiness = status
+            .first()
+            .map(|s| {
+                s.value
+                    .monitors
+                    .iter()
+                    .map(|m| Readiness {
+                        name: m.monitor.name().to_string(),
+                        supported: m.state != svc::MonitorState::NotAvailable,
+                        complete: m.state == svc::MonitorState::Complete,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        Ok(Overview {
+            vin,
+            protocol: self.identity.protocol.clone(),
+            ecus,
+            mil_on,
+            dtc_count,
+            readiness,
+        })
+    }
+
+    fn dtcs(&mut self, kinds: &[DtcKind]) -> Result<Vec<EcuDtcs>, VehicleError> {
+        let mut by_ecu: BTreeMap<String, Vec<Dtc>> = BTreeMap::new();
+        for &k in kinds {
+            match self.client.dtcs(their_kind(k)) {
+                Ok(list) => {
+                    for e in list {
+                        let codes = by_ecu.entry(e.ecu.to_string()).or_default();
+                        codes.extend(e.dtcs.iter().map(|d| Dtc {
+                            code: d.to_string(),
+                            description: svc::describe(*d).map(|t| t.to_string()),
+                            kind: k,
+                        }));
+                    }
+                }
+                // Cars without service 07 / 0A (older ones) refuse or ignore it: not an error.
+                Err(ClientError::Rejected(_))
+                | Err(ClientError::Transport(TransportError::NoResponse))
+                    if k != DtcKind::Stored => {}
+                Err(e) => return Err(vehicle_error(e)),
+            }
+        }
+        Ok(by_ecu
+            .into_iter()
+            .map(|(ecu, codes)| EcuDtcs { ecu, codes })
+            .collect())
+    }
+
+    fn freeze_frames(&mut self) -> Result<Vec<FreezeFrame>, VehicleError> {
+        let frames = self.client.freeze_frame(0).map_err(vehicle_error)?;
+        Ok(frames
+            .into_iter()
+            .map(|f| FreezeFrame {
+                ecu: f.ecu.to_string(),
+                dtc: Some(f.dtc.to_string()),
+                values: f
+                    .values
+                    .iter()
+                    .flat_map(|i| values(i.pid, &i.data))
+                    .collect(),
+            })
+            .collect())
+    }
+
+    fn supported_pids(&mut self) -> Result<Vec<Pid>, VehicleError> {
+        let sets = self.client.supported_pids().map_err(vehicle_error)?;
+        let all = sets
+            .values()
+            .fold(svc::SupportedSet::new(), |acc, s| acc.union(s));
+        Ok(all.iter(true).map(Pid).collect())
+    }
+
+    fn read_pids(&mut self, pids: &[Pid]) -> Result<Vec<LiveValue>, VehicleError> {
+        let bytes: Vec<u8> = pids.iter().map(|p| p.0).collect();
+        let readings = self.client.read_pids(&bytes).map_err(vehicle_error)?;
+        // One value per PID: the first ECU that answered it (the engine ECU on CAN).
+        let mut seen = Vec::new();
+        let mut out = Vec::new();
+        for r in readings {
+            if seen.contains(&r.pid) {
+                continue;
+            }
+            seen.push(r.pid);
+            out.extend(values(r.pid, &r.data));
+        }
+        Ok(out)
+    }
+
+    fn mode06(&mut self) -> Result<Vec<Mode06Result>, VehicleError> {
+        let per_ecu = self.client.mode06().map_err(vehicle_error)?;
+        let mut out = Vec::new();
+        for e in per_ecu {
+            for r in &e.results {
+                let v = live_value(
+                    0,
+                    &svc::Value {
+                        name: "",
+                        short: "",
+                        value: r.value,
+                        unit: r.scaling.unit,
+                    },
+                );
+                let scale = if r.value != 0.0 {
+                    v.value / f64::from(r.value)
+                } else {
+                    1.0
+                };
+                out.push(Mode06Result {
+                    ecu: e.ecu.to_string(),
+                    mid: r.mid,
+                    tid: r.tid,
+                    name: format!(
+                        "{}: {}{}",
+                        svc::mode06::mid_name(r.mid),
+                        svc::mode06::tid_name(r.mid, r.tid),
+                        if v.name.is_empty() {
+                            String::new()
+                        } else {
+                            format!(" {}", v.name.trim())
+                        }
+                    ),
+                    value: v.value,
+                    min: f64::from(r.min) * scale,
+                    max: f64::from(r.max) * scale,
+                    unit: v.unit,
+                });
+            }
+        }
+        Ok(out)
+    }
+
+    fn clear_dtcs(&mut self, _confirmation: ClearConfirmation) -> Result<(), VehicleError> {
+        // Our confirmation proves the user typed CLEAR (or passed --yes): hand the client its
+        // own proof of the same answer.
+        let Some(theirs) = svc::ClearConfirmation::from_typed_answer(svc::ClearConfirmation::WORD)
+        else {
+            return Err(VehicleError::Refused("not confirmed".into()));
+        };
+        self.client
+            .clear_dtcs(theirs)
+            .map(|_| ())
+            .map_err(vehicle_error)
+    }
+
+    fn misfire(&mut self) -> Result<MisfireView, VehicleError> {
+        Err(VehicleError::NotAvailable(
+            "a J1979 link carries no crank tooth events (the ECU's own counts are on screen 5)"
+                .into(),
+        ))
+    }
+}
