@@ -1,10 +1,10 @@
-//! Service 01 PIDs as the command line names them: by hex number (`0C`, `0x0C`) or by a short
-//! name (`rpm`). Numbers and meanings are SAE J1979 Appendix B; the names are obdkit's.
+//! Service 01 PIDs as the command line names them: by hex number (`0C`, `0x0C`) or by the
+//! short name of obd-service's PID table (`rpm`, SAE J1979 Appendix B numbering).
 
 use core::fmt;
 use core::str::FromStr;
 
-use crate::units::Unit;
+use obd_service::pid::{PIDS, pid_by_short, pid_info};
 
 /// A service 01 parameter identifier (SAE J1979 Appendix B).
 #[derive(
@@ -12,77 +12,16 @@ use crate::units::Unit;
 )]
 pub struct Pid(pub u8);
 
-/// One entry of the short-name table: PID, CLI name, display name, unit.
-#[derive(Clone, Copy, Debug)]
-pub struct PidName {
-    /// The PID number.
-    pub pid: Pid,
-    /// The name the command line accepts (`rpm`).
-    pub short: &'static str,
-    /// The name the screens show.
-    pub long: &'static str,
-    /// The SI unit J1979 defines for it.
-    pub unit: Unit,
-}
-
-const fn n(pid: u8, short: &'static str, long: &'static str, unit: Unit) -> PidName {
-    PidName {
-        pid: Pid(pid),
-        short,
-        long,
-        unit,
-    }
-}
-
-/// The PIDs a mechanic asks for by name (SAE J1979 Appendix B numbering).
-pub const PID_NAMES: &[PidName] = &[
-    n(0x04, "load", "Calculated load", Unit::Percent),
-    n(0x05, "coolant", "Coolant temperature", Unit::Celsius),
-    n(0x06, "stft1", "Short term fuel trim B1", Unit::Percent),
-    n(0x07, "ltft1", "Long term fuel trim B1", Unit::Percent),
-    n(0x08, "stft2", "Short term fuel trim B2", Unit::Percent),
-    n(0x09, "ltft2", "Long term fuel trim B2", Unit::Percent),
-    n(0x0A, "fuel_pressure", "Fuel pressure", Unit::KiloPascal),
-    n(0x0B, "map", "Intake manifold pressure", Unit::KiloPascal),
-    n(0x0C, "rpm", "Engine speed", Unit::Rpm),
-    n(0x0D, "speed", "Vehicle speed", Unit::KmPerHour),
-    n(0x0E, "timing", "Timing advance", Unit::Degrees),
-    n(0x0F, "iat", "Intake air temperature", Unit::Celsius),
-    n(0x10, "maf", "Mass air flow", Unit::GramsPerSecond),
-    n(0x11, "throttle", "Throttle position", Unit::Percent),
-    n(0x1F, "runtime", "Run time since start", Unit::Seconds),
-    n(
-        0x21,
-        "mil_distance",
-        "Distance with MIL on",
-        Unit::Kilometres,
-    ),
-    n(0x2F, "fuel_level", "Fuel level", Unit::Percent),
-    n(
-        0x31,
-        "clear_distance",
-        "Distance since codes cleared",
-        Unit::Kilometres,
-    ),
-    n(0x33, "baro", "Barometric pressure", Unit::KiloPascal),
-    n(0x3C, "cat_temp", "Catalyst temperature B1S1", Unit::Celsius),
-    n(0x42, "voltage", "Control module voltage", Unit::Volts),
-    n(0x43, "abs_load", "Absolute load", Unit::Percent),
-    n(0x44, "lambda", "Commanded equivalence ratio", Unit::None),
-    n(0x46, "ambient", "Ambient air temperature", Unit::Celsius),
-    n(0x5C, "oil_temp", "Engine oil temperature", Unit::Celsius),
+/// The PIDs the Live screen offers before the car has said which it supports.
+pub const COMMON_PIDS: &[u8] = &[
+    0x04, 0x05, 0x06, 0x07, 0x0B, 0x0C, 0x0D, 0x0E, 0x0F, 0x10, 0x11, 0x2F, 0x42,
 ];
 
 impl Pid {
-    /// The table entry for this PID, if it has a short name.
-    pub fn name(self) -> Option<&'static PidName> {
-        PID_NAMES.iter().find(|e| e.pid == self)
-    }
-
-    /// The name the screens show (`PID 0x5A` for PIDs without a name).
+    /// The name the screens show (`PID 0x5A` for PIDs the table does not know).
     pub fn label(self) -> String {
-        match self.name() {
-            Some(e) => e.long.to_string(),
+        match pid_info(self.0) {
+            Some(i) => i.name.to_string(),
             None => format!("PID 0x{:02X}", self.0),
         }
     }
@@ -99,13 +38,13 @@ impl fmt::Display for PidError {
             "`{}` is neither a hex PID (00-FF, e.g. 0C) nor a known name (",
             self.0
         )?;
-        for (i, e) in PID_NAMES.iter().enumerate() {
+        for (i, p) in COMMON_PIDS.iter().filter_map(|&p| pid_info(p)).enumerate() {
             if i > 0 {
                 f.write_str(", ")?;
             }
-            f.write_str(e.short)?;
+            f.write_str(p.short)?;
         }
-        f.write_str(")")
+        write!(f, ", ... {} names in all)", PIDS.len())
     }
 }
 
@@ -116,17 +55,18 @@ impl FromStr for Pid {
 
     fn from_str(s: &str) -> Result<Self, PidError> {
         let t = s.trim();
-        let lower = t.to_ascii_lowercase();
-        if let Some(e) = PID_NAMES.iter().find(|e| e.short == lower) {
-            return Ok(e.pid);
-        }
-        let hex = lower.strip_prefix("0x").unwrap_or(&lower);
+        let hex = t
+            .strip_prefix("0x")
+            .or_else(|| t.strip_prefix("0X"))
+            .unwrap_or(t);
         if (1..=2).contains(&hex.len()) && hex.bytes().all(|b| b.is_ascii_hexdigit()) {
             if let Ok(v) = u8::from_str_radix(hex, 16) {
                 return Ok(Pid(v));
             }
         }
-        Err(PidError(s.to_string()))
+        pid_by_short(t)
+            .map(|p| Pid(p.pid))
+            .ok_or_else(|| PidError(s.to_string()))
     }
 }
 
@@ -148,6 +88,7 @@ mod tests {
         assert_eq!("rpm".parse(), Ok(Pid(0x0C)));
         assert_eq!("RPM".parse(), Ok(Pid(0x0C)));
         assert_eq!("coolant".parse(), Ok(Pid(0x05)));
+        assert_eq!("speed".parse(), Ok(Pid(0x0D)));
         assert!("100".parse::<Pid>().is_err());
         assert!("zz".parse::<Pid>().is_err());
         assert!("".parse::<Pid>().is_err());
@@ -155,15 +96,13 @@ mod tests {
     }
 
     #[test]
-    fn names_are_unique_and_hex_free() {
-        for (i, a) in PID_NAMES.iter().enumerate() {
-            for b in &PID_NAMES[i + 1..] {
-                assert_ne!(a.short, b.short);
-                assert_ne!(a.pid, b.pid);
-            }
-            // A short name that also reads as hex would be ambiguous.
-            assert!(a.short.len() > 2 || !a.short.bytes().all(|c| c.is_ascii_hexdigit()));
+    fn common_pids_have_names() {
+        for &p in COMMON_PIDS {
+            let info = pid_info(p).expect("common PID in the table");
+            assert_eq!(info.short.parse(), Ok(Pid(p)));
+            assert!(!Pid(p).label().starts_with("PID 0x"));
         }
+        assert_eq!(Pid(0xFE).label(), "PID 0xFE");
     }
 
     #[test]

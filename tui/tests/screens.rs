@@ -273,7 +273,7 @@ fn live_screen_values_gauges_chart() {
     assert_has(
         &l,
         &[
-            "[x] 05 Coolant temperature",
+            "[x] 05 Engine coolant temperature",
             "[x] 0C Engine speed",
             "[ ] 0D Vehicle speed",
             "Refresh: 4.0 reads/s",

@@ -17,7 +17,7 @@ use ratatui::widgets::{
 use super::Screen;
 use super::common::{not_connected, selected};
 use crate::history::{DEFAULT_CAPACITY, History};
-use crate::pid::{PID_NAMES, Pid};
+use crate::pid::{COMMON_PIDS, Pid};
 use crate::units::{self, Unit, UnitSystem};
 use crate::vehicle::LiveValue;
 use crate::worker::Request;
@@ -72,7 +72,7 @@ impl Default for LiveScreen {
     fn default() -> Self {
         LiveScreen {
             connected: false,
-            available: PID_NAMES.iter().map(|e| e.pid).collect(),
+            available: COMMON_PIDS.iter().map(|&p| Pid(p)).collect(),
             cursor: 0,
             chosen: vec![Pid(0x0C), Pid(0x05)],
             running: false,
@@ -355,7 +355,7 @@ impl Screen for LiveScreen {
             return not_connected(frame, area, " Live data ");
         }
         let [list_area, main] =
-            Layout::horizontal([Constraint::Length(34), Constraint::Min(20)]).areas(area);
+            Layout::horizontal([Constraint::Length(40), Constraint::Min(20)]).areas(area);
         let items: Vec<ListItem> = self
             .available
             .iter()
