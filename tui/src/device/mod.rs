@@ -1,5 +1,6 @@
 //! Devices: the `--device` syntax, opening a device, and listing the devices on this machine.
 
+pub mod elm327;
 pub mod list;
 pub mod open;
 pub mod service_vehicle;

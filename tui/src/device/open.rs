@@ -6,7 +6,7 @@
 //!
 //! | kind | transport from | this build |
 //! |---|---|---|
-//! | `elm327:` / `elm327+tcp://` | `crates/elm327` host driver | not yet supported |
+//! | `elm327:` / `elm327+tcp://` | `crates/elm327` host driver ([`super::elm327`]) | **supported** |
 //! | `socketcan:` | `crates/backends` SocketCAN link + ISO-TP transport | not yet supported |
 //! | `slcan:` | `crates/backends` SLCAN link | not yet supported |
 //! | `kkl:` | `crates/backends` KKL link + K-line transport | not yet supported |
@@ -58,7 +58,7 @@ impl std::error::Error for DeviceError {}
 fn missing_part(spec: &DeviceSpec) -> &'static str {
     match spec {
         DeviceSpec::Elm327Serial { .. } | DeviceSpec::Elm327Tcp { .. } => {
-            "the ELM327 driver is not wired in yet"
+            "ELM327 adapters are opened by `open` itself"
         }
         DeviceSpec::SocketCan { .. } => "the SocketCAN backend is not wired in yet",
         DeviceSpec::Slcan { .. } => "the SLCAN backend is not wired in yet",
@@ -71,6 +71,8 @@ fn missing_part(spec: &DeviceSpec) -> &'static str {
 /// Open a device. Blocks while the adapter is initialised; call it from the worker thread.
 pub fn open(spec: &DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError> {
     match spec {
+        DeviceSpec::Elm327Tcp { host, port } => super::elm327::open_tcp(host, *port),
+        DeviceSpec::Elm327Serial { path, baud } => super::elm327::open_serial(path, *baud),
         DeviceSpec::Replay { file } => ReplayVehicle::open(Path::new(file))
             .map(|v| Box::new(v) as Box<dyn Vehicle>)
             .map_err(|e| DeviceError::Open(format!("{file}: {e}"))),
