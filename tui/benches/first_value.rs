@@ -1,10 +1,12 @@
-//! Time from connecting to the first live value, through the real worker thread and the
-//! replay device (a recorded session; the built-in simulator is not wired in yet). This is
-//! obdkit's own overhead: opening, identification, overview, then the first live read.
+//! Time from connecting to the first live value, through the real worker thread: on the replay
+//! device (obdkit's own overhead) and through the ELM327 driver and dongle interpreter over
+//! local TCP (the built-in simulator is not wired in yet).
 #![allow(missing_docs)]
 
 #[path = "../tests/common/mod.rs"]
 mod common;
+#[path = "../tests/common/dongle.rs"]
+mod dongle;
 
 use std::time::Duration;
 
@@ -47,6 +49,34 @@ fn bench(c: &mut Criterion) {
         })
     });
     let _ = std::fs::remove_file(path);
+    // The same through the real ELM327 host driver and the dongle interpreter over local TCP
+    // (reset, protocol search, speed-up detection, AT RV, overview, then the first 01 0C).
+    c.bench_function("connect_to_first_live_value_elm327_tcp", |b| {
+        b.iter(|| {
+            let spec: obdkit::device::DeviceSpec =
+                format!("elm327+tcp://127.0.0.1:{}", dongle::serve())
+                    .parse()
+                    .unwrap();
+            let w = Worker::spawn(Box::new(obdkit::device::open));
+            w.send(Request::Connect(spec));
+            w.send(Request::StartLive {
+                pids: vec![Pid(0x0C)],
+                interval: Duration::from_millis(100),
+            });
+            loop {
+                match w.recv_timeout(Duration::from_secs(30)) {
+                    Some(Event::Live { values, .. }) => {
+                        assert!(values.is_ok(), "{values:?}");
+                        break;
+                    }
+                    Some(Event::ConnectFailed(m)) => panic!("{m}"),
+                    Some(_) => {}
+                    None => panic!("no live value"),
+                }
+            }
+            w.shutdown();
+        })
+    });
 }
 
 criterion_group!(benches, bench);
