@@ -4,6 +4,8 @@
 #![allow(missing_docs)]
 
 mod common;
+#[path = "common/dongle.rs"]
+mod dongle;
 
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -200,4 +202,29 @@ fn replayed_session_fills_the_screens() {
     capture("tmux-replay-misfire", &s);
     t.keys(&["q"]);
     let _ = std::fs::remove_file(path);
+}
+
+#[test]
+fn wifi_elm327_tui() {
+    let port = dongle::serve();
+    let Some(t) = start(&format!("--device elm327+tcp://127.0.0.1:{port}")) else {
+        return;
+    };
+    let s = t.wait_all(&[
+        "Connected",
+        "Adapter:  ELM327",
+        "Battery:  12.6 V",
+        "q quit",
+    ]);
+    capture("tmux-elm327-connect", &s);
+    t.keys(&["2"]);
+    let s = t.wait_all(&["MIL        ON", "ECUs       7E8", "q quit"]);
+    capture("tmux-elm327-overview", &s);
+    t.keys(&["4", "s"]);
+    t.wait_all(&["1726.0 rpm", "83.0 °C", "reads/s", "q quit"]);
+    // Once the measured refresh rate is in.
+    t.wait_gone("Refresh: 0.0 reads/s");
+    let s = t.wait_all(&["1726.0 rpm", "reads/s", "q quit"]);
+    capture("tmux-elm327-live", &s);
+    t.keys(&["q"]);
 }

@@ -105,7 +105,14 @@ fn gauge_range(unit: Unit) -> (f64, f64) {
 impl LiveScreen {
     /// The PIDs the car supports (replaces the default list; unsupported chosen PIDs drop).
     pub fn set_supported(&mut self, pids: Vec<Pid>) {
-        let pids: Vec<Pid> = pids.into_iter().filter(|p| p.0 % 0x20 != 0).collect();
+        // Only PIDs that carry numbers (not the bitmaps, monitor status, fuel system state...).
+        let pids: Vec<Pid> = pids
+            .into_iter()
+            .filter(|p| {
+                obd_service::pid_info(p.0)
+                    .is_some_and(|i| matches!(i.kind, obd_service::pid::PidKind::Linear(_)))
+            })
+            .collect();
         if pids.is_empty() {
             return;
         }
