@@ -1,2 +1,17 @@
 //! A simulated vehicle: J1979 ECUs on CAN and K-line with realistic timing and fault injection.
 #![forbid(unsafe_code)]
+
+pub mod car;
+pub mod clock;
+pub mod dtc;
+pub mod misfire_truth;
+pub mod protocol;
+pub mod readiness;
+pub mod rng;
+pub mod scenario;
+pub mod vehicle;
+pub mod vin;
+
+pub use clock::{Clock, RealClock, VirtualClock};
+pub use protocol::Protocol;
+pub use scenario::Scenario;
