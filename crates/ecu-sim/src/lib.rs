@@ -9,6 +9,7 @@ pub mod protocol;
 pub mod readiness;
 pub mod rng;
 pub mod scenario;
+pub mod server;
 pub mod vehicle;
 pub mod vin;
 

@@ -89,8 +89,8 @@ impl MisfireCounter {
             self.window_cycle += 1;
             if self.window_cycle == WINDOW_CYCLES {
                 let total: u32 = self.window.iter().sum();
-                let failed = total as f64
-                    > EMISSION_THRESHOLD * (WINDOW_CYCLES as usize * CYLINDERS) as f64;
+                let failed =
+                    total as f64 > EMISSION_THRESHOLD * (WINDOW_CYCLES as usize * CYLINDERS) as f64;
                 for c in 0..CYLINDERS {
                     self.ewma[c] = 0.9 * self.ewma[c] + 0.1 * self.window[c] as f64;
                 }

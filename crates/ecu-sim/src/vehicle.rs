@@ -242,7 +242,11 @@ impl Vehicle {
             s.ltft_pct += (target - s.ltft_pct) * (dt / 20.0).min(1.0);
             let phase = (2.0 * core::f64::consts::PI * switch_hz * t).sin();
             s.stft_pct = (lean_err - s.ltft_pct).clamp(-25.0, 25.0) + 4.0 * phase.signum() * 0.8;
-            let amp = if self.scenario == Scenario::O2 { 0.25 } else { 0.38 };
+            let amp = if self.scenario == Scenario::O2 {
+                0.25
+            } else {
+                0.38
+            };
             s.o2_b1s1_v = 0.45 + amp * (3.0 * phase).tanh();
             s.o2_b1s2_v = 0.66 + 0.04 * (0.05 * t).sin();
         } else {
@@ -291,7 +295,11 @@ mod tests {
         let first = h[0];
         let last = h[h.len() - 1];
         assert!(first.coolant_c < 40.0);
-        assert!((85.0..=92.0).contains(&last.coolant_c), "{}", last.coolant_c);
+        assert!(
+            (85.0..=92.0).contains(&last.coolant_c),
+            "{}",
+            last.coolant_c
+        );
         // Idle phase: zero speed, raised idle while cold.
         assert_eq!(h[100].speed_kmh, 0.0);
         assert!(h[100].rpm > 800.0);
