@@ -16,9 +16,11 @@ pub mod responder;
 pub mod rng;
 pub mod scenario;
 pub mod server;
+pub mod sim_vehicle;
 pub mod vehicle;
 pub mod vin;
 
 pub use clock::{Clock, RealClock, VirtualClock};
 pub use protocol::Protocol;
 pub use scenario::Scenario;
+pub use sim_vehicle::SimVehicle;
