@@ -1,2 +1,5 @@
 //! Host links: serial, TCP, SocketCAN, SLCAN and KKL adapters behind one vehicle transport.
 #![forbid(unsafe_code)]
+
+pub mod can_link;
+pub mod kline_link;

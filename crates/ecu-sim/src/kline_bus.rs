@@ -374,7 +374,9 @@ impl SimKLine {
             }
             let p2 = Duration(self.rng.range_u64(25_000, 35_000));
             let msgs = if self.state == State::WokenUp || data == [0x81] {
-                if self.protocol != Protocol::KwpFast || data != [0x81] {
+                // Only the engine ECU answers StartCommunication; the others listen silently
+                // and answer requests once the session is up (as obd-kline's virtual line).
+                if self.protocol != Protocol::KwpFast || data != [0x81] || ecu != EcuKind::Engine {
                     continue;
                 }
                 vec![(next_start + p2, vec![0xC1, 0xE9, 0x8F])]

@@ -1,0 +1,70 @@
+//! A raw K-line link as the K-line transport needs it: a UART at a settable baud rate that
+//! also reads back its own bytes (half duplex), plus control of the line level for the
+//! 5-baud address and the fast-init wake-up pattern. Implemented by the simulated
+//! vehicle's K-line here and by KKL cables elsewhere in this crate.
+
+use crate::can_link::LinkError;
+use ecu_sim::kline_bus::SimKLine;
+use obd_wire::Instant;
+
+/// A K-line interface (ISO 9141-2 §5.1 physical layer).
+pub trait KLineLink {
+    /// The link's current time.
+    fn now(&self) -> Instant;
+    /// Block until `t` (the 5-baud bits and wake-up pulse are timed with it).
+    fn wait_until(&mut self, t: Instant);
+    /// Set the UART's baud rate (10400 for ISO 9141-2 / ISO 14230-4).
+    fn set_baud(&mut self, baud: u32) -> Result<(), LinkError>;
+    /// Drive the line low (`true`, a break) or release it to the idle high level (`false`).
+    fn set_break(&mut self, low: bool) -> Result<(), LinkError>;
+    /// Transmit one byte now (its echo comes back through [`KLineLink::recv_byte`]).
+    fn send_byte(&mut self, byte: u8) -> Result<(), LinkError>;
+    /// The next byte from the line (echo or ECU), or `Ok(None)` once `deadline` passed.
+    fn recv_byte(&mut self, deadline: Instant) -> Result<Option<u8>, LinkError>;
+}
+
+impl<L: KLineLink + ?Sized> KLineLink for &mut L {
+    fn now(&self) -> Instant {
+        (**self).now()
+    }
+    fn wait_until(&mut self, t: Instant) {
+        (**self).wait_until(t)
+    }
+    fn set_baud(&mut self, baud: u32) -> Result<(), LinkError> {
+        (**self).set_baud(baud)
+    }
+    fn set_break(&mut self, low: bool) -> Result<(), LinkError> {
+        (**self).set_break(low)
+    }
+    fn send_byte(&mut self, byte: u8) -> Result<(), LinkError> {
+        (**self).send_byte(byte)
+    }
+    fn recv_byte(&mut self, deadline: Instant) -> Result<Option<u8>, LinkError> {
+        (**self).recv_byte(deadline)
+    }
+}
+
+/// The simulated vehicle's K-line is a link: byte times at the baud rate, echo, line level.
+impl KLineLink for SimKLine {
+    fn now(&self) -> Instant {
+        self.clock().now()
+    }
+    fn wait_until(&mut self, t: Instant) {
+        self.clock().wait_until(t);
+    }
+    fn set_baud(&mut self, baud: u32) -> Result<(), LinkError> {
+        SimKLine::set_baud(self, baud);
+        Ok(())
+    }
+    fn set_break(&mut self, low: bool) -> Result<(), LinkError> {
+        SimKLine::set_break(self, low);
+        Ok(())
+    }
+    fn send_byte(&mut self, byte: u8) -> Result<(), LinkError> {
+        self.write(&[byte]);
+        Ok(())
+    }
+    fn recv_byte(&mut self, deadline: Instant) -> Result<Option<u8>, LinkError> {
+        Ok(self.read(deadline).map(|b| b.byte))
+    }
+}
