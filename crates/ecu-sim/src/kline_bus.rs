@@ -196,7 +196,10 @@ impl SimKLine {
 
     /// The next byte on the line (echo or ECU), waiting until `deadline` at most.
     pub fn read(&mut self, deadline: Instant) -> Option<KByte> {
-        self.poll(deadline);
+        // The tester is blocked until the next byte or the deadline, whichever is first:
+        // ECU-side timers (end-of-message gap, 5-baud address) run up to that point only.
+        let next = self.rx.front().map_or(deadline, |b| b.at.min(deadline));
+        self.poll(next);
         match self.rx.front() {
             Some(b) if b.at <= deadline => {
                 let b = *b;
