@@ -253,6 +253,21 @@ impl SimKLine {
         self.try_complete(horizon, true);
         // 5-baud address: a falling edge, then 10 bits of 200 ms.
         if self.state == State::Asleep && self.protocol_five_baud() {
+            // Pulses much shorter than a 5-baud bit (a fast-init wake-up, glitches) cannot
+            // start an address byte: drop them, and any leading release edge.
+            loop {
+                match self.edges.as_slice() {
+                    [(_, false), ..] => {
+                        self.edges.remove(0);
+                    }
+                    [(t0, true), (t1, false), ..]
+                        if *t1 - *t0 < Duration(FIVE_BAUD_BIT.0 * 9 / 10) =>
+                    {
+                        self.edges.drain(..2);
+                    }
+                    _ => break,
+                }
+            }
             if let Some(&(t0, true)) = self.edges.first() {
                 let end = t0 + Duration(FIVE_BAUD_BIT.0 * 10);
                 if horizon >= end {
