@@ -8,6 +8,7 @@ pub mod car;
 pub mod clock;
 pub mod dtc;
 pub mod fault;
+pub mod fuzzing;
 pub mod kline_bus;
 pub mod misfire_truth;
 pub mod protocol;

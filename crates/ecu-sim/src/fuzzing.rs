@@ -1,0 +1,90 @@
+//! One entry point that feeds arbitrary bytes to every parser of the simulated vehicle
+//! (the J1979 server's request decoding, the ECU's ISO-TP frame reception and flow-control
+//! handling, the K-line ECU's header/checksum parsing and init detection). Used by the
+//! fuzz target `fuzz/fuzz_targets/ecu_sim_request.rs` and by a proptest in `cargo test`.
+
+use crate::can_ecu::CanEcu;
+use crate::car::Car;
+use crate::clock::{Clock, VirtualClock};
+use crate::kline_bus::SimKLine;
+use crate::protocol::Protocol;
+use crate::scenario::Scenario;
+use crate::server::{self, Addressing, EcuKind};
+use obd_service::Framing;
+use obd_wire::{CanFrame, CanId, Duration, Instant};
+use std::sync::Arc;
+
+/// Feed `data` to every request parser; must never panic, and every answer must be a
+/// well-formed J1979 message (positive response SID or `7F SID NRC`).
+pub fn feed(data: &[u8]) {
+    let mut car = Car::new(Scenario::Misfire3, 1);
+    car.advance_to(1.0);
+    for ecu in EcuKind::ALL {
+        for framing in [Framing::Can, Framing::KLine] {
+            for addressing in [Addressing::Physical, Addressing::Functional] {
+                for m in server::serve(&mut car, ecu, framing, addressing, data) {
+                    let ok = m.first().is_some_and(|&sid| {
+                        (m.len() == 3 && sid == 0x7F) || data.first() == Some(&sid.wrapping_sub(0x40))
+                    });
+                    assert!(ok, "bad answer {m:02X?} to {data:02X?}");
+                }
+            }
+        }
+    }
+    // CAN: the bytes as a sequence of frames to the engine's node (request and FC IDs).
+    let mut node = CanEcu::new(EcuKind::Engine, data.first().is_some_and(|b| b & 1 == 1));
+    node.queue(vec![(Instant(0), (0..40).collect())]);
+    let ids = [
+        node.ids.functional,
+        node.ids.physical,
+        CanId::Standard(0x123),
+    ];
+    let mut now = Instant(0);
+    for (i, chunk) in data.chunks(8).enumerate() {
+        if node.next_frame(now).is_some() {
+            node.sent(now, &Default::default());
+        }
+        if let Ok(f) = CanFrame::new(ids[i % 3], chunk) {
+            if let Some(req) = node.on_frame(&f, now) {
+                assert!(!req.data.is_empty() && req.data.len() <= 7);
+            }
+        }
+        now += Duration::from_millis(chunk.first().copied().unwrap_or(0) as u64);
+    }
+    // K-line: the bytes as tester traffic on a line whose ECUs are awake or asleep.
+    for p in [Protocol::Iso9141_2, Protocol::KwpFast] {
+        let clock = Arc::new(VirtualClock::new());
+        let mut k = SimKLine::new(clock.clone(), Car::new(Scenario::Healthy, 2), p, 2);
+        for chunk in data.chunks(5) {
+            if chunk[0] & 0x80 != 0 {
+                k.set_break(chunk[0] & 0x40 != 0);
+            }
+            k.write(chunk);
+            let until = clock.now() + Duration::from_millis(chunk[0] as u64);
+            while k.read(until).is_some() {}
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        #[test]
+        fn arbitrary_bytes_never_panic(data in proptest::collection::vec(any::<u8>(), 0..64)) {
+            feed(&data);
+        }
+
+        #[test]
+        fn arbitrary_j1979_requests_get_well_formed_answers(
+            sid in 0u8..0x10, rest in proptest::collection::vec(any::<u8>(), 0..8)
+        ) {
+            let mut d = vec![sid];
+            d.extend(rest);
+            feed(&d);
+        }
+    }
+}
