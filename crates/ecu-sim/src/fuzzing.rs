@@ -24,7 +24,8 @@ pub fn feed(data: &[u8]) {
             for addressing in [Addressing::Physical, Addressing::Functional] {
                 for m in server::serve(&mut car, ecu, framing, addressing, data) {
                     let ok = m.first().is_some_and(|&sid| {
-                        (m.len() == 3 && sid == 0x7F) || data.first() == Some(&sid.wrapping_sub(0x40))
+                        (m.len() == 3 && sid == 0x7F)
+                            || data.first() == Some(&sid.wrapping_sub(0x40))
                     });
                     assert!(ok, "bad answer {m:02X?} to {data:02X?}");
                 }

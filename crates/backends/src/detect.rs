@@ -1,0 +1,233 @@
+//! Protocol auto-detection: try the OBD-II protocols in the order scan tools use and stop at
+//! the first one whose ECUs answer `01 00`, recording what each attempt cost in link time.
+//!
+//! Order: the four ISO 15765-4 CAN variants first, in the order of the ISO 15765-4
+//! initialisation sequence (500 kbit/s before 250 kbit/s; at each bit rate 11-bit before
+//! 29-bit identifiers) — each costs about one P2CAN (50 ms) of silence when it is wrong;
+//! then the K-line: ISO 14230-4 fast init (about 0.4 s with the W5 idle) before the 5-baud
+//! init (W5 + 2 s address + W1..W4). ISO 9141-2 and KWP 5-baud share one 5-baud
+//! initialisation of address 0x33: the key bytes tell them apart (ISO 9141-2 §5.2.4,
+//! ISO 14230-4 §5.1), so the last attempt covers both. This is also the order of the
+//! protocol list in the brief (CAN 11/500, 29/500, 11/250, 29/250, KWP fast, KWP 5-baud,
+//! ISO 9141-2); SAE J1850 is not modelled.
+
+use crate::can_link::CanLink;
+use crate::can_transport::IsoTpTransport;
+use crate::kline_link::KLineLink;
+use crate::kline_transport::KLineTransport;
+use ecu_sim::Protocol;
+use obd_kline::InitMode;
+use obd_service::{EcuReply, Framing, Transport, TransportError};
+use obd_wire::Duration;
+
+/// The detection order (see the module documentation); the last entry stands for both
+/// 5-baud protocols.
+pub const ORDER: [Protocol; 6] = [
+    Protocol::Can11_500,
+    Protocol::Can29_500,
+    Protocol::Can11_250,
+    Protocol::Can29_250,
+    Protocol::KwpFast,
+    Protocol::Kwp5Baud,
+];
+
+/// One detection attempt.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Attempt {
+    /// The protocol tried (`Kwp5Baud` stands for the shared 5-baud init).
+    pub tried: Protocol,
+    /// Link time the attempt took.
+    pub cost: Duration,
+    /// The protocol found, or why nothing answered.
+    pub outcome: Result<Protocol, TransportError>,
+}
+
+/// A transport opened by detection: the one that answered, plus the other link.
+pub enum DetectedTransport<C: CanLink, K: KLineLink> {
+    /// A CAN protocol answered.
+    Can(IsoTpTransport<C>, K),
+    /// A K-line protocol answered (the session is already initialised).
+    KLine(Box<KLineTransport<K>>, C),
+}
+
+impl<C: CanLink, K: KLineLink> Transport for DetectedTransport<C, K> {
+    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+        match self {
+            DetectedTransport::Can(t, _) => t.request(req),
+            DetectedTransport::KLine(t, _) => t.request(req),
+        }
+    }
+    fn framing(&self) -> Framing {
+        match self {
+            DetectedTransport::Can(..) => Framing::Can,
+            DetectedTransport::KLine(..) => Framing::KLine,
+        }
+    }
+}
+
+/// A successful detection.
+pub struct Detection<C: CanLink, K: KLineLink> {
+    /// The protocol that answered `01 00`.
+    pub protocol: Protocol,
+    /// Every attempt, in order, the successful one last.
+    pub attempts: Vec<Attempt>,
+    /// The ECUs' answers to `01 00` (supported PIDs 01-20).
+    pub first_reply: Vec<EcuReply>,
+    /// The open transport.
+    pub transport: DetectedTransport<C, K>,
+}
+
+impl<C: CanLink, K: KLineLink> Detection<C, K> {
+    /// Total link time of the detection.
+    pub fn total(&self) -> Duration {
+        self.attempts.iter().fold(Duration::ZERO, |a, b| a + b.cost)
+    }
+}
+
+/// Nothing answered.
+#[derive(Debug)]
+pub struct DetectFailure {
+    /// Every attempt made.
+    pub attempts: Vec<Attempt>,
+}
+
+impl core::fmt::Display for DetectFailure {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "no OBD-II protocol answered 01 00 ({} protocols tried): is the ignition on?",
+            self.attempts.len()
+        )
+    }
+}
+
+impl std::error::Error for DetectFailure {}
+
+fn kline_protocol(p: obd_kline::Protocol) -> Protocol {
+    match p {
+        obd_kline::Protocol::Iso9141 => Protocol::Iso9141_2,
+        obd_kline::Protocol::Kwp5Baud => Protocol::Kwp5Baud,
+        obd_kline::Protocol::KwpFast => Protocol::KwpFast,
+    }
+}
+
+/// Detect the protocol (see [`detect_with`]).
+pub fn detect<C: CanLink, K: KLineLink>(
+    can: C,
+    kline: K,
+) -> Result<Detection<C, K>, DetectFailure> {
+    detect_with(can, kline, |_| {})
+}
+
+/// Detect the protocol, reporting each finished attempt to `progress` as it happens.
+pub fn detect_with<C: CanLink, K: KLineLink>(
+    mut can: C,
+    mut kline: K,
+    mut progress: impl FnMut(&Attempt),
+) -> Result<Detection<C, K>, DetectFailure> {
+    let mut attempts = Vec::new();
+    let mut record = |attempts: &mut Vec<Attempt>, a: Attempt| {
+        progress(&a);
+        attempts.push(a);
+    };
+    for p in ORDER {
+        if let Some(rate) = p.can_bitrate() {
+            let t0 = can.now();
+            if let Err(e) = can.set_bitrate(rate) {
+                let cost = can.now() - t0;
+                record(
+                    &mut attempts,
+                    Attempt {
+                        tried: p,
+                        cost,
+                        outcome: Err(e.into()),
+                    },
+                );
+                continue;
+            }
+            let mut t = IsoTpTransport::new(can, p.is_extended());
+            let r = t.request(&[0x01, 0x00]);
+            let cost = t.link_mut().now() - t0;
+            match r {
+                Ok(first_reply)
+                    if first_reply
+                        .iter()
+                        .any(|r| r.data.starts_with(&[0x41, 0x00])) =>
+                {
+                    record(
+                        &mut attempts,
+                        Attempt {
+                            tried: p,
+                            cost,
+                            outcome: Ok(p),
+                        },
+                    );
+                    return Ok(Detection {
+                        protocol: p,
+                        attempts,
+                        first_reply,
+                        transport: DetectedTransport::Can(t, kline),
+                    });
+                }
+                Ok(_) => record(
+                    &mut attempts,
+                    Attempt {
+                        tried: p,
+                        cost,
+                        outcome: Err(TransportError::NoResponse),
+                    },
+                ),
+                Err(e) => record(
+                    &mut attempts,
+                    Attempt {
+                        tried: p,
+                        cost,
+                        outcome: Err(e),
+                    },
+                ),
+            }
+            can = t.into_link();
+        } else {
+            let mode = if p == Protocol::KwpFast {
+                InitMode::Fast
+            } else {
+                InitMode::FiveBaud
+            };
+            let t0 = kline.now();
+            let mut t = KLineTransport::new(kline, mode);
+            let r = t
+                .connect()
+                .and_then(|found| Ok((found, t.request(&[0x01, 0x00])?)));
+            let cost = t.link_mut().now() - t0;
+            match r {
+                Ok((found, first_reply)) => {
+                    let found = kline_protocol(found);
+                    record(
+                        &mut attempts,
+                        Attempt {
+                            tried: p,
+                            cost,
+                            outcome: Ok(found),
+                        },
+                    );
+                    return Ok(Detection {
+                        protocol: found,
+                        attempts,
+                        first_reply,
+                        transport: DetectedTransport::KLine(Box::new(t), can),
+                    });
+                }
+                Err(e) => record(
+                    &mut attempts,
+                    Attempt {
+                        tried: p,
+                        cost,
+                        outcome: Err(e),
+                    },
+                ),
+            }
+            kline = t.into_link();
+        }
+    }
+    Err(DetectFailure { attempts })
+}

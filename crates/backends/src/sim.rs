@@ -1,0 +1,135 @@
+//! The built-in simulated vehicle as a transport: what `obdkit --sim` and the tests open.
+//! The real tester stacks (ISO-TP / K-line cores) run against the simulated buses, on a
+//! virtual clock (tests: instantaneous, exact) or in real time (the tools).
+
+use crate::can_transport::IsoTpTransport;
+use crate::detect::{self, DetectFailure, Detection};
+use crate::kline_transport::KLineTransport;
+use ecu_sim::can_bus::SimCan;
+use ecu_sim::car::Car;
+use ecu_sim::fault::Faults;
+use ecu_sim::kline_bus::SimKLine;
+use ecu_sim::{Clock, Protocol, RealClock, Scenario, SimVehicle, VirtualClock};
+use obd_kline::InitMode;
+use obd_service::{EcuReply, Framing, Transport, TransportError};
+use std::sync::Arc;
+
+/// A tester connected to the simulated vehicle with a known protocol.
+pub enum SimTransport {
+    /// ISO 15765-4 through the ISO-TP tester core.
+    Can(Box<IsoTpTransport<SimCan>>),
+    /// ISO 9141-2 / ISO 14230-4 through the K-line tester core.
+    KLine(Box<KLineTransport<SimKLine>>),
+}
+
+impl SimTransport {
+    /// The car behind the bus (inspect it, or change it for a test).
+    pub fn car_mut(&mut self) -> &mut Car {
+        match self {
+            SimTransport::Can(t) => t.link_mut().car_mut(),
+            SimTransport::KLine(t) => t.link_mut().car_mut(),
+        }
+    }
+
+    /// Inject faults into the ECUs.
+    pub fn set_faults(&mut self, faults: Faults) {
+        match self {
+            SimTransport::Can(t) => t.link_mut().faults = faults,
+            SimTransport::KLine(t) => t.link_mut().faults = faults,
+        }
+    }
+
+    /// Let the car drive `secs` seconds ahead of the clock (e.g. until a fault has set).
+    pub fn fast_forward(&mut self, secs: f64) {
+        match self {
+            SimTransport::Can(t) => t.link_mut().fast_forward(secs),
+            SimTransport::KLine(t) => t.link_mut().fast_forward(secs),
+        }
+    }
+
+    /// The clock the buses run on.
+    pub fn clock(&mut self) -> Arc<dyn Clock> {
+        match self {
+            SimTransport::Can(t) => t.link_mut().clock().clone(),
+            SimTransport::KLine(t) => t.link_mut().clock().clone(),
+        }
+    }
+}
+
+impl Transport for SimTransport {
+    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+        match self {
+            SimTransport::Can(t) => t.request(req),
+            SimTransport::KLine(t) => t.request(req),
+        }
+    }
+    fn framing(&self) -> Framing {
+        match self {
+            SimTransport::Can(_) => Framing::Can,
+            SimTransport::KLine(_) => Framing::KLine,
+        }
+    }
+}
+
+fn clock(realtime: bool) -> Arc<dyn Clock> {
+    if realtime {
+        Arc::new(RealClock::new())
+    } else {
+        Arc::new(VirtualClock::new())
+    }
+}
+
+/// A tester on `vehicle`, configured for the vehicle's own protocol.
+pub fn connect(vehicle: SimVehicle) -> SimTransport {
+    let protocol = vehicle.protocol();
+    let (can, kline) = vehicle.into_buses();
+    match protocol.can_bitrate() {
+        Some(rate) => {
+            let mut can = can;
+            can.set_tester_bitrate(rate);
+            SimTransport::Can(Box::new(IsoTpTransport::new(can, protocol.is_extended())))
+        }
+        None => {
+            let mode = if protocol == Protocol::KwpFast {
+                InitMode::Fast
+            } else {
+                InitMode::FiveBaud
+            };
+            SimTransport::KLine(Box::new(KLineTransport::new(kline, mode)))
+        }
+    }
+}
+
+/// A simulated car speaking `protocol` and running `scenario`, with a tester connected:
+/// on a virtual clock, or on the real clock (`realtime`) for the tools.
+pub fn open_sim(protocol: Protocol, scenario: Scenario, seed: u64, realtime: bool) -> SimTransport {
+    connect(SimVehicle::with_clock(
+        protocol,
+        scenario,
+        seed,
+        clock(realtime),
+    ))
+}
+
+/// [`open_sim`] as a boxed [`Transport`], the form the `obdkit` binary uses.
+pub fn open(
+    protocol: Protocol,
+    scenario: Scenario,
+    seed: u64,
+    realtime: bool,
+) -> Box<dyn Transport + Send> {
+    Box::new(open_sim(protocol, scenario, seed, realtime))
+}
+
+/// Auto-detect the protocol of a simulated car speaking `protocol` (unknown to the
+/// tester), as a scan tool would on a real connector.
+pub fn detect(
+    protocol: Protocol,
+    scenario: Scenario,
+    seed: u64,
+    realtime: bool,
+) -> Result<Detection<SimCan, SimKLine>, DetectFailure> {
+    let v = SimVehicle::with_clock(protocol, scenario, seed, clock(realtime));
+    let (can, kline) = v.into_buses();
+    detect::detect(can, kline)
+}
