@@ -167,59 +167,81 @@ impl SimCan {
         self.clock.wait_until(t);
     }
 
-    /// Put the next frame on the bus if it ends by `limit`; false if none does.
+    /// Put the next frame on the bus if it ends by `limit`; false if none does. ECU timers
+    /// that fall before the next transmission are run first, in time order, so no core is
+    /// ever polled ahead of a frame that could still reach it.
     fn transmit_next(&mut self, limit: Instant) -> bool {
-        let now = self.clock.now();
-        // Candidates: (ready, frame, source) with source None = tester.
-        let mut cands: Vec<(Instant, CanFrame, Option<usize>)> = Vec::new();
-        if let Some((t, f)) = self.tester_tx.front() {
-            cands.push((*t, *f, None));
-        }
-        for (i, e) in self.ecus.iter_mut().enumerate() {
-            if let Some((t, f)) = e.next_frame(now) {
-                cands.push((t, f, Some(i)));
+        for _ in 0..10_000 {
+            // Frames ready to compete: the tester's queue head and every staged ECU frame.
+            let mut cands: Vec<(Instant, CanFrame, Option<usize>)> = Vec::new();
+            if let Some((t, f)) = self.tester_tx.front() {
+                cands.push((*t, *f, None));
             }
-        }
-        let Some(earliest) = cands.iter().map(|c| c.0).min() else {
-            return false;
-        };
-        let start = earliest.max(self.busy_until);
-        let Some(&(_, frame, src)) = cands
-            .iter()
-            .filter(|c| c.0 <= start)
-            .min_by_key(|c| arbitration_key(c.1.id()))
-        else {
-            return false;
-        };
-        let rate = match src {
-            None => self.tester_bitrate,
-            Some(_) => self.vehicle_bitrate,
-        };
-        let end = start + frame_time(&frame, rate);
-        if end > limit {
-            return false;
-        }
-        self.clock.wait_until(end);
-        self.busy_until = end;
-        self.frames_on_bus += 1;
-        match src {
-            None => {
-                self.tester_tx.pop_front();
-                if self.bitrate_ok() {
-                    self.deliver_to_ecus(&frame, end);
+            for (i, e) in self.ecus.iter().enumerate() {
+                if let Some((t, f)) = e.staged() {
+                    cands.push((t, f, Some(i)));
                 }
             }
-            Some(i) => {
-                self.ecus[i].sent(end, &self.faults);
-                let kind = self.ecus[i].kind;
-                if self.bitrate_ok() {
-                    if let Some(f) = damage(frame, &self.faults, kind, &mut self.rng) {
-                        self.rx.push_back(Received { frame: f, at: end });
+            let start = cands
+                .iter()
+                .map(|c| c.0)
+                .min()
+                .map(|t| t.max(self.busy_until));
+            // The earliest ECU timer, if it comes before that transmission could start.
+            let timer = self
+                .ecus
+                .iter()
+                .enumerate()
+                .filter_map(|(i, e)| e.next_time().map(|t| (t, i)))
+                .min();
+            if let Some((t, i)) = timer {
+                let before_start = start.is_none_or(|s| t < s);
+                if before_start && t <= limit {
+                    self.ecus[i].act(t);
+                    continue;
+                }
+            }
+            let Some(start) = start else {
+                return false;
+            };
+            let Some(&(_, frame, src)) = cands
+                .iter()
+                .filter(|c| c.0 <= start)
+                .min_by_key(|c| arbitration_key(c.1.id()))
+            else {
+                return false;
+            };
+            let rate = match src {
+                None => self.tester_bitrate,
+                Some(_) => self.vehicle_bitrate,
+            };
+            let end = start + frame_time(&frame, rate);
+            if end > limit {
+                return false;
+            }
+            self.clock.wait_until(end);
+            self.busy_until = end;
+            self.frames_on_bus += 1;
+            match src {
+                None => {
+                    self.tester_tx.pop_front();
+                    if self.bitrate_ok() {
+                        self.deliver_to_ecus(&frame, end);
+                    }
+                }
+                Some(i) => {
+                    self.ecus[i].sent(end);
+                    let kind = self.ecus[i].kind;
+                    if self.bitrate_ok() {
+                        if let Some(f) = damage(frame, &self.faults, kind, &mut self.rng) {
+                            self.rx.push_back(Received { frame: f, at: end });
+                        }
                     }
                 }
             }
+            return true;
         }
-        true
+        false
     }
 
     fn deliver_to_ecus(&mut self, frame: &CanFrame, end: Instant) {

@@ -1,22 +1,19 @@
-//! The CAN side of one simulated ECU: ISO 15765-2 segmentation of its responses (single
-//! frame, first frame + consecutive frames paced by the tester's flow control), reception of
-//! single-frame requests, DLC-8 padding (ISO 15765-4 §6.5.2.1), and frame-level faults.
-//!
-//! This is the ECU's own small ISO-TP sender; it will be replaced by the `obd-isotp` crate's
-//! ECU-side helper once that lands.
+//! The CAN side of one simulated ECU, on the `obd-isotp` ECU-side core
+//! ([`obd_isotp::EcuEndpoint`]): single-frame requests on the functional and physical IDs,
+//! responses segmented into FF + CF paced by the tester's flow control (BS, STmin, N_Bs),
+//! DLC-8 padding with 0xAA (ISO 15765-2 §9.6, ISO 15765-4 §6.5.2.1). This module only
+//! schedules: it holds the J1979 answers until their ready time and stages the core's next
+//! frame for the bus's arbitration.
 
 use crate::fault::Faults;
 use crate::rng::SimRng;
 use crate::server::{Addressing, EcuKind};
-use obd_wire::{CanFrame, CanId, Duration, Instant};
+use obd_isotp::{Config, EcuEndpoint, Event, SendError};
+use obd_wire::{CanFrame, CanId, Instant};
 use std::collections::VecDeque;
 
-/// ISO 15765-4 Table 3: N_Bs, the sender's wait for a flow control frame.
-pub const N_BS: Duration = Duration::from_millis(75);
-/// Padding byte of unused data bytes (ISO 15765-4 leaves the value open; 0xAA is common).
-pub const PAD: u8 = 0xAA;
-/// The ECU's own minimum gap before a consecutive frame after a flow control (N_Cs), µs.
-pub const N_CS_MIN: Duration = Duration::from_micros(300);
+/// Largest response (ISO-TP 12-bit first-frame length).
+pub const MAX_RESPONSE: usize = 4095;
 
 /// CAN identifiers of one ECU (ISO 15765-4 §6.3.2 11-bit, §6.3.3 29-bit normal fixed).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,37 +46,6 @@ impl CanIds {
     }
 }
 
-#[derive(Clone, Debug)]
-enum Tx {
-    Idle,
-    WaitFc {
-        msg: Vec<u8>,
-        offset: usize,
-        sn: u8,
-        deadline: Instant,
-    },
-    Sending {
-        msg: Vec<u8>,
-        offset: usize,
-        sn: u8,
-        bs: u8,
-        sent_in_block: u8,
-        stmin: Duration,
-        ready: Instant,
-    },
-}
-
-/// One ECU's CAN node.
-#[derive(Clone, Debug)]
-pub struct CanEcu {
-    /// Which ECU this is.
-    pub kind: EcuKind,
-    /// Its identifiers.
-    pub ids: CanIds,
-    outbox: VecDeque<(Instant, Vec<u8>)>,
-    tx: Tx,
-}
-
 /// A request the node has received, to be answered by the J1979 server.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Request {
@@ -89,30 +55,56 @@ pub struct Request {
     pub addressing: Addressing,
 }
 
-/// ISO 15765-2 Table 14 STmin: 0x00-0x7F ms, 0xF1-0xF9 100-900 µs, reserved values are
-/// treated as 0x7F (127 ms) by the sender.
-pub fn stmin_duration(b: u8) -> Duration {
-    match b {
-        0x00..=0x7F => Duration::from_millis(b as u64),
-        0xF1..=0xF9 => Duration::from_micros((b - 0xF0) as u64 * 100),
-        _ => Duration::from_millis(127),
-    }
+/// One ECU's CAN node.
+pub struct CanEcu {
+    /// Which ECU this is.
+    pub kind: EcuKind,
+    /// Its identifiers.
+    pub ids: CanIds,
+    endpoint: Box<EcuEndpoint<MAX_RESPONSE>>,
+    outbox: VecDeque<(Instant, Vec<u8>)>,
+    staged: Option<(Instant, CanFrame)>,
+    tx_busy: bool,
 }
 
-fn frame(id: CanId, bytes: &[u8]) -> CanFrame {
-    let mut d = [PAD; 8];
-    d[..bytes.len().min(8)].copy_from_slice(&bytes[..bytes.len().min(8)]);
-    CanFrame::new(id, &d).expect("8 bytes always fit a classic CAN frame")
+impl core::fmt::Debug for CanEcu {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("CanEcu")
+            .field("kind", &self.kind)
+            .field("queued", &self.outbox.len())
+            .field("tx_busy", &self.tx_busy)
+            .finish()
+    }
 }
 
 impl CanEcu {
     /// An idle node for `ecu`.
     pub fn new(kind: EcuKind, extended: bool) -> Self {
+        let addressing = if extended {
+            obd_isotp::Addressing::Extended29
+        } else {
+            obd_isotp::Addressing::Standard11
+        };
+        // Transmit confirmation on: STmin counts from the end of each frame on the bus.
+        let config = Config {
+            tx_confirm: true,
+            ..Config::OBD
+        };
+        // obd-isotp numbers 11-bit ECUs by index (7E0 + n), 29-bit ones by address.
+        let n = if extended {
+            kind.address()
+        } else {
+            kind_index(kind)
+        };
+        let endpoint = EcuEndpoint::new(config, addressing, n)
+            .expect("indices 0-1 and addresses 0x10/0x18 have OBD identifiers");
         CanEcu {
             kind,
             ids: CanIds::of(kind, extended),
+            endpoint: Box::new(endpoint),
             outbox: VecDeque::new(),
-            tx: Tx::Idle,
+            staged: None,
+            tx_busy: false,
         }
     }
 
@@ -123,12 +115,23 @@ impl CanEcu {
 
     /// True if nothing is queued or in progress.
     pub fn is_idle(&self) -> bool {
-        self.outbox.is_empty() && matches!(self.tx, Tx::Idle)
+        self.outbox.is_empty() && !self.tx_busy && self.staged.is_none()
     }
 
-    /// A frame from the bus, ended at `now`. Returns a request to serve, if it was one.
+    fn drain(&mut self) -> bool {
+        let mut received = false;
+        while let Some(ev) = self.endpoint.next_event() {
+            match ev {
+                Event::Received { .. } => received = true,
+                Event::Sent | Event::Error(_) => self.tx_busy = false,
+                _ => {}
+            }
+        }
+        received
+    }
+
+    /// A frame from the bus, ended at `now`. Returns a request to serve, if one completed.
     pub fn on_frame(&mut self, f: &CanFrame, now: Instant) -> Option<Request> {
-        let d = f.data();
         let addressing = if f.id() == self.ids.functional {
             Addressing::Functional
         } else if f.id() == self.ids.physical {
@@ -136,144 +139,74 @@ impl CanEcu {
         } else {
             return None;
         };
-        let pci = *d.first()?;
-        match pci >> 4 {
-            // Single frame: SF_DL 1..=7 and within the DLC, else ignored (ISO 15765-2 §9.6.2).
-            0 => {
-                let len = (pci & 0x0F) as usize;
-                if len == 0 || len > 7 || len + 1 > d.len() {
-                    return None;
-                }
-                Some(Request {
-                    data: d[1..=len].to_vec(),
-                    addressing,
-                })
-            }
-            // Flow control, only to the physical ID (ISO 15765-4 §6.5.3).
-            3 if addressing == Addressing::Physical => {
-                if let Tx::WaitFc {
-                    msg,
-                    offset,
-                    sn,
-                    deadline,
-                } = &self.tx
-                {
-                    if now > *deadline || d.len() < 3 {
-                        self.tx = Tx::Idle;
-                        return None;
-                    }
-                    match pci & 0x0F {
-                        0 => {
-                            self.tx = Tx::Sending {
-                                msg: msg.clone(),
-                                offset: *offset,
-                                sn: *sn,
-                                bs: d[1],
-                                sent_in_block: 0,
-                                stmin: stmin_duration(d[2]),
-                                ready: now + N_CS_MIN.max(stmin_duration(d[2])),
-                            };
-                        }
-                        1 => {
-                            if let Tx::WaitFc { deadline, .. } = &mut self.tx {
-                                *deadline = now + N_BS;
-                            }
-                        }
-                        _ => self.tx = Tx::Idle, // overflow or invalid: abort
-                    }
-                }
-                None
-            }
-            _ => None,
+        self.endpoint.on_frame(now, f);
+        if !self.drain() {
+            return None;
+        }
+        let data = self.endpoint.request()?.to_vec();
+        Some(Request { data, addressing })
+    }
+
+    /// When this node next needs to act (a timer of the core, or a queued answer coming
+    /// due), unless a frame is already staged.
+    pub fn next_time(&self) -> Option<Instant> {
+        if self.staged.is_some() {
+            return None;
+        }
+        let due = self
+            .outbox
+            .front()
+            .filter(|_| !self.tx_busy)
+            .map(|(t, _)| *t);
+        match (due, self.endpoint.next_deadline()) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
         }
     }
 
-    /// The next frame this node wants to send and from when, if any. Pure: call
-    /// [`CanEcu::sent`] once the bus has transmitted it.
-    pub fn next_frame(&mut self, now: Instant) -> Option<(Instant, CanFrame)> {
-        if let Tx::WaitFc { deadline, .. } = self.tx {
-            if now > deadline {
-                self.tx = Tx::Idle; // N_Bs expired: the transfer is abandoned
-            }
-        }
-        match &self.tx {
-            Tx::Idle => {
-                let (ready, msg) = self.outbox.front()?;
-                let f = if msg.len() <= 7 {
-                    let mut b = vec![msg.len() as u8];
-                    b.extend(msg);
-                    frame(self.ids.response, &b)
-                } else {
-                    let n = msg.len().min(0xFFF);
-                    let mut b = vec![0x10 | (n >> 8) as u8, n as u8];
-                    b.extend(&msg[..6]);
-                    frame(self.ids.response, &b)
-                };
-                Some((*ready, f))
-            }
-            Tx::WaitFc { .. } => None,
-            Tx::Sending {
-                msg,
-                offset,
-                sn,
-                ready,
-                ..
-            } => {
-                let end = (*offset + 7).min(msg.len());
-                let mut b = vec![0x20 | sn];
-                b.extend(&msg[*offset..end]);
-                Some((*ready, frame(self.ids.response, &b)))
-            }
-        }
-    }
-
-    /// The frame from [`CanEcu::next_frame`] finished transmitting at `end`.
-    pub fn sent(&mut self, end: Instant, faults: &Faults) {
-        match &mut self.tx {
-            Tx::Idle => {
-                if let Some((_, msg)) = self.outbox.pop_front() {
-                    if msg.len() > 7 {
-                        self.tx = Tx::WaitFc {
-                            msg,
-                            offset: 6,
-                            sn: 1,
-                            deadline: end + N_BS,
-                        };
+    /// Act at `t`: start a due answer, run the core's timers, stage its next frame.
+    pub fn act(&mut self, t: Instant) {
+        if !self.tx_busy {
+            if let Some((ready, msg)) = self.outbox.front() {
+                if *ready <= t {
+                    match self.endpoint.respond(msg) {
+                        Ok(()) => {
+                            self.tx_busy = true;
+                            self.outbox.pop_front();
+                        }
+                        Err(SendError::Busy) => self.tx_busy = true,
+                        Err(_) => {
+                            self.outbox.pop_front();
+                        }
                     }
                 }
             }
-            Tx::WaitFc { .. } => {}
-            Tx::Sending {
-                msg,
-                offset,
-                sn,
-                bs,
-                sent_in_block,
-                stmin,
-                ready,
-            } => {
-                *offset += 7;
-                let step = if faults.wrong_sequence && faults.applies(self.kind) {
-                    2
-                } else {
-                    1
-                };
-                *sn = (*sn + step) & 0x0F;
-                *sent_in_block = sent_in_block.saturating_add(1);
-                if *offset >= msg.len() {
-                    self.tx = Tx::Idle;
-                } else if *bs != 0 && *sent_in_block >= *bs {
-                    self.tx = Tx::WaitFc {
-                        msg: std::mem::take(msg),
-                        offset: *offset,
-                        sn: *sn,
-                        deadline: end + N_BS,
-                    };
-                } else {
-                    *ready = end + *stmin;
-                }
+        }
+        if self.staged.is_none() {
+            if let Some(f) = self.endpoint.poll(t) {
+                self.staged = Some((t, f));
             }
         }
+        self.drain();
+    }
+
+    /// The staged frame and the time it became ready.
+    pub fn staged(&self) -> Option<(Instant, CanFrame)> {
+        self.staged
+    }
+
+    /// The staged frame finished transmitting at `end`.
+    pub fn sent(&mut self, end: Instant) {
+        self.staged = None;
+        self.endpoint.on_tx_done(end);
+        self.drain();
+    }
+}
+
+fn kind_index(kind: EcuKind) -> u8 {
+    match kind {
+        EcuKind::Engine => 0,
+        EcuKind::Transmission => 1,
     }
 }
 
@@ -284,6 +217,13 @@ pub fn damage(f: CanFrame, faults: &Faults, ecu: EcuKind, rng: &mut SimRng) -> O
     }
     if faults.drop_rate > 0.0 && rng.chance(faults.drop_rate) {
         return None;
+    }
+    let d = f.data();
+    if faults.wrong_sequence && d.first().is_some_and(|p| p >> 4 == 2) {
+        // A consecutive frame whose sequence number skips one (ISO 15765-2 §9.6.4.3).
+        let mut d = d.to_vec();
+        d[0] = 0x20 | (d[0].wrapping_add(1) & 0x0F);
+        return CanFrame::new(f.id(), &d).ok();
     }
     if faults.corrupt_rate > 0.0 && rng.chance(faults.corrupt_rate) {
         let mut d = f.data().to_vec();
@@ -311,33 +251,41 @@ mod tests {
         assert_eq!(t.functional, CanId::Extended(0x18DB_33F1));
     }
 
-    #[test]
-    fn stmin_codes() {
-        assert_eq!(stmin_duration(0x14), Duration::from_millis(20));
-        assert_eq!(stmin_duration(0xF3), Duration::from_micros(300));
-        assert_eq!(stmin_duration(0x80), Duration::from_millis(127));
-        assert_eq!(stmin_duration(0xFA), Duration::from_millis(127));
+    fn act_until_staged(n: &mut CanEcu) -> (Instant, CanFrame) {
+        for _ in 0..10 {
+            if let Some(s) = n.staged() {
+                return s;
+            }
+            let t = n.next_time().expect("node has something to do");
+            n.act(t);
+        }
+        panic!("nothing staged")
     }
 
     #[test]
     fn segments_a_vin_with_flow_control() {
-        let mut n = CanEcu::new(EcuKind::Engine, false);
-        let msg: Vec<u8> = (0..20).collect();
-        n.queue(vec![(Instant(1000), msg.clone())]);
-        let (t, ff) = n.next_frame(Instant(0)).unwrap();
-        assert_eq!(t, Instant(1000));
-        assert_eq!(ff.data(), &[0x10, 20, 0, 1, 2, 3, 4, 5]);
-        n.sent(Instant(1200), &Faults::default());
-        assert!(n.next_frame(Instant(1300)).is_none());
-        let fc = CanFrame::new(CanId::Standard(0x7E0), &[0x30, 0, 0, 0, 0, 0, 0, 0]).unwrap();
-        assert_eq!(n.on_frame(&fc, Instant(2000)), None);
-        let (_, cf1) = n.next_frame(Instant(2000)).unwrap();
-        assert_eq!(cf1.data(), &[0x21, 6, 7, 8, 9, 10, 11, 12]);
-        n.sent(Instant(2300), &Faults::default());
-        let (_, cf2) = n.next_frame(Instant(2300)).unwrap();
-        assert_eq!(cf2.data(), &[0x22, 13, 14, 15, 16, 17, 18, 19]);
-        n.sent(Instant(2600), &Faults::default());
-        assert!(n.is_idle());
+        for ext in [false, true] {
+            let mut n = CanEcu::new(EcuKind::Transmission, ext);
+            let msg: Vec<u8> = (0..20).collect();
+            n.queue(vec![(Instant(1000), msg.clone())]);
+            assert_eq!(n.next_time(), Some(Instant(1000)));
+            let (t, ff) = act_until_staged(&mut n);
+            assert_eq!(t, Instant(1000));
+            assert_eq!(ff.id(), n.ids.response);
+            assert_eq!(ff.data(), &[0x10, 20, 0, 1, 2, 3, 4, 5]);
+            n.sent(Instant(1200));
+            // Waiting for FC: only the N_Bs timer is pending.
+            assert!(n.staged().is_none());
+            let fc = CanFrame::new(n.ids.physical, &[0x30, 0, 0, 0, 0, 0, 0, 0]).unwrap();
+            assert_eq!(n.on_frame(&fc, Instant(2000)), None);
+            let (_, cf1) = act_until_staged(&mut n);
+            assert_eq!(cf1.data(), &[0x21, 6, 7, 8, 9, 10, 11, 12]);
+            n.sent(Instant(2300));
+            let (_, cf2) = act_until_staged(&mut n);
+            assert_eq!(cf2.data(), &[0x22, 13, 14, 15, 16, 17, 18, 19]);
+            n.sent(Instant(2600));
+            assert!(n.is_idle(), "{n:?}");
+        }
     }
 
     #[test]
@@ -357,5 +305,23 @@ mod tests {
         }
         let other = CanFrame::new(CanId::Standard(0x7E1), &[0x02, 0x01, 0x00]).unwrap();
         assert!(n.on_frame(&other, Instant(0)).is_none());
+        let phys =
+            CanFrame::new(CanId::Standard(0x7E0), &[0x02, 0x09, 0x02, 0, 0, 0, 0, 0]).unwrap();
+        assert_eq!(
+            n.on_frame(&phys, Instant(0)).unwrap().addressing,
+            Addressing::Physical
+        );
+    }
+
+    #[test]
+    fn wrong_sequence_fault_skips_one() {
+        let f = CanFrame::new(CanId::Standard(0x7E8), &[0x21, 1, 2, 3, 4, 5, 6, 7]).unwrap();
+        let faults = Faults {
+            wrong_sequence: true,
+            ..Faults::default()
+        };
+        let mut rng = SimRng::new(1);
+        let g = damage(f, &faults, EcuKind::Engine, &mut rng).unwrap();
+        assert_eq!(g.data()[0], 0x22);
     }
 }

@@ -42,8 +42,11 @@ pub fn feed(data: &[u8]) {
     ];
     let mut now = Instant(0);
     for (i, chunk) in data.chunks(8).enumerate() {
-        if node.next_frame(now).is_some() {
-            node.sent(now, &Default::default());
+        if let Some(t) = node.next_time() {
+            node.act(t.max(now));
+        }
+        if node.staged().is_some() {
+            node.sent(now);
         }
         if let Ok(f) = CanFrame::new(ids[i % 3], chunk) {
             if let Some(req) = node.on_frame(&f, now) {
