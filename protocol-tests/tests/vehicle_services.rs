@@ -201,3 +201,18 @@ fn iso15765_4_and_iso9141_request_timing_on_the_virtual_clock() {
         }
     }
 }
+
+/// The tools' mode: the same stacks on the real-time clock (`backends::sim::open`, boxed
+/// and `Send` for an I/O thread). Functional check only; no timing is asserted.
+#[test]
+fn realtime_sim_transport_answers_from_another_thread() {
+    let mut t = backends::sim::open(Protocol::Can11_500, Scenario::Misfire3, SEED, true);
+    let h = std::thread::spawn(move || t.request(&[0x09, 0x02]));
+    let r = h
+        .join()
+        .expect("I/O thread")
+        .expect("VIN over real-time CAN");
+    assert_eq!(r.len(), 1);
+    assert_eq!(&r[0].data[..3], &[0x49, 0x02, 0x01]);
+    assert!(vin::is_valid(&r[0].data[3..]));
+}
