@@ -133,3 +133,48 @@ pub fn detect(
     let (can, kline) = v.into_buses();
     detect::detect(can, kline)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_requests_are_refused_on_both_transports() {
+        for p in [Protocol::Can11_500, Protocol::KwpFast] {
+            let mut t = open_sim(p, Scenario::Healthy, 1, false);
+            assert!(
+                matches!(t.request(&[]), Err(TransportError::BadRequest(_))),
+                "{p}"
+            );
+        }
+    }
+
+    #[test]
+    fn framing_follows_the_protocol() {
+        assert_eq!(
+            open(Protocol::Can29_250, Scenario::Healthy, 1, false).framing(),
+            Framing::Can
+        );
+        assert_eq!(
+            open(Protocol::Iso9141_2, Scenario::Healthy, 1, false).framing(),
+            Framing::KLine
+        );
+    }
+
+    #[test]
+    fn detection_of_a_car_reports_each_attempt() {
+        let mut seen = Vec::new();
+        let v = SimVehicle::new(Protocol::Can11_250, Scenario::Healthy, 1);
+        let (can, kline) = v.into_buses();
+        let d = detect::detect_with(can, kline, |a| seen.push(a.tried)).unwrap();
+        assert_eq!(d.protocol, Protocol::Can11_250);
+        assert_eq!(
+            seen,
+            vec![
+                Protocol::Can11_500,
+                Protocol::Can29_500,
+                Protocol::Can11_250
+            ]
+        );
+    }
+}
