@@ -466,6 +466,34 @@ fn ecu_name(id: &EcuIdentity) -> Vec<u8> {
     v
 }
 
+/// In-use performance tracking of a spark-ignition engine (InfoType 08, 16 counters):
+/// OBDCOND, IGNCNTR, then completions/conditions for catalyst B1/B2, O2 sensor B1/B2, EGR,
+/// secondary air, EVAP. A history of 20 qualifying driving cycles, plus the current one
+/// for each monitor that has completed since the last clear.
+pub fn in_use_performance(car: &Car) -> [u16; 16] {
+    use crate::readiness::Monitor;
+    let done = |m| u16::from(car.readiness.complete(m));
+    let cond = 20 + u16::from(car.readiness.warm_s > 600.0);
+    [
+        cond,
+        42,
+        17 + done(Monitor::Catalyst),
+        cond,
+        0,
+        0,
+        18 + done(Monitor::O2Sensor),
+        cond,
+        0,
+        0,
+        16 + done(Monitor::Egr),
+        cond,
+        0,
+        0,
+        9 + done(Monitor::Evap),
+        cond,
+    ]
+}
+
 fn service09(car: &Car, ecu: EcuKind, framing: Framing, args: &[u8]) -> Result<Vec<Vec<u8>>, u8> {
     let id = match ecu {
         EcuKind::Engine => &car.engine_id,
@@ -476,12 +504,16 @@ fn service09(car: &Car, ecu: EcuKind, framing: Framing, args: &[u8]) -> Result<V
         return Err(0x12);
     };
     let cal: Vec<u8> = id.cal_ids.iter().flat_map(|c| fixed(c, 16)).collect();
+    let ipt: Vec<u8> = in_use_performance(car)
+        .iter()
+        .flat_map(|c| c.to_be_bytes())
+        .collect();
     let cvn: Vec<u8> = id.cvns.iter().flat_map(|c| c.to_be_bytes()).collect();
     let vin = car.vin().to_vec();
     match framing {
         Framing::Can => {
             let supported: &[u8] = if has_vin {
-                &[0x02, 0x04, 0x06, 0x0A]
+                &[0x02, 0x04, 0x06, 0x08, 0x0A]
             } else {
                 &[0x04, 0x06, 0x0A]
             };
@@ -498,6 +530,7 @@ fn service09(car: &Car, ecu: EcuKind, framing: Framing, args: &[u8]) -> Result<V
                 0x02 if has_vin => [vec![0x01], vin].concat(),
                 0x04 => [vec![id.cal_ids.len() as u8], cal].concat(),
                 0x06 => [vec![id.cvns.len() as u8], cvn].concat(),
+                0x08 if has_vin => [vec![(ipt.len() / 2) as u8], ipt].concat(),
                 0x0A => [vec![0x01], ecu_name(id)].concat(),
                 _ => return Err(0x31),
             };
@@ -507,7 +540,7 @@ fn service09(car: &Car, ecu: EcuKind, framing: Framing, args: &[u8]) -> Result<V
             // Non-CAN: odd InfoTypes give the message count of the next; data InfoTypes
             // come as 4-byte messages with a 1-based sequence number (J1979 §6.9).
             let supported: &[u8] = if has_vin {
-                &[1, 2, 3, 4, 5, 6]
+                &[1, 2, 3, 4, 5, 6, 7, 8]
             } else {
                 &[3, 4, 5, 6]
             };
@@ -526,6 +559,8 @@ fn service09(car: &Car, ecu: EcuKind, framing: Framing, args: &[u8]) -> Result<V
                 0x01 if has_vin => return Ok(vec![vec![0x49, 0x01, 5]]),
                 0x03 => return Ok(vec![vec![0x49, 0x03, (cal.len() / 4) as u8]]),
                 0x05 => return Ok(vec![vec![0x49, 0x05, (cvn.len() / 4) as u8]]),
+                0x07 if has_vin => return Ok(vec![vec![0x49, 0x07, (ipt.len() / 4) as u8]]),
+                0x08 if has_vin => ipt,
                 0x02 if has_vin => vin_padded,
                 0x04 => cal,
                 0x06 => cvn,
