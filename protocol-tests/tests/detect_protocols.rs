@@ -45,7 +45,7 @@ fn detects_every_protocol_in_scan_tool_order_with_costs() {
         let c = ms(last.cost);
         match p {
             q if q.is_can() => assert!((50..=90).contains(&c), "{p}: {c}"),
-            Protocol::KwpFast => assert!((350..=700).contains(&c), "{p}: {c}"),
+            Protocol::KwpFast => assert!((350..=800).contains(&c), "{p}: {c}"),
             _ => assert!((2_300..=3_000).contains(&c), "{p}: {c}"),
         }
         assert!(

@@ -1,13 +1,17 @@
 //! The in-memory K-line of the simulated vehicle (ISO 9141-2, ISO 14230-4 KWP2000).
 //!
 //! One half-duplex wire on a [`Clock`]: every byte takes 10 bit times at the baud rate
-//! (10400 baud: 961.5 µs); the tester reads back its own bytes (echo); the tester can hold
-//! the line low for the 5-baud address (ISO 9141-2 §8.2.1, 200 ms per bit) or the fast-init
-//! wake-up pattern (ISO 14230-2 §5.2.4.2.3: TiniL 25 ms low, TWuP 50 ms). The ECUs answer
-//! with ISO 9141-2 / ISO 14230-4 timing: W1-W4 during init, P1 inter-byte, P2 25-50 ms
-//! before each response (and between the responses of several ECUs), P3 55 ms min / 5 s
-//! max between a response and the next request (the session ends after P3max without
-//! traffic), P4 inter-byte from the tester.
+//! (10400 baud: 961.5 µs) and reaches every node, the sender included (the tester reads
+//! back its own bytes: echo); the tester can hold the line low for the 5-baud address
+//! (ISO 9141-2 §5.2.2, 200 ms per bit) or the fast-init wake-up pattern (ISO 14230-2
+//! §5.2.4.2.3: TiniL 25 ms low, TWuP 50 ms).
+//!
+//! The ECUs are `obd-kline`'s ECU-side core ([`obd_kline::EcuResponder`]): it decodes the
+//! 5-baud address and the wake-up pattern, answers with W1-W4 timing (engine; the
+//! transmission listens and joins the session), frames the answers, paces them with P1
+//! and starts each one P2 after the line went idle, and ends the session after P3max.
+//! This module moves bytes between the nodes in time order, answers their requests with
+//! the J1979 server and injects the faults.
 
 use crate::car::Car;
 use crate::clock::Clock;
@@ -16,6 +20,7 @@ use crate::protocol::Protocol;
 use crate::responder::{Incoming, plan};
 use crate::rng::SimRng;
 use crate::server::{Addressing, EcuKind};
+use obd_kline::{EcuConfig, EcuEvent, EcuResponder, LineAction, LineLevel};
 use obd_service::Framing;
 use obd_wire::{Duration, Instant};
 use std::collections::VecDeque;
@@ -23,24 +28,11 @@ use std::sync::Arc;
 
 /// The K-line bit rate of ISO 9141-2 and ISO 14230-4 OBD.
 pub const BAUD: u32 = 10_400;
-/// One 5-baud bit, ISO 9141-2 §8.2.1.
+/// One 5-baud bit, ISO 9141-2 §5.2.1.
 pub const FIVE_BAUD_BIT: Duration = Duration::from_millis(200);
-/// W1 (end of address to sync byte), as this ECU uses it (ISO 9141-2: 20-300 ms).
-pub const W1: Duration = Duration::from_millis(80);
-/// W2 (sync to key byte 1) used by the ECU (ISO 9141-2: 5-20 ms).
-pub const W2: Duration = Duration::from_millis(10);
-/// W3 (key byte 1 to key byte 2) used by the ECU (ISO 9141-2: 0-20 ms).
-pub const W3: Duration = Duration::from_millis(5);
-/// W4 (inverted key byte 2 to inverted address) used by the ECU (ISO 9141-2: 25-50 ms).
-pub const W4: Duration = Duration::from_millis(30);
-/// P3min: the ECU ignores a request that starts sooner after its last response byte.
-pub const P3_MIN: Duration = Duration::from_millis(55);
-/// P3max: without a request for this long the ECU ends the session (needs a new init).
-pub const P3_MAX: Duration = Duration::from_millis(5_000);
-/// P4max / end-of-message gap: a tester message is complete after this much silence.
-pub const MSG_GAP: Duration = Duration::from_millis(20);
-/// The ECU's extra inter-byte gap P1 (ISO 9141-2: 0-20 ms).
-pub const P1: Duration = Duration::from_micros(500);
+/// How much later than the engine the transmission starts its answers, so that it finds
+/// the line busy and answers P2 after the engine's last byte (ISO 9141-2 §5.3.2).
+pub const TRANSMISSION_LAG: Duration = Duration::from_millis(8);
 
 /// Time of one byte (start, 8 data, stop) at `baud`.
 pub fn byte_time(baud: u32) -> Duration {
@@ -56,19 +48,8 @@ pub struct KByte {
     pub at: Instant,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum State {
-    Asleep,
-    /// Key bytes sent; waiting for the tester's inverted key byte 2.
-    KeyBytes {
-        kb2: u8,
-        by: Instant,
-    },
-    /// Fast-init wake-up seen; waiting for StartCommunication.
-    WokenUp,
-    /// Session established.
-    Awake,
-}
+/// A byte in flight: arrival time, value, sender (`None` = tester).
+type Wire = (Instant, u8, Option<usize>);
 
 /// The vehicle's K-line with its ECUs, driven by tester calls.
 pub struct SimKLine {
@@ -81,27 +62,44 @@ pub struct SimKLine {
     fault_state: [FaultState; 2],
     rng: SimRng,
     tester_baud: u32,
+    ecus: Vec<(EcuKind, EcuResponder)>,
+    backlog: [VecDeque<(Vec<u8>, Duration)>; 2],
+    now: Instant,
     line_free: Instant,
     tester_low: bool,
-    edges: Vec<(Instant, bool)>,
+    wire: VecDeque<Wire>,
     rx: VecDeque<KByte>,
-    req: Vec<KByte>,
-    req_ignored: bool,
-    state: State,
-    last_ecu_end: Instant,
-    last_activity: Instant,
-    /// Requests the ECUs ignored because they came before P3min.
-    pub early_requests: u32,
 }
 
-fn checksum(bytes: &[u8]) -> u8 {
-    bytes.iter().fold(0u8, |a, b| a.wrapping_add(*b))
+fn kline_protocol(p: Protocol) -> Option<obd_kline::Protocol> {
+    match p {
+        Protocol::Iso9141_2 => Some(obd_kline::Protocol::Iso9141),
+        Protocol::Kwp5Baud => Some(obd_kline::Protocol::Kwp5Baud),
+        Protocol::KwpFast => Some(obd_kline::Protocol::KwpFast),
+        _ => None,
+    }
 }
 
 impl SimKLine {
     /// A vehicle speaking the K-line `protocol` (ISO 9141-2, KWP 5-baud or KWP fast). With a
     /// CAN protocol the K-line is present but no ECU listens on it.
     pub fn new(clock: Arc<dyn Clock>, car: Car, protocol: Protocol, seed: u64) -> Self {
+        let ecus = match kline_protocol(protocol) {
+            Some(kp) => EcuKind::ALL
+                .iter()
+                .map(|&k| {
+                    let mut c = EcuConfig::new(kp, k.address());
+                    // The engine answers the 5-baud init; the transmission listens for the
+                    // inverted address and joins the session (ISO 9141-2 §5.2.3).
+                    c.answers_init = k == EcuKind::Engine;
+                    if k == EcuKind::Transmission {
+                        c.timing.p2 = c.timing.p2 + TRANSMISSION_LAG;
+                    }
+                    (k, EcuResponder::new(c))
+                })
+                .collect(),
+            None => Vec::new(),
+        };
         SimKLine {
             clock,
             car,
@@ -111,16 +109,13 @@ impl SimKLine {
             fault_state: Default::default(),
             rng: SimRng::new(seed ^ 0x1A_14E),
             tester_baud: BAUD,
+            ecus,
+            backlog: Default::default(),
+            now: Instant::ZERO,
             line_free: Instant::ZERO,
             tester_low: false,
-            edges: Vec::new(),
+            wire: VecDeque::new(),
             rx: VecDeque::new(),
-            req: Vec::new(),
-            req_ignored: false,
-            state: State::Asleep,
-            last_ecu_end: Instant::ZERO,
-            last_activity: Instant::ZERO,
-            early_requests: 0,
         }
     }
 
@@ -146,9 +141,9 @@ impl SimKLine {
         self.car.advance_to(t);
     }
 
-    /// True once an init has succeeded and the session has not timed out.
+    /// True while the engine ECU has a session open.
     pub fn session_active(&self) -> bool {
-        self.state == State::Awake
+        self.ecus.first().is_some_and(|(_, e)| e.in_session())
     }
 
     /// Set the tester UART's baud rate. ECUs only understand 10400 baud (±2 %).
@@ -164,329 +159,196 @@ impl SimKLine {
     /// The tester drives the line low (`true`, a break) or releases it (`false`) now.
     pub fn set_break(&mut self, low: bool) {
         let now = self.clock.now();
+        self.run_until(now, false);
         if low != self.tester_low {
             self.tester_low = low;
-            self.edges.push((now, low));
-            self.last_activity = now;
+            let level = if low { LineLevel::Low } else { LineLevel::High };
+            for (_, e) in self.ecus.iter_mut() {
+                e.on_line_level(now, level);
+            }
+            self.drain_events(now);
         }
     }
 
     /// The tester sends `bytes` at its baud rate, starting now (or when the line is free).
     pub fn write(&mut self, bytes: &[u8]) {
         let now = self.clock.now();
-        self.poll(now);
+        self.run_until(now, false);
         let bt = byte_time(self.tester_baud);
         let mut t = now.max(self.line_free);
-        if self.req.is_empty() {
-            self.check_wakeup(t);
-            if self.state == State::Awake && t < self.last_ecu_end + P3_MIN {
-                self.req_ignored = true;
-                self.early_requests += 1;
-            }
-        }
         for &b in bytes {
             t += bt;
-            self.rx.push_back(KByte { byte: b, at: t }); // echo on the half-duplex line
-            self.on_tester_byte(b, t);
+            insert_sorted(&mut self.wire, (t, b, None));
+            // The tester's UART reads its own byte back (half-duplex echo).
+            insert_rx(&mut self.rx, KByte { byte: b, at: t });
         }
         self.line_free = t;
-        self.last_activity = t;
-        self.try_complete(t, false);
     }
 
     /// The next byte on the line (echo or ECU), waiting until `deadline` at most.
     pub fn read(&mut self, deadline: Instant) -> Option<KByte> {
-        // The tester is blocked until the next byte or the deadline, whichever is first:
-        // ECU-side timers (end-of-message gap, 5-baud address) run up to that point only.
-        let next = self.rx.front().map_or(deadline, |b| b.at.min(deadline));
-        self.poll(next);
-        match self.rx.front() {
-            Some(b) if b.at <= deadline => {
-                let b = *b;
-                self.rx.pop_front();
-                self.clock.wait_until(b.at);
-                Some(b)
-            }
-            _ => {
-                self.clock.wait_until(deadline);
-                None
-            }
-        }
-    }
-
-    fn ecu_byte(&mut self, byte: u8, at: Instant) {
-        self.last_ecu_end = self.last_ecu_end.max(at);
-        self.last_activity = self.last_activity.max(at);
-        self.line_free = self.line_free.max(at);
-        if !self.baud_ok() {
-            return; // the tester's UART sees framing errors only
-        }
-        let pos = self
-            .rx
-            .iter()
-            .position(|b| b.at > at)
-            .unwrap_or(self.rx.len());
-        self.rx.insert(pos, KByte { byte, at });
-    }
-
-    fn level_at(&self, t: Instant) -> bool {
-        self.edges
-            .iter()
-            .rev()
-            .find(|(e, _)| *e <= t)
-            .is_some_and(|(_, low)| *low)
-    }
-
-    /// Advance ECU-side processing up to `horizon` (the tester does not act before it).
-    fn poll(&mut self, horizon: Instant) {
-        if let State::KeyBytes { by, .. } = self.state {
-            if horizon > by {
-                self.state = State::Asleep;
-            }
-        }
-        if self.state == State::Awake
-            && self.req.is_empty()
-            && horizon > self.last_activity + P3_MAX
-        {
-            self.state = State::Asleep; // P3max expired: session over
-        }
-        self.try_complete(horizon, true);
-        // 5-baud address: a falling edge, then 10 bits of 200 ms.
-        if self.state == State::Asleep && self.protocol_five_baud() {
-            // Pulses much shorter than a 5-baud bit (a fast-init wake-up, glitches) cannot
-            // start an address byte: drop them, and any leading release edge.
-            loop {
-                match self.edges.as_slice() {
-                    [(_, false), ..] => {
-                        self.edges.remove(0);
-                    }
-                    [(t0, true), (t1, false), ..]
-                        if *t1 - *t0 < Duration(FIVE_BAUD_BIT.0 * 9 / 10) =>
-                    {
-                        self.edges.drain(..2);
-                    }
-                    _ => break,
+        loop {
+            // The tester is blocked until its next byte or the deadline: the ECUs run up to
+            // that point only, and stop early when they put a byte in front of it.
+            let target = self.rx.front().map_or(deadline, |b| b.at.min(deadline));
+            self.run_until(target, true);
+            match self.rx.front() {
+                Some(b) if b.at <= deadline && b.at <= self.now => {
+                    let b = *b;
+                    self.rx.pop_front();
+                    self.clock.wait_until(b.at);
+                    return Some(b);
                 }
+                _ if self.now >= deadline => {
+                    self.clock.wait_until(deadline);
+                    return None;
+                }
+                _ => {}
             }
-            if let Some(&(t0, true)) = self.edges.first() {
-                let end = t0 + Duration(FIVE_BAUD_BIT.0 * 10);
-                if horizon >= end {
-                    let bit = |i: u64| {
-                        let mid = t0 + Duration(FIVE_BAUD_BIT.0 * i + FIVE_BAUD_BIT.0 / 2);
-                        !self.level_at(mid)
-                    };
-                    let start_ok = !bit(0);
-                    let stop_ok = bit(9);
-                    let addr = (1..=8).fold(0u8, |a, i| a | (u8::from(bit(i)) << (i - 1)));
-                    self.edges.clear();
-                    if start_ok && stop_ok && addr == 0x33 {
-                        self.send_key_bytes(end);
+        }
+    }
+
+    /// Run the ECUs and the wire in time order up to `t`. With `stop_on_rx`, return as soon
+    /// as an ECU byte reached the tester (the tester may react to it).
+    fn run_until(&mut self, t: Instant, stop_on_rx: bool) {
+        for _ in 0..1_000_000 {
+            let at = self.now;
+            // Every ECU acts at `at` until it has nothing more to do.
+            for i in 0..self.ecus.len() {
+                while let Some(a) = self.ecus[i].1.poll(at) {
+                    if let LineAction::Send(b) = a {
+                        let arrival = at + byte_time(BAUD);
+                        insert_sorted(&mut self.wire, (arrival, b, Some(i)));
+                        self.line_free = self.line_free.max(arrival);
                     }
                 }
             }
-        } else if self.state == State::Asleep && self.edges.len() > 16 {
-            self.edges.drain(..self.edges.len() - 4);
-        }
-    }
-
-    fn protocol_five_baud(&self) -> bool {
-        matches!(self.protocol, Protocol::Iso9141_2 | Protocol::Kwp5Baud)
-    }
-
-    fn send_key_bytes(&mut self, end: Instant) {
-        let (kb1, kb2) = if self.protocol == Protocol::Iso9141_2 {
-            (0x08, 0x08)
-        } else {
-            (0xE9, 0x8F)
-        };
-        let bt = byte_time(BAUD);
-        let t_sync = end + W1 + bt;
-        let t_kb1 = t_sync + W2 + bt;
-        let t_kb2 = t_kb1 + W3 + bt;
-        self.ecu_byte(0x55, t_sync);
-        self.ecu_byte(kb1, t_kb1);
-        self.ecu_byte(kb2, t_kb2);
-        self.state = State::KeyBytes {
-            kb2,
-            by: t_kb2 + Duration::from_millis(1000),
-        };
-    }
-
-    fn check_wakeup(&mut self, first_byte_start: Instant) {
-        if self.protocol != Protocol::KwpFast || self.state == State::Awake {
-            return;
-        }
-        // The last low pulse: falling then rising edge.
-        let n = self.edges.len();
-        if n >= 2 {
-            let (t_fall, low) = self.edges[n - 2];
-            let (t_rise, high) = self.edges[n - 1];
-            let low_ms = (t_rise - t_fall).as_micros();
-            let high_ms = (first_byte_start - t_rise).as_micros();
-            if low
-                && !high
-                && (24_000..=26_000).contains(&low_ms)
-                && (24_000..=30_000).contains(&high_ms)
-            {
-                self.state = State::WokenUp;
-            }
-        }
-        self.edges.clear();
-    }
-
-    fn on_tester_byte(&mut self, b: u8, at: Instant) {
-        if !self.baud_ok() {
-            return;
-        }
-        if let State::KeyBytes { kb2, .. } = self.state {
-            if b == !kb2 {
-                self.ecu_byte(!0x33, at + W4 + byte_time(BAUD));
-                self.state = State::Awake;
-                self.last_activity = at;
-            } else {
-                self.state = State::Asleep;
-            }
-            return;
-        }
-        // A gap longer than P4max starts a new message.
-        if let Some(last) = self.req.last() {
-            if at - last.at > MSG_GAP + byte_time(BAUD) {
-                self.req.clear();
-                self.req_ignored = false;
-            }
-        }
-        self.req.push(KByte { byte: b, at });
-    }
-
-    /// Complete the buffered request if its length (KWP) or the end-of-message gap says so.
-    fn try_complete(&mut self, horizon: Instant, by_gap: bool) {
-        let Some(last) = self.req.last().copied() else {
-            return;
-        };
-        let bytes: Vec<u8> = self.req.iter().map(|b| b.byte).collect();
-        let kwp_len = kwp_total_len(&bytes);
-        let complete = kwp_len == Some(bytes.len())
-            || (by_gap && horizon >= last.at + MSG_GAP)
-            || bytes.len() > 260;
-        if !complete {
-            return;
-        }
-        self.req.clear();
-        let ignored = std::mem::take(&mut self.req_ignored);
-        if ignored || !matches!(self.state, State::Awake | State::WokenUp) {
-            return;
-        }
-        self.on_message(&bytes, last.at);
-    }
-
-    fn on_message(&mut self, m: &[u8], end: Instant) {
-        let Some((addressing, target, data)) = self.parse(m) else {
-            return; // bad header or checksum: ECUs ignore it
-        };
-        let t = end.as_micros() as f64 / 1e6 + self.car_offset_s;
-        self.car.advance_to(t);
-        let mut next_start = end;
-        for (i, ecu) in EcuKind::ALL.into_iter().enumerate() {
-            if addressing == Addressing::Physical && target != ecu.address() {
-                continue;
-            }
-            let p2 = Duration(self.rng.range_u64(25_000, 35_000));
-            let msgs = if self.state == State::WokenUp || data == [0x81] {
-                // Only the engine ECU answers StartCommunication; the others listen silently
-                // and answer requests once the session is up (as obd-kline's virtual line).
-                if self.protocol != Protocol::KwpFast || data != [0x81] || ecu != EcuKind::Engine {
+            self.drain_events(at);
+            // Deliver bytes that have arrived.
+            if let Some(&(arr, b, from)) = self.wire.front() {
+                if arr <= at {
+                    self.wire.pop_front();
+                    let reaches_ecus = from.is_some() || self.baud_ok();
+                    if reaches_ecus {
+                        for (_, e) in self.ecus.iter_mut() {
+                            e.on_byte(arr, b);
+                        }
+                    }
+                    if let Some(i) = from {
+                        if self.baud_ok() {
+                            let b = self.maybe_corrupt(i, b);
+                            insert_rx(&mut self.rx, KByte { byte: b, at: arr });
+                            if stop_on_rx {
+                                return;
+                            }
+                        }
+                    }
                     continue;
                 }
-                vec![(next_start + p2, vec![0xC1, 0xE9, 0x8F])]
-            } else {
-                let inc = Incoming {
-                    ecu,
-                    framing: Framing::KLine,
-                    addressing,
-                    req: &data,
-                    ready: end + p2,
-                };
-                plan(&mut self.car, inc, &self.faults, &mut self.fault_state[i])
-            };
-            for (ready, msg) in msgs {
-                let start = ready.max(next_start + p2);
-                next_start = self.send_message(ecu, &msg, start);
             }
-        }
-        if self.state == State::WokenUp && data == [0x81] {
-            self.state = State::Awake;
+            let mut next = self.wire.front().map(|w| w.0);
+            for (_, e) in &self.ecus {
+                if let Some(d) = e.next_deadline() {
+                    next = Some(next.map_or(d, |n: Instant| n.min(d)));
+                }
+            }
+            match next {
+                Some(n) if n.max(at + Duration(1)) <= t => self.now = n.max(at + Duration(1)),
+                _ => {
+                    self.now = self.now.max(t);
+                    return;
+                }
+            }
         }
     }
 
-    /// Frame and send one ECU message starting at `start`; returns the end of its last byte.
-    fn send_message(&mut self, ecu: EcuKind, data: &[u8], start: Instant) -> Instant {
-        let faulty = self.faults.applies(ecu);
-        if faulty && self.faults.drop_rate > 0.0 && self.rng.chance(self.faults.drop_rate) {
-            return start;
+    fn maybe_corrupt(&mut self, i: usize, b: u8) -> u8 {
+        let kind = self.ecus[i].0;
+        // A message is about ten bytes: a per-byte rate of a tenth gives the message rate.
+        if self.faults.applies(kind)
+            && self.faults.corrupt_rate > 0.0
+            && self.rng.chance(self.faults.corrupt_rate / 10.0)
+        {
+            b ^ (1 << self.rng.range_u64(0, 7))
+        } else {
+            b
         }
-        let mut frame = match self.protocol {
-            Protocol::Iso9141_2 => vec![0x48, 0x6B, ecu.address()],
-            _ => vec![0x80 | data.len().min(0x3F) as u8, 0xF1, ecu.address()],
+    }
+
+    /// Handle the ECUs' events: answer requests through the J1979 server.
+    fn drain_events(&mut self, at: Instant) {
+        for i in 0..self.ecus.len() {
+            while let Some(ev) = self.ecus[i].1.poll_event() {
+                if let EcuEvent::Request { data } = ev {
+                    self.backlog[i].clear();
+                    self.answer(i, &data, at);
+                }
+            }
+            self.feed(i);
+        }
+    }
+
+    fn answer(&mut self, i: usize, data: &[u8], at: Instant) {
+        let kind = self.ecus[i].0;
+        let t = at.as_micros() as f64 / 1e6 + self.car_offset_s;
+        self.car.advance_to(t);
+        let mut p2 = Duration(self.rng.range_u64(25_000, 35_000));
+        if kind == EcuKind::Transmission {
+            p2 = p2 + TRANSMISSION_LAG;
+        }
+        let inc = Incoming {
+            ecu: kind,
+            framing: Framing::KLine,
+            // ISO 9141-2 and the OBD KWP header C2 33 F1 are functional; physical KWP
+            // requests reach only their target, which the core filters.
+            addressing: Addressing::Functional,
+            req: data,
+            ready: at + p2,
         };
-        frame.extend(data);
-        let mut cs = checksum(&frame);
-        if faulty && self.faults.corrupt_rate > 0.0 && self.rng.chance(self.faults.corrupt_rate) {
-            cs = cs.wrapping_add(1);
+        let msgs = plan(&mut self.car, inc, &self.faults, &mut self.fault_state[i]);
+        let mut prev = at;
+        for (ready, msg) in msgs {
+            let delay = ready - prev;
+            prev = ready;
+            let faulty = self.faults.applies(kind);
+            if faulty && self.faults.drop_rate > 0.0 && self.rng.chance(self.faults.drop_rate) {
+                continue;
+            }
+            // Later messages of one answer follow P2 after the previous one at least.
+            let delay = if self.backlog[i].is_empty() {
+                delay
+            } else {
+                delay.max(Duration::from_millis(25))
+            };
+            self.backlog[i].push_back((msg, delay));
         }
-        frame.push(cs);
-        let bt = byte_time(BAUD);
-        let mut t = start;
-        for b in frame {
-            t += bt;
-            self.ecu_byte(b, t);
-            t += P1;
-        }
-        t
     }
 
-    fn parse(&self, m: &[u8]) -> Option<(Addressing, u8, Vec<u8>)> {
-        let (&cs, body) = m.split_last()?;
-        if checksum(body) != cs {
-            return None;
-        }
-        match self.protocol {
-            Protocol::Iso9141_2 => {
-                if body.len() < 4 || body.len() > 10 || body[..3] != [0x68, 0x6A, 0xF1] {
-                    return None;
+    /// Hand queued answers to the ECU core as its queue has room.
+    fn feed(&mut self, i: usize) {
+        while let Some((msg, delay)) = self.backlog[i].front() {
+            match self.ecus[i].1.respond_after(msg, *delay) {
+                Ok(()) => {
+                    self.backlog[i].pop_front();
                 }
-                Some((Addressing::Functional, 0x33, body[3..].to_vec()))
-            }
-            _ => {
-                let fmt = *body.first()?;
-                let (hdr, len) = match fmt & 0x3F {
-                    0 => (4, *body.get(3)? as usize),
-                    n => (3, n as usize),
-                };
-                if body.len() != hdr + len || body.get(2) != Some(&0xF1) {
-                    return None;
+                Err(obd_kline::ecu::EcuError::QueueFull) => break,
+                Err(_) => {
+                    self.backlog[i].clear();
+                    break;
                 }
-                let target = body[1];
-                let addressing = match fmt >> 6 {
-                    0b11 if target == 0x33 => Addressing::Functional,
-                    0b10 => Addressing::Physical,
-                    _ => return None,
-                };
-                Some((addressing, target, body[hdr..].to_vec()))
             }
         }
     }
 }
 
-/// Total length of a KWP2000 message from its format (and length) byte, checksum included.
-fn kwp_total_len(b: &[u8]) -> Option<usize> {
-    let fmt = *b.first()?;
-    if fmt & 0x80 == 0 {
-        return None;
-    }
-    match fmt & 0x3F {
-        0 => Some(4 + *b.get(3)? as usize + 1),
-        n => Some(3 + n as usize + 1),
-    }
+fn insert_sorted(q: &mut VecDeque<Wire>, w: Wire) {
+    let pos = q.iter().position(|x| x.0 > w.0).unwrap_or(q.len());
+    q.insert(pos, w);
+}
+
+fn insert_rx(q: &mut VecDeque<KByte>, b: KByte) {
+    let pos = q.iter().position(|x| x.at > b.at).unwrap_or(q.len());
+    q.insert(pos, b);
 }
 
 #[cfg(test)]
@@ -494,6 +356,11 @@ mod tests {
     use super::*;
     use crate::clock::VirtualClock;
     use crate::scenario::Scenario;
+    use obd_kline::EcuTiming;
+
+    fn checksum(bytes: &[u8]) -> u8 {
+        bytes.iter().fold(0u8, |a, b| a.wrapping_add(*b))
+    }
 
     fn line(p: Protocol) -> (Arc<VirtualClock>, SimKLine) {
         let clock = Arc::new(VirtualClock::new());
@@ -526,7 +393,7 @@ mod tests {
         let t_end = clock.now();
         let sync = k.read(t_end + Duration::from_millis(300)).unwrap();
         assert_eq!(sync.byte, 0x55);
-        assert_eq!(sync.at, t_end + W1 + byte_time(BAUD));
+        assert_eq!(sync.at, t_end + EcuTiming::default().w1 + byte_time(BAUD));
         let kb1 = k.read(clock.now() + Duration::from_millis(20)).unwrap();
         let kb2 = k.read(clock.now() + Duration::from_millis(20)).unwrap();
         assert_eq!((kb1.byte, kb2.byte), (0x08, 0x08));
