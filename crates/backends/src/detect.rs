@@ -1,15 +1,20 @@
 //! Protocol auto-detection: try the OBD-II protocols in the order scan tools use and stop at
 //! the first one whose ECUs answer `01 00`, recording what each attempt cost in link time.
 //!
-//! Order: the four ISO 15765-4 CAN variants first, in the order of the ISO 15765-4
-//! initialisation sequence (500 kbit/s before 250 kbit/s; at each bit rate 11-bit before
-//! 29-bit identifiers) — each costs about one P2CAN (50 ms) of silence when it is wrong;
-//! then the K-line: ISO 14230-4 fast init (about 0.4 s with the W5 idle) before the 5-baud
-//! init (W5 + 2 s address + W1..W4). ISO 9141-2 and KWP 5-baud share one 5-baud
-//! initialisation of address 0x33: the key bytes tell them apart (ISO 9141-2 §5.2.4,
-//! ISO 14230-4 §5.1), so the last attempt covers both. This is also the order of the
-//! protocol list in the brief (CAN 11/500, 29/500, 11/250, 29/250, KWP fast, KWP 5-baud,
-//! ISO 9141-2); SAE J1850 is not modelled.
+//! Order: the four ISO 15765-4 CAN variants first (CAN 11/500, 29/500, 11/250, 29/250),
+//! then the K-line (ISO 14230-4 fast init, then the 5-baud init). This is the order the
+//! brief gives. Its sources: ISO 15765-4:2005 §4.2 makes CAN the first thing a tester checks
+//! on the connector (the 11-bit identifier verification over the bit rates of its
+//! baudrateRecord, then the 29-bit verification) and requires that a wrong bit rate is
+//! noticed and the transmission stopped at once; the interleaving per bit rate used here
+//! (11 then 29 bit at 500 kbit/s before 250 kbit/s) follows the brief and ELM327's protocol
+//! numbering (6 = 11/500, 7 = 29/500, 8 = 11/250, 9 = 29/250); whether the standard's own
+//! procedure interleaves the same way was not checked against its text. Each wrong CAN
+//! attempt costs about one P2CAN (50 ms). On the K-line the fast init (about 0.4 s with the
+//! W5 idle) goes before the 5-baud init (W5 + 2 s address + W1..W4). ISO 9141-2 and KWP
+//! 5-baud share one 5-baud initialisation of address 0x33 whose key bytes tell them apart
+//! (ISO 9141-2 §5.2.4, ISO 14230-4 §5.1), so the last attempt covers both. SAE J1850 is not
+//! modelled.
 
 use crate::can_link::CanLink;
 use crate::can_transport::IsoTpTransport;
