@@ -1,4 +1,17 @@
 //! A simulated vehicle: J1979 ECUs on CAN and K-line with realistic timing and fault injection.
+//!
+//! - [`SimVehicle::new`]`(protocol, scenario, seed)` builds the car on a [`VirtualClock`]
+//!   ([`SimVehicle::with_clock`] with a [`RealClock`] for the tools). It owns a CAN bus
+//!   ([`can_bus::SimCan`]: exact frame times, arbitration, ECUs on `obd_isotp::EcuEndpoint`)
+//!   and a K-line ([`kline_bus::SimKLine`]: byte times, echo, line levels, ECUs on
+//!   `obd_kline::EcuResponder`); the ECUs listen on the bus of the car's protocol only.
+//! - [`car::Car`] is the engine and its ECU's memory ([`vehicle`] physics, [`misfire_truth`],
+//!   [`dtc`], [`readiness`]); [`server::serve`] answers SAE J1979 services 01-0A from it.
+//! - [`fault::Faults`] injects dropped/corrupted/late frames, wrong sequence numbers,
+//!   response-pending, busy-repeat and an ECU that stops answering.
+//!
+//! `backends::sim::open` puts the real tester stacks on top and returns an
+//! `obd_service::Transport`; `docs/conformance-vehicle.md` lists what is tested.
 #![forbid(unsafe_code)]
 
 pub mod can_bus;
