@@ -73,7 +73,7 @@ pub struct SimCan {
 
 impl SimCan {
     /// A vehicle speaking CAN `protocol` (must be one of the CAN variants; a K-line car has
-    /// no CAN bus: use [`SimCan::silent`]) with the engine and transmission ECUs.
+    /// no ECU on the CAN pins: the bus stays silent) with the engine and transmission ECUs.
     pub fn new(clock: Arc<dyn Clock>, car: Car, protocol: Protocol, seed: u64) -> Self {
         let ext = protocol.is_extended();
         let rate = protocol.can_bitrate().unwrap_or(0);
