@@ -184,3 +184,57 @@ fn kline_session_lost_after_p3max_is_reinitialised() {
         assert!(d >= Duration::from_millis(300), "{p}: {d:?}");
     }
 }
+
+/// A K-line interface stuck at the wrong baud rate (a cable that ignores the 10400 setting).
+struct StuckBaud(ecu_sim::kline_bus::SimKLine);
+
+impl backends::kline_link::KLineLink for StuckBaud {
+    fn now(&self) -> obd_wire::Instant {
+        self.0.now()
+    }
+    fn wait_until(&mut self, t: obd_wire::Instant) {
+        self.0.wait_until(t)
+    }
+    fn set_baud(&mut self, _baud: u32) -> Result<(), backends::can_link::LinkError> {
+        self.0.set_baud(9_600);
+        Ok(())
+    }
+    fn set_break(&mut self, low: bool) -> Result<(), backends::can_link::LinkError> {
+        backends::kline_link::KLineLink::set_break(&mut self.0, low)
+    }
+    fn send_byte(&mut self, b: u8) -> Result<(), backends::can_link::LinkError> {
+        self.0.send_byte(b)
+    }
+    fn recv_byte(
+        &mut self,
+        d: obd_wire::Instant,
+    ) -> Result<Option<u8>, backends::can_link::LinkError> {
+        self.0.recv_byte(d)
+    }
+}
+
+/// ISO 9141-2 §5.2 / ISO 14230-4: the ECUs only understand 10400 baud; at 9600 baud the
+/// 5-baud init still wakes them (it is line levels) but nothing else gets through: the
+/// transport reports `NoResponse` within bounded time, on every K-line protocol.
+#[test]
+fn kline_at_a_wrong_baud_rate_is_silent() {
+    use backends::kline_link::KLineLink as _;
+    use backends::kline_transport::KLineTransport;
+    for p in KLINE {
+        let v = ecu_sim::SimVehicle::new(p, Scenario::Healthy, SEED);
+        let (_, kline) = v.into_buses();
+        let mode = if p == Protocol::KwpFast {
+            obd_kline::InitMode::Fast
+        } else {
+            obd_kline::InitMode::FiveBaud
+        };
+        let mut t = KLineTransport::new(StuckBaud(kline), mode);
+        let t0 = t.link_mut().now();
+        assert_eq!(
+            t.request(&[0x01, 0x00]),
+            Err(TransportError::NoResponse),
+            "{p}"
+        );
+        assert!(t.link_mut().now() - t0 < Duration::from_secs(10), "{p}");
+    }
+}
