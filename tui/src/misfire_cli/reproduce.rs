@@ -475,6 +475,46 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<i32> {
         md,
         "\nn = 0 ignores the data (every score is 1/4): the chance line, as the thesis observes.\n"
     );
+    // False alarms on healthy engines: what the tooth spacing error does to the default
+    // monitor, and what a learned reference does about it (condition B, 10 seeds).
+    let c = &conditions()[1];
+    let mut fa = [0usize; 3];
+    let seeds = 10u64;
+    let fa_cycles = a.cycles.min(500);
+    for k in 0..seeds {
+        let seed = a.seed.wrapping_mul(7).wrapping_add(50_000 + k);
+        let with_err = simulate(&c.config(&[], seed), fa_cycles).map_err(|e| anyhow!("{e}"))?;
+        let mut ideal = c.config(&[], seed);
+        ideal.sensor.spacing_error_sd_deg = 0.0;
+        let without = simulate(&ideal, fa_cycles).map_err(|e| anyhow!("{e}"))?;
+        let default = c.analyze_config();
+        let mut learned = c.analyze_config();
+        learned.residual = misfire::report::ResidualChoice::ModelLearned { cycles: 50 };
+        for (i, (events, cfg)) in [
+            (&with_err, &default),
+            (&with_err, &learned),
+            (&without, &default),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let r = analyze(events.events.iter().copied(), cfg).map_err(|e| anyhow!("{e}"))?;
+            if !r.suspect_cylinders.is_empty() {
+                fa[i] += 1;
+            }
+        }
+    }
+    let _ = writeln!(
+        md,
+        "## False alarms on healthy engines\n\n\
+         Condition B, healthy, {seeds} seeds of {fa_cycles} cycles each (every seed draws its own tooth \
+         spacing errors). Runs in which the monitor flags a cylinder:\n\n\
+         | monitor, signal | runs flagged |\n|---|---|\n\
+         | default (uniform reference), 0.05 deg tooth spacing error | {} of {seeds} |\n\
+         | learned reference (`--residual learned`), 0.05 deg tooth spacing error | {} of {seeds} |\n\
+         | default (uniform reference), no tooth spacing error | {} of {seeds} |\n",
+        fa[0], fa[1], fa[2]
+    );
     let _ = writeln!(
         md,
         "## Reading these numbers\n\n\
