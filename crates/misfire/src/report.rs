@@ -101,6 +101,26 @@ impl AnalyzeConfig {
         Ok(Self::new(cylinders, firing_order, wheel, tdc))
     }
 
+    /// Flags over metadata (issue 2: "metadata comment keys are defaults; flags override
+    /// them"): each `Some` argument wins over the file's key; a setting in neither gives
+    /// `Err(Missing(key))`.
+    pub fn resolve(
+        meta: &Metadata,
+        cylinders: Option<u8>,
+        firing_order: Option<Vec<u8>>,
+        wheel: Option<Wheel>,
+        tdc_offset_deg: Option<f64>,
+    ) -> Result<Self, AnalyzeError> {
+        let merged = Metadata {
+            cylinders: cylinders.or(meta.cylinders),
+            firing_order: firing_order.or_else(|| meta.firing_order.clone()),
+            wheel: wheel.or(meta.wheel),
+            tdc_offset_deg: tdc_offset_deg.or(meta.tdc_offset_deg),
+            other: Vec::new(),
+        };
+        Self::from_metadata(&merged)
+    }
+
     /// The threshold in use.
     pub fn threshold(&self) -> f64 {
         self.threshold
@@ -261,6 +281,25 @@ pub struct Report {
 }
 
 impl Report {
+    /// The state of every cycle (cylinder numbers), for [`crate::analysis::convergence`] and
+    /// [`crate::analysis::reliability`].
+    pub fn states(&self) -> Vec<u8> {
+        self.cycle_rows.iter().map(|r| r.state).collect()
+    }
+
+    /// Residual rows (deg/s, one per cycle) for [`crate::analysis::histogram`].
+    pub fn residual_rows(&self) -> Vec<Vec<f64>> {
+        self.cycle_rows.iter().map(|r| r.residual.clone()).collect()
+    }
+
+    /// This run as one labelled instance of the ROC study ([`crate::analysis::roc`]).
+    pub fn labelled(&self, faulty: Vec<u8>) -> crate::analysis::roc::LabelledRun {
+        crate::analysis::roc::LabelledRun {
+            transition_counts: self.transition_counts.clone(),
+            faulty,
+        }
+    }
+
     /// A few lines a mechanic can read: which cylinder, how sure, how much data.
     pub fn summary(&self) -> String {
         let n = f64::from(self.cylinders.max(1));
