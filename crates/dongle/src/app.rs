@@ -1,11 +1,11 @@
 //! The dongle's main loop body: one [`Dongle`] owns the interpreter, the CAN side and the tap,
 //! and the board shell calls it with whatever happened (host bytes, tooth events, time).
 
+use elm327::Protocol;
 use elm327::dongle::{BusFault, Interpreter, ObdBus, RxFrame, TxFrame};
 use elm327::tap::{CylinderRecord, TapSource, ToothRecord};
-use elm327::Protocol;
-use misfire::monitor::Monitor;
 use misfire::ToothEvent;
+use misfire::monitor::Monitor;
 use obd_wire::Instant;
 
 use crate::board::CanPort;
@@ -22,7 +22,12 @@ pub struct Env<P, const N: usize> {
 }
 
 impl<P: CanPort, const N: usize> ObdBus for Env<P, N> {
-    fn transmit(&mut self, protocol: Protocol, frame: TxFrame<'_>, now: Instant) -> Result<(), BusFault> {
+    fn transmit(
+        &mut self,
+        protocol: Protocol,
+        frame: TxFrame<'_>,
+        now: Instant,
+    ) -> Result<(), BusFault> {
         self.bus.transmit(protocol, frame, now)
     }
     fn init(&mut self, protocol: Protocol, now: Instant) -> Result<(), BusFault> {
@@ -60,7 +65,13 @@ impl<P: CanPort, const N: usize> Dongle<P, N> {
     pub fn new(port: P, monitor: Monitor<N>) -> Self {
         let mut interp = Interpreter::new();
         interp.power_on();
-        Dongle { interp, env: Env { bus: CanObdBus::new(port), tap: Tap::new(monitor) } }
+        Dongle {
+            interp,
+            env: Env {
+                bus: CanObdBus::new(port),
+                tap: Tap::new(monitor),
+            },
+        }
     }
 
     /// Bytes from the host link.
@@ -77,7 +88,9 @@ impl<P: CanPort, const N: usize> Dongle<P, N> {
     /// called next at the latest (new host bytes, frames or edges may come sooner).
     pub fn poll(&mut self, now: Instant) -> Option<Instant> {
         for _ in 0..FRAMES_PER_POLL {
-            let Some(f) = self.env.bus.port_mut().receive(now) else { break };
+            let Some(f) = self.env.bus.port_mut().receive(now) else {
+                break;
+            };
             self.interp.on_frame(RxFrame::Can(f), now, &mut self.env);
         }
         if self.interp.poll_at().is_some_and(|t| t <= now) {
@@ -86,10 +99,14 @@ impl<P: CanPort, const N: usize> Dongle<P, N> {
         if self.env.tap.monitor().poll_at().is_some_and(|t| t <= now) {
             self.env.tap.on_timeout(now);
         }
-        [self.interp.poll_at(), self.env.bus.port().poll_at(), self.env.tap.monitor().poll_at()]
-            .into_iter()
-            .flatten()
-            .min()
+        [
+            self.interp.poll_at(),
+            self.env.bus.port().poll_at(),
+            self.env.tap.monitor().poll_at(),
+        ]
+        .into_iter()
+        .flatten()
+        .min()
     }
 
     /// Output for the host link; returns how many bytes were written into `buf`.

@@ -31,7 +31,10 @@ pub struct CanObdBus<P> {
 impl<P: CanPort> CanObdBus<P> {
     /// The bus over `port`, closed.
     pub fn new(port: P) -> Self {
-        CanObdBus { port, open_at: None }
+        CanObdBus {
+            port,
+            open_at: None,
+        }
     }
 
     /// The port, for the shell's receive loop.
@@ -64,7 +67,12 @@ fn fault(f: CanFault) -> BusFault {
 }
 
 impl<P: CanPort> ObdBus for CanObdBus<P> {
-    fn transmit(&mut self, protocol: Protocol, frame: TxFrame<'_>, now: Instant) -> Result<(), BusFault> {
+    fn transmit(
+        &mut self,
+        protocol: Protocol,
+        frame: TxFrame<'_>,
+        now: Instant,
+    ) -> Result<(), BusFault> {
         let bitrate = can_bitrate(protocol).ok_or(BusFault::Unsupported)?;
         let TxFrame::Can(frame) = frame else {
             return Err(BusFault::Unsupported);

@@ -36,7 +36,11 @@ pub fn push(producer: &mut Producer<'_, ToothEvent>, overruns: &Overruns, ev: To
 }
 
 /// The main loop's side: take up to `max` edges and hand each to `f`.
-pub fn drain(consumer: &mut Consumer<'_, ToothEvent>, max: usize, mut f: impl FnMut(ToothEvent)) -> usize {
+pub fn drain(
+    consumer: &mut Consumer<'_, ToothEvent>,
+    max: usize,
+    mut f: impl FnMut(ToothEvent),
+) -> usize {
     let mut n = 0;
     while n < max {
         let Some(ev) = consumer.dequeue() else { break };
@@ -66,6 +70,11 @@ mod tests {
         assert_eq!(n, cap);
         assert_eq!(over.get() as usize, 6 - cap);
         // The oldest edges are kept, the newest dropped.
-        assert!(seen[..cap].iter().enumerate().all(|(i, &v)| v == i as u64 + 1));
+        assert!(
+            seen[..cap]
+                .iter()
+                .enumerate()
+                .all(|(i, &v)| v == i as u64 + 1)
+        );
     }
 }

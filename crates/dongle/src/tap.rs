@@ -10,6 +10,12 @@
 //!   named that cylinder as the state (Eq 6.9: the cylinder with the largest speed loss).
 //!   Each completed engine cycle makes one fresh set of N records; records already reported are
 //!   not repeated, so `OBKM` answers `NO DATA` until the next cycle completes.
+//!
+//! Per engine cycle the dongle only updates the integer counters (the thesis's section 7.6:
+//! counters and comparisons); the limiting distribution is computed when a report starts,
+//! i.e. at most once per cycle and only while the host asks. Computing it every cycle cost
+//! about 1.8 M instructions on the Cortex-M3 (measured on the QEMU image), eighteen times the
+//! rest of the cycle's work.
 
 use elm327::tap::{CylinderRecord, TapSource, ToothRecord};
 use heapless::Deque;
@@ -31,7 +37,6 @@ pub struct Tap<const N: usize> {
     dropped_teeth: u32,
     probability: [u16; N],
     cursor: u8,
-    cycles_seen: u32,
 }
 
 impl<const N: usize> Tap<N> {
@@ -45,7 +50,6 @@ impl<const N: usize> Tap<N> {
             dropped_teeth: 0,
             probability: [0; N],
             cursor: n, // nothing to report yet
-            cycles_seen: 0,
         }
     }
 
@@ -59,7 +63,7 @@ impl<const N: usize> Tap<N> {
         self.dropped_teeth
     }
 
-    /// Latest per-cylinder limiting probabilities in 1/10000, by cylinder number - 1.
+    /// Per-cylinder limiting probabilities in 1/10000 as last reported, by cylinder number - 1.
     pub fn probabilities(&self) -> &[u16; N] {
         &self.probability
     }
@@ -72,13 +76,17 @@ impl<const N: usize> Tap<N> {
                 self.teeth.pop_front();
                 self.dropped_teeth = self.dropped_teeth.saturating_add(1);
             }
-            let rec = ToothRecord { time: Instant(ev.time_ns / 1_000), tooth: self.edges };
+            let rec = ToothRecord {
+                time: Instant(ev.time_ns / 1_000),
+                tooth: self.edges,
+            };
             let _ = self.teeth.push_back(rec);
             self.edges = self.edges.wrapping_add(1);
         }
         let out = self.monitor.handle(ev);
         if out.cycle.is_some_and(|c| c.state.is_some()) {
-            self.refresh();
+            // A new cycle entered the chain: a fresh report is due (computed when asked).
+            self.cursor = 0;
         }
         out
     }
@@ -93,8 +101,6 @@ impl<const N: usize> Tap<N> {
         for (p, q) in self.probability.iter_mut().zip(q30.iter()) {
             *p = ((u64::from(*q) * 10_000 + (1 << 29)) >> 30) as u16;
         }
-        self.cursor = 0;
-        self.cycles_seen = self.monitor.markov().cycles();
     }
 }
 
@@ -107,6 +113,9 @@ impl<const N: usize> TapSource for Tap<N> {
         let n = self.monitor.config().cylinders;
         if self.cursor >= n {
             return None;
+        }
+        if self.cursor == 0 {
+            self.refresh();
         }
         let i = usize::from(self.cursor);
         self.cursor += 1;

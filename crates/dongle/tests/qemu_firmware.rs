@@ -7,7 +7,7 @@
 //! Needs `qemu-system-arm` and the image (`firmware/ci.sh` builds it and runs this test with
 //! `OBDKIT_QEMU_ELF` set); without them the test says it skipped.
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use elm327::blocking::Elm327;
 use elm327::host::Config;
-use elm327::tap::{parse_tap_line, TapLine};
+use elm327::tap::{TapLine, parse_tap_line};
 use obd_service::{Client, DtcKind};
 
 struct Qemu(Child);
@@ -28,15 +28,20 @@ impl Drop for Qemu {
 }
 
 fn image() -> Option<PathBuf> {
-    let elf = std::env::var_os("OBDKIT_QEMU_ELF").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../../firmware/target/thumbv7m-none-eabi/release/obdkit-dongle-qemu")
-    });
+    let elf = std::env::var_os("OBDKIT_QEMU_ELF")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../../firmware/target/thumbv7m-none-eabi/release/obdkit-dongle-qemu")
+        });
     elf.exists().then_some(elf)
 }
 
 fn start(elf: &PathBuf) -> (Qemu, TcpStream) {
-    let port = TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).expect("free port").port();
+    let port = TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("free port")
+        .port();
     let child = Command::new("qemu-system-arm")
         .args(["-machine", "lm3s6965evb", "-nographic", "-monitor", "none"])
         .args(["-semihosting-config", "enable=on,target=native"])
@@ -54,7 +59,8 @@ fn start(elf: &PathBuf) -> (Qemu, TcpStream) {
     loop {
         match TcpStream::connect(("127.0.0.1", port)) {
             Ok(s) => {
-                s.set_read_timeout(Some(Duration::from_millis(20))).expect("socket timeout");
+                s.set_read_timeout(Some(Duration::from_millis(20)))
+                    .expect("socket timeout");
                 return (qemu, s);
             }
             Err(e) if Instant::now() < deadline => {
@@ -66,22 +72,47 @@ fn start(elf: &PathBuf) -> (Qemu, TcpStream) {
     }
 }
 
+fn read_to_prompt(link: &mut TcpStream, limit: Duration) -> String {
+    let end = Instant::now() + limit;
+    let mut out = Vec::new();
+    let mut buf = [0u8; 256];
+    while Instant::now() < end && out.last() != Some(&b'>') {
+        match link.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => out.extend_from_slice(&buf[..n]),
+            Err(_) => {}
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
 #[test]
 fn obdkit_drives_the_qemu_firmware_over_its_serial_port() {
     let Some(elf) = image() else {
         eprintln!("skipped: no firmware image (run firmware/ci.sh, or set OBDKIT_QEMU_ELF)");
         return;
     };
-    if Command::new("qemu-system-arm").arg("--version").output().is_err() {
+    if Command::new("qemu-system-arm")
+        .arg("--version")
+        .output()
+        .is_err()
+    {
         eprintln!("skipped: qemu-system-arm is not installed");
         return;
     }
-    let (mut qemu, link) = start(&elf);
+    let (mut qemu, mut link) = start(&elf);
+    // Power-on: the image measures its misfire path first, then prints the ELM327 banner.
+    let banner = read_to_prompt(&mut link, Duration::from_secs(30));
+    assert!(banner.contains("ELM327 v1.5"), "banner: {banner:?}");
     let mut elm = Elm327::new(link, Config::default());
 
-    let atz = elm.command(b"ATZ", obd_wire::Duration::from_secs(3)).expect("ATZ");
+    let atz = elm
+        .command(b"ATZ", obd_wire::Duration::from_secs(3))
+        .expect("ATZ");
     assert!(String::from_utf8_lossy(&atz).contains("ELM327 v1.5"));
-    let ati = elm.command(b"ATI", obd_wire::Duration::from_secs(3)).expect("ATI");
+    let ati = elm
+        .command(b"ATI", obd_wire::Duration::from_secs(3))
+        .expect("ATI");
     assert!(String::from_utf8_lossy(&ati).contains("ELM327"));
     let session = elm.init().expect("init and protocol search").clone();
     eprintln!("session: {session:?}");
@@ -91,16 +122,24 @@ fn obdkit_drives_the_qemu_firmware_over_its_serial_port() {
     let engine = supported.values().next().expect("one ECU answered 01 00");
     assert!(engine.contains(0x0C), "the built-in car supports RPM");
     let dtcs = client.dtcs(DtcKind::Stored).expect("03");
-    let codes: Vec<String> = dtcs.iter().flat_map(|e| e.dtcs.iter().map(|d| d.to_string())).collect();
+    let codes: Vec<String> = dtcs
+        .iter()
+        .flat_map(|e| e.dtcs.iter().map(|d| d.to_string()))
+        .collect();
     assert_eq!(codes, ["P0303"]);
-    assert_eq!(client.vin().expect("09 02").to_string(), "1OBDK1T0000000303");
+    assert_eq!(
+        client.vin().expect("09 02").to_string(),
+        "1DKTS03P0RN000303"
+    );
 
     // The misfire monitor on the replayed crank signal (cylinder 3 dead): wait until it has
     // learned and counted enough cycles, then read its verdict with the tap command.
     let elm = client.transport_mut();
     let deadline = Instant::now() + Duration::from_secs(60);
     let verdict = loop {
-        let reply = elm.command(b"OBKM", obd_wire::Duration::from_secs(2)).expect("OBKM");
+        let reply = elm
+            .command(b"OBKM", obd_wire::Duration::from_secs(2))
+            .expect("OBKM");
         let mut probs = [0u16; 4];
         for line in reply.split(|b| *b == b'\r' || *b == b'\n') {
             if let Some(TapLine::Cylinder(c)) = parse_tap_line(line) {
@@ -115,18 +154,28 @@ fn obdkit_drives_the_qemu_firmware_over_its_serial_port() {
         std::thread::sleep(Duration::from_millis(500));
     };
     eprintln!("limiting probabilities (1/10000) by cylinder: {verdict:?}");
-    let best = verdict.iter().enumerate().max_by_key(|(_, p)| **p).map(|(i, _)| i + 1);
+    let best = verdict
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, p)| **p)
+        .map(|(i, _)| i + 1);
     assert_eq!(best, Some(3), "the monitor names cylinder 3: {verdict:?}");
     assert!(verdict[2] > 8_000, "and is sure of it: {verdict:?}");
 
     // Line noise and an over-long line: `?`, and the dongle keeps answering.
-    let noise = elm.command(b"\x01zz!!", obd_wire::Duration::from_secs(2)).unwrap_or_default();
+    let noise = elm
+        .command(b"\x01zz!!", obd_wire::Duration::from_secs(2))
+        .unwrap_or_default();
     assert!(String::from_utf8_lossy(&noise).contains('?'));
-    let long = vec![b'0'; 300];
-    let r = elm.command(&long, obd_wire::Duration::from_secs(2)).unwrap_or_default();
-    assert!(String::from_utf8_lossy(&r).contains('?'));
-    let r = elm.command(b"0100", obd_wire::Duration::from_secs(3)).expect("still answering");
-    assert!(String::from_utf8_lossy(&r).contains("41 00"));
+    // (Written straight to the link: the driver itself refuses to send such a line.)
+    let link = elm.link_mut();
+    link.write_all(&[b'0'; 300])
+        .and_then(|_| link.write_all(b"\r"))
+        .expect("write");
+    let r = read_to_prompt(link, Duration::from_secs(3));
+    assert!(r.contains('?'), "over-long line: {r:?}");
+    let r = elm.request(&[0x01, 0x00]).expect("still answering 01 00");
+    eprintln!("01 00 after the noise: {r:?}");
 
     // The boot-time cost measurement on the semihosting console.
 

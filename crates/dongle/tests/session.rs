@@ -2,8 +2,8 @@
 //! car on the CAN side, a cylinder-3 misfire from the engine simulator on the crank input —
 //! the same code the QEMU image and the STM32 board run, on a virtual clock.
 
-use dongle::sim::car::SimCar;
 use dongle::Dongle;
+use dongle::sim::car::SimCar;
 use engine_sim::{CylinderFault, EngineConfig, FiringOrder};
 use misfire::{Monitor, MonitorConfig, ToothEvent, Wheel};
 use obd_wire::{Duration, Instant};
@@ -18,8 +18,16 @@ struct Bench {
 impl Bench {
     fn new(crank: Vec<ToothEvent>) -> Self {
         let cfg = MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
-        let dongle = Dongle::new(SimCar::new(), Monitor::new(cfg).expect("valid monitor config"));
-        let mut b = Bench { dongle, now: Instant(1_000), crank, next_edge: 0 };
+        let dongle = Dongle::new(
+            SimCar::new(),
+            Monitor::new(cfg).expect("valid monitor config"),
+        );
+        let mut b = Bench {
+            dongle,
+            now: Instant(1_000),
+            crank,
+            next_edge: 0,
+        };
         let banner = b.drain_until_prompt(Duration::from_millis(10));
         assert!(banner.contains("ELM327 v1.5"), "{banner:?}");
         b
@@ -69,7 +77,13 @@ impl Bench {
 fn misfire_crank(cycles: u64) -> Vec<ToothEvent> {
     let order = FiringOrder::parse("1-3-4-2").expect("firing order");
     let mut cfg = EngineConfig::new(order, Wheel::W36_1, 800.0);
-    cfg.set_fault(3, CylinderFault { misfire_probability: 1.0, gain: 1.0 });
+    cfg.set_fault(
+        3,
+        CylinderFault {
+            misfire_probability: 1.0,
+            gain: 1.0,
+        },
+    );
     cfg.seed = 7;
     engine_sim::simulate(&cfg, cycles).expect("simulate").events
 }
@@ -82,13 +96,19 @@ fn elm327_session_against_the_built_in_car() {
     assert!(b.command("ATSP0").contains("OK"));
     let r = b.command("0100");
     assert!(r.contains("41 00 98 18 00 00"), "{r:?}");
-    assert!(b.command("ATDPN").contains("A6"), "searched protocol is 6 (CAN 11/500)");
+    assert!(
+        b.command("ATDPN").contains("A6"),
+        "searched protocol is 6 (CAN 11/500)"
+    );
     let r = b.command("03");
     assert!(r.contains("43 01 03 03"), "stored P0303: {r:?}");
     let r = b.command("0902");
     // The VIN is a multi-frame ISO-TP reply (the interpreter sent the flow control itself),
     // shown in ELM327's headers-off multi-frame form: length line, then numbered frames.
-    assert!(r.starts_with("014\r0: 49 02 01 31 4F 42\r1: 44 4B 31 54"), "VIN 1OBDK1T...: {r:?}");
+    assert!(
+        r.starts_with("014\r0: 49 02 01 31 44 4B\r1: 54 53 30 33"),
+        "VIN 1DKTS03...: {r:?}"
+    );
     let r = b.command("0142");
     assert!(r.contains("NO DATA"), "unsupported PID: {r:?}");
     assert!(b.command("ATRV").contains("13.9V"));
@@ -104,19 +124,36 @@ fn misfire_tap_names_cylinder_3() {
         b.advance(Duration::from_millis(5));
     }
     let status = b.dongle.tap().monitor().status();
-    assert_eq!(status, misfire::Status::Running, "monitor synced and phased");
+    assert_eq!(
+        status,
+        misfire::Status::Running,
+        "monitor synced and phased"
+    );
     assert!(b.dongle.tap().monitor().complete_cycles() > 300);
     let r = b.command("OBKM");
     let mut probs = [0u32; 4];
-    for line in r.split(|c| c == '\r' || c == '\n').filter(|l| l.starts_with("M ")) {
+    for line in r
+        .split(|c| c == '\r' || c == '\n')
+        .filter(|l| l.starts_with("M "))
+    {
         let f: Vec<&str> = line.split_whitespace().collect();
         let c = usize::from_str_radix(f[1], 16).unwrap();
         probs[c - 1] = u32::from_str_radix(f[2], 16).unwrap();
     }
-    assert!(probs.iter().sum::<u32>().abs_diff(10_000) <= 4, "{probs:?} from {r:?}");
-    let best = probs.iter().enumerate().max_by_key(|(_, p)| **p).map(|(i, _)| i + 1);
+    assert!(
+        probs.iter().sum::<u32>().abs_diff(10_000) <= 4,
+        "{probs:?} from {r:?}"
+    );
+    let best = probs
+        .iter()
+        .enumerate()
+        .max_by_key(|(_, p)| **p)
+        .map(|(i, _)| i + 1);
     assert_eq!(best, Some(3), "{probs:?}");
-    assert!(probs[2] > 6_000, "continuous misfire dominates the chain: {probs:?}");
+    assert!(
+        probs[2] > 6_000,
+        "continuous misfire dominates the chain: {probs:?}"
+    );
     // Results already reported are not repeated until a new cycle completes.
     assert!(b.command("OBKM").contains("NO DATA"));
 }

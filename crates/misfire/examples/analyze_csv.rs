@@ -2,21 +2,29 @@
 //! `cargo run -p misfire --example analyze_csv -- FILE [max|longest] [uniform|diff|learn:K] [SHIFT_DEG]`
 //! (engine settings from the file's metadata line).
 
-use misfire::report::{analyze, AnalyzeConfig, ResidualChoice};
 use misfire::PeakKind;
+use misfire::report::{AnalyzeConfig, ResidualChoice, analyze};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args.first().ok_or("usage: analyze_csv FILE [max|longest] [uniform|diff|learn:K] [SHIFT_DEG]")?;
+    let path = args
+        .first()
+        .ok_or("usage: analyze_csv FILE [max|longest] [uniform|diff|learn:K] [SHIFT_DEG]")?;
     let file = misfire::io::event_csv::read_tooth_csv(&std::fs::read(path)?)?;
     let mut cfg = AnalyzeConfig::from_metadata(&file.meta)?;
     if let Some(p) = args.get(1) {
-        cfg.peak = if p == "longest" { PeakKind::LongestPeriod } else { PeakKind::MaxSpeed };
+        cfg.peak = if p == "longest" {
+            PeakKind::LongestPeriod
+        } else {
+            PeakKind::MaxSpeed
+        };
     }
     if let Some(r) = args.get(2) {
         cfg.residual = match r.as_str() {
             "diff" => ResidualChoice::ConsecutiveDifference,
-            x if x.starts_with("learn:") => ResidualChoice::ModelLearned { cycles: x[6..].parse()? },
+            x if x.starts_with("learn:") => ResidualChoice::ModelLearned {
+                cycles: x[6..].parse()?,
+            },
             _ => ResidualChoice::ModelUniform,
         };
     }

@@ -167,9 +167,7 @@ impl<const N: usize> MonitorConfig<N> {
             ResidualKind::ModelReference(Reference::Learn { cycles: 0 }) => {
                 Err(ConfigError::Reference)
             }
-            ResidualKind::ModelReference(Reference::Fixed(r))
-                if r[..n].iter().any(|&v| v == 0) =>
-            {
+            ResidualKind::ModelReference(Reference::Fixed(r)) if r[..n].iter().any(|&v| v == 0) => {
                 Err(ConfigError::Reference)
             }
             _ => Ok(()),
@@ -202,8 +200,7 @@ impl<const N: usize> MonitorConfig<N> {
     /// angle `a` (mdeg).
     pub fn window_of(&self, a: u32) -> usize {
         let start = self.window_start_mdeg(0);
-        let rel = (u64::from(a) + u64::from(CYCLE_MDEG) - u64::from(start))
-            % u64::from(CYCLE_MDEG);
+        let rel = (u64::from(a) + u64::from(CYCLE_MDEG) - u64::from(start)) % u64::from(CYCLE_MDEG);
         (rel * u64::from(self.cylinders.max(1)) / u64::from(CYCLE_MDEG)) as usize
     }
 }
@@ -214,7 +211,8 @@ mod tests {
 
     #[test]
     fn windows_follow_the_firing_order() {
-        let mut c = MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
+        let mut c =
+            MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
         assert_eq!(c.window_shift_mdeg, 90_000);
         c.window_shift_mdeg = 0;
         assert_eq!(c.validate(), Ok(()));
@@ -239,9 +237,18 @@ mod tests {
     #[test]
     fn rejects_bad_firing_orders() {
         let c = MonitorConfig::<4>::new(4, Wheel::W36_1, 0);
-        assert_eq!(c.with_firing_order(&[1, 3, 3, 2]).validate(), Err(ConfigError::FiringOrder));
-        assert_eq!(c.with_firing_order(&[1, 3, 4]).validate(), Err(ConfigError::FiringOrder));
-        assert_eq!(c.with_firing_order(&[1, 5, 4, 2]).validate(), Err(ConfigError::FiringOrder));
+        assert_eq!(
+            c.with_firing_order(&[1, 3, 3, 2]).validate(),
+            Err(ConfigError::FiringOrder)
+        );
+        assert_eq!(
+            c.with_firing_order(&[1, 3, 4]).validate(),
+            Err(ConfigError::FiringOrder)
+        );
+        assert_eq!(
+            c.with_firing_order(&[1, 5, 4, 2]).validate(),
+            Err(ConfigError::FiringOrder)
+        );
         let mut d = c;
         d.cylinders = 5;
         assert_eq!(d.validate(), Err(ConfigError::Cylinders));

@@ -105,7 +105,10 @@ impl ToothDecoder {
     }
 
     /// A decoder for `wheel` accepting period ratios within `tolerance_permille` / 1000.
-    pub fn with_tolerance(wheel: Wheel, tolerance_permille: u32) -> Result<Self, DecoderConfigError> {
+    pub fn with_tolerance(
+        wheel: Wheel,
+        tolerance_permille: u32,
+    ) -> Result<Self, DecoderConfigError> {
         if wheel.validate().is_err() || !(1001..=1999).contains(&tolerance_permille) {
             return Err(DecoderConfigError);
         }
@@ -136,7 +139,13 @@ impl ToothDecoder {
 
     /// True when the tooth index is known and confirmed.
     pub fn is_confirmed(&self) -> bool {
-        matches!(self.state, State::Synced { confirmed: true, .. })
+        matches!(
+            self.state,
+            State::Synced {
+                confirmed: true,
+                ..
+            }
+        )
     }
 
     /// Time of the last edge, ns (0 before the first).
@@ -441,6 +450,12 @@ mod tests {
     #[test]
     fn rejects_bad_config() {
         assert!(ToothDecoder::with_tolerance(Wheel::W36_1, 2000).is_err());
-        assert!(ToothDecoder::new(Wheel::MissingTooth { positions: 3, missing: 2 }).is_err());
+        assert!(
+            ToothDecoder::new(Wheel::MissingTooth {
+                positions: 3,
+                missing: 2
+            })
+            .is_err()
+        );
     }
 }

@@ -34,8 +34,9 @@ pub mod io;
 #[cfg(feature = "std")]
 pub mod report;
 
-
-pub use config::{ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind, MAX_CYLINDERS};
+pub use config::{
+    ConfigError, MAX_CYLINDERS, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind,
+};
 pub use decoder::{Decoded, SyncLossReason, ToothDecoder};
 pub use event::{Channel, ToothEvent};
 pub use markov::MarkovCounters;

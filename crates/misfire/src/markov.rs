@@ -216,14 +216,22 @@ mod tests {
             assert!((q(pi[i]) - want[i]).abs() < 5e-4, "{i}: {}", q(pi[i]));
         }
         assert_eq!(m.largest_diagonal(), Some(2));
-        assert_eq!(m.threshold_decision(Q30_ONE / 4 + Q30_ONE / 10, 10_000), 0b0100);
+        assert_eq!(
+            m.threshold_decision(Q30_ONE / 4 + Q30_ONE / 10, 10_000),
+            0b0100
+        );
     }
 
     #[test]
     fn thesis_eq_7_5_in_fixed_point() {
         let m = MarkovCounters::<4>::from_counts(
             4,
-            [[294, 10, 6, 3], [11, 76, 9, 5], [5, 12, 105, 4], [2, 4, 6, 40]],
+            [
+                [294, 10, 6, 3],
+                [11, 76, 9, 5],
+                [5, 12, 105, 4],
+                [2, 4, 6, 40],
+            ],
         );
         let pi = m.limiting_q30(10_000);
         let want = [0.5167, 0.1777, 0.2163, 0.0893];

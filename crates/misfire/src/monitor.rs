@@ -6,7 +6,9 @@
 //! when to call [`Monitor::handle_timeout`] if no edge arrives (engine stalled). No clock,
 //! no allocation, integers only.
 
-use crate::config::{ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind, CYCLE_MDEG};
+use crate::config::{
+    CYCLE_MDEG, ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind,
+};
 use crate::decoder::{Decoded, SyncLossReason, ToothDecoder};
 use crate::event::{Channel, ToothEvent};
 use crate::markov::MarkovCounters;
@@ -293,13 +295,26 @@ impl<const N: usize> Monitor<N> {
             return out;
         };
         if let Some(c_prev) = self.last_cycle {
-            self.on_interval(c_prev, prev_time, tooth.period_ns, tooth.interval_mdeg, &mut out);
+            self.on_interval(
+                c_prev,
+                prev_time,
+                tooth.period_ns,
+                tooth.interval_mdeg,
+                &mut out,
+            );
         }
         self.last_cycle = Some(c);
         out
     }
 
-    fn on_interval(&mut self, c_prev: u32, t_prev: u64, period: u32, interval: u32, out: &mut Output<N>) {
+    fn on_interval(
+        &mut self,
+        c_prev: u32,
+        t_prev: u64,
+        period: u32,
+        interval: u32,
+        out: &mut Output<N>,
+    ) {
         let regular = interval == self.pitch_mdeg;
         let mid = (c_prev + interval / 2) % CYCLE_MDEG;
         let k = self.cfg.window_of(mid);
@@ -453,7 +468,10 @@ mod tests {
         // The virtual clock: the stall deadline is 8 (M + 1) = 16 times the last period after
         // the last edge; the last edge ended the 2 ms gap.
         let last = m.decoder.last_time_ns();
-        assert_eq!(m.poll_at(), Some(Instant((last + 16 * 2_000_000).div_ceil(1000))));
+        assert_eq!(
+            m.poll_at(),
+            Some(Instant((last + 16 * 2_000_000).div_ceil(1000)))
+        );
         let out = m.handle_timeout(m.poll_at().unwrap());
         assert_eq!(out.sync, Some(SyncEvent::Lost(SyncLossReason::Stall)));
         assert_eq!(m.status(), Status::Searching);

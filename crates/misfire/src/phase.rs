@@ -73,7 +73,11 @@ impl PhaseTracker {
 
     /// A crank tooth at `crank_angle_mdeg` (0 = reference) was decoded. Returns the change
     /// and the cycle angle of the tooth when phased.
-    pub fn on_tooth(&mut self, crank_angle_mdeg: u32, is_reference: bool) -> (PhaseChange, Option<u32>) {
+    pub fn on_tooth(
+        &mut self,
+        crank_angle_mdeg: u32,
+        is_reference: bool,
+    ) -> (PhaseChange, Option<u32>) {
         let mut change = PhaseChange::None;
         if is_reference {
             if self.cam_pending {
@@ -91,9 +95,7 @@ impl PhaseTracker {
                 self.rev = Some(r ^ 1);
             }
         }
-        let angle = self
-            .rev
-            .map(|r| crank_angle_mdeg + u32::from(r) * REV_MDEG);
+        let angle = self.rev.map(|r| crank_angle_mdeg + u32::from(r) * REV_MDEG);
         (change, angle)
     }
 
@@ -105,7 +107,11 @@ impl PhaseTracker {
             d.min(CYCLE_MDEG - d)
         };
         let a0 = crank_angle_mdeg % REV_MDEG;
-        let rev = if dist(a0) <= dist(a0 + REV_MDEG) { 0 } else { 1 };
+        let rev = if dist(a0) <= dist(a0 + REV_MDEG) {
+            0
+        } else {
+            1
+        };
         match self.rev {
             None => {
                 self.rev = Some(rev);

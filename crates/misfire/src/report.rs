@@ -5,8 +5,10 @@
 //! (section 6.2.5) and one row per combustion event. Every per-cylinder array is indexed by
 //! cylinder number 1..N ascending.
 
-use crate::analysis::{eigenvalues, limiting_distribution, n_step, transition_matrix, Complex};
-use crate::config::{ConfigError, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind, MAX_CYLINDERS};
+use crate::analysis::{Complex, eigenvalues, limiting_distribution, n_step, transition_matrix};
+use crate::config::{
+    ConfigError, MAX_CYLINDERS, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind,
+};
 use crate::event::ToothEvent;
 use crate::io::event_csv::Metadata;
 use crate::monitor::Monitor;
@@ -88,9 +90,14 @@ impl AnalyzeConfig {
     /// assigning the fields.
     pub fn from_metadata(meta: &Metadata) -> Result<Self, AnalyzeError> {
         let cylinders = meta.cylinders.ok_or(AnalyzeError::Missing("cylinders"))?;
-        let firing_order = meta.firing_order.clone().ok_or(AnalyzeError::Missing("firing_order"))?;
+        let firing_order = meta
+            .firing_order
+            .clone()
+            .ok_or(AnalyzeError::Missing("firing_order"))?;
         let wheel = meta.wheel.ok_or(AnalyzeError::Missing("wheel"))?;
-        let tdc = meta.tdc_offset_deg.ok_or(AnalyzeError::Missing("tdc_offset_deg"))?;
+        let tdc = meta
+            .tdc_offset_deg
+            .ok_or(AnalyzeError::Missing("tdc_offset_deg"))?;
         Ok(Self::new(cylinders, firing_order, wheel, tdc))
     }
 
@@ -108,8 +115,12 @@ impl AnalyzeConfig {
         if self.firing_order.len() != usize::from(self.cylinders) {
             return Err(AnalyzeError::Config(ConfigError::FiringOrder));
         }
-        let mut c = MonitorConfig::<MAX_CYLINDERS>::new(self.cylinders, self.wheel, (tdc * 1000.0).round() as u32 % 720_000)
-            .with_firing_order(&self.firing_order);
+        let mut c = MonitorConfig::<MAX_CYLINDERS>::new(
+            self.cylinders,
+            self.wheel,
+            (tdc * 1000.0).round() as u32 % 720_000,
+        )
+        .with_firing_order(&self.firing_order);
         c.peak = self.peak;
         c.phase = self.phase;
         c.tolerance_permille = self.tolerance_permille;
@@ -119,7 +130,9 @@ impl AnalyzeConfig {
         c.window_shift_mdeg = (self.window_shift_deg * 1000.0).round() as i32;
         c.residual = match &self.residual {
             ResidualChoice::ModelUniform => ResidualKind::ModelReference(Reference::Uniform),
-            ResidualChoice::ModelLearned { cycles } => ResidualKind::ModelReference(Reference::Learn { cycles: *cycles }),
+            ResidualChoice::ModelLearned { cycles } => {
+                ResidualKind::ModelReference(Reference::Learn { cycles: *cycles })
+            }
             ResidualChoice::ModelFixed(v) => {
                 let mut r = [0u32; MAX_CYLINDERS];
                 if v.len() != usize::from(self.cylinders) {
@@ -158,7 +171,9 @@ pub enum AnalyzeError {
 impl fmt::Display for AnalyzeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            AnalyzeError::Missing(k) => write!(f, "`{k}` is neither in the file's metadata nor given"),
+            AnalyzeError::Missing(k) => {
+                write!(f, "`{k}` is neither in the file's metadata nor given")
+            }
             AnalyzeError::Config(e) => write!(f, "bad setting: {e:?}"),
             AnalyzeError::NoCrankSync => write!(
                 f,
@@ -246,7 +261,10 @@ pub struct Report {
 }
 
 /// Runs `events` through the monitor and summarises the run.
-pub fn analyze<I: IntoIterator<Item = ToothEvent>>(events: I, cfg: &AnalyzeConfig) -> Result<Report, AnalyzeError> {
+pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
+    events: I,
+    cfg: &AnalyzeConfig,
+) -> Result<Report, AnalyzeError> {
     let mc = cfg.monitor_config()?;
     let mut m = Monitor::<MAX_CYLINDERS>::new(mc).map_err(AnalyzeError::Config)?;
     let n = usize::from(cfg.cylinders);
@@ -268,7 +286,10 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(events: I, cfg: &AnalyzeConfi
                 state,
                 peaks: c.peaks[..n].iter().map(|&x| deg(f64::from(x))).collect(),
                 residual: c.residual[..n].iter().map(|&x| deg(x as f64)).collect(),
-                segment_speeds: c.segment_speeds[..n].iter().map(|&x| deg(f64::from(x))).collect(),
+                segment_speeds: c.segment_speeds[..n]
+                    .iter()
+                    .map(|&x| deg(f64::from(x)))
+                    .collect(),
             });
             tdcs.push(c.tdc_time_ns[..n].to_vec());
         }
@@ -283,7 +304,10 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(events: I, cfg: &AnalyzeConfi
         return Err(AnalyzeError::NoCycles);
     }
     let mk = m.markov();
-    let f: Vec<Vec<u32>> = mk.transition_counts()[..n].iter().map(|r| r[..n].to_vec()).collect();
+    let f: Vec<Vec<u32>> = mk.transition_counts()[..n]
+        .iter()
+        .map(|r| r[..n].to_vec())
+        .collect();
     let p = transition_matrix(&f);
     let pi = limiting_distribution(&p);
     let mut p_n = BTreeMap::new();
@@ -291,7 +315,10 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(events: I, cfg: &AnalyzeConfi
         p_n.insert(k.to_string(), n_step(&p, k));
     }
     let threshold = cfg.threshold();
-    let suspect: Vec<u8> = (0..n).filter(|&i| pi[i] > threshold).map(|i| (i + 1) as u8).collect();
+    let suspect: Vec<u8> = (0..n)
+        .filter(|&i| pi[i] > threshold)
+        .map(|i| (i + 1) as u8)
+        .collect();
     let mut events = Vec::with_capacity(rows.len() * n);
     for (row, t) in rows.iter().zip(&tdcs) {
         let mut ev: Vec<EventRow> = (0..n)
@@ -307,7 +334,10 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(events: I, cfg: &AnalyzeConfi
     }
     let reference = match cfg.residual {
         ResidualChoice::ModelUniform | ResidualChoice::ConsecutiveDifference => Vec::new(),
-        _ => m.reference()[..n].iter().map(|&x| deg(f64::from(x))).collect(),
+        _ => m.reference()[..n]
+            .iter()
+            .map(|&x| deg(f64::from(x)))
+            .collect(),
     };
     Ok(Report {
         cylinders: cfg.cylinders,
@@ -335,7 +365,14 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(events: I, cfg: &AnalyzeConfi
 pub fn write_events_csv<W: std::io::Write>(w: &mut W, rows: &[EventRow]) -> std::io::Result<()> {
     writeln!(w, "tdc_time_us,cylinder,metric,misfire")?;
     for r in rows {
-        writeln!(w, "{:.3},{},{:.3},{}", r.tdc_time_us, r.cylinder, r.metric, u8::from(r.misfire))?;
+        writeln!(
+            w,
+            "{:.3},{},{:.3},{}",
+            r.tdc_time_us,
+            r.cylinder,
+            r.metric,
+            u8::from(r.misfire)
+        )?;
     }
     Ok(())
 }

@@ -6,7 +6,11 @@ use crate::config::{MonitorConfig, ResidualKind};
 
 /// Residual vector of one cycle, indexed by cylinder number - 1 (mdeg/s, positive = that
 /// cylinder lost speed). `w` and `reference` are indexed by cylinder number - 1 too.
-pub fn residual<const N: usize>(cfg: &MonitorConfig<N>, w: &[u32; N], reference: &[u32; N]) -> [i64; N] {
+pub fn residual<const N: usize>(
+    cfg: &MonitorConfig<N>,
+    w: &[u32; N],
+    reference: &[u32; N],
+) -> [i64; N] {
     let n = usize::from(cfg.cylinders).min(N);
     let mut r = [0i64; N];
     match cfg.residual {

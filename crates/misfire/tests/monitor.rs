@@ -2,12 +2,17 @@
 
 mod support;
 
-use misfire::report::{analyze, AnalyzeConfig, AnalyzeError, ResidualChoice};
+use misfire::report::{AnalyzeConfig, AnalyzeError, ResidualChoice, analyze};
 use misfire::{Channel, PeakKind, PhaseSource, Wheel};
 use support::synth::Synth;
 
 fn cfg(s: &Synth) -> AnalyzeConfig {
-    AnalyzeConfig::new(s.cylinders as u8, s.firing_order.clone(), s.wheel, s.tdc_offset_deg)
+    AnalyzeConfig::new(
+        s.cylinders as u8,
+        s.firing_order.clone(),
+        s.wheel,
+        s.tdc_offset_deg,
+    )
 }
 
 #[test]
@@ -16,7 +21,11 @@ fn healthy_engine_stays_near_uniform() {
     let r = analyze(s.generate(600), &cfg(&s)).unwrap();
     assert!(r.cycles >= 590, "{}", r.cycles);
     assert_eq!(r.sync_losses, 0);
-    assert!(r.suspect_cylinders.is_empty(), "{:?}", r.limiting_probability);
+    assert!(
+        r.suspect_cylinders.is_empty(),
+        "{:?}",
+        r.limiting_probability
+    );
     for p in &r.limiting_probability {
         assert!((p - 0.25).abs() < 0.1, "{:?}", r.limiting_probability);
     }
@@ -29,8 +38,16 @@ fn continuous_misfire_is_isolated_with_every_variant() {
     for wheel in [Wheel::W36_1, Wheel::W60_2, Wheel::THESIS_12_PLUS_1] {
         for (peak, residual, shift) in [
             (PeakKind::LongestPeriod, ResidualChoice::ModelUniform, 90.0),
-            (PeakKind::LongestPeriod, ResidualChoice::ConsecutiveDifference, 90.0),
-            (PeakKind::MaxSpeed, ResidualChoice::ConsecutiveDifference, 90.0),
+            (
+                PeakKind::LongestPeriod,
+                ResidualChoice::ConsecutiveDifference,
+                90.0,
+            ),
+            (
+                PeakKind::MaxSpeed,
+                ResidualChoice::ConsecutiveDifference,
+                90.0,
+            ),
         ] {
             let mut s = Synth::new(4, &[1, 3, 4, 2], wheel, 1500.0);
             s.gains[2] = 0.0; // cylinder 3
@@ -39,7 +56,10 @@ fn continuous_misfire_is_isolated_with_every_variant() {
             c.residual = residual.clone();
             c.window_shift_deg = shift;
             let r = analyze(s.generate(200), &c).unwrap();
-            let what = format!("{wheel} {peak:?} {residual:?} {shift} {:?}", r.limiting_probability);
+            let what = format!(
+                "{wheel} {peak:?} {residual:?} {shift} {:?}",
+                r.limiting_probability
+            );
             assert_eq!(r.suspect_cylinders, vec![3], "{what}");
             assert_eq!(r.largest_diagonal, Some(3), "{what}");
             assert!(r.limiting_probability[2] > 0.9, "{what}");
@@ -67,13 +87,22 @@ fn reference_learned_on_a_healthy_run_then_fixed() {
     let r = analyze(healthy.generate(200), &c).unwrap();
     assert_eq!(r.complete_cycles, r.cycles + 50);
     assert_eq!(r.reference.len(), 4);
-    assert!(r.suspect_cylinders.is_empty(), "{:?}", r.limiting_probability);
+    assert!(
+        r.suspect_cylinders.is_empty(),
+        "{:?}",
+        r.limiting_probability
+    );
     let mut faulty = Synth::new(4, &[1, 3, 4, 2], Wheel::W36_1, 1000.0);
     faulty.gains[0] = 0.7; // a weak cylinder 1
     let mut c2 = cfg(&faulty);
     c2.residual = ResidualChoice::ModelFixed(r.reference.clone());
     let r2 = analyze(faulty.generate(200), &c2).unwrap();
-    assert_eq!(r2.suspect_cylinders, vec![1], "{:?}", r2.limiting_probability);
+    assert_eq!(
+        r2.suspect_cylinders,
+        vec![1],
+        "{:?}",
+        r2.limiting_probability
+    );
 }
 
 #[test]
@@ -105,13 +134,21 @@ fn six_cylinders_phase_from_igniters_and_double_fault_splits() {
     // uniform reference the later cylinder takes it all (the speed has not recovered).
     c.residual = ResidualChoice::ConsecutiveDifference;
     let r = analyze(s.generate(300), &c).unwrap();
-    assert_eq!(r.suspect_cylinders, vec![5, 6], "{:?}", r.limiting_probability);
+    assert_eq!(
+        r.suspect_cylinders,
+        vec![5, 6],
+        "{:?}",
+        r.limiting_probability
+    );
     assert!((r.limiting_probability[4] - r.limiting_probability[5]).abs() < 0.2);
     assert_eq!(r.phase_errors, 0);
     // Without cam and with igniters ignored: no phase, said so.
     let mut c = cfg(&s);
     c.phase = PhaseSource::Cam;
-    assert_eq!(analyze(s.generate(20), &c).unwrap_err(), AnalyzeError::NoPhase);
+    assert_eq!(
+        analyze(s.generate(20), &c).unwrap_err(),
+        AnalyzeError::NoPhase
+    );
 }
 
 #[test]
@@ -134,10 +171,19 @@ fn wrong_wheel_and_missing_cam_are_errors() {
     let mut s = Synth::new(4, &[1, 3, 4, 2], Wheel::W60_2, 900.0);
     let mut c = cfg(&s);
     c.wheel = Wheel::THESIS_12_PLUS_1;
-    assert_eq!(analyze(s.generate(20), &c).unwrap_err(), AnalyzeError::NoCrankSync);
+    assert_eq!(
+        analyze(s.generate(20), &c).unwrap_err(),
+        AnalyzeError::NoCrankSync
+    );
     s.cam = false;
-    assert_eq!(analyze(s.generate(20), &cfg(&s)).unwrap_err(), AnalyzeError::NoPhase);
-    assert_eq!(analyze(Vec::new(), &cfg(&s)).unwrap_err(), AnalyzeError::NoCrankSync);
+    assert_eq!(
+        analyze(s.generate(20), &cfg(&s)).unwrap_err(),
+        AnalyzeError::NoPhase
+    );
+    assert_eq!(
+        analyze(Vec::new(), &cfg(&s)).unwrap_err(),
+        AnalyzeError::NoCrankSync
+    );
 }
 
 #[test]
@@ -146,7 +192,12 @@ fn glitch_mid_file_is_counted_and_recovered() {
     s.gains[3] = 0.0;
     let mut ev = s.generate(300);
     // Drop one crank edge and add a spurious one elsewhere.
-    let crank: Vec<usize> = ev.iter().enumerate().filter(|(_, e)| e.channel == Channel::Crank).map(|(i, _)| i).collect();
+    let crank: Vec<usize> = ev
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.channel == Channel::Crank)
+        .map(|(i, _)| i)
+        .collect();
     let drop = crank[crank.len() / 3];
     let extra_at = crank[2 * crank.len() / 3];
     let mut glitch = ev[extra_at];
@@ -166,7 +217,11 @@ fn events_rows_are_per_combustion_and_in_time_order() {
     s.gains[1] = 0.0;
     let r = analyze(s.generate(50), &cfg(&s)).unwrap();
     assert_eq!(r.events.len(), r.cycles as usize * 4);
-    assert!(r.events.windows(2).all(|w| w[0].tdc_time_us < w[1].tdc_time_us));
+    assert!(
+        r.events
+            .windows(2)
+            .all(|w| w[0].tdc_time_us < w[1].tdc_time_us)
+    );
     // Firing order 1-3-4-2 in the rows.
     let order: Vec<u8> = r.events[..8].iter().map(|e| e.cylinder).collect();
     assert_eq!(order, vec![1, 3, 4, 2, 1, 3, 4, 2]);
@@ -175,13 +230,27 @@ fn events_rows_are_per_combustion_and_in_time_order() {
     assert!((dt - 37_500.0).abs() < 2_000.0, "{dt}");
     let flagged = r.events.iter().filter(|e| e.misfire).count();
     assert!(flagged as f64 > 0.9 * r.cycles as f64);
-    assert!(r.events.iter().filter(|e| e.misfire).all(|e| e.cylinder == 2));
+    assert!(
+        r.events
+            .iter()
+            .filter(|e| e.misfire)
+            .all(|e| e.cylinder == 2)
+    );
     let mut out = Vec::new();
     misfire::report::write_events_csv(&mut out, &r.events).unwrap();
     let text = String::from_utf8(out).unwrap();
     assert!(text.starts_with("tdc_time_us,cylinder,metric,misfire\n"));
     let json = serde_json::to_value(&r).unwrap();
-    for key in ["cycles", "sync_losses", "state_counts", "transition_counts", "transition_matrix", "limiting_probability", "p_n", "suspect_cylinders"] {
+    for key in [
+        "cycles",
+        "sync_losses",
+        "state_counts",
+        "transition_counts",
+        "transition_matrix",
+        "limiting_probability",
+        "p_n",
+        "suspect_cylinders",
+    ] {
         assert!(json.get(key).is_some(), "{key}");
     }
     assert!(json["p_n"].get("2").is_some() && json["p_n"].get("10").is_some());

@@ -13,7 +13,10 @@ fn wheel_strategy() -> impl Strategy<Value = Wheel> {
         Just(Wheel::W60_2),
         Just(Wheel::THESIS_12_PLUS_1),
         (4u16..=120, 1u16..=3).prop_filter_map("valid", |(p, m)| {
-            let w = Wheel::MissingTooth { positions: p, missing: m };
+            let w = Wheel::MissingTooth {
+                positions: p,
+                missing: m,
+            };
             w.validate().ok().map(|_| w)
         }),
         (2u16..=60).prop_map(|p| Wheel::ExtraTooth { positions: p }),

@@ -2,6 +2,10 @@
 //! input-capture interrupt of the real board, enqueuing every edge of the generated crank
 //! table that is due (with the table's exact time stamp, as a capture register would latch
 //! it) into the lock-free queue the main loop drains.
+//!
+//! `&mut *(&raw mut X)` is how edition 2024 takes a reference to a `static mut` without the
+//! `static_mut_refs` error; clippy's `deref_addrof` suggestion would reintroduce it.
+#![allow(clippy::deref_addrof)]
 
 use heapless::spsc::{Consumer, Producer, Queue};
 use dongle::crank_queue::{self, Overruns};

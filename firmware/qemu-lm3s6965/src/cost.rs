@@ -25,7 +25,8 @@ pub struct Cost {
     pub cycles: u64,
     /// Ticks for feeding every edge through `Monitor::handle`.
     pub handle_ticks: u64,
-    /// Ticks for one limiting-distribution update per completed cycle.
+    /// Ticks for one limiting-distribution computation per completed cycle (the tap does one
+    /// per report the host asks for, at most one per cycle).
     pub limit_ticks: u64,
 }
 

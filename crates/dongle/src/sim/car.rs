@@ -5,7 +5,7 @@ use heapless::Deque;
 use obd_isotp::{Addressing, Config, EcuEndpoint, Event};
 use obd_wire::{CanFrame, Duration, Instant};
 
-use super::server::{respond, EngineState};
+use super::server::{EngineState, respond};
 use crate::board::{CanFault, CanPort};
 
 /// The car's only bus: 500 kbit/s, 11-bit identifiers.
@@ -57,8 +57,11 @@ impl SimCar {
         }
         if self.answer_at.is_some_and(|t| t <= now) {
             self.answer_at = None;
-            let req: heapless::Vec<u8, 32> =
-                self.ecu.request().map(|r| r.iter().copied().collect()).unwrap_or_default();
+            let req: heapless::Vec<u8, 32> = self
+                .ecu
+                .request()
+                .map(|r| r.iter().copied().collect())
+                .unwrap_or_default();
             if let Some(resp) = respond(&mut self.state, &req) {
                 let _ = self.ecu.respond(&resp);
             }
@@ -107,10 +110,14 @@ impl CanPort for SimCar {
 
     fn poll_at(&self) -> Option<Instant> {
         let ecu = self.ecu.next_deadline();
-        [self.answer_at, ecu, (!self.rx.is_empty()).then_some(self.next_frame_at)]
-            .into_iter()
-            .flatten()
-            .min()
+        [
+            self.answer_at,
+            ecu,
+            (!self.rx.is_empty()).then_some(self.next_frame_at),
+        ]
+        .into_iter()
+        .flatten()
+        .min()
     }
 
     fn supply_millivolts(&mut self) -> Option<u32> {

@@ -25,7 +25,12 @@ pub struct CrankPlayer {
 impl CrankPlayer {
     /// A player starting at time 0 at the table's first entry.
     pub const fn new(table: &'static [u16]) -> Self {
-        CrankPlayer { table, index: 0, time_ns: 0, laps: 0 }
+        CrankPlayer {
+            table,
+            index: 0,
+            time_ns: 0,
+            laps: 0,
+        }
     }
 
     /// The time of the next edge, ns, or `None` for an empty table.
@@ -48,8 +53,15 @@ impl CrankPlayer {
             self.index = 0;
             self.laps += 1;
         }
-        let channel = if e & CAM_FLAG != 0 { Channel::Cam } else { Channel::Crank };
-        Some(ToothEvent { time_ns: self.time_ns, channel })
+        let channel = if e & CAM_FLAG != 0 {
+            Channel::Cam
+        } else {
+            Channel::Crank
+        };
+        Some(ToothEvent {
+            time_ns: self.time_ns,
+            channel,
+        })
     }
 }
 
@@ -64,7 +76,12 @@ pub fn encode(events: &[ToothEvent], out: &mut [u16]) -> Option<usize> {
             return None;
         }
         last += ticks * TICK_NS;
-        *slot = ticks as u16 | if ev.channel == Channel::Cam { CAM_FLAG } else { 0 };
+        *slot = ticks as u16
+            | if ev.channel == Channel::Cam {
+                CAM_FLAG
+            } else {
+                0
+            };
     }
     Some(events.len())
 }
@@ -75,7 +92,11 @@ mod tests {
 
     #[test]
     fn encodes_and_replays() {
-        let evs = [ToothEvent::crank(1_000), ToothEvent::cam(2_000), ToothEvent::crank(4_500)];
+        let evs = [
+            ToothEvent::crank(1_000),
+            ToothEvent::cam(2_000),
+            ToothEvent::crank(4_500),
+        ];
         let mut t = [0u16; 3];
         assert_eq!(encode(&evs, &mut t), Some(3));
         assert_eq!(t, [0, CAM_FLAG | 2, 5]);
@@ -86,6 +107,9 @@ mod tests {
         assert_eq!(p.next_event(), Some(ToothEvent::crank(3_000)));
         assert_eq!(p.laps(), 1);
         assert_eq!(p.next_time_ns(), Some(4_500));
-        assert_eq!(encode(&[ToothEvent::crank(0), ToothEvent::crank(u64::MAX)], &mut t), None);
+        assert_eq!(
+            encode(&[ToothEvent::crank(0), ToothEvent::crank(u64::MAX)], &mut t),
+            None
+        );
     }
 }

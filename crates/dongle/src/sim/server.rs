@@ -25,7 +25,13 @@ impl Default for EngineState {
     fn default() -> Self {
         let mut stored = Vec::new();
         let _ = stored.push([0x03, 0x03]);
-        EngineState { rpm: 800, coolant_c: 88, speed_kmh: 0, stored, vin: *b"1OBDK1T0000000303" }
+        EngineState {
+            rpm: 800,
+            coolant_c: 88,
+            speed_kmh: 0,
+            stored,
+            vin: *b"1DKTS03P0RN000303",
+        }
     }
 }
 
@@ -80,8 +86,14 @@ mod tests {
     #[test]
     fn answers_follow_j1979() {
         let mut s = EngineState::default();
-        assert_eq!(respond(&mut s, &[0x01, 0x0C]).unwrap().as_slice(), &[0x41, 0x0C, 0x0C, 0x80]);
-        assert_eq!(respond(&mut s, &[0x03]).unwrap().as_slice(), &[0x43, 0x01, 0x03, 0x03]);
+        assert_eq!(
+            respond(&mut s, &[0x01, 0x0C]).unwrap().as_slice(),
+            &[0x41, 0x0C, 0x0C, 0x80]
+        );
+        assert_eq!(
+            respond(&mut s, &[0x03]).unwrap().as_slice(),
+            &[0x43, 0x01, 0x03, 0x03]
+        );
         assert_eq!(respond(&mut s, &[0x09, 0x02]).unwrap().len(), 20);
         assert_eq!(respond(&mut s, &[0x01, 0x42]), None);
         assert_eq!(respond(&mut s, &[]), None);

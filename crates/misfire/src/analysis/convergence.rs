@@ -36,14 +36,16 @@ pub fn pi_over_cycles(states: &[u8], n: usize, every: usize) -> Vec<(usize, Vec<
 
 #[cfg(test)]
 mod tests {
+    use super::*;
     #[allow(unused_imports)]
     use std::{prelude::rust_2024::*, vec};
-    use super::*;
 
     #[test]
     fn converges_towards_the_dominant_state() {
         // Cylinder 3 named in 3 of 4 cycles.
-        let states: Vec<u8> = (0..400).map(|i| if i % 4 == 0 { 1 + (i / 4 % 4) as u8 } else { 3 }).collect();
+        let states: Vec<u8> = (0..400)
+            .map(|i| if i % 4 == 0 { 1 + (i / 4 % 4) as u8 } else { 3 })
+            .collect();
         let c = pi_over_cycles(&states, 4, 50);
         assert_eq!(c.len(), 8);
         assert_eq!(c.last().unwrap().0, 400);

@@ -31,7 +31,10 @@ impl Complex {
         Complex::new(self.re - o.re, self.im - o.im)
     }
     fn mul(self, o: Complex) -> Complex {
-        Complex::new(self.re * o.re - self.im * o.im, self.re * o.im + self.im * o.re)
+        Complex::new(
+            self.re * o.re - self.im * o.im,
+            self.re * o.im + self.im * o.re,
+        )
     }
     fn scale(self, k: f64) -> Complex {
         Complex::new(self.re * k, self.im * k)
@@ -134,12 +137,21 @@ pub fn eigenvalues(a: &Matrix) -> Vec<Complex> {
             lo -= 1;
         }
         // Wilkinson shift: eigenvalue of the trailing 2x2 closer to its last entry.
-        let (p, q, r, s) = (h[top - 1][top - 1], h[top - 1][top], h[top][top - 1], h[top][top]);
+        let (p, q, r, s) = (
+            h[top - 1][top - 1],
+            h[top - 1][top],
+            h[top][top - 1],
+            h[top][top],
+        );
         let half_tr = p.add(s).scale(0.5);
         let det = p.mul(s).sub(q.mul(r));
         let disc = half_tr.mul(half_tr).sub(det).sqrt();
         let (l1, l2) = (half_tr.add(disc), half_tr.sub(disc));
-        let mut mu = if l1.sub(s).abs() < l2.sub(s).abs() { l1 } else { l2 };
+        let mut mu = if l1.sub(s).abs() < l2.sub(s).abs() {
+            l1
+        } else {
+            l2
+        };
         stalled += 1;
         if stalled % 11 == 10 {
             mu = s.add(Complex::new(0.75 * r.abs(), 0.5 * r.abs()));
@@ -188,10 +200,10 @@ pub fn eigenvalues(a: &Matrix) -> Vec<Complex> {
 
 #[cfg(test)]
 mod tests {
-    #[allow(unused_imports)]
-    use std::{prelude::rust_2024::*, vec};
     use super::super::transition_matrix;
     use super::*;
+    #[allow(unused_imports)]
+    use std::{prelude::rust_2024::*, vec};
 
     fn real_parts(v: &[Complex]) -> Vec<f64> {
         v.iter().map(|z| z.re).collect()
@@ -232,16 +244,30 @@ mod tests {
     fn complex_pairs_and_cycles() {
         let rot = vec![vec![0.0, -1.0], vec![1.0, 0.0]];
         let e = eigenvalues(&rot);
-        assert!((e[0].im - 1.0).abs() < 1e-9 && (e[1].im + 1.0).abs() < 1e-9, "{e:?}");
+        assert!(
+            (e[0].im - 1.0).abs() < 1e-9 && (e[1].im + 1.0).abs() < 1e-9,
+            "{e:?}"
+        );
         // A 3-cycle permutation: the cube roots of unity.
-        let p = vec![vec![0.0, 1.0, 0.0], vec![0.0, 0.0, 1.0], vec![1.0, 0.0, 0.0]];
+        let p = vec![
+            vec![0.0, 1.0, 0.0],
+            vec![0.0, 0.0, 1.0],
+            vec![1.0, 0.0, 0.0],
+        ];
         let e = eigenvalues(&p);
-        assert!((e[0].re - 1.0).abs() < 1e-9 && e[0].im.abs() < 1e-9, "{e:?}");
+        assert!(
+            (e[0].re - 1.0).abs() < 1e-9 && e[0].im.abs() < 1e-9,
+            "{e:?}"
+        );
         for z in &e[1..] {
             assert!((z.re + 0.5).abs() < 1e-9 && (z.im.abs() - 0.75f64.sqrt()).abs() < 1e-9);
         }
         // Triangular: its diagonal; and a 12 x 12 stochastic matrix has 1 as an eigenvalue.
-        let t = vec![vec![2.0, 5.0, 1.0], vec![0.0, -1.0, 3.0], vec![0.0, 0.0, 0.5]];
+        let t = vec![
+            vec![2.0, 5.0, 1.0],
+            vec![0.0, -1.0, 3.0],
+            vec![0.0, 0.0, 0.5],
+        ];
         assert_eq!(real_parts(&eigenvalues(&t)), vec![2.0, 0.5, -1.0]);
         let f: Vec<Vec<u32>> = (0..12)
             .map(|i| (0..12).map(|j| 1 + ((i * 7 + j * 3) % 5) as u32).collect())

@@ -24,9 +24,15 @@ pub fn residual_histograms(rows: &[Vec<f64>], bins: usize) -> Vec<Histogram> {
     let n = rows.iter().map(Vec::len).max().unwrap_or(0);
     let bins = bins.max(1);
     let vals = rows.iter().flatten().copied().filter(|x| x.is_finite());
-    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 0.0) };
-    let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
+    let width = if hi > lo {
+        (hi - lo) / bins as f64
+    } else {
+        1.0
+    };
     (0..n)
         .map(|c| {
             let mut counts = vec![0u32; bins];
@@ -53,9 +59,9 @@ pub fn residual_histograms(rows: &[Vec<f64>], bins: usize) -> Vec<Histogram> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
     #[allow(unused_imports)]
     use std::{prelude::rust_2024::*, vec};
-    use super::*;
 
     #[test]
     fn the_shifted_cylinder_has_the_shifted_histogram() {

@@ -117,9 +117,9 @@ pub fn stochastic_power(p: &Matrix, mut n: u64) -> Matrix {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
     #[allow(unused_imports)]
     use std::{prelude::rust_2024::*, vec};
-    use super::*;
 
     #[test]
     fn thesis_eq_7_2_row_3() {

@@ -13,6 +13,6 @@ pub mod reliability;
 pub mod roc;
 pub mod stationary;
 
-pub use eigen::{eigenvalues, Complex};
-pub use matrix::{n_step, transition_matrix, Matrix};
+pub use eigen::{Complex, eigenvalues};
+pub use matrix::{Matrix, n_step, transition_matrix};
 pub use stationary::limiting_distribution;

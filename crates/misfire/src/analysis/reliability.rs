@@ -45,14 +45,16 @@ pub fn reliability(states: &[u8], cylinder: u8, window: usize) -> Vec<Reliabilit
 
 #[cfg(test)]
 mod tests {
+    use super::*;
     #[allow(unused_imports)]
     use std::{prelude::rust_2024::*, vec};
-    use super::*;
 
     #[test]
     fn reliability_falls_and_hazard_rises_with_the_fault() {
         // Healthy first half (cylinder 2 named 1 in 4), then named every cycle.
-        let states: Vec<u8> = (0..200).map(|i| if i < 100 { 1 + (i % 4) as u8 } else { 2 }).collect();
+        let states: Vec<u8> = (0..200)
+            .map(|i| if i < 100 { 1 + (i % 4) as u8 } else { 2 })
+            .collect();
         let r = reliability(&states, 2, 20);
         assert_eq!(r.len(), 200);
         assert!((r[99].reliability - (1.0 - 25.0 / 200.0)).abs() < 1e-12);

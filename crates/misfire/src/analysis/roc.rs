@@ -65,8 +65,14 @@ pub fn roc_curve(runs: &[LabelledRun], h: Horizon) -> Vec<RocPoint> {
     let mut pts: Vec<RocPoint> = thresholds
         .iter()
         .map(|&t| {
-            let tp = inst.iter().filter(|x| x.1 && x.0 > t - 1e-12 && t.is_finite() && x.0 >= t).count();
-            let fp = inst.iter().filter(|x| !x.1 && t.is_finite() && x.0 >= t).count();
+            let tp = inst
+                .iter()
+                .filter(|x| x.1 && x.0 > t - 1e-12 && t.is_finite() && x.0 >= t)
+                .count();
+            let fp = inst
+                .iter()
+                .filter(|x| !x.1 && t.is_finite() && x.0 >= t)
+                .count();
             RocPoint {
                 threshold: t,
                 fpr: fp as f64 / neg,
@@ -110,9 +116,9 @@ pub fn roc_study(runs: &[LabelledRun]) -> Vec<(Horizon, Vec<RocPoint>, f64)> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
     #[allow(unused_imports)]
     use std::{prelude::rust_2024::*, vec};
-    use super::*;
 
     fn run(diag: [u32; 4], faulty: Vec<u8>) -> LabelledRun {
         let f = (0..4)

@@ -13,7 +13,7 @@
 #[allow(unused_imports)]
 use std::{prelude::rust_2024::*, vec};
 
-use super::matrix::{mul, vec_mul, Matrix};
+use super::matrix::{Matrix, mul, vec_mul};
 
 /// The limiting distribution of `p` from the uniform start (see the module docs).
 pub fn limiting_distribution(p: &Matrix) -> Vec<f64> {
@@ -48,10 +48,10 @@ pub fn limiting_distribution(p: &Matrix) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
-    #[allow(unused_imports)]
-    use std::{prelude::rust_2024::*, vec};
     use super::super::transition_matrix;
     use super::*;
+    #[allow(unused_imports)]
+    use std::{prelude::rust_2024::*, vec};
 
     fn close(a: &[f64], b: &[f64], tol: f64) {
         assert_eq!(a.len(), b.len());
@@ -107,16 +107,28 @@ mod tests {
     #[test]
     fn periodic_reducible_and_zero_rows() {
         // Periodic: p(0) P^n oscillates for a non-uniform start; the limit is [0.5 0.5].
-        close(&limiting_distribution(&vec![vec![0.0, 1.0], vec![1.0, 0.0]]), &[0.5, 0.5], 1e-9);
+        close(
+            &limiting_distribution(&vec![vec![0.0, 1.0], vec![1.0, 0.0]]),
+            &[0.5, 0.5],
+            1e-9,
+        );
         // Two absorbing states and a transient one feeding them 1:3.
         let p = vec![
             vec![1.0, 0.0, 0.0],
             vec![0.0, 1.0, 0.0],
             vec![0.25, 0.75, 0.0],
         ];
-        close(&limiting_distribution(&p), &[1.0 / 3.0 + 1.0 / 12.0, 1.0 / 3.0 + 0.25, 0.0], 1e-9);
+        close(
+            &limiting_distribution(&p),
+            &[1.0 / 3.0 + 1.0 / 12.0, 1.0 / 3.0 + 0.25, 0.0],
+            1e-9,
+        );
         // Zero rows count as uniform.
         let f = vec![vec![0u32, 0, 0], vec![0, 0, 0], vec![0, 0, 0]];
-        close(&limiting_distribution(&transition_matrix(&f)), &[1.0 / 3.0; 3], 1e-9);
+        close(
+            &limiting_distribution(&transition_matrix(&f)),
+            &[1.0 / 3.0; 3],
+            1e-9,
+        );
     }
 }

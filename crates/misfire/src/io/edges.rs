@@ -27,7 +27,11 @@ pub struct Hysteresis {
 impl Hysteresis {
     /// Thresholds `high > low`, both finite; otherwise `None`.
     pub fn new(high: f64, low: f64, polarity: Polarity) -> Option<Self> {
-        (high.is_finite() && low.is_finite() && high > low).then_some(Hysteresis { high, low, polarity })
+        (high.is_finite() && low.is_finite() && high > low).then_some(Hysteresis {
+            high,
+            low,
+            polarity,
+        })
     }
 }
 
@@ -102,7 +106,11 @@ mod tests {
         assert_eq!(edges, vec![2500, 7333]);
         assert!(Hysteresis::new(0.0, 0.0, Polarity::Falling).is_none());
         let mut f = EdgeDetector::new(Hysteresis::new(1.0, -1.0, Polarity::Falling).unwrap());
-        let e: Vec<u64> = s.iter().enumerate().filter_map(|(i, &v)| f.push(i as f64 * 1000.0, v)).collect();
+        let e: Vec<u64> = s
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &v)| f.push(i as f64 * 1000.0, v))
+            .collect();
         assert_eq!(e, vec![5833]);
     }
 }

@@ -109,7 +109,10 @@ impl fmt::Display for CsvError {
             }
             CsvError::BadRow { line } => write!(f, "line {line}: expected `time_us,channel`"),
             CsvError::BadTime { line } => {
-                write!(f, "line {line}: time_us is not a non-negative decimal number")
+                write!(
+                    f,
+                    "line {line}: time_us is not a non-negative decimal number"
+                )
             }
             CsvError::BadChannel { line, name } => write!(
                 f,
@@ -202,7 +205,10 @@ fn parse_meta(line_no: usize, text: &str, meta: &mut Metadata) -> Result<(), Csv
 /// Parses a whole file.
 pub fn read_tooth_csv(bytes: &[u8]) -> Result<ToothFile, CsvError> {
     let text = std::str::from_utf8(bytes).map_err(|e| CsvError::NotUtf8 {
-        line: 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count(),
+        line: 1 + bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count(),
     })?;
     let mut file = ToothFile::default();
     let mut header_seen = false;
@@ -252,7 +258,11 @@ pub fn read_tooth_csv(bytes: &[u8]) -> Result<ToothFile, CsvError> {
 }
 
 /// Writes `meta` (as the metadata line, when it has any key) and `events` in the same format.
-pub fn write_tooth_csv<W: std::io::Write>(w: &mut W, meta: &Metadata, events: &[ToothEvent]) -> std::io::Result<()> {
+pub fn write_tooth_csv<W: std::io::Write>(
+    w: &mut W,
+    meta: &Metadata,
+    events: &[ToothEvent],
+) -> std::io::Result<()> {
     let mut parts: Vec<String> = Vec::new();
     if let Some(x) = meta.wheel {
         parts.push(format!("wheel={x}"));
@@ -281,7 +291,12 @@ pub fn write_tooth_csv<W: std::io::Write>(w: &mut W, meta: &Metadata, events: &[
             writeln!(w, "{us}.0,{}", channel_name(e.channel))?;
         } else {
             let f = format!("{frac:03}");
-            writeln!(w, "{us}.{},{}", f.trim_end_matches('0'), channel_name(e.channel))?;
+            writeln!(
+                w,
+                "{us}.{},{}",
+                f.trim_end_matches('0'),
+                channel_name(e.channel)
+            )?;
         }
     }
     Ok(())
@@ -303,7 +318,13 @@ mod tests {
         assert_eq!(f.meta.tdc_offset_deg, Some(90.0));
         assert_eq!(f.meta.other, vec![("rpm".to_string(), "800".to_string())]);
         assert_eq!(f.events.len(), 4);
-        assert_eq!(f.events[2], ToothEvent { time_ns: 4_000_125, channel: Channel::Ignition(1) });
+        assert_eq!(
+            f.events[2],
+            ToothEvent {
+                time_ns: 4_000_125,
+                channel: Channel::Ignition(1)
+            }
+        );
         assert_eq!(f.events[3].time_ns, 148_499_500);
         let mut out = Vec::new();
         write_tooth_csv(&mut out, &f.meta, &f.events).unwrap();
@@ -316,23 +337,53 @@ mod tests {
         assert_eq!(e(""), CsvError::Empty);
         assert_eq!(e("# only a comment\n"), CsvError::Empty);
         assert_eq!(e("1.0,crank\n"), CsvError::MissingHeader { line: 1 });
-        assert_eq!(e("time_us,channel\n1,crank\n0.5,crank\n"), CsvError::DecreasingTime { line: 3 });
-        assert_eq!(e("time_us,channel\nabc,crank\n"), CsvError::BadTime { line: 2 });
-        assert_eq!(e("time_us,channel\n-1,crank\n"), CsvError::BadTime { line: 2 });
-        assert_eq!(e("time_us,channel\n1e3,crank\n"), CsvError::BadTime { line: 2 });
+        assert_eq!(
+            e("time_us,channel\n1,crank\n0.5,crank\n"),
+            CsvError::DecreasingTime { line: 3 }
+        );
+        assert_eq!(
+            e("time_us,channel\nabc,crank\n"),
+            CsvError::BadTime { line: 2 }
+        );
+        assert_eq!(
+            e("time_us,channel\n-1,crank\n"),
+            CsvError::BadTime { line: 2 }
+        );
+        assert_eq!(
+            e("time_us,channel\n1e3,crank\n"),
+            CsvError::BadTime { line: 2 }
+        );
         assert_eq!(
             e("time_us,channel\n1,crank\n2,ign0\n"),
-            CsvError::BadChannel { line: 3, name: "ign0".into() }
+            CsvError::BadChannel {
+                line: 3,
+                name: "ign0".into()
+            }
         );
-        assert_eq!(e("time_us,channel\n1,crank,x\n"), CsvError::BadRow { line: 2 });
+        assert_eq!(
+            e("time_us,channel\n1,crank,x\n"),
+            CsvError::BadRow { line: 2 }
+        );
         assert_eq!(e("time_us,channel\n1\n"), CsvError::BadRow { line: 2 });
         assert_eq!(
             e("# wheel=36-x\ntime_us,channel\n"),
-            CsvError::BadMetadata { line: 1, key: "wheel".into() }
+            CsvError::BadMetadata {
+                line: 1,
+                key: "wheel".into()
+            }
         );
-        assert_eq!(e("time_us,channel\n\u{0}\n").to_string(), "line 2: expected `time_us,channel`");
-        assert_eq!(read_tooth_csv(b"time_us,channel\n\xff\n").unwrap_err(), CsvError::NotUtf8 { line: 2 });
-        assert_eq!(e("time_us,channel\n99999999999999999999,crank\n"), CsvError::BadTime { line: 2 });
+        assert_eq!(
+            e("time_us,channel\n\u{0}\n").to_string(),
+            "line 2: expected `time_us,channel`"
+        );
+        assert_eq!(
+            read_tooth_csv(b"time_us,channel\n\xff\n").unwrap_err(),
+            CsvError::NotUtf8 { line: 2 }
+        );
+        assert_eq!(
+            e("time_us,channel\n99999999999999999999,crank\n"),
+            CsvError::BadTime { line: 2 }
+        );
     }
 
     #[test]

@@ -70,15 +70,24 @@ impl fmt::Display for WaveError {
             WaveError::Truncated { offset } => write!(f, "byte {offset}: chunk runs past the end"),
             WaveError::MissingFormat => write!(f, "no valid `fmt ` chunk before the data"),
             WaveError::Unsupported { tag, bits } => {
-                write!(f, "unsupported WAV format tag {tag} with {bits} bits per sample")
+                write!(
+                    f,
+                    "unsupported WAV format tag {tag} with {bits} bits per sample"
+                )
             }
             WaveError::MissingData => write!(f, "no `data` chunk"),
-            WaveError::PartialSample { sample } => write!(f, "sample {sample}: data ends mid-sample"),
+            WaveError::PartialSample { sample } => {
+                write!(f, "sample {sample}: data ends mid-sample")
+            }
             WaveError::NotFinite { sample } => write!(f, "sample {sample}: not a finite number"),
             WaveError::Empty => write!(f, "no samples"),
             WaveError::NotUtf8 { line } => write!(f, "line {line}: not UTF-8 text"),
-            WaveError::MissingHeader { line } => write!(f, "line {line}: expected the header `time_s,volts`"),
-            WaveError::BadRow { line } => write!(f, "line {line}: expected two numbers `time_s,volts`"),
+            WaveError::MissingHeader { line } => {
+                write!(f, "line {line}: expected the header `time_s,volts`")
+            }
+            WaveError::BadRow { line } => {
+                write!(f, "line {line}: expected two numbers `time_s,volts`")
+            }
             WaveError::DecreasingTime { line } => write!(f, "line {line}: time goes backwards"),
         }
     }
@@ -116,7 +125,10 @@ pub fn read_wav(b: &[u8]) -> Result<Wav, WaveError> {
         let len = u32_at(b, off + 4).ok_or(WaveError::Truncated { offset: off })? as usize;
         let body = off + 8;
         if id == b"fmt " {
-            let end = body.checked_add(len).filter(|&e| e <= b.len()).ok_or(WaveError::Truncated { offset: off })?;
+            let end = body
+                .checked_add(len)
+                .filter(|&e| e <= b.len())
+                .ok_or(WaveError::Truncated { offset: off })?;
             let c = &b[body..end];
             if c.len() < 16 {
                 return Err(WaveError::MissingFormat);
@@ -132,9 +144,16 @@ pub fn read_wav(b: &[u8]) -> Result<Wav, WaveError> {
             fmt = Some((tag, channels, rate, align, bits));
         } else if id == b"data" {
             let (tag, channels, rate, align, bits) = fmt.ok_or(WaveError::MissingFormat)?;
-            let ok = matches!((tag, bits), (1, 8) | (1, 16) | (1, 24) | (1, 32) | (3, 32) | (3, 64));
+            let ok = matches!(
+                (tag, bits),
+                (1, 8) | (1, 16) | (1, 24) | (1, 32) | (3, 32) | (3, 64)
+            );
             let width = usize::from(bits / 8);
-            if !ok || channels == 0 || rate == 0 || usize::from(align) < width * usize::from(channels) {
+            if !ok
+                || channels == 0
+                || rate == 0
+                || usize::from(align) < width * usize::from(channels)
+            {
                 return Err(WaveError::Unsupported { tag, bits });
             }
             let align = usize::from(align);
@@ -142,7 +161,9 @@ pub fn read_wav(b: &[u8]) -> Result<Wav, WaveError> {
             let avail = b.len() - body;
             let data = &b[body..body + len.min(avail)];
             if data.len() % align != 0 {
-                return Err(WaveError::PartialSample { sample: data.len() / align });
+                return Err(WaveError::PartialSample {
+                    sample: data.len() / align,
+                });
             }
             let mut samples = Vec::with_capacity(data.len() / align);
             for (i, frame) in data.chunks_exact(align).enumerate() {
@@ -150,8 +171,12 @@ pub fn read_wav(b: &[u8]) -> Result<Wav, WaveError> {
                 let v = match (tag, bits) {
                     (1, 8) => (f64::from(s[0]) - 128.0) / 128.0,
                     (1, 16) => f64::from(i16::from_le_bytes([s[0], s[1]])) / 32768.0,
-                    (1, 24) => f64::from(i32::from_le_bytes([0, s[0], s[1], s[2]]) >> 8) / 8_388_608.0,
-                    (1, 32) => f64::from(i32::from_le_bytes([s[0], s[1], s[2], s[3]])) / 2_147_483_648.0,
+                    (1, 24) => {
+                        f64::from(i32::from_le_bytes([0, s[0], s[1], s[2]]) >> 8) / 8_388_608.0
+                    }
+                    (1, 32) => {
+                        f64::from(i32::from_le_bytes([s[0], s[1], s[2], s[3]])) / 2_147_483_648.0
+                    }
                     (3, 32) => f64::from(f32::from_le_bytes([s[0], s[1], s[2], s[3]])),
                     _ => f64::from_le_bytes([s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]]),
                 };
@@ -199,7 +224,10 @@ pub fn wav_edges(b: &[u8], h: Hysteresis) -> Result<Vec<u64>, WaveError> {
 /// comments and blank lines skipped, further columns ignored).
 pub fn volts_csv_edges(bytes: &[u8], h: Hysteresis) -> Result<Vec<u64>, WaveError> {
     let text = std::str::from_utf8(bytes).map_err(|e| WaveError::NotUtf8 {
-        line: 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count(),
+        line: 1 + bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count(),
     })?;
     let mut header = false;
     let mut t0: Option<f64> = None;
@@ -279,7 +307,9 @@ mod tests {
     use std::{format, vec};
 
     fn sine(n: usize, rate: f64, hz: f64) -> Vec<f64> {
-        (0..n).map(|i| 0.8 * (2.0 * std::f64::consts::PI * hz * i as f64 / rate).sin()).collect()
+        (0..n)
+            .map(|i| 0.8 * (2.0 * std::f64::consts::PI * hz * i as f64 / rate).sin())
+            .collect()
     }
 
     #[test]
@@ -288,12 +318,18 @@ mod tests {
         let s = sine(500, 50_000.0, 1000.0);
         let b = write_wav_pcm16(50_000, &s);
         let w = read_wav(&b).unwrap();
-        assert_eq!((w.sample_rate, w.channels, w.samples.len()), (50_000, 1, 500));
+        assert_eq!(
+            (w.sample_rate, w.channels, w.samples.len()),
+            (50_000, 1, 500)
+        );
         let h = Hysteresis::new(0.2, -0.2, Polarity::Rising).unwrap();
         let e = wav_edges(&b, h).unwrap();
         assert_eq!(e.len(), 10);
         for w in e.windows(2) {
-            assert!((w[1] as i64 - w[0] as i64 - 1_000_000).abs() < 2_000, "{e:?}");
+            assert!(
+                (w[1] as i64 - w[0] as i64 - 1_000_000).abs() < 2_000,
+                "{e:?}"
+            );
         }
     }
 
@@ -305,10 +341,16 @@ mod tests {
         assert_eq!(read_wav(&b), Err(WaveError::PartialSample { sample: 2 }));
         let mut b = write_wav_pcm16(1000, &[0.0]);
         b[20] = 2; // ADPCM
-        assert_eq!(read_wav(&b), Err(WaveError::Unsupported { tag: 2, bits: 16 }));
+        assert_eq!(
+            read_wav(&b),
+            Err(WaveError::Unsupported { tag: 2, bits: 16 })
+        );
         let b = write_wav_pcm16(1000, &[]);
         assert_eq!(read_wav(&b), Err(WaveError::Empty));
-        assert_eq!(read_wav(&write_wav_pcm16(1000, &[0.0])[..30]), Err(WaveError::Truncated { offset: 12 }));
+        assert_eq!(
+            read_wav(&write_wav_pcm16(1000, &[0.0])[..30]),
+            Err(WaveError::Truncated { offset: 12 })
+        );
     }
 
     #[test]
@@ -325,8 +367,14 @@ mod tests {
         let err = |s: &str| volts_csv_edges(s.as_bytes(), h).unwrap_err();
         assert_eq!(err(""), WaveError::Empty);
         assert_eq!(err("t,v\n"), WaveError::MissingHeader { line: 1 });
-        assert_eq!(err("time_s,volts\n0,1\nx,1\n"), WaveError::BadRow { line: 3 });
-        assert_eq!(err("time_s,volts\n0,1\n-1,1\n"), WaveError::DecreasingTime { line: 3 });
+        assert_eq!(
+            err("time_s,volts\n0,1\nx,1\n"),
+            WaveError::BadRow { line: 3 }
+        );
+        assert_eq!(
+            err("time_s,volts\n0,1\n-1,1\n"),
+            WaveError::DecreasingTime { line: 3 }
+        );
         assert_eq!(err("time_s,volts\n0,NaN\n"), WaveError::BadRow { line: 2 });
         assert_eq!(err("time_s,volts\n"), WaveError::Empty);
     }

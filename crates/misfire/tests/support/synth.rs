@@ -52,7 +52,9 @@ impl Synth {
     }
 
     fn rand(state: &mut u64) -> f64 {
-        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*state >> 11) as f64) / ((1u64 << 53) as f64)
     }
 
@@ -99,7 +101,8 @@ impl Synth {
                     if k != last_k {
                         // A new combustion: its gain, noise and misfire drawn at its TDC.
                         last_k = k;
-                        let mut g = self.gains[cyl] * (1.0 + self.noise * (Self::rand(&mut rng) - 0.5) * 12f64.sqrt());
+                        let mut g = self.gains[cyl]
+                            * (1.0 + self.noise * (Self::rand(&mut rng) - 0.5) * 12f64.sqrt());
                         if Self::rand(&mut rng) < self.misfire_prob[cyl] {
                             g = 0.0;
                         }
@@ -108,13 +111,19 @@ impl Synth {
                     let w = (2.0 * e).sqrt();
                     // Load with a speed governor (keeps the mean speed, no drift).
                     let load = mean_gain + self.governor * (w / w0 - 1.0);
-                    let torque = gain_now[cyl] * std::f64::consts::PI / 2.0 * (std::f64::consts::PI * phase).sin() - load;
+                    let torque = gain_now[cyl] * std::f64::consts::PI / 2.0
+                        * (std::f64::consts::PI * phase).sin()
+                        - load;
                     t += d / w;
                     e += w0 * w0 * self.fluctuation * torque * d / w_deg;
                     e = e.max(0.02 * w0 * w0);
                     theta += d;
                 }
-                let j = if ch == Channel::Crank { (Self::rand(&mut rng) - 0.5) * 2.0 * self.jitter_ns } else { 0.0 };
+                let j = if ch == Channel::Crank {
+                    (Self::rand(&mut rng) - 0.5) * 2.0 * self.jitter_ns
+                } else {
+                    0.0
+                };
                 out.push(ToothEvent {
                     time_ns: (t * 1e9 + j) as u64,
                     channel: ch,
