@@ -80,6 +80,8 @@ pub enum Command {
     Mode06,
     /// Print the freeze frames (service 02)
     Freeze,
+    /// Misfire tools: simulate an engine's crank signal, analyse a tooth-event file
+    Misfire(Box<crate::misfire_cli::MisfireArgs>),
 }
 
 /// `obdkit dtc`.

@@ -83,6 +83,11 @@ pub fn run(
     {
         return o.fail(Exit::Refused, "refused", CLEAR_REFUSAL);
     }
+    if let Command::Misfire(_) = command {
+        // `obdkit misfire ...` works on files, not on a device: the binary runs it through
+        // `misfire_cli::run`.
+        return o.fail(Exit::Usage, "usage", "obdkit misfire runs without a device");
+    }
     let Some(spec) = cli.device_spec() else {
         return o.fail(
             Exit::Usage,
@@ -95,6 +100,7 @@ pub fn run(
         Err(e) => return o.fail(Exit::Vehicle, "device", &e.to_string()),
     };
     match command {
+        Command::Misfire(_) => Exit::Usage,
         Command::Scan => scan(&mut o, vehicle.as_mut()),
         Command::Vin => match vehicle.overview() {
             Err(e) => o.vehicle_error(&e),

@@ -11,6 +11,7 @@ pub mod export;
 pub mod fuzzing;
 pub mod headless;
 pub mod history;
+pub mod misfire_cli;
 pub mod pid;
 pub mod record;
 pub mod svg;

@@ -73,9 +73,9 @@ fn usage_errors_exit_2() {
 
 #[test]
 fn unsupported_device_exits_1_with_the_reason() {
-    let (code, _, err) = bin(&["scan", "--sim"]);
+    let (code, _, err) = bin(&["scan", "--device", "socketcan:can0"]);
     assert_eq!(code, 1);
-    assert!(err.contains("sim:misfire3: not yet supported"), "{err}");
+    assert!(err.contains("socketcan:can0: not yet supported"), "{err}");
     // --json before or after the subcommand gives the same JSON error object.
     for args in [
         &["--json", "vin", "--device", "elm327:/dev/ttyUSB0"][..],
@@ -245,4 +245,53 @@ fn tui_without_a_terminal_fails_cleanly() {
         err.contains("obdkit: terminal error") && !err.contains("panicked"),
         "{err}"
     );
+}
+
+#[test]
+fn headless_commands_on_the_simulated_car() {
+    let (code, out, err) = bin(&["scan", "--sim"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("adapter   obdkit built-in simulator (misfire3)"),
+        "{out}"
+    );
+    assert!(out.contains("ECUs      7E8, 7E9"), "{out}");
+    let vin = out
+        .lines()
+        .find(|l| l.starts_with("VIN"))
+        .unwrap()
+        .split_whitespace()
+        .nth(1)
+        .unwrap()
+        .to_string();
+    assert_eq!(vin.len(), 17, "{out}");
+    let (code, out, _) = bin(&["vin", "--device", "sim:healthy"]);
+    assert_eq!((code, out.trim()), (0, vin.as_str()));
+    let (code, out, err) = bin(&[
+        "--json",
+        "live",
+        "rpm",
+        "coolant",
+        "--count",
+        "2",
+        "--interval",
+        "100",
+        "--sim",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for line in out.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let rpm = v["values"][0]["value"].as_f64().unwrap();
+        assert!((300.0..8000.0).contains(&rpm), "idle-ish rpm: {line}");
+    }
+    let (code, out, err) = bin(&["mode06", "--sim"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("A4"),
+        "misfire MID of cylinder 3 reported: {out}"
+    );
+    let (code, _, err) = bin(&["dtc", "--pending", "--permanent", "--sim"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = bin(&["freeze", "--device", "sim:lean"]);
+    assert_eq!(code, 0, "{err}");
 }

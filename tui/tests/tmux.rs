@@ -121,15 +121,33 @@ fn start(args: &str) -> Option<Tmux> {
 fn sim_tui_navigates_helps_and_quits() {
     let Some(t) = start("--sim") else { return };
     t.wait_all(&["1 Connect", "Devices"]);
-    // The simulator is not wired into this build yet: the Connect screen says so plainly.
     let s = t.wait_all(&[
-        "Connection failed",
-        "sim:misfire3: not yet supported",
+        "Connected",
+        "obdkit built-in simulator (misfire3)",
         "q quit",
     ]);
     capture("tmux-sim-connect", &s);
     t.keys(&["2"]);
-    t.wait_for("Press 1 for the Connect screen");
+    let s = t.wait_all(&[
+        "VIN        1",
+        "ECUs       7E8",
+        "Readiness monitors",
+        "q quit",
+    ]);
+    capture("tmux-sim-overview", &s);
+    t.keys(&["4", "s"]);
+    t.wait_all(&["Engine speed", "reads/s", "q quit"]);
+    t.wait_gone("Refresh: 0.0 reads/s");
+    let s = t.wait_all(&["Engine speed over time", "reads/s", "q quit"]);
+    capture("tmux-sim-live", &s);
+    t.keys(&["s", "5"]);
+    let s = t.wait_all(&["Misfire counts per cylinder", "q quit"]);
+    capture("tmux-sim-mode06", &s);
+    t.keys(&["6"]);
+    let s = t.wait_all(&["not available with this device", "q quit"]);
+    capture("tmux-sim-misfire", &s);
+    t.keys(&["2"]);
+    t.wait_for("Readiness monitors");
     t.keys(&["?"]);
     t.wait_all(&["Help", "Tab / Shift-Tab"]);
     // `?` closes the overlay (an Escape directly followed by a key would read as Alt+key).

@@ -64,7 +64,7 @@ fn connect_reports_progress_identity_and_overview() {
 #[test]
 fn unsupported_device_fails_with_the_reason() {
     let w = Worker::spawn(Box::new(obdkit::device::open));
-    w.send(Request::Connect("sim".parse().unwrap()));
+    w.send(Request::Connect("socketcan:can0".parse().unwrap()));
     let (ev, _) = until(&w, |e| matches!(e, Event::ConnectFailed(_)));
     let Event::ConnectFailed(m) = ev else {
         unreachable!()
@@ -150,5 +150,33 @@ fn a_dead_adapter_never_blocks_the_ui_side() {
     }
     w.send(Request::Dtcs); // queued, not blocking
     // shutdown does not join the stuck thread (joining would hang this test forever).
+    w.shutdown();
+}
+
+#[test]
+fn the_simulated_car_through_the_worker() {
+    let w = Worker::spawn(Box::new(obdkit::device::open));
+    w.send(Request::Connect("sim".parse().unwrap()));
+    let (ev, _) = until(&w, |e| matches!(e, Event::Overview(_)));
+    let Event::Overview(Ok(o)) = ev else {
+        panic!("{ev:?}")
+    };
+    assert_eq!(o.vin.as_ref().map(String::len), Some(17));
+    w.send(Request::StartLive {
+        pids: vec![Pid(0x0C)],
+        interval: Duration::from_millis(50),
+    });
+    let (ev, _) = until(&w, |e| matches!(e, Event::Live { .. }));
+    let Event::Live { values, .. } = ev else {
+        unreachable!()
+    };
+    assert_eq!(values.unwrap()[0].pid, Pid(0x0C));
+    w.send(Request::StopLive);
+    w.send(Request::Misfire);
+    let (ev, _) = until(&w, |e| matches!(e, Event::Misfire(_)));
+    assert!(matches!(
+        ev,
+        Event::Misfire(Err(obdkit::vehicle::VehicleError::NotAvailable(_)))
+    ));
     w.shutdown();
 }

@@ -4,6 +4,7 @@ pub mod elm327;
 pub mod list;
 pub mod open;
 pub mod service_vehicle;
+pub mod sim;
 pub mod spec;
 
 pub use open::{DeviceError, open};

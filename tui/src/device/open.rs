@@ -10,7 +10,7 @@
 //! | `socketcan:` | `crates/backends` SocketCAN link + ISO-TP transport | not yet supported |
 //! | `slcan:` | `crates/backends` SLCAN link | not yet supported |
 //! | `kkl:` | `crates/backends` KKL link + K-line transport | not yet supported |
-//! | `sim[:SCENARIO]` | `crates/ecu-sim` + `backends::sim::open` | not yet supported |
+//! | `sim[:SCENARIO]` | `crates/ecu-sim` + `backends::sim::open` ([`super::sim`]) | **supported** |
 //! | `replay:FILE` | a recording made with `--record FILE` ([`crate::record`]) | **supported** |
 //!
 //! Each unsupported kind fails with [`DeviceError::NotSupported`] naming the missing part; no
@@ -63,7 +63,7 @@ fn missing_part(spec: &DeviceSpec) -> &'static str {
         DeviceSpec::SocketCan { .. } => "the SocketCAN backend is not wired in yet",
         DeviceSpec::Slcan { .. } => "the SLCAN backend is not wired in yet",
         DeviceSpec::Kkl { .. } => "the K-line (KKL) backend is not wired in yet",
-        DeviceSpec::Sim { .. } => "the simulated vehicle is not wired in yet",
+        DeviceSpec::Sim { .. } => "the simulator is opened by `open` itself",
         DeviceSpec::Replay { .. } => "recordings are opened by `open` itself",
     }
 }
@@ -71,6 +71,7 @@ fn missing_part(spec: &DeviceSpec) -> &'static str {
 /// Open a device. Blocks while the adapter is initialised; call it from the worker thread.
 pub fn open(spec: &DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError> {
     match spec {
+        DeviceSpec::Sim { scenario } => super::sim::open_sim(scenario, true),
         DeviceSpec::Elm327Tcp { host, port } => super::elm327::open_tcp(host, *port),
         DeviceSpec::Elm327Serial { path, baud } => super::elm327::open_serial(path, *baud),
         DeviceSpec::Replay { file } => ReplayVehicle::open(Path::new(file))
@@ -114,12 +115,15 @@ mod tests {
 
     #[test]
     fn unsupported_devices_say_what_is_missing() {
-        let spec: DeviceSpec = "sim".parse().unwrap();
+        let spec: DeviceSpec = "socketcan:can0".parse().unwrap();
         let e = open(&spec).err().unwrap().to_string();
         assert!(
-            e.contains("sim:misfire3") && e.contains("not yet supported"),
+            e.contains("socketcan:can0") && e.contains("not yet supported"),
             "{e}"
         );
+        let spec: DeviceSpec = "sim:flat-tyre".parse().unwrap();
+        let e = open(&spec).err().unwrap().to_string();
+        assert!(e.contains("flat-tyre") && e.contains("misfire3"), "{e}");
         let spec: DeviceSpec = "replay:/nonexistent/x.rec".parse().unwrap();
         let e = open(&spec).err().unwrap().to_string();
         assert!(e.contains("/nonexistent/x.rec"), "{e}");
