@@ -1,6 +1,6 @@
 //! Time from connecting to the first live value, through the real worker thread: on the replay
 //! device (obdkit's own overhead) and through the ELM327 driver and dongle interpreter over
-//! local TCP (the built-in simulator is not wired in yet).
+//! local TCP, and on the built-in simulator in real time.
 #![allow(missing_docs)]
 
 #[path = "../tests/common/mod.rs"]
@@ -49,6 +49,29 @@ fn bench(c: &mut Criterion) {
         })
     });
     let _ = std::fs::remove_file(path);
+    // The built-in simulator on its real-time clock (CAN 11/500 bus and ECU timing).
+    c.bench_function("connect_to_first_live_value_sim_realtime", |b| {
+        b.iter(|| {
+            let w = Worker::spawn(Box::new(obdkit::device::open));
+            w.send(Request::Connect("sim".parse().unwrap()));
+            w.send(Request::StartLive {
+                pids: vec![Pid(0x0C)],
+                interval: Duration::from_millis(100),
+            });
+            loop {
+                match w.recv_timeout(Duration::from_secs(30)) {
+                    Some(Event::Live { values, .. }) => {
+                        assert!(values.is_ok(), "{values:?}");
+                        break;
+                    }
+                    Some(Event::ConnectFailed(m)) => panic!("{m}"),
+                    Some(_) => {}
+                    None => panic!("no live value"),
+                }
+            }
+            w.shutdown();
+        })
+    });
     // The same through the real ELM327 host driver and the dongle interpreter over local TCP
     // (reset, protocol search, speed-up detection, AT RV, overview, then the first 01 0C).
     c.bench_function("connect_to_first_live_value_elm327_tcp", |b| {

@@ -18,6 +18,7 @@ pub const AFTER_HELP: &str = concat!(
     "  obdkit live rpm coolant 0D --interval 200 --count 50 --json --sim\n",
     "  obdkit live rpm maf --csv --device elm327:/dev/ttyUSB0 > drive.csv\n",
     "  obdkit vin --device kkl:/dev/ttyUSB0\n",
+    "  obdkit misfire analyze run.csv --cylinders 4 --wheel 36-1   misfire from a tooth file\n",
     "  obdkit --device elm327:/dev/ttyUSB0 --record visit.obdrec   record a session\n",
     "  obdkit --device replay:visit.obdrec                          look at it again later\n",
     "\n",
@@ -34,7 +35,8 @@ pub const AFTER_HELP: &str = concat!(
     "  0  ok\n",
     "  1  vehicle or adapter error (no answer, car off, cable wrong, device not supported)\n",
     "  2  usage error (bad option, bad device string, unknown PID)\n",
-    "  3  refused for safety (e.g. clearing codes without --yes)"
+    "  3  refused for safety (e.g. clearing codes without --yes)\n",
+    "  4  obdkit misfire analyze: a cylinder is flagged"
 );
 
 /// obdkit: OBD-II scan tool with a live per-cylinder misfire monitor.

@@ -25,4 +25,5 @@ pub const EXIT_CODES_HELP: &str = "Exit codes:
   0  ok
   1  vehicle or adapter error (no answer, car off, cable wrong, device not supported)
   2  usage error (bad option, bad device string, unknown PID)
-  3  refused for safety (e.g. clearing codes without --yes)";
+  3  refused for safety (e.g. clearing codes without --yes)
+  4  obdkit misfire analyze: a cylinder is flagged";
