@@ -1,0 +1,481 @@
+//! The in-memory K-line of the simulated vehicle (ISO 9141-2, ISO 14230-4 KWP2000).
+//!
+//! One half-duplex wire on a [`Clock`]: every byte takes 10 bit times at the baud rate
+//! (10400 baud: 961.5 µs) and reaches every node, the sender included (the tester reads
+//! back its own bytes: echo); the tester can hold the line low for the 5-baud address
+//! (ISO 9141-2 §5.2.2, 200 ms per bit) or the fast-init wake-up pattern (ISO 14230-2
+//! §5.2.4.2.3: TiniL 25 ms low, TWuP 50 ms).
+//!
+//! The ECUs are `obd-kline`'s ECU-side core ([`obd_kline::EcuResponder`]): it decodes the
+//! 5-baud address and the wake-up pattern, answers with W1-W4 timing (engine; the
+//! transmission listens and joins the session), frames the answers, paces them with P1
+//! and starts each one P2 after the line went idle, and ends the session after P3max.
+//! This module moves bytes between the nodes in time order, answers their requests with
+//! the J1979 server and injects the faults.
+
+use crate::car::Car;
+use crate::clock::Clock;
+use crate::fault::{FaultState, Faults};
+use crate::protocol::Protocol;
+use crate::responder::{Incoming, plan};
+use crate::rng::SimRng;
+use crate::server::{Addressing, EcuKind};
+use obd_kline::{EcuConfig, EcuEvent, EcuResponder, LineAction, LineLevel};
+use obd_service::Framing;
+use obd_wire::{Duration, Instant};
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+/// The K-line bit rate of ISO 9141-2 and ISO 14230-4 OBD.
+pub const BAUD: u32 = 10_400;
+/// One 5-baud bit, ISO 9141-2 §5.2.1.
+pub const FIVE_BAUD_BIT: Duration = Duration::from_millis(200);
+/// How much later than the engine the transmission starts its answers, so that it finds
+/// the line busy and answers P2 after the engine's last byte (ISO 9141-2 §5.3.2).
+pub const TRANSMISSION_LAG: Duration = Duration::from_millis(8);
+
+/// Time of one byte (start, 8 data, stop) at `baud`.
+pub fn byte_time(baud: u32) -> Duration {
+    Duration((10_000_000u64).div_ceil(baud.max(1) as u64))
+}
+
+/// A byte as the tester's UART received it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KByte {
+    /// The byte.
+    pub byte: u8,
+    /// When its stop bit ended.
+    pub at: Instant,
+}
+
+/// A byte in flight: arrival time, value, sender (`None` = tester).
+type Wire = (Instant, u8, Option<usize>);
+
+/// The vehicle's K-line with its ECUs, driven by tester calls.
+pub struct SimKLine {
+    clock: Arc<dyn Clock>,
+    car: Car,
+    car_offset_s: f64,
+    protocol: Protocol,
+    /// Faults injected by the ECUs.
+    pub faults: Faults,
+    fault_state: [FaultState; 2],
+    rng: SimRng,
+    tester_baud: u32,
+    ecus: Vec<(EcuKind, EcuResponder)>,
+    backlog: [VecDeque<(Vec<u8>, Duration)>; 2],
+    now: Instant,
+    line_free: Instant,
+    tester_low: bool,
+    wire: VecDeque<Wire>,
+    rx: VecDeque<KByte>,
+}
+
+fn kline_protocol(p: Protocol) -> Option<obd_kline::Protocol> {
+    match p {
+        Protocol::Iso9141_2 => Some(obd_kline::Protocol::Iso9141),
+        Protocol::Kwp5Baud => Some(obd_kline::Protocol::Kwp5Baud),
+        Protocol::KwpFast => Some(obd_kline::Protocol::KwpFast),
+        _ => None,
+    }
+}
+
+impl SimKLine {
+    /// A vehicle speaking the K-line `protocol` (ISO 9141-2, KWP 5-baud or KWP fast). With a
+    /// CAN protocol the K-line is present but no ECU listens on it.
+    pub fn new(clock: Arc<dyn Clock>, car: Car, protocol: Protocol, seed: u64) -> Self {
+        let ecus = match kline_protocol(protocol) {
+            Some(kp) => EcuKind::ALL
+                .iter()
+                .map(|&k| {
+                    let mut c = EcuConfig::new(kp, k.address());
+                    // The engine answers the 5-baud init; the transmission listens for the
+                    // inverted address and joins the session (ISO 9141-2 §5.2.3).
+                    c.answers_init = k == EcuKind::Engine;
+                    if k == EcuKind::Transmission {
+                        c.timing.p2 = c.timing.p2 + TRANSMISSION_LAG;
+                    }
+                    (k, EcuResponder::new(c))
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        SimKLine {
+            clock,
+            car,
+            car_offset_s: 0.0,
+            protocol,
+            faults: Faults::default(),
+            fault_state: Default::default(),
+            rng: SimRng::new(seed ^ 0x1A_14E),
+            tester_baud: BAUD,
+            ecus,
+            backlog: Default::default(),
+            now: Instant::ZERO,
+            line_free: Instant::ZERO,
+            tester_low: false,
+            wire: VecDeque::new(),
+            rx: VecDeque::new(),
+        }
+    }
+
+    /// The vehicle's protocol.
+    pub fn protocol(&self) -> Protocol {
+        self.protocol
+    }
+
+    /// The clock the line runs on.
+    pub fn clock(&self) -> &Arc<dyn Clock> {
+        &self.clock
+    }
+
+    /// The car behind the ECUs.
+    pub fn car_mut(&mut self) -> &mut Car {
+        &mut self.car
+    }
+
+    /// Let the car run `secs` seconds ahead of the line's clock.
+    pub fn fast_forward(&mut self, secs: f64) {
+        self.car_offset_s += secs;
+        let t = self.clock.now().as_micros() as f64 / 1e6 + self.car_offset_s;
+        self.car.advance_to(t);
+    }
+
+    /// True while the engine ECU has a session open.
+    pub fn session_active(&self) -> bool {
+        self.ecus.first().is_some_and(|(_, e)| e.in_session())
+    }
+
+    /// Set the tester UART's baud rate. ECUs only understand 10400 baud (±2 %).
+    pub fn set_baud(&mut self, baud: u32) {
+        self.tester_baud = baud;
+    }
+
+    fn baud_ok(&self) -> bool {
+        let b = self.tester_baud as i64;
+        (b - BAUD as i64).abs() * 50 <= BAUD as i64
+    }
+
+    /// The tester drives the line low (`true`, a break) or releases it (`false`) now.
+    pub fn set_break(&mut self, low: bool) {
+        let now = self.clock.now();
+        self.run_until(now, false);
+        if low != self.tester_low {
+            self.tester_low = low;
+            let level = if low { LineLevel::Low } else { LineLevel::High };
+            for (_, e) in self.ecus.iter_mut() {
+                e.on_line_level(now, level);
+            }
+            self.drain_events(now);
+        }
+    }
+
+    /// The tester sends `bytes` at its baud rate, starting now (or when the line is free).
+    pub fn write(&mut self, bytes: &[u8]) {
+        let now = self.clock.now();
+        self.run_until(now, false);
+        let bt = byte_time(self.tester_baud);
+        let mut t = now.max(self.line_free);
+        for &b in bytes {
+            t += bt;
+            insert_sorted(&mut self.wire, (t, b, None));
+            // The tester's UART reads its own byte back (half-duplex echo).
+            insert_rx(&mut self.rx, KByte { byte: b, at: t });
+        }
+        self.line_free = t;
+    }
+
+    /// The next byte on the line (echo or ECU), waiting until `deadline` at most.
+    pub fn read(&mut self, deadline: Instant) -> Option<KByte> {
+        loop {
+            // The tester is blocked until its next byte or the deadline: the ECUs run up to
+            // that point only, and stop early when they put a byte in front of it.
+            let target = self.rx.front().map_or(deadline, |b| b.at.min(deadline));
+            self.run_until(target, true);
+            match self.rx.front() {
+                Some(b) if b.at <= deadline && b.at <= self.now => {
+                    let b = *b;
+                    self.rx.pop_front();
+                    self.clock.wait_until(b.at);
+                    return Some(b);
+                }
+                _ if self.now >= deadline => {
+                    self.clock.wait_until(deadline);
+                    return None;
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Run the ECUs and the wire in time order up to `t`. With `stop_on_rx`, return as soon
+    /// as an ECU byte reached the tester (the tester may react to it).
+    fn run_until(&mut self, t: Instant, stop_on_rx: bool) {
+        for _ in 0..1_000_000 {
+            let at = self.now;
+            // Every ECU acts at `at` until it has nothing more to do.
+            for i in 0..self.ecus.len() {
+                while let Some(a) = self.ecus[i].1.poll(at) {
+                    if let LineAction::Send(b) = a {
+                        let arrival = at + byte_time(BAUD);
+                        insert_sorted(&mut self.wire, (arrival, b, Some(i)));
+                        self.line_free = self.line_free.max(arrival);
+                    }
+                }
+            }
+            self.drain_events(at);
+            // Deliver bytes that have arrived.
+            if let Some(&(arr, b, from)) = self.wire.front() {
+                if arr <= at {
+                    self.wire.pop_front();
+                    let reaches_ecus = from.is_some() || self.baud_ok();
+                    if reaches_ecus {
+                        for (_, e) in self.ecus.iter_mut() {
+                            e.on_byte(arr, b);
+                        }
+                    }
+                    if let Some(i) = from {
+                        if self.baud_ok() {
+                            let b = self.maybe_corrupt(i, b);
+                            insert_rx(&mut self.rx, KByte { byte: b, at: arr });
+                            if stop_on_rx {
+                                return;
+                            }
+                        }
+                    }
+                    continue;
+                }
+            }
+            let mut next = self.wire.front().map(|w| w.0);
+            for (_, e) in &self.ecus {
+                if let Some(d) = e.next_deadline() {
+                    next = Some(next.map_or(d, |n: Instant| n.min(d)));
+                }
+            }
+            match next {
+                Some(n) if n.max(at + Duration(1)) <= t => self.now = n.max(at + Duration(1)),
+                _ => {
+                    self.now = self.now.max(t);
+                    return;
+                }
+            }
+        }
+    }
+
+    fn maybe_corrupt(&mut self, i: usize, b: u8) -> u8 {
+        let kind = self.ecus[i].0;
+        // A message is about ten bytes: a per-byte rate of a tenth gives the message rate.
+        if self.faults.applies(kind)
+            && self.faults.corrupt_rate > 0.0
+            && self.rng.chance(self.faults.corrupt_rate / 10.0)
+        {
+            b ^ (1 << self.rng.range_u64(0, 7))
+        } else {
+            b
+        }
+    }
+
+    /// Handle the ECUs' events: answer requests through the J1979 server.
+    fn drain_events(&mut self, at: Instant) {
+        for i in 0..self.ecus.len() {
+            while let Some(ev) = self.ecus[i].1.poll_event() {
+                if let EcuEvent::Request { data } = ev {
+                    self.backlog[i].clear();
+                    self.answer(i, &data, at);
+                }
+            }
+            self.feed(i);
+        }
+    }
+
+    fn answer(&mut self, i: usize, data: &[u8], at: Instant) {
+        let kind = self.ecus[i].0;
+        let t = at.as_micros() as f64 / 1e6 + self.car_offset_s;
+        self.car.advance_to(t);
+        let mut p2 = Duration(self.rng.range_u64(25_000, 35_000));
+        if kind == EcuKind::Transmission {
+            p2 = p2 + TRANSMISSION_LAG;
+        }
+        let inc = Incoming {
+            ecu: kind,
+            framing: Framing::KLine,
+            // ISO 9141-2 and the OBD KWP header C2 33 F1 are functional; physical KWP
+            // requests reach only their target, which the core filters.
+            addressing: Addressing::Functional,
+            req: data,
+            ready: at + p2,
+        };
+        let msgs = plan(&mut self.car, inc, &self.faults, &mut self.fault_state[i]);
+        let mut prev = at;
+        for (ready, msg) in msgs {
+            let delay = ready - prev;
+            prev = ready;
+            let faulty = self.faults.applies(kind);
+            if faulty && self.faults.drop_rate > 0.0 && self.rng.chance(self.faults.drop_rate) {
+                continue;
+            }
+            // Later messages of one answer follow P2 after the previous one at least.
+            let delay = if self.backlog[i].is_empty() {
+                delay
+            } else {
+                delay.max(Duration::from_millis(25))
+            };
+            self.backlog[i].push_back((msg, delay));
+        }
+    }
+
+    /// Hand queued answers to the ECU core as its queue has room.
+    fn feed(&mut self, i: usize) {
+        while let Some((msg, delay)) = self.backlog[i].front() {
+            match self.ecus[i].1.respond_after(msg, *delay) {
+                Ok(()) => {
+                    self.backlog[i].pop_front();
+                }
+                Err(obd_kline::ecu::EcuError::QueueFull) => break,
+                Err(_) => {
+                    self.backlog[i].clear();
+                    break;
+                }
+            }
+        }
+    }
+}
+
+fn insert_sorted(q: &mut VecDeque<Wire>, w: Wire) {
+    let pos = q.iter().position(|x| x.0 > w.0).unwrap_or(q.len());
+    q.insert(pos, w);
+}
+
+fn insert_rx(q: &mut VecDeque<KByte>, b: KByte) {
+    let pos = q.iter().position(|x| x.at > b.at).unwrap_or(q.len());
+    q.insert(pos, b);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clock::VirtualClock;
+    use crate::scenario::Scenario;
+    use obd_kline::EcuTiming;
+
+    fn checksum(bytes: &[u8]) -> u8 {
+        bytes.iter().fold(0u8, |a, b| a.wrapping_add(*b))
+    }
+
+    fn line(p: Protocol) -> (Arc<VirtualClock>, SimKLine) {
+        let clock = Arc::new(VirtualClock::new());
+        let car = Car::new(Scenario::Healthy, 4);
+        (clock.clone(), SimKLine::new(clock, car, p, 4))
+    }
+
+    fn five_baud(k: &mut SimKLine, clock: &VirtualClock, addr: u8) {
+        let mut bits = vec![false];
+        bits.extend((0..8).map(|i| addr >> i & 1 == 1));
+        bits.push(true);
+        for b in bits {
+            k.set_break(!b);
+            clock.wait_until(clock.now() + FIVE_BAUD_BIT);
+        }
+    }
+
+    fn read_all(k: &mut SimKLine, clock: &VirtualClock, gap_ms: u64) -> Vec<KByte> {
+        let mut v = Vec::new();
+        while let Some(b) = k.read(clock.now() + Duration::from_millis(gap_ms)) {
+            v.push(b);
+        }
+        v
+    }
+
+    #[test]
+    fn iso9141_five_baud_init_then_0100() {
+        let (clock, mut k) = line(Protocol::Iso9141_2);
+        five_baud(&mut k, &clock, 0x33);
+        let t_end = clock.now();
+        let sync = k.read(t_end + Duration::from_millis(300)).unwrap();
+        assert_eq!(sync.byte, 0x55);
+        assert_eq!(sync.at, t_end + EcuTiming::default().w1 + byte_time(BAUD));
+        let kb1 = k.read(clock.now() + Duration::from_millis(20)).unwrap();
+        let kb2 = k.read(clock.now() + Duration::from_millis(20)).unwrap();
+        assert_eq!((kb1.byte, kb2.byte), (0x08, 0x08));
+        clock.wait_until(clock.now() + Duration::from_millis(30));
+        k.write(&[!0x08]);
+        assert_eq!(
+            k.read(clock.now() + Duration::from_millis(5)).unwrap().byte,
+            0xF7
+        );
+        let inv = k.read(clock.now() + Duration::from_millis(60)).unwrap();
+        assert_eq!(inv.byte, 0xCC);
+        assert!(k.session_active());
+        clock.wait_until(clock.now() + Duration::from_millis(60));
+        let req = [0x68, 0x6A, 0xF1, 0x01, 0x00];
+        let mut m = req.to_vec();
+        m.push(checksum(&req));
+        k.write(&m);
+        let got = read_all(&mut k, &clock, 60);
+        // Echo first, then engine's 48 6B 10 41 00 .. and the transmission's 48 6B 18 41 00 ..
+        assert_eq!(got[..6].iter().map(|b| b.byte).collect::<Vec<_>>(), m);
+        let rest: Vec<u8> = got[6..].iter().map(|b| b.byte).collect();
+        assert_eq!(&rest[..5], &[0x48, 0x6B, 0x10, 0x41, 0x00]);
+        assert_eq!(rest.len(), 20);
+        assert_eq!(&rest[10..15], &[0x48, 0x6B, 0x18, 0x41, 0x00]);
+        // P2: engine's first byte ends 25-35 ms + one byte time after the request's end.
+        let p2 = got[6].at - got[5].at;
+        assert!(
+            p2 >= Duration::from_millis(25) && p2 <= Duration::from_millis(37),
+            "{p2:?}"
+        );
+        // The transmission answers at least P2min after the engine's last byte.
+        assert!(got[16].at - got[15].at >= Duration::from_millis(25));
+    }
+
+    #[test]
+    fn wrong_address_or_wrong_baud_is_silent() {
+        let (clock, mut k) = line(Protocol::Kwp5Baud);
+        five_baud(&mut k, &clock, 0x34);
+        assert!(k.read(clock.now() + Duration::from_millis(400)).is_none());
+        let (clock, mut k) = line(Protocol::Kwp5Baud);
+        k.set_baud(9600);
+        five_baud(&mut k, &clock, 0x33);
+        assert!(k.read(clock.now() + Duration::from_millis(400)).is_none());
+    }
+
+    #[test]
+    fn kwp_fast_init_start_communication() {
+        let (clock, mut k) = line(Protocol::KwpFast);
+        clock.wait_until(Instant(400_000)); // idle high before the wake-up
+        k.set_break(true);
+        clock.wait_until(clock.now() + Duration::from_millis(25));
+        k.set_break(false);
+        clock.wait_until(clock.now() + Duration::from_millis(25));
+        let sc = [0xC1, 0x33, 0xF1, 0x81];
+        let mut m = sc.to_vec();
+        m.push(checksum(&sc));
+        k.write(&m);
+        let got: Vec<u8> = read_all(&mut k, &clock, 60)
+            .iter()
+            .map(|b| b.byte)
+            .collect();
+        assert_eq!(&got[..5], &m[..]);
+        assert_eq!(&got[5..12], &[0x83, 0xF1, 0x10, 0xC1, 0xE9, 0x8F, 0xBD]);
+        assert!(k.session_active());
+        // After P3max of silence the session is over.
+        clock.wait_until(clock.now() + Duration::from_millis(5_100));
+        k.read(clock.now());
+        assert!(!k.session_active());
+    }
+
+    #[test]
+    fn kwp_fast_init_with_bad_pulse_is_ignored() {
+        let (clock, mut k) = line(Protocol::KwpFast);
+        k.set_break(true);
+        clock.wait_until(clock.now() + Duration::from_millis(40));
+        k.set_break(false);
+        clock.wait_until(clock.now() + Duration::from_millis(25));
+        let sc = [0xC1, 0x33, 0xF1, 0x81];
+        let mut m = sc.to_vec();
+        m.push(checksum(&sc));
+        k.write(&m);
+        let got = read_all(&mut k, &clock, 60);
+        assert_eq!(got.len(), 5); // echo only
+    }
+}

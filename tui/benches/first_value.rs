@@ -1,0 +1,106 @@
+//! Time from connecting to the first live value, through the real worker thread: on the replay
+//! device (obdkit's own overhead) and through the ELM327 driver and dongle interpreter over
+//! local TCP, and on the built-in simulator in real time.
+#![allow(missing_docs)]
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+#[path = "../tests/common/dongle.rs"]
+mod dongle;
+
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use obdkit::pid::Pid;
+use obdkit::record::{Recorder, RecordingVehicle};
+use obdkit::vehicle::Vehicle;
+use obdkit::worker::{Event, Request, Worker};
+
+fn bench(c: &mut Criterion) {
+    let path = std::env::temp_dir().join(format!("obdkit-bench-{}.obdrec", std::process::id()));
+    let _ = std::fs::remove_file(&path);
+    {
+        let (v, _) = common::ScriptedVehicle::new();
+        let mut rec = RecordingVehicle::new(v, Recorder::create(&path).unwrap());
+        rec.identity().unwrap();
+        rec.overview().unwrap();
+        rec.read_pids(&[Pid(0x0C)]).unwrap();
+    }
+    let spec: obdkit::device::DeviceSpec = format!("replay:{}", path.display()).parse().unwrap();
+    c.bench_function("connect_to_first_live_value_replay", |b| {
+        b.iter(|| {
+            let w = Worker::spawn(Box::new(obdkit::device::open));
+            w.send(Request::Connect(spec.clone()));
+            w.send(Request::StartLive {
+                pids: vec![Pid(0x0C)],
+                interval: Duration::from_millis(100),
+            });
+            loop {
+                match w.recv_timeout(Duration::from_secs(5)) {
+                    Some(Event::Live { values, .. }) => {
+                        assert!(values.is_ok());
+                        break;
+                    }
+                    Some(_) => {}
+                    None => panic!("no live value"),
+                }
+            }
+            w.shutdown();
+        })
+    });
+    let _ = std::fs::remove_file(path);
+    // The built-in simulator on its real-time clock (CAN 11/500 bus and ECU timing).
+    c.bench_function("connect_to_first_live_value_sim_realtime", |b| {
+        b.iter(|| {
+            let w = Worker::spawn(Box::new(obdkit::device::open));
+            w.send(Request::Connect("sim".parse().unwrap()));
+            w.send(Request::StartLive {
+                pids: vec![Pid(0x0C)],
+                interval: Duration::from_millis(100),
+            });
+            loop {
+                match w.recv_timeout(Duration::from_secs(30)) {
+                    Some(Event::Live { values, .. }) => {
+                        assert!(values.is_ok(), "{values:?}");
+                        break;
+                    }
+                    Some(Event::ConnectFailed(m)) => panic!("{m}"),
+                    Some(_) => {}
+                    None => panic!("no live value"),
+                }
+            }
+            w.shutdown();
+        })
+    });
+    // The same through the real ELM327 host driver and the dongle interpreter over local TCP
+    // (reset, protocol search, speed-up detection, AT RV, overview, then the first 01 0C).
+    c.bench_function("connect_to_first_live_value_elm327_tcp", |b| {
+        b.iter(|| {
+            let spec: obdkit::device::DeviceSpec =
+                format!("elm327+tcp://127.0.0.1:{}", dongle::serve())
+                    .parse()
+                    .unwrap();
+            let w = Worker::spawn(Box::new(obdkit::device::open));
+            w.send(Request::Connect(spec));
+            w.send(Request::StartLive {
+                pids: vec![Pid(0x0C)],
+                interval: Duration::from_millis(100),
+            });
+            loop {
+                match w.recv_timeout(Duration::from_secs(30)) {
+                    Some(Event::Live { values, .. }) => {
+                        assert!(values.is_ok(), "{values:?}");
+                        break;
+                    }
+                    Some(Event::ConnectFailed(m)) => panic!("{m}"),
+                    Some(_) => {}
+                    None => panic!("no live value"),
+                }
+            }
+            w.shutdown();
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
