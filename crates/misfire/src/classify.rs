@@ -7,13 +7,19 @@
 //! that stroke over the energy stored: a missing combustion removes its work and shows as a
 //! large negative `m` (the following stroke then shows a positive recovery).
 //!
-//! Reference (robust): the median of the last `N` metrics (one engine cycle, which removes
-//! acceleration and deceleration common to all strokes) plus a per-cylinder baseline (a slow
+//! Reference (robust): the median of the last `2 N` metrics (two engine cycles, which removes
+//! acceleration and deceleration common to all strokes; two cycles rather than one because a
+//! misfire brings three outliers: its own loss and the two recovery strokes after it) plus a per-cylinder baseline (a slow
 //! average of what is left on events judged healthy, which absorbs any bias the profile did not
 //! remove). The deviation `d = m - median - baseline_c` is flagged as a misfire when
-//! `d < -threshold`; the threshold is `k` times a running mean absolute deviation of healthy
-//! events (started from the profile's), so it follows speed and load: the metric shrinks as
-//! `1 / w^2` at high speed, and so does its spread from combustion variation.
+//! `d < -threshold`; the threshold is `k` times a running median of `|d|` over healthy events
+//! (a median absolute deviation, tracked by a multiplicative up/down step so that up to half of
+//! the samples may be outliers; started from the profile's spread), so it follows speed and
+//! load: the metric shrinks as `1 / w^2` at high speed, and so does its spread from combustion
+//! variation. The two strokes after a flagged one (the crank's recovery) neither update the
+//! spread nor count as rough road, and the stroke right after a flagged one is flagged only if
+//! it lost at least half as much as that one (at higher speed part of a misfire's loss spills
+//! into the next window).
 //!
 //! Rough road (random load torque, issue 3 item 5): a load step also moves the metric, but in
 //! both directions; a large *positive* deviation that does not follow a flagged misfire (the
@@ -22,17 +28,21 @@
 //!
 //! Integer only, one division per stroke, no allocation (`no_std`).
 
+use crate::config::MAX_CYLINDERS;
 use crate::profile::{Profile, Q16_ONE};
+
+/// Metrics the robust reference is the median of: two engine cycles' worth (`2 N`).
+const RING: usize = 2 * MAX_CYLINDERS;
 use crate::stroke::StrokeObservation;
 
 /// Tuning of the classifier.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ClassifierConfig {
-    /// Threshold = `threshold_x10 / 10` times the running mean absolute deviation.
+    /// Threshold = `threshold_x10 / 10` times the running median absolute deviation.
     pub threshold_x10: u32,
     /// Smallest threshold, ppm.
     pub floor_ppm: u32,
-    /// The running spread follows healthy events with weight `2^-spread_shift`.
+    /// The running median moves by `2^-spread_shift` of itself per healthy event.
     pub spread_shift: u8,
     /// The per-cylinder baselines follow healthy events with weight `2^-baseline_shift`.
     pub baseline_shift: u8,
@@ -44,15 +54,16 @@ pub struct ClassifierConfig {
 }
 
 impl Default for ClassifierConfig {
-    /// Threshold 6 mean absolute deviations (about 7.5 sigma of a Gaussian), floor 200 ppm,
-    /// spread weight 1/256, baselines 1/64, rough road at 1.5 thresholds held for 2 cycles.
+    /// Threshold 18 median absolute deviations (about 12 sigma of a Gaussian: the healthy
+    /// deviations have heavier tails than a Gaussian, from the engine's ringing), floor 200
+    /// ppm, median step 1/64, baselines 1/64, rough road at 0.7 thresholds held for 2 cycles.
     fn default() -> Self {
         ClassifierConfig {
-            threshold_x10: 150,
+            threshold_x10: 180,
             floor_ppm: 200,
-            spread_shift: 8,
+            spread_shift: 6,
             baseline_shift: 6,
-            rough_x10: 15,
+            rough_x10: 7,
             rough_hold_cycles: 2,
         }
     }
@@ -86,7 +97,7 @@ pub enum Gate {
     Open,
     /// No profile yet.
     Unlearned,
-    /// Fewer than `N` consecutive strokes since the last break.
+    /// Fewer than `2 N` consecutive strokes since the last break.
     Filling,
     /// Rough road suspension.
     RoughRoad,
@@ -100,21 +111,24 @@ pub struct EventClassifier<const N: usize> {
     profile: Option<Profile<N>>,
     /// Position, end time and corrected speed of the previous stroke.
     prev: Option<(u8, u64, u32)>,
-    /// The last `cylinders` metrics (ring) and how many are valid.
-    recent: [i32; N],
+    /// The last `2 cylinders` metrics (ring) and how many are valid.
+    recent: [i32; RING],
     filled: u8,
     head: u8,
     /// Per-cylinder baselines, ppm * 16.
     baseline_x16: [i32; N],
-    /// Running mean absolute deviation, ppm * 16.
+    /// Running median absolute deviation, ppm * 16.
     spread_x16: u32,
     /// Events left in a rough-road suspension.
     rough_hold: u16,
-    last_flagged: bool,
+    /// Strokes since the last flagged one (saturating).
+    since_flag: u8,
+    /// Deviation of the last flagged stroke, ppm.
+    last_flag_dev: i64,
     gate: Gate,
 }
 
-fn median_of<const N: usize>(v: &[i32; N], n: usize) -> i32 {
+fn median_of(v: &[i32; RING], n: usize) -> i32 {
     let mut s = *v;
     let s = &mut s[..n];
     s.sort_unstable();
@@ -145,20 +159,23 @@ impl<const N: usize> EventClassifier<N> {
             cylinders: cylinders.clamp(1, N as u8),
             profile: None,
             prev: None,
-            recent: [0; N],
+            recent: [0; RING],
             filled: 0,
             head: 0,
             baseline_x16: [0; N],
             spread_x16: 0,
             rough_hold: 0,
-            last_flagged: false,
+            since_flag: u8::MAX,
+            last_flag_dev: 0,
             gate: Gate::Unlearned,
         }
     }
 
     /// Installs a profile (learned here or loaded); judging starts with the next strokes.
     pub fn set_profile(&mut self, p: Profile<N>) {
-        self.spread_x16 = p.metric_spread_ppm.saturating_mul(16);
+        // The profile holds a mean absolute deviation; the median of |d| of a Gaussian is
+        // 0.845 of it.
+        self.spread_x16 = p.metric_spread_ppm.saturating_mul(16) / 32 * 27;
         self.profile = Some(p);
         self.gate = Gate::Filling;
     }
@@ -191,7 +208,7 @@ impl<const N: usize> EventClassifier<N> {
         self.prev = None;
         self.filled = 0;
         self.head = 0;
-        self.last_flagged = false;
+        self.since_flag = u8::MAX;
         if self.profile.is_some() {
             self.gate = Gate::Filling;
         }
@@ -228,12 +245,12 @@ impl<const N: usize> EventClassifier<N> {
         Some(m.saturating_sub(med).unsigned_abs())
     }
 
-    /// Pushes a metric into the ring; returns the median once `N` are known.
+    /// Pushes a metric into the ring; returns the median once `2 N` are known.
     fn push(&mut self, m: i32) -> Option<i32> {
-        let n = usize::from(self.cylinders);
+        let n = 2 * usize::from(self.cylinders);
         self.recent[usize::from(self.head)] = m;
         self.head = ((usize::from(self.head) + 1) % n) as u8;
-        self.filled = (self.filled + 1).min(self.cylinders);
+        self.filled = (usize::from(self.filled) + 1).min(n) as u8;
         (usize::from(self.filled) == n).then(|| median_of(&self.recent, n))
     }
 
@@ -254,13 +271,13 @@ impl<const N: usize> EventClassifier<N> {
         }
         let Some(m) = self.metric(s) else {
             self.gate = Gate::Filling;
-            self.last_flagged = false;
+            self.since_flag = u8::MAX;
             return v;
         };
         v.metric_ppm = m;
         let Some(med) = self.push(m) else {
             self.gate = Gate::Filling;
-            self.last_flagged = false;
+            self.since_flag = u8::MAX;
             return v;
         };
         let ci = usize::from(s.cylinder) - 1;
@@ -269,7 +286,9 @@ impl<const N: usize> EventClassifier<N> {
         let dev = dev.clamp(i64::from(i32::MIN), i64::from(i32::MAX));
         v.deviation_ppm = dev as i32;
         let thr = i64::from(v.threshold_ppm);
-        let recovery = self.last_flagged;
+        let recovery = self.since_flag < 2;
+        let next_to_flag = self.since_flag == 0;
+        self.since_flag = self.since_flag.saturating_add(1);
         let rough_limit = thr * i64::from(self.cfg.rough_x10) / 10;
         if self.cfg.rough_x10 > 0 && !recovery && dev > rough_limit {
             self.rough_hold = u16::from(self.cfg.rough_hold_cycles) * u16::from(self.cylinders) + 1;
@@ -277,20 +296,26 @@ impl<const N: usize> EventClassifier<N> {
         if self.rough_hold > 0 {
             self.rough_hold -= 1;
             self.gate = Gate::RoughRoad;
-            self.last_flagged = false;
             return v;
         }
         self.gate = Gate::Open;
         v.suspended = false;
-        v.misfire = dev < -thr;
-        self.last_flagged = v.misfire;
-        if !v.misfire && !recovery {
-            // Healthy event: follow it (clipped so that outliers do not inflate the spread).
-            let a = dev.unsigned_abs().min(thr as u64) as u32;
-            let sh = self.cfg.spread_shift;
-            let s16 = i64::from(self.spread_x16);
-            let next = s16 + ((i64::from(a) * 16 - s16) >> sh);
-            self.spread_x16 = next.max(0) as u32;
+        // At higher speed part of a misfire's speed loss shows in the next window: the stroke
+        // right after a flagged one is a misfire only if it lost at least half as much again.
+        v.misfire = dev < -thr && (!next_to_flag || 2 * dev < self.last_flag_dev);
+        if v.misfire {
+            self.since_flag = 0;
+            self.last_flag_dev = dev;
+        } else if !recovery {
+            // Healthy event: the median of |d| moves one step towards it.
+            let a16 = dev.unsigned_abs().saturating_mul(16);
+            let s16 = self.spread_x16;
+            let step = (s16 >> self.cfg.spread_shift).max(1);
+            self.spread_x16 = if a16 > u64::from(s16) {
+                s16.saturating_add(step)
+            } else {
+                s16.saturating_sub(step)
+            };
             let b = i64::from(self.baseline_x16[ci]);
             let r = rel.clamp(-thr, thr) * 16;
             self.baseline_x16[ci] = (b + ((r - b) >> self.cfg.baseline_shift)) as i32;
@@ -383,11 +408,11 @@ mod tests {
             c.on_stroke(&stroke(k, 4, 4_800_000));
         }
         assert_eq!(c.gate(), Gate::Open);
-        // Stroke 21 is missing (sync loss): 22 does not follow, so it has no metric; 23 - 26
-        // give four metrics, and 26 is the first judged again.
-        for k in 22..26u64 {
+        // Stroke 21 is missing (sync loss): 22 does not follow, so it has no metric; 23 - 30
+        // give eight metrics (two cycles), and 30 is the first judged again.
+        for k in 22..30u64 {
             assert!(c.on_stroke(&stroke(k, 4, 4_800_000)).suspended, "{k}");
         }
-        assert!(!c.on_stroke(&stroke(26, 4, 4_800_000)).suspended);
+        assert!(!c.on_stroke(&stroke(30, 4, 4_800_000)).suspended);
     }
 }

@@ -36,6 +36,9 @@ pub struct DetectorConfig<const N: usize> {
     pub cusum: CusumConfig,
     /// Cycles to learn the profile over when none is given.
     pub learn_cycles: u32,
+    /// Without a profile: learn the corrections too (the engine is healthy while learning), or
+    /// only the metric spread with identity corrections (nothing is known about the engine).
+    pub learn_corrections: bool,
 }
 
 impl<const N: usize> DetectorConfig<N> {
@@ -48,6 +51,7 @@ impl<const N: usize> DetectorConfig<N> {
             regulation: RegulationConfig::new(monitor.cylinders),
             cusum: CusumConfig::default(),
             learn_cycles: 200,
+            learn_corrections: true,
         }
     }
 }
@@ -96,7 +100,13 @@ impl<const N: usize> Detector<N> {
         match profile {
             Some(p) if p.cylinders == n && p.is_plausible() => d.install(p),
             Some(_) => return Err(ConfigError::Reference),
-            None => d.learner = Some(ProfileLearner::new(n, cfg.learn_cycles)),
+            None if cfg.learn_corrections => {
+                d.learner = Some(ProfileLearner::new(n, cfg.learn_cycles))
+            }
+            None => {
+                d.classifier.set_profile(Profile::identity(n, 0));
+                d.learner = Some(ProfileLearner::spread_only(n, cfg.learn_cycles));
+            }
         }
         Ok(d)
     }

@@ -108,6 +108,15 @@ impl<const N: usize> ProfileLearner<N> {
         }
     }
 
+    /// A learner that keeps the identity corrections and only measures the metric spread
+    /// (`cycles * cylinders` events): for a run that cannot be assumed healthy, where learning
+    /// corrections would teach the monitor to ignore a dead cylinder.
+    pub fn spread_only(cylinders: u8, cycles: u32) -> Self {
+        let mut l = Self::new(cylinders, cycles);
+        l.profile = Some(Profile::identity(l.cylinders, 0));
+        l
+    }
+
     /// Feeds one complete cycle. Returns the corrections once `cycles` usable cycles were seen
     /// (the spread is still 0 then; see [`Self::add_metric_deviation`]).
     pub fn add_cycle(&mut self, cyc: &CycleObservation<N>) -> Option<Profile<N>> {

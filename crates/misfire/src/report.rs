@@ -9,9 +9,10 @@ use crate::analysis::{Complex, eigenvalues, limiting_distribution, n_step, trans
 use crate::config::{
     ConfigError, MAX_CYLINDERS, MonitorConfig, PeakKind, PhaseSource, Reference, ResidualKind,
 };
+use crate::detector::{Detector, DetectorConfig};
 use crate::event::ToothEvent;
 use crate::io::event_csv::Metadata;
-use crate::monitor::Monitor;
+use crate::profile::Profile;
 use crate::wheel::Wheel;
 use std::collections::BTreeMap;
 use std::fmt;
@@ -186,6 +187,13 @@ pub enum AnalyzeError {
     NoPhase,
     /// Phased, but not one complete engine cycle was seen.
     NoCycles,
+    /// The run ended before a profile was learned.
+    TooShortToLearn {
+        /// Complete cycles the run had.
+        cycles: u32,
+        /// Complete cycles learning needs.
+        needed: u32,
+    },
 }
 
 impl fmt::Display for AnalyzeError {
@@ -204,6 +212,10 @@ impl fmt::Display for AnalyzeError {
                 "no phase: the file has no cam edge and no igniter pulse, so strokes cannot be assigned to cylinders"
             ),
             AnalyzeError::NoCycles => write!(f, "no complete engine cycle in the file"),
+            AnalyzeError::TooShortToLearn { cycles, needed } => write!(
+                f,
+                "too short to learn a profile: {cycles} complete cycles, {needed} needed"
+            ),
         }
     }
 }
@@ -222,6 +234,15 @@ pub struct EventRow {
     /// The thesis's per-event judgement: this cylinder was the cycle's state (Eq 6.9) and is
     /// one of the run's suspect cylinders (the threshold decision).
     pub misfire: bool,
+    /// Part 2's per-event classifier ([`crate::classify`]): its metric, ppm of kinetic energy
+    /// (`None` when the event was not judged).
+    pub event_metric_ppm: Option<i32>,
+    /// The classifier's deviation from its robust reference, ppm.
+    pub event_deviation_ppm: Option<i32>,
+    /// The classifier judged this combustion a misfire.
+    pub event_misfire: bool,
+    /// The classifier did not judge it (learning, filling after a sync loss, rough road).
+    pub event_suspended: bool,
 }
 
 /// One engine cycle that produced a state.
@@ -268,6 +289,22 @@ pub struct Report {
     pub largest_diagonal: Option<u8>,
     /// Threshold applied to the limiting probability.
     pub threshold: f64,
+    /// Part 2: combustions the per-event classifier flagged as misfires, by cylinder number.
+    pub misfire_counts: Vec<u32>,
+    /// Part 2: combustions the classifier judged (not suspended), by cylinder number.
+    pub judged_events: Vec<u32>,
+    /// Part 2: `misfire_counts / judged_events` per cylinder (0 when none judged).
+    pub misfire_rate: Vec<f64>,
+    /// Part 2: the most specific pending or confirmed code at the end of the run (`"P0303"`,
+    /// `"P0300"`), or null.
+    pub dtc: Option<String>,
+    /// Part 2: every pending or confirmed code.
+    pub dtc_codes: Vec<String>,
+    /// Part 2: cylinders whose early-warning CUSUM alarmed.
+    pub early_warning: Vec<u8>,
+    /// Part 2: where the classifier's profile came from (`"file"`, or `"spread learned in
+    /// place, no tooth-error correction"`).
+    pub profile: String,
     /// Cylinders whose limiting probability exceeds the threshold; empty when healthy.
     pub suspect_cylinders: Vec<u8>,
     /// Model reference used (deg/s, by cylinder number), empty for the uniform reference.
@@ -337,13 +374,67 @@ impl Report {
     }
 }
 
-/// Runs `events` through the monitor and summarises the run.
+/// Runs `events` through the monitor and summarises the run (no profile: see
+/// [`analyze_with_profile`]).
 pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
     events: I,
     cfg: &AnalyzeConfig,
 ) -> Result<Report, AnalyzeError> {
+    analyze_with_profile(events, cfg, None)
+}
+
+/// The part-2 detector for an analysis: the thesis monitor plus the classifier, regulation
+/// and CUSUM. Without a profile the classifier keeps identity corrections (the run may not be
+/// healthy, so no corrections are learned from it) and learns only its metric spread over the
+/// first 200 cycles.
+pub fn detector_for(
+    cfg: &AnalyzeConfig,
+    profile: Option<&Profile<MAX_CYLINDERS>>,
+) -> Result<Detector<MAX_CYLINDERS>, AnalyzeError> {
     let mc = cfg.monitor_config()?;
-    let mut m = Monitor::<MAX_CYLINDERS>::new(mc).map_err(AnalyzeError::Config)?;
+    let mut dc = DetectorConfig::new(mc);
+    dc.learn_corrections = false;
+    Detector::new(dc, profile.copied()).map_err(AnalyzeError::Config)
+}
+
+/// Learns a [`Profile`] on a healthy (or fuel-cut) run: corrections over `cycles` cycles, then
+/// the metric spread over as many again (`obdkit misfire learn`).
+pub fn learn_profile<I: IntoIterator<Item = ToothEvent>>(
+    healthy: I,
+    cfg: &AnalyzeConfig,
+    cycles: u32,
+) -> Result<Profile<MAX_CYLINDERS>, AnalyzeError> {
+    let mc = cfg.monitor_config()?;
+    let mut dc = DetectorConfig::new(mc);
+    dc.learn_cycles = cycles.max(1);
+    let mut d = Detector::new(dc, None).map_err(AnalyzeError::Config)?;
+    let mut synced = false;
+    for ev in healthy {
+        let o = d.handle(ev);
+        synced |= d.monitor().syncs() > 0;
+        if let Some(p) = o.learned {
+            return Ok(p);
+        }
+    }
+    if !synced {
+        return Err(AnalyzeError::NoCrankSync);
+    }
+    Err(AnalyzeError::TooShortToLearn {
+        cycles: d.monitor().complete_cycles(),
+        needed: 2 * cycles.max(1),
+    })
+}
+
+/// [`analyze`] with the part-2 detector using `profile` (learned by [`learn_profile`], checked
+/// by the caller to fit the engine): the thesis's peaks are corrected by it, and the
+/// classifier, regulation windows and CUSUM run alongside.
+pub fn analyze_with_profile<I: IntoIterator<Item = ToothEvent>>(
+    events: I,
+    cfg: &AnalyzeConfig,
+    profile: Option<&Profile<MAX_CYLINDERS>>,
+) -> Result<Report, AnalyzeError> {
+    let mut d = detector_for(cfg, profile)?;
+    let mut verdicts: BTreeMap<(u8, u64), crate::classify::EventVerdict> = BTreeMap::new();
     let n = usize::from(cfg.cylinders);
     let mut ever_synced = false;
     let mut ever_phased = false;
@@ -351,7 +442,12 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
     let mut tdcs: Vec<Vec<u64>> = Vec::new();
     let deg = |x: f64| x / 1000.0;
     for ev in events {
-        let out = m.handle(ev);
+        let dout = d.handle(ev);
+        if let Some(v) = dout.verdict {
+            verdicts.insert((v.cylinder, v.tdc_time_ns), v);
+        }
+        let out = dout.monitor;
+        let m = d.monitor();
         if let Some(crate::monitor::SyncEvent::PhaseAcquired) = out.sync {
             ever_phased = true;
         }
@@ -371,6 +467,7 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
             tdcs.push(c.tdc_time_ns[..n].to_vec());
         }
     }
+    let m = d.monitor();
     if !ever_synced {
         return Err(AnalyzeError::NoCrankSync);
     }
@@ -399,11 +496,19 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
     let mut events = Vec::with_capacity(rows.len() * n);
     for (row, t) in rows.iter().zip(&tdcs) {
         let mut ev: Vec<EventRow> = (0..n)
-            .map(|i| EventRow {
-                tdc_time_us: t[i] as f64 / 1000.0,
-                cylinder: (i + 1) as u8,
-                metric: row.residual[i],
-                misfire: row.state as usize == i + 1 && suspect.contains(&row.state),
+            .map(|i| {
+                let v = verdicts.get(&((i + 1) as u8, t[i]));
+                let judged = v.filter(|v| !v.suspended);
+                EventRow {
+                    tdc_time_us: t[i] as f64 / 1000.0,
+                    cylinder: (i + 1) as u8,
+                    metric: row.residual[i],
+                    misfire: row.state as usize == i + 1 && suspect.contains(&row.state),
+                    event_metric_ppm: judged.map(|v| v.metric_ppm),
+                    event_deviation_ppm: judged.map(|v| v.deviation_ppm),
+                    event_misfire: judged.is_some_and(|v| v.misfire),
+                    event_suspended: judged.is_none(),
+                }
             })
             .collect();
         ev.sort_by(|a, b| a.tdc_time_us.total_cmp(&b.tdc_time_us));
@@ -416,6 +521,19 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
             .map(|&x| deg(f64::from(x)))
             .collect(),
     };
+    let (judged, flagged) = d.counts();
+    let codes: Vec<(crate::regulation::MisfireCode, _)> = d
+        .regulation()
+        .codes()
+        .filter(|(_, s)| s.pending || s.confirmed)
+        .collect();
+    let dtc = codes
+        .iter()
+        .map(|(c, _)| *c)
+        .find(|c| matches!(c, crate::regulation::MisfireCode::Cylinder(_)) && codes.len() == 1)
+        .or_else(|| codes.first().map(|(c, _)| *c))
+        .map(|c| c.as_str().to_string());
+    let alarms = d.cusum().alarms();
     Ok(Report {
         cylinders: cfg.cylinders,
         cycles: mk.cycles(),
@@ -431,6 +549,22 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
         p_n,
         largest_diagonal: mk.largest_diagonal().map(|i| i + 1),
         threshold,
+        misfire_counts: flagged[..n].to_vec(),
+        judged_events: judged[..n].to_vec(),
+        misfire_rate: (0..n)
+            .map(|i| f64::from(flagged[i]) / f64::from(judged[i].max(1)))
+            .collect(),
+        dtc,
+        dtc_codes: codes.iter().map(|(c, _)| c.as_str().to_string()).collect(),
+        early_warning: (0..n)
+            .filter(|i| alarms & (1 << i) != 0)
+            .map(|i| (i + 1) as u8)
+            .collect(),
+        profile: if profile.is_some() {
+            "file".into()
+        } else {
+            "spread learned in place, no tooth-error correction".into()
+        },
         suspect_cylinders: suspect,
         reference,
         events,
@@ -457,7 +591,8 @@ pub fn learn_reference<I: IntoIterator<Item = ToothEvent>>(
     Ok(r.reference)
 }
 
-/// Writes the `--events` file: `tdc_time_us,cylinder,metric,misfire`.
+/// Writes the `--events` file: `tdc_time_us,cylinder,metric,misfire` (issue 2's interface,
+/// the thesis's judgement).
 pub fn write_events_csv<W: std::io::Write>(w: &mut W, rows: &[EventRow]) -> std::io::Result<()> {
     writeln!(w, "tdc_time_us,cylinder,metric,misfire")?;
     for r in rows {
@@ -468,6 +603,36 @@ pub fn write_events_csv<W: std::io::Write>(w: &mut W, rows: &[EventRow]) -> std:
             r.cylinder,
             r.metric,
             u8::from(r.misfire)
+        )?;
+    }
+    Ok(())
+}
+
+/// Writes the `--events` file with part 2's per-event flags appended (`--events-detail`):
+/// issue 2's four columns, then `event_metric_ppm,event_deviation_ppm,event_misfire,
+/// event_suspended` from the per-event classifier (the two ppm columns are empty when the
+/// event was not judged).
+pub fn write_events_detail_csv<W: std::io::Write>(
+    w: &mut W,
+    rows: &[EventRow],
+) -> std::io::Result<()> {
+    writeln!(
+        w,
+        "tdc_time_us,cylinder,metric,misfire,event_metric_ppm,event_deviation_ppm,event_misfire,event_suspended"
+    )?;
+    let opt = |x: Option<i32>| x.map_or(String::new(), |v| v.to_string());
+    for r in rows {
+        writeln!(
+            w,
+            "{:.3},{},{:.3},{},{},{},{},{}",
+            r.tdc_time_us,
+            r.cylinder,
+            r.metric,
+            u8::from(r.misfire),
+            opt(r.event_metric_ppm),
+            opt(r.event_deviation_ppm),
+            u8::from(r.event_misfire),
+            u8::from(r.event_suspended)
         )?;
     }
     Ok(())

@@ -1,0 +1,228 @@
+//! The persisted [`Profile`] (issue 3, item 2): `obdkit misfire learn ... -o profile.json`
+//! writes it, `obdkit misfire analyze ... --profile profile.json` reads it. JSON, with the
+//! engine geometry it was learned for, so that a profile is never applied to another engine.
+//!
+//! ```text
+//! {"format":"obdkit-misfire-profile/1","cylinders":4,"firing_order":[1,3,4,2],
+//!  "wheel":"36-1","tdc_offset_deg":90.0,"segment_q16":[65521,...],"peak_q16":[...],
+//!  "metric_spread_ppm":6063,"speed_rpm":800.1,"cycles":200}
+//! ```
+//! Every byte of such a file may be garbage: [`ProfileFile::parse`] returns a typed error.
+
+use core::fmt;
+
+use crate::config::MAX_CYLINDERS;
+use crate::profile::Profile;
+#[allow(unused_imports)]
+use std::prelude::rust_2024::*;
+#[allow(unused_imports)]
+use std::{format, vec};
+
+/// The format tag of version 1.
+pub const FORMAT: &str = "obdkit-misfire-profile/1";
+
+/// A profile as stored.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ProfileFile {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// Cylinders.
+    pub cylinders: u8,
+    /// Firing order it was learned with.
+    pub firing_order: Vec<u8>,
+    /// Tone wheel (`36-1`, `12+1`, ...).
+    pub wheel: String,
+    /// Cycle angle of cylinder 1's TDC, degrees.
+    pub tdc_offset_deg: f64,
+    /// Segment-speed corrections, Q16, by cylinder number.
+    pub segment_q16: Vec<u32>,
+    /// Peak corrections, Q16, by cylinder number.
+    pub peak_q16: Vec<u32>,
+    /// Healthy mean absolute deviation of the event metric, ppm.
+    pub metric_spread_ppm: u32,
+    /// Mean speed of the learning stretch, rpm.
+    pub speed_rpm: f64,
+    /// Cycles learned over.
+    pub cycles: u32,
+}
+
+/// Why a profile file was rejected.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ProfileError {
+    /// Not JSON of this shape (serde's message, with line and column).
+    Syntax(String),
+    /// Another format tag.
+    Format(String),
+    /// A field out of range (named).
+    Invalid(&'static str),
+    /// Learned for another engine geometry (named field).
+    Mismatch(&'static str),
+}
+
+impl fmt::Display for ProfileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ProfileError::Syntax(e) => write!(f, "not a misfire profile: {e}"),
+            ProfileError::Format(t) => write!(f, "unknown profile format {t:?} (want {FORMAT})"),
+            ProfileError::Invalid(w) => write!(f, "invalid profile: {w}"),
+            ProfileError::Mismatch(w) => {
+                write!(f, "the profile was learned for another engine: {w} differs")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ProfileError {}
+
+impl ProfileFile {
+    /// The stored form of `p`, learned on an engine with this geometry.
+    pub fn new<const N: usize>(
+        p: &Profile<N>,
+        firing_order: &[u8],
+        wheel: &str,
+        tdc_offset_deg: f64,
+    ) -> Self {
+        let n = usize::from(p.cylinders).min(N);
+        ProfileFile {
+            format: FORMAT.into(),
+            cylinders: p.cylinders,
+            firing_order: firing_order.to_vec(),
+            wheel: wheel.into(),
+            tdc_offset_deg,
+            segment_q16: p.segment_q16[..n].to_vec(),
+            peak_q16: p.peak_q16[..n].to_vec(),
+            metric_spread_ppm: p.metric_spread_ppm,
+            speed_rpm: f64::from(p.speed_mdeg_s) / 6000.0,
+            cycles: p.cycles,
+        }
+    }
+
+    /// Parses and checks a file's bytes.
+    pub fn parse(bytes: &[u8]) -> Result<Self, ProfileError> {
+        let f: ProfileFile =
+            serde_json::from_slice(bytes).map_err(|e| ProfileError::Syntax(e.to_string()))?;
+        if f.format != FORMAT {
+            return Err(ProfileError::Format(f.format));
+        }
+        let n = usize::from(f.cylinders);
+        if n == 0 || n > MAX_CYLINDERS {
+            return Err(ProfileError::Invalid("cylinders must be 1 to 12"));
+        }
+        if f.segment_q16.len() != n || f.peak_q16.len() != n || f.firing_order.len() != n {
+            return Err(ProfileError::Invalid(
+                "one correction and one firing-order entry per cylinder",
+            ));
+        }
+        if !f.tdc_offset_deg.is_finite() || !f.speed_rpm.is_finite() {
+            return Err(ProfileError::Invalid("numbers must be finite"));
+        }
+        if !f.to_profile::<MAX_CYLINDERS>().is_plausible() {
+            return Err(ProfileError::Invalid("corrections must be within 0.5 to 2"));
+        }
+        Ok(f)
+    }
+
+    /// The JSON text.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// The profile for a detector of up to `N` cylinders (entries beyond `N` dropped).
+    pub fn to_profile<const N: usize>(&self) -> Profile<N> {
+        let mut p = Profile::identity(self.cylinders.min(N as u8), self.metric_spread_ppm);
+        for (i, &q) in self.segment_q16.iter().take(N).enumerate() {
+            p.segment_q16[i] = q;
+        }
+        for (i, &q) in self.peak_q16.iter().take(N).enumerate() {
+            p.peak_q16[i] = q;
+        }
+        p.speed_mdeg_s = (self.speed_rpm * 6000.0).clamp(0.0, f64::from(u32::MAX)) as u32;
+        p.cycles = self.cycles;
+        p
+    }
+
+    /// Checks that the profile fits an engine with this geometry.
+    pub fn check(
+        &self,
+        cylinders: u8,
+        firing_order: &[u8],
+        wheel: &str,
+        tdc_offset_deg: f64,
+    ) -> Result<(), ProfileError> {
+        if self.cylinders != cylinders {
+            return Err(ProfileError::Mismatch("cylinders"));
+        }
+        if self.firing_order != firing_order {
+            return Err(ProfileError::Mismatch("firing order"));
+        }
+        if self.wheel != wheel {
+            return Err(ProfileError::Mismatch("wheel"));
+        }
+        if (self.tdc_offset_deg - tdc_offset_deg).abs() > 1e-6 {
+            return Err(ProfileError::Mismatch("TDC offset"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::profile::Q16_ONE;
+
+    fn sample() -> ProfileFile {
+        let mut p = Profile::<4>::identity(4, 6000);
+        p.segment_q16 = [Q16_ONE - 10, Q16_ONE + 20, Q16_ONE, Q16_ONE - 5];
+        p.speed_mdeg_s = 4_800_000;
+        p.cycles = 200;
+        ProfileFile::new(&p, &[1, 3, 4, 2], "36-1", 90.0)
+    }
+
+    #[test]
+    fn round_trip_and_geometry_check() {
+        let f = sample();
+        let back = ProfileFile::parse(f.to_json().as_bytes()).unwrap();
+        assert_eq!(back, f);
+        let p: Profile<4> = back.to_profile();
+        assert_eq!(p.segment_q16[1], Q16_ONE + 20);
+        assert_eq!(p.speed_mdeg_s, 4_800_000);
+        assert!(back.check(4, &[1, 3, 4, 2], "36-1", 90.0).is_ok());
+        assert_eq!(
+            back.check(4, &[1, 2, 4, 3], "36-1", 90.0),
+            Err(ProfileError::Mismatch("firing order"))
+        );
+        assert_eq!(
+            back.check(4, &[1, 3, 4, 2], "60-2", 90.0),
+            Err(ProfileError::Mismatch("wheel"))
+        );
+    }
+
+    #[test]
+    fn bad_files_are_typed_errors() {
+        assert!(matches!(
+            ProfileFile::parse(b"{not json"),
+            Err(ProfileError::Syntax(_))
+        ));
+        let mut f = sample();
+        f.format = "other".into();
+        assert!(matches!(
+            ProfileFile::parse(f.to_json().as_bytes()),
+            Err(ProfileError::Format(_))
+        ));
+        let mut f = sample();
+        f.peak_q16.pop();
+        assert!(matches!(
+            ProfileFile::parse(f.to_json().as_bytes()),
+            Err(ProfileError::Invalid(_))
+        ));
+        let mut f = sample();
+        f.segment_q16[0] = 3 * Q16_ONE;
+        assert!(matches!(
+            ProfileFile::parse(f.to_json().as_bytes()),
+            Err(ProfileError::Invalid(_))
+        ));
+        let mut f = sample();
+        f.cylinders = 13;
+        assert!(ProfileFile::parse(f.to_json().as_bytes()).is_err());
+    }
+}
