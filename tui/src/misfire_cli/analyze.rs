@@ -9,7 +9,11 @@ use std::path::PathBuf;
 use anyhow::{Context, anyhow};
 use clap::{Args, ValueEnum};
 use misfire::io::event_csv::read_tooth_csv;
-use misfire::report::{AnalyzeConfig, Report, ResidualChoice, analyze, write_events_csv};
+use misfire::io::profile_file::ProfileFile;
+use misfire::report::{
+    AnalyzeConfig, Report, ResidualChoice, analyze_with_profile, write_events_csv,
+    write_events_detail_csv,
+};
 use misfire::{PeakKind, Wheel};
 
 /// Which per-stroke value is the observation (thesis 6.2.1 / 6.2.7).
@@ -67,6 +71,31 @@ pub struct AnalyzeArgs {
     /// Write one row per combustion event: tdc_time_us,cylinder,metric,misfire.
     #[arg(long)]
     pub events: Option<PathBuf>,
+    /// Append the per-event classifier's columns to the --events file:
+    /// event_metric_ppm,event_deviation_ppm,event_misfire,event_suspended.
+    #[arg(long, requires = "events")]
+    pub events_detail: bool,
+    /// A profile from `obdkit misfire learn` (tooth-error corrections of this engine); without
+    /// it the per-event classifier runs uncorrected.
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+}
+
+/// Reads a profile file and checks it fits the analysis's engine.
+pub fn load_profile(
+    path: &std::path::Path,
+    cfg: &AnalyzeConfig,
+) -> anyhow::Result<misfire::Profile<{ misfire::MAX_CYLINDERS }>> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let f = ProfileFile::parse(&bytes).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    f.check(
+        cfg.cylinders,
+        &cfg.firing_order,
+        &cfg.wheel.to_string(),
+        cfg.tdc_offset_deg,
+    )
+    .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    Ok(f.to_profile())
 }
 
 /// The analysis settings: the file's metadata, overridden by the flags.
@@ -163,6 +192,30 @@ pub fn summary(r: &Report, cfg: &AnalyzeConfig) -> String {
         even * 100.0,
         r.threshold * 100.0
     ));
+    s.push_str(&format!(
+        "\nPer-combustion misfire counts ({}):\n",
+        if r.profile == "file" {
+            "with the engine's learned profile"
+        } else {
+            "no profile: learn one on a healthy run with `obdkit misfire learn`"
+        }
+    ));
+    for i in 0..n {
+        let c = r.misfire_counts.get(i).copied().unwrap_or(0);
+        let j = r.judged_events.get(i).copied().unwrap_or(0);
+        s.push_str(&format!(
+            "   {:>2}        {c:>5} of {j:>6} combustions ({:.2} %)\n",
+            i + 1,
+            100.0 * r.misfire_rate.get(i).copied().unwrap_or(0.0)
+        ));
+    }
+    match &r.dtc {
+        Some(code) => s.push_str(&format!(
+            "Trouble code (regulation windows, 200 / 1000 revolutions): {code}\n"
+        )),
+        None => s.push_str("Trouble code: none (no 200 / 1000-revolution window exceeded).\n"),
+    }
+    s.push('\n');
     if r.suspect_cylinders.is_empty() {
         s.push_str("Verdict: no misfiring cylinder found.\n");
     } else {
@@ -185,19 +238,29 @@ pub fn summary(r: &Report, cfg: &AnalyzeConfig) -> String {
     s
 }
 
-/// Runs the command: exit code 0 when no cylinder is flagged, 4 when one is (1 to 3 are
-/// the rest of obdkit's codes: vehicle error, usage error, refused for safety).
+/// Runs the command: exit code 0 when no cylinder is flagged, 4 when one is (by the thesis's
+/// limiting probability, or a misfire code from the regulation windows); 1 to 3 are the rest
+/// of obdkit's codes: vehicle error, usage error, refused for safety.
 pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
     let bytes =
         std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
     let file = read_tooth_csv(&bytes).map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
     let cfg = settings(a, &file.meta)?;
-    let report = analyze(file.events.iter().copied(), &cfg)
+    let profile = match &a.profile {
+        Some(p) => Some(load_profile(p, &cfg)?),
+        None => None,
+    };
+    let report = analyze_with_profile(file.events.iter().copied(), &cfg, profile.as_ref())
         .map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
     if let Some(p) = &a.events {
         let f = File::create(p).with_context(|| format!("cannot create {}", p.display()))?;
         let mut w = BufWriter::new(f);
-        write_events_csv(&mut w, &report.events)
+        let written = if a.events_detail {
+            write_events_detail_csv(&mut w, &report.events)
+        } else {
+            write_events_csv(&mut w, &report.events)
+        };
+        written
             .and_then(|_| w.flush())
             .with_context(|| format!("cannot write {}", p.display()))?;
     }
@@ -206,9 +269,11 @@ pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
     } else {
         print!("{}", summary(&report, &cfg));
     }
-    Ok(if report.suspect_cylinders.is_empty() {
-        0
-    } else {
-        4
-    })
+    Ok(
+        if report.suspect_cylinders.is_empty() && report.dtc.is_none() {
+            0
+        } else {
+            4
+        },
+    )
 }

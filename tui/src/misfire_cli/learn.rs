@@ -1,0 +1,88 @@
+//! `obdkit misfire learn healthy.csv [the analyze flags] -o profile.json`: learns the engine's
+//! profile (`misfire::report::learn_profile`: per-cylinder tooth-spacing / window corrections
+//! and the healthy spread of the per-event metric, issue 3 item 2) from a healthy or fuel-cut
+//! run, and writes it for `obdkit misfire analyze ... --profile profile.json`.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, anyhow};
+use clap::Args;
+use misfire::io::event_csv::read_tooth_csv;
+use misfire::io::profile_file::ProfileFile;
+use misfire::report::learn_profile;
+
+use super::analyze::{AnalyzeArgs, settings};
+
+/// `obdkit misfire learn`.
+#[derive(Args, Debug, Clone)]
+pub struct LearnArgs {
+    /// The tooth-event CSV of a healthy (or fuel-cut) run.
+    pub file: PathBuf,
+    /// Number of cylinders (default: the file's metadata).
+    #[arg(long)]
+    pub cylinders: Option<u8>,
+    /// Firing order, e.g. 1-3-4-2 (default: the file's metadata).
+    #[arg(long)]
+    pub firing_order: Option<String>,
+    /// Tone wheel, e.g. 36-1 or 12+1 (default: the file's metadata).
+    #[arg(long)]
+    pub wheel: Option<String>,
+    /// Cycle angle of cylinder 1's firing TDC, degrees (default: the file's metadata).
+    #[arg(long)]
+    pub tdc_offset: Option<f64>,
+    /// Stroke window shift after TDC, degrees (default: the monitor's).
+    #[arg(long)]
+    pub window_shift: Option<f64>,
+    /// Cycles for the corrections (as many again follow for the metric spread).
+    #[arg(long, default_value_t = 200)]
+    pub cycles: u32,
+    /// Where to write the profile (JSON).
+    #[arg(short = 'o', long)]
+    pub output: PathBuf,
+}
+
+/// Runs the command (exit 0).
+pub fn run(a: &LearnArgs) -> anyhow::Result<i32> {
+    let bytes =
+        std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
+    let file = read_tooth_csv(&bytes).map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
+    let as_analyze = AnalyzeArgs {
+        file: a.file.clone(),
+        cylinders: a.cylinders,
+        firing_order: a.firing_order.clone(),
+        wheel: a.wheel.clone(),
+        tdc_offset: a.tdc_offset,
+        window_shift: a.window_shift,
+        peak: None,
+        residual: None,
+        threshold: None,
+        json: false,
+        events: None,
+        events_detail: false,
+        profile: None,
+    };
+    let cfg = settings(&as_analyze, &file.meta)?;
+    let p = learn_profile(file.events.iter().copied(), &cfg, a.cycles)
+        .map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
+    let out = ProfileFile::new(
+        &p,
+        &cfg.firing_order,
+        &cfg.wheel.to_string(),
+        cfg.tdc_offset_deg,
+    );
+    std::fs::write(&a.output, out.to_json() + "\n")
+        .with_context(|| format!("cannot write {}", a.output.display()))?;
+    let n = usize::from(p.cylinders);
+    eprintln!(
+        "learned over {} cycles at {:.0} rpm: segment corrections {:?}, metric spread {} ppm -> {}",
+        p.cycles,
+        out.speed_rpm,
+        p.segment_q16[..n]
+            .iter()
+            .map(|&q| format!("{:+.3} %", (f64::from(q) / 65536.0 - 1.0) * 100.0))
+            .collect::<Vec<_>>(),
+        p.metric_spread_ppm,
+        a.output.display()
+    );
+    Ok(0)
+}
