@@ -244,7 +244,8 @@ mod tests {
     fn thesis_views_of_a_window() {
         let states = [3u8; 50];
         assert_eq!(limiting(&states, 4).cylinder, 3);
-        assert!(limiting(&states, 4).score > 0.9);
+        // Ones-seeded: row 3 is [1 1 50 1], the others uniform: pi_3 = 0.815.
+        assert!((limiting(&states, 4).score - 0.815).abs() < 1e-3);
         assert_eq!(largest_diagonal(&states, 4).cylinder, 3);
         let t = Templates {
             templates: vec![vec![0.0; 4], normalise(&[-1.0, 0.0, 0.0, 0.0])],

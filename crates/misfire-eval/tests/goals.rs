@@ -58,7 +58,12 @@ fn one_percent_misfire_in_one_cylinder_is_isolated_in_one_1000_revolution_window
     assert!(tp * 100 >= pos * 95, "{tp}/{pos}");
     assert_eq!(fp, 0);
     let (set, exceeded) = o.emission_windows[0];
-    assert!(exceeded);
+    assert!(
+        exceeded,
+        "{set:?} tp {tp}/{pos}, suspended {}, windows {:?}",
+        o.suspended_share(),
+        o.emission_windows
+    );
     assert_eq!(set.primary(), Some(MisfireCode::Cylinder(3)));
     assert_eq!(o.dtc, Some(MisfireCode::Cylinder(3)));
 }

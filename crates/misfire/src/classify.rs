@@ -16,8 +16,9 @@
 //! (a median absolute deviation, tracked by a multiplicative up/down step so that up to half of
 //! the samples may be outliers; started from the profile's spread), so it follows speed and
 //! load: the metric shrinks as `1 / w^2` at high speed, and so does its spread from combustion
-//! variation. The two strokes after a flagged one (the crank's recovery) neither update the
-//! spread nor count as rough road, and the stroke right after a flagged one is flagged only if
+//! variation. The four strokes after a flagged one (the crank's recovery, when their positive
+//! deviation stays below 60 % of the flagged loss) neither update the spread nor count as
+//! rough road, and the stroke right after a flagged one is flagged only if
 //! it lost at least half as much as that one (at higher speed part of a misfire's loss spills
 //! into the next window).
 //!
@@ -286,7 +287,10 @@ impl<const N: usize> EventClassifier<N> {
         let dev = dev.clamp(i64::from(i32::MIN), i64::from(i32::MAX));
         v.deviation_ppm = dev as i32;
         let thr = i64::from(v.threshold_ppm);
-        let recovery = self.since_flag < 2;
+        // The strokes after a misfire recover part of its loss (on the simulator about a third
+        // each for the next two); a positive deviation larger than 60 % of the loss is no
+        // recovery but a load change.
+        let recovery = self.since_flag < 4 && dev * 10 <= -self.last_flag_dev * 6;
         let next_to_flag = self.since_flag == 0;
         self.since_flag = self.since_flag.saturating_add(1);
         let rough_limit = thr * i64::from(self.cfg.rough_x10) / 10;
@@ -366,11 +370,14 @@ mod tests {
         c.set_profile(Profile::identity(4, 300));
         let mut flagged = 0;
         for k in 0..400u64 {
-            // +-0.02 % noise pattern; cylinder 3 (k % 4 == 2) loses 1 % speed every 10th cycle.
+            // +-0.02 % noise pattern; cylinder 3 (k % 4 == 2) loses 1 % speed every 10th cycle,
+            // and the crank recovers half of it in the next stroke, the rest in the one after.
             let mut s = 4_800_000 + ((k * 7919) % 5) as u32 * 200;
             let misfire = k % 40 == 2;
             if misfire {
                 s -= 48_000;
+            } else if k % 40 == 3 {
+                s -= 24_000;
             }
             let v = c.on_stroke(&stroke(k, 4, s));
             if k >= 8 {

@@ -14,7 +14,7 @@
 //! ([`RegulationMonitor::mode06`] for OBDMIDs $A1 - $AD), and
 //! [`RegulationMonitor::clear_codes`] is Mode 04.
 
-use crate::classify::{ClassifierConfig, EventClassifier, EventVerdict};
+use crate::classify::{ClassifierConfig, EventClassifier, EventVerdict, Gate};
 use crate::config::{ConfigError, MonitorConfig};
 use crate::cusum::{Cusum, CusumConfig};
 use crate::event::ToothEvent;
@@ -63,13 +63,20 @@ pub struct DetectorOutput<const N: usize> {
     pub monitor: Output<N>,
     /// The classifier's verdict on the stroke that ended here.
     pub verdict: Option<EventVerdict>,
-    /// What the regulation windows did with it.
+    /// What the regulation windows did with the event counted at this edge (`committed`).
     pub regulation: Option<RegulationEvent>,
-    /// A cylinder (1-based) whose CUSUM alarmed at this event.
+    /// A cylinder (1-based) whose CUSUM alarmed at the event counted at this edge.
     pub early_warning: Option<u8>,
     /// The profile, when learning finished at this edge (persist it).
     pub learned: Option<Profile<N>>,
+    /// The judged event counted at this edge (cylinder, misfire): judged events are held for
+    /// one engine cycle before the regulation windows and the CUSUM count them, so that a
+    /// rough-road suspension can withdraw them.
+    pub committed: Option<(u8, bool)>,
 }
+
+/// Capacity of the hold (one engine cycle of the largest engine).
+const HOLD: usize = crate::config::MAX_CYLINDERS;
 
 /// The detector for up to `N` cylinders.
 #[derive(Clone, Debug)]
@@ -81,6 +88,10 @@ pub struct Detector<const N: usize> {
     cusum: Cusum<N>,
     misfires: [u32; N],
     judged: [u32; N],
+    /// Judged events waiting one cycle before they are counted (cylinder, misfire).
+    hold: [(u8, bool); HOLD],
+    hold_head: u8,
+    hold_len: u8,
 }
 
 impl<const N: usize> Detector<N> {
@@ -96,6 +107,9 @@ impl<const N: usize> Detector<N> {
             cusum: Cusum::new(n, cfg.cusum),
             misfires: [0; N],
             judged: [0; N],
+            hold: [(0, false); HOLD],
+            hold_head: 0,
+            hold_len: 0,
         };
         match profile {
             Some(p) if p.cylinders == n && p.is_plausible() => d.install(p),
@@ -146,7 +160,8 @@ impl<const N: usize> Detector<N> {
         self.learner.is_some()
     }
 
-    /// Judged events and misfires per cylinder since the start (by cylinder number - 1).
+    /// Judged events and misfires per cylinder counted since the start (by cylinder number -
+    /// 1; the last cycle's events are still on hold).
     pub fn counts(&self) -> (&[u32; N], &[u32; N]) {
         (&self.judged, &self.misfires)
     }
@@ -179,6 +194,7 @@ impl<const N: usize> Detector<N> {
             regulation: None,
             early_warning: None,
             learned: None,
+            committed: None,
         };
         if matches!(m.sync, Some(SyncEvent::Lost(_) | SyncEvent::PhaseError)) {
             self.classifier.reset_history();
@@ -204,19 +220,38 @@ impl<const N: usize> Detector<N> {
         if let Some(s) = m.stroke.as_ref() {
             let v = self.classifier.on_stroke(s);
             out.verdict = Some(v);
-            if !v.suspended {
-                let ci = usize::from(v.cylinder) - 1;
-                self.judged[ci] = self.judged[ci].saturating_add(1);
-                if v.misfire {
-                    self.misfires[ci] = self.misfires[ci].saturating_add(1);
+            if v.suspended && self.classifier.gate() == Gate::RoughRoad {
+                // A rough-road suspension also withdraws the judged events still on hold:
+                // a load dip just before the bump is not a misfire either.
+                self.hold_len = 0;
+            } else if !v.suspended {
+                let cap = usize::from(self.monitor.config().cylinders);
+                if usize::from(self.hold_len) == cap {
+                    let (cyl, mis) = self.hold[usize::from(self.hold_head)];
+                    self.hold_head = ((usize::from(self.hold_head) + 1) % HOLD) as u8;
+                    self.hold_len -= 1;
+                    self.commit(cyl, mis, &mut out);
                 }
-                out.regulation = Some(self.regulation.on_event(v.cylinder, v.misfire));
-                if self.cusum.on_event(v.cylinder, v.misfire) {
-                    out.early_warning = Some(v.cylinder);
-                }
+                let tail = (usize::from(self.hold_head) + usize::from(self.hold_len)) % HOLD;
+                self.hold[tail] = (v.cylinder, v.misfire);
+                self.hold_len += 1;
             }
         }
         out
+    }
+
+    /// Counts one judged event that survived its hold.
+    fn commit(&mut self, cylinder: u8, misfire: bool, out: &mut DetectorOutput<N>) {
+        let ci = usize::from(cylinder) - 1;
+        self.judged[ci] = self.judged[ci].saturating_add(1);
+        if misfire {
+            self.misfires[ci] = self.misfires[ci].saturating_add(1);
+        }
+        out.regulation = Some(self.regulation.on_event(cylinder, misfire));
+        if self.cusum.on_event(cylinder, misfire) {
+            out.early_warning = Some(cylinder);
+        }
+        out.committed = Some((cylinder, misfire));
     }
 }
 
