@@ -15,6 +15,30 @@ use misfire_eval::scenarios::{goal_engine, with_misfire};
 
 const LEARN: u32 = 200;
 
+/// How to read the tables (true of the method, whatever the seeds).
+const NOTES: &str = "## 5. How to read this, and the limits\n\n\
+- The per-event metric is the relative kinetic-energy change between consecutive stroke \
+  windows. On `engine-sim` a misfire's signal in it falls with about the fourth power of the \
+  speed (column `misfire signal` of section 1), while the 0.5 us timer's quantisation noise \
+  on a window's boundary edges, relative to the window's duration, grows with the speed \
+  (column `healthy noise`: a floor of a few hundred ppm): above about 2500 rpm \
+  the misfire is inside the noise and nothing built on segment speeds of this simulator can \
+  detect single events; the thresholds adapt (they are 18 running median absolute \
+  deviations) so that the false-event rate stays near zero instead. A real engine's energy \
+  deficit falls with the square of the speed; whether the simulator's steeper fall is \
+  realistic is a question about its model (Eq 5.22's `k3 = w^2`).\n\
+- The thesis's views (limiting probability, largest diagonal) and the template baseline \
+  cannot see a 1 % misfire in a 1000-revolution window: one state per cycle always names \
+  some cylinder, and 20 extra states in 500 do not beat the cycle-to-cycle noise; their AUC \
+  counts a window as detected only when the faulty cylinder is named. They do isolate a \
+  continuous misfire within a few cycles (section 3).\n\
+- Regulation windows count judged events only: rough road and sync losses make a window \
+  span more than 1000 crank revolutions. Judged events are held one engine cycle before \
+  they are counted, so that a rough-road suspension also withdraws the events just before \
+  the bump; the per-event columns of section 4 are the classifier's immediate flags.\n\
+- The CUSUM's run lengths are exact for independent flags at the given rate; the measured \
+  false-flag rate of the healthy windows is in section 2.\n\n";
+
 struct Ctx {
     quick: bool,
     doc: String,
@@ -474,6 +498,7 @@ fn main() -> ExitCode {
         }
         eprintln!("misfire-performance: section done at {:.0?}", t0.elapsed());
     }
+    ctx.doc.push_str(NOTES);
     writeln!(
         ctx.doc,
         "Wall time of this run: {:.0} s.",
