@@ -1,0 +1,176 @@
+//! Time series of decoded values: what the CSV and SVG exports draw.
+
+use obd_service::{EcuId, PidData, PidReading, Value};
+
+use crate::event::Event;
+use crate::reader::Recording;
+
+/// One quantity over time: one value of one PID from one ECU, or one misfire figure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// The ECU, for PID values.
+    pub ecu: Option<EcuId>,
+    /// The PID, for PID values.
+    pub pid: Option<u8>,
+    /// Human-readable name (`Engine speed`, `Cylinder 3 fault probability`).
+    pub name: String,
+    /// Short name (`rpm`, `p3`), the series' key together with the ECU and PID.
+    pub short: String,
+    /// Unit symbol (`rpm`, `°C`, or empty).
+    pub unit: String,
+    /// `(time in seconds, value)`, in the order pushed.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A set of series, in the order they first appeared.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LiveSeries {
+    series: Vec<Series>,
+}
+
+impl LiveSeries {
+    /// No series yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The series.
+    pub fn series(&self) -> &[Series] {
+        &self.series
+    }
+
+    /// True when no series has a point.
+    pub fn is_empty(&self) -> bool {
+        self.series.iter().all(|s| s.points.is_empty())
+    }
+
+    /// Add one point; a new `(ecu, pid, short)` starts a new series.
+    pub fn push_sample(
+        &mut self,
+        t_s: f64,
+        ecu: Option<EcuId>,
+        pid: Option<u8>,
+        name: &str,
+        short: &str,
+        unit: &str,
+        value: f64,
+    ) {
+        let idx = match self
+            .series
+            .iter()
+            .position(|s| s.ecu == ecu && s.pid == pid && s.short == short)
+        {
+            Some(i) => i,
+            None => {
+                self.series.push(Series {
+                    ecu,
+                    pid,
+                    name: name.into(),
+                    short: short.into(),
+                    unit: unit.into(),
+                    points: Vec::new(),
+                });
+                self.series.len() - 1
+            }
+        };
+        self.series[idx].points.push((t_s, value));
+    }
+
+    /// Add one decoded PID value (ISO 15031-5 Annex B scaling) at `t_s` seconds.
+    pub fn push_value(&mut self, t_s: f64, ecu: EcuId, pid: u8, v: &Value) {
+        self.push_sample(
+            t_s,
+            Some(ecu),
+            Some(pid),
+            v.name,
+            v.short,
+            v.unit.symbol(),
+            f64::from(v.value),
+        );
+    }
+
+    /// Add every scalar value of a [`obd_service::Client::read_pids`] result at `t_s`.
+    pub fn push_readings(&mut self, t_s: f64, readings: &[PidReading]) {
+        for r in readings {
+            if let PidData::Values(values) = &r.data {
+                for v in values {
+                    self.push_value(t_s, r.ecu, r.pid, v);
+                }
+            }
+        }
+    }
+
+    /// Session start offsets in seconds from the first session, so appended sessions
+    /// follow one another on the time axis.
+    fn offsets(rec: &Recording) -> Vec<f64> {
+        let first = rec.sessions.first().map_or(0, |s| s.header.started_unix_ms);
+        rec.sessions
+            .iter()
+            .map(|s| s.header.started_unix_ms.saturating_sub(first) as f64 / 1000.0)
+            .collect()
+    }
+
+    /// The value lines of a recording (values whose PID is not two hex digits are skipped).
+    pub fn from_recording(rec: &Recording) -> Self {
+        let mut out = LiveSeries::new();
+        for (session, offset) in rec.sessions.iter().zip(Self::offsets(rec)) {
+            for (_, ev) in &session.events {
+                if let Event::Value(v) = ev {
+                    if v.pid.len() != 2 || !v.pid.bytes().all(|b| b.is_ascii_hexdigit()) {
+                        continue;
+                    }
+                    let Ok(pid) = u8::from_str_radix(&v.pid, 16) else {
+                        continue;
+                    };
+                    out.push_sample(
+                        offset + v.t_us as f64 / 1e6,
+                        Some(v.ecu),
+                        Some(pid),
+                        &v.name,
+                        &v.short,
+                        &v.unit,
+                        v.value,
+                    );
+                }
+            }
+        }
+        out
+    }
+
+    /// The misfire lines of a recording as one fault-probability series per cylinder
+    /// (`p1`, `p2`, ...; unit empty, 0 to 1).
+    pub fn misfire_from_recording(rec: &Recording) -> Self {
+        let mut out = LiveSeries::new();
+        for (session, offset) in rec.sessions.iter().zip(Self::offsets(rec)) {
+            for (_, ev) in &session.events {
+                if let Event::Misfire(m) = ev {
+                    let t = offset + m.t_us as f64 / 1e6;
+                    for (i, &p) in m.snapshot.probability.iter().enumerate() {
+                        out.push_sample(
+                            t,
+                            None,
+                            None,
+                            &format!("Cylinder {} fault probability", i + 1),
+                            &format!("p{}", i + 1),
+                            "",
+                            p,
+                        );
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The label of a series for a legend or a column: its name, with the ECU in brackets
+    /// when values from more than one ECU are present.
+    pub fn label(&self, s: &Series) -> String {
+        let mut ecus = self.series.iter().filter_map(|s| s.ecu);
+        let first = ecus.next();
+        let several = ecus.any(|e| Some(e) != first);
+        match (several, s.ecu) {
+            (true, Some(e)) => format!("{} [{e}]", s.name),
+            _ => s.name.clone(),
+        }
+    }
+}

@@ -1,0 +1,51 @@
+//! A [`Transport`] wrapper that records every request and reply of any transport.
+
+use obd_service::{EcuReply, Framing, Transport, TransportError};
+
+use crate::recorder::Recorder;
+
+/// Wraps a transport and records each exchange: the request line before it is sent, the
+/// response line (replies or typed error) when the inner transport returns. The replies
+/// are passed on unchanged; a failing recording never fails the request (see
+/// [`Recorder::health`]).
+#[derive(Debug)]
+pub struct RecordingTransport<T: Transport> {
+    inner: T,
+    recorder: Recorder,
+}
+
+impl<T: Transport> RecordingTransport<T> {
+    /// Record `inner`'s exchanges with `recorder` (a clone; keep yours for values, misfire
+    /// data and notes).
+    pub fn new(inner: T, recorder: Recorder) -> Self {
+        RecordingTransport { inner, recorder }
+    }
+
+    /// The recorder.
+    pub fn recorder(&self) -> &Recorder {
+        &self.recorder
+    }
+
+    /// The wrapped transport.
+    pub fn inner_mut(&mut self) -> &mut T {
+        &mut self.inner
+    }
+
+    /// Give back the wrapped transport.
+    pub fn into_inner(self) -> T {
+        self.inner
+    }
+}
+
+impl<T: Transport> Transport for RecordingTransport<T> {
+    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+        let pending = self.recorder.request(req);
+        let outcome = self.inner.request(req);
+        self.recorder.response(pending, &outcome);
+        outcome
+    }
+
+    fn framing(&self) -> Framing {
+        self.inner.framing()
+    }
+}
