@@ -59,8 +59,7 @@ fn record(exchanges: &Exchanges) -> Vec<u8> {
         rec.response(p, outcome);
         rec.note("é \u{0} ✓");
     }
-    let bytes = out.0.lock().unwrap().clone();
-    bytes
+    out.0.lock().unwrap().clone()
 }
 
 fn exchanges() -> impl Strategy<Value = Exchanges> {

@@ -105,39 +105,56 @@ pub fn csv_wide(series: &LiveSeries) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::export::SeriesId;
     use obd_service::EcuId;
 
     fn series() -> LiveSeries {
         let e: EcuId = "7E8".parse().unwrap();
         let mut s = LiveSeries::new();
         s.push_sample(
+            SeriesId {
+                ecu: Some(e),
+                pid: Some(0x0C),
+                name: "Engine speed",
+                short: "rpm",
+                unit: "rpm",
+            },
             0.5,
-            Some(e),
-            Some(0x0C),
-            "Engine speed",
-            "rpm",
-            "rpm",
             800.0,
         );
         s.push_sample(
+            SeriesId {
+                ecu: Some(e),
+                pid: Some(0x05),
+                name: "Coolant, engine",
+                short: "coolant",
+                unit: "°C",
+            },
             0.5,
-            Some(e),
-            Some(0x05),
-            "Coolant, engine",
-            "coolant",
-            "°C",
             90.0,
         );
         s.push_sample(
+            SeriesId {
+                ecu: Some(e),
+                pid: Some(0x0C),
+                name: "Engine speed",
+                short: "rpm",
+                unit: "rpm",
+            },
             1.0,
-            Some(e),
-            Some(0x0C),
-            "Engine speed",
-            "rpm",
-            "rpm",
             1726.25,
         );
-        s.push_sample(0.25, None, None, "Note \"x\"", "n", "", f64::NAN);
+        s.push_sample(
+            SeriesId {
+                ecu: None,
+                pid: None,
+                name: "Note \"x\"",
+                short: "n",
+                unit: "",
+            },
+            0.25,
+            f64::NAN,
+        );
         s
     }
 
@@ -176,21 +193,25 @@ mod tests {
     fn several_ecus_are_named() {
         let mut s = LiveSeries::new();
         s.push_sample(
+            SeriesId {
+                ecu: Some("7E8".parse().unwrap()),
+                pid: Some(0x0D),
+                name: "Vehicle speed",
+                short: "speed",
+                unit: "km/h",
+            },
             0.0,
-            Some("7E8".parse().unwrap()),
-            Some(0x0D),
-            "Vehicle speed",
-            "speed",
-            "km/h",
             50.0,
         );
         s.push_sample(
+            SeriesId {
+                ecu: Some("7E9".parse().unwrap()),
+                pid: Some(0x0D),
+                name: "Vehicle speed",
+                short: "speed",
+                unit: "km/h",
+            },
             0.0,
-            Some("7E9".parse().unwrap()),
-            Some(0x0D),
-            "Vehicle speed",
-            "speed",
-            "km/h",
             51.0,
         );
         assert_eq!(

@@ -7,6 +7,6 @@ mod svg;
 mod ticks;
 
 pub use csv::{csv_long, csv_wide, format_number};
-pub use series::{LiveSeries, Series};
+pub use series::{LiveSeries, Series, SeriesId};
 pub use svg::{ChartOptions, svg_chart, svg_misfire_bars};
 pub use ticks::nice_ticks;

@@ -22,6 +22,21 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
+/// Which series a sample belongs to, and what it is called.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SeriesId<'a> {
+    /// The ECU, for PID values.
+    pub ecu: Option<EcuId>,
+    /// The PID, for PID values.
+    pub pid: Option<u8>,
+    /// Human-readable name.
+    pub name: &'a str,
+    /// Short name.
+    pub short: &'a str,
+    /// Unit symbol.
+    pub unit: &'a str,
+}
+
 /// A set of series, in the order they first appeared.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LiveSeries {
@@ -44,17 +59,16 @@ impl LiveSeries {
         self.series.iter().all(|s| s.points.is_empty())
     }
 
-    /// Add one point; a new `(ecu, pid, short)` starts a new series.
-    pub fn push_sample(
-        &mut self,
-        t_s: f64,
-        ecu: Option<EcuId>,
-        pid: Option<u8>,
-        name: &str,
-        short: &str,
-        unit: &str,
-        value: f64,
-    ) {
+    /// Add one point `(t_s seconds, value)` to the series `id`; a new
+    /// `(ecu, pid, short)` starts a new series.
+    pub fn push_sample(&mut self, id: SeriesId<'_>, t_s: f64, value: f64) {
+        let SeriesId {
+            ecu,
+            pid,
+            name,
+            short,
+            unit,
+        } = id;
         let idx = match self
             .series
             .iter()
@@ -79,12 +93,14 @@ impl LiveSeries {
     /// Add one decoded PID value (ISO 15031-5 Annex B scaling) at `t_s` seconds.
     pub fn push_value(&mut self, t_s: f64, ecu: EcuId, pid: u8, v: &Value) {
         self.push_sample(
+            SeriesId {
+                ecu: Some(ecu),
+                pid: Some(pid),
+                name: v.name,
+                short: v.short,
+                unit: v.unit.symbol(),
+            },
             t_s,
-            Some(ecu),
-            Some(pid),
-            v.name,
-            v.short,
-            v.unit.symbol(),
             f64::from(v.value),
         );
     }
@@ -123,12 +139,14 @@ impl LiveSeries {
                         continue;
                     };
                     out.push_sample(
+                        SeriesId {
+                            ecu: Some(v.ecu),
+                            pid: Some(pid),
+                            name: &v.name,
+                            short: &v.short,
+                            unit: &v.unit,
+                        },
                         offset + v.t_us as f64 / 1e6,
-                        Some(v.ecu),
-                        Some(pid),
-                        &v.name,
-                        &v.short,
-                        &v.unit,
                         v.value,
                     );
                 }
@@ -147,12 +165,14 @@ impl LiveSeries {
                     let t = offset + m.t_us as f64 / 1e6;
                     for (i, &p) in m.snapshot.probability.iter().enumerate() {
                         out.push_sample(
+                            SeriesId {
+                                ecu: None,
+                                pid: None,
+                                name: &format!("Cylinder {} fault probability", i + 1),
+                                short: &format!("p{}", i + 1),
+                                unit: "",
+                            },
                             t,
-                            None,
-                            None,
-                            &format!("Cylinder {} fault probability", i + 1),
-                            &format!("p{}", i + 1),
-                            "",
                             p,
                         );
                     }

@@ -321,6 +321,7 @@ pub fn svg_misfire_bars(snapshot: &MisfireSnapshot, opts: &ChartOptions) -> Stri
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::export::SeriesId;
     use obd_service::EcuId;
 
     fn parse(svg: &str) -> roxmltree::Document<'_> {
@@ -340,30 +341,36 @@ mod tests {
         for i in 0..20 {
             let t = f64::from(i) * 0.5;
             s.push_sample(
+                SeriesId {
+                    ecu: Some(e),
+                    pid: Some(0x0C),
+                    name: "Engine speed",
+                    short: "rpm",
+                    unit: "rpm",
+                },
                 t,
-                Some(e),
-                Some(0x0C),
-                "Engine speed",
-                "rpm",
-                "rpm",
                 800.0 + 100.0 * f64::from(i),
             );
             s.push_sample(
+                SeriesId {
+                    ecu: Some(e),
+                    pid: Some(0x05),
+                    name: "Coolant <temp> & \"more\"",
+                    short: "coolant",
+                    unit: "°C",
+                },
                 t,
-                Some(e),
-                Some(0x05),
-                "Coolant <temp> & \"more\"",
-                "coolant",
-                "°C",
                 20.0 + f64::from(i),
             );
             s.push_sample(
+                SeriesId {
+                    ecu: Some(e),
+                    pid: Some(0x0B),
+                    name: "Intake manifold pressure",
+                    short: "map",
+                    unit: "kPa",
+                },
                 t,
-                Some(e),
-                Some(0x0B),
-                "Intake manifold pressure",
-                "map",
-                "kPa",
                 35.0,
             );
         }
@@ -438,8 +445,28 @@ mod tests {
         let doc = parse(&doc_text);
         assert_eq!(by_class(&doc, "empty")[0].text(), Some("no data"));
         let mut s = LiveSeries::new();
-        s.push_sample(1.0, None, None, "x\u{1}", "x", "", f64::NAN);
-        s.push_sample(1.0, None, None, "y", "y", "", 5.0);
+        s.push_sample(
+            SeriesId {
+                ecu: None,
+                pid: None,
+                name: "x\u{1}",
+                short: "x",
+                unit: "",
+            },
+            1.0,
+            f64::NAN,
+        );
+        s.push_sample(
+            SeriesId {
+                ecu: None,
+                pid: None,
+                name: "y",
+                short: "y",
+                unit: "",
+            },
+            1.0,
+            5.0,
+        );
         let text = svg_chart(
             &s,
             &ChartOptions {
