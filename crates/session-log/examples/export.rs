@@ -24,7 +24,10 @@ fn main() -> ExitCode {
         }
     };
     for s in &rec.skipped {
-        eprintln!("{input}: line {} skipped (torn by a crash): {}", s.line, s.reason);
+        eprintln!(
+            "{input}: line {} skipped (torn by a crash): {}",
+            s.line, s.reason
+        );
     }
     let out = PathBuf::from(outdir);
     if let Err(e) = std::fs::create_dir_all(&out) {
@@ -48,10 +51,15 @@ fn main() -> ExitCode {
             ),
         ),
     ];
-    let last_misfire = rec.sessions.iter().flat_map(|s| &s.events).rev().find_map(|(_, e)| match e {
-        Event::Misfire(m) => Some(m.snapshot.clone()),
-        _ => None,
-    });
+    let last_misfire =
+        rec.sessions
+            .iter()
+            .flat_map(|s| &s.events)
+            .rev()
+            .find_map(|(_, e)| match e {
+                Event::Misfire(m) => Some(m.snapshot.clone()),
+                _ => None,
+            });
     if let Some(snap) = last_misfire {
         let opts = ChartOptions {
             title: "Misfire: fault probability per cylinder".into(),
@@ -63,7 +71,10 @@ fn main() -> ExitCode {
             title: "Misfire: fault probability over time".into(),
             ..Default::default()
         };
-        files.push(("misfire-probability.svg", export::svg_chart(&over_time, &opts)));
+        files.push((
+            "misfire-probability.svg",
+            export::svg_chart(&over_time, &opts),
+        ));
     }
     for (name, text) in files {
         let path = out.join(name);

@@ -116,6 +116,18 @@ fn end_with_newline(file: &mut File) -> io::Result<()> {
     Ok(())
 }
 
+fn value_line(t_us: u64, ecu: EcuId, pid: u8, value: &Value) -> Event {
+    Event::Value(ValueLine {
+        t_us,
+        ecu,
+        pid: format!("{pid:02X}"),
+        name: value.name.into(),
+        short: value.short.into(),
+        value: f64::from(value.value),
+        unit: value.unit.symbol().into(),
+    })
+}
+
 impl Recorder {
     /// Open (or create) `path` for appending and start a new session in it with the
     /// system clock. An earlier session in the file is kept; a torn last line left by a
@@ -219,27 +231,21 @@ impl Recorder {
     pub fn value(&self, ecu: EcuId, pid: u8, value: &Value) {
         let mut g = self.lock();
         let t_us = g.now_us();
-        let _ = g.write(&Event::Value(ValueLine {
-            t_us,
-            ecu,
-            pid: format!("{pid:02X}"),
-            name: value.name.into(),
-            short: value.short.into(),
-            value: f64::from(value.value),
-            unit: value.unit.symbol().into(),
-        }));
+        let _ = g.write(&value_line(t_us, ecu, pid, value));
     }
 
     /// Record every scalar value of `readings` (what [`obd_service::Client::read_pids`]
-    /// returned); structured PIDs (monitor status, fuel system state, ...) are not values
-    /// and are skipped (their bytes are in the response lines). Returns how many were
-    /// recorded.
+    /// returned), all with one timestamp so that they form one row of a wide export;
+    /// structured PIDs (monitor status, fuel system state, ...) are not values and are
+    /// skipped (their bytes are in the response lines). Returns how many were recorded.
     pub fn readings(&self, readings: &[PidReading]) -> usize {
+        let mut g = self.lock();
+        let t_us = g.now_us();
         let mut n = 0;
         for r in readings {
             if let PidData::Values(values) = &r.data {
                 for v in values {
-                    self.value(r.ecu, r.pid, v);
+                    let _ = g.write(&value_line(t_us, r.ecu, r.pid, v));
                     n += 1;
                 }
             }
@@ -336,6 +342,35 @@ mod tests {
             r#"{"kind":"response","t_us":42000,"seq":1,"latency_us":40000,"replies":[{"ecu":"7E8","data":"410C1AF8"}]}"#
         );
         assert_eq!(rec.health().lines, 3);
+    }
+
+    #[test]
+    fn the_values_of_one_reading_share_a_timestamp() {
+        let sink = Sink::default();
+        let rec = Recorder::to_writer(sink.clone(), &info(), SystemClock::new()).unwrap();
+        let ecu: EcuId = "7E8".parse().unwrap();
+        let reading = |pid, data: &[u8]| PidReading {
+            ecu,
+            pid,
+            data: obd_service::decode_pid(pid, data).unwrap(),
+        };
+        let readings = [
+            reading(0x0C, &[0x1A, 0xF8]),
+            reading(0x0D, &[0x32]),
+            reading(0x01, &[0x81, 0x07, 0x65, 0x00]),
+            reading(0x05, &[0x7B]),
+        ];
+        assert_eq!(rec.readings(&readings), 3);
+        let text = String::from_utf8(sink.buf.lock().unwrap().clone()).unwrap();
+        let times: Vec<u64> = text
+            .lines()
+            .skip(1)
+            .map(|l| serde_json::from_str::<Event>(l).unwrap().t_us())
+            .collect();
+        assert_eq!(times.len(), 3);
+        assert!(times.iter().all(|&t| t == times[0]));
+        let second = text.lines().nth(2).unwrap();
+        assert!(second.contains(r#""pid":"0D""#) && second.contains(r#""unit":"km/h""#));
     }
 
     #[test]

@@ -49,3 +49,21 @@ impl<T: Transport> Transport for RecordingTransport<T> {
         self.inner.framing()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn send<T: Send>() {}
+    fn sync<T: Sync>() {}
+
+    /// The backends hand out `Box<dyn Transport + Send>` and the TUI runs I/O on a worker
+    /// thread: the wrapper, the replay and the recorder must cross threads.
+    #[test]
+    fn wrappers_are_send() {
+        send::<RecordingTransport<Box<dyn Transport + Send>>>();
+        send::<crate::ReplayTransport>();
+        send::<Recorder>();
+        sync::<Recorder>();
+    }
+}
