@@ -69,6 +69,7 @@ fn main() -> ExitCode {
         let over_time = LiveSeries::misfire_from_recording(&rec);
         let opts = ChartOptions {
             title: "Misfire: fault probability over time".into(),
+            unitless_label: "fault probability".into(),
             ..Default::default()
         };
         files.push((

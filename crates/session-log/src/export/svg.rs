@@ -17,6 +17,8 @@ pub struct ChartOptions {
     pub width: u32,
     /// Height of each panel's plot area in pixels.
     pub panel_height: u32,
+    /// The y-axis label of a panel whose series have no unit (`value`, `fault probability`).
+    pub unitless_label: String,
 }
 
 impl Default for ChartOptions {
@@ -25,6 +27,7 @@ impl Default for ChartOptions {
             title: "Live data".into(),
             width: 800,
             panel_height: 200,
+            unitless_label: "value".into(),
         }
     }
 }
@@ -142,7 +145,11 @@ pub fn svg_chart(series: &LiveSeries, opts: &ChartOptions) -> String {
         .unwrap_or((0.0, 1.0));
         let (ylo, yhi, ystep) = nice_ticks(vlo, vhi, 5);
         let y_of = |v: f64| top + ph - (v - ylo) / (yhi - ylo) * ph;
-        let axis_name = if unit.is_empty() { "value" } else { unit };
+        let axis_name = if unit.is_empty() {
+            opts.unitless_label.as_str()
+        } else {
+            unit
+        };
         let _ = writeln!(out, r#"<g class="panel" data-unit="{}">"#, esc(unit));
         let _ = writeln!(
             out,
@@ -473,10 +480,16 @@ mod tests {
                 width: 0,
                 panel_height: 0,
                 title: String::new(),
+                unitless_label: "fault <p>".into(),
             },
         );
         let doc = parse(&text);
         assert_eq!(by_class(&doc, "series").len(), 2);
+        let axis: Vec<&str> = by_class(&doc, "axis-label")
+            .iter()
+            .filter_map(|n| n.text())
+            .collect();
+        assert!(axis.contains(&"fault <p>"), "{axis:?}");
     }
 
     #[test]
