@@ -8,7 +8,7 @@ use std::path::Path;
 
 use obd_service::{EcuReply, TransportError};
 
-use crate::event::{Event, FORMAT, Header, RequestLine, VERSION};
+use crate::event::{Event, FORMAT, Header, MisfireSnapshot, RequestLine, VERSION};
 
 /// Why a file is not a readable recording.
 #[derive(Debug)]
@@ -278,6 +278,33 @@ impl Recording {
     pub fn exchanges(&self) -> impl Iterator<Item = &Exchange> {
         self.sessions.iter().flat_map(|s| s.exchanges.iter())
     }
+
+    /// Seconds from the first session's start to the start of each session (wall clock),
+    /// so that appended sessions follow one another on one time axis.
+    pub fn session_offsets(&self) -> Vec<f64> {
+        let first = self
+            .sessions
+            .first()
+            .map_or(0, |s| s.header.started_unix_ms);
+        self.sessions
+            .iter()
+            .map(|s| s.header.started_unix_ms.saturating_sub(first) as f64 / 1000.0)
+            .collect()
+    }
+
+    /// Every misfire snapshot with its time in seconds on the recording's time axis
+    /// ([`Recording::session_offsets`]), in file order: what a misfire view replays.
+    pub fn misfire_snapshots(&self) -> Vec<(f64, &MisfireSnapshot)> {
+        let mut out = Vec::new();
+        for (s, offset) in self.sessions.iter().zip(self.session_offsets()) {
+            for (_, e) in &s.events {
+                if let Event::Misfire(m) = e {
+                    out.push((offset + m.t_us as f64 / 1e6, &m.snapshot));
+                }
+            }
+        }
+        out
+    }
 }
 
 #[cfg(test)]
@@ -413,6 +440,18 @@ mod tests {
                 .next(),
             Some("line 2")
         );
+    }
+
+    #[test]
+    fn misfire_snapshots_of_appended_sessions_share_one_time_axis() {
+        let m = r#"{"kind":"misfire","t_us":500000,"probability":[0.1,0.9],"misfires":[0,3],"cycles":8}"#;
+        let later = HEADER.replace("\"started_unix_ms\":0", "\"started_unix_ms\":60000");
+        let r = Recording::from_bytes(text(&[HEADER, m, &later, m]).as_bytes()).unwrap();
+        assert_eq!(r.session_offsets(), vec![0.0, 60.0]);
+        let snaps = r.misfire_snapshots();
+        assert_eq!(snaps.len(), 2);
+        assert_eq!((snaps[0].0, snaps[1].0), (0.5, 60.5));
+        assert_eq!(snaps[1].1.misfires, vec![0, 3]);
     }
 
     #[test]

@@ -116,20 +116,10 @@ impl LiveSeries {
         }
     }
 
-    /// Session start offsets in seconds from the first session, so appended sessions
-    /// follow one another on the time axis.
-    fn offsets(rec: &Recording) -> Vec<f64> {
-        let first = rec.sessions.first().map_or(0, |s| s.header.started_unix_ms);
-        rec.sessions
-            .iter()
-            .map(|s| s.header.started_unix_ms.saturating_sub(first) as f64 / 1000.0)
-            .collect()
-    }
-
     /// The value lines of a recording (values whose PID is not two hex digits are skipped).
     pub fn from_recording(rec: &Recording) -> Self {
         let mut out = LiveSeries::new();
-        for (session, offset) in rec.sessions.iter().zip(Self::offsets(rec)) {
+        for (session, offset) in rec.sessions.iter().zip(rec.session_offsets()) {
             for (_, ev) in &session.events {
                 if let Event::Value(v) = ev {
                     if v.pid.len() != 2 || !v.pid.bytes().all(|b| b.is_ascii_hexdigit()) {
@@ -159,7 +149,7 @@ impl LiveSeries {
     /// (`p1`, `p2`, ...; unit empty, 0 to 1).
     pub fn misfire_from_recording(rec: &Recording) -> Self {
         let mut out = LiveSeries::new();
-        for (session, offset) in rec.sessions.iter().zip(Self::offsets(rec)) {
+        for (session, offset) in rec.sessions.iter().zip(rec.session_offsets()) {
             for (_, ev) in &session.events {
                 if let Event::Misfire(m) = ev {
                     let t = offset + m.t_us as f64 / 1e6;
