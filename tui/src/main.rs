@@ -1,7 +1,42 @@
 //! obdkit: OBD-II scan tool with a live per-cylinder misfire monitor.
 #![forbid(unsafe_code)]
 
+use clap::Parser;
+
+use obdkit::cli::{Cli, Command};
+use obdkit::exit::Exit;
+
 fn main() {
-    eprintln!("obdkit: under construction");
-    std::process::exit(2);
+    let mut cli = Cli::parse();
+    let code = match cli.command.take() {
+        None => match obdkit::terminal::run(cli.device_spec(), cli.record.clone()) {
+            Ok(()) => Exit::Ok.code(),
+            Err(e) => {
+                eprintln!("obdkit: terminal error: {e}");
+                Exit::Vehicle.code()
+            }
+        },
+        // The engine-sim engineer's `obdkit misfire ...` (exit 4: a cylinder is flagged).
+        Some(Command::Misfire(args)) => match obdkit::misfire_cli::run(*args) {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!("obdkit: error: {e:#}");
+                Exit::Usage.code()
+            }
+        },
+        Some(cmd) => {
+            let mut open = obdkit::device::open::opener(cli.record.clone());
+            let stdout = std::io::stdout();
+            let stderr = std::io::stderr();
+            obdkit::headless::run(
+                &cli,
+                &cmd,
+                &mut open,
+                &mut stdout.lock(),
+                &mut stderr.lock(),
+            )
+            .code()
+        }
+    };
+    std::process::exit(code);
 }
