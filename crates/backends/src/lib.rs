@@ -2,4 +2,9 @@
 #![forbid(unsafe_code)]
 
 pub mod can_link;
+pub mod elm327_transport;
+pub mod emulator;
 pub mod kline_link;
+pub mod open_error;
+pub mod serial;
+pub mod tcp;

@@ -1,0 +1,121 @@
+//! The ELM327 J1979 transport over a byte stream: the `elm327` crate's blocking driver
+//! ([`elm327::blocking::Elm327`], which implements `obd_service::Transport`) opened on a
+//! serial port (USB, Bluetooth SPP `/dev/rfcomm0`, a pseudo-terminal) with the automatic
+//! baud search, or on a TCP socket (WiFi adapters).
+
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::time::{Duration as StdDuration, Instant as StdInstant};
+
+use elm327::blocking::{DriverError, Elm327, transport_error};
+use elm327::host::Config;
+use elm327::host::baud::{BAUD_ORDER, PROBE, probe_answered, search_baud};
+
+use crate::open_error::OpenError;
+use crate::serial::SerialStream;
+
+/// How long the baud search waits for a probe's reply at one rate.
+pub const PROBE_WINDOW: StdDuration = StdDuration::from_millis(400);
+/// How long a TCP connect may take.
+pub const TCP_CONNECT_TIMEOUT: StdDuration = StdDuration::from_secs(5);
+
+/// Write the baud probe and read what comes back for up to [`PROBE_WINDOW`] (less once a
+/// prompt arrived and the line went quiet).
+fn probe<L: Read + Write>(link: &mut L) -> Result<bool, OpenError> {
+    link.write_all(PROBE)
+        .and_then(|_| link.flush())
+        .map_err(|e| OpenError::Io(e.to_string()))?;
+    let start = StdInstant::now();
+    let mut got: Vec<u8> = Vec::new();
+    let mut last = start;
+    let mut buf = [0u8; 256];
+    while start.elapsed() < PROBE_WINDOW {
+        if got.contains(&b'>') && last.elapsed() > StdDuration::from_millis(60) {
+            break;
+        }
+        match link.read(&mut buf) {
+            Ok(0) => return Err(OpenError::Io("adapter closed the link".into())),
+            Ok(n) => {
+                got.extend_from_slice(&buf[..n]);
+                last = StdInstant::now();
+                if got.len() > 4096 {
+                    break;
+                }
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::Interrupted
+                ) => {}
+            Err(e) => return Err(OpenError::Io(e.to_string())),
+        }
+    }
+    Ok(probe_answered(&got))
+}
+
+/// Find the adapter's baud rate: each rate of [`BAUD_ORDER`] in turn (ELM327 data sheet
+/// "Setting the baud rate"; clones ship at 38400 or 9600, fast ones at 115200 and up).
+pub fn find_baud(port: &mut SerialStream) -> Result<u32, OpenError> {
+    let mut failure: Option<OpenError> = None;
+    let found = search_baud(|b| {
+        if failure.is_some() || port.set_baud(b).is_err() {
+            return false;
+        }
+        let _ = port.discard_buffers();
+        match probe(port) {
+            Ok(ok) => ok,
+            Err(e) => {
+                failure = Some(e);
+                false
+            }
+        }
+    });
+    match (found, failure) {
+        (Some(b), _) => Ok(b),
+        (None, Some(e)) => Err(e),
+        (None, None) => Err(OpenError::NoAdapter(format!(
+            "{}: no ELM327 answered at {:?} baud",
+            port.path(),
+            BAUD_ORDER
+        ))),
+    }
+}
+
+/// Reset and initialise the adapter (ATZ, settings, protocol search, speed-up detection).
+pub fn initialise<L: Read + Write>(mut driver: Elm327<L>) -> Result<Elm327<L>, OpenError> {
+    match driver.init() {
+        Ok(_) => Ok(driver),
+        Err(e @ DriverError::Init(elm327::host::InitError::NoAdapter)) => Err(
+            OpenError::NoAdapter(format!("no ELM327 identity after ATZ ({e:?})")),
+        ),
+        Err(DriverError::Disconnected) => Err(OpenError::NoAdapter("link closed".into())),
+        Err(e) => Err(OpenError::Vehicle(transport_error(e))),
+    }
+}
+
+/// An ELM327 on serial port `path`: at `baud` if given, else found by [`find_baud`];
+/// initialised with `cfg`.
+pub fn open_serial(
+    path: &str,
+    baud: Option<u32>,
+    cfg: Config,
+) -> Result<Elm327<SerialStream>, OpenError> {
+    let mut port = SerialStream::open(path, baud.unwrap_or(BAUD_ORDER[0]))?;
+    if baud.is_none() {
+        find_baud(&mut port)?;
+    }
+    initialise(Elm327::new(port, cfg))
+}
+
+/// An ELM327 at `host:port` (WiFi adapter, the virtual dongle), initialised with `cfg`.
+pub fn open_tcp(host: &str, port: u16, cfg: Config) -> Result<Elm327<TcpStream>, OpenError> {
+    let s = crate::tcp::connect(host, port, TCP_CONNECT_TIMEOUT).map_err(|e| match e.kind() {
+        std::io::ErrorKind::ConnectionRefused | std::io::ErrorKind::TimedOut => {
+            OpenError::NoAdapter(format!("{host}:{port}: {e}"))
+        }
+        _ => OpenError::Io(format!("{host}:{port}: {e}")),
+    })?;
+    initialise(Elm327::new(s, cfg))
+}

@@ -1,0 +1,200 @@
+//! One virtual dongle: interpreter, simulated vehicle, and the serial timing between the
+//! host and the dongle (ELM327 data sheet: 38400 baud by default, 10 bit times per byte).
+
+use std::io::{self, ErrorKind};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use ecu_sim::{Protocol, RealClock, Scenario, SimVehicle};
+use elm327::dongle::{Interpreter, RxFrame};
+use obd_wire::{Duration, Instant};
+
+use super::link::DongleLink;
+use super::sim_bus::{BusEvent, SimBus};
+
+/// How the virtual dongle and its car are set up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DongleOptions {
+    /// The protocol the simulated car speaks (the dongle finds it with its search).
+    pub protocol: Protocol,
+    /// What is wrong with the car.
+    pub scenario: Scenario,
+    /// Seed of the car's random processes.
+    pub seed: u64,
+    /// Serial baud rate whose byte time is simulated in both directions; 0 = none.
+    pub baud: u32,
+    /// Seconds the car has already been driven when the dongle is plugged in.
+    pub driven_s: f64,
+}
+
+impl Default for DongleOptions {
+    fn default() -> Self {
+        DongleOptions {
+            protocol: Protocol::Can11_500,
+            scenario: Scenario::Healthy,
+            seed: 1,
+            baud: 38_400,
+            driven_s: 0.0,
+        }
+    }
+}
+
+/// Requests from another thread to a running dongle.
+#[derive(Debug, Default)]
+pub struct Control {
+    /// Stop serving (the server closes its end: a pulled cable).
+    pub stop: AtomicBool,
+    /// Simulate a supply brown-out: the interpreter prints `LV RESET` and resets.
+    pub brown_out: AtomicBool,
+}
+
+/// Time of one byte (start, 8 data, stop) at `baud`; zero for baud 0.
+pub fn byte_time(baud: u32) -> Duration {
+    if baud == 0 {
+        Duration::ZERO
+    } else {
+        Duration(10_000_000u64.div_ceil(baud as u64))
+    }
+}
+
+/// How long a read waits while idle, and while a request is in progress.
+const IDLE_WAIT: std::time::Duration = std::time::Duration::from_millis(5);
+const BUSY_WAIT: std::time::Duration = std::time::Duration::from_micros(200);
+/// The longest the bus is pumped before input is looked at again.
+const PUMP_SLICE: Duration = Duration::from_millis(2);
+/// Output is written in chunks of this many bytes, each when its last byte has "arrived".
+const CHUNK: usize = 16;
+
+/// The dongle interpreter on the simulated car.
+pub struct VirtualDongle {
+    interp: Interpreter,
+    bus: SimBus,
+    byte_time: Duration,
+    tx_free: Instant,
+    rx_free: Instant,
+    powered: bool,
+}
+
+impl VirtualDongle {
+    /// A dongle plugged into a new simulated car that runs in real time.
+    pub fn new(opts: DongleOptions) -> Self {
+        let mut v = SimVehicle::with_clock(
+            opts.protocol,
+            opts.scenario,
+            opts.seed,
+            Arc::new(RealClock::new()),
+        );
+        if opts.driven_s > 0.0 {
+            v.fast_forward(opts.driven_s);
+        }
+        Self::on_vehicle(v, opts.baud)
+    }
+
+    /// A dongle plugged into `vehicle` (any clock), with serial byte time at `baud`.
+    pub fn on_vehicle(vehicle: SimVehicle, baud: u32) -> Self {
+        let bus = SimBus::new(vehicle);
+        let now = bus.clock().now();
+        VirtualDongle {
+            interp: Interpreter::new(),
+            bus,
+            byte_time: byte_time(baud),
+            tx_free: now,
+            rx_free: now,
+            powered: false,
+        }
+    }
+
+    /// The interpreter (settings, active protocol).
+    pub fn interpreter(&self) -> &Interpreter {
+        &self.interp
+    }
+
+    /// Serve `link` until the peer closes it (`Ok`), `control.stop` is set (`Ok`), or
+    /// the link fails (`Err`). The power-on banner is printed on the first call only.
+    pub fn serve<L: DongleLink>(&mut self, link: &mut L, control: &Control) -> io::Result<()> {
+        let clock = self.bus.clock().clone();
+        if !self.powered {
+            self.powered = true;
+            self.interp.power_on();
+        }
+        let mut inbuf = [0u8; 256];
+        let mut waiting_short = false;
+        link.set_read_wait(IDLE_WAIT);
+        loop {
+            if control.stop.load(Ordering::SeqCst) {
+                return Ok(());
+            }
+            if control.brown_out.swap(false, Ordering::SeqCst) {
+                self.interp.brown_out(&mut self.bus);
+            }
+            self.write_output(link)?;
+            let busy = !self.interp.is_idle();
+            if busy != waiting_short {
+                link.set_read_wait(if busy { BUSY_WAIT } else { IDLE_WAIT });
+                waiting_short = busy;
+            }
+            match link.read(&mut inbuf) {
+                Ok(0) => return Ok(()),
+                Ok(n) => {
+                    // The bytes arrive one byte time after another on the serial line.
+                    self.rx_free =
+                        self.rx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
+                    clock.wait_until(self.rx_free);
+                    self.interp.receive(&inbuf[..n], clock.now(), &mut self.bus);
+                }
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
+                    ) => {}
+                Err(e) => return Err(e),
+            }
+            self.run_bus(
+                clock.now()
+                    + if self.interp.is_idle() {
+                        Duration::ZERO
+                    } else {
+                        PUMP_SLICE
+                    },
+            );
+        }
+    }
+
+    /// Pump the bus up to `horizon` (or the interpreter's next deadline) and poll.
+    fn run_bus(&mut self, horizon: Instant) {
+        let clock = self.bus.clock().clone();
+        let until = self.interp.poll_at().map_or(horizon, |t| t.min(horizon));
+        while let Some(ev) = self.bus.pump(until) {
+            match ev {
+                BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, &mut self.bus),
+                BusEvent::KLine(m, at) => {
+                    self.interp.on_frame(RxFrame::NonCan(&m), at, &mut self.bus)
+                }
+            }
+            if self.interp.has_output() {
+                break;
+            }
+        }
+        if let Some(t) = self.interp.poll_at() {
+            let now = clock.now();
+            if now >= t {
+                self.interp.poll(now, &mut self.bus);
+            }
+        }
+    }
+
+    fn write_output<L: DongleLink>(&mut self, link: &mut L) -> io::Result<()> {
+        let clock = self.bus.clock().clone();
+        let mut out = [0u8; CHUNK];
+        while self.interp.has_output() {
+            let n = self.interp.read_output(&mut out);
+            if n == 0 {
+                break;
+            }
+            self.tx_free = self.tx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
+            clock.wait_until(self.tx_free);
+            link.write_all(&out[..n])?;
+        }
+        link.flush()
+    }
+}

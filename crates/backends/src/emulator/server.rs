@@ -1,0 +1,120 @@
+//! Serving the virtual dongle on a pseudo-terminal (any serial-port client opens the path
+//! it prints) or on TCP (`127.0.0.1:35000`, the address WiFi ELM327 adapters use).
+
+use std::io;
+use std::net::{SocketAddr, TcpListener};
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::thread::JoinHandle;
+
+use serialport::SerialPort;
+
+use super::dongle::{Control, DongleOptions, VirtualDongle};
+use crate::serial::SerialStream;
+
+/// A running virtual dongle.
+pub struct DongleHandle {
+    /// Where clients connect: the pseudo-terminal's path, or `host:port`.
+    pub endpoint: String,
+    /// The TCP address, for a TCP dongle.
+    pub addr: Option<SocketAddr>,
+    /// Stop / brown-out requests.
+    pub control: Arc<Control>,
+    thread: Option<JoinHandle<io::Result<()>>>,
+}
+
+impl DongleHandle {
+    /// Stop serving and wait for the server thread; its result.
+    pub fn stop(mut self) -> io::Result<()> {
+        self.control.stop.store(true, Ordering::SeqCst);
+        self.join()
+    }
+
+    /// Simulate a supply brown-out (`LV RESET` and a reset of every setting).
+    pub fn brown_out(&self) {
+        self.control.brown_out.store(true, Ordering::SeqCst);
+    }
+
+    /// Wait for the server thread to end (after a stop or an error).
+    pub fn join(&mut self) -> io::Result<()> {
+        match self.thread.take() {
+            Some(t) => t
+                .join()
+                .unwrap_or_else(|_| Err(io::Error::other("dongle thread panicked"))),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for DongleHandle {
+    fn drop(&mut self) {
+        self.control.stop.store(true, Ordering::SeqCst);
+        let _ = self.join();
+    }
+}
+
+/// Serve a virtual dongle on a new pseudo-terminal; the handle's `endpoint` is the path
+/// a client opens (`/dev/pts/N`). The pseudo-terminal lives until the dongle stops.
+pub fn spawn_pty(opts: DongleOptions) -> io::Result<DongleHandle> {
+    let (master, mut slave) = serialport::TTYPort::pair().map_err(io::Error::other)?;
+    let path = slave
+        .name()
+        .ok_or_else(|| io::Error::other("pseudo-terminal has no path"))?;
+    // Let the client open the slave although we keep it open (so the pty survives a
+    // client closing it).
+    let _ = slave.set_exclusive(false);
+    let control = Arc::new(Control::default());
+    let c = control.clone();
+    let p = path.clone();
+    let thread = std::thread::Builder::new()
+        .name("virtual-dongle-pty".into())
+        .spawn(move || {
+            let _keep_open = slave;
+            let mut link = SerialStream::from_port(Box::new(master), &p);
+            let mut dongle = VirtualDongle::new(opts);
+            dongle.serve(&mut link, &c)
+        })?;
+    Ok(DongleHandle {
+        endpoint: path,
+        addr: None,
+        control,
+        thread: Some(thread),
+    })
+}
+
+/// Serve a virtual dongle on TCP at `addr` (port 0: any free port; see the handle's
+/// `addr`). One client at a time, as a WiFi adapter; the dongle keeps its settings and
+/// its car between connections.
+pub fn spawn_tcp(addr: &str, opts: DongleOptions) -> io::Result<DongleHandle> {
+    let listener = TcpListener::bind(addr)?;
+    listener.set_nonblocking(true)?;
+    let local = listener.local_addr()?;
+    let control = Arc::new(Control::default());
+    let c = control.clone();
+    let thread = std::thread::Builder::new()
+        .name("virtual-dongle-tcp".into())
+        .spawn(move || {
+            let mut dongle = VirtualDongle::new(opts);
+            while !c.stop.load(Ordering::SeqCst) {
+                match listener.accept() {
+                    Ok((mut s, _)) => {
+                        s.set_nonblocking(false)?;
+                        crate::tcp::configure(&s)?;
+                        // A client that breaks its connection ends only that session.
+                        let _ = dongle.serve(&mut s, &c);
+                    }
+                    Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                        std::thread::sleep(std::time::Duration::from_millis(5));
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
+            Ok(())
+        })?;
+    Ok(DongleHandle {
+        endpoint: local.to_string(),
+        addr: Some(local),
+        control,
+        thread: Some(thread),
+    })
+}

@@ -1,0 +1,324 @@
+//! The virtual dongle's vehicle side: [`elm327::dongle::ObdBus`] over the simulated
+//! vehicle's CAN bus and K-line (`ecu-sim`), in real time on the vehicle's clock, and the
+//! misfire tap ([`elm327::tap::TapSource`]) served from the simulated engine.
+//!
+//! CAN (ISO 15765-4): frames go to the simulated bus at the bit rate of the protocol the
+//! interpreter uses (500 k / 250 k; an ECU hears nothing at the wrong rate or ID width);
+//! received frames come back through [`SimBus::pump`]. K-line (ISO 9141-2, ISO 14230-4):
+//! initialisation by [`super::kline_init`], requests sent no sooner than P3min after the
+//! last ECU byte, echo removed, ECU messages delimited by the inter-message gap, and the
+//! ELM327's periodic wake-up message (every [`KEEP_ALIVE`] without a request) so the ECU
+//! does not end the session after P3max. SAE J1850 is not modelled (`UNABLE TO CONNECT`).
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+use ecu_sim::Clock;
+use ecu_sim::SimVehicle;
+use ecu_sim::can_bus::SimCan;
+use ecu_sim::kline_bus::{P3_MIN, SimKLine};
+use ecu_sim::misfire_truth::MisfireCounter;
+use ecu_sim::vehicle::CYLINDERS;
+use elm327::Protocol;
+use elm327::dongle::{BusFault, ObdBus, TxFrame};
+use elm327::tap::{CylinderRecord, TapSource, ToothRecord};
+use obd_wire::{CanFrame, Duration, Instant};
+
+use super::kline_init::{fast_init, five_baud_init};
+
+/// Silence after an ECU byte that ends a K-line message (ISO 9141-2 P1 max is 20 ms, P2
+/// min 25 ms; the simulated ECUs send bytes 0.5 ms apart).
+pub const MESSAGE_GAP: Duration = Duration::from_millis(10);
+/// The ELM327 sends its wake-up message after this long without a request (`AT SW` default
+/// 0x92 × 20 ms ≈ 3 s), keeping the ECU inside P3max (5 s).
+pub const KEEP_ALIVE: Duration = Duration::from_millis(2_900);
+/// The supply voltage the simulated car shows at pin 16 (`AT RV`), millivolts.
+pub const SUPPLY_MV: u32 = 13_800;
+
+/// Something the bus delivers to the interpreter.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BusEvent {
+    /// A CAN frame, with the time its transmission ended.
+    Can(CanFrame, Instant),
+    /// A whole K-line message (header, data, checksum), with the end of its last byte.
+    KLine(Vec<u8>, Instant),
+}
+
+#[derive(Debug, Default)]
+struct KLineState {
+    /// The protocol initialised on the line, if any.
+    active: Option<Protocol>,
+    /// Our own bytes still to be read back (half-duplex echo).
+    echo_left: usize,
+    /// The ECU message being received.
+    msg: Vec<u8>,
+    last_at: Instant,
+    last_ecu_end: Instant,
+    last_request: Instant,
+    /// A request waiting for P3min to pass.
+    pending: Option<(Instant, Vec<u8>)>,
+    /// Messages are the answer to our keep-alive: not shown.
+    discard: bool,
+}
+
+/// The simulated vehicle as the dongle interpreter's bus.
+pub struct SimBus {
+    can: SimCan,
+    kline: SimKLine,
+    clock: Arc<dyn Clock>,
+    k: KLineState,
+    events: VecDeque<BusEvent>,
+    tap_cursor: usize,
+    last_tap_window: Option<u32>,
+}
+
+impl SimBus {
+    /// The bus of `vehicle` (both its CAN bus and its K-line).
+    pub fn new(vehicle: SimVehicle) -> Self {
+        let clock = vehicle.clock().clone();
+        let (can, kline) = vehicle.into_buses();
+        SimBus {
+            can,
+            kline,
+            clock,
+            k: KLineState::default(),
+            events: VecDeque::new(),
+            tap_cursor: 0,
+            last_tap_window: None,
+        }
+    }
+
+    /// The clock the vehicle (and so the dongle) runs on.
+    pub fn clock(&self) -> &Arc<dyn Clock> {
+        &self.clock
+    }
+
+    /// The next event, waiting on the vehicle clock until `until` at most.
+    pub fn pump(&mut self, until: Instant) -> Option<BusEvent> {
+        if let Some(e) = self.events.pop_front() {
+            return Some(e);
+        }
+        if self.k.active.is_some() {
+            self.pump_kline(until);
+            return self.events.pop_front();
+        }
+        match self.can.recv(until) {
+            Some(r) => Some(BusEvent::Can(r.frame, r.at)),
+            None => None,
+        }
+    }
+
+    fn kline_checksum(b: &[u8]) -> u8 {
+        b.iter().fold(0u8, |a, x| a.wrapping_add(*x))
+    }
+
+    fn kline_write(&mut self, msg: &[u8]) {
+        self.k.echo_left += msg.len();
+        self.k.msg.clear();
+        self.kline.write(msg);
+        self.k.last_request = self.clock.now();
+    }
+
+    fn pump_kline(&mut self, until: Instant) {
+        let now = self.clock.now();
+        if let Some((at, _)) = &self.k.pending {
+            if now >= *at {
+                if let Some((_, m)) = self.k.pending.take() {
+                    self.kline_write(&m);
+                }
+            }
+        }
+        if self.k.pending.is_none()
+            && self.k.echo_left == 0
+            && self.k.msg.is_empty()
+            && now >= self.k.last_request + KEEP_ALIVE
+            && now >= self.k.last_ecu_end + P3_MIN
+        {
+            self.keep_alive();
+        }
+        let until = match &self.k.pending {
+            Some((at, _)) => until.min(*at),
+            None => until,
+        };
+        loop {
+            let limit = if self.k.msg.is_empty() {
+                until
+            } else {
+                until.min(self.k.last_at + MESSAGE_GAP)
+            };
+            match self.kline.read(limit) {
+                Some(b) => {
+                    if self.k.echo_left > 0 {
+                        self.k.echo_left -= 1;
+                        continue;
+                    }
+                    if !self.k.msg.is_empty() && b.at - self.k.last_at > MESSAGE_GAP {
+                        self.finish_message();
+                    }
+                    self.k.msg.push(b.byte);
+                    self.k.last_at = b.at;
+                    self.k.last_ecu_end = b.at;
+                    if !self.events.is_empty() {
+                        return;
+                    }
+                }
+                None => {
+                    if !self.k.msg.is_empty() && self.clock.now() >= self.k.last_at + MESSAGE_GAP {
+                        self.finish_message();
+                    }
+                    return;
+                }
+            }
+        }
+    }
+
+    fn finish_message(&mut self) {
+        let m = core::mem::take(&mut self.k.msg);
+        if !self.k.discard && m.len() >= 4 {
+            self.events.push_back(BusEvent::KLine(m, self.k.last_at));
+        }
+    }
+
+    fn keep_alive(&mut self) {
+        let mut m = match self.k.active {
+            // ELM327 default wake-up message for ISO 9141-2: 68 6A F1 01 00.
+            Some(Protocol::Iso9141) => vec![0x68, 0x6A, 0xF1, 0x01, 0x00],
+            // ISO 14230-4: TesterPresent (3E).
+            _ => vec![0xC1, 0x33, 0xF1, 0x3E],
+        };
+        m.push(Self::kline_checksum(&m));
+        self.k.discard = true;
+        self.kline_write(&m);
+    }
+
+    fn kline_init(&mut self, p: Protocol) -> bool {
+        self.k = KLineState::default();
+        let ok = match p {
+            Protocol::Iso9141 => five_baud_init(&mut self.kline).is_some_and(|k| k.is_iso9141()),
+            Protocol::Kwp5Baud => five_baud_init(&mut self.kline).is_some_and(|k| k.is_kwp()),
+            Protocol::KwpFast => fast_init(&mut self.kline),
+            _ => false,
+        };
+        if ok {
+            let now = self.clock.now();
+            self.k.active = Some(p);
+            self.k.last_ecu_end = now;
+            self.k.last_request = now;
+        }
+        ok
+    }
+}
+
+fn can_bitrate(p: Protocol) -> Option<u32> {
+    match p {
+        Protocol::Can11_500 | Protocol::Can29_500 => Some(500_000),
+        Protocol::Can11_250 | Protocol::Can29_250 | Protocol::J1939 => Some(250_000),
+        Protocol::User1 => Some(125_000),
+        Protocol::User2 => Some(50_000),
+        _ => None,
+    }
+}
+
+impl ObdBus for SimBus {
+    fn transmit(
+        &mut self,
+        protocol: Protocol,
+        frame: TxFrame<'_>,
+        now: Instant,
+    ) -> Result<(), BusFault> {
+        match frame {
+            TxFrame::Can(f) => {
+                let rate = can_bitrate(protocol).ok_or(BusFault::Unsupported)?;
+                if self.can.tester_bitrate() != rate {
+                    self.can.set_tester_bitrate(rate);
+                }
+                self.can.send(f).map_err(|_| BusFault::CanError)
+            }
+            TxFrame::NonCan(body) => {
+                if !protocol.needs_init() {
+                    return Err(BusFault::Unsupported); // J1850: no transceiver modelled
+                }
+                if self.k.active != Some(protocol) && !self.kline_init(protocol) {
+                    return Err(BusFault::InitFailed);
+                }
+                let mut m = body.to_vec();
+                m.push(Self::kline_checksum(body));
+                self.k.discard = false;
+                let earliest = self.k.last_ecu_end + P3_MIN + Duration::from_millis(1);
+                if now >= earliest && self.k.echo_left == 0 {
+                    self.kline_write(&m);
+                } else {
+                    self.k.pending = Some((earliest.max(now), m));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn init(&mut self, protocol: Protocol, _now: Instant) -> Result<(), BusFault> {
+        if !protocol.needs_init() {
+            return Ok(());
+        }
+        if self.kline_init(protocol) {
+            Ok(())
+        } else {
+            Err(BusFault::InitFailed)
+        }
+    }
+
+    fn close(&mut self) {
+        self.k = KLineState::default();
+        self.events.clear();
+    }
+
+    fn supply_millivolts(&mut self) -> Option<u32> {
+        Some(SUPPLY_MV)
+    }
+}
+
+impl SimBus {
+    fn misfire(&mut self) -> (&MisfireCounter, f64) {
+        let car_on_can = self.can.protocol().is_can();
+        // Let the car run up to the bus clock (it otherwise advances only on requests).
+        let car = if car_on_can {
+            self.can.fast_forward(0.0);
+            self.can.car_mut()
+        } else {
+            self.kline.fast_forward(0.0);
+            self.kline.car_mut()
+        };
+        let t = car.time_s();
+        (car.misfire(), t)
+    }
+}
+
+/// The tap over the simulated engine. The simulator has no crank-wheel model, so there
+/// are no tooth events (`OBKT` streams nothing); `OBKM` / `OBKMS` report one round of four
+/// records (one per cylinder) at first and after each completed 1000-revolution window:
+/// the simulated misfire probability (ground truth, not a monitor's estimate) and the
+/// misfires the ECU counted this driving cycle.
+impl TapSource for SimBus {
+    fn next_tooth(&mut self) -> Option<ToothRecord> {
+        None
+    }
+
+    fn next_cylinder(&mut self) -> Option<CylinderRecord> {
+        let cursor = self.tap_cursor;
+        let last = self.last_tap_window;
+        let (m, t) = self.misfire();
+        let windows = m.windows;
+        if cursor == 0 && last == Some(windows) {
+            return None;
+        }
+        let rec = CylinderRecord {
+            cylinder: cursor as u8 + 1,
+            probability: (m.probability(cursor, t) * 10_000.0).round().min(10_000.0) as u16,
+            misfires: m.this_cycle[cursor],
+        };
+        self.tap_cursor = (cursor + 1) % CYLINDERS;
+        if self.tap_cursor == 0 {
+            self.last_tap_window = Some(windows);
+        }
+        Some(rec)
+    }
+}

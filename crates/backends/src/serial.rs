@@ -1,0 +1,162 @@
+//! Serial byte streams: USB-serial ELM327 / SLCAN / KKL adapters, Bluetooth SPP through its
+//! RFCOMM serial device (`/dev/rfcomm0`, bound with `rfcomm bind`: the same code as a USB
+//! port), and pseudo-terminals (the virtual dongle).
+//!
+//! Every read is bounded: a read returns within the port's poll timeout with data, or
+//! `Err(TimedOut)`; a port whose other end is gone (USB unplugged, pseudo-terminal master
+//! closed) reads as end of file (`Ok(0)`), which the drivers report as "disconnected".
+
+use std::io::{self, ErrorKind, Read, Write};
+use std::time::Duration;
+
+use serialport::SerialPort;
+
+/// How long one read waits for data before it returns `Err(TimedOut)`.
+pub const POLL_TIMEOUT: Duration = Duration::from_millis(5);
+
+/// An open serial port as a `Read + Write` byte stream with bounded reads.
+pub struct SerialStream {
+    port: Box<dyn SerialPort>,
+    path: String,
+}
+
+impl core::fmt::Debug for SerialStream {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("SerialStream")
+            .field("path", &self.path)
+            .finish()
+    }
+}
+
+/// Why a serial port could not be opened or configured.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SerialError {
+    /// The device path.
+    pub path: String,
+    /// What the operating system said.
+    pub message: String,
+    /// True when the device does not exist.
+    pub not_found: bool,
+}
+
+impl core::fmt::Display for SerialError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{}: {}", self.path, self.message)
+    }
+}
+
+impl std::error::Error for SerialError {}
+
+fn serial_error(path: &str, e: serialport::Error) -> SerialError {
+    SerialError {
+        path: path.to_string(),
+        not_found: e.kind() == serialport::ErrorKind::NoDevice
+            || matches!(e.kind(), serialport::ErrorKind::Io(ErrorKind::NotFound)),
+        message: e.to_string(),
+    }
+}
+
+/// True when an I/O error means the port's other end is gone.
+pub fn is_hangup(e: &io::Error) -> bool {
+    // EIO (5): a pseudo-terminal whose master closed, a USB adapter unplugged; ENXIO (6) and
+    // ENODEV (19): the device node vanished. serialport reports POLLHUP as BrokenPipe.
+    matches!(
+        e.kind(),
+        ErrorKind::BrokenPipe | ErrorKind::UnexpectedEof | ErrorKind::NotConnected
+    ) || matches!(e.raw_os_error(), Some(5 | 6 | 19))
+        || (e.kind() == ErrorKind::Other && e.to_string().contains("I/O error"))
+}
+
+impl SerialStream {
+    /// Open `path` at `baud` 8N1, no flow control, with bounded reads.
+    pub fn open(path: &str, baud: u32) -> Result<SerialStream, SerialError> {
+        let port = serialport::new(path, baud)
+            .data_bits(serialport::DataBits::Eight)
+            .parity(serialport::Parity::None)
+            .stop_bits(serialport::StopBits::One)
+            .flow_control(serialport::FlowControl::None)
+            .timeout(POLL_TIMEOUT)
+            .open()
+            .map_err(|e| serial_error(path, e))?;
+        Ok(SerialStream {
+            port,
+            path: path.to_string(),
+        })
+    }
+
+    /// Wrap a port opened elsewhere (e.g. one end of `TTYPort::pair()`).
+    pub fn from_port(port: Box<dyn SerialPort>, path: &str) -> SerialStream {
+        SerialStream {
+            port,
+            path: path.to_string(),
+        }
+    }
+
+    /// The device path.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// Change the baud rate (the ELM327 baud search, KKL's 10400 baud).
+    pub fn set_baud(&mut self, baud: u32) -> Result<(), SerialError> {
+        self.port
+            .set_baud_rate(baud)
+            .map_err(|e| serial_error(&self.path, e))
+    }
+
+    /// The baud rate the port is set to.
+    pub fn baud(&self) -> Option<u32> {
+        self.port.baud_rate().ok()
+    }
+
+    /// Change how long one read waits.
+    pub fn set_poll_timeout(&mut self, t: Duration) -> Result<(), SerialError> {
+        self.port
+            .set_timeout(t)
+            .map_err(|e| serial_error(&self.path, e))
+    }
+
+    /// Hold TXD in the break (space, logic 0) condition or release it (K-line bit-banging).
+    pub fn set_break(&mut self, on: bool) -> Result<(), SerialError> {
+        let r = if on {
+            self.port.set_break()
+        } else {
+            self.port.clear_break()
+        };
+        r.map_err(|e| serial_error(&self.path, e))
+    }
+
+    /// Drop whatever the OS buffered in both directions.
+    pub fn discard_buffers(&mut self) -> Result<(), SerialError> {
+        self.port
+            .clear(serialport::ClearBuffer::All)
+            .map_err(|e| serial_error(&self.path, e))
+    }
+}
+
+impl Read for SerialStream {
+    /// `Ok(0)` once the other end is gone; `Err(TimedOut)` after [`POLL_TIMEOUT`] without data.
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        match self.port.read(buf) {
+            Err(e) if is_hangup(&e) => Ok(0),
+            r => r,
+        }
+    }
+}
+
+impl Write for SerialStream {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match self.port.write(buf) {
+            Err(e) if is_hangup(&e) => Err(io::Error::new(ErrorKind::BrokenPipe, e.to_string())),
+            r => r,
+        }
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        // tcdrain on a pseudo-terminal can report errors that mean nothing for a byte
+        // stream; data written is already in the kernel's buffer.
+        match self.port.flush() {
+            Err(e) if is_hangup(&e) => Err(io::Error::new(ErrorKind::BrokenPipe, e.to_string())),
+            _ => Ok(()),
+        }
+    }
+}
