@@ -1,28 +1,123 @@
-//! The ELM327 transport against the virtual dongle over TCP on 127.0.0.1.
+//! The ELM327 transport (`elm327` host driver over a TCP socket) against the virtual
+//! dongle (`elm327` dongle interpreter on the simulated vehicle) on 127.0.0.1: the
+//! services a scan tool starts with, several ECUs, 11-bit CAN and ISO 9141-2, and an
+//! adapter reset mid-session.
 
 use backends::elm327_transport::open_tcp;
 use backends::emulator::{DongleOptions, spawn_tcp};
 use ecu_sim::{Protocol, Scenario};
 use elm327::host::Config;
-use obd_service::{EcuId, Transport};
+use obd_service::{EcuId, Framing, Transport};
 use obd_wire::CanId;
 
+const ENGINE: EcuId = EcuId::Can(CanId::Standard(0x7E8));
+const TRANS: EcuId = EcuId::Can(CanId::Standard(0x7E9));
+
+fn dongle(
+    protocol: Protocol,
+    scenario: Scenario,
+    driven_s: f64,
+) -> backends::emulator::DongleHandle {
+    spawn_tcp(
+        "127.0.0.1:0",
+        DongleOptions {
+            protocol,
+            scenario,
+            driven_s,
+            ..DongleOptions::default()
+        },
+    )
+    .expect("bind 127.0.0.1")
+}
+
 #[test]
-fn can_session_over_tcp() {
-    let d = spawn_tcp("127.0.0.1:0", DongleOptions::default()).unwrap();
-    let addr = d.addr.unwrap();
-    let t0 = std::time::Instant::now();
-    let mut elm = open_tcp("127.0.0.1", addr.port(), Config::default()).unwrap();
-    eprintln!("connect {:?} session {:?}", t0.elapsed(), elm.session());
+fn can_session_0100_vin_dtcs_two_ecus() {
+    let d = dongle(Protocol::Can11_500, Scenario::Misfire3, 400.0);
+    let port = d.addr.unwrap().port();
+    let mut elm = open_tcp("127.0.0.1", port, Config::default()).unwrap();
+    let s = elm.session().unwrap();
+    assert_eq!(s.protocol, elm327::Protocol::Can11_500);
+    assert_eq!(s.ecus, 2);
+    assert_eq!(Transport::framing(&elm), Framing::Can);
+
     let r = Transport::request(&mut elm, &[0x01, 0x00]).unwrap();
-    eprintln!("{r:?}");
+    let ecus: Vec<EcuId> = r.iter().map(|m| m.ecu).collect();
+    assert!(ecus.contains(&ENGINE) && ecus.contains(&TRANS), "{ecus:?}");
     assert!(
         r.iter()
-            .any(|m| m.ecu == EcuId::Can(CanId::Standard(0x7E8)) && m.data[..2] == [0x41, 0x00])
+            .all(|m| m.data.len() == 6 && m.data[..2] == [0x41, 0x00])
     );
+
+    // VIN: a multi-frame ISO-TP reply (flow control sent by the dongle).
     let vin = Transport::request(&mut elm, &[0x09, 0x02]).unwrap();
-    eprintln!("{vin:?}");
+    let engine = vin.iter().find(|m| m.ecu == ENGINE).unwrap();
+    assert_eq!(&engine.data[..3], &[0x49, 0x02, 0x01]);
+    let text = String::from_utf8(engine.data[3..].to_vec()).unwrap();
+    assert_eq!(text.len(), 17);
+    assert!(text.chars().all(|c| c.is_ascii_alphanumeric()), "{text}");
+
+    // Stored DTCs after 400 s with cylinder 3 misfiring: P0300-family code from the engine.
     let dtc = Transport::request(&mut elm, &[0x03]).unwrap();
-    eprintln!("{dtc:?}");
-    let _ = (Protocol::Can11_500, Scenario::Healthy);
+    let e = dtc.iter().find(|m| m.ecu == ENGINE).unwrap();
+    assert_eq!(e.data[0], 0x43);
+    let codes: Vec<u16> = e.data[2..]
+        .chunks(2)
+        .map(|c| u16::from_be_bytes([c[0], c[1]]))
+        .collect();
+    assert!(codes.contains(&0x0303), "{:02X?}", e.data);
+
+    // Six PIDs in one request (the multi-PID speed-up) decode per ECU.
+    let live = Transport::request(&mut elm, &[0x01, 0x0C, 0x0D, 0x05, 0x04, 0x11, 0x0F]).unwrap();
+    let e = live.iter().find(|m| m.ecu == ENGINE).unwrap();
+    assert_eq!(e.data[0], 0x41);
+    assert!(
+        e.data.contains(&0x0C) && e.data.len() >= 1 + 6 * 2,
+        "{:02X?}",
+        e.data
+    );
+    d.stop().unwrap();
+}
+
+#[test]
+fn iso9141_session_over_tcp() {
+    let d = dongle(Protocol::Iso9141_2, Scenario::Healthy, 0.0);
+    let port = d.addr.unwrap().port();
+    let mut elm = open_tcp("127.0.0.1", port, Config::default()).unwrap();
+    assert_eq!(elm.session().unwrap().protocol, elm327::Protocol::Iso9141);
+    assert_eq!(Transport::framing(&elm), Framing::KLine);
+    let r = Transport::request(&mut elm, &[0x01, 0x0C]).unwrap();
+    assert!(
+        r.iter().any(|m| m.ecu == EcuId::KLine(0x10)
+            && m.data[..2] == [0x41, 0x0C]
+            && m.data.len() == 4),
+        "{r:?}"
+    );
+    // VIN on K-line: several messages with a sequence number.
+    let vin = Transport::request(&mut elm, &[0x09, 0x02]).unwrap();
+    let from_engine: Vec<_> = vin.iter().filter(|m| m.ecu == EcuId::KLine(0x10)).collect();
+    assert_eq!(from_engine.len(), 5, "{vin:?}");
+    assert!(from_engine.iter().all(|m| m.data[..2] == [0x49, 0x02]));
+    d.stop().unwrap();
+}
+
+#[test]
+fn lv_reset_mid_session_reinitialises() {
+    let d = dongle(Protocol::Can11_500, Scenario::Healthy, 0.0);
+    let port = d.addr.unwrap().port();
+    let mut elm = open_tcp("127.0.0.1", port, Config::default()).unwrap();
+    assert!(Transport::request(&mut elm, &[0x01, 0x0C]).is_ok());
+    d.brown_out();
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    // The driver sees LV RESET / the banner, re-initialises and answers the request.
+    let r = Transport::request(&mut elm, &[0x01, 0x0D]).unwrap();
+    assert!(
+        r.iter()
+            .any(|m| m.ecu == ENGINE && m.data[..2] == [0x41, 0x0D]),
+        "{r:?}"
+    );
+    assert_eq!(elm.stats().reinits, 1);
+    // And it goes on working with the restored settings (headers on: ECU ids known).
+    let r = Transport::request(&mut elm, &[0x01, 0x00]).unwrap();
+    assert!(r.iter().any(|m| m.ecu == TRANS));
+    d.stop().unwrap();
 }

@@ -72,7 +72,9 @@ pub struct VirtualDongle {
     byte_time: Duration,
     tx_free: Instant,
     rx_free: Instant,
-    powered: bool,
+    /// Time the interpreter's clock lags the vehicle's during this request (blocking
+    /// K-line inits, see [`SimBus::take_blocked`]).
+    debt: Duration,
 }
 
 impl VirtualDongle {
@@ -94,13 +96,19 @@ impl VirtualDongle {
     pub fn on_vehicle(vehicle: SimVehicle, baud: u32) -> Self {
         let bus = SimBus::new(vehicle);
         let now = bus.clock().now();
+        // The dongle was powered when it was plugged into the car, long before a client
+        // opened the port: its power-on banner went out to no one.
+        let mut interp = Interpreter::new();
+        interp.power_on();
+        let mut sink = [0u8; 64];
+        while interp.read_output(&mut sink) > 0 {}
         VirtualDongle {
-            interp: Interpreter::new(),
+            interp,
             bus,
             byte_time: byte_time(baud),
             tx_free: now,
             rx_free: now,
-            powered: false,
+            debt: Duration::ZERO,
         }
     }
 
@@ -110,13 +118,9 @@ impl VirtualDongle {
     }
 
     /// Serve `link` until the peer closes it (`Ok`), `control.stop` is set (`Ok`), or
-    /// the link fails (`Err`). The power-on banner is printed on the first call only.
+    /// the link fails (`Err`).
     pub fn serve<L: DongleLink>(&mut self, link: &mut L, control: &Control) -> io::Result<()> {
         let clock = self.bus.clock().clone();
-        if !self.powered {
-            self.powered = true;
-            self.interp.power_on();
-        }
         let mut inbuf = [0u8; 256];
         let mut waiting_short = false;
         link.set_read_wait(IDLE_WAIT);
@@ -126,6 +130,7 @@ impl VirtualDongle {
             }
             if control.brown_out.swap(false, Ordering::SeqCst) {
                 self.interp.brown_out(&mut self.bus);
+                self.settle();
             }
             self.write_output(link)?;
             let busy = !self.interp.is_idle();
@@ -140,7 +145,9 @@ impl VirtualDongle {
                     self.rx_free =
                         self.rx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
                     clock.wait_until(self.rx_free);
-                    self.interp.receive(&inbuf[..n], clock.now(), &mut self.bus);
+                    let t = self.itime(clock.now());
+                    self.interp.receive(&inbuf[..n], t, &mut self.bus);
+                    self.settle();
                 }
                 Err(e)
                     if matches!(
@@ -160,25 +167,47 @@ impl VirtualDongle {
         }
     }
 
+    /// The interpreter's time for vehicle time `t`.
+    fn itime(&self, t: Instant) -> Instant {
+        Instant(t.0.saturating_sub(self.debt.0))
+    }
+
+    /// Account for time the bus spent blocked; forget the lag once the request is over.
+    fn settle(&mut self) {
+        self.debt = self.debt + self.bus.take_blocked();
+        if self.interp.is_idle() {
+            self.debt = Duration::ZERO;
+        }
+    }
+
     /// Pump the bus up to `horizon` (or the interpreter's next deadline) and poll.
     fn run_bus(&mut self, horizon: Instant) {
         let clock = self.bus.clock().clone();
-        let until = self.interp.poll_at().map_or(horizon, |t| t.min(horizon));
+        let until = self
+            .interp
+            .poll_at()
+            .map_or(horizon, |t| (t + self.debt).min(horizon));
         while let Some(ev) = self.bus.pump(until) {
             match ev {
-                BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, &mut self.bus),
+                BusEvent::Can(f, at) => {
+                    let t = self.itime(at);
+                    self.interp.on_frame(RxFrame::Can(f), t, &mut self.bus)
+                }
                 BusEvent::KLine(m, at) => {
-                    self.interp.on_frame(RxFrame::NonCan(&m), at, &mut self.bus)
+                    let t = self.itime(at);
+                    self.interp.on_frame(RxFrame::NonCan(&m), t, &mut self.bus)
                 }
             }
+            self.settle();
             if self.interp.has_output() {
                 break;
             }
         }
         if let Some(t) = self.interp.poll_at() {
-            let now = clock.now();
+            let now = self.itime(clock.now());
             if now >= t {
                 self.interp.poll(now, &mut self.bus);
+                self.settle();
             }
         }
     }

@@ -127,3 +127,45 @@ pub fn fast_init(line: &mut SimKLine) -> bool {
     }
     false
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ecu_sim::{Protocol as SimProtocol, Scenario, SimVehicle};
+
+    fn line(p: SimProtocol) -> SimKLine {
+        SimVehicle::new(p, Scenario::Healthy, 7).into_buses().1
+    }
+
+    #[test]
+    fn five_baud_init_reads_the_key_bytes_of_each_protocol() {
+        let k = five_baud_init(&mut line(SimProtocol::Iso9141_2)).expect("ISO 9141-2 init");
+        assert!(k.is_iso9141() && !k.is_kwp());
+        let k = five_baud_init(&mut line(SimProtocol::Kwp5Baud)).expect("KWP 5-baud init");
+        assert!(k.is_kwp() && !k.is_iso9141());
+        assert_eq!(five_baud_init(&mut line(SimProtocol::KwpFast)), None);
+    }
+
+    #[test]
+    fn five_baud_init_takes_the_bit_times() {
+        let mut l = line(SimProtocol::Iso9141_2);
+        let t0 = l.clock().now();
+        five_baud_init(&mut l).unwrap();
+        let took = l.clock().now() - t0;
+        // 10 bits of 200 ms, W1 + W2 + W3 + W4 + 5 byte times at 10400 baud.
+        assert!(
+            took >= Duration::from_millis(2_000 + 80 + 10 + 5 + 25),
+            "{took:?}"
+        );
+        assert!(
+            took <= Duration::from_millis(2_000 + 300 + 50 + 100),
+            "{took:?}"
+        );
+    }
+
+    #[test]
+    fn fast_init_wakes_only_a_fast_init_ecu() {
+        assert!(fast_init(&mut line(SimProtocol::KwpFast)));
+        assert!(!fast_init(&mut line(SimProtocol::Iso9141_2)));
+    }
+}

@@ -70,6 +70,7 @@ pub struct SimBus {
     events: VecDeque<BusEvent>,
     tap_cursor: usize,
     last_tap_window: Option<u32>,
+    blocked: Duration,
 }
 
 impl SimBus {
@@ -85,12 +86,19 @@ impl SimBus {
             events: VecDeque::new(),
             tap_cursor: 0,
             last_tap_window: None,
+            blocked: Duration::ZERO,
         }
     }
 
     /// The clock the vehicle (and so the dongle) runs on.
     pub fn clock(&self) -> &Arc<dyn Clock> {
         &self.clock
+    }
+
+    /// Time spent blocked inside [`ObdBus::init`] since the last call (a K-line init takes
+    /// seconds; the interpreter's clock must not count it against the request's timeout).
+    pub fn take_blocked(&mut self) -> Duration {
+        core::mem::take(&mut self.blocked)
     }
 
     /// The next event, waiting on the vehicle clock until `until` at most.
@@ -138,7 +146,7 @@ impl SimBus {
         }
         let until = match &self.k.pending {
             Some((at, _)) => until.min(*at),
-            None => until,
+            None => until.min(self.k.last_request + KEEP_ALIVE),
         };
         loop {
             let limit = if self.k.msg.is_empty() {
@@ -192,6 +200,13 @@ impl SimBus {
     }
 
     fn kline_init(&mut self, p: Protocol) -> bool {
+        let start = self.clock.now();
+        let ok = self.kline_init_inner(p);
+        self.blocked = self.blocked + (self.clock.now() - start);
+        ok
+    }
+
+    fn kline_init_inner(&mut self, p: Protocol) -> bool {
         self.k = KLineState::default();
         let ok = match p {
             Protocol::Iso9141 => five_baud_init(&mut self.kline).is_some_and(|k| k.is_iso9141()),
@@ -244,6 +259,7 @@ impl ObdBus for SimBus {
                 let mut m = body.to_vec();
                 m.push(Self::kline_checksum(body));
                 self.k.discard = false;
+                let now = self.clock.now();
                 let earliest = self.k.last_ecu_end + P3_MIN + Duration::from_millis(1);
                 if now >= earliest && self.k.echo_left == 0 {
                     self.kline_write(&m);
@@ -320,5 +336,86 @@ impl TapSource for SimBus {
             self.last_tap_window = Some(windows);
         }
         Some(rec)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ecu_sim::{Protocol as SimProtocol, Scenario};
+
+    fn bus(p: SimProtocol) -> SimBus {
+        SimBus::new(SimVehicle::new(p, Scenario::Healthy, 3))
+    }
+
+    fn events_until(b: &mut SimBus, t: Instant) -> Vec<BusEvent> {
+        let mut v = Vec::new();
+        while b.clock().now() < t {
+            if let Some(e) = b.pump(t) {
+                v.push(e);
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn kline_request_after_init_is_answered_by_both_ecus() {
+        let mut b = bus(SimProtocol::Iso9141_2);
+        let now = b.clock().now();
+        b.init(Protocol::Iso9141, now).unwrap();
+        let now = b.clock().now();
+        b.transmit(
+            Protocol::Iso9141,
+            TxFrame::NonCan(&[0x68, 0x6A, 0xF1, 0x01, 0x00]),
+            now,
+        )
+        .unwrap();
+        let ev = events_until(&mut b, now + Duration::from_millis(400));
+        let msgs: Vec<&Vec<u8>> = ev
+            .iter()
+            .filter_map(|e| match e {
+                BusEvent::KLine(m, _) => Some(m),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(msgs.len(), 2, "{ev:02X?}");
+        assert_eq!(&msgs[0][..5], &[0x48, 0x6B, 0x10, 0x41, 0x00]);
+        assert_eq!(&msgs[1][..5], &[0x48, 0x6B, 0x18, 0x41, 0x00]);
+    }
+
+    #[test]
+    fn can_request_is_answered_at_the_right_bitrate_only() {
+        let mut b = bus(SimProtocol::Can11_500);
+        let req =
+            CanFrame::new(obd_wire::CanId::Standard(0x7DF), &[2, 1, 0, 0, 0, 0, 0, 0]).unwrap();
+        let now = b.clock().now();
+        b.transmit(Protocol::Can11_250, TxFrame::Can(req), now)
+            .unwrap();
+        assert!(events_until(&mut b, now + Duration::from_millis(200)).is_empty());
+        let now = b.clock().now();
+        b.transmit(Protocol::Can11_500, TxFrame::Can(req), now)
+            .unwrap();
+        let ev = events_until(&mut b, now + Duration::from_millis(200));
+        assert_eq!(ev.len(), 2, "{ev:?}");
+        assert_eq!(
+            b.transmit(
+                Protocol::J1850Vpw,
+                TxFrame::NonCan(&[0x68, 0x6A, 0xF1, 1, 0]),
+                now
+            ),
+            Err(BusFault::Unsupported)
+        );
+    }
+
+    #[test]
+    fn kline_session_is_kept_alive() {
+        let mut b = bus(SimProtocol::Iso9141_2);
+        let now = b.clock().now();
+        b.init(Protocol::Iso9141, now).unwrap();
+        // 12 s without a request: the keep-alive keeps the ECU inside P3max, and its
+        // answers are not shown.
+        let ev = events_until(&mut b, now + Duration::from_secs(12));
+        assert!(ev.is_empty(), "{ev:?}");
+        assert!(b.kline.session_active());
     }
 }
