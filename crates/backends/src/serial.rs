@@ -145,18 +145,19 @@ impl Read for SerialStream {
 }
 
 impl Write for SerialStream {
+    /// Bytes written to a port whose other end is gone are dropped, as on a UART whose
+    /// cable was pulled: the next read reports the hang-up as end of file, which the
+    /// drivers turn into "disconnected".
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
         match self.port.write(buf) {
-            Err(e) if is_hangup(&e) => Err(io::Error::new(ErrorKind::BrokenPipe, e.to_string())),
+            Err(e) if is_hangup(&e) => Ok(buf.len()),
             r => r,
         }
     }
     fn flush(&mut self) -> io::Result<()> {
         // tcdrain on a pseudo-terminal can report errors that mean nothing for a byte
         // stream; data written is already in the kernel's buffer.
-        match self.port.flush() {
-            Err(e) if is_hangup(&e) => Err(io::Error::new(ErrorKind::BrokenPipe, e.to_string())),
-            _ => Ok(()),
-        }
+        let _ = self.port.flush();
+        Ok(())
     }
 }

@@ -56,13 +56,12 @@ impl Drop for DongleHandle {
 /// Serve a virtual dongle on a new pseudo-terminal; the handle's `endpoint` is the path
 /// a client opens (`/dev/pts/N`). The pseudo-terminal lives until the dongle stops.
 pub fn spawn_pty(opts: DongleOptions) -> io::Result<DongleHandle> {
-    let (master, mut slave) = serialport::TTYPort::pair().map_err(io::Error::other)?;
+    let (master, slave) = serialport::TTYPort::pair().map_err(io::Error::other)?;
     let path = slave
         .name()
         .ok_or_else(|| io::Error::other("pseudo-terminal has no path"))?;
-    // Let the client open the slave although we keep it open (so the pty survives a
-    // client closing it).
-    let _ = slave.set_exclusive(false);
+    // The slave end stays open here too (no lock taken on it), so the pseudo-terminal
+    // survives a client closing and reopening it.
     let control = Arc::new(Control::default());
     let c = control.clone();
     let p = path.clone();

@@ -239,7 +239,7 @@ impl ObdBus for SimBus {
         &mut self,
         protocol: Protocol,
         frame: TxFrame<'_>,
-        now: Instant,
+        _now: Instant,
     ) -> Result<(), BusFault> {
         match frame {
             TxFrame::Can(f) => {
