@@ -39,8 +39,15 @@ fn run(protocol: Protocol, latency: Duration, cfg: Config) -> (f64, f64) {
 }
 
 fn main() {
+    println!(
+        "memory: dongle Interpreter {} B, host Exchange {} B, Init {} B, assembled Response {} B",
+        core::mem::size_of::<elm327::dongle::Interpreter>(),
+        core::mem::size_of::<elm327::host::Exchange>(),
+        core::mem::size_of::<elm327::host::Init>(),
+        core::mem::size_of::<elm327::reply::Response>(),
+    );
     let all = Config::default();
-    let variants: [(&str, Config); 6] = [
+    let variants: [(&str, Config); 7] = [
         ("all speed-ups", all),
         (
             "no count suffix",
@@ -67,8 +74,17 @@ fn main() {
         (
             "no adaptive/ATST",
             Config {
-                adaptive: 0,
+                adaptive: Some(0),
                 tune_timeout: false,
+                ..all
+            },
+        ),
+        (
+            "no suffix, no AT",
+            Config {
+                count_suffix: false,
+                tune_timeout: false,
+                adaptive: Some(0),
                 ..all
             },
         ),

@@ -54,7 +54,9 @@ fn requests_single_multi_frame_multi_ecu_and_multi_pid() {
             0x41, 0x04, 0x7F, 0x05, 0x7B, 0x0B, 0x65, 0x0C, 0x1A, 0xF8, 0x0D, 0x32, 0x11, 0x26
         ]
     );
-    // Repeating the same request uses the bare CR.
+    // Repeating the same request line uses the bare CR (the second time the count digit
+    // changed: only one ECU answers these PIDs).
+    Transport::request(&mut d, &SIX).unwrap();
     let before = d.stats().bytes_written;
     Transport::request(&mut d, &SIX).unwrap();
     assert_eq!(d.stats().bytes_written - before, 1);
@@ -181,6 +183,38 @@ fn pulled_cable_ends_in_a_typed_timeout() {
 }
 
 #[test]
+fn late_reply_after_a_host_timeout_is_not_taken_for_the_next() {
+    let cfg = Config {
+        command_timeout: Duration::from_millis(100),
+        ..Config::default()
+    };
+    let mut d = driver(MemLink::new(can_vehicle()), cfg);
+    d.init().unwrap();
+    // The ECU is slow once: the adapter answers after the host gave up.
+    d.link_mut().dongle.bus.latency = Duration::from_millis(150);
+    assert_eq!(
+        d.request(&[0x01, 0x0C]).unwrap_err(),
+        DriverError::Exchange(ExchangeError::Timeout)
+    );
+    d.link_mut().dongle.bus.latency = Duration::from_millis(8);
+    let r = d.request(&[0x01, 0x0D]).unwrap();
+    assert_eq!(&r.messages[0].data[..], &[0x41, 0x0D, 0x32]);
+    assert_eq!(d.stats().resyncs, 1);
+    assert_eq!(d.stats().stale_messages, 1, "the late 41 0C was dropped");
+}
+
+#[test]
+fn answers_matches_request_and_negative_responses() {
+    use elm327::blocking::driver::answers;
+    assert!(answers(&[0x01, 0x0C], &[0x41, 0x0C, 0x1A, 0xF8]));
+    assert!(!answers(&[0x01, 0x0D], &[0x41, 0x0C, 0x1A, 0xF8]));
+    assert!(answers(&[0x03], &[0x43, 0x00]));
+    assert!(answers(&[0x09, 0x02], &[0x7F, 0x09, 0x12]));
+    assert!(!answers(&[0x09, 0x02], &[0x7F, 0x01, 0x12]));
+    assert!(!answers(&[0x01, 0x00], &[]));
+}
+
+#[test]
 fn closed_link_is_disconnected() {
     let mut d = driver(MemLink::new(can_vehicle()), Config::default());
     d.init().unwrap();
@@ -267,5 +301,60 @@ fn reply_that_never_ends_times_out() {
         d.init().unwrap_err(),
         DriverError::Init(InitError::NoAdapter),
         "an endless stream is no adapter, and init ends"
+    );
+}
+
+#[test]
+fn count_suffix_learns_how_many_ecus_answer_each_pid() {
+    // Two ECUs answer 01 00, only the engine answers 01 0C.
+    let mut d = driver(MemLink::new(can_vehicle()), Config::default());
+    d.init().unwrap();
+    let clock = d.link_mut().clock();
+    let t0 = clock.0.get();
+    Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
+    let first = clock.0.get() - t0;
+    let t1 = clock.0.get();
+    Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
+    let second = clock.0.get() - t1;
+    // First time the suffix is 2 and the adapter waits for a second answer (its adaptive
+    // wait after the engine's); then the suffix is 1 and it returns at the first answer.
+    assert!(second + 20_000 <= first, "{first} µs then {second} µs");
+    assert_eq!(d.stats().stale_messages, 0);
+}
+
+#[test]
+fn adapter_busy_at_connect_is_stopped_and_reset() {
+    let mut link = MemLink::new(can_vehicle());
+    // The adapter is in the middle of a protocol search when the host connects.
+    link.dongle.bus.silent = true;
+    let now = link.dongle.now();
+    link.dongle
+        .interp
+        .receive(b"0100\r", now, &mut link.dongle.bus);
+    let _ = link.dongle.take_output();
+    link.dongle.bus.silent = false;
+    let mut d = driver(link, Config::default());
+    let s = d.init().unwrap().clone();
+    assert_eq!(s.protocol, Protocol::Can11_500);
+    assert_eq!(
+        d.stats().resyncs,
+        1,
+        "the first ATZ met STOPPED, the link was drained"
+    );
+}
+
+#[test]
+fn multi_pid_detected_without_pid_20() {
+    let mut ecu = common::FakeEcu::engine(0x7E8);
+    ecu.answers
+        .insert(vec![0x01, 0x00], vec![0x41, 0x00, 0xBE, 0x3F, 0xA8, 0x12]);
+    let bus = common::FakeBus::new(Protocol::Can11_500, vec![ecu]);
+    let mut d = driver(MemLink::new(bus), Config::default());
+    assert!(d.init().unwrap().caps.multi_pid);
+    let sent = &d.link_mut().dongle.bus.sent;
+    assert!(
+        sent.iter()
+            .any(|(_, b, _)| b[..4] == [0x03, 0x01, 0x0C, 0x0D]),
+        "tested with PIDs 0C and 0D"
     );
 }

@@ -27,8 +27,9 @@ pub struct Config {
     pub protocol: Option<Protocol>,
     /// Turn spaces off (`AT S0`): fewer bytes per reply.
     pub spaces_off: bool,
-    /// Adaptive timing mode to ask for (0 = leave at the adapter default).
-    pub adaptive: u8,
+    /// Adaptive timing mode to set with `AT AT0/1/2` (`None`: leave the adapter's default,
+    /// which is AT1 on an ELM327).
+    pub adaptive: Option<u8>,
     /// Try the expected-response-count suffix.
     pub count_suffix: bool,
     /// Try a tuned `AT ST` (needs the count suffix to measure the ECU latency).
@@ -50,7 +51,7 @@ impl Default for Config {
         Config {
             protocol: None,
             spaces_off: true,
-            adaptive: 1,
+            adaptive: Some(1),
             count_suffix: true,
             tune_timeout: true,
             multi_pid: true,
@@ -63,10 +64,11 @@ impl Default for Config {
 }
 
 impl Config {
-    /// Every speed-up off: the plain, slowest, most compatible session.
+    /// Every speed-up off (adaptive timing explicitly off too): the plain, slowest, most
+    /// compatible session.
     pub fn plain() -> Self {
         Config {
-            adaptive: 0,
+            adaptive: Some(0),
             count_suffix: false,
             tune_timeout: false,
             multi_pid: false,
@@ -79,7 +81,8 @@ impl Config {
 /// Why init failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InitError {
-    /// No identity line after `AT Z` (twice): not an ELM327, wrong baud rate, no power.
+    /// No identity line after `AT Z` (three tries, the link drained between them): not an
+    /// ELM327, wrong baud rate, no power.
     NoAdapter,
     /// An essential setup command did not complete.
     Link(ExchangeError),
@@ -111,6 +114,9 @@ pub enum Step {
         command: Vec<u8, MAX_COMMAND>,
         /// Time to wait for its prompt.
         timeout: Duration,
+        /// Stop whatever the adapter is doing and drain the link first (the previous reply
+        /// was out of step, e.g. the adapter was busy when `AT Z` was sent).
+        resync: bool,
     },
     /// Init is over.
     Done(Result<Session, InitError>),
@@ -147,7 +153,8 @@ pub struct Init {
     resets: u8,
     session: Session,
     probe: Vec<u8, MAX_REPLY>,
-    pid20: bool,
+    /// Two supported PIDs with their SAE J1979 data lengths, to try in one request.
+    pid_pair: Option<[(u8, usize); 2]>,
     sent_at: Instant,
     last_error: Option<AdapterError>,
     after_e0: bool,
@@ -158,6 +165,35 @@ fn first_error(text: &[u8]) -> Option<AdapterError> {
         Line::Error(e) => Some(e),
         _ => None,
     })
+}
+
+/// SAE J1979 PIDs of fixed length the multi-PID test may use: (PID, data bytes).
+const KNOWN_PIDS: [(u8, usize); 8] = [
+    (0x0C, 2),
+    (0x0D, 1),
+    (0x05, 1),
+    (0x04, 1),
+    (0x0B, 1),
+    (0x0F, 1),
+    (0x11, 1),
+    (0x01, 4),
+];
+
+/// Two PIDs to try in one request from a PID 00 bitmap (SAE J1979 PID 00: bit 7 of byte A is
+/// PID 01, ..., bit 0 of byte D is PID 20): PIDs 00 and 20 when 20 is supported, else two
+/// supported PIDs of known length.
+fn pid_pair(bitmap: &[u8]) -> Option<[(u8, usize); 2]> {
+    let supported = |pid: u8| {
+        let bit = (pid - 1) as usize;
+        bitmap
+            .get(bit / 8)
+            .is_some_and(|b| b & (0x80 >> (bit % 8)) != 0)
+    };
+    if supported(0x20) {
+        return Some([(0x00, 4), (0x20, 4)]);
+    }
+    let mut it = KNOWN_PIDS.iter().copied().filter(|(p, _)| supported(*p));
+    Some([it.next()?, it.next()?])
 }
 
 fn essential(r: Result<&[u8], ExchangeError>) -> Result<&[u8], InitError> {
@@ -191,7 +227,7 @@ impl Init {
                 quirks: Quirks::default(),
             },
             probe: Vec::new(),
-            pid20: false,
+            pid_pair: None,
             sent_at: Instant::ZERO,
             last_error: None,
             after_e0: false,
@@ -216,7 +252,11 @@ impl Init {
         }
         self.sent_at = now;
         let (command, timeout) = self.command();
-        Step::Send { command, timeout }
+        Step::Send {
+            command,
+            timeout,
+            resync: self.stage == Stage::Reset && self.resets > 0,
+        }
     }
 
     fn command(&self) -> (Vec<u8, MAX_COMMAND>, Duration) {
@@ -241,7 +281,7 @@ impl Init {
                 }),
                 t,
             ),
-            Stage::Adaptive => (at(C::AdaptiveTiming(c.adaptive.min(2))), t),
+            Stage::Adaptive => (at(C::AdaptiveTiming(c.adaptive.unwrap_or(1).min(2))), t),
             Stage::Probe | Stage::TryProbe(_) => (probe(), c.search_timeout),
             Stage::TryProtocol(i) => (
                 at(C::TryProtocol {
@@ -261,8 +301,11 @@ impl Init {
             Stage::MultiPid => {
                 let mut s = self.session.clone();
                 s.caps.repeat = false;
-                let mut v = Vec::new();
-                let _ = v.extend_from_slice(b"010020");
+                let mut v: Vec<u8, MAX_COMMAND> = Vec::new();
+                let _ = v.extend_from_slice(b"01");
+                for (pid, _) in self.pid_pair.unwrap_or([(0, 4), (0x20, 4)]) {
+                    let _ = v.extend_from_slice(&crate::hex::byte_digits(pid));
+                }
                 if s.caps.count_suffix {
                     let _ = v.push(crate::hex::nibble(s.ecus));
                 }
@@ -271,7 +314,10 @@ impl Init {
             Stage::Repeat1 => {
                 let mut s = self.session.clone();
                 s.caps.repeat = false;
-                (command_for(&s, &[0x01, 0x00], None).unwrap_or_default(), t)
+                (
+                    command_for(&s, &[0x01, 0x00], None, None).unwrap_or_default(),
+                    t,
+                )
             }
             Stage::Repeat2 => (Vec::new(), t),
             Stage::Done => (Vec::new(), t),
@@ -299,10 +345,11 @@ impl Init {
         let r = parse_response(&self.probe, &self.session.reply_format())
             .map_err(InitError::BadProbe)?;
         self.session.ecus = r.messages.len().min(15) as u8;
-        self.pid20 = r
+        self.pid_pair = r
             .messages
             .iter()
-            .any(|m| m.data.len() >= 6 && m.data[..2] == [0x41, 0x00] && m.data[5] & 1 != 0);
+            .find(|m| m.data.len() >= 6 && m.data[..2] == [0x41, 0x00])
+            .and_then(|m| pid_pair(&m.data[2..6]));
         self.stage = if self.cfg.count_suffix && self.session.ecus > 0 {
             Stage::CountSuffix
         } else {
@@ -312,7 +359,7 @@ impl Init {
     }
 
     fn after_timing(&self) -> Stage {
-        if self.cfg.multi_pid && self.pid20 && self.session.protocol.is_can() {
+        if self.cfg.multi_pid && self.pid_pair.is_some() && self.session.protocol.is_can() {
             Stage::MultiPid
         } else {
             self.after_multi()
@@ -345,7 +392,7 @@ impl Init {
                 }
                 None => {
                     self.resets += 1;
-                    if self.resets >= 2 {
+                    if self.resets >= 3 {
                         return Err(InitError::NoAdapter);
                     }
                 }
@@ -390,7 +437,7 @@ impl Init {
                 if !is_ok(essential(reply)?) {
                     return Err(InitError::Refused);
                 }
-                self.stage = if self.cfg.adaptive > 0 {
+                self.stage = if self.cfg.adaptive.is_some() {
                     Stage::Adaptive
                 } else {
                     Stage::Probe
@@ -398,7 +445,7 @@ impl Init {
             }
             Stage::Adaptive => {
                 if reply.is_ok_and(is_ok) {
-                    caps.adaptive = self.cfg.adaptive.min(2);
+                    caps.adaptive = self.cfg.adaptive.unwrap_or(1).min(2);
                 } else {
                     q.refused += 1;
                 }
@@ -483,9 +530,13 @@ impl Init {
             }
             Stage::MultiPid => {
                 if let Ok(Ok(r)) = reply.map(|t| self.parse(t)) {
-                    self.session.caps.multi_pid = r.messages.iter().any(|m| {
-                        m.data.len() == 11 && m.data[..2] == [0x41, 0x00] && m.data[6] == 0x20
-                    });
+                    if let Some([(p1, l1), (p2, l2)]) = self.pid_pair {
+                        self.session.caps.multi_pid = r.messages.iter().any(|m| {
+                            m.data.len() == 3 + l1 + l2
+                                && m.data[..2] == [0x41, p1]
+                                && m.data[2 + l1] == p2
+                        });
+                    }
                 }
                 self.stage = self.after_multi();
             }
