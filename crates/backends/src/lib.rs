@@ -2,9 +2,13 @@
 #![forbid(unsafe_code)]
 
 pub mod can_link;
+pub mod can_transport;
+pub mod detect;
 pub mod elm327_transport;
 pub mod emulator;
 pub mod kline_link;
+pub mod kline_transport;
 pub mod open_error;
 pub mod serial;
+pub mod sim;
 pub mod tcp;

@@ -24,7 +24,8 @@ pub fn feed(data: &[u8]) {
             for addressing in [Addressing::Physical, Addressing::Functional] {
                 for m in server::serve(&mut car, ecu, framing, addressing, data) {
                     let ok = m.first().is_some_and(|&sid| {
-                        (m.len() == 3 && sid == 0x7F) || data.first() == Some(&sid.wrapping_sub(0x40))
+                        (m.len() == 3 && sid == 0x7F)
+                            || data.first() == Some(&sid.wrapping_sub(0x40))
                     });
                     assert!(ok, "bad answer {m:02X?} to {data:02X?}");
                 }
@@ -41,8 +42,11 @@ pub fn feed(data: &[u8]) {
     ];
     let mut now = Instant(0);
     for (i, chunk) in data.chunks(8).enumerate() {
-        if node.next_frame(now).is_some() {
-            node.sent(now, &Default::default());
+        if let Some(t) = node.next_time() {
+            node.act(t.max(now));
+        }
+        if node.staged().is_some() {
+            node.sent(now);
         }
         if let Ok(f) = CanFrame::new(ids[i % 3], chunk) {
             if let Some(req) = node.on_frame(&f, now) {
