@@ -1,14 +1,19 @@
 //! Host links: serial, TCP, SocketCAN, SLCAN and KKL adapters behind one vehicle transport.
 #![forbid(unsafe_code)]
 
+pub mod can_connect;
 pub mod can_link;
 pub mod can_transport;
 pub mod detect;
+pub mod device;
 pub mod elm327_transport;
 pub mod emulator;
+pub mod kkl;
 pub mod kline_link;
 pub mod kline_transport;
 pub mod open_error;
 pub mod serial;
 pub mod sim;
+pub mod slcan;
+pub mod socketcan_link;
 pub mod tcp;

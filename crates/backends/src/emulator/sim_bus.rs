@@ -17,12 +17,12 @@ use ecu_sim::Clock;
 use ecu_sim::SimVehicle;
 use ecu_sim::can_bus::SimCan;
 use ecu_sim::kline_bus::SimKLine;
-use obd_kline::timing::P3_MIN;
 use ecu_sim::misfire_truth::MisfireCounter;
 use ecu_sim::vehicle::CYLINDERS;
 use elm327::Protocol;
 use elm327::dongle::{BusFault, ObdBus, TxFrame};
 use elm327::tap::{CylinderRecord, TapSource, ToothRecord};
+use obd_kline::timing::P3_MIN;
 use obd_wire::{CanFrame, Duration, Instant};
 
 use super::kline_init::{fast_init, five_baud_init};
