@@ -449,7 +449,7 @@ mod tests {
         assert_eq!(parse_line(b"t8001"), Err(SlcanError::BadLength));
         assert_eq!(parse_line(b"t80010"), Err(SlcanError::BadLength));
         assert_eq!(parse_line(b"t800100"), Err(SlcanError::BadId));
-        assert_eq!(parse_line(b"T2000000000"), Err(SlcanError::BadId));
+        assert_eq!(parse_line(b"T200000000"), Err(SlcanError::BadId));
         assert_eq!(parse_line(b"t7G80"), Err(SlcanError::BadHex));
         assert_eq!(parse_line(b"?"), Err(SlcanError::Unknown(b'?')));
         assert_eq!(parse_line(b"r7E80"), Ok(SlcanLine::Ok));
@@ -460,7 +460,7 @@ mod tests {
         let mut s = LineSplitter::default();
         let mut got = Vec::new();
         s.push(b"z\rt7E8", |r| got.push(r));
-        s.push(b"10\r\x07F00\r", |r| got.push(r));
+        s.push(b"100\r\x07F00\r", |r| got.push(r));
         assert_eq!(
             got,
             vec![
