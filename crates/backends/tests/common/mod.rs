@@ -2,6 +2,8 @@
 //! misbehaves on cue (pulls the cable mid-reply, or sends a reply that never ends).
 #![allow(dead_code)]
 
+pub mod slcan_peer;
+
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::Mutex;
