@@ -2,6 +2,7 @@
 //! misbehaves on cue (pulls the cable mid-reply, or sends a reply that never ends).
 #![allow(dead_code)]
 
+pub mod kline_peer;
 pub mod slcan_peer;
 
 use std::io::{Read, Write};
