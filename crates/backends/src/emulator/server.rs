@@ -35,6 +35,11 @@ impl DongleHandle {
         self.control.brown_out.store(true, Ordering::SeqCst);
     }
 
+    /// True once the server thread has ended (stopped, or failed: see [`Self::join`]).
+    pub fn finished(&self) -> bool {
+        self.thread.as_ref().is_none_or(|t| t.is_finished())
+    }
+
     /// Wait for the server thread to end (after a stop or an error).
     pub fn join(&mut self) -> io::Result<()> {
         match self.thread.take() {

@@ -1,0 +1,121 @@
+//! `obdkit emulate`: the virtual ELM327 dongle (issue 5 item 5). The `elm327` dongle
+//! interpreter runs on this machine against the simulated car (`ecu-sim`, real time,
+//! serial byte time at `--baud`) and is served on a pseudo-terminal (`--pty`: any
+//! serial-port app opens the printed path) and/or on TCP (`--tcp ADDR`, default
+//! `127.0.0.1:35000` as WiFi adapters use). Apps made for ELM327 adapters connect as
+//! they would to a real one; obdkit's own `--device elm327:PATH` / `elm327+tcp://ADDR`
+//! does too. The tap commands (`OBKI`, `OBKM`, `OBKMS`, `OBKT`) are served as well.
+
+use std::time::{Duration, Instant};
+
+use backends::emulator::{DongleHandle, DongleOptions, spawn_pty, spawn_tcp};
+use clap::Args;
+use ecu_sim::{Protocol, Scenario};
+
+/// `obdkit emulate` options.
+#[derive(Debug, Clone, Args)]
+#[command(after_help = "Examples:\n  \
+    obdkit emulate --pty                                   prints /dev/pts/N; open it as a serial port\n  \
+    obdkit emulate --tcp                                   127.0.0.1:35000, like a WiFi adapter\n  \
+    obdkit emulate --tcp 127.0.0.1:35001 --protocol iso9141 --scenario healthy\n  \
+    obdkit --device elm327+tcp://127.0.0.1:35000 scan      talk to it from another terminal")]
+pub struct EmulateArgs {
+    /// Serve on a new pseudo-terminal and print its path
+    #[arg(long)]
+    pub pty: bool,
+    /// Serve on TCP at ADDR (default 127.0.0.1:35000)
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:35000")]
+    pub tcp: Option<String>,
+    /// Protocol the simulated car speaks: can11-500, can29-500, can11-250, can29-250,
+    /// kwp-fast, kwp-5baud, iso9141
+    #[arg(long, default_value = "can11-500")]
+    pub protocol: Protocol,
+    /// What is wrong with the car: healthy, misfire3 (cylinder 3 starts to misfire after
+    /// 90 s), lean, o2
+    #[arg(long, default_value = "misfire3")]
+    pub scenario: Scenario,
+    /// Serial baud rate whose byte time is simulated (0 = none)
+    #[arg(long, default_value_t = 38_400)]
+    pub baud: u32,
+    /// Seconds the car has been driven before the dongle is plugged in
+    #[arg(long, default_value_t = 0.0, value_name = "SECONDS")]
+    pub driven: f64,
+    /// Seed of the car's random processes
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Stop after this many seconds (default: until interrupted)
+    #[arg(long, value_name = "SECONDS")]
+    pub duration: Option<f64>,
+}
+
+/// Why `obdkit emulate` stopped with an error.
+#[derive(Debug)]
+pub enum EmulateError {
+    /// Neither `--pty` nor `--tcp` was given (a usage error, exit code 2).
+    NothingToServe,
+    /// The pseudo-terminal or the TCP port could not be opened, or a server failed.
+    Io(String),
+}
+
+impl core::fmt::Display for EmulateError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            EmulateError::NothingToServe => f.write_str("give --pty, --tcp [ADDR] or both"),
+            EmulateError::Io(w) => f.write_str(w),
+        }
+    }
+}
+
+impl std::error::Error for EmulateError {}
+
+/// Run `obdkit emulate`: start the servers, print where they are (one line each on
+/// stdout), serve until `--duration` ends (or the process is interrupted).
+pub fn run(args: &EmulateArgs) -> Result<(), EmulateError> {
+    if !args.pty && args.tcp.is_none() {
+        return Err(EmulateError::NothingToServe);
+    }
+    let opts = DongleOptions {
+        protocol: args.protocol,
+        scenario: args.scenario,
+        seed: args.seed,
+        baud: args.baud,
+        driven_s: args.driven.max(0.0),
+    };
+    let what = format!(
+        "{}, scenario {}, {} baud",
+        args.protocol.description(),
+        args.scenario,
+        args.baud
+    );
+    let mut servers: Vec<DongleHandle> = Vec::new();
+    if args.pty {
+        let d = spawn_pty(opts).map_err(|e| EmulateError::Io(format!("pseudo-terminal: {e}")))?;
+        println!("virtual ELM327 on {} ({what})", d.endpoint);
+        servers.push(d);
+    }
+    if let Some(addr) = &args.tcp {
+        let d = spawn_tcp(addr, opts).map_err(|e| EmulateError::Io(format!("tcp {addr}: {e}")))?;
+        println!("virtual ELM327 on tcp {} ({what})", d.endpoint);
+        servers.push(d);
+    }
+    let start = Instant::now();
+    let until = args.duration.map(|s| Duration::from_secs_f64(s.max(0.0)));
+    loop {
+        if until.is_some_and(|u| start.elapsed() >= u) {
+            break;
+        }
+        if let Some(i) = servers.iter().position(|s| s.finished()) {
+            let mut s = servers.remove(i);
+            let end = s.endpoint.clone();
+            return match s.join() {
+                Ok(()) => Err(EmulateError::Io(format!("{end}: server stopped"))),
+                Err(e) => Err(EmulateError::Io(format!("{end}: {e}"))),
+            };
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    for s in servers {
+        s.stop().map_err(|e| EmulateError::Io(e.to_string()))?;
+    }
+    Ok(())
+}
