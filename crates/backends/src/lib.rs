@@ -8,6 +8,8 @@ pub mod detect;
 pub mod device;
 pub mod elm327_transport;
 pub mod emulator;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod kkl;
 pub mod kline_link;
 pub mod kline_transport;

@@ -121,3 +121,34 @@ fn lv_reset_mid_session_reinitialises() {
     assert!(r.iter().any(|m| m.ecu == TRANS));
     d.stop().unwrap();
 }
+
+#[test]
+fn tap_reports_the_misfiring_cylinder() {
+    // 150 s driven: cylinder 3 is 60 s past the misfire onset.
+    let d = dongle(Protocol::Can11_500, Scenario::Misfire3, 150.0);
+    let port = d.addr.unwrap().port();
+    let mut elm = open_tcp("127.0.0.1", port, Config::default()).unwrap();
+    let t = obd_wire::Duration::from_secs(2);
+    let id = elm.command(b"OBKI", t).unwrap();
+    assert!(String::from_utf8_lossy(&id).contains(elm327::tap::TAP_IDENTITY));
+    let reply = elm.command(b"OBKM", t).unwrap();
+    let recs: Vec<elm327::tap::CylinderRecord> = reply
+        .split(|c| *c == b'\r' || *c == b'\n')
+        .filter_map(elm327::tap::parse_tap_line)
+        .filter_map(|l| match l {
+            elm327::tap::TapLine::Cylinder(c) => Some(c),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(recs.len(), 4, "{}", String::from_utf8_lossy(&reply));
+    let c3 = recs.iter().find(|r| r.cylinder == 3).unwrap();
+    assert!(
+        recs.iter()
+            .all(|r| r.cylinder == 3 || r.probability < c3.probability)
+    );
+    assert!(c3.probability >= 1_000, "{c3:?}");
+    assert!(c3.misfires > 0, "{c3:?}");
+    // Requests still work after the tap command.
+    assert!(Transport::request(&mut elm, &[0x01, 0x0C]).is_ok());
+    d.stop().unwrap();
+}
