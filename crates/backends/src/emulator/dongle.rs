@@ -1,7 +1,7 @@
 //! One virtual dongle: interpreter, simulated vehicle, and the serial timing between the
 //! host and the dongle (ELM327 data sheet: 38400 baud by default, 10 bit times per byte).
 
-use std::io::{self, ErrorKind};
+use std::io::{self, ErrorKind, Read, Write};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -120,8 +120,6 @@ impl VirtualDongle {
     /// Serve `link` until the peer closes it (`Ok`), `control.stop` is set (`Ok`), or
     /// the link fails (`Err`).
     pub fn serve<L: DongleLink>(&mut self, link: &mut L, control: &Control) -> io::Result<()> {
-        let clock = self.bus.clock().clone();
-        let mut inbuf = [0u8; 256];
         let mut waiting_short = false;
         link.set_read_wait(IDLE_WAIT);
         loop {
@@ -129,42 +127,57 @@ impl VirtualDongle {
                 return Ok(());
             }
             if control.brown_out.swap(false, Ordering::SeqCst) {
-                self.interp.brown_out(&mut self.bus);
-                self.settle();
+                self.brown_out();
             }
-            self.write_output(link)?;
             let busy = !self.interp.is_idle();
             if busy != waiting_short {
                 link.set_read_wait(if busy { BUSY_WAIT } else { IDLE_WAIT });
                 waiting_short = busy;
             }
-            match link.read(&mut inbuf) {
-                Ok(0) => return Ok(()),
-                Ok(n) => {
-                    // The bytes arrive one byte time after another on the serial line.
-                    self.rx_free =
-                        self.rx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
-                    clock.wait_until(self.rx_free);
-                    let t = self.itime(clock.now());
-                    self.interp.receive(&inbuf[..n], t, &mut self.bus);
-                    self.settle();
-                }
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
-                    ) => {}
-                Err(e) => return Err(e),
+            if !self.turn(link)? {
+                return Ok(());
             }
-            self.run_bus(
-                clock.now()
-                    + if self.interp.is_idle() {
-                        Duration::ZERO
-                    } else {
-                        PUMP_SLICE
-                    },
-            );
         }
+    }
+
+    /// A supply brown-out: `LV RESET`, every setting lost.
+    pub fn brown_out(&mut self) {
+        self.interp.brown_out(&mut self.bus);
+        self.settle();
+    }
+
+    /// One round of the serve loop: write pending output, read what the host sent (one
+    /// read of the link), run the bus a little. `Ok(false)` once the peer closed the link.
+    pub fn turn<L: Read + Write>(&mut self, link: &mut L) -> io::Result<bool> {
+        let clock = self.bus.clock().clone();
+        let mut inbuf = [0u8; 256];
+        self.write_output(link)?;
+        match link.read(&mut inbuf) {
+            Ok(0) => return Ok(false),
+            Ok(n) => {
+                // The bytes arrive one byte time after another on the serial line.
+                self.rx_free =
+                    self.rx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
+                clock.wait_until(self.rx_free);
+                let t = self.itime(clock.now());
+                self.interp.receive(&inbuf[..n], t, &mut self.bus);
+                self.settle();
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
+                ) => {}
+            Err(e) => return Err(e),
+        }
+        let slice = if self.interp.is_idle() {
+            Duration::ZERO
+        } else {
+            PUMP_SLICE
+        };
+        self.run_bus(clock.now() + slice);
+        self.write_output(link)?;
+        Ok(true)
     }
 
     /// The interpreter's time for vehicle time `t`.
@@ -212,7 +225,7 @@ impl VirtualDongle {
         }
     }
 
-    fn write_output<L: DongleLink>(&mut self, link: &mut L) -> io::Result<()> {
+    fn write_output<L: Write>(&mut self, link: &mut L) -> io::Result<()> {
         let clock = self.bus.clock().clone();
         let mut out = [0u8; CHUNK];
         while self.interp.has_output() {

@@ -8,6 +8,7 @@ pub mod kline_init;
 pub mod link;
 pub mod server;
 pub mod sim_bus;
+pub mod virtual_serial;
 
 pub use dongle::{Control, DongleOptions, VirtualDongle};
 pub use server::{DongleHandle, spawn_pty, spawn_tcp};
