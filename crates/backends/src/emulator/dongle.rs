@@ -159,6 +159,11 @@ impl VirtualDongle {
                 self.rx_free =
                     self.rx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
                 clock.wait_until(self.rx_free);
+                // Frames that ended before this input (late answers to a finished request)
+                // reach an interpreter that is not listening, as on the chip.
+                if self.interp.is_idle() {
+                    self.run_bus(clock.now());
+                }
                 let t = self.itime(clock.now());
                 self.interp.receive(&inbuf[..n], t, &mut self.bus);
                 self.settle();

@@ -61,6 +61,8 @@ impl Write for Pipe {
 pub struct VirtualSerial {
     dongle: VirtualDongle,
     pipe: Pipe,
+    /// When set, every byte both ways is appended (`>` host, `<` dongle, per chunk).
+    pub transcript: Option<Vec<u8>>,
 }
 
 impl VirtualSerial {
@@ -69,6 +71,7 @@ impl VirtualSerial {
         VirtualSerial {
             dongle,
             pipe: Pipe::default(),
+            transcript: None,
         }
     }
 
@@ -92,12 +95,20 @@ impl Read for VirtualSerial {
         for (slot, b) in buf.iter_mut().zip(self.pipe.from_dongle.drain(..n)) {
             *slot = b;
         }
+        if let Some(t) = self.transcript.as_mut() {
+            t.extend_from_slice(b"\n< ");
+            t.extend_from_slice(&buf[..n]);
+        }
         Ok(n)
     }
 }
 
 impl Write for VirtualSerial {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        if let Some(t) = self.transcript.as_mut() {
+            t.extend_from_slice(b"\n> ");
+            t.extend_from_slice(buf);
+        }
         self.pipe.to_dongle.extend(buf);
         Ok(buf.len())
     }
