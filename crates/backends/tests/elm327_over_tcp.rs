@@ -71,7 +71,7 @@ fn can_session_0100_vin_dtcs_two_ecus() {
     let e = live.iter().find(|m| m.ecu == ENGINE).unwrap();
     assert_eq!(e.data[0], 0x41);
     assert!(
-        e.data.contains(&0x0C) && e.data.len() >= 1 + 6 * 2,
+        e.data.contains(&0x0C) && e.data.len() > 6 * 2,
         "{:02X?}",
         e.data
     );

@@ -111,10 +111,7 @@ impl SimBus {
             self.pump_kline(until);
             return self.events.pop_front();
         }
-        match self.can.recv(until) {
-            Some(r) => Some(BusEvent::Can(r.frame, r.at)),
-            None => None,
-        }
+        self.can.recv(until).map(|r| BusEvent::Can(r.frame, r.at))
     }
 
     fn kline_checksum(b: &[u8]) -> u8 {

@@ -54,16 +54,13 @@ pub fn proxy(upstream: SocketAddr, trigger: &'static str, what: Misbehave) -> So
                 }
                 Err(_) => {}
             }
-            match (triggered, what) {
-                (true, Misbehave::Babble(line)) => {
-                    let _ = up.read(&mut buf);
-                    if client.write_all(line.as_bytes()).is_err() {
-                        return;
-                    }
-                    std::thread::sleep(Duration::from_millis(5));
-                    continue;
+            if let (true, Misbehave::Babble(line)) = (triggered, what) {
+                let _ = up.read(&mut buf);
+                if client.write_all(line.as_bytes()).is_err() {
+                    return;
                 }
-                _ => {}
+                std::thread::sleep(Duration::from_millis(5));
+                continue;
             }
             match up.read(&mut buf) {
                 Ok(0) => return,
