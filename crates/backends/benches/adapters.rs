@@ -281,5 +281,11 @@ fn summary(_c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, summary, bench_connect, bench_live);
+criterion_group! {
+    name = benches;
+    // Virtual times are deterministic: every sample is the same, which criterion's
+    // density plots cannot draw.
+    config = Criterion::default().without_plots();
+    targets = summary, bench_connect, bench_live
+}
 criterion_main!(benches);
