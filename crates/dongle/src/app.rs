@@ -1,5 +1,6 @@
-//! The dongle's main loop body: one [`Dongle`] owns the interpreter, the CAN side and the tap,
-//! and the board shell calls it with whatever happened (host bytes, tooth events, time).
+//! The dongle's main loop body: one [`Dongle`] owns the interpreter, the CAN side, the
+//! K-line side (on boards that have one) and the tap, and the board shell calls it with
+//! whatever happened (host bytes, tooth events, time).
 
 use elm327::Protocol;
 use elm327::dongle::{BusFault, Interpreter, ObdBus, RxFrame, TxFrame};
@@ -9,39 +10,70 @@ use misfire::monitor::Monitor;
 use obd_wire::Instant;
 
 use crate::board::CanPort;
-use crate::can_bus::CanObdBus;
+use crate::can_bus::{CanObdBus, can_bitrate};
+use crate::kline_bus::KLineObdBus;
+use crate::kline_port::{KLinePort, NoKLine};
 use crate::tap::Tap;
 
-/// What the interpreter talks to: the CAN bus and the misfire tap.
+/// What the interpreter talks to: the CAN bus, the K-line (if the board has one) and the
+/// misfire tap.
 #[derive(Debug)]
-pub struct Env<P, const N: usize> {
+pub struct Env<P, const N: usize, K = NoKLine> {
     /// The vehicle bus.
     pub bus: CanObdBus<P>,
+    /// The K-line (ELM327 protocols 3-5), on boards that have one.
+    pub kline: Option<KLineObdBus<K>>,
     /// The misfire tap.
     pub tap: Tap<N>,
 }
 
-impl<P: CanPort, const N: usize> ObdBus for Env<P, N> {
+/// The CAN and K-line buses as one [`ObdBus`]: each ELM327 protocol goes to the bus that
+/// carries it (J1850 answers `Unsupported`), so the interpreter's search order
+/// (`elm327::protocol::SEARCH_ORDER`: CAN 6-9, then K-line 3-5) tries CAN first. Only one
+/// bus is active at a time: a K-line initialisation puts the CAN transceiver in standby
+/// first, and opening CAN releases the K-line.
+impl<P: CanPort, const N: usize, K: KLinePort> ObdBus for Env<P, N, K> {
     fn transmit(
         &mut self,
         protocol: Protocol,
         frame: TxFrame<'_>,
         now: Instant,
     ) -> Result<(), BusFault> {
-        self.bus.transmit(protocol, frame, now)
+        if can_bitrate(protocol).is_some() {
+            return self.bus.transmit(protocol, frame, now);
+        }
+        match &mut self.kline {
+            Some(k) if protocol.needs_init() => k.transmit(protocol, frame, now),
+            _ => Err(BusFault::Unsupported),
+        }
     }
     fn init(&mut self, protocol: Protocol, now: Instant) -> Result<(), BusFault> {
-        self.bus.init(protocol, now)
+        if can_bitrate(protocol).is_some() {
+            if let Some(k) = &mut self.kline {
+                k.close();
+            }
+            return self.bus.init(protocol, now);
+        }
+        match &mut self.kline {
+            Some(k) if protocol.needs_init() => {
+                self.bus.close();
+                k.init(protocol, now)
+            }
+            _ => Err(BusFault::Unsupported),
+        }
     }
     fn close(&mut self) {
-        self.bus.close()
+        self.bus.close();
+        if let Some(k) = &mut self.kline {
+            k.close();
+        }
     }
     fn supply_millivolts(&mut self) -> Option<u32> {
         self.bus.supply_millivolts()
     }
 }
 
-impl<P, const N: usize> TapSource for Env<P, N> {
+impl<P, const N: usize, K> TapSource for Env<P, N, K> {
     fn next_tooth(&mut self) -> Option<ToothRecord> {
         self.tap.next_tooth()
     }
@@ -50,25 +82,39 @@ impl<P, const N: usize> TapSource for Env<P, N> {
     }
 }
 
-/// The dongle application for up to `N` cylinders.
+/// The dongle application for up to `N` cylinders, on CAN port `P` and K-line port `K`
+/// (none by default).
 #[derive(Debug)]
-pub struct Dongle<P, const N: usize> {
+pub struct Dongle<P, const N: usize, K = NoKLine> {
     interp: Interpreter,
-    env: Env<P, N>,
+    env: Env<P, N, K>,
 }
 
 /// Received CAN frames handled per [`Dongle::poll`] call, so one call stays short.
 pub const FRAMES_PER_POLL: usize = 16;
 
 impl<P: CanPort, const N: usize> Dongle<P, N> {
-    /// A dongle on `port` with a configured misfire monitor; the power-on banner is queued.
+    /// A CAN-only dongle on `port` with a configured misfire monitor; the power-on banner is
+    /// queued.
     pub fn new(port: P, monitor: Monitor<N>) -> Self {
+        Self::build(port, None, monitor)
+    }
+}
+
+impl<P: CanPort, const N: usize, K: KLinePort> Dongle<P, N, K> {
+    /// A dongle with a CAN port and a K-line port; the power-on banner is queued.
+    pub fn with_kline(port: P, kline: K, monitor: Monitor<N>) -> Self {
+        Self::build(port, Some(KLineObdBus::new(kline)), monitor)
+    }
+
+    fn build(port: P, kline: Option<KLineObdBus<K>>, monitor: Monitor<N>) -> Self {
         let mut interp = Interpreter::new();
         interp.power_on();
         Dongle {
             interp,
             env: Env {
                 bus: CanObdBus::new(port),
+                kline,
                 tap: Tap::new(monitor),
             },
         }
@@ -93,6 +139,17 @@ impl<P: CanPort, const N: usize> Dongle<P, N> {
             };
             self.interp.on_frame(RxFrame::Can(f), now, &mut self.env);
         }
+        let mut kline_at = None;
+        if let Some(k) = &mut self.env.kline {
+            kline_at = k.service();
+        }
+        for _ in 0..crate::kline_bus::RX_FRAMES {
+            let Some(f) = self.env.kline.as_mut().and_then(|k| k.next_frame()) else {
+                break;
+            };
+            self.interp
+                .on_frame(RxFrame::NonCan(&f), now, &mut self.env);
+        }
         if self.interp.poll_at().is_some_and(|t| t <= now) {
             self.interp.poll(now, &mut self.env);
         }
@@ -103,6 +160,7 @@ impl<P: CanPort, const N: usize> Dongle<P, N> {
             self.interp.poll_at(),
             self.env.bus.port().poll_at(),
             self.env.tap.monitor().poll_at(),
+            kline_at,
         ]
         .into_iter()
         .flatten()
@@ -132,5 +190,15 @@ impl<P: CanPort, const N: usize> Dongle<P, N> {
     /// The CAN port (e.g. to silence it from the panic path's last words).
     pub fn port_mut(&mut self) -> &mut P {
         self.env.bus.port_mut()
+    }
+
+    /// The K-line bus, if the board has one.
+    pub fn kline(&self) -> Option<&KLineObdBus<K>> {
+        self.env.kline.as_ref()
+    }
+
+    /// The K-line port, if the board has one (the host tests' virtual clock lives there).
+    pub fn kline_port_mut(&mut self) -> Option<&mut K> {
+        self.env.kline.as_mut().map(|k| k.port_mut())
     }
 }

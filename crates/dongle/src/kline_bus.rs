@@ -1,0 +1,359 @@
+//! The interpreter's [`ObdBus`] over a [`KLinePort`]: ELM327 protocols 3, 4 and 5
+//! (ISO 9141-2, ISO 14230-4 KWP with 5-baud init, KWP with fast init), running the
+//! `obd_kline` tester core (initialisation, paced requests, echo removal, response
+//! collection, keep-alive; ISO 9141-2 §5, ISO 14230-2 §5, ISO 14230-4 §5-6).
+//!
+//! The interpreter's contract makes [`ObdBus::init`] blocking; this bus also runs a request
+//! to its end (P2 silence after the last response, SAE J1979 §5.2) inside
+//! [`ObdBus::transmit`], because the interpreter starts its response timeout at the time it
+//! passed in, which is before a K-line exchange (P3 + paced request bytes + P2) has even
+//! begun. Both loops wait on the port's own clock and end within the tester's bounded
+//! timeouts, with a step and time guard on top. The collected responses come back, rebuilt
+//! as whole frames (header, data, checksum), through [`KLineObdBus::next_frame`]; between
+//! requests [`KLineObdBus::service`] keeps the session alive.
+
+use elm327::Protocol;
+use elm327::dongle::{BusFault, ObdBus, TxFrame};
+use heapless::{Deque, Vec};
+use obd_kline::frame::{
+    ISO9141_REQUEST_PRIORITY, ISO9141_REQUEST_TARGET, ISO9141_RESPONSE_PRIORITY,
+    ISO9141_RESPONSE_TARGET, OBD_FUNCTIONAL_ADDRESS, TESTER_ADDRESS,
+};
+use obd_kline::tester::{Event, LinkError, RequestError};
+use obd_kline::{InitMode, LineAction, Tester};
+use obd_wire::{Duration, Instant};
+
+use crate::kline_port::KLinePort;
+
+/// Data bytes kept per response frame (SAE J1979 §5.2: a K-line OBD message carries at most
+/// 7; ISO 14230-4 allows more, up to this bound). Longer frames are dropped and counted.
+pub const MAX_RX_DATA: usize = 16;
+/// A rebuilt response frame: 3 or 4 header bytes, data, checksum.
+pub const MAX_RX_FRAME: usize = 4 + MAX_RX_DATA + 1;
+/// Response frames held between a request and the interpreter taking them.
+pub const RX_FRAMES: usize = 8;
+/// Longest blocking initialisation: W5 + the 2 s address + W1..W4 maxima is under 3 s
+/// (ISO 9141-2 §5.3.1); the tester's own timeouts end it earlier.
+pub const INIT_LIMIT: Duration = Duration::from_secs(4);
+/// Longest blocking request: P3 + request bytes + one P2* window (ISO 14230-4 §6, 5 s) with
+/// margin; the tester's own timeouts end it earlier.
+pub const REQUEST_LIMIT: Duration = Duration::from_secs(6);
+/// Loop steps a blocking call may take (each is a byte, an action or a wait).
+const MAX_STEPS: u32 = 100_000;
+
+/// The K-line protocol an ELM327 protocol number means.
+pub fn kline_protocol(p: Protocol) -> Option<obd_kline::Protocol> {
+    match p {
+        Protocol::Iso9141 => Some(obd_kline::Protocol::Iso9141),
+        Protocol::Kwp5Baud => Some(obd_kline::Protocol::Kwp5Baud),
+        Protocol::KwpFast => Some(obd_kline::Protocol::KwpFast),
+        _ => None,
+    }
+}
+
+/// The request data in an interpreter frame, if its header is the SAE J1979 functional one
+/// the tester core sends (ISO 9141-2 `68 6A F1`, ISO 14230-4 `Cx 33 F1`).
+pub fn request_data(protocol: obd_kline::Protocol, frame: &[u8]) -> Option<&[u8]> {
+    let (h, data) = (frame.get(..3)?, frame.get(3..)?);
+    let ok = if protocol.is_kwp() {
+        h[0] & 0xC0 == 0xC0
+            && usize::from(h[0] & 0x3F) == data.len()
+            && h[1] == OBD_FUNCTIONAL_ADDRESS
+            && h[2] == TESTER_ADDRESS
+    } else {
+        h == [
+            ISO9141_REQUEST_PRIORITY,
+            ISO9141_REQUEST_TARGET,
+            TESTER_ADDRESS,
+        ]
+    };
+    ok.then_some(data)
+}
+
+/// A response frame as it was on the line: the ISO 9141-2 §6 header `48 6B src` or the
+/// ISO 14230-4 §5.2 header `8x F1 src` (length byte after it when over 63), the data and the
+/// ISO 9141-2 §6 / ISO 14230-2 §4.4 sum checksum. `None` if over [`MAX_RX_DATA`].
+pub fn response_frame(
+    protocol: obd_kline::Protocol,
+    source: u8,
+    data: &[u8],
+) -> Option<Vec<u8, MAX_RX_FRAME>> {
+    if data.len() > MAX_RX_DATA {
+        return None;
+    }
+    let mut f: Vec<u8, MAX_RX_FRAME> = Vec::new();
+    if protocol.is_kwp() {
+        f.extend_from_slice(&[0x80 | data.len() as u8, TESTER_ADDRESS, source])
+            .ok()?;
+    } else {
+        f.extend_from_slice(&[ISO9141_RESPONSE_PRIORITY, ISO9141_RESPONSE_TARGET, source])
+            .ok()?;
+    }
+    f.extend_from_slice(data).ok()?;
+    let sum = f.iter().fold(0u8, |s, b| s.wrapping_add(*b));
+    f.push(sum).ok()?;
+    Some(f)
+}
+
+/// The K-line side of the dongle.
+pub struct KLineObdBus<K> {
+    port: K,
+    tester: Tester,
+    frames: Deque<Vec<u8, MAX_RX_FRAME>, RX_FRAMES>,
+    dropped: u32,
+}
+
+impl<K> core::fmt::Debug for KLineObdBus<K> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("KLineObdBus")
+            .field("protocol", &self.tester.protocol())
+            .field("frames", &self.frames.len())
+            .field("dropped", &self.dropped)
+            .finish()
+    }
+}
+
+impl<K: KLinePort> KLineObdBus<K> {
+    /// The bus over `port`, idle, with the tester's default timing.
+    pub fn new(port: K) -> Self {
+        KLineObdBus {
+            port,
+            tester: Tester::default(),
+            frames: Deque::new(),
+            dropped: 0,
+        }
+    }
+
+    /// The port.
+    pub fn port_mut(&mut self) -> &mut K {
+        &mut self.port
+    }
+
+    /// The K-line protocol of the open session, if one is open.
+    pub fn session(&self) -> Option<obd_kline::Protocol> {
+        self.tester.protocol()
+    }
+
+    /// Response frames dropped (longer than [`MAX_RX_DATA`], or more than [`RX_FRAMES`]
+    /// waiting) since power-on.
+    pub fn dropped_frames(&self) -> u32 {
+        self.dropped
+    }
+
+    /// The next response frame for the interpreter (`RxFrame::NonCan`).
+    pub fn next_frame(&mut self) -> Option<Vec<u8, MAX_RX_FRAME>> {
+        self.frames.pop_front()
+    }
+
+    /// Non-blocking: perform due line actions, hand received bytes to the tester, keep the
+    /// session alive (ISO 14230-4 §6.3 keep-alive) and note a lost session. Returns when to
+    /// be called next.
+    pub fn service(&mut self) -> Option<Instant> {
+        self.pump();
+        while let Some(e) = self.tester.poll_event() {
+            self.on_event(e);
+        }
+        self.tester.next_deadline()
+    }
+
+    fn perform(&mut self, a: LineAction) {
+        match a {
+            LineAction::SetBaud(b) => self.port.set_baud(b),
+            LineAction::Drive { level, .. } => self.port.drive(level),
+            LineAction::Release => self.port.release(),
+            LineAction::Send(b) => self.port.send(b),
+        }
+    }
+
+    /// Actions due now and bytes received; true if anything happened.
+    fn pump(&mut self) -> bool {
+        let mut any = false;
+        loop {
+            let now = self.port.now();
+            while let Some(a) = self.tester.poll(now) {
+                self.perform(a);
+                any = true;
+            }
+            match self.port.receive() {
+                Some((t, b)) => {
+                    self.tester.on_byte(t, b);
+                    any = true;
+                }
+                None => return any,
+            }
+        }
+    }
+
+    /// An event outside a blocking call: keep late responses, drop the rest.
+    fn on_event(&mut self, e: Event) {
+        if let Event::Response { source, data } = e {
+            self.keep(source, &data);
+        }
+    }
+
+    fn keep(&mut self, source: u8, data: &[u8]) {
+        let protocol = self
+            .tester
+            .protocol()
+            .unwrap_or(obd_kline::Protocol::Iso9141);
+        let kept = response_frame(protocol, source, data)
+            .is_some_and(|f| self.frames.push_back(f).is_ok());
+        if !kept {
+            self.dropped = self.dropped.saturating_add(1);
+        }
+    }
+
+    /// Drives the tester on the port's clock until it reports an event; `None` at `until`,
+    /// when the tester is idle with nothing to wait for, or after [`MAX_STEPS`].
+    fn next_event_blocking(&mut self, until: Instant) -> Option<Event> {
+        for _ in 0..MAX_STEPS {
+            // A timer transition may report an event without a line action.
+            let acted = self.pump();
+            if let Some(e) = self.tester.poll_event() {
+                return Some(e);
+            }
+            if acted {
+                continue;
+            }
+            let now = self.port.now();
+            if now >= until {
+                return None;
+            }
+            let deadline = self.tester.next_deadline()?;
+            let step = now + Duration::from_micros(1);
+            self.port
+                .wait_until(if deadline < step { step } else { deadline }.min(until));
+        }
+        None
+    }
+
+    fn connect(&mut self, want: obd_kline::Protocol) -> Result<(), BusFault> {
+        if self.tester.protocol() == Some(want) {
+            return Ok(());
+        }
+        let both_five_baud = !matches!(want, obd_kline::Protocol::KwpFast)
+            && matches!(
+                self.tester.protocol(),
+                Some(obd_kline::Protocol::Iso9141 | obd_kline::Protocol::Kwp5Baud)
+            );
+        if both_five_baud {
+            // The 5-baud init already answered with the other protocol's key bytes
+            // (ISO 9141-2 §5.2.4): keep that session for the protocol search's next try.
+            return Err(BusFault::InitFailed);
+        }
+        let mode = match want {
+            obd_kline::Protocol::KwpFast => InitMode::Fast,
+            _ => InitMode::FiveBaud,
+        };
+        let start = self.port.now();
+        self.frames.clear();
+        self.tester.connect(start, mode);
+        let until = start + INIT_LIMIT;
+        loop {
+            match self.next_event_blocking(until) {
+                Some(Event::Connected { protocol, .. }) if protocol == want => return Ok(()),
+                // Key bytes of the other 5-baud protocol: the session stays open.
+                Some(Event::Connected { .. }) => return Err(BusFault::InitFailed),
+                Some(Event::Error(_)) | None => {
+                    self.tester.disconnect();
+                    self.port.release();
+                    return Err(BusFault::InitFailed);
+                }
+                Some(_) => {}
+            }
+        }
+    }
+
+    fn exchange(&mut self, data: &[u8]) -> Result<(), BusFault> {
+        self.tester.request(data).map_err(|e| match e {
+            RequestError::NotConnected => BusFault::InitFailed,
+            RequestError::Busy => BusFault::Busy,
+            RequestError::Frame(_) => BusFault::Unsupported,
+        })?;
+        let until = self.port.now() + REQUEST_LIMIT;
+        loop {
+            match self.next_event_blocking(until) {
+                Some(Event::Response { source, data }) => self.keep(source, &data),
+                Some(Event::RequestDone { .. }) | None => return Ok(()),
+                Some(Event::Error(e)) => match e {
+                    LinkError::EchoMismatch { .. } | LinkError::EchoTimeout => {
+                        return Err(BusFault::Feedback);
+                    }
+                    LinkError::BusyRepeatExhausted { .. } => return Err(BusFault::Busy),
+                    LinkError::KeepAliveUnanswered | LinkError::SessionExpired => {
+                        return Err(BusFault::InitFailed);
+                    }
+                    // NoResponse is followed by RequestDone; a bad frame or a stray byte
+                    // is skipped (the interpreter answers NO DATA if nothing else came).
+                    _ => {}
+                },
+                Some(Event::Connected { .. }) => {}
+            }
+        }
+    }
+}
+
+impl<K: KLinePort> ObdBus for KLineObdBus<K> {
+    fn transmit(
+        &mut self,
+        protocol: Protocol,
+        frame: TxFrame<'_>,
+        _now: Instant,
+    ) -> Result<(), BusFault> {
+        let want = kline_protocol(protocol).ok_or(BusFault::Unsupported)?;
+        let TxFrame::NonCan(bytes) = frame else {
+            return Err(BusFault::Unsupported);
+        };
+        // Only the J1979 functional header: the tester core frames requests itself.
+        let data = request_data(want, bytes).ok_or(BusFault::Unsupported)?;
+        // A session lost since the last request (keep-alive unanswered) is re-initialised.
+        self.connect(want)?;
+        self.exchange(data)
+    }
+
+    fn init(&mut self, protocol: Protocol, _now: Instant) -> Result<(), BusFault> {
+        let want = kline_protocol(protocol).ok_or(BusFault::Unsupported)?;
+        self.connect(want)
+    }
+
+    fn close(&mut self) {
+        self.tester.disconnect();
+        self.port.release();
+        self.frames.clear();
+    }
+
+    fn supply_millivolts(&mut self) -> Option<u32> {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use obd_kline::Protocol as K;
+
+    #[test]
+    fn functional_headers_are_stripped_and_others_refused() {
+        assert_eq!(
+            request_data(K::Iso9141, &[0x68, 0x6A, 0xF1, 0x01, 0x00]),
+            Some(&[0x01, 0x00][..])
+        );
+        assert_eq!(
+            request_data(K::KwpFast, &[0xC2, 0x33, 0xF1, 0x01, 0x0C]),
+            Some(&[0x01, 0x0C][..])
+        );
+        // A length in the format byte that does not match, a physical header, short input.
+        assert_eq!(request_data(K::Kwp5Baud, &[0xC3, 0x33, 0xF1, 0x01]), None);
+        assert_eq!(request_data(K::Iso9141, &[0x68, 0x10, 0xF1, 0x01]), None);
+        assert_eq!(request_data(K::Iso9141, &[0x68, 0x6A]), None);
+    }
+
+    #[test]
+    fn response_frames_carry_header_and_checksum() {
+        let f = response_frame(K::Iso9141, 0x10, &[0x41, 0x0D, 0x00]).expect("fits");
+        assert_eq!(&f[..], &[0x48, 0x6B, 0x10, 0x41, 0x0D, 0x00, 0x11]);
+        let f = response_frame(K::KwpFast, 0x10, &[0x41, 0x0D, 0x00]).expect("fits");
+        assert_eq!(&f[..], &[0x83, 0xF1, 0x10, 0x41, 0x0D, 0x00, 0xD2]);
+        assert!(response_frame(K::KwpFast, 0x10, &[0; MAX_RX_DATA + 1]).is_none());
+    }
+}
