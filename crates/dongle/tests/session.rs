@@ -133,7 +133,7 @@ fn misfire_tap_names_cylinder_3() {
     let r = b.command("OBKM");
     let mut probs = [0u32; 4];
     for line in r
-        .split(|c| c == '\r' || c == '\n')
+        .split(['\r', '\n'])
         .filter(|l| l.starts_with("M "))
     {
         let f: Vec<&str> = line.split_whitespace().collect();

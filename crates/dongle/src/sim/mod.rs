@@ -11,4 +11,5 @@
 pub mod car;
 pub mod crank;
 pub mod kline_line;
+pub mod kline_replay;
 pub mod server;
