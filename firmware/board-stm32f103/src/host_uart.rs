@@ -1,0 +1,127 @@
+//! USART1 (PA9 TX, PA10 RX) at 38400 baud 8N1, the ELM327's default: the host link to the
+//! USB-serial bridge or Bluetooth SPP module.
+//!
+//! Interrupt-driven both ways, through bounded lock-free rings (`heapless::spsc`). The F103
+//! USART has no receive FIFO (one data register, RM0008 §27.3.3): at 38400 baud a byte
+//! arrives every 260 µs, and the main loop blocks for up to ~3 s inside a K-line
+//! initialisation (the interpreter's `ObdBus::init` contract), so polling would lose
+//! bytes. Transmission drains a ring on TXE so that writing a long reply never stalls the
+//! main loop (and the crank queue behind it).
+
+use core::sync::atomic::{AtomicU32, Ordering};
+
+use heapless::spsc::{Consumer, Producer, Queue};
+use stm32f1xx_hal::pac::{self, interrupt};
+
+/// Received bytes held for the main loop: two full command lines.
+pub const RX_SLOTS: usize = 128;
+/// Reply bytes waiting for the wire: a few reply lines.
+pub const TX_SLOTS: usize = 256;
+
+static mut RX_QUEUE: Queue<u8, RX_SLOTS> = Queue::new();
+static mut TX_QUEUE: Queue<u8, TX_SLOTS> = Queue::new();
+static mut ISR: Option<(Producer<'static, u8>, Consumer<'static, u8>)> = None;
+
+/// Received bytes lost: ring full, or a framing / noise / overrun error on the line.
+pub static RX_LOST: AtomicU32 = AtomicU32::new(0);
+
+fn usart1() -> &'static pac::usart1::RegisterBlock {
+    // SAFETY: USART1 was configured by the HAL in `main` and is used only here afterwards;
+    // each access is one register read or write.
+    unsafe { &*pac::USART1::ptr() }
+}
+
+fn count_lost() {
+    RX_LOST.store(
+        RX_LOST.load(Ordering::Relaxed).saturating_add(1),
+        Ordering::Relaxed,
+    );
+}
+
+/// The main loop's side of the host link.
+pub struct HostLink {
+    rx: Consumer<'static, u8>,
+    tx: Producer<'static, u8>,
+}
+
+impl HostLink {
+    /// Splits the rings, hands the interrupt its ends and enables the receive interrupt.
+    /// Call once, after the HAL configured USART1.
+    pub fn start() -> Self {
+        // SAFETY: called once at boot, before USART1's interrupt is unmasked, so nothing
+        // else holds references to the queues or ISR.
+        let (rx, tx) = unsafe {
+            let (rp, rc) = (*(&raw mut RX_QUEUE)).split();
+            let (tp, tc) = (*(&raw mut TX_QUEUE)).split();
+            *(&raw mut ISR) = Some((rp, tc));
+            (rc, tp)
+        };
+        usart1().cr1().modify(|_, w| w.rxneie().set_bit());
+        // SAFETY: the handler only uses ISR (set above) and USART1.
+        unsafe { cortex_m::peripheral::NVIC::unmask(pac::Interrupt::USART1) };
+        HostLink { rx, tx }
+    }
+
+    /// Moves received bytes into `buf`; returns how many.
+    pub fn read(&mut self, buf: &mut [u8]) -> usize {
+        let mut n = 0;
+        while n < buf.len() {
+            let Some(b) = self.rx.dequeue() else { break };
+            buf[n] = b;
+            n += 1;
+        }
+        n
+    }
+
+    /// Free room in the transmit ring.
+    pub fn tx_room(&self) -> usize {
+        self.tx.capacity() - self.tx.len()
+    }
+
+    /// Queues `bytes` for the wire (at most [`HostLink::tx_room`] of them are taken);
+    /// returns how many were queued.
+    pub fn write(&mut self, bytes: &[u8]) -> usize {
+        let mut n = 0;
+        for &b in bytes {
+            if self.tx.enqueue(b).is_err() {
+                break;
+            }
+            n += 1;
+        }
+        if n > 0 {
+            // The handler clears TXEIE when the ring runs dry; set it inside a critical
+            // section so the read-modify-write of CR1 cannot interleave with the handler's.
+            cortex_m::interrupt::free(|_| usart1().cr1().modify(|_, w| w.txeie().set_bit()));
+        }
+        n
+    }
+}
+
+#[interrupt]
+fn USART1() {
+    let u = usart1();
+    // SAFETY: only this handler uses ISR after `HostLink::start`.
+    let Some((rx, tx)) = (unsafe { (*(&raw mut ISR)).as_mut() }) else {
+        return;
+    };
+    let sr = u.sr().read();
+    if sr.rxne().bit_is_set() || sr.ore().bit_is_set() {
+        // Reading SR then DR clears RXNE and the error flags (RM0008 §27.6.1).
+        let b = u.dr().read().dr().bits() as u8;
+        if sr.fe().bit_is_set() || sr.ne().bit_is_set() || sr.ore().bit_is_set() {
+            count_lost();
+        } else if rx.enqueue(b).is_err() {
+            count_lost();
+        }
+    }
+    if sr.txe().bit_is_set() && u.cr1().read().txeie().bit_is_set() {
+        match tx.dequeue() {
+            Some(b) => {
+                u.dr().write(|w| w.dr().set(u16::from(b)));
+            }
+            None => {
+                u.cr1().modify(|_, w| w.txeie().clear_bit());
+            }
+        }
+    }
+}
