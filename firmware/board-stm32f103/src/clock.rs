@@ -13,7 +13,10 @@
 //! next wrap: with the status register read once per interrupt, a pending update and a
 //! captured value below half the range mean the capture came after the wrap.
 
+use core::cell::RefCell;
 use core::sync::atomic::{AtomicU32, Ordering};
+
+use cortex_m::interrupt::Mutex;
 
 use dongle::crank_queue::{self, Overruns};
 use heapless::spsc::Producer;
@@ -38,15 +41,13 @@ pub static OVERRUNS: Overruns = Overruns::new();
 pub static OVERCAPTURES: AtomicU32 = AtomicU32::new(0);
 
 /// The interrupt's queue producer, handed over once by [`start`].
-static mut PRODUCER: Option<Producer<'static, ToothEvent>> = None;
+static PRODUCER: Mutex<RefCell<Option<Producer<'static, ToothEvent>>>> =
+    Mutex::new(RefCell::new(None));
 
 /// Configures TIM2 (9 MHz, CH1 / CH2 input capture on rising edges, update and capture
 /// interrupts) and starts it. Call once, with interrupts not yet unmasked for TIM2.
 pub fn start(tim: pac::TIM2, rcc: &mut pac::RCC, producer: Producer<'static, ToothEvent>) {
-    // SAFETY: TIM2's interrupt is still masked in the NVIC, so nothing else touches PRODUCER.
-    unsafe {
-        *(&raw mut PRODUCER) = Some(producer);
-    }
+    cortex_m::interrupt::free(|cs| PRODUCER.borrow(cs).replace(Some(producer)));
     pac::TIM2::enable(rcc);
     tim.psc().write(|w| w.psc().set(PSC));
     tim.arr().write(|w| w.arr().set(0xFFFF));
@@ -70,7 +71,8 @@ pub fn start(tim: pac::TIM2, rcc: &mut pac::RCC, producer: Producer<'static, Too
         w.cc2ie().set_bit()
     });
     tim.cr1().modify(|_, w| w.cen().set_bit());
-    // SAFETY: the handler below only touches TIM2, WRAPS and PRODUCER (set above).
+    // SAFETY: unmasking cannot break a critical section here; the handler below only
+    // touches TIM2, WRAPS and PRODUCER (set above).
     unsafe { cortex_m::peripheral::NVIC::unmask(pac::Interrupt::TIM2) };
 }
 
@@ -142,17 +144,18 @@ fn TIM2() {
         let n = OVERCAPTURES.load(Ordering::Relaxed);
         OVERCAPTURES.store(n.saturating_add(1), Ordering::Relaxed);
     }
-    // SAFETY: only this handler uses PRODUCER after `start` stored it.
-    if let Some(p) = unsafe { (*(&raw mut PRODUCER)).as_mut() } {
-        // Two edges in one interrupt go in time order.
-        let (first, second) = match (crank, cam) {
-            (Some(a), Some(b)) if b.time_ns < a.time_ns => (Some(b), Some(a)),
-            other => other,
-        };
-        for ev in [first, second].into_iter().flatten() {
-            crank_queue::push(p, &OVERRUNS, ev);
+    // Two edges in one interrupt go in time order.
+    let (first, second) = match (crank, cam) {
+        (Some(a), Some(b)) if b.time_ns < a.time_ns => (Some(b), Some(a)),
+        other => other,
+    };
+    cortex_m::interrupt::free(|cs| {
+        if let Some(p) = PRODUCER.borrow(cs).borrow_mut().as_mut() {
+            for ev in [first, second].into_iter().flatten() {
+                crank_queue::push(p, &OVERRUNS, ev);
+            }
         }
-    }
+    });
     if wrapped {
         WRAPS.store(wraps.wrapping_add(1), Ordering::Relaxed);
     }

@@ -8,7 +8,10 @@
 //! bytes. Transmission drains a ring on TXE so that writing a long reply never stalls the
 //! main loop (and the crank queue behind it).
 
+use core::cell::RefCell;
 use core::sync::atomic::{AtomicU32, Ordering};
+
+use cortex_m::interrupt::Mutex;
 
 use heapless::spsc::{Consumer, Producer, Queue};
 use stm32f1xx_hal::pac::{self, interrupt};
@@ -18,9 +21,11 @@ pub const RX_SLOTS: usize = 128;
 /// Reply bytes waiting for the wire: a few reply lines.
 pub const TX_SLOTS: usize = 256;
 
-static mut RX_QUEUE: Queue<u8, RX_SLOTS> = Queue::new();
-static mut TX_QUEUE: Queue<u8, TX_SLOTS> = Queue::new();
-static mut ISR: Option<(Producer<'static, u8>, Consumer<'static, u8>)> = None;
+/// The interrupt's ends of the rings, handed over once by [`HostLink::start`].
+static ISR: Mutex<RefCell<Option<IsrEnds>>> = Mutex::new(RefCell::new(None));
+
+/// Received bytes in, reply bytes out.
+type IsrEnds = (Producer<'static, u8>, Consumer<'static, u8>);
 
 /// Received bytes lost: ring full, or a framing / noise / overrun error on the line.
 pub static RX_LOST: AtomicU32 = AtomicU32::new(0);
@@ -46,20 +51,17 @@ pub struct HostLink {
 
 impl HostLink {
     /// Splits the rings, hands the interrupt its ends and enables the receive interrupt.
-    /// Call once, after the HAL configured USART1.
-    pub fn start() -> Self {
-        // SAFETY: called once at boot, before USART1's interrupt is unmasked, so nothing
-        // else holds references to the queues or ISR.
-        let (rx, tx) = unsafe {
-            let (rp, rc) = (*(&raw mut RX_QUEUE)).split();
-            let (tp, tc) = (*(&raw mut TX_QUEUE)).split();
-            *(&raw mut ISR) = Some((rp, tc));
-            (rc, tp)
-        };
+    /// Call once, after the HAL configured USART1; `None` if called twice.
+    pub fn start() -> Option<Self> {
+        let rxq = cortex_m::singleton!(: Queue<u8, RX_SLOTS> = Queue::new())?;
+        let txq = cortex_m::singleton!(: Queue<u8, TX_SLOTS> = Queue::new())?;
+        let (rp, rx) = rxq.split();
+        let (tx, tc) = txq.split();
+        cortex_m::interrupt::free(|cs| ISR.borrow(cs).replace(Some((rp, tc))));
         usart1().cr1().modify(|_, w| w.rxneie().set_bit());
         // SAFETY: the handler only uses ISR (set above) and USART1.
         unsafe { cortex_m::peripheral::NVIC::unmask(pac::Interrupt::USART1) };
-        HostLink { rx, tx }
+        Some(HostLink { rx, tx })
     }
 
     /// Moves received bytes into `buf`; returns how many.
@@ -99,18 +101,21 @@ impl HostLink {
 
 #[interrupt]
 fn USART1() {
+    cortex_m::interrupt::free(|cs| {
+        if let Some((rx, tx)) = ISR.borrow(cs).borrow_mut().as_mut() {
+            service(rx, tx);
+        }
+    });
+}
+
+fn service(rx: &mut Producer<'static, u8>, tx: &mut Consumer<'static, u8>) {
     let u = usart1();
-    // SAFETY: only this handler uses ISR after `HostLink::start`.
-    let Some((rx, tx)) = (unsafe { (*(&raw mut ISR)).as_mut() }) else {
-        return;
-    };
     let sr = u.sr().read();
     if sr.rxne().bit_is_set() || sr.ore().bit_is_set() {
         // Reading SR then DR clears RXNE and the error flags (RM0008 §27.6.1).
         let b = u.dr().read().dr().bits() as u8;
-        if sr.fe().bit_is_set() || sr.ne().bit_is_set() || sr.ore().bit_is_set() {
-            count_lost();
-        } else if rx.enqueue(b).is_err() {
+        let bad = sr.fe().bit_is_set() || sr.ne().bit_is_set() || sr.ore().bit_is_set();
+        if bad || rx.enqueue(b).is_err() {
             count_lost();
         }
     }

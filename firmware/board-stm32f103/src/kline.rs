@@ -12,7 +12,10 @@
 //! - `wait_until` busy-waits on the clock: the wake-up's 25 ms low phase must be held to
 //!   ±1 ms (ISO 14230-2 §5.2.4.2.3), finer than the main loop's sleep granularity.
 
+use core::cell::RefCell;
 use core::sync::atomic::{AtomicU32, Ordering};
+
+use cortex_m::interrupt::Mutex;
 
 use dongle::KLinePort;
 use heapless::spsc::{Consumer, Producer, Queue};
@@ -26,8 +29,11 @@ use crate::clock;
 /// Received bytes held for the tester (a K-line OBD response is at most 11 bytes per ECU).
 pub const RX_SLOTS: usize = 32;
 
-static mut RX_QUEUE: Queue<(Instant, u8), RX_SLOTS> = Queue::new();
-static mut ISR: Option<Producer<'static, (Instant, u8)>> = None;
+/// The interrupt's end of the receive ring, handed over once by [`UsartKLine::start`].
+static ISR: Mutex<RefCell<Option<RxProducer>>> = Mutex::new(RefCell::new(None));
+
+/// Time-stamped received bytes in.
+type RxProducer = Producer<'static, (Instant, u8)>;
 
 /// Bytes dropped: ring full, framing / noise error (breaks while the line is driven), overrun.
 pub static RX_DROPPED: AtomicU32 = AtomicU32::new(0);
@@ -53,18 +59,16 @@ pub struct UsartKLine {
 
 impl UsartKLine {
     /// Takes USART2's transmitter (configured by the HAL with PA2 in alternate-function
-    /// mode) and starts the time-stamping receive interrupt. Call once.
-    pub fn start(tx: Tx<pac::USART2>, pclk1_hz: u32) -> Self {
-        // SAFETY: called once at boot, before USART2's interrupt is unmasked.
-        let rx = unsafe {
-            let (p, c) = (*(&raw mut RX_QUEUE)).split();
-            *(&raw mut ISR) = Some(p);
-            c
-        };
+    /// mode) and starts the time-stamping receive interrupt. Call once; `None` if called
+    /// twice.
+    pub fn start(tx: Tx<pac::USART2>, pclk1_hz: u32) -> Option<Self> {
+        let q = cortex_m::singleton!(: Queue<(Instant, u8), RX_SLOTS> = Queue::new())?;
+        let (p, rx) = q.split();
+        cortex_m::interrupt::free(|cs| ISR.borrow(cs).replace(Some(p)));
         usart2().cr1().modify(|_, w| w.rxneie().set_bit());
         // SAFETY: the handler only uses ISR (set above), USART2 and the clock.
         unsafe { cortex_m::peripheral::NVIC::unmask(pac::Interrupt::USART2) };
-        UsartKLine { tx, rx, pclk1_hz }
+        Some(UsartKLine { tx, rx, pclk1_hz })
     }
 }
 
@@ -159,10 +163,14 @@ fn USART2() {
     let at = clock::now();
     // Reading SR then DR clears RXNE and the error flags (RM0008 §27.6.1).
     let b = u.dr().read().dr().bits() as u8;
-    // SAFETY: only this handler uses ISR after `UsartKLine::start`.
-    let producer = unsafe { (*(&raw mut ISR)).as_mut() };
     let bad = sr.fe().bit_is_set() || sr.ne().bit_is_set() || sr.ore().bit_is_set();
-    let kept = !bad && producer.is_some_and(|p| p.enqueue((at, b)).is_ok());
+    let kept = !bad
+        && cortex_m::interrupt::free(|cs| {
+            ISR.borrow(cs)
+                .borrow_mut()
+                .as_mut()
+                .is_some_and(|p| p.enqueue((at, b)).is_ok())
+        });
     if !kept {
         RX_DROPPED.store(
             RX_DROPPED.load(Ordering::Relaxed).saturating_add(1),

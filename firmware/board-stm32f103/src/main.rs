@@ -81,7 +81,9 @@ fn main() -> ! {
         &mut rcc,
     );
     let (_host_tx, _host_rx) = host.split();
-    let mut host = HostLink::start();
+    let Some(mut host) = HostLink::start() else {
+        safe_state::halt()
+    };
 
     // K-line.
     let kline_tx = gpioa.pa2.into_alternate_push_pull(&mut gpioa.crl);
@@ -92,7 +94,9 @@ fn main() -> ! {
         &mut rcc,
     );
     let (kline_tx, _kline_rx) = kline.split();
-    let kline = UsartKLine::start(kline_tx, pclk1);
+    let Some(kline) = UsartKLine::start(kline_tx, pclk1) else {
+        safe_state::halt()
+    };
 
     // CAN (bxCAN shares its SRAM with USB, which stays off).
     let can = dp.CAN.can(dp.USB, (gpioa.pa12, gpioa.pa11), &mut rcc);
