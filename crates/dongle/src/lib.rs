@@ -11,6 +11,7 @@
 pub mod app;
 pub mod board;
 pub mod can_bus;
+pub mod capture_clock;
 pub mod crank_queue;
 pub mod kline_bus;
 pub mod kline_port;

@@ -132,10 +132,7 @@ fn misfire_tap_names_cylinder_3() {
     assert!(b.dongle.tap().monitor().complete_cycles() > 300);
     let r = b.command("OBKM");
     let mut probs = [0u32; 4];
-    for line in r
-        .split(['\r', '\n'])
-        .filter(|l| l.starts_with("M "))
-    {
+    for line in r.split(['\r', '\n']).filter(|l| l.starts_with("M ")) {
         let f: Vec<&str> = line.split_whitespace().collect();
         let c = usize::from_str_radix(f[1], 16).unwrap();
         probs[c - 1] = u32::from_str_radix(f[2], 16).unwrap();

@@ -11,13 +11,15 @@
 //!
 //! A capture latched just after a wrap whose update flag is still pending belongs to the
 //! next wrap: with the status register read once per interrupt, a pending update and a
-//! captured value below half the range mean the capture came after the wrap.
+//! captured value below half the range mean the capture came after the wrap
+//! (`dongle::capture_clock::extend`, tested on the host).
 
 use core::cell::RefCell;
 use core::sync::atomic::{AtomicU32, Ordering};
 
 use cortex_m::interrupt::Mutex;
 
+use dongle::capture_clock;
 use dongle::crank_queue::{self, Overruns};
 use heapless::spsc::Producer;
 use misfire::ToothEvent;
@@ -86,17 +88,12 @@ fn tim2() -> &'static pac::tim2::RegisterBlock {
 pub fn ticks() -> u64 {
     cortex_m::interrupt::free(|_| {
         let t = tim2();
-        let wraps = u64::from(WRAPS.load(Ordering::Relaxed));
+        let wraps = WRAPS.load(Ordering::Relaxed);
         let cnt = t.cnt().read().cnt().bits();
         // An update pending (interrupt not yet run, we are in a critical section) with a
         // small count means the wrap happened before the count was read.
         let pending = t.sr().read().uif().bit_is_set();
-        let wraps = if pending && cnt < 0x8000 {
-            wraps + 1
-        } else {
-            wraps
-        };
-        (wraps << 16) | u64::from(cnt)
+        capture_clock::extend(wraps, pending, cnt)
     })
 }
 
@@ -105,9 +102,8 @@ pub fn now() -> Instant {
     Instant(ticks() / (TICK_HZ / 1_000_000))
 }
 
-/// Ticks to nanoseconds (9 ticks per microsecond).
 fn ns(ticks: u64) -> u64 {
-    ticks * 1_000 / (TICK_HZ / 1_000_000)
+    capture_clock::ticks_to_ns(ticks, TICK_HZ)
 }
 
 #[interrupt]
@@ -119,14 +115,7 @@ fn TIM2() {
     if wrapped {
         t.sr().write(|w| w.uif().clear_bit());
     }
-    let extend = |ccr: u16| -> u64 {
-        let w = if wrapped && ccr < 0x8000 {
-            wraps.wrapping_add(1)
-        } else {
-            wraps
-        };
-        (u64::from(w) << 16) | u64::from(ccr)
-    };
+    let extend = |ccr: u16| capture_clock::extend(wraps, wrapped, ccr);
     // Reading CCRx clears CCxIF.
     let crank = sr
         .cc1if()
