@@ -38,6 +38,11 @@ pub const INIT_LIMIT: Duration = Duration::from_secs(4);
 /// Longest blocking request: P3 + request bytes + one P2* window (ISO 14230-4 §6, 5 s) with
 /// margin; the tester's own timeouts end it earlier.
 pub const REQUEST_LIMIT: Duration = Duration::from_secs(6);
+/// A 5-baud initialisation that failed this recently (on the port's clock) is not repeated
+/// for the other 5-baud protocol: the protocol search tries ISO 9141-2 and then KWP 5-baud
+/// right after it, and both use the same address-0x33 initialisation (ISO 9141-2 §5.2.2,
+/// ISO 14230-2 §5.2.4.1), whose key bytes tell the two apart.
+pub const SAME_SEARCH: Duration = Duration::from_millis(200);
 /// Loop steps a blocking call may take (each is a byte, an action or a wait).
 const MAX_STEPS: u32 = 100_000;
 
@@ -101,6 +106,7 @@ pub struct KLineObdBus<K> {
     tester: Tester,
     frames: Deque<Vec<u8, MAX_RX_FRAME>, RX_FRAMES>,
     dropped: u32,
+    five_baud_failed: Option<Instant>,
 }
 
 impl<K> core::fmt::Debug for KLineObdBus<K> {
@@ -121,6 +127,7 @@ impl<K: KLinePort> KLineObdBus<K> {
             tester: Tester::default(),
             frames: Deque::new(),
             dropped: 0,
+            five_baud_failed: None,
         }
     }
 
@@ -246,17 +253,29 @@ impl<K: KLinePort> KLineObdBus<K> {
             _ => InitMode::FiveBaud,
         };
         let start = self.port.now();
+        let just_failed = self
+            .five_baud_failed
+            .is_some_and(|t| start.saturating_since(t) < SAME_SEARCH);
+        if mode == InitMode::FiveBaud && just_failed {
+            return Err(BusFault::InitFailed);
+        }
         self.frames.clear();
         self.tester.connect(start, mode);
         let until = start + INIT_LIMIT;
         loop {
             match self.next_event_blocking(until) {
-                Some(Event::Connected { protocol, .. }) if protocol == want => return Ok(()),
+                Some(Event::Connected { protocol, .. }) if protocol == want => {
+                    self.five_baud_failed = None;
+                    return Ok(());
+                }
                 // Key bytes of the other 5-baud protocol: the session stays open.
                 Some(Event::Connected { .. }) => return Err(BusFault::InitFailed),
                 Some(Event::Error(_)) | None => {
                     self.tester.disconnect();
                     self.port.release();
+                    if mode == InitMode::FiveBaud {
+                        self.five_baud_failed = Some(self.port.now());
+                    }
                     return Err(BusFault::InitFailed);
                 }
                 Some(_) => {}
@@ -320,6 +339,7 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
         self.tester.disconnect();
         self.port.release();
         self.frames.clear();
+        self.five_baud_failed = None;
     }
 
     fn supply_millivolts(&mut self) -> Option<u32> {

@@ -31,6 +31,28 @@ impl CanPort for NoCanNode {
     }
 }
 
+/// A CAN controller that queues every frame and never hears an answer (a controller in
+/// automatic retransmission before it reaches error passive): each CAN protocol of the
+/// search costs its whole response timeout.
+#[derive(Debug, Default)]
+struct SilentCan {
+    sent: u32,
+}
+
+impl CanPort for SilentCan {
+    fn open(&mut self, _bitrate: u32, _now: Instant) -> Result<(), CanFault> {
+        Ok(())
+    }
+    fn close(&mut self) {}
+    fn transmit(&mut self, _frame: &CanFrame, _now: Instant) -> Result<(), CanFault> {
+        self.sent += 1;
+        Ok(())
+    }
+    fn receive(&mut self, _now: Instant) -> Option<CanFrame> {
+        None
+    }
+}
+
 struct Bench<P: CanPort> {
     dongle: Dongle<P, 4, SimKLine<2>>,
 }
@@ -178,6 +200,17 @@ fn atsp0_search_finds_the_kline_when_no_can_ecu_answers() {
 }
 
 #[test]
+fn the_search_times_out_through_silent_can_and_then_finds_the_kline() {
+    let mut b = Bench::new(SilentCan::default(), &[EcuConfig::new(K::KwpFast, 0x10)]);
+    let out = b.command("0100");
+    assert!(out.contains("SEARCHING..."), "{out:?}");
+    assert!(out.contains("41 00 98 18 00 00"), "{out:?}");
+    // One request on each of the four ISO 15765-4 protocols before the K-line.
+    assert_eq!(b.dongle.port_mut().sent, 4);
+    assert!(b.command("ATDPN").contains("A5"));
+}
+
+#[test]
 fn a_kwp_ecu_found_by_the_iso9141_try_is_not_initialised_twice() {
     let mut b = Bench::new(NoCanNode::default(), &[EcuConfig::new(K::Kwp5Baud, 0x10)]);
     let before = b.now();
@@ -210,8 +243,17 @@ fn no_kline_ecu_fails_the_init_and_the_search_in_bounded_time() {
     assert!(out.contains("BUS INIT: ...ERROR"), "{out:?}");
     assert!(b.now() - before < Duration::from_secs(5));
     assert!(b.command("ATSP0").contains("OK"));
+    let before = b.now();
     let out = b.command("0100");
     assert!(out.contains("UNABLE TO CONNECT"), "{out:?}");
+    // One 5-baud initialisation serves protocols 3 and 4, then one fast init for 5.
+    let took = b.now() - before;
+    assert!(took < Duration::from_millis(3_600), "{took:?}");
+    // A protocol set by hand tries its own initialisation again.
+    assert!(b.command("ATSP4").contains("OK"));
+    let before = b.now();
+    assert!(b.command("0100").contains("BUS INIT: ...ERROR"));
+    assert!(b.now() - before > Duration::from_secs(2));
 }
 
 #[test]
