@@ -167,7 +167,7 @@ impl<const N: usize> MonitorConfig<N> {
             ResidualKind::ModelReference(Reference::Learn { cycles: 0 }) => {
                 Err(ConfigError::Reference)
             }
-            ResidualKind::ModelReference(Reference::Fixed(r)) if r[..n].iter().any(|&v| v == 0) => {
+            ResidualKind::ModelReference(Reference::Fixed(r)) if r[..n].contains(&0) => {
                 Err(ConfigError::Reference)
             }
             _ => Ok(()),

@@ -13,6 +13,9 @@
 //!   through the monitor, serialisable for the CLI).
 #![no_std]
 #![forbid(unsafe_code)]
+// Matrix and per-cylinder code indexes several arrays with one index; iterator rewrites of
+// those loops read worse than the equations they implement.
+#![allow(clippy::needless_range_loop)]
 
 #[cfg(any(test, feature = "std"))]
 extern crate std;

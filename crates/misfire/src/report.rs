@@ -101,6 +101,26 @@ impl AnalyzeConfig {
         Ok(Self::new(cylinders, firing_order, wheel, tdc))
     }
 
+    /// Flags over metadata (issue 2: "metadata comment keys are defaults; flags override
+    /// them"): each `Some` argument wins over the file's key; a setting in neither gives
+    /// `Err(Missing(key))`.
+    pub fn resolve(
+        meta: &Metadata,
+        cylinders: Option<u8>,
+        firing_order: Option<Vec<u8>>,
+        wheel: Option<Wheel>,
+        tdc_offset_deg: Option<f64>,
+    ) -> Result<Self, AnalyzeError> {
+        let merged = Metadata {
+            cylinders: cylinders.or(meta.cylinders),
+            firing_order: firing_order.or_else(|| meta.firing_order.clone()),
+            wheel: wheel.or(meta.wheel),
+            tdc_offset_deg: tdc_offset_deg.or(meta.tdc_offset_deg),
+            other: Vec::new(),
+        };
+        Self::from_metadata(&merged)
+    }
+
     /// The threshold in use.
     pub fn threshold(&self) -> f64 {
         self.threshold
@@ -260,6 +280,63 @@ pub struct Report {
     pub cycle_rows: Vec<CycleRow>,
 }
 
+impl Report {
+    /// The state of every cycle (cylinder numbers), for [`crate::analysis::convergence`] and
+    /// [`crate::analysis::reliability`].
+    pub fn states(&self) -> Vec<u8> {
+        self.cycle_rows.iter().map(|r| r.state).collect()
+    }
+
+    /// Residual rows (deg/s, one per cycle) for [`crate::analysis::histogram`].
+    pub fn residual_rows(&self) -> Vec<Vec<f64>> {
+        self.cycle_rows.iter().map(|r| r.residual.clone()).collect()
+    }
+
+    /// This run as one labelled instance of the ROC study ([`crate::analysis::roc`]).
+    pub fn labelled(&self, faulty: Vec<u8>) -> crate::analysis::roc::LabelledRun {
+        crate::analysis::roc::LabelledRun {
+            transition_counts: self.transition_counts.clone(),
+            faulty,
+        }
+    }
+
+    /// A few lines a mechanic can read: which cylinder, how sure, how much data.
+    pub fn summary(&self) -> String {
+        let n = f64::from(self.cylinders.max(1));
+        let mut out = String::new();
+        out.push_str(&format!(
+            "{} engine cycles analysed ({} crank sync losses, {} phase errors).\n",
+            self.cycles, self.sync_losses, self.phase_errors
+        ));
+        if self.suspect_cylinders.is_empty() {
+            let max = self
+                .limiting_probability
+                .iter()
+                .copied()
+                .fold(0.0, f64::max);
+            out.push_str(&format!(
+                "No misfiring cylinder: every cylinder's share is at most {:.0} % (even share {:.0} %, alarm above {:.0} %).\n",
+                100.0 * max,
+                100.0 / n,
+                100.0 * self.threshold
+            ));
+        } else {
+            for &c in &self.suspect_cylinders {
+                let p = self.limiting_probability[usize::from(c) - 1];
+                out.push_str(&format!(
+                    "Cylinder {c} is losing power: it is the weakest cylinder in {:.0} % of cycles in the long run (even share {:.0} %).\n",
+                    100.0 * p,
+                    100.0 / n
+                ));
+            }
+        }
+        if self.cycles < 400 {
+            out.push_str("Fewer than 400 cycles: the thesis needs 400-500 for a firm result; record longer.\n");
+        }
+        out
+    }
+}
+
 /// Runs `events` through the monitor and summarises the run.
 pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
     events: I,
@@ -359,6 +436,25 @@ pub fn analyze<I: IntoIterator<Item = ToothEvent>>(
         events,
         cycle_rows: rows,
     })
+}
+
+/// Learns the model reference `w_hat` of Eq 6.8 ("tuned offline on a healthy engine",
+/// section 6.2.3) as the per-cylinder mean peak over the first `cycles` complete cycles of a
+/// healthy run; use it as [`ResidualChoice::ModelFixed`] for later runs of the same engine
+/// (deg/s, by cylinder number). A fixed reference absorbs per-cylinder biases such as
+/// tone-wheel tooth-spacing error, which the uniform reference (Eq 6.7) cannot.
+pub fn learn_reference<I: IntoIterator<Item = ToothEvent>>(
+    healthy: I,
+    cfg: &AnalyzeConfig,
+    cycles: u16,
+) -> Result<Vec<f64>, AnalyzeError> {
+    let mut c = cfg.clone();
+    c.residual = ResidualChoice::ModelLearned { cycles };
+    let r = analyze(healthy, &c)?;
+    if r.complete_cycles < u32::from(cycles) {
+        return Err(AnalyzeError::NoCycles);
+    }
+    Ok(r.reference)
 }
 
 /// Writes the `--events` file: `tdc_time_us,cylinder,metric,misfire`.

@@ -31,6 +31,11 @@ fn healthy_engine_stays_near_uniform() {
     }
     let total: u32 = r.state_counts.iter().sum();
     assert_eq!(total, r.cycles);
+    assert!(
+        r.summary().contains("No misfiring cylinder"),
+        "{}",
+        r.summary()
+    );
 }
 
 #[test]
@@ -94,6 +99,13 @@ fn reference_learned_on_a_healthy_run_then_fixed() {
     );
     let mut faulty = Synth::new(4, &[1, 3, 4, 2], Wheel::W36_1, 1000.0);
     faulty.gains[0] = 0.7; // a weak cylinder 1
+    let learned =
+        misfire::report::learn_reference(healthy.generate(200), &cfg(&healthy), 50).unwrap();
+    assert_eq!(learned, r.reference);
+    assert_eq!(
+        misfire::report::learn_reference(healthy.generate(20), &cfg(&healthy), 50),
+        Err(AnalyzeError::NoCycles)
+    );
     let mut c2 = cfg(&faulty);
     c2.residual = ResidualChoice::ModelFixed(r.reference.clone());
     let r2 = analyze(faulty.generate(200), &c2).unwrap();
@@ -236,6 +248,9 @@ fn events_rows_are_per_combustion_and_in_time_order() {
             .filter(|e| e.misfire)
             .all(|e| e.cylinder == 2)
     );
+    let text = r.summary();
+    assert!(text.contains("Cylinder 2 is losing power"), "{text}");
+    assert!(text.contains("Fewer than 400 cycles"), "{text}");
     let mut out = Vec::new();
     misfire::report::write_events_csv(&mut out, &r.events).unwrap();
     let text = String::from_utf8(out).unwrap();
@@ -254,4 +269,111 @@ fn events_rows_are_per_combustion_and_in_time_order() {
         assert!(json.get(key).is_some(), "{key}");
     }
     assert!(json["p_n"].get("2").is_some() && json["p_n"].get("10").is_some());
+}
+
+#[test]
+fn flags_override_metadata() {
+    let meta = misfire::io::event_csv::read_tooth_csv(
+        b"# wheel=36-1 cylinders=4 firing_order=1-3-4-2 tdc_offset_deg=90\ntime_us,channel\n",
+    )
+    .unwrap()
+    .meta;
+    let c = AnalyzeConfig::resolve(&meta, None, None, Some(Wheel::W60_2), None).unwrap();
+    assert_eq!(
+        (c.cylinders, c.wheel, c.tdc_offset_deg),
+        (4, Wheel::W60_2, 90.0)
+    );
+    assert_eq!(c.firing_order, vec![1, 3, 4, 2]);
+    let empty = misfire::io::event_csv::Metadata::default();
+    assert_eq!(
+        AnalyzeConfig::resolve(&empty, Some(4), None, None, None).unwrap_err(),
+        AnalyzeError::Missing("firing_order")
+    );
+    let bad = AnalyzeConfig::resolve(
+        &empty,
+        Some(4),
+        Some(vec![1, 2, 2, 4]),
+        Some(Wheel::W36_1),
+        Some(0.0),
+    )
+    .unwrap();
+    assert!(matches!(
+        analyze(Vec::new(), &bad),
+        Err(AnalyzeError::Config(_))
+    ));
+}
+
+#[test]
+fn a_spurious_cam_edge_is_a_phase_error_not_a_wrong_cycle() {
+    let mut s = Synth::new(4, &[1, 3, 4, 2], Wheel::W36_1, 1000.0);
+    s.gains[1] = 0.0;
+    let mut ev = s.generate(100);
+    let clean = analyze(ev.clone(), &cfg(&s)).unwrap();
+    // A cam edge half a cycle away from the real ones, in cycle 50.
+    let cams: Vec<usize> = ev
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.channel == Channel::Cam)
+        .map(|(i, _)| i)
+        .collect();
+    let mid = (cams[50] + cams[51]) / 2;
+    let mut spurious = ev[mid];
+    spurious.channel = Channel::Cam;
+    ev.insert(mid + 1, spurious);
+    let r = analyze(ev, &cfg(&s)).unwrap();
+    assert_eq!(r.phase_errors, 2);
+    assert!(
+        r.cycles + 2 >= clean.cycles && r.cycles < clean.cycles,
+        "{} vs {}",
+        r.cycles,
+        clean.cycles
+    );
+    assert_eq!(r.suspect_cylinders, vec![2]);
+    assert_eq!(
+        r.state_counts[0] + r.state_counts[2] + r.state_counts[3],
+        0,
+        "{:?}",
+        r.state_counts
+    );
+}
+
+#[test]
+fn analysis_views_of_runs_roc_convergence_histograms_reliability() {
+    use misfire::analysis::{convergence, histogram, reliability, roc};
+    let mut runs = Vec::new();
+    let mut faulty_states = Vec::new();
+    let mut faulty_rows = Vec::new();
+    for seed in 0..6u64 {
+        let mut s = Synth::new(4, &[1, 3, 4, 2], Wheel::W36_1, 900.0);
+        s.seed = seed;
+        let truth = if seed % 2 == 0 {
+            s.misfire_prob[(seed % 4) as usize] = 0.5;
+            vec![(seed % 4 + 1) as u8]
+        } else {
+            vec![]
+        };
+        let r = analyze(s.generate(150), &cfg(&s)).unwrap();
+        if seed == 0 {
+            faulty_states = r.states();
+            faulty_rows = r.residual_rows();
+        }
+        runs.push(r.labelled(truth));
+    }
+    let study = roc::roc_study(&runs);
+    assert!((study[0].2 - 0.5).abs() < 1e-9, "n = 0 is chance");
+    assert!(study[3].2 > 0.95, "limit: {}", study[3].2);
+    assert!(
+        study[2].2 >= study[1].2 - 1e-9,
+        "n = 10 at least as good as n = 2"
+    );
+    // Figure 7.7: pi of the faulty cylinder (1) converges upwards.
+    let c = convergence::pi_over_cycles(&faulty_states, 4, 25);
+    assert!(c.last().unwrap().1[0] > 0.4 && c.last().unwrap().1[0] > c[0].1[0]);
+    // Figure 7.4: the misfiring cylinder's residual histogram is shifted.
+    let h = histogram::residual_histograms(&faulty_rows, 20);
+    assert!(h[0].mean > h[1].mean && h[0].mean > h[2].mean && h[0].mean > h[3].mean);
+    // Section 7.5.4: cylinder 1's reliability ends lower than cylinder 3's.
+    let r1 = reliability::reliability(&faulty_states, 1, 20);
+    let r3 = reliability::reliability(&faulty_states, 3, 20);
+    assert!(r1.last().unwrap().reliability < r3.last().unwrap().reliability);
 }

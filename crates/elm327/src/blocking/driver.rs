@@ -1,5 +1,6 @@
 //! The blocking ELM327 driver: commands, init, requests, re-init after an adapter reset.
 
+use std::collections::BTreeMap;
 use std::io::{ErrorKind, Read, Write};
 use std::vec::Vec;
 
@@ -43,6 +44,8 @@ pub struct Stats {
     pub reinits: u32,
     /// Drains after a timeout or an out-of-step reply.
     pub resyncs: u32,
+    /// Messages dropped because they answered an earlier request.
+    pub stale_messages: u32,
 }
 
 /// How long the link must be quiet for a drain to end, and the most a drain takes.
@@ -58,9 +61,14 @@ pub struct Elm327<L, C = StdClock> {
     x: Exchange,
     cfg: Config,
     session: Option<Session>,
+    /// The last request line sent (what a bare CR repeats).
     last_request: Option<Vec<u8>>,
+    learned: BTreeMap<Vec<u8>, u8>,
     stats: Stats,
 }
+
+/// Requests whose responder count is remembered.
+const MAX_LEARNED: usize = 256;
 
 fn reset_seen(reply: &[u8]) -> bool {
     lines(reply).any(|l| classify(l) == Line::Error(AdapterError::LvReset))
@@ -84,6 +92,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
             cfg,
             session: None,
             last_request: None,
+            learned: BTreeMap::new(),
             stats: Stats::default(),
         }
     }
@@ -139,6 +148,19 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
         }
     }
 
+    /// After a timeout the adapter may still be busy and answer late: stop it with one
+    /// space (any character stops an ELM327 operation: `STOPPED`; an idle ELM327 ignores
+    /// spaces) and drop everything until the link is quiet.
+    fn resync(&mut self) -> Result<(), DriverError> {
+        self.stats.resyncs += 1;
+        self.link
+            .write_all(b" ")
+            .and_then(|_| self.link.flush())
+            .map_err(|e| DriverError::Io(e.kind()))?;
+        self.stats.bytes_written += 1;
+        self.drain()
+    }
+
     /// Send one command line (no CR; empty = bare CR) and read its reply up to the prompt.
     /// Returns the reply with the echo removed. After a timeout the next call drains first.
     pub fn command(&mut self, cmd: &[u8], timeout: Duration) -> Result<Vec<u8>, DriverError> {
@@ -149,8 +171,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
 
     fn exchange(&mut self, cmd: &[u8], timeout: Duration) -> Result<(Vec<u8>, bool), DriverError> {
         if self.x.desynced() {
-            self.stats.resyncs += 1;
-            self.drain()?;
+            self.resync()?;
         }
         let out = self
             .x
@@ -189,6 +210,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
     pub fn init(&mut self) -> Result<&Session, DriverError> {
         self.session = None;
         self.last_request = None;
+        self.learned.clear();
         let mut init = Init::new(self.cfg);
         let mut step = init.step(None, self.clock.now());
         loop {
@@ -201,7 +223,14 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                         .ok_or(DriverError::Init(InitError::NoAdapter));
                 }
                 Step::Done(Err(e)) => return Err(DriverError::Init(e)),
-                Step::Send { command, timeout } => {
+                Step::Send {
+                    command,
+                    timeout,
+                    resync,
+                } => {
+                    if resync {
+                        self.resync()?;
+                    }
                     let r = match self.exchange(&command, timeout) {
                         Ok(r) => Ok(r),
                         Err(DriverError::Exchange(e)) => Err(e),
@@ -242,11 +271,13 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 .session
                 .as_ref()
                 .ok_or(DriverError::Init(InitError::NoAdapter))?;
-            let cmd = command_for(session, req, self.last_request.as_deref())
+            let learned = self.learned.get(req).copied();
+            let line = command_for(session, req, None, learned).map_err(DriverError::Request)?;
+            let cmd = command_for(session, req, self.last_request.as_deref(), learned)
                 .map_err(DriverError::Request)?;
             let fmt = session.reply_format();
             let used_repeat = cmd.is_empty();
-            let used_suffix = crate::host::request::expected_count(session, req).is_some();
+            let used_suffix = crate::host::request::expected_count(session, req, learned).is_some();
             let reply = match self.exchange(&cmd, self.cfg.command_timeout) {
                 Ok((r, _)) => r,
                 Err(e) => {
@@ -265,8 +296,29 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 continue;
             }
             match parse_response(&reply, &fmt) {
-                Ok(r) => {
-                    self.last_request = Some(req.to_vec());
+                Ok(mut r) => {
+                    let before = r.messages.len();
+                    r.messages.retain(|m| answers(req, &m.data));
+                    self.stats.stale_messages += (before - r.messages.len()) as u32;
+                    if r.messages.is_empty() {
+                        // Only a late answer to an earlier request came (a slow ECU): ask
+                        // again once; then it is gone.
+                        self.last_request = None;
+                        if retried {
+                            return Err(DriverError::Reply(ReplyError::Adapter(
+                                AdapterError::NoData,
+                            )));
+                        }
+                        retried = true;
+                        continue;
+                    }
+                    self.last_request = Some(line.to_vec());
+                    if req.first() == Some(&0x01) && self.learned.len() < MAX_LEARNED {
+                        // How many ECUs answer this PID: the next count suffix waits for
+                        // exactly them (a PID only the engine ECU has returns at once).
+                        self.learned
+                            .insert(req.to_vec(), r.messages.len().min(15) as u8);
+                    }
                     return Ok(r);
                 }
                 Err(ReplyError::Adapter(AdapterError::Unknown))
@@ -289,6 +341,25 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 }
             }
         }
+    }
+}
+
+/// True when `msg` answers `req` (SAE J1979: response SID = request SID + 0x40 and the
+/// PID / InfoType / MID / TID echoed, or a negative response `7F SID NRC`), false for a
+/// late answer to an earlier request.
+pub fn answers(req: &[u8], msg: &[u8]) -> bool {
+    let (Some(&sid), Some(&rsid)) = (req.first(), msg.first()) else {
+        return false;
+    };
+    if rsid == 0x7F {
+        return msg.get(1) == Some(&sid);
+    }
+    if rsid != sid.wrapping_add(0x40) {
+        return false;
+    }
+    match (sid, req.get(1)) {
+        (0x01 | 0x02 | 0x05 | 0x06 | 0x08 | 0x09, Some(pid)) => msg.get(1) == Some(pid),
+        _ => true,
     }
 }
 
