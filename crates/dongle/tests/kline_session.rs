@@ -292,3 +292,17 @@ fn an_unanswered_pid_is_no_data() {
     let out = b.command("0142");
     assert!(out.contains("NO DATA"), "{out:?}");
 }
+
+#[test]
+fn two_ecus_answer_on_two_lines() {
+    let mut tcm = EcuConfig::new(K::Iso9141, 0x18);
+    tcm.answers_init = false;
+    tcm.timing.p2 = Duration::from_millis(45);
+    let mut b = Bench::new(NoCanNode::default(), &[iso9141(), tcm]);
+    assert!(b.command("ATSP3").contains("OK"));
+    assert!(b.command("ATH1").contains("OK"));
+    let out = b.command("0100");
+    assert!(out.contains("48 6B 10 41 00 98 18 00 00"), "{out:?}");
+    assert!(out.contains("48 6B 18 41 00 98 18 00 00"), "{out:?}");
+    assert!(b.line().ecu(1).expect("tcm").in_session());
+}
