@@ -10,6 +10,7 @@
 
 pub mod app;
 pub mod board;
+pub mod bxcan_timing;
 pub mod can_bus;
 pub mod capture_clock;
 pub mod crank_queue;

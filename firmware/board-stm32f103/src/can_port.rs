@@ -40,15 +40,10 @@ pub static TX_REPLACED: AtomicU32 = AtomicU32::new(0);
 /// a bus held dominant never lets it).
 const SYNC_TIMEOUT: Duration = Duration::from_millis(5);
 
-/// The BTR value for `bitrate` on a 36 MHz APB1 clock, per the table above.
+/// The BTR value for `bitrate` on the 36 MHz APB1 clock, per the table above
+/// (`dongle::bxcan_timing`, checked by host tests).
 pub fn bit_timing(bitrate: u32) -> Option<u32> {
-    match bitrate {
-        500_000 => Some(0x001E_0003),
-        250_000 => Some(0x001C_0008),
-        125_000 => Some(0x001C_0011),
-        50_000 => Some(0x001C_002C),
-        _ => None,
-    }
+    dongle::bxcan_timing::btr(bitrate)
 }
 
 /// The board's CAN port.
