@@ -346,7 +346,9 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
 
 /// True when `msg` answers `req` (SAE J1979: response SID = request SID + 0x40 and the
 /// PID / InfoType / MID / TID echoed, or a negative response `7F SID NRC`), false for a
-/// late answer to an earlier request.
+/// late answer to an earlier request. A service 01 request may name up to six PIDs (ISO
+/// 15765-4 / J1979 §6.1 on CAN); each ECU answers with the ones it supports, so its reply may
+/// start with any of them.
 pub fn answers(req: &[u8], msg: &[u8]) -> bool {
     let (Some(&sid), Some(&rsid)) = (req.first(), msg.first()) else {
         return false;
@@ -358,8 +360,29 @@ pub fn answers(req: &[u8], msg: &[u8]) -> bool {
         return false;
     }
     match (sid, req.get(1)) {
-        (0x01 | 0x02 | 0x05 | 0x06 | 0x08 | 0x09, Some(pid)) => msg.get(1) == Some(pid),
+        (0x01, Some(_)) => msg.get(1).is_some_and(|pid| req[1..].contains(pid)),
+        (0x02 | 0x05 | 0x06 | 0x08 | 0x09, Some(pid)) => msg.get(1) == Some(pid),
         _ => true,
+    }
+}
+
+#[cfg(test)]
+mod answers_tests {
+    use super::answers;
+
+    #[test]
+    fn multi_pid_replies_may_start_with_any_requested_pid() {
+        let req = [0x01, 0x0C, 0x0D, 0x05];
+        assert!(answers(&req, &[0x41, 0x0C, 0x1A, 0xF8, 0x0D, 0x00]));
+        // The transmission ECU supports only vehicle speed: its reply starts with 0D.
+        assert!(answers(&req, &[0x41, 0x0D, 0x00]));
+        assert!(
+            !answers(&req, &[0x41, 0x42, 0x36, 0xB0]),
+            "late answer to 01 42"
+        );
+        assert!(answers(&[0x09, 0x02], &[0x49, 0x02, 0x01]));
+        assert!(!answers(&[0x09, 0x02], &[0x49, 0x04, 0x01]));
+        assert!(answers(&[0x01, 0x0C], &[0x7F, 0x01, 0x12]));
     }
 }
 

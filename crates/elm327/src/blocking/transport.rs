@@ -39,6 +39,12 @@ pub fn transport_error(e: DriverError) -> TransportError {
         DriverError::Exchange(ExchangeError::Timeout) => TransportError::Timeout,
         DriverError::Exchange(x) => TransportError::Protocol(format!("exchange: {x:?}")),
         DriverError::Disconnected => TransportError::Disconnected("link closed".to_string()),
+        DriverError::Io(
+            kind @ (std::io::ErrorKind::BrokenPipe
+            | std::io::ErrorKind::ConnectionReset
+            | std::io::ErrorKind::ConnectionAborted
+            | std::io::ErrorKind::NotConnected),
+        ) => TransportError::Disconnected(kind.to_string()),
         DriverError::Io(kind) => TransportError::Io(kind.to_string()),
         DriverError::Init(InitError::NoVehicle(_)) => TransportError::NoResponse,
         DriverError::Init(InitError::NoAdapter) => {
