@@ -140,16 +140,26 @@ impl Wheel {
         if i >= self.teeth() {
             return None;
         }
+        // 32-bit arithmetic where it cannot overflow (a 64-bit division is a library call on
+        // a Cortex-M3, and this runs for every tooth).
+        const SAFE: u16 = (u32::MAX / REV_MDEG) as u16;
+        if let Wheel::ExtraTooth { positions: 0 } | Wheel::MissingTooth { positions: 0, .. } = *self
+        {
+            return None;
+        }
         Some(match *self {
+            Wheel::MissingTooth { positions, .. } if i <= SAFE => {
+                (i as u32 * REV_MDEG) / positions as u32
+            }
             Wheel::MissingTooth { positions, .. } => {
                 ((i as u64 * REV_MDEG as u64) / positions as u64) as u32
             }
             Wheel::ExtraTooth { positions } => {
-                let pitch = REV_MDEG as u64 / positions as u64;
+                let pitch = REV_MDEG / positions as u32;
                 if i == 0 {
                     0
                 } else {
-                    (pitch / 2 + (i as u64 - 1) * pitch) as u32
+                    pitch / 2 + (i as u32 - 1) * pitch
                 }
             }
         })
