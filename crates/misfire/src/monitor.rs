@@ -236,16 +236,19 @@ impl<const N: usize> Monitor<N> {
 
     /// Feeds one edge.
     pub fn handle(&mut self, ev: ToothEvent) -> Output<N> {
+        // One `Output` written in place: returning it through each layer would copy its
+        // ~180 bytes twice per tooth (a measurable share of the per-tooth cost on an M3).
+        let mut out = Output::NONE;
         match ev.channel {
-            Channel::Crank => self.on_crank(ev.time_ns),
+            Channel::Crank => self.on_crank(ev.time_ns, &mut out),
             Channel::Cam => {
                 if self.cfg.phase != PhaseSource::Ignition {
                     self.phase.on_cam();
                 }
-                Output::NONE
             }
-            Channel::Ignition(c) => self.on_ignition(c),
+            Channel::Ignition(c) => out.sync = self.on_ignition(c),
         }
+        out
     }
 
     fn drop_cycle(&mut self) {
@@ -261,12 +264,12 @@ impl<const N: usize> Monitor<N> {
         self.last_cycle = None;
     }
 
-    fn on_ignition(&mut self, c: u8) -> Output<N> {
+    fn on_ignition(&mut self, c: u8) -> Option<SyncEvent> {
         if self.cfg.phase == PhaseSource::Cam || !self.decoder.is_confirmed() {
-            return Output::NONE;
+            return None;
         }
         let (Some(pos), Some(crank)) = (self.cfg.firing_position(c), self.last_crank) else {
-            return Output::NONE;
+            return None;
         };
         let tdc = self.cfg.tdc_angle_mdeg(pos);
         let sync = match self.phase.on_ignition(crank, tdc) {
@@ -283,29 +286,23 @@ impl<const N: usize> Monitor<N> {
                 .revolution()
                 .map(|r| crank + u32::from(r) * crate::wheel::REV_MDEG);
         }
-        Output {
-            sync,
-            ..Output::NONE
-        }
+        sync
     }
 
-    fn on_crank(&mut self, time_ns: u64) -> Output<N> {
+    fn on_crank(&mut self, time_ns: u64, out: &mut Output<N>) {
         let prev_time = self.decoder.last_time_ns();
         let tooth = match self.decoder.on_edge(time_ns) {
-            Decoded::Searching => return Output::NONE,
+            Decoded::Searching => return,
             Decoded::Lost { reason, .. } => {
                 self.drop_all();
-                return Output {
-                    sync: Some(SyncEvent::Lost(reason)),
-                    ..Output::NONE
-                };
+                out.sync = Some(SyncEvent::Lost(reason));
+                return;
             }
-            Decoded::Tooth(t) if !t.confirmed => return Output::NONE,
+            Decoded::Tooth(t) if !t.confirmed => return,
             Decoded::Tooth(t) => t,
         };
         self.last_crank = Some(tooth.angle_mdeg);
         let (change, cycle_angle) = self.phase.on_tooth(tooth.angle_mdeg, tooth.index == 0);
-        let mut out = Output::NONE;
         match change {
             PhaseChange::None => {}
             PhaseChange::Acquired => out.sync = Some(SyncEvent::PhaseAcquired),
@@ -317,19 +314,12 @@ impl<const N: usize> Monitor<N> {
         }
         let Some(c) = cycle_angle else {
             self.last_cycle = None;
-            return out;
+            return;
         };
         if let Some(c_prev) = self.last_cycle {
-            self.on_interval(
-                c_prev,
-                prev_time,
-                tooth.period_ns,
-                tooth.interval_mdeg,
-                &mut out,
-            );
+            self.on_interval(c_prev, prev_time, tooth.period_ns, tooth.interval_mdeg, out);
         }
         self.last_cycle = Some(c);
-        out
     }
 
     fn on_interval(
