@@ -3,7 +3,7 @@
 //! slow stroke per cycle, 40 cycles (2840 edges) generated in RAM, then timed with SysTick.
 #![no_std]
 #![no_main]
-use cortex_m::peripheral::{syst::SystClkSource, SYST};
+use cortex_m::peripheral::{SYST, syst::SystClkSource};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use misfire::{Monitor, MonitorConfig, ToothEvent, Wheel};
