@@ -366,6 +366,13 @@ pub fn answers(req: &[u8], msg: &[u8]) -> bool {
     }
 }
 
+fn is_idle(kind: ErrorKind) -> bool {
+    matches!(
+        kind,
+        ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted
+    )
+}
+
 #[cfg(test)]
 mod answers_tests {
     use super::answers;
@@ -384,11 +391,4 @@ mod answers_tests {
         assert!(!answers(&[0x09, 0x02], &[0x49, 0x04, 0x01]));
         assert!(answers(&[0x01, 0x0C], &[0x7F, 0x01, 0x12]));
     }
-}
-
-fn is_idle(kind: ErrorKind) -> bool {
-    matches!(
-        kind,
-        ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted
-    )
 }
