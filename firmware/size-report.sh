@@ -5,6 +5,7 @@
 # The stack is whatever RAM is left; the script demands at least 4 KiB of it.
 set -euo pipefail
 elf=$1; flash_budget=$2; ram_budget=$3
+[ -f "$elf" ] || { echo "no such firmware image: $elf"; exit 1; }
 size=$(find "$(rustc --print sysroot)" -name llvm-size -type f | head -n1)
 [ -n "$size" ] || { echo "llvm-size not found: rustup component add llvm-tools"; exit 1; }
 read -r flash ram < <("$size" -A "$elf" | awk '

@@ -28,12 +28,17 @@ impl Drop for Qemu {
 }
 
 fn image() -> Option<PathBuf> {
-    let elf = std::env::var_os("OBDKIT_QEMU_ELF")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                .join("../../firmware/target/thumbv7m-none-eabi/release/obdkit-dongle-qemu")
-        });
+    if let Some(elf) = std::env::var_os("OBDKIT_QEMU_ELF").map(PathBuf::from) {
+        // Asked for explicitly (firmware/ci.sh): a missing image is a failure, not a skip.
+        assert!(
+            elf.exists(),
+            "OBDKIT_QEMU_ELF={} does not exist",
+            elf.display()
+        );
+        return Some(elf);
+    }
+    let elf = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../firmware/target/thumbv7m-none-eabi/release/obdkit-dongle-qemu");
     elf.exists().then_some(elf)
 }
 
