@@ -2,8 +2,9 @@
 //! (misfire counting, fuel-trim and O2-sensor monitors, DTC memory, readiness, counters
 //! since clear), advanced together in fixed steps so that it is deterministic per seed.
 
+use crate::crank::CrankSim;
 use crate::dtc::{self, Dtc, DtcStore};
-use crate::misfire_truth::MisfireCounter;
+use crate::misfire_counter::MisfireCounter;
 use crate::readiness::{Monitor, Readiness};
 use crate::scenario::Scenario;
 use crate::vehicle::{CYLINDERS, Snapshot, Vehicle};
@@ -32,6 +33,7 @@ pub struct EcuIdentity {
 pub struct Car {
     vehicle: Vehicle,
     misfire: MisfireCounter,
+    crank: CrankSim,
     /// Engine ECU fault memory.
     pub dtcs: DtcStore,
     /// Engine ECU readiness monitors.
@@ -63,7 +65,8 @@ impl Car {
         let cvn_e = 0x1A2B_0000 | (seed as u32 & 0xFFFF);
         Car {
             vehicle,
-            misfire: MisfireCounter::new(scenario, seed),
+            misfire: MisfireCounter::default(),
+            crank: CrankSim::new(scenario, seed),
             dtcs: DtcStore::default(),
             readiness: Readiness::default(),
             vin: vin::generate(seed),
@@ -110,6 +113,16 @@ impl Car {
     /// Misfire counters (Mode 06 MIDs A1-A5).
     pub fn misfire(&self) -> &MisfireCounter {
         &self.misfire
+    }
+
+    /// The simulated crank and its misfire monitor (Markov counters, per-cylinder counts).
+    pub fn crank(&self) -> &CrankSim {
+        &self.crank
+    }
+
+    /// The simulated crank, to drain its tooth events.
+    pub fn crank_mut(&mut self) -> &mut CrankSim {
+        &mut self.crank
     }
 
     /// Distance since codes cleared, km (PID 31).
@@ -168,22 +181,21 @@ impl Car {
             self.readiness.warm_s += dt;
         }
 
-        // Misfire monitor: 1000-revolution windows.
-        for w in self.misfire.advance(t, dt, s.rpm) {
+        // Misfire monitor: the crank model's cycles through the monitor, 1000-revolution
+        // windows of its verdicts.
+        let verdicts = self.crank.advance(t, dt, s.rpm, s.load_pct);
+        for w in verdicts.into_iter().filter_map(|v| self.misfire.record(v)) {
             if w.failed {
                 self.misfire_fails += 1;
-                let total: u32 = w.counts.iter().sum();
-                let (cyl, worst) = w
-                    .counts
-                    .iter()
-                    .enumerate()
-                    .max_by_key(|(_, c)| **c)
-                    .map(|(i, c)| (i, *c))
-                    .unwrap_or((0, 0));
-                let code = if worst as f64 >= 0.8 * total as f64 {
-                    dtc::misfire_dtc(cyl + 1)
-                } else {
-                    dtc::P0300
+                // A cylinder code when one cylinder has at least twice the misfires of any
+                // other; otherwise random/multiple (P0300).
+                let mut order: Vec<(usize, u32)> = w.counts.iter().copied().enumerate().collect();
+                order.sort_by(|a, b| b.1.cmp(&a.1));
+                let code = match order.as_slice() {
+                    [(cyl, first), (_, second), ..] if *first >= 2 * *second => {
+                        dtc::misfire_dtc(cyl + 1)
+                    }
+                    _ => dtc::P0300,
                 };
                 if self.misfire_fails >= 2 {
                     self.dtcs.confirm(code, &s);

@@ -5,7 +5,7 @@
 //!   ([`can_bus::SimCan`]: exact frame times, arbitration, ECUs on `obd_isotp::EcuEndpoint`)
 //!   and a K-line ([`kline_bus::SimKLine`]: byte times, echo, line levels, ECUs on
 //!   `obd_kline::EcuResponder`); the ECUs listen on the bus of the car's protocol only.
-//! - [`car::Car`] is the engine and its ECU's memory ([`vehicle`] physics, [`misfire_truth`],
+//! - [`car::Car`] is the engine and its ECU's memory ([`vehicle`] physics, [`crank`] (engine-sim model + misfire monitor), [`misfire_counter`],
 //!   [`dtc`], [`readiness`]); [`server::serve`] answers SAE J1979 services 01-0A from it.
 //! - [`fault::Faults`] injects dropped/corrupted/late frames, wrong sequence numbers,
 //!   response-pending, busy-repeat and an ECU that stops answering.
@@ -19,11 +19,12 @@ pub mod can_ecu;
 pub mod can_timing;
 pub mod car;
 pub mod clock;
+pub mod crank;
 pub mod dtc;
 pub mod fault;
 pub mod fuzzing;
 pub mod kline_bus;
-pub mod misfire_truth;
+pub mod misfire_counter;
 pub mod protocol;
 pub mod readiness;
 pub mod responder;

@@ -18,7 +18,7 @@ pub enum Scenario {
 }
 
 /// Engine run time (s) after which cylinder 3 begins to misfire in [`Scenario::Misfire3`].
-pub const MISFIRE3_ONSET_S: f64 = 90.0;
+pub const MISFIRE3_ONSET_S: f64 = 60.0;
 
 impl Scenario {
     /// Every scenario.
