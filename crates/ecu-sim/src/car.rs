@@ -184,18 +184,28 @@ impl Car {
         // Misfire monitor: the crank model's cycles through the monitor, 1000-revolution
         // windows of its verdicts.
         let verdicts = self.crank.advance(t, dt, s.rpm, s.load_pct);
-        for w in verdicts.into_iter().filter_map(|v| self.misfire.record(v)) {
+        let windows: Vec<_> = verdicts
+            .into_iter()
+            .filter_map(|v| self.misfire.record(v))
+            .collect();
+        for w in windows {
             if w.failed {
                 self.misfire_fails += 1;
-                // A cylinder code when one cylinder has at least twice the misfires of any
-                // other; otherwise random/multiple (P0300).
-                let mut order: Vec<(usize, u32)> = w.counts.iter().copied().enumerate().collect();
-                order.sort_by(|a, b| b.1.cmp(&a.1));
-                let code = match order.as_slice() {
-                    [(cyl, first), (_, second), ..] if *first >= 2 * *second => {
-                        dtc::misfire_dtc(cyl + 1)
-                    }
-                    _ => dtc::P0300,
+                // The window's failure names a cylinder when one cylinder has more than half
+                // of this driving cycle's misfires (more of them than one window holds, so
+                // less noisy); otherwise random/multiple (P0300).
+                let counts = self.misfire.this_cycle;
+                let total: u32 = counts.iter().sum();
+                let (cyl, worst) = counts
+                    .iter()
+                    .enumerate()
+                    .max_by_key(|(_, c)| **c)
+                    .map(|(i, c)| (i, *c))
+                    .unwrap_or((0, 0));
+                let code = if 2 * worst > total {
+                    dtc::misfire_dtc(cyl + 1)
+                } else {
+                    dtc::P0300
                 };
                 if self.misfire_fails >= 2 {
                     self.dtcs.confirm(code, &s);
@@ -296,8 +306,16 @@ mod tests {
         assert!(pending_at.is_some());
         assert_eq!(car.dtcs.confirmed, vec![dtc::misfire_dtc(3)]);
         assert_eq!(car.dtcs.freeze.unwrap().dtc, dtc::misfire_dtc(3));
+        // Counts come from the monitor on the simulated crank: cylinder 3 dominates, and
+        // the engine model really misfired cylinder 3 only.
         let m = car.misfire();
-        assert!(m.this_cycle[2] > 10 * (m.this_cycle[0] + 1));
+        assert!(m.this_cycle[2] > 2 * m.this_cycle[0], "{:?}", m.this_cycle);
+        assert!(m.this_cycle[2] > 10 * (m.this_cycle[1] + m.this_cycle[3] + 1));
+        let truth = car.crank().true_misfires();
+        assert!(
+            truth[2] > 0 && truth[0] + truth[1] + truth[3] == 0,
+            "{truth:?}"
+        );
     }
 
     #[test]

@@ -722,7 +722,9 @@ mod tests {
         let m6c1 = serve(&mut c, Engine, Framing::Can, Functional, &[0x06, 0xA2]);
         let count1 = u16::from_be_bytes([m6c1[0][13], m6c1[0][14]]);
         assert!(
-            count3 > 50 && count3 > 10 * (count1 + 1),
+            // From the monitor on the simulated crank (cylinder 1, which fires just before
+            // 3, collects some of its misfires; see crank.rs).
+            count3 > 50 && count3 > 2 * count1,
             "{count3} {count1}"
         );
         assert_eq!(
