@@ -162,6 +162,22 @@ pub struct CycleVerdict {
     pub misfire: Option<u8>,
 }
 
+/// A snapshot of the crank monitor's results for a misfire screen.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MisfireStatus {
+    /// Chain of the counted misfire cycles' states ([`CrankSim::markov`]); its
+    /// `limiting_q30` is the thesis's limiting probability per cylinder.
+    pub markov: MarkovCounters<CYLINDERS>,
+    /// The thesis's chain over every evaluated cycle ([`CrankSim::all_states`]).
+    pub all_states: MarkovCounters<CYLINDERS>,
+    /// Cycles counted as a misfire of each cylinder since engine start.
+    pub counts: [u64; CYLINDERS],
+    /// Combustions the engine model really misfired, per cylinder (ground truth).
+    pub true_misfires: [u64; CYLINDERS],
+    /// Cycles the monitor evaluated since engine start.
+    pub evaluated_cycles: u64,
+}
+
 /// Engine model plus misfire monitor; see the module docs.
 #[derive(Clone, Debug)]
 pub struct CrankSim {
@@ -456,6 +472,17 @@ impl CrankSim {
         &self.all_states
     }
 
+    /// The monitor's results in one value.
+    pub fn status(&self) -> MisfireStatus {
+        MisfireStatus {
+            markov: self.markov.clone(),
+            all_states: self.all_states.clone(),
+            counts: self.flagged,
+            true_misfires: self.truth,
+            evaluated_cycles: self.evaluated,
+        }
+    }
+
     /// Cycles counted as a misfire of each cylinder since start (not reset by service 04).
     pub fn flagged(&self) -> [u64; CYLINDERS] {
         self.flagged
@@ -506,5 +533,105 @@ impl CrankSim {
     /// Tooth events discarded because nobody drained them in time.
     pub fn dropped_events(&self) -> u64 {
         self.dropped_events
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use misfire::Channel;
+
+    #[test]
+    fn tooth_times_stay_monotonic_across_operating_points_and_drain_in_order() {
+        let mut c = CrankSim::new(Scenario::Healthy, 7);
+        let mut all = Vec::new();
+        let mut t = 0.0;
+        // Idle, a ramp through several rpm bins and loads, and back.
+        for k in 0..300 {
+            let rpm = if k < 100 {
+                800.0
+            } else if k < 200 {
+                800.0 + 10.0 * f64::from(k - 100)
+            } else {
+                1500.0
+            };
+            let load = if k < 150 { 20.0 } else { 40.0 };
+            c.advance(t, 0.1, rpm, load);
+            t += 0.1;
+            all.extend(c.drain_events());
+        }
+        assert!(c.simulators_built() >= 5, "{}", c.simulators_built());
+        assert_eq!(c.build_errors(), 0);
+        assert!(all.windows(2).all(|w| w[0].time_ns <= w[1].time_ns));
+        let cams = all.iter().filter(|e| e.channel == Channel::Cam).count();
+        // One cam edge per engine cycle: about rpm / 120 per second.
+        assert!((280..=330).contains(&cams), "{cams}");
+        assert_eq!(c.drain_events().count(), 0);
+        assert_eq!(c.dropped_events(), 0);
+        // A healthy crank: evaluated cycles, no misfire in the model, (almost) none counted.
+        assert!(c.evaluated_cycles() > 200);
+        assert_eq!(c.true_misfires(), [0; CYLINDERS]);
+        assert!(c.flagged().iter().sum::<u64>() <= 2, "{:?}", c.flagged());
+    }
+
+    #[test]
+    fn misfire3_at_idle_is_counted_on_cylinder_3_and_dominates_the_chain() {
+        let mut c = CrankSim::new(Scenario::Misfire3, 11);
+        let mut t = 0.0;
+        while t < MISFIRE3_ONSET_S + MISFIRE3_RAMP_S + 90.0 {
+            c.advance(t, 0.1, 780.0, 20.0);
+            t += 0.1;
+        }
+        let f = c.flagged();
+        let truth = c.true_misfires();
+        assert!(
+            truth[2] > 50 && truth[0] + truth[1] + truth[3] == 0,
+            "{truth:?}"
+        );
+        assert!(f[2] > 2 * f[0] && f[2] > 5 * (f[1] + f[3] + 1), "{f:?}");
+        // Counted misfires never exceed the model's misfires by much (some are the noise).
+        assert!(f[2] <= truth[2], "{f:?} {truth:?}");
+        let pi = c.markov().limiting_q30(200);
+        assert!(pi[2] > pi[0] && pi[2] > pi[1] && pi[2] > pi[3], "{pi:?}");
+        let s = c.status();
+        assert_eq!(s.counts, f);
+        assert_eq!(s.true_misfires, truth);
+    }
+
+    #[test]
+    fn garbage_operating_points_are_ignored_or_clamped_never_a_panic() {
+        let mut c = CrankSim::new(Scenario::Misfire3, 1);
+        for (rpm, dt, load) in [
+            (f64::NAN, 0.1, 20.0),
+            (800.0, f64::INFINITY, 20.0),
+            (-5.0, 0.1, 20.0),
+            (800.0, -1.0, f64::NAN),
+            (0.0, 0.1, 20.0),
+        ] {
+            assert!(c.advance(100.0, dt, rpm, load).is_empty());
+        }
+        assert_eq!(c.simulators_built(), 0);
+        // Far outside the bins: clamped to the highest bin, still simulated.
+        c.advance(100.0, 0.1, 1.0e6, 1.0e6);
+        assert_eq!(
+            c.model_rpm(),
+            Some(RPM_BIN_BASE * RPM_BIN_RATIO.powi(RPM_BINS))
+        );
+        c.advance(100.0, 240.0, 1.0, -50.0);
+        assert_eq!(c.model_rpm(), Some(RPM_BIN_BASE));
+        assert_eq!(c.build_errors(), 0);
+    }
+
+    #[test]
+    fn injected_probability_follows_the_scenario() {
+        assert_eq!(misfire3_probability(Scenario::Healthy, 500.0), 0.0);
+        assert_eq!(
+            misfire3_probability(Scenario::Misfire3, MISFIRE3_ONSET_S),
+            0.0
+        );
+        let half =
+            misfire3_probability(Scenario::Misfire3, MISFIRE3_ONSET_S + MISFIRE3_RAMP_S / 2.0);
+        assert!((half - MISFIRE3_PEAK / 2.0).abs() < 1e-12);
+        assert_eq!(misfire3_probability(Scenario::Misfire3, 1e4), MISFIRE3_PEAK);
     }
 }

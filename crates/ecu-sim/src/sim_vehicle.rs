@@ -4,6 +4,7 @@
 use crate::can_bus::SimCan;
 use crate::car::Car;
 use crate::clock::{Clock, VirtualClock};
+use crate::crank::MisfireStatus;
 use crate::fault::Faults;
 use crate::kline_bus::SimKLine;
 use crate::protocol::Protocol;
@@ -84,6 +85,18 @@ impl SimVehicle {
         } else {
             self.kline.fast_forward(secs);
         }
+    }
+
+    /// The simulated crank's misfire monitor results (Markov counters, per-cylinder counts),
+    /// for the misfire screen; the ECU's own Mode 06 view is [`crate::car::Car::misfire`].
+    pub fn misfire_status(&mut self) -> MisfireStatus {
+        self.car_mut().crank().status()
+    }
+
+    /// The crank and cam tooth events simulated since the last call (at most
+    /// [`crate::crank::RECENT_CAPACITY`]), oldest first, for a host-side monitor.
+    pub fn drain_tooth_events(&mut self) -> Vec<misfire::ToothEvent> {
+        self.car_mut().crank_mut().drain_events().collect()
     }
 
     /// Split into the two buses (for links that own them).
