@@ -106,6 +106,94 @@ fn j1979_mode06_misfire_counts_round_trip_on_can() {
             "{p}: {} vs {truth}",
             count(3)
         );
-        assert!(count(3) > 10.0 * (count(1) + 1.0), "{p}");
+        // The counts come from the misfire monitor on the simulated crank: cylinder 1, which
+        // fires just before 3, collects some of its misfires (ecu_sim::crank).
+        assert!(
+            count(3) > 2.0 * count(1),
+            "{p}: {} vs {}",
+            count(3),
+            count(1)
+        );
+        assert!(count(3) > 5.0 * (count(2) + count(4) + 1.0), "{p}");
+    }
+}
+
+fn healthy_client(p: Protocol) -> Client<backends::sim::SimTransport> {
+    let mut t = open(p, Scenario::Healthy);
+    t.fast_forward(30.0);
+    Client::new(t)
+}
+
+/// SAE J1979 §6.9 InfoTypes 04 and 06: every ECU's calibration IDs and CVNs decode to the
+/// car's own identity, on every protocol.
+#[test]
+fn j1979_calibration_ids_and_cvns_round_trip_on_every_protocol() {
+    for p in Protocol::ALL {
+        let mut c = healthy_client(p);
+        let ids = c.calibration_ids().unwrap_or_else(|e| panic!("{p}: {e}"));
+        let cvns = c.cvns().unwrap_or_else(|e| panic!("{p}: {e}"));
+        let car = c.transport_mut().car_mut();
+        let (eng, trans) = (car.engine_id.clone(), car.trans_id.clone());
+        for (ecu, want) in [(engine_id(p), &eng), (transmission_id(p), &trans)] {
+            let got = ids
+                .iter()
+                .find(|v| v.ecu == ecu)
+                .unwrap_or_else(|| panic!("{p}: no calibration IDs from {ecu:?} in {ids:?}"));
+            assert_eq!(got.value, want.cal_ids, "{p} {ecu:?}");
+            let got = cvns
+                .iter()
+                .find(|v| v.ecu == ecu)
+                .unwrap_or_else(|| panic!("{p}: no CVNs from {ecu:?} in {cvns:?}"));
+            assert_eq!(got.value, want.cvns, "{p} {ecu:?}");
+        }
+    }
+}
+
+/// SAE J1979 §6.9 InfoType 0A (CAN only; the K-line ECUs do not support it, as InfoType 0A
+/// is defined for ISO 15765-4): each ECU's name decodes to its acronym and text.
+#[test]
+fn j1979_ecu_names_round_trip_on_can() {
+    for p in Protocol::ALL.into_iter().filter(|p| p.is_can()) {
+        let mut c = healthy_client(p);
+        let names = c.ecu_names().unwrap_or_else(|e| panic!("{p}: {e}"));
+        let car = c.transport_mut().car_mut();
+        let (eng, trans) = (car.engine_id.name.clone(), car.trans_id.name.clone());
+        for (ecu, (acronym, text)) in [(engine_id(p), eng), (transmission_id(p), trans)] {
+            let got = names
+                .iter()
+                .find(|v| v.ecu == ecu)
+                .unwrap_or_else(|| panic!("{p}: no name from {ecu:?} in {names:?}"));
+            assert!(
+                got.value.starts_with(&acronym) && got.value.trim_end().ends_with(&text),
+                "{p} {ecu:?}: {:?} vs {acronym} {text}",
+                got.value
+            );
+        }
+    }
+}
+
+/// SAE J1979 §6.9 InfoType 08 (spark ignition in-use performance tracking): the engine's
+/// counters decode, in order, to the values the simulated ECU keeps, on every protocol.
+#[test]
+fn j1979_in_use_performance_round_trip_on_every_protocol() {
+    for p in Protocol::ALL {
+        let mut c = healthy_client(p);
+        let r = c
+            .in_use_performance(0x08)
+            .unwrap_or_else(|e| panic!("{p}: {e}"));
+        let want = ecu_sim::server::in_use_performance(c.transport_mut().car_mut());
+        let e = r
+            .iter()
+            .find(|v| v.ecu == engine_id(p))
+            .unwrap_or_else(|| panic!("{p}: no IUPR from the engine in {r:?}"));
+        assert_eq!(e.value.info_type, 0x08, "{p}");
+        let got: Vec<u16> = e.value.counters.iter().map(|(_, v)| *v).collect();
+        assert_eq!(got, want.to_vec(), "{p}");
+        let names: Vec<&str> = e.value.counters.iter().map(|(n, _)| *n).collect();
+        assert_eq!(
+            &names[..4],
+            &["OBDCOND", "IGNCNTR", "CATCOMP1", "CATCOND1"],
+            "{p}"
+        );
     }
 }

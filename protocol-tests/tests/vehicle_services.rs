@@ -118,7 +118,7 @@ fn j1979_6_2_freeze_frame_on_every_protocol() {
 
 /// SAE J1979 §6.6 (service 06, ISO 15765-4 layout): MID A1-A5 misfire monitor results,
 /// TIDs 0B (EWMA) and 0C (this cycle), unit and scaling 0x24 (counts); cylinder 3's count
-/// dominates. K-line uses the legacy TID layout (§6.6 non-CAN), checked on TID 05.
+/// (from the car's own misfire monitor on the simulated crank) dominates. K-line uses the legacy TID layout (§6.6 non-CAN), checked on TID 05.
 #[test]
 fn j1979_6_6_mode06_misfire_counts() {
     for p in Protocol::ALL {
@@ -142,7 +142,9 @@ fn j1979_6_6_mode06_misfire_counts() {
             let c3 = count(&mut t, 0xA4);
             let c1 = count(&mut t, 0xA2);
             let all = count(&mut t, 0xA1);
-            assert!(c3 > 100 && c3 > 10 * (c1 + 1), "{p}: {c3} vs {c1}");
+            // Counted by the misfire monitor on the simulated crank: cylinder 1, which fires
+            // just before 3, collects some of its misfires (ecu_sim::crank).
+            assert!(c3 > 100 && c3 > 2 * c1, "{p}: {c3} vs {c1}");
             assert!(all >= c3);
         } else {
             let r = ask(&mut t, &[0x06, 0x05]);

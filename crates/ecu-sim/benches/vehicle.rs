@@ -1,10 +1,13 @@
-//! CPU cost of the simulated vehicle: one simulated minute of the car model (misfire
-//! draw, monitors included), and one functional 01 00 exchange on the in-memory CAN bus
-//! (request frame, two ECU answers, on a virtual clock).
+//! CPU cost of the simulated vehicle: one simulated minute of the car model (engine-sim
+//! crank model, misfire monitor, operating-point calibrations and ECU monitors included),
+//! one simulated second of the crank alone at a steady operating point (what the TUI pays
+//! per second of real time once the operating points are built), and one functional 01 00
+//! exchange on the in-memory CAN bus (request frame, two ECU answers, on a virtual clock).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ecu_sim::can_bus::SimCan;
 use ecu_sim::car::Car;
+use ecu_sim::crank::CrankSim;
 use ecu_sim::{Clock, Protocol, Scenario, VirtualClock};
 use obd_wire::{CanFrame, CanId, Duration};
 use std::hint::black_box;
@@ -18,6 +21,30 @@ fn car_minute(c: &mut Criterion) {
             black_box(car.snapshot().rpm)
         })
     });
+}
+
+fn crank_second(c: &mut Criterion) {
+    for rpm in [800.0, 2400.0] {
+        let mut crank = CrankSim::new(Scenario::Misfire3, 1);
+        // Past the onset and the ramp: cylinder 3 misfires at its full rate.
+        let mut t = 200.0;
+        // Build and calibrate the operating point first.
+        for _ in 0..10 {
+            crank.advance(t, 0.1, rpm, 25.0);
+            t += 0.1;
+        }
+        c.bench_function(&format!("crank: 1 s at {rpm} rpm (model + monitor)"), |b| {
+            b.iter(|| {
+                let mut n = 0;
+                for _ in 0..10 {
+                    n += crank.advance(t, 0.1, rpm, 25.0).len();
+                    t += 0.1;
+                }
+                crank.drain_events().count();
+                black_box(n)
+            })
+        });
+    }
 }
 
 fn can_exchange(c: &mut Criterion) {
@@ -42,5 +69,5 @@ fn can_exchange(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, car_minute, can_exchange);
+criterion_group!(benches, car_minute, crank_second, can_exchange);
 criterion_main!(benches);
