@@ -62,11 +62,18 @@ impl Car {
     pub fn new(scenario: Scenario, seed: u64) -> Self {
         let vehicle = Vehicle::new(scenario, seed);
         let start_coolant = vehicle.snapshot().coolant_c;
+        // The crank's first operating point (the cold idle after the first step) is built
+        // now, so that the first requests of a real-time session are not delayed by it.
+        let mut crank = CrankSim::new(scenario, seed);
+        let mut first = vehicle.clone();
+        first.step(STEP_S);
+        let s1 = first.snapshot();
+        crank.prepare(s1.run_time_s, s1.rpm, s1.load_pct);
         let cvn_e = 0x1A2B_0000 | (seed as u32 & 0xFFFF);
         Car {
             vehicle,
             misfire: MisfireCounter::default(),
-            crank: CrankSim::new(scenario, seed),
+            crank,
             dtcs: DtcStore::default(),
             readiness: Readiness::default(),
             vin: vin::generate(seed),

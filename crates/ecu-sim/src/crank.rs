@@ -354,6 +354,40 @@ impl CrankSim {
         self.last_misfire = None;
     }
 
+    /// Make `p` the current operating point, building and calibrating it if new; false if
+    /// its simulator cannot be built.
+    fn enter(&mut self, p: Point) -> bool {
+        if self.current == Some(p) {
+            return true;
+        }
+        if !self.sims.contains_key(&p) {
+            match self.build(p) {
+                Some(c) => {
+                    self.simulators_built += 1;
+                    self.sims.insert(p, c);
+                }
+                None => {
+                    self.build_errors += 1;
+                    return false;
+                }
+            }
+        }
+        self.current = Some(p);
+        self.new_monitor(p);
+        true
+    }
+
+    /// Build and calibrate the operating point of (`t`, `rpm`, `load_pct`) now, without
+    /// running the crank, so that the first [`CrankSim::advance`] there does not pay for it
+    /// (a real-time ECU answering within P2 should not stall on it). Invalid values are
+    /// ignored.
+    pub fn prepare(&mut self, t: f64, rpm: f64, load_pct: f64) {
+        if rpm.is_finite() && rpm > 0.0 && t.is_finite() {
+            let p = self.point_for(t, rpm, load_pct);
+            self.enter(p);
+        }
+    }
+
     /// Run the crank for `dt` s at the car's `rpm` and calculated `load_pct` at engine run
     /// time `t` s; returns the verdict on each cycle the monitor evaluated meanwhile.
     pub fn advance(&mut self, t: f64, dt: f64, rpm: f64, load_pct: f64) -> Vec<CycleVerdict> {
@@ -368,21 +402,8 @@ impl CrankSim {
         }
         self.owed_cycles -= n;
         let p = self.point_for(t, rpm, load_pct);
-        if self.current != Some(p) {
-            if !self.sims.contains_key(&p) {
-                match self.build(p) {
-                    Some(c) => {
-                        self.simulators_built += 1;
-                        self.sims.insert(p, c);
-                    }
-                    None => {
-                        self.build_errors += 1;
-                        return verdicts;
-                    }
-                }
-            }
-            self.current = Some(p);
-            self.new_monitor(p);
+        if !self.enter(p) {
+            return verdicts;
         }
         let Some(cached) = self.sims.get_mut(&p) else {
             return verdicts;

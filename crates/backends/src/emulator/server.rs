@@ -70,12 +70,14 @@ pub fn spawn_pty(opts: DongleOptions) -> io::Result<DongleHandle> {
     let control = Arc::new(Control::default());
     let c = control.clone();
     let p = path.clone();
+    // Build the car (and drive it `driven_s`, which runs the crank model) before the port
+    // is handed out, so that a client's first probe is answered at once.
+    let mut dongle = VirtualDongle::new(opts);
     let thread = std::thread::Builder::new()
         .name("virtual-dongle-pty".into())
         .spawn(move || {
             let _keep_open = slave;
             let mut link = SerialStream::from_port(Box::new(master), &p);
-            let mut dongle = VirtualDongle::new(opts);
             dongle.serve(&mut link, &c)
         })?;
     Ok(DongleHandle {
@@ -95,10 +97,11 @@ pub fn spawn_tcp(addr: &str, opts: DongleOptions) -> io::Result<DongleHandle> {
     let local = listener.local_addr()?;
     let control = Arc::new(Control::default());
     let c = control.clone();
+    // As for the pty: the car is built and driven before the port is handed out.
+    let mut dongle = VirtualDongle::new(opts);
     let thread = std::thread::Builder::new()
         .name("virtual-dongle-tcp".into())
         .spawn(move || {
-            let mut dongle = VirtualDongle::new(opts);
             while !c.stop.load(Ordering::SeqCst) {
                 match listener.accept() {
                     Ok((mut s, _)) => {

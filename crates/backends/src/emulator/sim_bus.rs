@@ -17,7 +17,7 @@ use ecu_sim::Clock;
 use ecu_sim::SimVehicle;
 use ecu_sim::can_bus::SimCan;
 use ecu_sim::kline_bus::SimKLine;
-use ecu_sim::misfire_truth::MisfireCounter;
+use ecu_sim::misfire_counter::MisfireCounter;
 use ecu_sim::vehicle::CYLINDERS;
 use elm327::Protocol;
 use elm327::dongle::{BusFault, ObdBus, TxFrame};
@@ -291,7 +291,9 @@ impl ObdBus for SimBus {
 }
 
 impl SimBus {
-    fn misfire(&mut self) -> (&MisfireCounter, f64) {
+    /// The ECU's misfire counters and the crank monitor's limiting probability per
+    /// cylinder (Q30).
+    fn misfire(&mut self) -> (&MisfireCounter, [u32; CYLINDERS]) {
         let car_on_can = self.can.protocol().is_can();
         // Let the car run up to the bus clock (it otherwise advances only on requests).
         let car = if car_on_can {
@@ -301,16 +303,17 @@ impl SimBus {
             self.kline.fast_forward(0.0);
             self.kline.car_mut()
         };
-        let t = car.time_s();
-        (car.misfire(), t)
+        let pi = car.crank().markov().limiting_q30(200);
+        (car.misfire(), pi)
     }
 }
 
-/// The tap over the simulated engine. The simulator has no crank-wheel model, so there
-/// are no tooth events (`OBKT` streams nothing); `OBKM` / `OBKMS` report one round of four
-/// records (one per cylinder) at first and after each completed 1000-revolution window:
-/// the simulated misfire probability (ground truth, not a monitor's estimate) and the
-/// misfires the ECU counted this driving cycle.
+/// The tap over the simulated engine. `OBKT` streams nothing yet (the simulated crank's
+/// tooth events, `ecu_sim::crank`, are not decoded into tooth indexes here); `OBKM` /
+/// `OBKMS` report one round of four records (one per cylinder) at first and after each
+/// completed 1000-revolution window: the limiting probability of the misfire monitor that
+/// runs on the simulated crank (thesis section 6.2.5) and the misfires the ECU counted this
+/// driving cycle.
 impl TapSource for SimBus {
     fn next_tooth(&mut self) -> Option<ToothRecord> {
         None
@@ -319,14 +322,14 @@ impl TapSource for SimBus {
     fn next_cylinder(&mut self) -> Option<CylinderRecord> {
         let cursor = self.tap_cursor;
         let last = self.last_tap_window;
-        let (m, t) = self.misfire();
+        let (m, pi) = self.misfire();
         let windows = m.windows;
         if cursor == 0 && last == Some(windows) {
             return None;
         }
         let rec = CylinderRecord {
             cylinder: cursor as u8 + 1,
-            probability: (m.probability(cursor, t) * 10_000.0).round().min(10_000.0) as u16,
+            probability: (u64::from(pi[cursor]) * 10_000 >> 30).min(10_000) as u16,
             misfires: m.this_cycle[cursor],
         };
         self.tap_cursor = (cursor + 1) % CYLINDERS;
