@@ -634,12 +634,13 @@ mod tests {
         assert_eq!(c.simulators_built(), 0);
         // Far outside the bins: clamped to the highest bin, still simulated.
         c.advance(100.0, 0.1, 1.0e6, 1.0e6);
-        assert_eq!(
-            c.model_rpm(),
-            Some(RPM_BIN_BASE * RPM_BIN_RATIO.powi(RPM_BINS))
-        );
+        let top = RPM_BIN_BASE * RPM_BIN_RATIO.powi(RPM_BINS);
+        assert!(c.model_rpm().is_some_and(|r| (r - top).abs() < 1e-6));
         c.advance(100.0, 240.0, 1.0, -50.0);
-        assert_eq!(c.model_rpm(), Some(RPM_BIN_BASE));
+        assert!(
+            c.model_rpm()
+                .is_some_and(|r| (r - RPM_BIN_BASE).abs() < 1e-6)
+        );
         assert_eq!(c.build_errors(), 0);
     }
 
