@@ -329,7 +329,7 @@ impl TapSource for SimBus {
         }
         let rec = CylinderRecord {
             cylinder: cursor as u8 + 1,
-            probability: (u64::from(pi[cursor]) * 10_000 >> 30).min(10_000) as u16,
+            probability: ((u64::from(pi[cursor]) * 10_000) >> 30).min(10_000) as u16,
             misfires: m.this_cycle[cursor],
         };
         self.tap_cursor = (cursor + 1) % CYLINDERS;
