@@ -33,7 +33,8 @@ pub enum SyncEvent {
 pub struct CycleObservation<const N: usize> {
     /// Complete cycles before this one (learning cycles included).
     pub index: u32,
-    /// Per-cylinder peaks `w` (the configured [`PeakKind`]), mdeg/s, by cylinder number - 1.
+    /// Per-cylinder peaks `w` (the configured [`PeakKind`], with the profile's peak correction
+    /// applied when one is set), mdeg/s, by cylinder number - 1.
     pub peaks: [u32; N],
     /// Per-cylinder segment (mean window) speeds, mdeg/s, by cylinder number - 1.
     pub segment_speeds: [u32; N],
@@ -101,6 +102,8 @@ pub struct Monitor<const N: usize> {
     pitch_mdeg: u32,
     /// Window start (cycle angle, mdeg) of each firing position.
     starts: [u32; N],
+    /// Profile correction of the peaks (Q16, by cylinder number - 1), see [`crate::profile`].
+    peak_q16: [u32; N],
 }
 
 impl<const N: usize> Monitor<N> {
@@ -136,6 +139,7 @@ impl<const N: usize> Monitor<N> {
                 }
                 st
             },
+            peak_q16: [crate::profile::Q16_ONE; N],
             pitch_mdeg: match cfg.wheel {
                 crate::wheel::Wheel::MissingTooth { positions, .. }
                 | crate::wheel::Wheel::ExtraTooth { positions } => {
@@ -143,6 +147,18 @@ impl<const N: usize> Monitor<N> {
                 }
             },
         })
+    }
+
+    /// Applies a learned profile's peak corrections (Q16, by cylinder number - 1) to every
+    /// later cycle's peaks before the residual (issue 3, item 2): the thesis's states then no
+    /// longer pile onto the cylinders a tooth-spacing error favours.
+    pub fn set_peak_correction(&mut self, q16: [u32; N]) {
+        self.peak_q16 = q16;
+    }
+
+    /// The peak corrections in use (Q16; all `Q16_ONE` = none).
+    pub fn peak_correction(&self) -> &[u32; N] {
+        &self.peak_q16
     }
 
     /// The configuration.
@@ -220,16 +236,19 @@ impl<const N: usize> Monitor<N> {
 
     /// Feeds one edge.
     pub fn handle(&mut self, ev: ToothEvent) -> Output<N> {
+        // One `Output` written in place: returning it through each layer would copy its
+        // ~180 bytes twice per tooth (a measurable share of the per-tooth cost on an M3).
+        let mut out = Output::NONE;
         match ev.channel {
-            Channel::Crank => self.on_crank(ev.time_ns),
+            Channel::Crank => self.on_crank(ev.time_ns, &mut out),
             Channel::Cam => {
                 if self.cfg.phase != PhaseSource::Ignition {
                     self.phase.on_cam();
                 }
-                Output::NONE
             }
-            Channel::Ignition(c) => self.on_ignition(c),
+            Channel::Ignition(c) => out.sync = self.on_ignition(c),
         }
+        out
     }
 
     fn drop_cycle(&mut self) {
@@ -245,12 +264,12 @@ impl<const N: usize> Monitor<N> {
         self.last_cycle = None;
     }
 
-    fn on_ignition(&mut self, c: u8) -> Output<N> {
+    fn on_ignition(&mut self, c: u8) -> Option<SyncEvent> {
         if self.cfg.phase == PhaseSource::Cam || !self.decoder.is_confirmed() {
-            return Output::NONE;
+            return None;
         }
         let (Some(pos), Some(crank)) = (self.cfg.firing_position(c), self.last_crank) else {
-            return Output::NONE;
+            return None;
         };
         let tdc = self.cfg.tdc_angle_mdeg(pos);
         let sync = match self.phase.on_ignition(crank, tdc) {
@@ -267,29 +286,23 @@ impl<const N: usize> Monitor<N> {
                 .revolution()
                 .map(|r| crank + u32::from(r) * crate::wheel::REV_MDEG);
         }
-        Output {
-            sync,
-            ..Output::NONE
-        }
+        sync
     }
 
-    fn on_crank(&mut self, time_ns: u64) -> Output<N> {
+    fn on_crank(&mut self, time_ns: u64, out: &mut Output<N>) {
         let prev_time = self.decoder.last_time_ns();
         let tooth = match self.decoder.on_edge(time_ns) {
-            Decoded::Searching => return Output::NONE,
+            Decoded::Searching => return,
             Decoded::Lost { reason, .. } => {
                 self.drop_all();
-                return Output {
-                    sync: Some(SyncEvent::Lost(reason)),
-                    ..Output::NONE
-                };
+                out.sync = Some(SyncEvent::Lost(reason));
+                return;
             }
-            Decoded::Tooth(t) if !t.confirmed => return Output::NONE,
+            Decoded::Tooth(t) if !t.confirmed => return,
             Decoded::Tooth(t) => t,
         };
         self.last_crank = Some(tooth.angle_mdeg);
         let (change, cycle_angle) = self.phase.on_tooth(tooth.angle_mdeg, tooth.index == 0);
-        let mut out = Output::NONE;
         match change {
             PhaseChange::None => {}
             PhaseChange::Acquired => out.sync = Some(SyncEvent::PhaseAcquired),
@@ -301,19 +314,12 @@ impl<const N: usize> Monitor<N> {
         }
         let Some(c) = cycle_angle else {
             self.last_cycle = None;
-            return out;
+            return;
         };
         if let Some(c_prev) = self.last_cycle {
-            self.on_interval(
-                c_prev,
-                prev_time,
-                tooth.period_ns,
-                tooth.interval_mdeg,
-                &mut out,
-            );
+            self.on_interval(c_prev, prev_time, tooth.period_ns, tooth.interval_mdeg, out);
         }
         self.last_cycle = Some(c);
-        out
     }
 
     fn on_interval(
@@ -325,13 +331,14 @@ impl<const N: usize> Monitor<N> {
         out: &mut Output<N>,
     ) {
         let regular = interval == self.pitch_mdeg;
-        let mid = (c_prev + interval / 2) % CYCLE_MDEG;
-        // Window index: one division (the starts are precomputed).
-        let rel0 = (u64::from(mid) + u64::from(CYCLE_MDEG) - u64::from(self.starts[0]))
-            % u64::from(CYCLE_MDEG);
-        let k = ((rel0 * u64::from(self.cfg.cylinders)) / u64::from(CYCLE_MDEG)) as usize;
+        // Per-tooth path: 32-bit arithmetic only (a 64-bit division is a library call on a
+        // Cortex-M3); angles are below 2 * 720 000 mdeg, so wrapping is a compare-subtract.
+        let mid = wrap_cycle(c_prev + interval / 2);
+        let rel0 = wrap_cycle(mid + CYCLE_MDEG - self.starts[0]);
+        // Window index: one 32-bit division (rel0 * 12 < 2^24).
+        let k = (rel0 * u32::from(self.cfg.cylinders) / CYCLE_MDEG) as usize;
         let tdc_k = self.starts[k.min(N - 1)];
-        let rel = (mid + CYCLE_MDEG - tdc_k) % CYCLE_MDEG;
+        let rel = wrap_cycle(mid + CYCLE_MDEG - tdc_k);
         if let Some(s) = self.stroke.as_mut()
             && usize::from(s.position) == k
             && rel >= s.last_rel
@@ -340,7 +347,7 @@ impl<const N: usize> Monitor<N> {
             return;
         }
         // A window boundary (TDC of firing position k) inside or near this interval.
-        let mut d = i64::from((tdc_k + CYCLE_MDEG - c_prev) % CYCLE_MDEG);
+        let mut d = i64::from(wrap_cycle(tdc_k + CYCLE_MDEG - c_prev));
         if d > i64::from(CYCLE_MDEG / 2) {
             d -= i64::from(CYCLE_MDEG);
         }
@@ -384,10 +391,11 @@ impl<const N: usize> Monitor<N> {
         }
         out.stroke = Some(obs);
         let ci = usize::from(cyl) - 1;
-        self.peaks[ci] = match self.cfg.peak {
+        let raw = match self.cfg.peak {
             PeakKind::MaxSpeed => obs.max_speed,
             PeakKind::LongestPeriod => obs.min_speed,
         };
+        self.peaks[ci] = crate::profile::Profile::<N>::apply(raw, self.peak_q16[ci]);
         self.segments[ci] = obs.segment_speed;
         self.tdc[ci] = obs.tdc_time_ns;
         if pos == 0 {
@@ -437,6 +445,15 @@ impl<const N: usize> Monitor<N> {
             state,
         }
     }
+}
+
+/// `a mod 720 000` for `a < 3 * 720 000` without a division.
+#[inline]
+fn wrap_cycle(mut a: u32) -> u32 {
+    while a >= CYCLE_MDEG {
+        a -= CYCLE_MDEG;
+    }
+    a
 }
 
 #[cfg(test)]
