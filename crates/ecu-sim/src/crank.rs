@@ -32,7 +32,8 @@
 //! the per-cylinder bias is not proportional to speed, and a healthy engine then piles its
 //! states on cylinders 1 and 4.)
 //!
-//! What counts as a misfire (until a per-combustion-event classifier lands): a cycle whose
+//! What counts as a misfire (`misfire::detector`'s per-combustion-event classifier is not
+//! wired in yet): a cycle whose
 //! Eq 6.9 state cylinder `s` has a speed loss `r_s - mean(r_j, j != s)` (Eq 6.8 residuals,
 //! as a fraction of nominal speed) of at least the point's threshold, except that in the
 //! cycle right after a counted misfire a cylinder firing *before* the one that misfired is
