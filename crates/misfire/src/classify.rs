@@ -1,0 +1,418 @@
+//! Per-combustion-event misfire classifier (issue 3, item 1).
+//!
+//! Each power stroke the monitor closes ([`StrokeObservation`], the window of cylinder `c`)
+//! gets a metric: the relative kinetic-energy change from the previous stroke's window to this
+//! one, `m = (w_c^2 - w_prev^2) / w_prev^2` (ppm), with both segment speeds corrected by the
+//! learned [`Profile`]. The crank's kinetic energy is `J w^2 / 2`, so `m` is the net work of
+//! that stroke over the energy stored: a missing combustion removes its work and shows as a
+//! large negative `m` (the following stroke then shows a positive recovery).
+//!
+//! Reference (robust): the median of the last `2 N` metrics (two engine cycles, which removes
+//! acceleration and deceleration common to all strokes; two cycles rather than one because a
+//! misfire brings three outliers: its own loss and the two recovery strokes after it) plus a per-cylinder baseline (a slow
+//! average of what is left on events judged healthy, which absorbs any bias the profile did not
+//! remove). The deviation `d = m - median - baseline_c` is flagged as a misfire when
+//! `d < -threshold`; the threshold is `k` times a running median of `|d|` over healthy events
+//! (a median absolute deviation, tracked by a multiplicative up/down step so that up to half of
+//! the samples may be outliers; started from the profile's spread), so it follows speed and
+//! load: the metric shrinks as `1 / w^2` at high speed, and so does its spread from combustion
+//! variation. The two strokes after a flagged one (the crank's recovery) neither update the
+//! spread nor count as rough road, and the stroke right after a flagged one is flagged only if
+//! it lost at least half as much as that one (at higher speed part of a misfire's loss spills
+//! into the next window).
+//!
+//! Rough road (random load torque, issue 3 item 5): a load step also moves the metric, but in
+//! both directions; a large *positive* deviation that does not follow a flagged misfire (the
+//! recovery stroke) cannot come from a misfire, so counting is suspended for the next two
+//! engine cycles instead of flagging anything.
+//!
+//! Integer only, one division per stroke, no allocation (`no_std`).
+
+use crate::config::MAX_CYLINDERS;
+use crate::profile::{Profile, Q16_ONE};
+
+/// Metrics the robust reference is the median of: two engine cycles' worth (`2 N`).
+const RING: usize = 2 * MAX_CYLINDERS;
+use crate::stroke::StrokeObservation;
+
+/// Tuning of the classifier.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ClassifierConfig {
+    /// Threshold = `threshold_x10 / 10` times the running median absolute deviation.
+    pub threshold_x10: u32,
+    /// Smallest threshold, ppm.
+    pub floor_ppm: u32,
+    /// The running median moves by `2^-spread_shift` of itself per healthy event.
+    pub spread_shift: u8,
+    /// The per-cylinder baselines follow healthy events with weight `2^-baseline_shift`.
+    pub baseline_shift: u8,
+    /// A positive deviation above `rough_x10 / 10` times the threshold that is not a recovery
+    /// stroke suspends counting (0 turns rough-road suspension off).
+    pub rough_x10: u32,
+    /// Engine cycles counting stays suspended after such a deviation.
+    pub rough_hold_cycles: u8,
+}
+
+impl Default for ClassifierConfig {
+    /// Threshold 18 median absolute deviations (about 12 sigma of a Gaussian: the healthy
+    /// deviations have heavier tails than a Gaussian, from the engine's ringing), floor 200
+    /// ppm, median step 1/64, baselines 1/64, rough road at 0.7 thresholds held for 2 cycles.
+    fn default() -> Self {
+        ClassifierConfig {
+            threshold_x10: 180,
+            floor_ppm: 200,
+            spread_shift: 6,
+            baseline_shift: 6,
+            rough_x10: 7,
+            rough_hold_cycles: 2,
+        }
+    }
+}
+
+/// The classifier's judgement of one combustion event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "std", derive(serde::Serialize))]
+pub struct EventVerdict {
+    /// Cylinder number (1-based).
+    pub cylinder: u8,
+    /// The cylinder's firing TDC time, ns (the monitor's time base).
+    pub tdc_time_ns: u64,
+    /// The metric `m`, ppm of kinetic energy.
+    pub metric_ppm: i32,
+    /// `m - median - baseline`, ppm.
+    pub deviation_ppm: i32,
+    /// The threshold in force, ppm (a misfire is `deviation < -threshold`).
+    pub threshold_ppm: u32,
+    /// Judged a misfire.
+    pub misfire: bool,
+    /// Not judged (no profile yet, too few consecutive strokes, or rough road): regulation
+    /// counters must not count it.
+    pub suspended: bool,
+}
+
+/// Why an event was not judged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gate {
+    /// Judging.
+    Open,
+    /// No profile yet.
+    Unlearned,
+    /// Fewer than `2 N` consecutive strokes since the last break.
+    Filling,
+    /// Rough road suspension.
+    RoughRoad,
+}
+
+/// The per-event classifier for up to `N` cylinders.
+#[derive(Clone, Debug)]
+pub struct EventClassifier<const N: usize> {
+    cfg: ClassifierConfig,
+    cylinders: u8,
+    profile: Option<Profile<N>>,
+    /// Position, end time and corrected speed of the previous stroke.
+    prev: Option<(u8, u64, u32)>,
+    /// The last `2 cylinders` metrics (ring) and how many are valid.
+    recent: [i32; RING],
+    filled: u8,
+    head: u8,
+    /// Per-cylinder baselines, ppm * 16.
+    baseline_x16: [i32; N],
+    /// Running median absolute deviation, ppm * 16.
+    spread_x16: u32,
+    /// Events left in a rough-road suspension.
+    rough_hold: u16,
+    /// Strokes since the last flagged one (saturating).
+    since_flag: u8,
+    /// Deviation of the last flagged stroke, ppm.
+    last_flag_dev: i64,
+    gate: Gate,
+}
+
+fn median_of(v: &[i32; RING], n: usize) -> i32 {
+    let mut s = *v;
+    let s = &mut s[..n];
+    s.sort_unstable();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        ((i64::from(s[n / 2 - 1]) + i64::from(s[n / 2])) / 2) as i32
+    }
+}
+
+/// The metric of Eq (module docs): `(w^2 - w_prev^2) / w_prev^2` in ppm, `None` below 1 deg/s.
+pub fn energy_change_ppm(w: u32, w_prev: u32) -> Option<i32> {
+    let w = i64::from(w.min(i32::MAX as u32));
+    let p = i64::from(w_prev.min(i32::MAX as u32));
+    let denom = p * p / 1_000_000;
+    if p < 1000 || denom == 0 {
+        return None;
+    }
+    let num = (w - p) * (w + p);
+    Some((num / denom).clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
+}
+
+impl<const N: usize> EventClassifier<N> {
+    /// A classifier for `cylinders` cylinders; it judges nothing until it has a profile.
+    pub fn new(cylinders: u8, cfg: ClassifierConfig) -> Self {
+        EventClassifier {
+            cfg,
+            cylinders: cylinders.clamp(1, N as u8),
+            profile: None,
+            prev: None,
+            recent: [0; RING],
+            filled: 0,
+            head: 0,
+            baseline_x16: [0; N],
+            spread_x16: 0,
+            rough_hold: 0,
+            since_flag: u8::MAX,
+            last_flag_dev: 0,
+            gate: Gate::Unlearned,
+        }
+    }
+
+    /// Installs a profile (learned here or loaded); judging starts with the next strokes.
+    pub fn set_profile(&mut self, p: Profile<N>) {
+        // The profile holds a mean absolute deviation; the median of |d| of a Gaussian is
+        // 0.845 of it.
+        self.spread_x16 = p.metric_spread_ppm.saturating_mul(16) / 32 * 27;
+        self.profile = Some(p);
+        self.gate = Gate::Filling;
+    }
+
+    /// The profile in use.
+    pub fn profile(&self) -> Option<&Profile<N>> {
+        self.profile.as_ref()
+    }
+
+    /// Why events are (not) judged now.
+    pub fn gate(&self) -> Gate {
+        self.gate
+    }
+
+    /// The per-cylinder baseline (ppm, by cylinder number - 1): a cylinder that is weak but not
+    /// misfiring shows as a persistently negative baseline.
+    pub fn baseline_ppm(&self, cylinder: u8) -> Option<i32> {
+        let i = usize::from(cylinder).checked_sub(1)?;
+        (i < usize::from(self.cylinders)).then(|| self.baseline_x16[i] / 16)
+    }
+
+    /// The threshold in force, ppm.
+    pub fn threshold_ppm(&self) -> u32 {
+        let t = (u64::from(self.spread_x16) * u64::from(self.cfg.threshold_x10)) / 160;
+        (t as u32).max(self.cfg.floor_ppm)
+    }
+
+    /// Forget the stroke history (after a sync or phase loss).
+    pub fn reset_history(&mut self) {
+        self.prev = None;
+        self.filled = 0;
+        self.head = 0;
+        self.since_flag = u8::MAX;
+        if self.profile.is_some() {
+            self.gate = Gate::Filling;
+        }
+    }
+
+    /// The metric of a stroke with the profile's correction, without judging it (used while
+    /// learning the spread). Updates the stroke history.
+    fn metric(&mut self, s: &StrokeObservation) -> Option<i32> {
+        let n = usize::from(self.cylinders);
+        let ci = usize::from(s.cylinder).checked_sub(1).filter(|&i| i < n)?;
+        let q = self.profile.map_or(Q16_ONE, |p| p.segment_q16[ci]);
+        let w = Profile::<N>::apply(s.segment_speed, q);
+        let prev = self.prev.replace((s.position, s.end_time_ns, w));
+        let follows = matches!(prev, Some((pp, end, _))
+            if (usize::from(pp) + 1) % n == usize::from(s.position) && end == s.start_time_ns);
+        if !follows {
+            self.filled = 0;
+            self.head = 0;
+            return None;
+        }
+        let (_, _, wp) = prev?;
+        let m = energy_change_ppm(w, wp);
+        if m.is_none() {
+            self.filled = 0;
+            self.head = 0;
+        }
+        m
+    }
+
+    /// The metric of a stroke for learning: `|m - median|` once a cycle of metrics is known.
+    pub fn learning_deviation(&mut self, s: &StrokeObservation) -> Option<u32> {
+        let m = self.metric(s)?;
+        let med = self.push(m)?;
+        Some(m.saturating_sub(med).unsigned_abs())
+    }
+
+    /// Pushes a metric into the ring; returns the median once `2 N` are known.
+    fn push(&mut self, m: i32) -> Option<i32> {
+        let n = 2 * usize::from(self.cylinders);
+        self.recent[usize::from(self.head)] = m;
+        self.head = ((usize::from(self.head) + 1) % n) as u8;
+        self.filled = (usize::from(self.filled) + 1).min(n) as u8;
+        (usize::from(self.filled) == n).then(|| median_of(&self.recent, n))
+    }
+
+    /// Judges one stroke (the monitor's [`crate::Output::stroke`]).
+    pub fn on_stroke(&mut self, s: &StrokeObservation) -> EventVerdict {
+        let mut v = EventVerdict {
+            cylinder: s.cylinder,
+            tdc_time_ns: s.tdc_time_ns,
+            metric_ppm: 0,
+            deviation_ppm: 0,
+            threshold_ppm: self.threshold_ppm(),
+            misfire: false,
+            suspended: true,
+        };
+        if self.profile.is_none() {
+            self.gate = Gate::Unlearned;
+            return v;
+        }
+        let Some(m) = self.metric(s) else {
+            self.gate = Gate::Filling;
+            self.since_flag = u8::MAX;
+            return v;
+        };
+        v.metric_ppm = m;
+        let Some(med) = self.push(m) else {
+            self.gate = Gate::Filling;
+            self.since_flag = u8::MAX;
+            return v;
+        };
+        let ci = usize::from(s.cylinder) - 1;
+        let rel = i64::from(m) - i64::from(med);
+        let dev = rel - i64::from(self.baseline_x16[ci] / 16);
+        let dev = dev.clamp(i64::from(i32::MIN), i64::from(i32::MAX));
+        v.deviation_ppm = dev as i32;
+        let thr = i64::from(v.threshold_ppm);
+        let recovery = self.since_flag < 2;
+        let next_to_flag = self.since_flag == 0;
+        self.since_flag = self.since_flag.saturating_add(1);
+        let rough_limit = thr * i64::from(self.cfg.rough_x10) / 10;
+        if self.cfg.rough_x10 > 0 && !recovery && dev > rough_limit {
+            self.rough_hold = u16::from(self.cfg.rough_hold_cycles) * u16::from(self.cylinders) + 1;
+        }
+        if self.rough_hold > 0 {
+            self.rough_hold -= 1;
+            self.gate = Gate::RoughRoad;
+            return v;
+        }
+        self.gate = Gate::Open;
+        v.suspended = false;
+        // At higher speed part of a misfire's speed loss shows in the next window: the stroke
+        // right after a flagged one is a misfire only if it lost at least half as much again.
+        v.misfire = dev < -thr && (!next_to_flag || 2 * dev < self.last_flag_dev);
+        if v.misfire {
+            self.since_flag = 0;
+            self.last_flag_dev = dev;
+        } else if !recovery {
+            // Healthy event: the median of |d| moves one step towards it.
+            let a16 = dev.unsigned_abs().saturating_mul(16);
+            let s16 = self.spread_x16;
+            let step = (s16 >> self.cfg.spread_shift).max(1);
+            self.spread_x16 = if a16 > u64::from(s16) {
+                s16.saturating_add(step)
+            } else {
+                s16.saturating_sub(step)
+            };
+            let b = i64::from(self.baseline_x16[ci]);
+            let r = rel.clamp(-thr, thr) * 16;
+            self.baseline_x16[ci] = (b + ((r - b) >> self.cfg.baseline_shift)) as i32;
+        }
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stroke(k: u64, n: u8, speed: u32) -> StrokeObservation {
+        StrokeObservation {
+            cylinder: (k % u64::from(n)) as u8 + 1,
+            position: (k % u64::from(n)) as u8,
+            tdc_time_ns: k * 1000,
+            start_time_ns: k * 1000,
+            end_time_ns: (k + 1) * 1000,
+            max_speed: speed,
+            min_speed: speed,
+            segment_speed: speed,
+            teeth: 9,
+        }
+    }
+
+    #[test]
+    fn the_metric_is_the_relative_energy_change() {
+        assert_eq!(energy_change_ppm(1_010_000, 1_000_000), Some(20_100));
+        assert_eq!(energy_change_ppm(990_000, 1_000_000), Some(-19_900));
+        assert_eq!(energy_change_ppm(5, 999), None);
+        assert!(energy_change_ppm(u32::MAX, 1000).is_some());
+    }
+
+    #[test]
+    fn nothing_is_judged_without_a_profile() {
+        let mut c = EventClassifier::<4>::new(4, ClassifierConfig::default());
+        for k in 0..20 {
+            let v = c.on_stroke(&stroke(k, 4, 4_800_000));
+            assert!(v.suspended && !v.misfire);
+        }
+        assert_eq!(c.gate(), Gate::Unlearned);
+    }
+
+    #[test]
+    fn a_slow_stroke_is_flagged_and_its_recovery_is_not_rough_road() {
+        let mut c = EventClassifier::<4>::new(4, ClassifierConfig::default());
+        c.set_profile(Profile::identity(4, 300));
+        let mut flagged = 0;
+        for k in 0..400u64 {
+            // +-0.02 % noise pattern; cylinder 3 (k % 4 == 2) loses 1 % speed every 10th cycle.
+            let mut s = 4_800_000 + ((k * 7919) % 5) as u32 * 200;
+            let misfire = k % 40 == 2;
+            if misfire {
+                s -= 48_000;
+            }
+            let v = c.on_stroke(&stroke(k, 4, s));
+            if k >= 8 {
+                assert!(!v.suspended, "{k}: {v:?} {:?}", c.gate());
+                assert_eq!(v.misfire, misfire, "{k}: {v:?}");
+            }
+            flagged += u32::from(v.misfire);
+        }
+        // The first misfire (k = 2) falls in the first cycle, before a median is known.
+        assert_eq!(flagged, 9);
+    }
+
+    #[test]
+    fn an_unexplained_speed_jump_suspends_counting() {
+        let mut c = EventClassifier::<4>::new(4, ClassifierConfig::default());
+        c.set_profile(Profile::identity(4, 300));
+        for k in 0..40u64 {
+            c.on_stroke(&stroke(k, 4, 4_800_000));
+        }
+        let v = c.on_stroke(&stroke(40, 4, 4_900_000));
+        assert!(v.suspended && !v.misfire);
+        assert_eq!(c.gate(), Gate::RoughRoad);
+        // Held for two cycles, then judging again.
+        for k in 41..49u64 {
+            assert!(c.on_stroke(&stroke(k, 4, 4_900_000)).suspended);
+        }
+        assert!(!c.on_stroke(&stroke(49, 4, 4_900_000)).suspended);
+    }
+
+    #[test]
+    fn a_gap_in_the_strokes_refills_before_judging() {
+        let mut c = EventClassifier::<4>::new(4, ClassifierConfig::default());
+        c.set_profile(Profile::identity(4, 300));
+        for k in 0..20u64 {
+            c.on_stroke(&stroke(k, 4, 4_800_000));
+        }
+        assert_eq!(c.gate(), Gate::Open);
+        // Stroke 21 is missing (sync loss): 22 does not follow, so it has no metric; 23 - 30
+        // give eight metrics (two cycles), and 30 is the first judged again.
+        for k in 22..30u64 {
+            assert!(c.on_stroke(&stroke(k, 4, 4_800_000)).suspended, "{k}");
+        }
+        assert!(!c.on_stroke(&stroke(30, 4, 4_800_000)).suspended);
+    }
+}
