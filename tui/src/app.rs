@@ -150,6 +150,10 @@ impl App {
     /// Switch screens; returns the reads the new screen needs.
     pub fn select(&mut self, tab: Tab) -> Vec<Request> {
         self.tab = tab;
+        if tab == Tab::Misfire && !self.connected && self.misfire.feed.is_some() {
+            self.last_misfire = Some(self.now);
+            return vec![Request::Misfire];
+        }
         if !self.connected {
             return Vec::new();
         }
@@ -286,6 +290,16 @@ impl App {
                 return out;
             }
             Event::NotConnected => self.set_connected(false),
+            Event::MisfireSource(r) => match r {
+                Ok(src) => {
+                    if src.is_some() {
+                        self.misfire.data = None;
+                    }
+                    self.misfire.feed = src;
+                    self.misfire.feed_error = None;
+                }
+                Err(e) => self.misfire.feed_error = Some(e),
+            },
         }
         Vec::new()
     }
@@ -293,7 +307,7 @@ impl App {
     /// Advance the UI clock; returns periodic requests (the Misfire screen's refresh).
     pub fn tick(&mut self, now: Instant) -> Vec<Request> {
         self.now = now;
-        if self.connected
+        if (self.connected || self.misfire.feed.is_some())
             && self.tab == Tab::Misfire
             && self.busy.is_none()
             && self

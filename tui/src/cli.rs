@@ -10,7 +10,9 @@ use crate::pid::Pid;
 /// (the exit-code part equals [`crate::exit::EXIT_CODES_HELP`], checked by a test).
 pub const AFTER_HELP: &str = concat!(
     "Examples:\n",
-    "  obdkit --sim                                terminal UI on the simulated car (cylinder 3 misfires)\n",
+    "  obdkit --sim                                terminal UI on the simulated car (cylinder 3 misfires\n",
+    "                                              from 60 s after start; screen 6 shows it live)\n",
+    "  obdkit --misfire-file run.csv               Misfire screen (6) from a tooth file at real speed\n",
     "  obdkit                                      terminal UI; pick the adapter on the Connect screen\n",
     "  obdkit --device elm327:/dev/ttyUSB0 scan    protocol, ECUs, VIN, MIL, DTC count\n",
     "  obdkit dtc --pending --permanent --device elm327+tcp://192.168.0.10:35000\n",
@@ -61,6 +63,19 @@ pub struct Cli {
     /// it happens; replay it later with --device replay:FILE
     #[arg(long, global = true, value_name = "FILE")]
     pub record: Option<std::path::PathBuf>,
+
+    /// Misfire screen: replay this tooth-event CSV (`obdkit misfire simulate` writes one) at
+    /// real speed through the live monitor
+    #[arg(long, value_name = "FILE", conflicts_with = "misfire_tap")]
+    pub misfire_file: Option<std::path::PathBuf>,
+
+    /// Speed of the --misfire-file replay (1 = real time)
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub misfire_speed: f64,
+
+    /// Misfire screen: the obdkit dongle's crank tap (OBKT) on a WiFi link HOST:PORT
+    #[arg(long, value_name = "HOST:PORT")]
+    pub misfire_tap: Option<String>,
 
     /// What to do; none = the terminal UI
     #[command(subcommand)]
@@ -130,6 +145,18 @@ impl Cli {
             }),
             (None, false) => None,
         }
+    }
+
+    /// The Misfire screen's source named on the command line, if any.
+    pub fn misfire_feed(&self) -> Result<Option<crate::misfire_live::source::FeedSpec>, String> {
+        use crate::misfire_live::source::FeedSpec;
+        if let Some(path) = &self.misfire_file {
+            return Ok(Some(FeedSpec::File {
+                path: path.clone(),
+                speed: self.misfire_speed,
+            }));
+        }
+        self.misfire_tap.as_deref().map(FeedSpec::tap).transpose()
     }
 }
 

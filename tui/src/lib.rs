@@ -12,6 +12,7 @@ pub mod fuzzing;
 pub mod headless;
 pub mod history;
 pub mod misfire_cli;
+pub mod misfire_live;
 pub mod pid;
 pub mod record;
 pub mod svg;

@@ -9,7 +9,11 @@ use obdkit::exit::Exit;
 fn main() {
     let mut cli = Cli::parse();
     let code = match cli.command.take() {
-        None => match obdkit::terminal::run(cli.device_spec(), cli.record.clone()) {
+        None => match cli
+            .misfire_feed()
+            .map_err(std::io::Error::other)
+            .and_then(|feed| obdkit::terminal::run(cli.device_spec(), cli.record.clone(), feed))
+        {
             Ok(()) => Exit::Ok.code(),
             Err(e) => {
                 eprintln!("obdkit: terminal error: {e}");

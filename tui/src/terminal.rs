@@ -9,20 +9,33 @@ use crossterm::event::{self, Event as TermEvent, KeyEventKind};
 
 use crate::app::App;
 use crate::device::{self, DeviceSpec};
-use crate::worker::Worker;
+use crate::misfire_live::source::FeedSpec;
+use crate::worker::{Request, Worker};
 
 /// How long the loop waits for a key before drawing again.
 pub const FRAME: Duration = Duration::from_millis(50);
 
 /// Run the terminal UI until the user quits; connect to `start` first if given, and record
 /// the session to `record` if given.
-pub fn run(start: Option<DeviceSpec>, record: Option<PathBuf>) -> io::Result<()> {
+/// A Misfire screen source given on the command line (`--misfire-file`, `--misfire-tap`) is
+/// opened at start and the Misfire screen shown.
+pub fn run(
+    start: Option<DeviceSpec>,
+    record: Option<PathBuf>,
+    misfire: Option<FeedSpec>,
+) -> io::Result<()> {
     let (mut choices, note) = device::list::serial_choices();
     choices.extend(device::list::fixed_choices());
     let mut app = App::new(choices, note);
     let worker = Worker::spawn(Box::new(device::open::opener(record)));
     if let Some(spec) = start {
         for r in app.start_with(spec) {
+            worker.send(r);
+        }
+    }
+    if let Some(feed) = misfire {
+        worker.send(Request::OpenMisfire(feed));
+        for r in app.select(crate::app::Tab::Misfire) {
             worker.send(r);
         }
     }

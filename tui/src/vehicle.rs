@@ -196,6 +196,8 @@ impl Mode06Result {
 pub struct MisfireView {
     /// Where the tooth events come from (`dongle crank tap`, `file run.csv`, `simulator`).
     pub source: String,
+    /// What the monitor is doing (`learning the healthy reference`, `running: judging`).
+    pub status: String,
     /// Engine cycles analysed.
     pub cycles: u64,
     /// Sync losses of the tooth decoder.
@@ -204,6 +206,8 @@ pub struct MisfireView {
     pub limiting_probability: Vec<f64>,
     /// Misfire rate per cylinder 1..N (fraction of that cylinder's combustions flagged).
     pub misfire_rate: Vec<f64>,
+    /// Misfires counted per cylinder 1..N by the per-event classifier (issue 3 item 1).
+    pub misfire_counts: Vec<u32>,
     /// Transition counts F, N x N (thesis Eq 7.2, ones-seeded).
     pub transition_counts: Vec<Vec<u32>>,
     /// Convergence of pi: (cycle, pi per cylinder) samples (thesis Figure 7.7).
@@ -258,6 +262,13 @@ pub trait Vehicle: Send {
     fn clear_dtcs(&mut self, confirmation: ClearConfirmation) -> Result<(), VehicleError>;
     /// The misfire monitor's current view, or `NotAvailable` when the device has no crank tap.
     fn misfire(&mut self) -> Result<MisfireView, VehicleError>;
+    /// The crank and cam tooth events since the last call, for a host-side misfire monitor;
+    /// `NotAvailable` unless the device streams its crank (the built-in simulator does).
+    fn tooth_events(&mut self) -> Result<Vec<misfire::ToothEvent>, VehicleError> {
+        Err(VehicleError::NotAvailable(
+            "this device streams no crank tooth events".into(),
+        ))
+    }
 }
 
 #[cfg(test)]

@@ -7,6 +7,8 @@ use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
 use crate::device::{DeviceError, DeviceSpec};
+use crate::misfire_live::source::{POLL, VehicleCrank};
+use crate::misfire_live::{EngineSetup, HostMonitor, MisfireFeed};
 use crate::pid::Pid;
 use crate::vehicle::{
     ClearConfirmation, DtcKind, EcuDtcs, FreezeFrame, Identity, LiveValue, MisfireView,
@@ -41,6 +43,9 @@ pub enum Request {
     Misfire,
     /// Clear codes (service 04) with the user's confirmation.
     Clear(ClearConfirmation),
+    /// Feed the Misfire screen from this source (a tooth file, the dongle's tap) instead of
+    /// the connected device's crank.
+    OpenMisfire(crate::misfire_live::source::FeedSpec),
 }
 
 /// What the worker reports back.
@@ -84,6 +89,8 @@ pub enum Event {
     Cleared(Result<(), VehicleError>),
     /// A request that needs a connection came while disconnected.
     NotConnected,
+    /// The Misfire screen's live source started (its description), or stopped (`None`).
+    MisfireSource(Result<Option<String>, String>),
 }
 
 /// How the worker opens devices (the product passes [`crate::device::open`]).
@@ -156,26 +163,80 @@ struct Live {
     rate_hz: f64,
 }
 
+/// The Misfire screen's feed and where it came from.
+struct Feed {
+    feed: MisfireFeed,
+    /// Fed from the connected vehicle's crank: ends with the connection.
+    from_vehicle: bool,
+    next_poll: Instant,
+    last_mode06: Option<Instant>,
+}
+
+/// How often the ECU's own Mode 06 misfire counts are re-read while the Misfire screen
+/// refreshes from a live feed on a connected vehicle.
+pub const MODE06_REFRESH: Duration = Duration::from_secs(5);
+
+fn vehicle_feed(v: &mut dyn Vehicle, spec: &DeviceSpec) -> Option<Feed> {
+    // Only a device that streams its crank gets a feed (the built-in simulator).
+    let first = v.tooth_events().ok()?;
+    let scenario = match spec {
+        DeviceSpec::Sim { scenario } => scenario.clone(),
+        other => other.to_string(),
+    };
+    let source = VehicleCrank { scenario };
+    let monitor = HostMonitor::new(
+        &EngineSetup::sim_car(),
+        crate::misfire_live::source::MisfireSource::describe(&source),
+        Vec::new(),
+    )
+    .ok()?;
+    let mut feed = MisfireFeed::new(Box::new(source), monitor);
+    feed.push_events(first);
+    Some(Feed {
+        feed,
+        from_vehicle: true,
+        next_poll: Instant::now() + POLL,
+        last_mode06: None,
+    })
+}
+
 fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
     let mut vehicle: Option<Box<dyn Vehicle>> = None;
     let mut live: Option<Live> = None;
+    let mut feed: Option<Feed> = None;
     loop {
-        let req = match &live {
-            Some(l) if vehicle.is_some() => {
-                let wait = l.next.saturating_duration_since(Instant::now());
+        let live_due = match &live {
+            Some(l) if vehicle.is_some() => Some(l.next),
+            _ => None,
+        };
+        let due = match (live_due, feed.as_ref().map(|f| f.next_poll)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        let req = match due {
+            Some(due) => {
+                let wait = due.saturating_duration_since(Instant::now());
                 match rx.recv_timeout(wait) {
                     Ok(r) => Some(r),
                     Err(RecvTimeoutError::Timeout) => None,
                     Err(RecvTimeoutError::Disconnected) => return,
                 }
             }
-            _ => match rx.recv() {
+            None => match rx.recv() {
                 Ok(r) => Some(r),
                 Err(_) => return,
             },
         };
         let send = |e: Event| tx.send(e).is_ok();
+        if let Some(f) = feed.as_mut() {
+            let now = Instant::now();
+            if now >= f.next_poll {
+                f.feed.poll(vehicle.as_deref_mut(), now);
+                f.next_poll = now + POLL;
+            }
+        }
         match req {
+            None if live_due.is_none_or(|d| Instant::now() < d) => {}
             None => {
                 if let (Some(v), Some(l)) = (vehicle.as_mut(), live.as_mut()) {
                     send(Event::Busy("reading live data"));
@@ -208,6 +269,9 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
             Some(Request::Connect(spec)) => {
                 live = None;
                 vehicle = None;
+                if feed.as_ref().is_some_and(|f| f.from_vehicle) {
+                    feed = None;
+                }
                 send(Event::Busy("connecting"));
                 send(Event::Progress(format!("opening {spec}")));
                 match opener(&spec) {
@@ -228,6 +292,12 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
                                 send(Event::Progress(format!("connected: {}", id.protocol)));
                                 send(Event::Connected(id));
                                 send(Event::Overview(v.overview()));
+                                if feed.as_ref().is_none_or(|f| f.from_vehicle) {
+                                    feed = vehicle_feed(v.as_mut(), &spec);
+                                    if let Some(f) = &feed {
+                                        send(Event::MisfireSource(Ok(Some(f.feed.describe()))));
+                                    }
+                                }
                                 send(Event::Idle);
                                 vehicle = Some(v);
                             }
@@ -238,7 +308,58 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
             Some(Request::Disconnect) => {
                 live = None;
                 vehicle = None;
+                if feed.as_ref().is_some_and(|f| f.from_vehicle) {
+                    feed = None;
+                    send(Event::MisfireSource(Ok(None)));
+                }
                 send(Event::Disconnected);
+            }
+            Some(Request::OpenMisfire(spec)) => {
+                send(Event::Busy("opening the misfire source"));
+                match spec.open() {
+                    Ok(f) => {
+                        send(Event::MisfireSource(Ok(Some(f.describe()))));
+                        feed = Some(Feed {
+                            feed: f,
+                            from_vehicle: false,
+                            next_poll: Instant::now(),
+                            last_mode06: None,
+                        });
+                    }
+                    Err(e) => {
+                        send(Event::MisfireSource(Err(e)));
+                    }
+                }
+                send(Event::Idle);
+            }
+            Some(Request::Misfire) if feed.is_some() => {
+                if let (Some(f), Some(v)) = (feed.as_mut(), vehicle.as_mut()) {
+                    if f.last_mode06.is_none_or(|t| t.elapsed() >= MODE06_REFRESH) {
+                        f.last_mode06 = Some(Instant::now());
+                        send(Event::Busy("reading the ECU's Mode 06 misfire counts"));
+                        if let Ok(results) = v.mode06() {
+                            let counts = crate::ui::mode06::misfire_counts(&results);
+                            let n = f.feed.cylinders();
+                            f.feed.set_ecu_counts(
+                                (1..=n as u8)
+                                    .map(|c| {
+                                        counts
+                                            .iter()
+                                            .find(|e| e.0 == c)
+                                            .and_then(|e| e.1)
+                                            .map(|x| x as u32)
+                                    })
+                                    .collect(),
+                            );
+                        }
+                        send(Event::Idle);
+                    }
+                }
+                if let Some(f) = feed.as_ref() {
+                    if !send(Event::Misfire(Ok(f.feed.view()))) {
+                        return;
+                    }
+                }
             }
             Some(Request::StopLive) => live = None,
             Some(Request::StartLive { pids, interval }) => {
@@ -289,6 +410,7 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
                         Event::Cleared(v.clear_dtcs(c))
                     }
                     Request::Connect(_)
+                    | Request::OpenMisfire(_)
                     | Request::Disconnect
                     | Request::StartLive { .. }
                     | Request::StopLive => continue,

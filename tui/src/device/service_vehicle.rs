@@ -30,6 +30,11 @@ impl<T: Transport> ServiceVehicle<T> {
             identity,
         }
     }
+
+    /// The transport under the client.
+    pub fn transport_mut(&mut self) -> &mut T {
+        self.client.transport_mut()
+    }
 }
 
 /// The client's errors in the words the screens use.

@@ -23,6 +23,10 @@ pub struct MisfireScreen {
     pub connected: bool,
     /// The last view read, or why there is none.
     pub data: Option<Result<MisfireView, String>>,
+    /// The live source feeding the view (`simulated car's crank (misfire3)`), if any.
+    pub feed: Option<String>,
+    /// Why the last source named by the user did not open.
+    pub feed_error: Option<String>,
 }
 
 const KEYS: &[(&str, &str)] = &[("r", "read again (the screen also refreshes every second)")];
@@ -57,6 +61,9 @@ pub fn verdict(v: &MisfireView) -> Vec<String> {
     if !over.is_empty() {
         return over;
     }
+    if v.limiting_probability.is_empty() && !v.status.is_empty() {
+        return vec![format!("no verdict yet: {}", v.status)];
+    }
     match v
         .limiting_probability
         .iter()
@@ -79,10 +86,19 @@ fn bar(p: f64, width: usize) -> String {
 
 impl MisfireScreen {
     fn render_view(&self, frame: &mut Frame, area: Rect, v: &MisfireView) {
-        let n = v.limiting_probability.len();
+        let n = v
+            .limiting_probability
+            .len()
+            .max(v.misfire_rate.len())
+            .max(v.transition_counts.len());
         let verdict = verdict(v);
         let [top, cyl, bottom] = Layout::vertical([
-            Constraint::Length(verdict.len() as u16 + v.warnings.len() as u16 + 3),
+            Constraint::Length(
+                verdict.len() as u16
+                    + v.warnings.len() as u16
+                    + 3
+                    + u16::from(!v.status.is_empty()),
+            ),
             Constraint::Length(n as u16 + 3),
             Constraint::Min(6),
         ])
@@ -99,15 +115,15 @@ impl MisfireScreen {
             })
             .collect();
         for w in &v.warnings {
-            lines.push(Line::styled(
-                format!("early warning: {w}"),
-                Style::new().fg(Color::Yellow),
-            ));
+            lines.push(Line::styled(w.clone(), Style::new().fg(Color::Yellow)));
         }
         lines.push(Line::from(format!(
             "source: {}   engine cycles: {}   sync losses: {}",
             v.source, v.cycles, v.sync_losses
         )));
+        if !v.status.is_empty() {
+            lines.push(Line::from(format!("monitor: {}", v.status)));
+        }
         frame.render_widget(
             Paragraph::new(lines)
                 .block(Block::bordered().title(" Misfire verdict "))
@@ -115,11 +131,11 @@ impl MisfireScreen {
             top,
         );
 
-        let bar_w = (cyl.width as usize).saturating_sub(50).clamp(10, 40);
+        let bar_w = (cyl.width as usize).saturating_sub(60).clamp(10, 40);
         let rows: Vec<Row> = (0..n)
             .map(|i| {
-                let p = v.limiting_probability[i];
-                let colour = if p > v.threshold {
+                let p = v.limiting_probability.get(i).copied();
+                let colour = if p.is_some_and(|p| p > v.threshold) {
                     Color::Red
                 } else {
                     Color::Green
@@ -136,9 +152,14 @@ impl MisfireScreen {
                     .map_or("-".into(), |c| c.to_string());
                 Row::new(vec![
                     Span::raw(format!("{}", i + 1)),
-                    Span::styled(bar(p, bar_w), Style::new().fg(colour)),
-                    Span::raw(format!("{p:.3}")),
+                    Span::styled(bar(p.unwrap_or(0.0), bar_w), Style::new().fg(colour)),
+                    Span::raw(p.map_or("-".into(), |p| format!("{p:.3}"))),
                     Span::raw(rate),
+                    Span::raw(
+                        v.misfire_counts
+                            .get(i)
+                            .map_or("-".into(), |c| c.to_string()),
+                    ),
                     Span::raw(ecu),
                 ])
             })
@@ -150,6 +171,7 @@ impl MisfireScreen {
                 Constraint::Length(bar_w as u16),
                 Constraint::Length(6),
                 Constraint::Length(9),
+                Constraint::Length(9),
                 Constraint::Length(12),
             ],
         )
@@ -159,6 +181,7 @@ impl MisfireScreen {
                 "limiting probability",
                 "pi",
                 "rate",
+                "misfires",
                 "ECU Mode 06",
             ])
             .style(header()),
@@ -227,7 +250,20 @@ impl MisfireScreen {
 impl Screen for MisfireScreen {
     fn render(&self, frame: &mut Frame, area: Rect) {
         let title = " Misfire monitor ";
-        if !self.connected {
+        if let Some(e) = &self.feed_error {
+            if self.data.is_none() {
+                return frame.render_widget(
+                    Paragraph::new(vec![Line::styled(
+                        format!("The misfire source did not open: {e}"),
+                        Style::new().fg(Color::Yellow),
+                    )])
+                    .block(Block::bordered().title(title))
+                    .wrap(Wrap { trim: false }),
+                    area,
+                );
+            }
+        }
+        if !self.connected && self.feed.is_none() {
             return not_connected(frame, area, title);
         }
         match &self.data {
@@ -258,7 +294,7 @@ impl Screen for MisfireScreen {
 
     fn handle_key(&mut self, key: KeyEvent) -> Vec<Request> {
         match key.code {
-            KeyCode::Char('r') if self.connected => vec![Request::Misfire],
+            KeyCode::Char('r') if self.connected || self.feed.is_some() => vec![Request::Misfire],
             _ => Vec::new(),
         }
     }

@@ -118,10 +118,12 @@ pub fn mode06() -> Vec<Mode06Result> {
 pub fn misfire() -> MisfireView {
     MisfireView {
         source: "test fixture".into(),
+        status: "running: judging".into(),
         cycles: 2000,
         sync_losses: 1,
         limiting_probability: vec![0.0645, 0.0645, 0.6452, 0.2258],
         misfire_rate: vec![0.0, 0.001, 0.31, 0.0],
+        misfire_counts: vec![0, 1, 155, 0],
         transition_counts: vec![
             vec![1, 1, 36, 2],
             vec![1, 1, 36, 2],

@@ -1,0 +1,273 @@
+//! The host-side monitor behind the Misfire screen: every tooth event goes through
+//! `misfire::live::LiveTap` (issue 3 item 6); at each completed engine cycle the limiting
+//! probability (thesis Eq 6.17) is sampled for the convergence chart (thesis Figure 7.7), and
+//! [`HostMonitor::view`] assembles the screen's [`MisfireView`]: pi, misfire rates, the
+//! transition counts F (Eq 7.2), the threshold `1/N + 0.1`, early warnings and codes.
+
+use std::collections::VecDeque;
+
+use misfire::detector::DetectorConfig;
+use misfire::live::{LiveSnapshot, LiveTap};
+use misfire::{MAX_CYLINDERS, ToothEvent};
+
+use super::engine::EngineSetup;
+use crate::vehicle::MisfireView;
+
+/// Most convergence samples kept; when full, every other one is dropped and the sampling
+/// stride doubles, so an hour-long session stays bounded and still spans the whole run.
+pub const CONVERGENCE_CAP: usize = 512;
+
+/// A live misfire monitor on the host.
+pub struct HostMonitor {
+    tap: LiveTap<MAX_CYLINDERS>,
+    cylinders: usize,
+    source: String,
+    notes: Vec<String>,
+    last: Option<LiveSnapshot>,
+    convergence: VecDeque<(u64, Vec<f64>)>,
+    stride: u64,
+    events: u64,
+    ecu_counts: Vec<Option<u32>>,
+}
+
+impl HostMonitor {
+    /// A monitor for `engine`, fed from `source` (its description is shown on screen);
+    /// `notes` are shown with the warnings (e.g. engine settings taken by default).
+    pub fn new(engine: &EngineSetup, source: String, notes: Vec<String>) -> Result<Self, String> {
+        let cfg = DetectorConfig::new(engine.monitor_config()?);
+        let tap = LiveTap::new(cfg, None).map_err(|e| format!("monitor rejected: {e:?}"))?;
+        Ok(HostMonitor {
+            tap,
+            cylinders: usize::from(engine.cylinders),
+            source,
+            notes,
+            last: None,
+            convergence: VecDeque::new(),
+            stride: 1,
+            events: 0,
+            ecu_counts: Vec::new(),
+        })
+    }
+
+    /// Feed one tooth event (crank, cam or igniter edge).
+    pub fn push(&mut self, ev: ToothEvent) {
+        self.events += 1;
+        if let (_, Some(snap)) = self.tap.push(ev) {
+            self.take(snap);
+        }
+    }
+
+    /// Feed one `OBKT` tap line's fields (`T tttttttt nnnn`, elm327 crate's `parse_tap_line`).
+    pub fn push_tap_tooth(&mut self, time_low_us: u32, tooth: u16) {
+        self.events += 1;
+        if let Some(snap) = self.tap.push_tap_tooth(time_low_us, tooth) {
+            self.take(snap);
+        }
+    }
+
+    /// The ECU's own Mode 06 misfire counts (MIDs A2.., TID 0B) to show beside the estimate.
+    pub fn set_ecu_counts(&mut self, counts: Vec<Option<u32>>) {
+        self.ecu_counts = counts;
+    }
+
+    /// Cylinders of the engine.
+    pub fn cylinders(&self) -> usize {
+        self.cylinders
+    }
+
+    /// Tooth events fed so far.
+    pub fn events(&self) -> u64 {
+        self.events
+    }
+
+    fn take(&mut self, snap: LiveSnapshot) {
+        let cycle = u64::from(snap.cycles);
+        if snap.status == "Running" && cycle % self.stride == 0 {
+            self.convergence
+                .push_back((cycle, snap.limiting_probability.clone()));
+            if self.convergence.len() >= CONVERGENCE_CAP {
+                self.stride *= 2;
+                let s = self.stride;
+                self.convergence.retain(|(c, _)| c % s == 0);
+            }
+        }
+        self.last = Some(snap);
+    }
+
+    /// The decision threshold on pi: `1/N + 0.1` (issue 3 item 2, the thesis's threshold
+    /// decision of section 6.2.5 with the margin the CLI uses).
+    pub fn threshold(&self) -> f64 {
+        1.0 / self.cylinders.max(1) as f64 + 0.1
+    }
+
+    /// The screen's view now.
+    pub fn view(&self) -> MisfireView {
+        let n = self.cylinders;
+        let markov = self.tap.detector().monitor().markov();
+        let f = markov.transition_counts();
+        let transition_counts = (0..n).map(|i| f[i][..n].to_vec()).collect();
+        let mut warnings: Vec<String> = self.notes.clone();
+        let (status, pi, rate, counts, cycles, sync_losses) = match &self.last {
+            None => (
+                if self.events == 0 {
+                    "waiting for tooth events".to_string()
+                } else {
+                    "searching for the crank reference".to_string()
+                },
+                Vec::new(),
+                vec![0.0; n],
+                vec![0; n],
+                0,
+                u64::from(self.tap.detector().monitor().sync_losses()),
+            ),
+            Some(s) => {
+                let status = match s.status {
+                    "Searching" => "searching for the crank reference".to_string(),
+                    "NoPhase" => {
+                        "no cam or igniter edge yet: the 720-degree phase is unknown".to_string()
+                    }
+                    "Learning" => format!(
+                        "learning the healthy reference (first {} cycles)",
+                        super::engine::LEARN_CYCLES
+                    ),
+                    _ if s.learning_profile => {
+                        "learning the tooth profile (engine assumed healthy)".to_string()
+                    }
+                    _ => format!("running: {}", s.gate),
+                };
+                for c in &s.early_warning {
+                    warnings.push(format!(
+                        "early warning: cylinder {c} (CUSUM on its misfire flags alarmed)"
+                    ));
+                }
+                for code in &s.dtc {
+                    warnings.push(format!(
+                        "obdkit's regulation monitor sets {code} (CARB 1000/200-revolution windows)"
+                    ));
+                }
+                if s.mil_blinking {
+                    warnings.push("catalyst-damage misfire rate: MIL would blink".into());
+                }
+                let pi = if s.status == "Running" {
+                    s.limiting_probability.clone()
+                } else {
+                    Vec::new()
+                };
+                (
+                    status,
+                    pi,
+                    s.misfire_rate.clone(),
+                    s.misfires.clone(),
+                    u64::from(s.cycles),
+                    u64::from(s.sync_losses),
+                )
+            }
+        };
+        MisfireView {
+            source: self.source.clone(),
+            status,
+            cycles,
+            sync_losses,
+            limiting_probability: pi,
+            misfire_rate: rate,
+            misfire_counts: counts,
+            transition_counts,
+            convergence: self.convergence.iter().cloned().collect(),
+            threshold: self.threshold(),
+            warnings,
+            ecu_counts: self.ecu_counts.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use engine_sim::{CylinderFault, EngineConfig, FiringOrder, SimOutput, Simulator};
+
+    /// A healthy stretch of `healthy` cycles at 800 rpm, then `faulty` cycles with `fault`
+    /// (cylinder, misfire probability), time kept monotonic across the two simulators.
+    fn run(fault: Option<(u8, f64)>, healthy: u64, faulty: u64) -> MisfireView {
+        let setup = EngineSetup::sim_car();
+        let mut m = HostMonitor::new(&setup, "test".into(), Vec::new()).unwrap();
+        let cfg = EngineConfig::new(FiringOrder::parse("1-3-4-2").unwrap(), setup.wheel, 800.0);
+        let mut out = SimOutput::default();
+        Simulator::new(cfg.clone())
+            .unwrap()
+            .run_cycles(healthy, &mut out);
+        let last = out.events.last().map_or(0, |e| e.time_ns);
+        for e in out.events.drain(..) {
+            m.push(e);
+        }
+        if let Some((c, p)) = fault {
+            let mut cfg = cfg;
+            cfg.set_fault(
+                c,
+                CylinderFault {
+                    misfire_probability: p,
+                    gain: 1.0,
+                },
+            );
+            Simulator::new(cfg).unwrap().run_cycles(faulty, &mut out);
+            let first = out.events.first().map_or(0, |e| e.time_ns);
+            for e in out.events {
+                m.push(ToothEvent {
+                    time_ns: e.time_ns - first + last + 2_000_000,
+                    channel: e.channel,
+                });
+            }
+        }
+        m.view()
+    }
+
+    #[test]
+    fn no_events_says_waiting() {
+        let m = HostMonitor::new(&EngineSetup::sim_car(), "x".into(), Vec::new()).unwrap();
+        let v = m.view();
+        assert_eq!(v.status, "waiting for tooth events");
+        assert!(v.limiting_probability.is_empty());
+        assert_eq!(v.transition_counts.len(), 4);
+        assert!((v.threshold - 0.35).abs() < 1e-9);
+    }
+
+    #[test]
+    fn healthy_engine_learns_then_runs_without_a_verdict() {
+        let v = run(None, 600, 0);
+        assert!(v.status.starts_with("running"), "{}", v.status);
+        assert_eq!(v.limiting_probability.len(), 4);
+        assert!(v.cycles >= 590, "{}", v.cycles);
+        let max = v.limiting_probability.iter().cloned().fold(0.0, f64::max);
+        assert!(max <= v.threshold, "healthy engine flagged: {v:?}");
+        assert!(!v.convergence.is_empty());
+    }
+
+    #[test]
+    fn misfiring_cylinder_3_crosses_the_threshold() {
+        let v = run(Some((3, 0.3)), 400, 800);
+        assert!(v.status.starts_with("running"), "{}", v.status);
+        let (best, p) = v
+            .limiting_probability
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap();
+        assert_eq!(best, 2, "{v:?}");
+        assert!(*p > v.threshold, "{v:?}");
+        assert!(
+            v.misfire_rate[2] > v.misfire_rate[0],
+            "{:?}",
+            v.misfire_rate
+        );
+    }
+
+    #[test]
+    fn convergence_history_is_bounded() {
+        let v = run(None, 3000, 0);
+        assert!(
+            v.convergence.len() < CONVERGENCE_CAP,
+            "{}",
+            v.convergence.len()
+        );
+        assert!(v.convergence.last().unwrap().0 > 2500);
+    }
+}
