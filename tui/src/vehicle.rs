@@ -204,6 +204,11 @@ pub struct MisfireView {
     pub sync_losses: u64,
     /// Limiting probability pi per cylinder 1..N (thesis Eq 6.17).
     pub limiting_probability: Vec<f64>,
+    /// The thesis's limiting probability over every cycle (Eq 6.9 argmax states), 1..N, when
+    /// [`MisfireView::limiting_probability`] is computed over flagged cycles only.
+    pub every_cycle_pi: Vec<f64>,
+    /// Misfires a cylinder needs before the verdict names it (0 = no such rule).
+    pub verdict_min_events: u32,
     /// Misfire rate per cylinder 1..N (fraction of that cylinder's combustions flagged).
     pub misfire_rate: Vec<f64>,
     /// Misfires counted per cylinder 1..N by the per-event classifier (issue 3 item 1).

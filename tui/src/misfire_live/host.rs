@@ -8,7 +8,7 @@ use std::collections::VecDeque;
 
 use misfire::detector::DetectorConfig;
 use misfire::live::{LiveSnapshot, LiveTap};
-use misfire::{MAX_CYLINDERS, ToothEvent};
+use misfire::{MAX_CYLINDERS, MarkovCounters, ToothEvent};
 
 use super::engine::EngineSetup;
 use crate::vehicle::MisfireView;
@@ -17,9 +17,22 @@ use crate::vehicle::MisfireView;
 /// stride doubles, so an hour-long session stays bounded and still spans the whole run.
 pub const CONVERGENCE_CAP: usize = 512;
 
+/// Misfire events a cylinder needs before the verdict can name it (a handful of false flags
+/// on a healthy engine must not make a chain of three states "likely").
+pub const MIN_VERDICT_EVENTS: u32 = 10;
+
 /// A live misfire monitor on the host.
+///
+/// Two Markov chains are kept: the thesis's own over every evaluated cycle (state = Eq 6.9's
+/// argmax cylinder; shown as "pi every cycle"), and the same chain (Eq 7.2 counts, Eq 6.17
+/// limiting probability) over the cycles the per-event classifier flagged (state = the
+/// flagged cylinder), which drives the bars, the matrix, the chart and the verdict. The
+/// every-cycle chain names the most biased cylinder whenever tone-wheel error and speed
+/// changes dominate (issue 3's first two points); the flagged chain does not.
 pub struct HostMonitor {
     tap: LiveTap<MAX_CYLINDERS>,
+    flagged: MarkovCounters<MAX_CYLINDERS>,
+    clock: misfire::live::TimeUnwrapper,
     cylinders: usize,
     source: String,
     notes: Vec<String>,
@@ -38,6 +51,8 @@ impl HostMonitor {
         let tap = LiveTap::new(cfg, None).map_err(|e| format!("monitor rejected: {e:?}"))?;
         Ok(HostMonitor {
             tap,
+            flagged: MarkovCounters::new(engine.cylinders, true),
+            clock: misfire::live::TimeUnwrapper::default(),
             cylinders: usize::from(engine.cylinders),
             source,
             notes,
@@ -52,17 +67,23 @@ impl HostMonitor {
     /// Feed one tooth event (crank, cam or igniter edge).
     pub fn push(&mut self, ev: ToothEvent) {
         self.events += 1;
-        if let (_, Some(snap)) = self.tap.push(ev) {
+        let (out, snap) = self.tap.push(ev);
+        if let Some(v) = out.verdict
+            && v.misfire
+            && !v.suspended
+        {
+            self.flagged.record(v.cylinder);
+        }
+        if let Some(snap) = snap {
             self.take(snap);
         }
     }
 
     /// Feed one `OBKT` tap line's fields (`T tttttttt nnnn`, elm327 crate's `parse_tap_line`).
     pub fn push_tap_tooth(&mut self, time_low_us: u32, tooth: u16) {
-        self.events += 1;
-        if let Some(snap) = self.tap.push_tap_tooth(time_low_us, tooth) {
-            self.take(snap);
-        }
+        let _ = tooth; // the decoder finds the reference gap itself
+        let t = self.clock.unwrap_ns(time_low_us);
+        self.push(ToothEvent::crank(t));
     }
 
     /// The ECU's own Mode 06 misfire counts (MIDs A2.., TID 0B) to show beside the estimate.
@@ -83,8 +104,8 @@ impl HostMonitor {
     fn take(&mut self, snap: LiveSnapshot) {
         let cycle = u64::from(snap.cycles);
         if snap.status == "Running" && cycle % self.stride == 0 {
-            self.convergence
-                .push_back((cycle, snap.limiting_probability.clone()));
+            let pi = self.flagged_pi();
+            self.convergence.push_back((cycle, pi));
             if self.convergence.len() >= CONVERGENCE_CAP {
                 self.stride *= 2;
                 let s = self.stride;
@@ -92,6 +113,15 @@ impl HostMonitor {
             }
         }
         self.last = Some(snap);
+    }
+
+    /// Eq 6.17 on the chain of flagged cycles, per cylinder 1..N.
+    pub fn flagged_pi(&self) -> Vec<f64> {
+        let q = self.flagged.limiting_q30(64);
+        q[..self.cylinders]
+            .iter()
+            .map(|&x| f64::from(x) / f64::from(1u32 << 30))
+            .collect()
     }
 
     /// The decision threshold on pi: `1/N + 0.1` (issue 3 item 2, the thesis's threshold
@@ -103,8 +133,7 @@ impl HostMonitor {
     /// The screen's view now.
     pub fn view(&self) -> MisfireView {
         let n = self.cylinders;
-        let markov = self.tap.detector().monitor().markov();
-        let f = markov.transition_counts();
+        let f = self.flagged.transition_counts();
         let transition_counts = (0..n).map(|i| f[i][..n].to_vec()).collect();
         let mut warnings: Vec<String> = self.notes.clone();
         let (status, pi, rate, counts, cycles, sync_losses) = match &self.last {
@@ -149,7 +178,7 @@ impl HostMonitor {
                     warnings.push("catalyst-damage misfire rate: MIL would blink".into());
                 }
                 let pi = if s.status == "Running" {
-                    s.limiting_probability.clone()
+                    self.flagged_pi()
                 } else {
                     Vec::new()
                 };
@@ -163,7 +192,16 @@ impl HostMonitor {
                 )
             }
         };
+        let every_cycle_pi = self
+            .last
+            .as_ref()
+            .filter(|s| s.status == "Running")
+            .map(|s| s.limiting_probability.clone())
+            .unwrap_or_default();
+        let verdict_min_events = MIN_VERDICT_EVENTS;
         MisfireView {
+            every_cycle_pi,
+            verdict_min_events,
             source: self.source.clone(),
             status,
             cycles,

@@ -29,7 +29,29 @@ pub struct MisfireScreen {
     pub feed_error: Option<String>,
 }
 
-const KEYS: &[(&str, &str)] = &[("r", "read again (the screen also refreshes every second)")];
+const KEYS: &[(&str, &str)] = &[
+    ("r", "read again (the screen also refreshes every second)"),
+    (
+        "pi",
+        "limiting probability (thesis Eq 6.17) of the chain of misfire-flagged cycles",
+    ),
+    (
+        "pi thesis",
+        "the same over every cycle (biased by tooth error; for comparison)",
+    ),
+    (
+        "rate",
+        "misfires / judged combustions of the cylinder (per-event classifier)",
+    ),
+    (
+        "verdict",
+        "pi over the threshold and at least 10 misfires counted",
+    ),
+    (
+        "--sim",
+        "cylinder 3 starts to misfire 60 s after start, fully by 90 s",
+    ),
+];
 
 /// Colours of cylinders 1..8 in the chart (16-colour palette).
 const CYL_COLOURS: [Color; 8] = [
@@ -49,7 +71,11 @@ pub fn verdict(v: &MisfireView) -> Vec<String> {
         .limiting_probability
         .iter()
         .enumerate()
-        .filter(|(_, p)| **p > v.threshold)
+        .filter(|(i, p)| {
+            **p > v.threshold
+                && (v.verdict_min_events == 0
+                    || v.misfire_counts.get(*i).copied().unwrap_or(0) >= v.verdict_min_events)
+        })
         .map(|(i, p)| {
             format!(
                 "cylinder {}: misfire likely, {p:.2} (threshold {:.2})",
@@ -131,7 +157,7 @@ impl MisfireScreen {
             top,
         );
 
-        let bar_w = (cyl.width as usize).saturating_sub(60).clamp(10, 40);
+        let bar_w = (cyl.width as usize).saturating_sub(70).clamp(10, 40);
         let rows: Vec<Row> = (0..n)
             .map(|i| {
                 let p = v.limiting_probability.get(i).copied();
@@ -154,6 +180,11 @@ impl MisfireScreen {
                     Span::raw(format!("{}", i + 1)),
                     Span::styled(bar(p.unwrap_or(0.0), bar_w), Style::new().fg(colour)),
                     Span::raw(p.map_or("-".into(), |p| format!("{p:.3}"))),
+                    Span::raw(
+                        v.every_cycle_pi
+                            .get(i)
+                            .map_or("-".into(), |p| format!("{p:.3}")),
+                    ),
                     Span::raw(rate),
                     Span::raw(
                         v.misfire_counts
@@ -172,6 +203,7 @@ impl MisfireScreen {
                 Constraint::Length(6),
                 Constraint::Length(9),
                 Constraint::Length(9),
+                Constraint::Length(9),
                 Constraint::Length(12),
             ],
         )
@@ -180,6 +212,7 @@ impl MisfireScreen {
                 "Cyl",
                 "limiting probability",
                 "pi",
+                "pi thesis",
                 "rate",
                 "misfires",
                 "ECU Mode 06",

@@ -124,6 +124,8 @@ pub fn misfire() -> MisfireView {
         limiting_probability: vec![0.0645, 0.0645, 0.6452, 0.2258],
         misfire_rate: vec![0.0, 0.001, 0.31, 0.0],
         misfire_counts: vec![0, 1, 155, 0],
+        every_cycle_pi: vec![0.2, 0.3, 0.3, 0.2],
+        verdict_min_events: 10,
         transition_counts: vec![
             vec![1, 1, 36, 2],
             vec![1, 1, 36, 2],
