@@ -71,8 +71,9 @@ impl HostMonitor {
         if let Some(v) = out.verdict
             && v.misfire
             && !v.suspended
+            && v.cylinder >= 1
         {
-            self.flagged.record(v.cylinder);
+            self.flagged.record(v.cylinder.saturating_sub(1));
         }
         if let Some(snap) = snap {
             self.take(snap);
