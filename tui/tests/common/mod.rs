@@ -138,7 +138,7 @@ pub fn misfire() -> MisfireView {
             (2000, vec![0.0645, 0.0645, 0.6452, 0.2258]),
         ],
         threshold: 0.4,
-        warnings: vec!["cylinder 3 CUSUM alarm at cycle 412".into()],
+        warnings: vec!["early warning: cylinder 3 CUSUM alarm at cycle 412".into()],
         ecu_counts: vec![Some(0), None, Some(37), Some(0)],
     }
 }

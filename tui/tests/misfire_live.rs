@@ -1,0 +1,194 @@
+//! The live Misfire screen: tooth events from a file replayed through the worker and from the
+//! simulated car's crank, through the host monitor, onto the screen (ratatui TestBackend).
+#![allow(missing_docs)]
+
+use std::time::{Duration, Instant};
+
+use engine_sim::{CylinderFault, EngineConfig, FiringOrder, SimOutput, Simulator};
+use misfire::io::event_csv::{Metadata, write_tooth_csv};
+use obdkit::app::{App, Tab};
+use obdkit::device::list::fixed_choices;
+use obdkit::misfire_live::source::FeedSpec;
+use obdkit::vehicle::{MisfireView, Vehicle};
+use obdkit::worker::{Event, Request, Worker};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+
+fn lines(app: &App, w: u16, h: u16) -> Vec<String> {
+    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+    t.draw(|f| app.render(f)).unwrap();
+    let buf = t.backend().buffer().clone();
+    (0..h)
+        .map(|y| (0..w).map(|x| buf[(x, y)].symbol().to_string()).collect())
+        .collect()
+}
+
+/// With `OBDKIT_WRITE_CAPTURES` set, write the screen to `docs/captures/NAME.txt` (the
+/// mechanics' guide's captures).
+fn capture(name: &str, l: &[String]) {
+    if std::env::var_os("OBDKIT_WRITE_CAPTURES").is_some() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/captures");
+        std::fs::create_dir_all(dir).unwrap();
+        std::fs::write(format!("{dir}/{name}.txt"), l.join("\n") + "\n").unwrap();
+    }
+}
+
+/// 500 healthy cycles at 800 rpm (the monitor learns over the first 350), then 700 with cylinder 3 misfiring 30 % of its strokes.
+fn misfire3_file() -> std::path::PathBuf {
+    let cfg = EngineConfig::new(
+        FiringOrder::parse("1-3-4-2").unwrap(),
+        misfire::Wheel::W36_1,
+        800.0,
+    );
+    let mut out = SimOutput::default();
+    Simulator::new(cfg.clone())
+        .unwrap()
+        .run_cycles(500, &mut out);
+    let last = out.events.last().unwrap().time_ns;
+    let mut faulty = cfg.clone();
+    faulty.set_fault(
+        3,
+        CylinderFault {
+            misfire_probability: 0.3,
+            gain: 1.0,
+        },
+    );
+    let mut out2 = SimOutput::default();
+    Simulator::new(faulty).unwrap().run_cycles(700, &mut out2);
+    let first = out2.events[0].time_ns;
+    let mut events = out.events;
+    events.extend(out2.events.into_iter().map(|e| misfire::ToothEvent {
+        time_ns: e.time_ns - first + last + 2_000_000,
+        channel: e.channel,
+    }));
+    let meta = Metadata {
+        wheel: Some(misfire::Wheel::W36_1),
+        cylinders: Some(4),
+        firing_order: Some(vec![1, 3, 4, 2]),
+        tdc_offset_deg: Some(cfg.tdc_offset_deg),
+        other: Vec::new(),
+    };
+    let dir = std::env::temp_dir().join(format!("obdkit-ml-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("misfire3.csv");
+    let mut f = std::fs::File::create(&path).unwrap();
+    write_tooth_csv(&mut f, &meta, &events).unwrap();
+    path
+}
+
+fn no_device() -> Worker {
+    Worker::spawn(Box::new(|_spec: &obdkit::device::DeviceSpec| {
+        Err(obdkit::device::DeviceError::Open(
+            "no device in this test".into(),
+        ))
+    }))
+}
+
+/// Ask for views until `f` holds or 60 s pass; returns the last view.
+fn view_until(w: &Worker, app: &mut App, f: impl Fn(&MisfireView) -> bool) -> MisfireView {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut last = None;
+    while Instant::now() < deadline {
+        w.send(Request::Misfire);
+        let t = Instant::now() + Duration::from_millis(300);
+        while Instant::now() < t {
+            if let Some(ev) = w.recv_timeout(Duration::from_millis(50)) {
+                if let Event::Misfire(Ok(v)) = &ev {
+                    last = Some(v.clone());
+                }
+                app.apply(ev);
+            }
+        }
+        if last.as_ref().is_some_and(&f) {
+            break;
+        }
+    }
+    last.expect("no misfire view")
+}
+
+#[test]
+fn file_replayed_through_the_worker_names_cylinder_3_on_screen() {
+    let path = misfire3_file();
+    let w = no_device();
+    let mut app = App::new(fixed_choices(), None);
+    // 20x real speed: 1200 cycles at 800 rpm (180 s) in about 9 s.
+    w.send(Request::OpenMisfire(FeedSpec::File { path, speed: 20.0 }));
+    for r in app.select(Tab::Misfire) {
+        w.send(r);
+    }
+    let v = view_until(&w, &mut app, |v| v.cycles >= 1150);
+    assert!(
+        v.source.contains("misfire3.csv") && v.source.contains("20x"),
+        "{}",
+        v.source
+    );
+    assert!(v.status.starts_with("running"), "{}", v.status);
+    let l = lines(&app, 120, 40);
+    capture("misfire-live-file", &l);
+    let text = l.join("\n");
+    assert!(text.contains("cylinder 3: misfire likely"), "{text}");
+    assert!(!text.contains("cylinder 1: misfire likely"), "{text}");
+    assert!(text.contains("threshold 0.35"), "{text}");
+    assert!(text.contains("Transition counts F"), "{text}");
+    assert!(v.misfire_rate[2] > 0.05, "{:?}", v.misfire_rate);
+    assert!(
+        v.misfire_counts[2] >= 10 * v.misfire_counts[0].max(1),
+        "{:?}",
+        v.misfire_counts
+    );
+    assert!(v.convergence.len() > 10);
+    // pi of cylinder 3 rises over the run.
+    let first = v.convergence.first().unwrap().1[2];
+    let last = v.convergence.last().unwrap().1[2];
+    assert!(last > first + 0.3, "{first} -> {last}");
+    w.shutdown();
+}
+
+#[test]
+fn a_bad_file_is_explained_on_screen() {
+    let dir = std::env::temp_dir().join(format!("obdkit-ml-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.csv");
+    std::fs::write(&path, "time_us,channel\n1,flywheel\n").unwrap();
+    let w = no_device();
+    let mut app = App::new(fixed_choices(), None);
+    w.send(Request::OpenMisfire(FeedSpec::File { path, speed: 1.0 }));
+    app.select(Tab::Misfire);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while Instant::now() < deadline {
+        if let Some(ev) = w.recv_timeout(Duration::from_millis(50)) {
+            let done = matches!(ev, Event::MisfireSource(Err(_)));
+            app.apply(ev);
+            if done {
+                break;
+            }
+        }
+    }
+    let text = lines(&app, 100, 12).join("\n");
+    assert!(
+        text.contains("did not open") && text.contains("flywheel"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_simulated_car_streams_its_crank_to_the_host_monitor() {
+    let mut car = obdkit::device::sim::open_sim_car("misfire3", false).unwrap();
+    // A virtual clock: drive the car 20 s ahead, then take its crank events.
+    car.transport_mut().fast_forward(20.0);
+    let evs = car.tooth_events().unwrap();
+    assert!(evs.len() > 1000, "{}", evs.len());
+    assert!(evs.windows(2).all(|w| w[0].time_ns <= w[1].time_ns));
+    let mut m = obdkit::misfire_live::HostMonitor::new(
+        &obdkit::misfire_live::EngineSetup::sim_car(),
+        "sim".into(),
+        Vec::new(),
+    )
+    .unwrap();
+    for e in evs {
+        m.push(e);
+    }
+    let v = m.view();
+    assert!(v.cycles > 50, "{v:?}");
+    assert_eq!(v.sync_losses, 0, "{v:?}");
+}
