@@ -12,7 +12,6 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use obdkit::pid::Pid;
-use obdkit::record::{Recorder, RecordingVehicle};
 use obdkit::vehicle::Vehicle;
 use obdkit::worker::{Event, Request, Worker};
 
@@ -20,8 +19,8 @@ fn bench(c: &mut Criterion) {
     let path = std::env::temp_dir().join(format!("obdkit-bench-{}.obdrec", std::process::id()));
     let _ = std::fs::remove_file(&path);
     {
-        let (v, _) = common::ScriptedVehicle::new();
-        let mut rec = RecordingVehicle::new(v, Recorder::create(&path).unwrap());
+        // A session of the simulated car (virtual clock) recorded through session-log.
+        let mut rec = obdkit::device::sim::open_sim_car("healthy", false, Some(&path)).unwrap();
         rec.identity().unwrap();
         rec.overview().unwrap();
         rec.read_pids(&[Pid(0x0C)]).unwrap();

@@ -4,7 +4,6 @@
 
 use crate::device::DeviceSpec;
 use crate::pid::Pid;
-use crate::record::format;
 
 /// Feed arbitrary bytes to every parser; returns how many of them accepted the input.
 /// Must never panic.
@@ -20,12 +19,15 @@ pub fn inputs_entry(data: &[u8]) -> usize {
     if text.parse::<Pid>().is_ok() {
         ok += 1;
     }
-    if format::parse(&text).is_ok() {
+    // Session recordings (crates/session-log): the reader, and replaying what it accepted.
+    if let Ok(rec) = session_log::Recording::from_bytes(data) {
         ok += 1;
-    }
-    let with_header = format!("{}\n{text}", format::HEADER);
-    if format::parse(&with_header).is_ok() {
-        ok += 1;
+        if session_log::ReplayTransport::new(&rec, session_log::Pacing::Instant).is_ok() {
+            ok += 1;
+        }
+        for (_, s) in rec.misfire_snapshots() {
+            let _ = crate::device::recording::view(s);
+        }
     }
     ok
 }
@@ -37,9 +39,23 @@ mod tests {
     #[test]
     fn known_inputs() {
         assert!(inputs_entry(b"sim:healthy") >= 1);
-        // A PID; and, after the header, a torn last line (dropped, as after a crash).
-        assert_eq!(inputs_entry(b"0C"), 2);
-        assert_eq!(inputs_entry(format::HEADER.as_bytes()), 2);
+        assert!(inputs_entry(b"0C") >= 1);
+        // A real recording: read (1) and replayable (2); a torn last line is dropped.
+        let path = std::env::temp_dir().join(format!("obdkit-fuzz-{}.obdrec", std::process::id()));
+        let _ = std::fs::remove_file(&path);
+        let info = session_log::SessionInfo {
+            device: "sim".into(),
+            protocol: None,
+            framing: obd_service::Framing::Can,
+        };
+        let rec = session_log::Recorder::append(&path, &info).unwrap();
+        rec.note("hello");
+        drop(rec);
+        let mut bytes = std::fs::read(&path).unwrap();
+        assert_eq!(inputs_entry(&bytes), 2);
+        bytes.extend_from_slice(b"{\"kind\":\"no");
+        assert_eq!(inputs_entry(&bytes), 2);
+        std::fs::remove_file(&path).unwrap();
     }
 
     proptest::proptest! {

@@ -14,7 +14,6 @@ pub mod history;
 pub mod misfire_cli;
 pub mod misfire_live;
 pub mod pid;
-pub mod record;
 pub mod svg;
 pub mod terminal;
 pub mod ui;

@@ -3,7 +3,7 @@
 //!
 //! A [`Vehicle`] is what an opened device gives: SAE J1979 services 01-0A behind one object.
 //! [`crate::device::service_vehicle::ServiceVehicle`] implements it over `obd_service::Client`
-//! for any J1979 transport; [`crate::record::ReplayVehicle`] for a recorded session. Devices
+//! for any J1979 transport; [`crate::device::replay::ReplayCar`] for a recorded session. Devices
 //! whose transport is not in this build fail to open ([`crate::device::open`]): no data is
 //! ever invented.
 
@@ -267,6 +267,9 @@ pub trait Vehicle: Send {
     fn clear_dtcs(&mut self, confirmation: ClearConfirmation) -> Result<(), VehicleError>;
     /// The misfire monitor's current view, or `NotAvailable` when the device has no crank tap.
     fn misfire(&mut self) -> Result<MisfireView, VehicleError>;
+    /// Record a misfire view the screen showed (the session recording's `misfire` events);
+    /// devices opened without `--record` ignore it.
+    fn record_misfire(&mut self, _view: &MisfireView) {}
     /// The crank and cam tooth events since the last call, for a host-side misfire monitor;
     /// `NotAvailable` unless the device streams its crank (the built-in simulator does).
     fn tooth_events(&mut self) -> Result<Vec<misfire::ToothEvent>, VehicleError> {

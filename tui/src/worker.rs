@@ -356,7 +356,11 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
                     }
                 }
                 if let Some(f) = feed.as_ref() {
-                    if !send(Event::Misfire(Ok(f.feed.view()))) {
+                    let view = f.feed.view();
+                    if let Some(v) = vehicle.as_mut() {
+                        v.record_misfire(&view);
+                    }
+                    if !send(Event::Misfire(Ok(view))) {
                         return;
                     }
                 }

@@ -1,15 +1,18 @@
-//! Session recording and replay: a session recorded through `RecordingVehicle` replays as
-//! `--device replay:FILE` in the real binary, and a file cut short by a crash still replays.
+//! Session recording and replay through `crates/session-log`: a session of the simulated car
+//! recorded with `--record` (transport exchanges, decoded values, misfire snapshots) replays
+//! as `--device replay:FILE`, in the library and in the real binary, and a file cut short by
+//! a crash still replays.
 #![allow(missing_docs)]
 
 mod common;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use obdkit::device::replay::ReplayCar;
 use obdkit::pid::Pid;
-use obdkit::record::{Recorder, RecordingVehicle, ReplayVehicle};
-use obdkit::vehicle::{ClearConfirmation, DtcKind, Vehicle};
+use obdkit::vehicle::{ClearConfirmation, DtcKind, LiveValue, Overview, Vehicle};
+use session_log::{Pacing, Recording};
 
 fn tmp(name: &str) -> PathBuf {
     let p = std::env::temp_dir().join(format!("obdkit-test-{}-{name}", std::process::id()));
@@ -17,133 +20,117 @@ fn tmp(name: &str) -> PathBuf {
     p
 }
 
-/// Record a short session of the scripted vehicle: identity, overview, codes, two live reads.
-pub fn record_session(path: &std::path::Path) {
-    let (v, _) = common::ScriptedVehicle::new();
-    let mut rec = RecordingVehicle::new(v, Recorder::create(path).unwrap());
-    rec.identity().unwrap();
-    rec.overview().unwrap();
-    rec.supported_pids().unwrap();
-    rec.dtcs(&[DtcKind::Stored, DtcKind::Pending, DtcKind::Permanent])
+/// Record a short session of the simulated car (virtual clock): overview, codes, live
+/// reads, Mode 06 and one misfire snapshot. Returns what the car answered.
+pub fn record_session(path: &Path) -> (Overview, Vec<Vec<LiveValue>>) {
+    let mut car = obdkit::device::sim::open_sim_car("misfire3", false, Some(path)).unwrap();
+    car.identity().unwrap();
+    let overview = car.overview().unwrap();
+    car.supported_pids().unwrap();
+    car.dtcs(&[DtcKind::Stored, DtcKind::Pending, DtcKind::Permanent])
         .unwrap();
-    rec.freeze_frames().unwrap();
-    rec.read_pids(&[Pid(0x0C), Pid(0x05)]).unwrap();
-    rec.read_pids(&[Pid(0x0C), Pid(0x05)]).unwrap();
-    rec.mode06().unwrap();
-    rec.misfire().unwrap();
+    let _ = car.freeze_frames();
+    let mut reads = Vec::new();
+    for _ in 0..3 {
+        car.transport_mut().fast_forward(0.5);
+        reads.push(car.read_pids(&[Pid(0x0C), Pid(0x05)]).unwrap());
+    }
+    car.mode06().unwrap();
+    car.record_misfire(&common::misfire());
+    (overview, reads)
 }
 
 #[test]
-fn recorded_session_replays_in_order() {
+fn recorded_session_replays_exchanges_values_and_misfire() {
     let path = tmp("order.obdrec");
-    record_session(&path);
-    let text = std::fs::read_to_string(&path).unwrap();
-    assert!(text.starts_with("{\"obdkit_recording\":1}\n"));
-    assert_eq!(text.lines().count(), 10);
-    let mut r = ReplayVehicle::open(&path).unwrap();
-    assert!(r.identity().unwrap().adapter.contains("ELM327 v1.5"));
-    assert_eq!(r.overview().unwrap(), common::overview());
-    // Repeated reads of static data give the last answer again.
-    assert_eq!(r.overview().unwrap(), common::overview());
-    let a = r.read_pids(&[Pid(0x0C), Pid(0x05)]).unwrap();
-    let b = r.read_pids(&[Pid(0x0C)]).unwrap();
-    assert_eq!((a[0].value, a.len()), (810.0, 2));
-    assert_eq!((b[0].value, b.len()), (820.0, 1));
+    let (overview, reads) = record_session(&path);
+    let rec = Recording::open(&path).unwrap();
+    assert_eq!(rec.sessions.len(), 1);
+    assert_eq!(rec.sessions[0].header.device, "sim:misfire3");
+    assert!(rec.exchanges().count() > 10);
+    // Decoded values were recorded beside the exchanges.
+    let series = session_log::export::LiveSeries::from_recording(&rec);
     assert!(
-        r.read_pids(&[Pid(0x0C)])
-            .unwrap_err()
-            .to_string()
-            .contains("end of the recording")
+        session_log::export::csv_long(&series).contains("Engine speed"),
+        "{}",
+        session_log::export::csv_long(&series)
     );
-    let only_stored = r.dtcs(&[DtcKind::Stored]).unwrap();
-    assert_eq!(only_stored[0].codes.len(), 1);
+    assert_eq!(rec.misfire_snapshots().len(), 1);
+
+    let mut r = ReplayCar::open(&path, Pacing::Instant).unwrap();
+    assert!(r.identity().unwrap().adapter.contains("sim:misfire3"));
+    assert_eq!(r.overview().unwrap(), overview);
+    for want in &reads {
+        assert_eq!(&r.read_pids(&[Pid(0x0C), Pid(0x05)]).unwrap(), want);
+    }
     // A replay never clears anything.
     assert!(
         r.clear_dtcs(ClearConfirmation::typed("CLEAR").unwrap())
             .is_err()
     );
-    assert_eq!(r.misfire().unwrap(), common::misfire());
+    let m = r.misfire().unwrap();
+    assert_eq!(
+        m.limiting_probability,
+        common::misfire().limiting_probability
+    );
+    assert_eq!(m.misfire_counts, common::misfire().misfire_counts);
+    assert_eq!(m.transition_counts, common::misfire().transition_counts);
+    assert!(m.source.contains("test fixture"), "{}", m.source);
     let _ = std::fs::remove_file(path);
 }
 
 #[test]
 fn a_file_cut_short_still_replays() {
     let path = tmp("torn.obdrec");
-    record_session(&path);
+    let (overview, _) = record_session(&path);
     let text = std::fs::read_to_string(&path).unwrap();
-    let cut = &text[..text.len() - 40];
-    std::fs::write(&path, cut).unwrap();
-    let mut r = ReplayVehicle::open(&path).unwrap();
-    assert_eq!(r.overview().unwrap(), common::overview());
+    std::fs::write(&path, &text[..text.len() - 40]).unwrap();
+    let mut r = ReplayCar::open(&path, Pacing::Instant).unwrap();
+    assert_eq!(r.overview().unwrap(), overview);
     let _ = std::fs::remove_file(path);
 }
 
 #[test]
 fn garbage_file_is_a_clear_error_in_the_binary() {
     let path = tmp("garbage.obdrec");
-    std::fs::write(&path, "{\"obdkit_recording\":1}\nnot json\n{}\n").unwrap();
+    std::fs::write(&path, "not json\n{}\n").unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_obdkit"))
         .args(["scan", "--device", &format!("replay:{}", path.display())])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("line 2"), "{err}");
+    assert!(err.contains("line 1"), "{err}");
     let _ = std::fs::remove_file(path);
 }
 
 #[test]
-fn binary_replays_scan_and_live() {
+fn binary_records_and_replays_scan_and_live() {
     let path = tmp("bin.obdrec");
-    record_session(&path);
+    // Record with the real binary on the simulator.
+    let out = Command::new(env!("CARGO_BIN_EXE_obdkit"))
+        .args(["scan", "--sim", "--record"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let live = String::from_utf8_lossy(&out.stdout).into_owned();
     let dev = format!("replay:{}", path.display());
     let out = Command::new(env!("CARGO_BIN_EXE_obdkit"))
         .args(["scan", "--device", &dev])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    let s = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        s.contains("VIN       1HGCM82633A004352") && s.contains("MIL       ON"),
-        "{s}"
-    );
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let replayed = String::from_utf8_lossy(&out.stdout);
+    let vin = live.lines().find(|l| l.starts_with("VIN")).unwrap();
+    assert!(replayed.contains(vin), "{replayed}");
+    // A request never recorded is a clear error, not an invented answer.
     let out = Command::new(env!("CARGO_BIN_EXE_obdkit"))
-        .args([
-            "--json",
-            "live",
-            "rpm",
-            "--count",
-            "3",
-            "--interval",
-            "10",
-            "--device",
-            &dev,
-        ])
+        .args(["--json", "live", "rpm", "--count", "1", "--device", &dev])
         .output()
         .unwrap();
-    // Two recorded reads, then the recording ends: exit 1 with a JSON error line.
-    assert_eq!(out.status.code(), Some(1));
     let s = String::from_utf8_lossy(&out.stdout);
-    let lines: Vec<serde_json::Value> = s
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    assert_eq!(lines.len(), 3, "{s}");
-    assert_eq!(lines[0]["values"][0]["value"], 810.0);
-    assert_eq!(lines[2]["error"]["kind"], "not_available");
-    // Recording a replay (--record) writes a new, valid recording.
-    let again = tmp("again.obdrec");
-    let out = Command::new(env!("CARGO_BIN_EXE_obdkit"))
-        .args(["vin", "--device", &dev, "--record"])
-        .arg(&again)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0));
-    let mut r = ReplayVehicle::open(&again).unwrap();
-    assert_eq!(
-        r.overview().unwrap().vin.as_deref(),
-        Some("1HGCM82633A004352")
-    );
+    assert_eq!(out.status.code(), Some(1), "{s}");
+    assert!(s.contains("error"), "{s}");
     let _ = std::fs::remove_file(path);
-    let _ = std::fs::remove_file(again);
 }

@@ -37,7 +37,12 @@ impl Tmux {
 
     /// Wait until one capture holds every needle (a capture can catch a half-drawn frame).
     fn wait_all(&self, needles: &[&str]) -> String {
-        let deadline = Instant::now() + Duration::from_secs(20);
+        self.wait_all_within(needles, Duration::from_secs(20))
+    }
+
+    /// [`Tmux::wait_all`] with a longer bound (the simulated misfire develops over minutes).
+    fn wait_all_within(&self, needles: &[&str], bound: Duration) -> String {
+        let deadline = Instant::now() + bound;
         loop {
             let s = self.screen();
             if needles.iter().all(|n| s.contains(n)) {
@@ -89,13 +94,21 @@ fn capture(name: &str, screen: &str) {
     }
 }
 
+/// One tmux server per test (tests run in parallel; a shared server would be killed by the
+/// first test to finish).
+static NEXT_SOCKET: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
 fn start(args: &str) -> Option<Tmux> {
     if Command::new("tmux").arg("-V").output().is_err() {
         println!("SKIPPED: tmux is not installed, the end-to-end TUI test cannot run");
         return None;
     }
     let t = Tmux {
-        socket: format!("obdkit-test-{}-{}", std::process::id(), args.len()),
+        socket: format!(
+            "obdkit-test-{}-{}",
+            std::process::id(),
+            NEXT_SOCKET.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+        ),
     };
     let cmd = format!("{} {args}", env!("CARGO_BIN_EXE_obdkit"));
     let out = t.cmd(&[
@@ -144,8 +157,8 @@ fn sim_tui_navigates_helps_and_quits() {
     let s = t.wait_all(&["Misfire counts per cylinder", "q quit"]);
     capture("tmux-sim-mode06", &s);
     t.keys(&["6"]);
-    let s = t.wait_all(&["not available with this device", "q quit"]);
-    capture("tmux-sim-misfire", &s);
+    let s = t.wait_all(&["source: simulated car's crank (misfire3)", "q quit"]);
+    capture("tmux-sim-misfire-start", &s);
     t.keys(&["2"]);
     t.wait_for("Readiness monitors");
     t.keys(&["?"]);
@@ -175,41 +188,61 @@ fn sim_tui_navigates_helps_and_quits() {
     }
 }
 
+/// `obdkit --sim`: cylinder 3 starts to misfire 60 s after start (ecu-sim's misfire3, fully
+/// developed 30 s later); the Misfire screen, fed by the simulated car's crank through the
+/// host monitor, must name it. The bound is generous (debug build, 2 shared cores); nothing is
+/// asserted about how long it took.
+#[test]
+fn sim_misfire_screen_names_cylinder_3() {
+    let Some(t) = start("--sim") else { return };
+    t.wait_all(&["Connected", "q quit"]);
+    t.keys(&["6"]);
+    t.wait_all(&["source: simulated car's crank (misfire3)", "q quit"]);
+    let s = t.wait_all_within(
+        &["cylinder 3: misfire likely", "(threshold 0.35)", "q quit"],
+        Duration::from_secs(300),
+    );
+    capture("tmux-sim-misfire", &s);
+    for c in [
+        "cylinder 1: misfire",
+        "cylinder 2: misfire",
+        "cylinder 4: misfire",
+    ] {
+        assert!(!s.contains(c), "{s}");
+    }
+    t.keys(&["q"]);
+}
+
 #[test]
 fn replayed_session_fills_the_screens() {
     use obdkit::pid::Pid;
-    use obdkit::record::{Recorder, RecordingVehicle};
     use obdkit::vehicle::{DtcKind, Vehicle};
     let path = std::env::temp_dir().join(format!("obdkit-tmux-{}.obdrec", std::process::id()));
     let _ = std::fs::remove_file(&path);
     {
-        let (v, _) = common::ScriptedVehicle::new();
-        let mut rec = RecordingVehicle::new(v, Recorder::create(&path).unwrap());
-        rec.identity().unwrap();
-        rec.overview().unwrap();
-        rec.supported_pids().unwrap();
-        rec.dtcs(&[DtcKind::Stored, DtcKind::Pending, DtcKind::Permanent])
+        let mut car = obdkit::device::sim::open_sim_car("misfire3", false, Some(&path)).unwrap();
+        car.identity().unwrap();
+        car.overview().unwrap();
+        car.supported_pids().unwrap();
+        car.dtcs(&[DtcKind::Stored, DtcKind::Pending, DtcKind::Permanent])
             .unwrap();
-        rec.freeze_frames().unwrap();
+        let _ = car.freeze_frames();
         for _ in 0..50 {
-            rec.read_pids(&[Pid(0x0C), Pid(0x05)]).unwrap();
+            car.transport_mut().fast_forward(0.2);
+            car.read_pids(&[Pid(0x0C), Pid(0x05)]).unwrap();
         }
-        rec.mode06().unwrap();
-        rec.misfire().unwrap();
+        car.mode06().unwrap();
+        car.record_misfire(&common::misfire());
     }
     let Some(t) = start(&format!("--device replay:{}", path.display())) else {
         return;
     };
-    t.wait_all(&["Connected", "Adapter:  replay of"]);
+    t.wait_all(&["Connected", "recording of sim:misfire3"]);
     t.keys(&["2"]);
-    t.wait_all(&["VIN        1HGCM82633A004352", "NOT READY"]);
-    t.keys(&["3"]);
-    t.wait_for("Cylinder 3 misfire detected");
+    t.wait_all(&["VIN        1", "Readiness monitors"]);
     t.keys(&["4", "s"]);
     t.wait_for("reads/s");
-    t.wait_for("Engine speed over time (rpm)");
-    // After the 50 recorded reads the screen keeps the last value and says the replay ended.
-    let s = t.wait_all(&["end of the recording", "1300.0 rpm", "q quit"]);
+    let s = t.wait_all(&["Engine speed over time (rpm)", "q quit"]);
     capture("tmux-replay-live", &s);
     t.keys(&["6"]);
     let s = t.wait_all(&[

@@ -11,7 +11,10 @@ use elm327::blocking::{Elm327, transport_error};
 use elm327::host::baud::{BAUD_ORDER, PROBE, probe_answered};
 use elm327::host::init::Config;
 
+use std::path::Path;
+
 use super::open::DeviceError;
+use super::recording::Link;
 use super::service_vehicle::ServiceVehicle;
 use crate::vehicle::{Identity, Vehicle, VehicleError};
 
@@ -29,7 +32,11 @@ pub fn parse_volts(reply: &[u8]) -> Option<f64> {
 }
 
 /// Initialise the adapter on `link` (reset, protocol search, speed-ups) and wrap it.
-fn start<L: Read + Write + Send + 'static>(link: L) -> Result<Box<dyn Vehicle>, DeviceError> {
+fn start<L: Read + Write + Send + 'static>(
+    link: L,
+    device: &str,
+    record: Option<&Path>,
+) -> Result<Box<dyn Vehicle>, DeviceError> {
     let mut driver = Elm327::new(link, Config::default());
     let (adapter, protocol) = match driver.init() {
         Ok(s) => (s.identity.to_string(), s.protocol.description().to_string()),
@@ -47,18 +54,26 @@ fn start<L: Read + Write + Send + 'static>(link: L) -> Result<Box<dyn Vehicle>, 
         .command(b"ATRV", obd_wire::Duration(1_000_000))
         .ok()
         .and_then(|r| parse_volts(&r));
-    Ok(Box::new(ServiceVehicle::new(
-        driver,
-        Identity {
-            adapter,
-            battery_volts,
-            protocol,
-        },
-    )))
+    let (link, rec) = Link::open(driver, record, device, &protocol)?;
+    Ok(Box::new(
+        ServiceVehicle::new(
+            link,
+            Identity {
+                adapter,
+                battery_volts,
+                protocol,
+            },
+        )
+        .with_recorder(rec),
+    ))
 }
 
 /// Open a WiFi ELM327.
-pub fn open_tcp(host: &str, port: u16) -> Result<Box<dyn Vehicle>, DeviceError> {
+pub fn open_tcp(
+    host: &str,
+    port: u16,
+    record: Option<&Path>,
+) -> Result<Box<dyn Vehicle>, DeviceError> {
     let addr = (host, port)
         .to_socket_addrs()
         .map_err(|e| DeviceError::Open(format!("{host}:{port}: {e}")))?
@@ -73,7 +88,7 @@ pub fn open_tcp(host: &str, port: u16) -> Result<Box<dyn Vehicle>, DeviceError> 
         .set_read_timeout(Some(READ_POLL))
         .and_then(|()| stream.set_nodelay(true))
         .map_err(|e| DeviceError::Open(e.to_string()))?;
-    start(stream)
+    start(stream, &format!("elm327+tcp://{host}:{port}"), record)
 }
 
 /// Try one baud rate: write the probe and read for up to 300 ms.
@@ -96,7 +111,11 @@ fn probe(port: &mut Box<dyn serialport::SerialPort>, baud: u32) -> bool {
 }
 
 /// Open an ELM327 on a serial port (USB, or Bluetooth SPP through its serial device).
-pub fn open_serial(path: &str, baud: Option<u32>) -> Result<Box<dyn Vehicle>, DeviceError> {
+pub fn open_serial(
+    path: &str,
+    baud: Option<u32>,
+    record: Option<&Path>,
+) -> Result<Box<dyn Vehicle>, DeviceError> {
     let mut port = serialport::new(path, baud.unwrap_or(BAUD_ORDER[0]))
         .timeout(READ_POLL)
         .open()
@@ -106,7 +125,7 @@ pub fn open_serial(path: &str, baud: Option<u32>) -> Result<Box<dyn Vehicle>, De
             "{path}: no ELM327 answered at any of {BAUD_ORDER:?} baud. Is it an OBD adapter, and powered by the car?"
         )));
     }
-    start(port)
+    start(port, &format!("elm327:{path}"), record)
 }
 
 #[cfg(test)]
@@ -130,9 +149,9 @@ mod tests {
             .local_addr()
             .unwrap()
             .port();
-        let e = open_tcp("127.0.0.1", port).err().unwrap().to_string();
+        let e = open_tcp("127.0.0.1", port, None).err().unwrap().to_string();
         assert!(e.contains(&format!("127.0.0.1:{port}")), "{e}");
-        let e = open_serial("/dev/obdkit-no-such-port", None)
+        let e = open_serial("/dev/obdkit-no-such-port", None, None)
             .err()
             .unwrap()
             .to_string();

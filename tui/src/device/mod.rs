@@ -3,6 +3,8 @@
 pub mod elm327;
 pub mod list;
 pub mod open;
+pub mod recording;
+pub mod replay;
 pub mod service_vehicle;
 pub mod sim;
 pub mod spec;

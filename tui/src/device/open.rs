@@ -11,7 +11,7 @@
 //! | `slcan:` | `crates/backends` SLCAN link | not yet supported |
 //! | `kkl:` | `crates/backends` KKL link + K-line transport | not yet supported |
 //! | `sim[:SCENARIO]` | `crates/ecu-sim` + `backends::sim::open` ([`super::sim`]) | **supported** |
-//! | `replay:FILE` | a recording made with `--record FILE` ([`crate::record`]) | **supported** |
+//! | `replay:FILE` | a `crates/session-log` recording made with `--record FILE` ([`super::replay`]) | **supported** |
 //!
 //! Each unsupported kind fails with [`DeviceError::NotSupported`] naming the missing part; no
 //! device is ever faked.
@@ -20,8 +20,8 @@ use core::fmt;
 
 use std::path::{Path, PathBuf};
 
+use super::replay::ReplayCar;
 use super::spec::DeviceSpec;
-use crate::record::{Recorder, RecordingVehicle, ReplayVehicle};
 use crate::vehicle::Vehicle;
 
 /// Why a device could not be opened.
@@ -70,34 +70,29 @@ fn missing_part(spec: &DeviceSpec) -> &'static str {
 
 /// Open a device. Blocks while the adapter is initialised; call it from the worker thread.
 pub fn open(spec: &DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError> {
-    match spec {
-        DeviceSpec::Sim { scenario } => super::sim::open_sim(scenario, true),
-        DeviceSpec::Elm327Tcp { host, port } => super::elm327::open_tcp(host, *port),
-        DeviceSpec::Elm327Serial { path, baud } => super::elm327::open_serial(path, *baud),
-        DeviceSpec::Replay { file } => ReplayVehicle::open(Path::new(file))
-            .map(|v| Box::new(v) as Box<dyn Vehicle>)
-            .map_err(|e| DeviceError::Open(format!("{file}: {e}"))),
-        _ => Err(DeviceError::NotSupported {
-            device: spec.to_string(),
-            reason: missing_part(spec),
-        }),
-    }
+    open_recording(spec, None)
 }
 
-/// [`open`], recording the session to `record` (appended, flushed per request) if given.
+/// [`open`], recording the session to `record` if given (`crates/session-log`: the
+/// transport wrapped in `RecordingTransport`, a session appended to the file and flushed per
+/// line; decoded values and misfire snapshots recorded too). A replay is not re-recorded.
 pub fn open_recording(
     spec: &DeviceSpec,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    let v = open(spec)?;
-    match record {
-        None => Ok(v),
-        Some(path) => {
-            let rec = Recorder::create(path).map_err(|e| {
-                DeviceError::Open(format!("cannot record to {}: {e}", path.display()))
-            })?;
-            Ok(Box::new(RecordingVehicle::new(v, rec)))
-        }
+    match spec {
+        DeviceSpec::Sim { scenario } => super::sim::open_sim(scenario, true, record),
+        DeviceSpec::Elm327Tcp { host, port } => super::elm327::open_tcp(host, *port, record),
+        DeviceSpec::Elm327Serial { path, baud } => super::elm327::open_serial(path, *baud, record),
+        DeviceSpec::Replay { file } => ReplayCar::open(
+            Path::new(file),
+            session_log::Pacing::RealTime { speed: 1.0 },
+        )
+        .map(|v| Box::new(v) as Box<dyn Vehicle>),
+        _ => Err(DeviceError::NotSupported {
+            device: spec.to_string(),
+            reason: missing_part(spec),
+        }),
     }
 }
 

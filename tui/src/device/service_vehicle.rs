@@ -19,6 +19,7 @@ use crate::vehicle::{
 pub struct ServiceVehicle<T: Transport> {
     client: Client<T>,
     identity: Identity,
+    recorder: Option<session_log::Recorder>,
 }
 
 impl<T: Transport> ServiceVehicle<T> {
@@ -28,7 +29,15 @@ impl<T: Transport> ServiceVehicle<T> {
         ServiceVehicle {
             client: Client::new(transport),
             identity,
+            recorder: None,
         }
+    }
+
+    /// Also record the decoded values and misfire snapshots to `recorder` (the transport's
+    /// exchanges are recorded by `session_log::RecordingTransport` under it).
+    pub fn with_recorder(mut self, recorder: Option<session_log::Recorder>) -> Self {
+        self.recorder = recorder;
+        self
     }
 
     /// The transport under the client.
@@ -211,6 +220,9 @@ impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
     fn read_pids(&mut self, pids: &[Pid]) -> Result<Vec<LiveValue>, VehicleError> {
         let bytes: Vec<u8> = pids.iter().map(|p| p.0).collect();
         let readings = self.client.read_pids(&bytes).map_err(vehicle_error)?;
+        if let Some(r) = &self.recorder {
+            r.readings(&readings);
+        }
         // One value per PID: the first ECU that answered it (the engine ECU on CAN).
         let mut seen = Vec::new();
         let mut out = Vec::new();
@@ -278,6 +290,12 @@ impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
             .clear_dtcs(theirs)
             .map(|_| ())
             .map_err(vehicle_error)
+    }
+
+    fn record_misfire(&mut self, view: &MisfireView) {
+        if let Some(r) = &self.recorder {
+            r.misfire(&crate::device::recording::snapshot(view));
+        }
     }
 
     fn misfire(&mut self) -> Result<MisfireView, VehicleError> {

@@ -4,7 +4,10 @@
 //! engine-sim's model with the scenario's faults) streams tooth events to the host-side
 //! misfire monitor ([`Vehicle::tooth_events`]).
 
+use std::path::Path;
+
 use super::open::DeviceError;
+use super::recording::Link;
 use super::service_vehicle::ServiceVehicle;
 use crate::pid::Pid;
 use crate::vehicle::{
@@ -18,16 +21,25 @@ pub const SIM_SEED: u64 = 1;
 
 /// The simulated car: J1979 through [`ServiceVehicle`] plus its crank stream.
 pub struct SimCar {
-    inner: ServiceVehicle<SimTransport>,
+    inner: ServiceVehicle<Link<SimTransport>>,
 }
 
 /// Open the simulator running `scenario` (`healthy`, `misfire3`, `lean`, `o2`).
-pub fn open_sim(scenario: &str, realtime: bool) -> Result<Box<dyn Vehicle>, DeviceError> {
-    open_sim_car(scenario, realtime).map(|c| Box::new(c) as Box<dyn Vehicle>)
+/// Record the session to `record` if given.
+pub fn open_sim(
+    scenario: &str,
+    realtime: bool,
+    record: Option<&Path>,
+) -> Result<Box<dyn Vehicle>, DeviceError> {
+    open_sim_car(scenario, realtime, record).map(|c| Box::new(c) as Box<dyn Vehicle>)
 }
 
 /// [`open_sim`], unboxed.
-pub fn open_sim_car(scenario: &str, realtime: bool) -> Result<SimCar, DeviceError> {
+pub fn open_sim_car(
+    scenario: &str,
+    realtime: bool,
+    record: Option<&Path>,
+) -> Result<SimCar, DeviceError> {
     let scenario: ecu_sim::Scenario =
         scenario
             .parse()
@@ -36,22 +48,26 @@ pub fn open_sim_car(scenario: &str, realtime: bool) -> Result<SimCar, DeviceErro
             })?;
     let protocol = ecu_sim::Protocol::Can11_500;
     let transport = backends::sim::open_sim(protocol, scenario, SIM_SEED, realtime);
+    let identity = Identity {
+        adapter: format!("obdkit built-in simulator ({})", scenario.name()),
+        battery_volts: None,
+        protocol: "ISO 15765-4 CAN 11/500 (simulated)".into(),
+    };
+    let (link, rec) = Link::open(
+        transport,
+        record,
+        &format!("sim:{}", scenario.name()),
+        &identity.protocol,
+    )?;
     Ok(SimCar {
-        inner: ServiceVehicle::new(
-            transport,
-            Identity {
-                adapter: format!("obdkit built-in simulator ({})", scenario.name()),
-                battery_volts: None,
-                protocol: "ISO 15765-4 CAN 11/500 (simulated)".into(),
-            },
-        ),
+        inner: ServiceVehicle::new(link, identity).with_recorder(rec),
     })
 }
 
 impl SimCar {
     /// The transport (tests drive the car's clock through it).
     pub fn transport_mut(&mut self) -> &mut SimTransport {
-        self.inner.transport_mut()
+        self.inner.transport_mut().inner_mut()
     }
 }
 
@@ -83,10 +99,13 @@ impl Vehicle for SimCar {
     fn misfire(&mut self) -> Result<MisfireView, VehicleError> {
         self.inner.misfire()
     }
+    fn record_misfire(&mut self, view: &MisfireView) {
+        self.inner.record_misfire(view);
+    }
     /// The car is advanced to the bus clock's now, then its buffered crank and cam events
     /// are taken (`ecu_sim::crank::CrankSim::drain_events`).
     fn tooth_events(&mut self) -> Result<Vec<misfire::ToothEvent>, VehicleError> {
-        let t = self.inner.transport_mut();
+        let t = self.transport_mut();
         // A request-free way to bring the car up to the clock: fast-forward by nothing.
         t.fast_forward(0.0);
         Ok(t.car_mut().crank_mut().drain_events().collect())
