@@ -157,9 +157,15 @@ fn a_dead_adapter_never_blocks_the_ui_side() {
 fn the_simulated_car_through_the_worker() {
     let w = Worker::spawn(Box::new(obdkit::device::open));
     w.send(Request::Connect("sim".parse().unwrap()));
-    let (ev, _) = until(&w, |e| matches!(e, Event::Overview(_)));
-    let Event::Overview(Ok(o)) = ev else {
-        panic!("{ev:?}")
+    let (ev, before) = until(&w, |e| matches!(e, Event::MisfireSource(_)));
+    // The simulated car's crank feeds the Misfire screen from the start.
+    assert!(
+        matches!(&ev, Event::MisfireSource(Ok(Some(s))) if s == "simulated car's crank (misfire3)"),
+        "{ev:?}"
+    );
+    let Some(Event::Overview(Ok(o))) = before.iter().find(|e| matches!(e, Event::Overview(_)))
+    else {
+        panic!("{before:?}")
     };
     assert_eq!(o.vin.as_ref().map(String::len), Some(17));
     w.send(Request::StartLive {
@@ -174,9 +180,11 @@ fn the_simulated_car_through_the_worker() {
     w.send(Request::StopLive);
     w.send(Request::Misfire);
     let (ev, _) = until(&w, |e| matches!(e, Event::Misfire(_)));
-    assert!(matches!(
-        ev,
-        Event::Misfire(Err(obdkit::vehicle::VehicleError::NotAvailable(_)))
-    ));
+    let Event::Misfire(Ok(v)) = ev else {
+        panic!("{ev:?}")
+    };
+    assert_eq!(v.source, "simulated car's crank (misfire3)");
+    assert_eq!(v.transition_counts.len(), 4);
+    assert!((v.threshold - 0.35).abs() < 1e-9);
     w.shutdown();
 }
