@@ -20,7 +20,9 @@ fn bench(c: &mut Criterion) {
     let _ = std::fs::remove_file(&path);
     {
         // A session of the simulated car (virtual clock) recorded through session-log.
-        let mut rec = obdkit::device::sim::open_sim_car("healthy", false, Some(&path)).unwrap();
+        let mut rec =
+            obdkit::device::sim::open_sim_car(ecu_sim::Scenario::Healthy, false, Some(&path))
+                .unwrap();
         rec.identity().unwrap();
         rec.overview().unwrap();
         rec.read_pids(&[Pid(0x0C)]).unwrap();

@@ -20,6 +20,7 @@ pub const AFTER_HELP: &str = concat!(
     "  obdkit live rpm coolant 0D --interval 200 --count 50 --json --sim\n",
     "  obdkit live rpm maf --csv --device elm327:/dev/ttyUSB0 > drive.csv\n",
     "  obdkit vin --device kkl:/dev/ttyUSB0\n",
+    "  obdkit emulate --tcp                        virtual ELM327 on 127.0.0.1:35000 (simulated car)\n",
     "  obdkit misfire analyze run.csv --cylinders 4 --wheel 36-1   misfire from a tooth file\n",
     "  obdkit --device elm327:/dev/ttyUSB0 --record visit.obdrec   record a session\n",
     "  obdkit --device replay:visit.obdrec                          look at it again later\n",
@@ -99,6 +100,8 @@ pub enum Command {
     Freeze,
     /// Misfire tools: simulate an engine's crank signal, analyse a tooth-event file
     Misfire(Box<crate::misfire_cli::MisfireArgs>),
+    /// Run a virtual ELM327 dongle on the simulated car (pseudo-terminal and/or TCP)
+    Emulate(crate::emulate_cli::EmulateArgs),
 }
 
 /// `obdkit dtc`.
@@ -141,7 +144,7 @@ impl Cli {
         match (&self.device, self.sim) {
             (Some(d), _) => Some(d.clone()),
             (None, true) => Some(DeviceSpec::Sim {
-                scenario: crate::device::spec::DEFAULT_SIM_SCENARIO.into(),
+                scenario: crate::device::DEFAULT_SIM_SCENARIO,
             }),
             (None, false) => None,
         }

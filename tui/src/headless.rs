@@ -88,6 +88,10 @@ pub fn run(
         // `misfire_cli::run`.
         return o.fail(Exit::Usage, "usage", "obdkit misfire runs without a device");
     }
+    if let Command::Emulate(_) = command {
+        // `obdkit emulate` is the device itself: the binary runs it through `emulate_cli::run`.
+        return o.fail(Exit::Usage, "usage", "obdkit emulate runs without a device");
+    }
     let Some(spec) = cli.device_spec() else {
         return o.fail(
             Exit::Usage,
@@ -100,7 +104,7 @@ pub fn run(
         Err(e) => return o.fail(Exit::Vehicle, "device", &e.to_string()),
     };
     match command {
-        Command::Misfire(_) => Exit::Usage,
+        Command::Misfire(_) | Command::Emulate(_) => Exit::Usage,
         Command::Scan => scan(&mut o, vehicle.as_mut()),
         Command::Vin => match vehicle.overview() {
             Err(e) => o.vehicle_error(&e),

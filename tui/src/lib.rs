@@ -6,6 +6,7 @@
 pub mod app;
 pub mod cli;
 pub mod device;
+pub mod emulate_cli;
 pub mod exit;
 pub mod export;
 pub mod fuzzing;

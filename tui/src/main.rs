@@ -28,6 +28,16 @@ fn main() {
                 Exit::Usage.code()
             }
         },
+        Some(Command::Emulate(args)) => match obdkit::emulate_cli::run(&args) {
+            Ok(()) => Exit::Ok.code(),
+            Err(e) => {
+                eprintln!("obdkit emulate: {e}");
+                match e {
+                    obdkit::emulate_cli::EmulateError::NothingToServe => Exit::Usage.code(),
+                    _ => Exit::Vehicle.code(),
+                }
+            }
+        },
         Some(cmd) => {
             let mut open = obdkit::device::open::opener(cli.record.clone());
             let stdout = std::io::stdout();

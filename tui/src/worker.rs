@@ -180,7 +180,7 @@ fn vehicle_feed(v: &mut dyn Vehicle, spec: &DeviceSpec) -> Option<Feed> {
     // Only a device that streams its crank gets a feed (the built-in simulator).
     let first = v.tooth_events().ok()?;
     let scenario = match spec {
-        DeviceSpec::Sim { scenario } => scenario.clone(),
+        DeviceSpec::Sim { scenario } => scenario.name().to_string(),
         other => other.to_string(),
     };
     let source = VehicleCrank { scenario };

@@ -173,7 +173,8 @@ fn a_bad_file_is_explained_on_screen() {
 
 #[test]
 fn the_simulated_car_streams_its_crank_to_the_host_monitor() {
-    let mut car = obdkit::device::sim::open_sim_car("misfire3", false, None).unwrap();
+    let mut car =
+        obdkit::device::sim::open_sim_car(ecu_sim::Scenario::Misfire3, false, None).unwrap();
     // A virtual clock: drive the car 20 s ahead, then take its crank events.
     car.transport_mut().fast_forward(20.0);
     let evs = car.tooth_events().unwrap();

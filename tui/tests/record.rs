@@ -23,7 +23,8 @@ fn tmp(name: &str) -> PathBuf {
 /// Record a short session of the simulated car (virtual clock): overview, codes, live
 /// reads, Mode 06 and one misfire snapshot. Returns what the car answered.
 pub fn record_session(path: &Path) -> (Overview, Vec<Vec<LiveValue>>) {
-    let mut car = obdkit::device::sim::open_sim_car("misfire3", false, Some(path)).unwrap();
+    let mut car =
+        obdkit::device::sim::open_sim_car(ecu_sim::Scenario::Misfire3, false, Some(path)).unwrap();
     car.identity().unwrap();
     let overview = car.overview().unwrap();
     car.supported_pids().unwrap();

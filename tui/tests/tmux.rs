@@ -220,7 +220,9 @@ fn replayed_session_fills_the_screens() {
     let path = std::env::temp_dir().join(format!("obdkit-tmux-{}.obdrec", std::process::id()));
     let _ = std::fs::remove_file(&path);
     {
-        let mut car = obdkit::device::sim::open_sim_car("misfire3", false, Some(&path)).unwrap();
+        let mut car =
+            obdkit::device::sim::open_sim_car(ecu_sim::Scenario::Misfire3, false, Some(&path))
+                .unwrap();
         car.identity().unwrap();
         car.overview().unwrap();
         car.supported_pids().unwrap();

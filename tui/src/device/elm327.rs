@@ -4,24 +4,15 @@
 //! [`ServiceVehicle`].
 
 use std::io::{Read, Write};
-use std::net::{TcpStream, ToSocketAddrs};
-use std::time::{Duration, Instant};
-
-use elm327::blocking::{Elm327, transport_error};
-use elm327::host::baud::{BAUD_ORDER, PROBE, probe_answered};
-use elm327::host::init::Config;
-
 use std::path::Path;
 
-use super::open::DeviceError;
+use elm327::blocking::Elm327;
+use elm327::host::init::Config;
+
+use super::open::{DeviceError, open_error};
 use super::recording::Link;
 use super::service_vehicle::ServiceVehicle;
-use crate::vehicle::{Identity, Vehicle, VehicleError};
-
-/// How long a read on the link may block before the driver looks at its deadlines.
-const READ_POLL: Duration = Duration::from_millis(20);
-/// Time allowed to reach a WiFi adapter.
-const TCP_CONNECT: Duration = Duration::from_secs(5);
+use crate::vehicle::{Identity, Vehicle};
 
 /// The battery voltage in an `AT RV` reply (`12.6V`).
 pub fn parse_volts(reply: &[u8]) -> Option<f64> {
@@ -31,25 +22,16 @@ pub fn parse_volts(reply: &[u8]) -> Option<f64> {
         .filter(|v| (0.0..40.0).contains(v))
 }
 
-/// Initialise the adapter on `link` (reset, protocol search, speed-ups) and wrap it.
-fn start<L: Read + Write + Send + 'static>(
-    link: L,
+/// Read identity and battery voltage off an initialised adapter and wrap it.
+fn finish<L: Read + Write + Send + 'static>(
+    mut driver: Elm327<L>,
     device: &str,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    let mut driver = Elm327::new(link, Config::default());
-    let (adapter, protocol) = match driver.init() {
-        Ok(s) => (s.identity.to_string(), s.protocol.description().to_string()),
-        Err(e) => {
-            let message = match transport_error(e) {
-                obd_service::TransportError::NoResponse => {
-                    VehicleError::NoResponse("the adapter found no protocol".into()).to_string()
-                }
-                t => VehicleError::Adapter(t.to_string()).to_string(),
-            };
-            return Err(DeviceError::Open(message));
-        }
-    };
+    let (adapter, protocol) = driver
+        .session()
+        .map(|s| (s.identity.to_string(), s.protocol.description().to_string()))
+        .unwrap_or_else(|| ("ELM327".into(), "unknown".into()));
     let battery_volts = driver
         .command(b"ATRV", obd_wire::Duration(1_000_000))
         .ok()
@@ -68,64 +50,28 @@ fn start<L: Read + Write + Send + 'static>(
     ))
 }
 
-/// Open a WiFi ELM327.
+/// Open a WiFi ELM327 (`backends::elm327_transport::open_tcp`: connect, reset, protocol
+/// search).
 pub fn open_tcp(
     host: &str,
     port: u16,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    let addr = (host, port)
-        .to_socket_addrs()
-        .map_err(|e| DeviceError::Open(format!("{host}:{port}: {e}")))?
-        .next()
-        .ok_or_else(|| DeviceError::Open(format!("{host}: no address")))?;
-    let stream = TcpStream::connect_timeout(&addr, TCP_CONNECT).map_err(|e| {
-        DeviceError::Open(format!(
-            "{host}:{port}: {e}. Is this machine on the adapter's WiFi?"
-        ))
-    })?;
-    stream
-        .set_read_timeout(Some(READ_POLL))
-        .and_then(|()| stream.set_nodelay(true))
-        .map_err(|e| DeviceError::Open(e.to_string()))?;
-    start(stream, &format!("elm327+tcp://{host}:{port}"), record)
+    let driver = backends::elm327_transport::open_tcp(host, port, Config::default())
+        .map_err(|e| open_error(&format!("elm327+tcp://{host}:{port}"), e))?;
+    finish(driver, &format!("elm327+tcp://{host}:{port}"), record)
 }
 
-/// Try one baud rate: write the probe and read for up to 300 ms.
-fn probe(port: &mut Box<dyn serialport::SerialPort>, baud: u32) -> bool {
-    if port.set_baud_rate(baud).is_err() || port.write_all(PROBE).is_err() {
-        return false;
-    }
-    let deadline = Instant::now() + Duration::from_millis(300);
-    let mut got = Vec::new();
-    let mut buf = [0u8; 64];
-    while Instant::now() < deadline && got.len() < 512 {
-        if let Ok(n) = port.read(&mut buf) {
-            got.extend_from_slice(&buf[..n]);
-            if probe_answered(&got) {
-                return true;
-            }
-        }
-    }
-    false
-}
-
-/// Open an ELM327 on a serial port (USB, or Bluetooth SPP through its serial device).
+/// Open an ELM327 on a serial port (USB, or Bluetooth SPP through its serial device); the
+/// baud rate is searched when not given (`backends::elm327_transport::open_serial`).
 pub fn open_serial(
     path: &str,
     baud: Option<u32>,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    let mut port = serialport::new(path, baud.unwrap_or(BAUD_ORDER[0]))
-        .timeout(READ_POLL)
-        .open()
-        .map_err(|e| DeviceError::Open(format!("{path}: {e}")))?;
-    if baud.is_none() && !BAUD_ORDER.iter().any(|&b| probe(&mut port, b)) {
-        return Err(DeviceError::Open(format!(
-            "{path}: no ELM327 answered at any of {BAUD_ORDER:?} baud. Is it an OBD adapter, and powered by the car?"
-        )));
-    }
-    start(port, &format!("elm327:{path}"), record)
+    let driver = backends::elm327_transport::open_serial(path, baud, Config::default())
+        .map_err(|e| open_error(&format!("elm327:{path}"), e))?;
+    finish(driver, &format!("elm327:{path}"), record)
 }
 
 #[cfg(test)]

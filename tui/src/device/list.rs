@@ -2,7 +2,7 @@
 //! (`serialport::available_ports`), plus the kinds that cannot be enumerated (TCP, SocketCAN,
 //! SLCAN, KKL) with their usual defaults, and the built-in simulator.
 
-use super::spec::{DEFAULT_SIM_SCENARIO, DeviceSpec};
+use super::{DEFAULT_SIM_SCENARIO, DeviceSpec};
 
 /// One row of the Connect screen's device list.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -13,10 +13,35 @@ pub struct DeviceChoice {
     pub spec: DeviceSpec,
 }
 
-/// The fixed entries after the discovered ports: WiFi ELM327 default address, `can0`, the
-/// simulator.
+/// SocketCAN interfaces on this machine (`/sys/class/net/*/type` = 280, ARPHRD_CAN), or
+/// `can0` when none is found (the usual name once a CAN adapter is set up).
+pub fn socketcan_choices() -> Vec<DeviceChoice> {
+    let mut names: Vec<String> = std::fs::read_dir("/sys/class/net")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| std::fs::read_to_string(e.path().join("type")).is_ok_and(|t| t.trim() == "280"))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    if names.is_empty() {
+        names.push("can0".into());
+    }
+    names
+        .into_iter()
+        .map(|interface| DeviceChoice {
+            label: format!("SocketCAN {interface}"),
+            spec: DeviceSpec::SocketCan { interface },
+        })
+        .collect()
+}
+
+/// The fixed entries after the discovered ports: WiFi ELM327 default address, SocketCAN
+/// interfaces, SLCAN and KKL at their usual paths, the simulator (every kind is opened
+/// through `backends::device`).
 pub fn fixed_choices() -> Vec<DeviceChoice> {
-    vec![
+    let mut out = socketcan_choices();
+    out.extend(vec![
         DeviceChoice {
             label: "WiFi ELM327 (TCP 192.168.0.10:35000)".into(),
             spec: DeviceSpec::Elm327Tcp {
@@ -25,9 +50,16 @@ pub fn fixed_choices() -> Vec<DeviceChoice> {
             },
         },
         DeviceChoice {
-            label: "SocketCAN can0".into(),
-            spec: DeviceSpec::SocketCan {
-                interface: "can0".into(),
+            label: "SLCAN USB-CAN stick (/dev/ttyACM0)".into(),
+            spec: DeviceSpec::Slcan {
+                path: "/dev/ttyACM0".into(),
+                baud: None,
+            },
+        },
+        DeviceChoice {
+            label: "K-line KKL cable (/dev/ttyUSB0)".into(),
+            spec: DeviceSpec::Kkl {
+                path: "/dev/ttyUSB0".into(),
             },
         },
         DeviceChoice {
@@ -35,10 +67,11 @@ pub fn fixed_choices() -> Vec<DeviceChoice> {
                 "Built-in simulator ({DEFAULT_SIM_SCENARIO}: cylinder 3 starts to misfire)"
             ),
             spec: DeviceSpec::Sim {
-                scenario: DEFAULT_SIM_SCENARIO.into(),
+                scenario: DEFAULT_SIM_SCENARIO,
             },
         },
-    ]
+    ]);
+    out
 }
 
 /// Serial ports found on this machine, each offered as an ELM327 (the common case); SLCAN and

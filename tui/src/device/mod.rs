@@ -7,7 +7,7 @@ pub mod recording;
 pub mod replay;
 pub mod service_vehicle;
 pub mod sim;
-pub mod spec;
 
+/// The one `--device` syntax (issue 5 item 2), from `backends::device`.
+pub use backends::device::{DEFAULT_SIM_SCENARIO, DeviceSpec, SpecError};
 pub use open::{DeviceError, open};
-pub use spec::{DeviceSpec, SpecError};

@@ -4,24 +4,25 @@
 //! [`super::service_vehicle::ServiceVehicle`] (the J1979 layer, wired and tested). What each
 //! kind needs, and whether this build has it:
 //!
-//! | kind | transport from | this build |
+//! | kind | opened by | notes |
 //! |---|---|---|
-//! | `elm327:` / `elm327+tcp://` | `crates/elm327` host driver ([`super::elm327`]) | **supported** |
-//! | `socketcan:` | `crates/backends` SocketCAN link + ISO-TP transport | not yet supported |
-//! | `slcan:` | `crates/backends` SLCAN link | not yet supported |
-//! | `kkl:` | `crates/backends` KKL link + K-line transport | not yet supported |
-//! | `sim[:SCENARIO]` | `crates/ecu-sim` + `backends::sim::open` ([`super::sim`]) | **supported** |
-//! | `replay:FILE` | a `crates/session-log` recording made with `--record FILE` ([`super::replay`]) | **supported** |
+//! | `elm327:` / `elm327+tcp://` | `backends::elm327_transport` ([`super::elm327`]) | identity and battery voltage read off the adapter |
+//! | `socketcan:` / `slcan:` / `kkl:` | `backends::device::open` | protocol detected by the backend |
+//! | `sim[:SCENARIO]` | `backends::sim::open_sim` ([`super::sim`]) | its crank feeds the Misfire screen |
+//! | `replay:FILE` | `session_log::ReplayTransport` ([`super::replay`]) | a recording made with `--record FILE` |
 //!
-//! Each unsupported kind fails with [`DeviceError::NotSupported`] naming the missing part; no
-//! device is ever faked.
+//! Every device's transport can be recorded (`--record`, [`super::recording`]); no device is
+//! ever faked.
 
 use core::fmt;
 
 use std::path::{Path, PathBuf};
 
+use super::DeviceSpec;
+use super::recording::Link;
 use super::replay::ReplayCar;
-use super::spec::DeviceSpec;
+use super::service_vehicle::ServiceVehicle;
+use crate::vehicle::Identity;
 use crate::vehicle::Vehicle;
 
 /// Why a device could not be opened.
@@ -32,7 +33,7 @@ pub enum DeviceError {
         /// The device as given.
         device: String,
         /// What is missing.
-        reason: &'static str,
+        reason: String,
     },
     /// The device exists in this build but could not be opened (port busy, no such file).
     Open(String),
@@ -42,10 +43,7 @@ impl fmt::Display for DeviceError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             DeviceError::NotSupported { device, reason } => {
-                write!(
-                    f,
-                    "{device}: not yet supported in this build of obdkit ({reason})"
-                )
+                write!(f, "{device}: not supported here ({reason})")
             }
             DeviceError::Open(m) => write!(f, "cannot open device: {m}"),
         }
@@ -54,17 +52,29 @@ impl fmt::Display for DeviceError {
 
 impl std::error::Error for DeviceError {}
 
-/// Why each kind is not available yet (see the module table).
-fn missing_part(spec: &DeviceSpec) -> &'static str {
-    match spec {
-        DeviceSpec::Elm327Serial { .. } | DeviceSpec::Elm327Tcp { .. } => {
-            "ELM327 adapters are opened by `open` itself"
-        }
-        DeviceSpec::SocketCan { .. } => "the SocketCAN backend is not wired in yet",
-        DeviceSpec::Slcan { .. } => "the SLCAN backend is not wired in yet",
-        DeviceSpec::Kkl { .. } => "the K-line (KKL) backend is not wired in yet",
-        DeviceSpec::Sim { .. } => "the simulator is opened by `open` itself",
-        DeviceSpec::Replay { .. } => "recordings are opened by `open` itself",
+/// A backend's open error in the words the screens use, naming the device.
+pub fn open_error(device: &str, e: backends::open_error::OpenError) -> DeviceError {
+    use backends::open_error::OpenError;
+    match e {
+        OpenError::Unsupported(reason) => DeviceError::NotSupported {
+            device: device.to_string(),
+            reason,
+        },
+        OpenError::NoAdapter(w) => DeviceError::Open(format!(
+            "{device}: no adapter answered ({w}). Is it an OBD adapter, and powered by the car?"
+        )),
+        OpenError::Vehicle(t) => DeviceError::Open(format!(
+            "{device}: the adapter answered but no ECU did ({t}). Is the ignition on?"
+        )),
+        other => DeviceError::Open(format!("{device}: {other}")),
+    }
+}
+
+/// What a backend-opened transport is, in words.
+fn framing_words(f: obd_service::Framing) -> &'static str {
+    match f {
+        obd_service::Framing::Can => "ISO 15765-4 CAN (detected)",
+        _ => "K-line (ISO 9141-2 / ISO 14230-4, detected)",
     }
 }
 
@@ -81,7 +91,7 @@ pub fn open_recording(
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
     match spec {
-        DeviceSpec::Sim { scenario } => super::sim::open_sim(scenario, true, record),
+        DeviceSpec::Sim { scenario } => super::sim::open_sim(*scenario, true, record),
         DeviceSpec::Elm327Tcp { host, port } => super::elm327::open_tcp(host, *port, record),
         DeviceSpec::Elm327Serial { path, baud } => super::elm327::open_serial(path, *baud, record),
         DeviceSpec::Replay { file } => ReplayCar::open(
@@ -89,10 +99,29 @@ pub fn open_recording(
             session_log::Pacing::RealTime { speed: 1.0 },
         )
         .map(|v| Box::new(v) as Box<dyn Vehicle>),
-        _ => Err(DeviceError::NotSupported {
-            device: spec.to_string(),
-            reason: missing_part(spec),
-        }),
+        DeviceSpec::SocketCan { .. } | DeviceSpec::Slcan { .. } | DeviceSpec::Kkl { .. } => {
+            let device = spec.to_string();
+            let t = backends::device::open(spec, &backends::device::OpenOptions::default())
+                .map_err(|e| open_error(&device, e))?;
+            let protocol = framing_words(t.framing());
+            let adapter = match spec {
+                DeviceSpec::SocketCan { .. } => "SocketCAN interface",
+                DeviceSpec::Slcan { .. } => "SLCAN USB-CAN adapter",
+                _ => "K-line (KKL) cable",
+            };
+            let (link, rec) = Link::open(t, record, &device, protocol)?;
+            Ok(Box::new(
+                ServiceVehicle::new(
+                    link,
+                    Identity {
+                        adapter: format!("{adapter} ({device})"),
+                        battery_volts: None,
+                        protocol: protocol.into(),
+                    },
+                )
+                .with_recorder(rec),
+            ))
+        }
     }
 }
 
@@ -109,16 +138,19 @@ mod tests {
     use super::*;
 
     #[test]
-    fn unsupported_devices_say_what_is_missing() {
-        let spec: DeviceSpec = "socketcan:can0".parse().unwrap();
+    fn devices_that_cannot_open_say_why() {
+        let spec: DeviceSpec = "socketcan:obdkit-no-such-can".parse().unwrap();
         let e = open(&spec).err().unwrap().to_string();
-        assert!(
-            e.contains("socketcan:can0") && e.contains("not yet supported"),
-            "{e}"
-        );
-        let spec: DeviceSpec = "sim:flat-tyre".parse().unwrap();
+        assert!(e.contains("socketcan:obdkit-no-such-can"), "{e}");
+        let spec: DeviceSpec = "kkl:/dev/obdkit-no-such-port".parse().unwrap();
         let e = open(&spec).err().unwrap().to_string();
-        assert!(e.contains("flat-tyre") && e.contains("misfire3"), "{e}");
+        assert!(e.contains("/dev/obdkit-no-such-port"), "{e}");
+        let e = "sim:flat-tyre"
+            .parse::<DeviceSpec>()
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("flat-tyre"), "{e}");
         let spec: DeviceSpec = "replay:/nonexistent/x.rec".parse().unwrap();
         let e = open(&spec).err().unwrap().to_string();
         assert!(e.contains("/nonexistent/x.rec"), "{e}");

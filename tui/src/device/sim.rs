@@ -27,7 +27,7 @@ pub struct SimCar {
 /// Open the simulator running `scenario` (`healthy`, `misfire3`, `lean`, `o2`).
 /// Record the session to `record` if given.
 pub fn open_sim(
-    scenario: &str,
+    scenario: ecu_sim::Scenario,
     realtime: bool,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
@@ -36,16 +36,10 @@ pub fn open_sim(
 
 /// [`open_sim`], unboxed.
 pub fn open_sim_car(
-    scenario: &str,
+    scenario: ecu_sim::Scenario,
     realtime: bool,
     record: Option<&Path>,
 ) -> Result<SimCar, DeviceError> {
-    let scenario: ecu_sim::Scenario =
-        scenario
-            .parse()
-            .map_err(|e: <ecu_sim::Scenario as core::str::FromStr>::Err| {
-                DeviceError::Open(e.to_string())
-            })?;
     let protocol = ecu_sim::Protocol::Can11_500;
     let transport = backends::sim::open_sim(protocol, scenario, SIM_SEED, realtime);
     let identity = Identity {
