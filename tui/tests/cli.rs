@@ -72,10 +72,13 @@ fn usage_errors_exit_2() {
 }
 
 #[test]
-fn unsupported_device_exits_1_with_the_reason() {
-    let (code, _, err) = bin(&["scan", "--device", "socketcan:can0"]);
+fn missing_device_exits_1_with_the_reason() {
+    let (code, _, err) = bin(&["scan", "--device", "socketcan:obdkit-no-can"]);
     assert_eq!(code, 1);
-    assert!(err.contains("socketcan:can0: not yet supported"), "{err}");
+    assert!(
+        err.contains("socketcan:obdkit-no-can") && err.contains("not found"),
+        "{err}"
+    );
     // --json before or after the subcommand gives the same JSON error object.
     for args in [
         &["--json", "vin", "--device", "elm327:/dev/ttyUSB0"][..],

@@ -78,6 +78,8 @@ fn connect_screen_idle() {
         &[
             "> WiFi ELM327 (TCP 192.168.0.10:35000)",
             "SocketCAN can0",
+            "SLCAN USB-CAN stick (/dev/ttyACM0)",
+            "K-line KKL cable (/dev/ttyUSB0)",
             "Built-in simulator (misfire3",
             "Choose the adapter and press Enter.",
             " not connected  ? help  q quit",
@@ -134,7 +136,7 @@ fn connect_screen_typed_device_string() {
     let r = app.handle_key(code(KeyCode::Enter));
     assert!(r.is_empty());
     let l = lines(&app, 100, 20);
-    assert_has(&l, &["> slcanq_", "unknown device kind `slcanq`"]);
+    assert_has(&l, &["> slcanq_", "unknown device kind \"slcanq\""]);
     for _ in 0..1 {
         app.handle_key(code(KeyCode::Backspace));
     }

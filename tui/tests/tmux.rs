@@ -170,7 +170,7 @@ fn sim_tui_navigates_helps_and_quits() {
     t.wait_for("Device string:");
     t.keys(&["-l", "kkl:"]);
     t.keys(&["Enter"]);
-    t.wait_for("`kkl` needs a target");
+    t.wait_for("kkl: needs a target");
     t.keys(&["Escape"]);
     t.wait_gone("Device string:");
     // Resize: the UI redraws at the new size.

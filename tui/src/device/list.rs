@@ -40,15 +40,15 @@ pub fn socketcan_choices() -> Vec<DeviceChoice> {
 /// interfaces, SLCAN and KKL at their usual paths, the simulator (every kind is opened
 /// through `backends::device`).
 pub fn fixed_choices() -> Vec<DeviceChoice> {
-    let mut out = socketcan_choices();
-    out.extend(vec![
-        DeviceChoice {
-            label: "WiFi ELM327 (TCP 192.168.0.10:35000)".into(),
-            spec: DeviceSpec::Elm327Tcp {
-                host: "192.168.0.10".into(),
-                port: 35000,
-            },
+    let mut out = vec![DeviceChoice {
+        label: "WiFi ELM327 (TCP 192.168.0.10:35000)".into(),
+        spec: DeviceSpec::Elm327Tcp {
+            host: "192.168.0.10".into(),
+            port: 35000,
         },
+    }];
+    out.extend(socketcan_choices());
+    out.extend(vec![
         DeviceChoice {
             label: "SLCAN USB-CAN stick (/dev/ttyACM0)".into(),
             spec: DeviceSpec::Slcan {
