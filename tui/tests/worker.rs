@@ -62,14 +62,17 @@ fn connect_reports_progress_identity_and_overview() {
 }
 
 #[test]
-fn unsupported_device_fails_with_the_reason() {
+fn missing_device_fails_with_the_reason() {
     let w = Worker::spawn(Box::new(obdkit::device::open));
-    w.send(Request::Connect("socketcan:can0".parse().unwrap()));
+    w.send(Request::Connect("socketcan:obdkit-no-can".parse().unwrap()));
     let (ev, _) = until(&w, |e| matches!(e, Event::ConnectFailed(_)));
     let Event::ConnectFailed(m) = ev else {
         unreachable!()
     };
-    assert!(m.contains("not yet supported"), "{m}");
+    assert!(
+        m.contains("socketcan:obdkit-no-can") && m.contains("not found"),
+        "{m}"
+    );
     // Requests before a connection are answered, not ignored.
     w.send(Request::Dtcs);
     until(&w, |e| matches!(e, Event::NotConnected));
