@@ -32,9 +32,47 @@ pub fn inputs_entry(data: &[u8]) -> usize {
     ok
 }
 
+/// Feed arbitrary bytes to the dongle tap's line parser (`OBKT` stream) and the teeth it
+/// accepts to the host misfire monitor; returns the teeth parsed. Must never panic.
+pub fn tap_entry(data: &[u8]) -> usize {
+    struct Nothing;
+    impl std::io::Read for Nothing {
+        fn read(&mut self, _: &mut [u8]) -> std::io::Result<usize> {
+            Err(std::io::ErrorKind::WouldBlock.into())
+        }
+    }
+    impl std::io::Write for Nothing {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut tap = crate::misfire_live::tap::TapStream::new(Nothing, "fuzz".into());
+    let mut teeth = Vec::new();
+    tap.feed(data, &mut teeth);
+    if let Ok(mut m) = crate::misfire_live::HostMonitor::new(
+        &crate::misfire_live::EngineSetup::sim_car(),
+        "fuzz".into(),
+        Vec::new(),
+    ) {
+        for &(t, n) in &teeth {
+            m.push_tap_tooth(t, n);
+        }
+        let _ = m.view();
+    }
+    teeth.len()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tap_lines_reach_the_monitor() {
+        assert_eq!(tap_entry(b"T 00000001 0000\rT 00000002 0001\rjunk\r"), 2);
+    }
 
     #[test]
     fn known_inputs() {
@@ -62,6 +100,11 @@ mod tests {
         #[test]
         fn arbitrary_bytes_never_panic(b in proptest::collection::vec(proptest::num::u8::ANY, 0..400)) {
             inputs_entry(&b);
+        }
+
+        #[test]
+        fn arbitrary_tap_bytes_never_panic(b in proptest::collection::vec(proptest::num::u8::ANY, 0..400)) {
+            tap_entry(&b);
         }
     }
 }
