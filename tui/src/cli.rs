@@ -10,7 +10,9 @@ use crate::pid::Pid;
 /// (the exit-code part equals [`crate::exit::EXIT_CODES_HELP`], checked by a test).
 pub const AFTER_HELP: &str = concat!(
     "Examples:\n",
-    "  obdkit --sim                                terminal UI on the simulated car (cylinder 3 misfires)\n",
+    "  obdkit --sim                                terminal UI on the simulated car (cylinder 3 misfires\n",
+    "                                              from 60 s after start; screen 6 shows it live)\n",
+    "  obdkit --misfire-file run.csv               Misfire screen (6) from a tooth file at real speed\n",
     "  obdkit                                      terminal UI; pick the adapter on the Connect screen\n",
     "  obdkit --device elm327:/dev/ttyUSB0 scan    protocol, ECUs, VIN, MIL, DTC count\n",
     "  obdkit dtc --pending --permanent --device elm327+tcp://192.168.0.10:35000\n",
@@ -18,6 +20,7 @@ pub const AFTER_HELP: &str = concat!(
     "  obdkit live rpm coolant 0D --interval 200 --count 50 --json --sim\n",
     "  obdkit live rpm maf --csv --device elm327:/dev/ttyUSB0 > drive.csv\n",
     "  obdkit vin --device kkl:/dev/ttyUSB0\n",
+    "  obdkit emulate --tcp                        virtual ELM327 on 127.0.0.1:35000 (simulated car)\n",
     "  obdkit misfire analyze run.csv --cylinders 4 --wheel 36-1   misfire from a tooth file\n",
     "  obdkit --device elm327:/dev/ttyUSB0 --record visit.obdrec   record a session\n",
     "  obdkit --device replay:visit.obdrec                          look at it again later\n",
@@ -62,6 +65,19 @@ pub struct Cli {
     #[arg(long, global = true, value_name = "FILE")]
     pub record: Option<std::path::PathBuf>,
 
+    /// Misfire screen: replay this tooth-event CSV (`obdkit misfire simulate` writes one) at
+    /// real speed through the live monitor
+    #[arg(long, value_name = "FILE", conflicts_with = "misfire_tap")]
+    pub misfire_file: Option<std::path::PathBuf>,
+
+    /// Speed of the --misfire-file replay (1 = real time)
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub misfire_speed: f64,
+
+    /// Misfire screen: the obdkit dongle's crank tap (OBKT) on a WiFi link HOST:PORT
+    #[arg(long, value_name = "HOST:PORT")]
+    pub misfire_tap: Option<String>,
+
     /// What to do; none = the terminal UI
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -84,6 +100,8 @@ pub enum Command {
     Freeze,
     /// Misfire tools: simulate an engine's crank signal, analyse a tooth-event file
     Misfire(Box<crate::misfire_cli::MisfireArgs>),
+    /// Run a virtual ELM327 dongle on the simulated car (pseudo-terminal and/or TCP)
+    Emulate(crate::emulate_cli::EmulateArgs),
 }
 
 /// `obdkit dtc`.
@@ -126,10 +144,22 @@ impl Cli {
         match (&self.device, self.sim) {
             (Some(d), _) => Some(d.clone()),
             (None, true) => Some(DeviceSpec::Sim {
-                scenario: crate::device::spec::DEFAULT_SIM_SCENARIO.into(),
+                scenario: crate::device::DEFAULT_SIM_SCENARIO,
             }),
             (None, false) => None,
         }
+    }
+
+    /// The Misfire screen's source named on the command line, if any.
+    pub fn misfire_feed(&self) -> Result<Option<crate::misfire_live::source::FeedSpec>, String> {
+        use crate::misfire_live::source::FeedSpec;
+        if let Some(path) = &self.misfire_file {
+            return Ok(Some(FeedSpec::File {
+                path: path.clone(),
+                speed: self.misfire_speed,
+            }));
+        }
+        self.misfire_tap.as_deref().map(FeedSpec::tap).transpose()
     }
 }
 

@@ -4,7 +4,6 @@
 
 use crate::device::DeviceSpec;
 use crate::pid::Pid;
-use crate::record::format;
 
 /// Feed arbitrary bytes to every parser; returns how many of them accepted the input.
 /// Must never panic.
@@ -20,14 +19,50 @@ pub fn inputs_entry(data: &[u8]) -> usize {
     if text.parse::<Pid>().is_ok() {
         ok += 1;
     }
-    if format::parse(&text).is_ok() {
+    // Session recordings (crates/session-log): the reader, and replaying what it accepted.
+    if let Ok(rec) = session_log::Recording::from_bytes(data) {
         ok += 1;
-    }
-    let with_header = format!("{}\n{text}", format::HEADER);
-    if format::parse(&with_header).is_ok() {
-        ok += 1;
+        if session_log::ReplayTransport::new(&rec, session_log::Pacing::Instant).is_ok() {
+            ok += 1;
+        }
+        for (_, s) in rec.misfire_snapshots() {
+            let _ = crate::device::recording::view(s);
+        }
     }
     ok
+}
+
+/// Feed arbitrary bytes to the dongle tap's line parser (`OBKT` stream) and the teeth it
+/// accepts to the host misfire monitor; returns the teeth parsed. Must never panic.
+pub fn tap_entry(data: &[u8]) -> usize {
+    struct Nothing;
+    impl std::io::Read for Nothing {
+        fn read(&mut self, _: &mut [u8]) -> std::io::Result<usize> {
+            Err(std::io::ErrorKind::WouldBlock.into())
+        }
+    }
+    impl std::io::Write for Nothing {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut tap = crate::misfire_live::tap::TapStream::new(Nothing, "fuzz".into());
+    let mut teeth = Vec::new();
+    tap.feed(data, &mut teeth);
+    if let Ok(mut m) = crate::misfire_live::HostMonitor::new(
+        &crate::misfire_live::EngineSetup::sim_car(),
+        "fuzz".into(),
+        Vec::new(),
+    ) {
+        for &(t, n) in &teeth {
+            m.push_tap_tooth(t, n);
+        }
+        let _ = m.view();
+    }
+    teeth.len()
 }
 
 #[cfg(test)]
@@ -35,17 +70,41 @@ mod tests {
     use super::*;
 
     #[test]
+    fn tap_lines_reach_the_monitor() {
+        assert_eq!(tap_entry(b"T 00000001 0000\rT 00000002 0001\rjunk\r"), 2);
+    }
+
+    #[test]
     fn known_inputs() {
         assert!(inputs_entry(b"sim:healthy") >= 1);
-        // A PID; and, after the header, a torn last line (dropped, as after a crash).
-        assert_eq!(inputs_entry(b"0C"), 2);
-        assert_eq!(inputs_entry(format::HEADER.as_bytes()), 2);
+        assert!(inputs_entry(b"0C") >= 1);
+        // A real recording: read (1) and replayable (2); a torn last line is dropped.
+        let path = std::env::temp_dir().join(format!("obdkit-fuzz-{}.obdrec", std::process::id()));
+        let _ = std::fs::remove_file(&path);
+        let info = session_log::SessionInfo {
+            device: "sim".into(),
+            protocol: None,
+            framing: obd_service::Framing::Can,
+        };
+        let rec = session_log::Recorder::append(&path, &info).unwrap();
+        rec.note("hello");
+        drop(rec);
+        let mut bytes = std::fs::read(&path).unwrap();
+        assert_eq!(inputs_entry(&bytes), 2);
+        bytes.extend_from_slice(b"{\"kind\":\"no");
+        assert_eq!(inputs_entry(&bytes), 2);
+        std::fs::remove_file(&path).unwrap();
     }
 
     proptest::proptest! {
         #[test]
         fn arbitrary_bytes_never_panic(b in proptest::collection::vec(proptest::num::u8::ANY, 0..400)) {
             inputs_entry(&b);
+        }
+
+        #[test]
+        fn arbitrary_tap_bytes_never_panic(b in proptest::collection::vec(proptest::num::u8::ANY, 0..400)) {
+            tap_entry(&b);
         }
     }
 }

@@ -6,14 +6,15 @@
 pub mod app;
 pub mod cli;
 pub mod device;
+pub mod emulate_cli;
 pub mod exit;
 pub mod export;
 pub mod fuzzing;
 pub mod headless;
 pub mod history;
 pub mod misfire_cli;
+pub mod misfire_live;
 pub mod pid;
-pub mod record;
 pub mod svg;
 pub mod terminal;
 pub mod ui;

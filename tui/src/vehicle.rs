@@ -3,7 +3,7 @@
 //!
 //! A [`Vehicle`] is what an opened device gives: SAE J1979 services 01-0A behind one object.
 //! [`crate::device::service_vehicle::ServiceVehicle`] implements it over `obd_service::Client`
-//! for any J1979 transport; [`crate::record::ReplayVehicle`] for a recorded session. Devices
+//! for any J1979 transport; [`crate::device::replay::ReplayCar`] for a recorded session. Devices
 //! whose transport is not in this build fail to open ([`crate::device::open`]): no data is
 //! ever invented.
 
@@ -196,14 +196,23 @@ impl Mode06Result {
 pub struct MisfireView {
     /// Where the tooth events come from (`dongle crank tap`, `file run.csv`, `simulator`).
     pub source: String,
+    /// What the monitor is doing (`learning the healthy reference`, `running: judging`).
+    pub status: String,
     /// Engine cycles analysed.
     pub cycles: u64,
     /// Sync losses of the tooth decoder.
     pub sync_losses: u64,
     /// Limiting probability pi per cylinder 1..N (thesis Eq 6.17).
     pub limiting_probability: Vec<f64>,
+    /// The thesis's limiting probability over every cycle (Eq 6.9 argmax states), 1..N, when
+    /// [`MisfireView::limiting_probability`] is computed over flagged cycles only.
+    pub every_cycle_pi: Vec<f64>,
+    /// Misfires a cylinder needs before the verdict names it (0 = no such rule).
+    pub verdict_min_events: u32,
     /// Misfire rate per cylinder 1..N (fraction of that cylinder's combustions flagged).
     pub misfire_rate: Vec<f64>,
+    /// Misfires counted per cylinder 1..N by the per-event classifier (issue 3 item 1).
+    pub misfire_counts: Vec<u32>,
     /// Transition counts F, N x N (thesis Eq 7.2, ones-seeded).
     pub transition_counts: Vec<Vec<u32>>,
     /// Convergence of pi: (cycle, pi per cylinder) samples (thesis Figure 7.7).
@@ -258,6 +267,16 @@ pub trait Vehicle: Send {
     fn clear_dtcs(&mut self, confirmation: ClearConfirmation) -> Result<(), VehicleError>;
     /// The misfire monitor's current view, or `NotAvailable` when the device has no crank tap.
     fn misfire(&mut self) -> Result<MisfireView, VehicleError>;
+    /// Record a misfire view the screen showed (the session recording's `misfire` events);
+    /// devices opened without `--record` ignore it.
+    fn record_misfire(&mut self, _view: &MisfireView) {}
+    /// The crank and cam tooth events since the last call, for a host-side misfire monitor;
+    /// `NotAvailable` unless the device streams its crank (the built-in simulator does).
+    fn tooth_events(&mut self) -> Result<Vec<misfire::ToothEvent>, VehicleError> {
+        Err(VehicleError::NotAvailable(
+            "this device streams no crank tooth events".into(),
+        ))
+    }
 }
 
 #[cfg(test)]

@@ -23,9 +23,35 @@ pub struct MisfireScreen {
     pub connected: bool,
     /// The last view read, or why there is none.
     pub data: Option<Result<MisfireView, String>>,
+    /// The live source feeding the view (`simulated car's crank (misfire3)`), if any.
+    pub feed: Option<String>,
+    /// Why the last source named by the user did not open.
+    pub feed_error: Option<String>,
 }
 
-const KEYS: &[(&str, &str)] = &[("r", "read again (the screen also refreshes every second)")];
+const KEYS: &[(&str, &str)] = &[
+    ("r", "read again (the screen also refreshes every second)"),
+    (
+        "pi",
+        "limiting probability (thesis Eq 6.17) of the chain of misfire-flagged cycles",
+    ),
+    (
+        "pi thesis",
+        "the same over every cycle (biased by tooth error; for comparison)",
+    ),
+    (
+        "rate",
+        "misfires / judged combustions of the cylinder (per-event classifier)",
+    ),
+    (
+        "verdict",
+        "pi over the threshold and at least 10 misfires counted",
+    ),
+    (
+        "--sim",
+        "cylinder 3 starts to misfire 60 s after start, fully by 90 s",
+    ),
+];
 
 /// Colours of cylinders 1..8 in the chart (16-colour palette).
 const CYL_COLOURS: [Color; 8] = [
@@ -45,7 +71,11 @@ pub fn verdict(v: &MisfireView) -> Vec<String> {
         .limiting_probability
         .iter()
         .enumerate()
-        .filter(|(_, p)| **p > v.threshold)
+        .filter(|(i, p)| {
+            **p > v.threshold
+                && (v.verdict_min_events == 0
+                    || v.misfire_counts.get(*i).copied().unwrap_or(0) >= v.verdict_min_events)
+        })
         .map(|(i, p)| {
             format!(
                 "cylinder {}: misfire likely, {p:.2} (threshold {:.2})",
@@ -56,6 +86,9 @@ pub fn verdict(v: &MisfireView) -> Vec<String> {
         .collect();
     if !over.is_empty() {
         return over;
+    }
+    if v.limiting_probability.is_empty() && !v.status.is_empty() {
+        return vec![format!("no verdict yet: {}", v.status)];
     }
     match v
         .limiting_probability
@@ -79,10 +112,19 @@ fn bar(p: f64, width: usize) -> String {
 
 impl MisfireScreen {
     fn render_view(&self, frame: &mut Frame, area: Rect, v: &MisfireView) {
-        let n = v.limiting_probability.len();
+        let n = v
+            .limiting_probability
+            .len()
+            .max(v.misfire_rate.len())
+            .max(v.transition_counts.len());
         let verdict = verdict(v);
         let [top, cyl, bottom] = Layout::vertical([
-            Constraint::Length(verdict.len() as u16 + v.warnings.len() as u16 + 3),
+            Constraint::Length(
+                verdict.len() as u16
+                    + v.warnings.len() as u16
+                    + 3
+                    + u16::from(!v.status.is_empty()),
+            ),
             Constraint::Length(n as u16 + 3),
             Constraint::Min(6),
         ])
@@ -99,15 +141,15 @@ impl MisfireScreen {
             })
             .collect();
         for w in &v.warnings {
-            lines.push(Line::styled(
-                format!("early warning: {w}"),
-                Style::new().fg(Color::Yellow),
-            ));
+            lines.push(Line::styled(w.clone(), Style::new().fg(Color::Yellow)));
         }
         lines.push(Line::from(format!(
             "source: {}   engine cycles: {}   sync losses: {}",
             v.source, v.cycles, v.sync_losses
         )));
+        if !v.status.is_empty() {
+            lines.push(Line::from(format!("monitor: {}", v.status)));
+        }
         frame.render_widget(
             Paragraph::new(lines)
                 .block(Block::bordered().title(" Misfire verdict "))
@@ -115,11 +157,11 @@ impl MisfireScreen {
             top,
         );
 
-        let bar_w = (cyl.width as usize).saturating_sub(50).clamp(10, 40);
+        let bar_w = (cyl.width as usize).saturating_sub(70).clamp(10, 40);
         let rows: Vec<Row> = (0..n)
             .map(|i| {
-                let p = v.limiting_probability[i];
-                let colour = if p > v.threshold {
+                let p = v.limiting_probability.get(i).copied();
+                let colour = if p.is_some_and(|p| p > v.threshold) {
                     Color::Red
                 } else {
                     Color::Green
@@ -136,9 +178,19 @@ impl MisfireScreen {
                     .map_or("-".into(), |c| c.to_string());
                 Row::new(vec![
                     Span::raw(format!("{}", i + 1)),
-                    Span::styled(bar(p, bar_w), Style::new().fg(colour)),
-                    Span::raw(format!("{p:.3}")),
+                    Span::styled(bar(p.unwrap_or(0.0), bar_w), Style::new().fg(colour)),
+                    Span::raw(p.map_or("-".into(), |p| format!("{p:.3}"))),
+                    Span::raw(
+                        v.every_cycle_pi
+                            .get(i)
+                            .map_or("-".into(), |p| format!("{p:.3}")),
+                    ),
                     Span::raw(rate),
+                    Span::raw(
+                        v.misfire_counts
+                            .get(i)
+                            .map_or("-".into(), |c| c.to_string()),
+                    ),
                     Span::raw(ecu),
                 ])
             })
@@ -150,6 +202,8 @@ impl MisfireScreen {
                 Constraint::Length(bar_w as u16),
                 Constraint::Length(6),
                 Constraint::Length(9),
+                Constraint::Length(9),
+                Constraint::Length(9),
                 Constraint::Length(12),
             ],
         )
@@ -158,7 +212,9 @@ impl MisfireScreen {
                 "Cyl",
                 "limiting probability",
                 "pi",
+                "pi thesis",
                 "rate",
+                "misfires",
                 "ECU Mode 06",
             ])
             .style(header()),
@@ -227,7 +283,20 @@ impl MisfireScreen {
 impl Screen for MisfireScreen {
     fn render(&self, frame: &mut Frame, area: Rect) {
         let title = " Misfire monitor ";
-        if !self.connected {
+        if let Some(e) = &self.feed_error {
+            if self.data.is_none() {
+                return frame.render_widget(
+                    Paragraph::new(vec![Line::styled(
+                        format!("The misfire source did not open: {e}"),
+                        Style::new().fg(Color::Yellow),
+                    )])
+                    .block(Block::bordered().title(title))
+                    .wrap(Wrap { trim: false }),
+                    area,
+                );
+            }
+        }
+        if !self.connected && self.feed.is_none() {
             return not_connected(frame, area, title);
         }
         match &self.data {
@@ -258,7 +327,7 @@ impl Screen for MisfireScreen {
 
     fn handle_key(&mut self, key: KeyEvent) -> Vec<Request> {
         match key.code {
-            KeyCode::Char('r') if self.connected => vec![Request::Misfire],
+            KeyCode::Char('r') if self.connected || self.feed.is_some() => vec![Request::Misfire],
             _ => Vec::new(),
         }
     }

@@ -118,10 +118,14 @@ pub fn mode06() -> Vec<Mode06Result> {
 pub fn misfire() -> MisfireView {
     MisfireView {
         source: "test fixture".into(),
+        status: "running: judging".into(),
         cycles: 2000,
         sync_losses: 1,
         limiting_probability: vec![0.0645, 0.0645, 0.6452, 0.2258],
         misfire_rate: vec![0.0, 0.001, 0.31, 0.0],
+        misfire_counts: vec![0, 1, 155, 0],
+        every_cycle_pi: vec![0.2, 0.3, 0.3, 0.2],
+        verdict_min_events: 10,
         transition_counts: vec![
             vec![1, 1, 36, 2],
             vec![1, 1, 36, 2],
@@ -134,7 +138,7 @@ pub fn misfire() -> MisfireView {
             (2000, vec![0.0645, 0.0645, 0.6452, 0.2258]),
         ],
         threshold: 0.4,
-        warnings: vec!["cylinder 3 CUSUM alarm at cycle 412".into()],
+        warnings: vec!["early warning: cylinder 3 CUSUM alarm at cycle 412".into()],
         ecu_counts: vec![Some(0), None, Some(37), Some(0)],
     }
 }
