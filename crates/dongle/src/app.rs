@@ -10,7 +10,7 @@ use misfire::monitor::Monitor;
 use obd_wire::Instant;
 
 use crate::board::CanPort;
-use crate::can_bus::{CanObdBus, can_bitrate};
+use crate::can_bus::CanObdBus;
 use crate::kline_bus::KLineObdBus;
 use crate::kline_port::{KLinePort, NoKLine};
 use crate::tap::Tap;
@@ -39,7 +39,7 @@ impl<P: CanPort, const N: usize, K: KLinePort> ObdBus for Env<P, N, K> {
         frame: TxFrame<'_>,
         now: Instant,
     ) -> Result<(), BusFault> {
-        if can_bitrate(protocol).is_some() {
+        if protocol.can_bitrate().is_some() {
             return self.bus.transmit(protocol, frame, now);
         }
         match &mut self.kline {
@@ -48,7 +48,7 @@ impl<P: CanPort, const N: usize, K: KLinePort> ObdBus for Env<P, N, K> {
         }
     }
     fn init(&mut self, protocol: Protocol, now: Instant) -> Result<(), BusFault> {
-        if can_bitrate(protocol).is_some() {
+        if protocol.can_bitrate().is_some() {
             if let Some(k) = &mut self.kline {
                 k.close();
             }

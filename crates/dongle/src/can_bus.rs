@@ -10,17 +10,6 @@ use obd_wire::Instant;
 
 use crate::board::{CanFault, CanPort};
 
-/// The CAN bit rate of an ELM327 protocol, or `None` if it is not a CAN protocol.
-pub fn can_bitrate(p: Protocol) -> Option<u32> {
-    match p {
-        Protocol::Can11_500 | Protocol::Can29_500 => Some(500_000),
-        Protocol::Can11_250 | Protocol::Can29_250 | Protocol::J1939 => Some(250_000),
-        Protocol::User1 => Some(125_000),
-        Protocol::User2 => Some(50_000),
-        _ => None,
-    }
-}
-
 /// The CAN side of the dongle.
 #[derive(Debug)]
 pub struct CanObdBus<P> {
@@ -73,7 +62,7 @@ impl<P: CanPort> ObdBus for CanObdBus<P> {
         frame: TxFrame<'_>,
         now: Instant,
     ) -> Result<(), BusFault> {
-        let bitrate = can_bitrate(protocol).ok_or(BusFault::Unsupported)?;
+        let bitrate = protocol.can_bitrate().ok_or(BusFault::Unsupported)?;
         let TxFrame::Can(frame) = frame else {
             return Err(BusFault::Unsupported);
         };
@@ -82,7 +71,7 @@ impl<P: CanPort> ObdBus for CanObdBus<P> {
     }
 
     fn init(&mut self, protocol: Protocol, now: Instant) -> Result<(), BusFault> {
-        let bitrate = can_bitrate(protocol).ok_or(BusFault::Unsupported)?;
+        let bitrate = protocol.can_bitrate().ok_or(BusFault::Unsupported)?;
         self.ensure_open(bitrate, now)
     }
 

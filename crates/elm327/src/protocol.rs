@@ -71,6 +71,18 @@ pub const SEARCH_ORDER: [Protocol; 9] = [
 ];
 
 impl Protocol {
+    /// The CAN bit rate of this protocol (ISO 15765-4: 500 or 250 kbit/s; SAE J1939 250;
+    /// the user CAN protocols at the ELM327's defaults), or `None` if it is not a CAN protocol.
+    pub const fn can_bitrate(self) -> Option<u32> {
+        match self {
+            Protocol::Can11_500 | Protocol::Can29_500 => Some(500_000),
+            Protocol::Can11_250 | Protocol::Can29_250 | Protocol::J1939 => Some(250_000),
+            Protocol::User1 => Some(125_000),
+            Protocol::User2 => Some(50_000),
+            _ => None,
+        }
+    }
+
     /// The protocol for an ELM327 protocol number (1-12, i.e. hex digits 1-C).
     pub const fn from_number(n: u8) -> Option<Self> {
         if n >= 1 && n <= 12 {

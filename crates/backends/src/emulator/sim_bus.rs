@@ -222,16 +222,6 @@ impl SimBus {
     }
 }
 
-fn can_bitrate(p: Protocol) -> Option<u32> {
-    match p {
-        Protocol::Can11_500 | Protocol::Can29_500 => Some(500_000),
-        Protocol::Can11_250 | Protocol::Can29_250 | Protocol::J1939 => Some(250_000),
-        Protocol::User1 => Some(125_000),
-        Protocol::User2 => Some(50_000),
-        _ => None,
-    }
-}
-
 impl ObdBus for SimBus {
     fn transmit(
         &mut self,
@@ -241,7 +231,7 @@ impl ObdBus for SimBus {
     ) -> Result<(), BusFault> {
         match frame {
             TxFrame::Can(f) => {
-                let rate = can_bitrate(protocol).ok_or(BusFault::Unsupported)?;
+                let rate = protocol.can_bitrate().ok_or(BusFault::Unsupported)?;
                 if self.can.tester_bitrate() != rate {
                     self.can.set_tester_bitrate(rate);
                 }
