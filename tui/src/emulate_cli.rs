@@ -31,7 +31,7 @@ pub struct EmulateArgs {
     #[arg(long, default_value = "can11-500")]
     pub protocol: Protocol,
     /// What is wrong with the car: healthy, misfire3 (cylinder 3 starts to misfire after
-    /// 90 s), lean, o2
+    /// 60 s), lean, o2
     #[arg(long, default_value = "misfire3")]
     pub scenario: Scenario,
     /// Serial baud rate whose byte time is simulated (0 = none)
