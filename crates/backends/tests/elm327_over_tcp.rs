@@ -30,8 +30,17 @@ fn dongle(
     .expect("bind 127.0.0.1")
 }
 
+/// These tests run the virtual dongle and the simulated car in real time; several at once on a
+/// 2-core machine starve each other past the adapter's response timeouts, so they take turns.
+static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn real_time_turn() -> std::sync::MutexGuard<'static, ()> {
+    REAL_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 #[test]
 fn can_session_0100_vin_dtcs_two_ecus() {
+    let _turn = real_time_turn();
     let d = dongle(Protocol::Can11_500, Scenario::Misfire3, 400.0);
     let port = d.addr.unwrap().port();
     let mut elm = open_tcp("127.0.0.1", port, Config::default()).unwrap();
@@ -80,6 +89,7 @@ fn can_session_0100_vin_dtcs_two_ecus() {
 
 #[test]
 fn iso9141_session_over_tcp() {
+    let _turn = real_time_turn();
     let d = dongle(Protocol::Iso9141_2, Scenario::Healthy, 0.0);
     let port = d.addr.unwrap().port();
     let mut elm = open_tcp("127.0.0.1", port, Config::default()).unwrap();
@@ -102,6 +112,7 @@ fn iso9141_session_over_tcp() {
 
 #[test]
 fn lv_reset_mid_session_reinitialises() {
+    let _turn = real_time_turn();
     let d = dongle(Protocol::Can11_500, Scenario::Healthy, 0.0);
     let port = d.addr.unwrap().port();
     let mut elm = open_tcp("127.0.0.1", port, Config::default()).unwrap();
@@ -124,6 +135,7 @@ fn lv_reset_mid_session_reinitialises() {
 
 #[test]
 fn tap_reports_the_misfiring_cylinder() {
+    let _turn = real_time_turn();
     // 150 s driven: cylinder 3 is 60 s past the misfire onset.
     let d = dongle(Protocol::Can11_500, Scenario::Misfire3, 150.0);
     let port = d.addr.unwrap().port();
