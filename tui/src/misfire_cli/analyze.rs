@@ -36,11 +36,10 @@ pub enum ResidualArg {
     Difference,
 }
 
-/// `obdkit misfire analyze`.
-#[derive(Args, Debug, Clone)]
-pub struct AnalyzeArgs {
-    /// The tooth-event CSV (see docs/tooth-event-csv.md).
-    pub file: PathBuf,
+/// The engine's geometry flags, shared by `analyze` and `learn`; each overrides the tooth
+/// file's metadata line.
+#[derive(Args, Debug, Clone, Default)]
+pub struct GeometryArgs {
     /// Number of cylinders (default: the file's metadata).
     #[arg(long)]
     pub cylinders: Option<u8>,
@@ -56,6 +55,16 @@ pub struct AnalyzeArgs {
     /// Stroke window shift after TDC, degrees (default: the monitor's).
     #[arg(long)]
     pub window_shift: Option<f64>,
+}
+
+/// `obdkit misfire analyze`.
+#[derive(Args, Debug, Clone)]
+pub struct AnalyzeArgs {
+    /// The tooth-event CSV (see docs/tooth-event-csv.md).
+    pub file: PathBuf,
+    /// The engine's geometry.
+    #[command(flatten)]
+    pub geometry: GeometryArgs,
     /// Per-stroke observation (default: the monitor's).
     #[arg(long, value_enum)]
     pub peak: Option<PeakArg>,
@@ -104,18 +113,18 @@ pub fn settings(
     meta: &misfire::io::event_csv::Metadata,
 ) -> anyhow::Result<AnalyzeConfig> {
     let mut meta = meta.clone();
-    if let Some(c) = a.cylinders {
+    if let Some(c) = a.geometry.cylinders {
         meta.cylinders = Some(c);
     }
-    if let Some(s) = &a.firing_order {
+    if let Some(s) = &a.geometry.firing_order {
         let fo =
             engine_sim::FiringOrder::parse(s).map_err(|e| anyhow!("--firing-order {s}: {e}"))?;
         meta.firing_order = Some(fo.as_slice().to_vec());
     }
-    if let Some(s) = &a.wheel {
+    if let Some(s) = &a.geometry.wheel {
         meta.wheel = Some(Wheel::parse(s).map_err(|e| anyhow!("--wheel {s}: {e:?}"))?);
     }
-    if let Some(t) = a.tdc_offset {
+    if let Some(t) = a.geometry.tdc_offset {
         meta.tdc_offset_deg = Some(t);
     }
     // Without a firing order, 1..N.
@@ -126,7 +135,7 @@ pub fn settings(
     }
     let mut cfg =
         AnalyzeConfig::from_metadata(&meta).map_err(|e| anyhow!("{e} (give it as a flag)"))?;
-    if let Some(s) = a.window_shift {
+    if let Some(s) = a.geometry.window_shift {
         cfg.window_shift_deg = s;
     }
     if let Some(p) = a.peak {

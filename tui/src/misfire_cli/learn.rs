@@ -11,28 +11,16 @@ use misfire::io::event_csv::read_tooth_csv;
 use misfire::io::profile_file::ProfileFile;
 use misfire::report::learn_profile;
 
-use super::analyze::{AnalyzeArgs, settings};
+use super::analyze::{AnalyzeArgs, GeometryArgs, settings};
 
 /// `obdkit misfire learn`.
 #[derive(Args, Debug, Clone)]
 pub struct LearnArgs {
     /// The tooth-event CSV of a healthy (or fuel-cut) run.
     pub file: PathBuf,
-    /// Number of cylinders (default: the file's metadata).
-    #[arg(long)]
-    pub cylinders: Option<u8>,
-    /// Firing order, e.g. 1-3-4-2 (default: the file's metadata).
-    #[arg(long)]
-    pub firing_order: Option<String>,
-    /// Tone wheel, e.g. 36-1 or 12+1 (default: the file's metadata).
-    #[arg(long)]
-    pub wheel: Option<String>,
-    /// Cycle angle of cylinder 1's firing TDC, degrees (default: the file's metadata).
-    #[arg(long)]
-    pub tdc_offset: Option<f64>,
-    /// Stroke window shift after TDC, degrees (default: the monitor's).
-    #[arg(long)]
-    pub window_shift: Option<f64>,
+    /// The engine's geometry.
+    #[command(flatten)]
+    pub geometry: GeometryArgs,
     /// Cycles for the corrections (as many again follow for the metric spread).
     #[arg(long, default_value_t = 200)]
     pub cycles: u32,
@@ -48,11 +36,7 @@ pub fn run(a: &LearnArgs) -> anyhow::Result<i32> {
     let file = read_tooth_csv(&bytes).map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
     let as_analyze = AnalyzeArgs {
         file: a.file.clone(),
-        cylinders: a.cylinders,
-        firing_order: a.firing_order.clone(),
-        wheel: a.wheel.clone(),
-        tdc_offset: a.tdc_offset,
-        window_shift: a.window_shift,
+        geometry: a.geometry.clone(),
         peak: None,
         residual: None,
         threshold: None,
