@@ -343,7 +343,7 @@ impl<const N: usize> Monitor<N> {
             && usize::from(s.position) == k
             && rel >= s.last_rel
         {
-            s.add(period, interval, rel, regular);
+            s.add(period, interval, rel, regular, t_prev + u64::from(period));
             return;
         }
         // A window boundary (TDC of firing position k) inside or near this interval.
@@ -366,12 +366,12 @@ impl<const N: usize> Monitor<N> {
                 self.mask = 0;
             }
             let mut acc = StrokeAcc::new(k as u8, t_cross, follows, rel);
-            acc.add(period, interval, rel, regular);
+            acc.add(period, interval, rel, regular, t_prev + u64::from(period));
             self.stroke = Some(acc);
         } else {
             self.mask = 0;
             let mut acc = StrokeAcc::new(k as u8, t_cross, false, rel);
-            acc.add(period, interval, rel, regular);
+            acc.add(period, interval, rel, regular, t_prev + u64::from(period));
             self.stroke = Some(acc);
         }
     }
