@@ -25,6 +25,7 @@
 #[cfg(any(test, feature = "std"))]
 extern crate std;
 
+pub mod catalyst;
 pub mod classify;
 pub mod config;
 pub mod cusum;
@@ -58,6 +59,7 @@ pub use markov::MarkovCounters;
 pub use monitor::{CycleObservation, Monitor, Output, Status, SyncEvent};
 pub use stroke::StrokeObservation;
 
+pub use catalyst::CatalystTable;
 pub use classify::{ClassifierConfig, EventClassifier, EventVerdict, Gate};
 pub use cusum::{Cusum, CusumConfig};
 pub use detector::{Detector, DetectorConfig, DetectorOutput};

@@ -16,12 +16,18 @@
 //!   it is the first 1000 revolutions after engine start, otherwise on the fourth exceedance
 //!   in the trip.
 //! - Catalyst window (1968.2(e)(3.4.2)(B)): detected on the first exceedance; the MIL blinks
-//!   while the last 200-revolution window exceeds the catalyst rate.
+//!   while the last 200-revolution window exceeds the catalyst rate. The rate is
+//!   [`RegulationConfig::catalyst_permille`], or, once [`RegulationMonitor::set_catalyst_table`]
+//!   installed a speed / load table ([`crate::catalyst`], 1968.2(e)(3.2.1)), the table's
+//!   lowest (strictest) rate over the operating points the window saw
+//!   ([`RegulationMonitor::set_operating_point`]).
 //! - Detected once: *pending*. Detected again in a later trip while pending: *confirmed*, MIL
 //!   on. A pending code not detected again in the next trip is erased.
 //! - A confirmed code's MIL goes off after three consecutive trips without detection
-//!   (1968.2(d)(2.3.1)); the code stays stored (its erasure after 40 warm-up cycles is not
-//!   modelled).
+//!   (1968.2(d)(2.3.1)); the code stays stored.
+//! - Erasure (1968.2(d)(2.3.2)): a confirmed code whose MIL is off is erased after 40 engine
+//!   warm-up cycles ([`RegulationMonitor::end_warm_up_cycle`]) without the fault being detected
+//!   again; a detection restarts the count.
 //! - Mode 06: TID $0B is the EWMA of the per-trip misfire counts over ten trips
 //!   (`ewma = 0.1 * trip + 0.9 * ewma`, updated at the end of each trip), TID $0C the count of
 //!   the current trip (the last trip's until the current one has counted an event).
@@ -36,6 +42,10 @@ pub const EMISSION_REVS: u32 = 1000;
 pub const EMISSION_EXCEEDANCES: u8 = 4;
 /// Trips without detection that turn the MIL off.
 pub const GOOD_TRIPS_MIL_OFF: u8 = 3;
+/// Warm-up cycles without detection, MIL off, that erase a confirmed code (1968.2(d)(2.3.2)).
+pub const WARM_UPS_ERASE: u8 = 40;
+
+use crate::catalyst::CatalystTable;
 
 /// A misfire trouble code.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -238,6 +248,16 @@ pub struct RegulationMonitor<const N: usize> {
     last_trip_counts: [u16; N],
     /// EWMA of trip counts, Q8.
     ewma_q8: [u32; N],
+    /// The catalyst-damage table, when installed.
+    table: Option<CatalystTable>,
+    /// The operating point (rpm, load per mille), when known.
+    operating_point: Option<(u16, u16)>,
+    /// The strictest table rate the open 200-revolution window saw.
+    window_catalyst: Option<u16>,
+    /// Warm-up cycles without detection, MIL off, per code (index as `codes`).
+    warm_ups: [u8; 13],
+    /// Codes detected since the last warm-up cycle ended (bit as `codes`' index).
+    detected_since_warm_up: u16,
 }
 
 impl<const N: usize> RegulationMonitor<N> {
@@ -259,6 +279,73 @@ impl<const N: usize> RegulationMonitor<N> {
             trip_events: 0,
             last_trip_counts: [0; N],
             ewma_q8: [0; N],
+            table: None,
+            operating_point: None,
+            window_catalyst: None,
+            warm_ups: [0; 13],
+            detected_since_warm_up: 0,
+        }
+    }
+
+    /// Installs a catalyst-damage rate table over speed and load (1968.2(e)(3.2.1)); from the
+    /// next event on it replaces [`RegulationConfig::catalyst_permille`] wherever the operating
+    /// point is known. An invalid table (axes not increasing) is refused: returns false.
+    pub fn set_catalyst_table(&mut self, table: CatalystTable) -> bool {
+        if !table.is_valid() {
+            return false;
+        }
+        self.table = Some(table);
+        self.window_catalyst = None;
+        true
+    }
+
+    /// The installed catalyst-damage table.
+    pub fn catalyst_table(&self) -> Option<&CatalystTable> {
+        self.table.as_ref()
+    }
+
+    /// The current operating point: engine speed (rpm) and load (per mille of full load, e.g.
+    /// PID $04 scaled). Call it as often as the ECU knows them (once per event or per cycle).
+    pub fn set_operating_point(&mut self, rpm: u16, load_permille: u16) {
+        self.operating_point = Some((rpm, load_permille));
+    }
+
+    /// The catalyst-damage rate in force now (per mille): the table's at the operating point,
+    /// else the configured one.
+    pub fn catalyst_permille_now(&self) -> u16 {
+        match (self.table, self.operating_point) {
+            (Some(t), Some((rpm, load))) => t.rate_permille(rpm, load),
+            _ => self.cfg.catalyst_permille,
+        }
+    }
+
+    /// Ends one engine warm-up cycle (coolant rose by 22 C to at least 70 C, 1968.2(c)): ages the
+    /// confirmed codes whose MIL is off and that were not detected since the last one; erases
+    /// them after [`WARM_UPS_ERASE`].
+    pub fn end_warm_up_cycle(&mut self) {
+        for (i, s) in self.codes.iter_mut().enumerate() {
+            if self.detected_since_warm_up & (1 << i) != 0 || !s.confirmed || s.mil {
+                self.warm_ups[i] = 0;
+                continue;
+            }
+            self.warm_ups[i] = self.warm_ups[i].saturating_add(1);
+            if self.warm_ups[i] >= WARM_UPS_ERASE {
+                *s = CodeStatus::default();
+                self.warm_ups[i] = 0;
+            }
+        }
+        self.detected_since_warm_up = 0;
+    }
+
+    /// Warm-up cycles counted towards the erasure of `code` (0 unless it is confirmed with the
+    /// MIL off).
+    pub fn warm_ups_without_fault(&self, code: MisfireCode) -> u8 {
+        match code {
+            MisfireCode::Multiple => self.warm_ups[0],
+            MisfireCode::Cylinder(c) if c >= 1 && c <= self.cfg.cylinders => {
+                self.warm_ups[usize::from(c)]
+            }
+            MisfireCode::Cylinder(_) => 0,
         }
     }
 
@@ -289,9 +376,17 @@ impl<const N: usize> RegulationMonitor<N> {
         if misfire {
             self.trip_counts[ci] = self.trip_counts[ci].saturating_add(1);
         }
+        if let (Some(t), Some((rpm, load))) = (self.table, self.operating_point) {
+            let r = t.rate_permille(rpm, load);
+            self.window_catalyst = Some(self.window_catalyst.map_or(r, |w| w.min(r)));
+        }
         if self.w200.events >= self.events_for(CATALYST_REVS) {
             let w = core::mem::replace(&mut self.w200, Window::EMPTY);
-            let exceeded = self.exceeds(&w, self.cfg.catalyst_permille);
+            let rate = self
+                .window_catalyst
+                .take()
+                .unwrap_or(self.cfg.catalyst_permille);
+            let exceeded = self.exceeds(&w, rate);
             self.catalyst_exceeding = exceeded;
             self.last200 = Some(WindowSummary {
                 misfires: w.misfires,
@@ -357,6 +452,8 @@ impl<const N: usize> RegulationMonitor<N> {
             if !set.contains(code) {
                 continue;
             }
+            self.detected_since_warm_up |= 1 << i;
+            self.warm_ups[i] = 0;
             let s = &mut self.codes[i];
             if s.detected_this_trip {
                 continue;
@@ -409,11 +506,14 @@ impl<const N: usize> RegulationMonitor<N> {
         self.exceed_multiple = 0;
         self.exceed_cyl = [0; N];
         self.catalyst_exceeding = false;
+        self.window_catalyst = None;
     }
 
     /// Clears all codes (Mode 04).
     pub fn clear_codes(&mut self) {
         self.codes = [CodeStatus::default(); 13];
+        self.warm_ups = [0; 13];
+        self.detected_since_warm_up = 0;
     }
 
     /// The status of `code`.
@@ -679,6 +779,83 @@ mod tests {
         assert!(m.status(cyl(3)).confirmed);
         m.clear_codes();
         assert!(!m.status(cyl(3)).confirmed);
+    }
+
+    #[test]
+    fn the_catalyst_rate_follows_the_speed_load_table() {
+        let mut m = RegulationMonitor::<4>::new(RegulationConfig::new(4));
+        assert!(m.set_catalyst_table(CatalystTable::default()));
+        // 15 % of cylinder 2's combustions (60 of 400 events, 15 % of all): under the 25 %
+        // idle / light-load rate ...
+        m.set_operating_point(800, 200);
+        assert_eq!(m.catalyst_permille_now(), 250);
+        let e = run(&mut m, 200, [0, 60, 0, 0]);
+        assert_eq!(e.catalyst_window, Some(false));
+        assert!(!m.mil_blinking());
+        // ... above the 7 % rate of 4000 rpm at full load (the fixed 10 % would miss it too).
+        m.set_operating_point(4000, 1000);
+        assert_eq!(m.catalyst_permille_now(), 70);
+        let e = run(&mut m, 200, [0, 0, 0, 32]);
+        assert_eq!(e.catalyst_window, Some(true));
+        assert!(m.mil_blinking() && m.status(cyl(4)).pending);
+        // A window that spent one event at a strict point is judged by the strictest rate.
+        let mut m = RegulationMonitor::<4>::new(RegulationConfig::new(4));
+        m.set_catalyst_table(CatalystTable::default());
+        m.set_operating_point(6000, 1000);
+        m.on_event(1, false);
+        m.set_operating_point(800, 200);
+        let e = run(&mut m, 200, [0, 0, 24, 0]);
+        assert_eq!(e.catalyst_window, Some(true));
+        // Without an operating point the configured rate applies; a bad table is refused.
+        let mut m = RegulationMonitor::<4>::new(RegulationConfig::new(4));
+        let mut bad = CatalystTable::default();
+        bad.load_permille[1] = 0;
+        assert!(!m.set_catalyst_table(bad));
+        m.set_catalyst_table(CatalystTable::default());
+        assert_eq!(m.catalyst_permille_now(), 100);
+    }
+
+    #[test]
+    fn a_confirmed_code_with_the_mil_off_is_erased_after_40_warm_ups() {
+        let mut m = RegulationMonitor::<4>::new(RegulationConfig::new(4));
+        run(&mut m, 1000, [0, 0, 30, 0]);
+        m.end_trip();
+        run(&mut m, 1000, [0, 0, 30, 0]);
+        m.end_warm_up_cycle();
+        m.end_trip();
+        // MIL on: warm-ups do not count.
+        for _ in 0..50 {
+            m.end_warm_up_cycle();
+        }
+        assert!(m.status(cyl(3)).confirmed);
+        assert_eq!(m.warm_ups_without_fault(cyl(3)), 0);
+        for _ in 0..3 {
+            run(&mut m, 1000, [0; 4]);
+            m.end_trip();
+        }
+        assert!(!m.mil_on() && m.status(cyl(3)).confirmed);
+        for k in 1..40u8 {
+            m.end_warm_up_cycle();
+            assert_eq!(m.warm_ups_without_fault(cyl(3)), k);
+        }
+        // The fault again (a first-1000-revolution exceedance after a new start): the count
+        // restarts; the MIL comes back on.
+        run(&mut m, 1000, [0, 0, 30, 0]);
+        m.end_warm_up_cycle();
+        assert_eq!(m.warm_ups_without_fault(cyl(3)), 0);
+        assert!(m.mil_on());
+        m.end_trip();
+        for _ in 0..3 {
+            run(&mut m, 1000, [0; 4]);
+            m.end_trip();
+        }
+        for _ in 0..39 {
+            m.end_warm_up_cycle();
+        }
+        assert!(m.status(cyl(3)).confirmed);
+        m.end_warm_up_cycle();
+        assert_eq!(m.status(cyl(3)), CodeStatus::default());
+        assert_eq!(m.codes().filter(|(_, s)| s.confirmed).count(), 0);
     }
 
     #[test]
