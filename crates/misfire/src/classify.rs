@@ -22,10 +22,23 @@
 //! it lost at least half as much as that one (at higher speed part of a misfire's loss spills
 //! into the next window).
 //!
+//! Noise floor (issue 3, part 2): the segment speeds are least-squares fits through every
+//! tooth edge of a window ([`crate::stroke`]), and the threshold never falls below `k` times
+//! the metric's quantisation noise predicted from the timer's resolution `q`: a window of
+//! duration `T` fitted through `n` edges has a relative speed error of about
+//! `q / (sqrt(n) T)`, and the metric (twice the relative speed change of two independent
+//! windows) `sigma_q = 2 sqrt 2 q / (sqrt(n) T)`, which grows as `w` (the metric's misfire
+//! signal falls as `1 / w^2`): the threshold follows speed at once, not only through the
+//! running spread.
+//!
 //! Rough road (random load torque, issue 3 item 5): a load step also moves the metric, but in
 //! both directions; a large *positive* deviation that does not follow a flagged misfire (the
-//! recovery stroke) cannot come from a misfire, so counting is suspended for the next two
-//! engine cycles instead of flagging anything.
+//! recovery stroke) cannot come from a misfire, and neither can several mid-sized deviations
+//! of either sign within two engine cycles (the dispersion of the metric across all cylinders:
+//! a misfire is one large loss and its recovery, a rough road moves every stroke), so counting
+//! is suspended for the next two engine cycles instead of flagging anything. An ECU that knows
+//! of a rough road from elsewhere (ABS wheel speeds) suspends counting with
+//! [`EventClassifier::set_rough_road`].
 //!
 //! Integer only, one division per stroke, no allocation (`no_std`).
 
@@ -52,12 +65,23 @@ pub struct ClassifierConfig {
     pub rough_x10: u32,
     /// Engine cycles counting stays suspended after such a deviation.
     pub rough_hold_cycles: u8,
+    /// A deviation of either sign above `rough_activity_x10 / 10` times the threshold (not a
+    /// flagged event nor its recovery) is a rough-road excursion (0 turns this off).
+    pub rough_activity_x10: u32,
+    /// This many excursions within the last `2 N` strokes suspend counting.
+    pub rough_excursions: u8,
+    /// The timer's resolution, ns (0: no noise-model floor).
+    pub timer_resolution_ns: u32,
+    /// The threshold is at least `noise_floor_x10 / 10` times the predicted quantisation noise.
+    pub noise_floor_x10: u32,
 }
 
 impl Default for ClassifierConfig {
     /// Threshold 18 median absolute deviations (about 12 sigma of a Gaussian: the healthy
     /// deviations have heavier tails than a Gaussian, from the engine's ringing), floor 200
-    /// ppm, median step 1/64, baselines 1/64, rough road at 0.7 thresholds held for 2 cycles.
+    /// ppm, median step 1/64, baselines 1/64, rough road at 0.7 thresholds or two excursions
+    /// above 0.35 thresholds in two cycles, held for 2 cycles; a 0.5 us timer, the threshold at
+    /// least 8 times its quantisation noise.
     fn default() -> Self {
         ClassifierConfig {
             threshold_x10: 180,
@@ -66,6 +90,10 @@ impl Default for ClassifierConfig {
             baseline_shift: 6,
             rough_x10: 7,
             rough_hold_cycles: 2,
+            rough_activity_x10: 4,
+            rough_excursions: 2,
+            timer_resolution_ns: 500,
+            noise_floor_x10: 80,
         }
     }
 }
@@ -126,7 +154,41 @@ pub struct EventClassifier<const N: usize> {
     since_flag: u8,
     /// Deviation of the last flagged stroke, ppm.
     last_flag_dev: i64,
+    /// Rough-road excursions among the last `2 N` strokes (bit per stroke, newest in bit 0).
+    excursions: u32,
+    /// The noise-model floor of the last stroke, ppm.
+    noise_floor_ppm: u32,
+    /// Rough road reported from outside ([`Self::set_rough_road`]).
+    external_rough: bool,
     gate: Gate,
+}
+
+/// Integer square root (floor), for the noise model.
+fn isqrt(x: u64) -> u64 {
+    if x < 2 {
+        return x;
+    }
+    let mut r = 1u64 << (x.ilog2() / 2 + 1);
+    loop {
+        let n = (r + x / r) / 2;
+        if n >= r {
+            return r;
+        }
+        r = n;
+    }
+}
+
+/// The metric's quantisation noise (one sigma, ppm) for a window of `duration_ns` fitted
+/// through `edges` edges with a timer of resolution `q_ns`: `2 sqrt 2 q / (sqrt(n) T)` (module
+/// docs).
+pub fn quantisation_noise_ppm(q_ns: u32, edges: u16, duration_ns: u64) -> u32 {
+    if duration_ns == 0 || edges == 0 {
+        return 0;
+    }
+    // 2 sqrt 2 * 1e6, and sqrt(n) in Q8.
+    let num = 2_828_427u64 * u64::from(q_ns) * 256;
+    let den = isqrt(u64::from(edges) << 16) * duration_ns;
+    u32::try_from(num / den.max(1)).unwrap_or(u32::MAX)
 }
 
 fn median_of(v: &[i32; RING], n: usize) -> i32 {
@@ -168,8 +230,26 @@ impl<const N: usize> EventClassifier<N> {
             rough_hold: 0,
             since_flag: u8::MAX,
             last_flag_dev: 0,
+            excursions: 0,
+            noise_floor_ppm: 0,
+            external_rough: false,
             gate: Gate::Unlearned,
         }
+    }
+
+    /// A rough road reported from outside the crank signal (an ECU's ABS wheel-speed
+    /// dispersion): while on, every event is suspended ([`Gate::RoughRoad`]); after it ends,
+    /// counting stays suspended for `rough_hold_cycles` more engine cycles.
+    pub fn set_rough_road(&mut self, on: bool) {
+        if self.external_rough && !on {
+            self.rough_hold = u16::from(self.cfg.rough_hold_cycles) * u16::from(self.cylinders);
+        }
+        self.external_rough = on;
+    }
+
+    /// Whether a rough road is reported from outside.
+    pub fn rough_road_reported(&self) -> bool {
+        self.external_rough
     }
 
     /// Installs a profile (learned here or loaded); judging starts with the next strokes.
@@ -198,10 +278,11 @@ impl<const N: usize> EventClassifier<N> {
         (i < usize::from(self.cylinders)).then(|| self.baseline_x16[i] / 16)
     }
 
-    /// The threshold in force, ppm.
+    /// The threshold in force, ppm: the running spread's, at least the noise model's floor of
+    /// the last stroke and `floor_ppm`.
     pub fn threshold_ppm(&self) -> u32 {
         let t = (u64::from(self.spread_x16) * u64::from(self.cfg.threshold_x10)) / 160;
-        (t as u32).max(self.cfg.floor_ppm)
+        (t as u32).max(self.cfg.floor_ppm).max(self.noise_floor_ppm)
     }
 
     /// Forget the stroke history (after a sync or phase loss).
@@ -210,6 +291,7 @@ impl<const N: usize> EventClassifier<N> {
         self.filled = 0;
         self.head = 0;
         self.since_flag = u8::MAX;
+        self.excursions = 0;
         if self.profile.is_some() {
             self.gate = Gate::Filling;
         }
@@ -257,6 +339,15 @@ impl<const N: usize> EventClassifier<N> {
 
     /// Judges one stroke (the monitor's [`crate::Output::stroke`]).
     pub fn on_stroke(&mut self, s: &StrokeObservation) -> EventVerdict {
+        if self.cfg.timer_resolution_ns > 0 {
+            let q = quantisation_noise_ppm(
+                self.cfg.timer_resolution_ns,
+                s.teeth,
+                s.end_time_ns.saturating_sub(s.start_time_ns),
+            );
+            self.noise_floor_ppm = (u64::from(q) * u64::from(self.cfg.noise_floor_x10) / 10)
+                .min(u64::from(u32::MAX)) as u32;
+        }
         let mut v = EventVerdict {
             cylinder: s.cylinder,
             tdc_time_ns: s.tdc_time_ns,
@@ -294,8 +385,30 @@ impl<const N: usize> EventClassifier<N> {
         let next_to_flag = self.since_flag == 0;
         self.since_flag = self.since_flag.saturating_add(1);
         let rough_limit = thr * i64::from(self.cfg.rough_x10) / 10;
+        let hold = u16::from(self.cfg.rough_hold_cycles) * u16::from(self.cylinders) + 1;
         if self.cfg.rough_x10 > 0 && !recovery && dev > rough_limit {
-            self.rough_hold = u16::from(self.cfg.rough_hold_cycles) * u16::from(self.cylinders) + 1;
+            self.rough_hold = hold;
+        }
+        // Dispersion: mid-sized deviations of either sign that are neither a misfire (below
+        // the threshold) nor its recovery.
+        let window = 2 * u32::from(self.cylinders);
+        let mask = if window >= 32 {
+            u32::MAX
+        } else {
+            (1 << window) - 1
+        };
+        let act = thr * i64::from(self.cfg.rough_activity_x10) / 10;
+        let excursion =
+            self.cfg.rough_activity_x10 > 0 && !recovery && dev.abs() > act && dev >= -thr;
+        self.excursions = ((self.excursions << 1) | u32::from(excursion)) & mask;
+        if self.cfg.rough_excursions > 0
+            && self.excursions.count_ones() >= u32::from(self.cfg.rough_excursions)
+        {
+            self.rough_hold = hold;
+        }
+        if self.external_rough {
+            self.gate = Gate::RoughRoad;
+            return v;
         }
         if self.rough_hold > 0 {
             self.rough_hold -= 1;
@@ -336,9 +449,10 @@ mod tests {
         StrokeObservation {
             cylinder: (k % u64::from(n)) as u8 + 1,
             position: (k % u64::from(n)) as u8,
-            tdc_time_ns: k * 1000,
-            start_time_ns: k * 1000,
-            end_time_ns: (k + 1) * 1000,
+            // 180 deg at 4800 deg/s.
+            tdc_time_ns: k * 37_500_000,
+            start_time_ns: k * 37_500_000,
+            end_time_ns: (k + 1) * 37_500_000,
             max_speed: speed,
             min_speed: speed,
             segment_speed: speed,
@@ -366,7 +480,13 @@ mod tests {
 
     #[test]
     fn a_slow_stroke_is_flagged_and_its_recovery_is_not_rough_road() {
-        let mut c = EventClassifier::<4>::new(4, ClassifierConfig::default());
+        // The dispersion rule is off: this test's five-level noise pattern has a median
+        // absolute deviation far below its extremes (most deviations are zero).
+        let cfg = ClassifierConfig {
+            rough_activity_x10: 0,
+            ..ClassifierConfig::default()
+        };
+        let mut c = EventClassifier::<4>::new(4, cfg);
         c.set_profile(Profile::identity(4, 300));
         let mut flagged = 0;
         for k in 0..400u64 {
@@ -405,6 +525,72 @@ mod tests {
             assert!(c.on_stroke(&stroke(k, 4, 4_900_000)).suspended);
         }
         assert!(!c.on_stroke(&stroke(49, 4, 4_900_000)).suspended);
+    }
+
+    #[test]
+    fn scattered_mid_sized_deviations_suspend_counting() {
+        let mut c = EventClassifier::<4>::new(4, ClassifierConfig::default());
+        c.set_profile(Profile::identity(4, 300));
+        for k in 0..40u64 {
+            c.on_stroke(&stroke(k, 4, 4_800_000));
+        }
+        let thr = c.threshold_ppm();
+        // Two strokes each losing about half a threshold of energy (a load bump, no misfire:
+        // neither passes the threshold), one cycle apart: the second suspends counting.
+        let dip = 4_800_000 - (4_800_000u64 * u64::from(thr) / 2 / 2_000_000) as u32;
+        let v = c.on_stroke(&stroke(40, 4, dip));
+        assert!(!v.suspended && !v.misfire, "{v:?}");
+        for k in 41..44u64 {
+            c.on_stroke(&stroke(k, 4, 4_800_000));
+        }
+        let v = c.on_stroke(&stroke(44, 4, dip));
+        assert!(v.suspended && !v.misfire, "{v:?}");
+        assert_eq!(c.gate(), Gate::RoughRoad);
+    }
+
+    #[test]
+    fn an_external_rough_road_suspends_counting_and_holds_after() {
+        let mut c = EventClassifier::<4>::new(4, ClassifierConfig::default());
+        c.set_profile(Profile::identity(4, 300));
+        for k in 0..20u64 {
+            c.on_stroke(&stroke(k, 4, 4_800_000));
+        }
+        c.set_rough_road(true);
+        assert!(c.rough_road_reported());
+        for k in 20..40u64 {
+            // Even a deep dip is not judged.
+            let v = c.on_stroke(&stroke(k, 4, if k == 30 { 4_000_000 } else { 4_800_000 }));
+            assert!(v.suspended && !v.misfire);
+        }
+        c.set_rough_road(false);
+        for k in 40..48u64 {
+            assert!(c.on_stroke(&stroke(k, 4, 4_800_000)).suspended, "{k}");
+        }
+        assert!(!c.on_stroke(&stroke(48, 4, 4_800_000)).suspended);
+    }
+
+    #[test]
+    fn the_noise_floor_follows_the_window_duration() {
+        // 0.5 us timer, 18 edges: 5 ms window (6000 rpm, 180 deg) ~ 67 ppm, 8 times shorter
+        // windows 8 times more.
+        let q = quantisation_noise_ppm(500, 18, 5_000_000);
+        assert!((66..=68).contains(&q), "{q}");
+        let q8 = quantisation_noise_ppm(500, 18, 625_000);
+        assert!((8 * q..=8 * q + 8).contains(&q8), "{q8}");
+        assert_eq!(quantisation_noise_ppm(500, 0, 1), 0);
+        assert_eq!(quantisation_noise_ppm(500, 18, 0), 0);
+        assert_eq!(isqrt(0), 0);
+        assert_eq!(isqrt(99), 9);
+        assert_eq!(isqrt(1 << 40), 1 << 20);
+        // The classifier's threshold is at least 8 sigma of it.
+        let mut c = EventClassifier::<4>::new(4, ClassifierConfig::default());
+        c.set_profile(Profile::identity(4, 1));
+        let mut s = stroke(0, 4, 36_000_000);
+        s.teeth = 18;
+        s.end_time_ns = s.start_time_ns + 5_000_000;
+        assert_eq!(q, 66);
+        c.on_stroke(&s);
+        assert_eq!(c.threshold_ppm(), 8 * q);
     }
 
     #[test]
