@@ -187,7 +187,7 @@ pub fn quantisation_noise_ppm(q_ns: u32, edges: u16, duration_ns: u64) -> u32 {
     }
     // 2 sqrt 2 * 1e6, and sqrt(n) in Q8.
     let num = 2_828_427u64 * u64::from(q_ns) * 256;
-    let den = isqrt(u64::from(edges) << 16) * duration_ns;
+    let den = isqrt(u64::from(edges) << 16).saturating_mul(duration_ns);
     u32::try_from(num / den.max(1)).unwrap_or(u32::MAX)
 }
 
