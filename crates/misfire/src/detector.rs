@@ -13,9 +13,19 @@
 //! Mode 07, confirmed for Mode 03, [`RegulationMonitor::mil_on`] for PID 01) and Mode 06
 //! ([`RegulationMonitor::mode06`] for OBDMIDs $A1 - $AD), and
 //! [`RegulationMonitor::clear_codes`] is Mode 04.
+//!
+//! Also from the ECU: [`Detector::set_rough_road`] (a rough road known from ABS wheel speeds
+//! suspends counting), [`Detector::set_load_permille`] (the load for the catalyst-damage table,
+//! [`RegulationMonitor::set_catalyst_table`]; the speed comes from the crank itself) and
+//! [`RegulationMonitor::end_warm_up_cycle`] through [`Detector::regulation_mut`].
+//!
+//! Continuous misfire ([`crate::continuous`]): when one cylinder's classifier flags or the
+//! thesis's states and the classifier's mean deviation say it is dead, every judged event of it
+//! counts as a misfire in the regulation windows and the CUSUM.
 
 use crate::classify::{ClassifierConfig, EventClassifier, EventVerdict, Gate};
 use crate::config::{ConfigError, MonitorConfig};
+use crate::continuous::ContinuousMisfire;
 use crate::cusum::{Cusum, CusumConfig};
 use crate::event::ToothEvent;
 use crate::monitor::{Monitor, Output, SyncEvent};
@@ -39,6 +49,9 @@ pub struct DetectorConfig<const N: usize> {
     /// Without a profile: learn the corrections too (the engine is healthy while learning), or
     /// only the metric spread with identity corrections (nothing is known about the engine).
     pub learn_corrections: bool,
+    /// Engine cycles a judged event is held before it is counted (1 ..= [`MAX_HOLD_CYCLES`]):
+    /// a rough-road suspension withdraws the events still on hold.
+    pub hold_cycles: u8,
 }
 
 impl<const N: usize> DetectorConfig<N> {
@@ -52,6 +65,7 @@ impl<const N: usize> DetectorConfig<N> {
             cusum: CusumConfig::default(),
             learn_cycles: 200,
             learn_corrections: true,
+            hold_cycles: 1,
         }
     }
 }
@@ -70,13 +84,27 @@ pub struct DetectorOutput<const N: usize> {
     /// The profile, when learning finished at this edge (persist it).
     pub learned: Option<Profile<N>>,
     /// The judged event counted at this edge (cylinder, misfire): judged events are held for
-    /// one engine cycle before the regulation windows and the CUSUM count them, so that a
-    /// rough-road suspension can withdraw them.
+    /// [`DetectorConfig::hold_cycles`] engine cycles before the regulation windows and the
+    /// CUSUM count them, so that a rough-road suspension can withdraw them.
     pub committed: Option<(u8, bool)>,
+    /// The TDC time (ns) of the event in `committed`.
+    pub committed_tdc_ns: Option<u64>,
+    /// The cylinder in continuous misfire after this edge ([`crate::continuous`]).
+    pub continuous: Option<u8>,
 }
 
-/// Capacity of the hold (one engine cycle of the largest engine).
-const HOLD: usize = crate::config::MAX_CYLINDERS;
+/// Most engine cycles a judged event can be held before it is counted.
+pub const MAX_HOLD_CYCLES: u8 = 2;
+/// Capacity of the hold (two engine cycles of the largest engine).
+const HOLD: usize = MAX_HOLD_CYCLES as usize * crate::config::MAX_CYLINDERS;
+
+/// One held event.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Held {
+    cylinder: u8,
+    misfire: bool,
+    tdc_ns: u64,
+}
 
 /// The detector for up to `N` cylinders.
 #[derive(Clone, Debug)]
@@ -88,10 +116,14 @@ pub struct Detector<const N: usize> {
     cusum: Cusum<N>,
     misfires: [u32; N],
     judged: [u32; N],
-    /// Judged events waiting one cycle before they are counted (cylinder, misfire).
-    hold: [(u8, bool); HOLD],
+    /// Judged events waiting before they are counted.
+    hold: [Held; HOLD],
     hold_head: u8,
     hold_len: u8,
+    continuous: ContinuousMisfire<N>,
+    /// Load from the ECU, per mille (the catalyst table's load axis).
+    load_permille: Option<u16>,
+    hold_cycles: u8,
 }
 
 impl<const N: usize> Detector<N> {
@@ -107,9 +139,12 @@ impl<const N: usize> Detector<N> {
             cusum: Cusum::new(n, cfg.cusum),
             misfires: [0; N],
             judged: [0; N],
-            hold: [(0, false); HOLD],
+            hold: [Held::default(); HOLD],
             hold_head: 0,
             hold_len: 0,
+            continuous: ContinuousMisfire::new(n),
+            load_permille: None,
+            hold_cycles: cfg.hold_cycles.clamp(1, MAX_HOLD_CYCLES),
         };
         match profile {
             Some(p) if p.cylinders == n && p.is_plausible() => d.install(p),
@@ -155,6 +190,26 @@ impl<const N: usize> Detector<N> {
         &self.cusum
     }
 
+    /// A rough road known from outside the crank signal (an ECU's ABS wheel speeds): while on,
+    /// nothing is judged or counted, and the events still on hold are withdrawn when it starts.
+    pub fn set_rough_road(&mut self, on: bool) {
+        if on && !self.classifier.rough_road_reported() {
+            self.hold_len = 0;
+        }
+        self.classifier.set_rough_road(on);
+    }
+
+    /// The engine load (per mille of full load, e.g. from PID $04) for the catalyst-damage
+    /// table; without it the table is read at full load (its strictest rates).
+    pub fn set_load_permille(&mut self, load: u16) {
+        self.load_permille = Some(load);
+    }
+
+    /// The cylinder (1-based) in continuous misfire, if any.
+    pub fn continuous_misfire(&self) -> Option<u8> {
+        self.continuous.active()
+    }
+
     /// Still learning the profile.
     pub fn learning(&self) -> bool {
         self.learner.is_some()
@@ -176,6 +231,7 @@ impl<const N: usize> Detector<N> {
         let out = self.monitor.handle_timeout(now);
         if out.sync.is_some() {
             self.classifier.reset_history();
+            self.continuous.reset();
         }
         out
     }
@@ -195,9 +251,12 @@ impl<const N: usize> Detector<N> {
             early_warning: None,
             learned: None,
             committed: None,
+            committed_tdc_ns: None,
+            continuous: None,
         };
         if matches!(m.sync, Some(SyncEvent::Lost(_) | SyncEvent::PhaseError)) {
             self.classifier.reset_history();
+            self.continuous.reset();
         }
         if let Some(learner) = self.learner.as_mut() {
             if let Some(c) = m.cycle.as_ref()
@@ -217,7 +276,16 @@ impl<const N: usize> Detector<N> {
             }
             return out;
         }
+        if let Some(c) = m.cycle.as_ref()
+            && let Some(state) = c.state
+        {
+            self.continuous.on_state(state);
+        }
         if let Some(s) = m.stroke.as_ref() {
+            // Speed from the crank (mdeg/s -> rpm), load from the ECU (full load if unknown).
+            let rpm = (s.segment_speed / 6000).min(u32::from(u16::MAX)) as u16;
+            self.regulation
+                .set_operating_point(rpm, self.load_permille.unwrap_or(1000));
             let v = self.classifier.on_stroke(s);
             out.verdict = Some(v);
             if v.suspended && self.classifier.gate() == Gate::RoughRoad {
@@ -225,23 +293,35 @@ impl<const N: usize> Detector<N> {
                 // a load dip just before the bump is not a misfire either.
                 self.hold_len = 0;
             } else if !v.suspended {
-                let cap = usize::from(self.monitor.config().cylinders);
+                self.continuous
+                    .on_event(v.cylinder, v.misfire, v.deviation_ppm, v.threshold_ppm);
+                let cap =
+                    usize::from(self.hold_cycles) * usize::from(self.monitor.config().cylinders);
                 if usize::from(self.hold_len) == cap {
-                    let (cyl, mis) = self.hold[usize::from(self.hold_head)];
+                    let h = self.hold[usize::from(self.hold_head)];
                     self.hold_head = ((usize::from(self.hold_head) + 1) % HOLD) as u8;
                     self.hold_len -= 1;
-                    self.commit(cyl, mis, &mut out);
+                    self.commit(h, &mut out);
                 }
                 let tail = (usize::from(self.hold_head) + usize::from(self.hold_len)) % HOLD;
-                self.hold[tail] = (v.cylinder, v.misfire);
+                self.hold[tail] = Held {
+                    cylinder: v.cylinder,
+                    misfire: v.misfire,
+                    tdc_ns: v.tdc_time_ns,
+                };
                 self.hold_len += 1;
             }
         }
+        out.continuous = self.continuous.active();
         out
     }
 
-    /// Counts one judged event that survived its hold.
-    fn commit(&mut self, cylinder: u8, misfire: bool, out: &mut DetectorOutput<N>) {
+    /// Counts one judged event that survived its hold (a misfire when flagged, or when its
+    /// cylinder is in continuous misfire).
+    fn commit(&mut self, h: Held, out: &mut DetectorOutput<N>) {
+        let cylinder = h.cylinder;
+        let misfire = h.misfire || self.continuous.active() == Some(cylinder);
+        out.committed_tdc_ns = Some(h.tdc_ns);
         let ci = usize::from(cylinder) - 1;
         self.judged[ci] = self.judged[ci].saturating_add(1);
         if misfire {

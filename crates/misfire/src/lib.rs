@@ -28,6 +28,7 @@ extern crate std;
 pub mod catalyst;
 pub mod classify;
 pub mod config;
+pub mod continuous;
 pub mod cusum;
 pub mod decoder;
 pub mod detector;
@@ -61,6 +62,7 @@ pub use stroke::StrokeObservation;
 
 pub use catalyst::CatalystTable;
 pub use classify::{ClassifierConfig, EventClassifier, EventVerdict, Gate};
+pub use continuous::ContinuousMisfire;
 pub use cusum::{Cusum, CusumConfig};
 pub use detector::{Detector, DetectorConfig, DetectorOutput};
 pub use profile::{Profile, ProfileLearner, Q16_ONE};
