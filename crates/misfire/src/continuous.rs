@@ -3,6 +3,14 @@
 //!
 //! - **Classifier flags**: the cylinder was flagged in at least half of its last [`SPAN`]
 //!   events (a random misfire at the regulations' rates, a few per cent, never comes close).
+//! - **Mean loss**: the classifier's deviations of this cylinder average below
+//!   `-threshold / 4` over its last [`MEAN_SPAN`] judged events (none of which needs to pass
+//!   the threshold). With a threshold of about 12 sigma of one event that is about 8 sigma of
+//!   an 8-event mean: a dead cylinder whose single events drown in the timer noise at high
+//!   speed still shows. A weak cylinder (say 90 % of its work) loses a tenth of a misfire's
+//!   signal, and with 3 % cycle-to-cycle variation of the combustions the healthy spread alone
+//!   keeps the threshold above about a third of a misfire's signal, so a weak cylinder stays
+//!   below a quarter of the threshold in the mean.
 //! - **Thesis largest diagonal** (section 6.2.7): the thesis monitor's state (Eq 6.9, the
 //!   cylinder that lost the most speed in the cycle) was this cylinder in each of the last
 //!   [`SPAN`] cycles, so F's diagonal grows on it alone, *and* the classifier's deviations of
@@ -17,8 +25,10 @@
 //! While a cylinder is in continuous misfire, the detector counts each of its judged events as
 //! a misfire in the regulation windows. `no_std`, no allocation, integers only.
 
-/// Events (engine cycles) each view looks back over.
+/// Events (engine cycles) the flag and thesis views look back over.
 pub const SPAN: usize = 16;
+/// Events the mean-loss view averages.
+pub const MEAN_SPAN: usize = 8;
 
 /// The per-cylinder histories of the continuous-misfire decision, up to `N` cylinders.
 #[derive(Clone, Debug)]
@@ -92,6 +102,15 @@ impl<const N: usize> ContinuousMisfire<N> {
         self.head[ci] = ((usize::from(self.head[ci]) + 1) % SPAN) as u8;
         let full = usize::from(self.seen[ci]) == SPAN;
         let by_flags = self.flags[ci].count_ones() as usize * 2 >= SPAN;
+        let by_mean = usize::from(self.seen[ci]) >= MEAN_SPAN && {
+            let sum: i64 = (1..=MEAN_SPAN)
+                .map(|k| {
+                    let i = (usize::from(self.head[ci]) + SPAN - k) % SPAN;
+                    i64::from(self.dev[ci][i])
+                })
+                .sum();
+            sum * 4 < -i64::from(threshold_ppm) * MEAN_SPAN as i64
+        };
         let by_states = full
             && usize::from(self.states_len) == SPAN
             && self.states.iter().all(|&s| s == cylinder)
@@ -99,13 +118,14 @@ impl<const N: usize> ContinuousMisfire<N> {
                 let sum: i64 = self.dev[ci].iter().map(|&d| i64::from(d)).sum();
                 sum * 8 < -i64::from(threshold_ppm) * SPAN as i64
             };
-        if by_flags || by_states {
+        if by_flags || by_mean || by_states {
             self.active = Some(cylinder);
         } else if self.active == Some(cylinder)
             && self.flags[ci].count_ones() as usize * 8 <= SPAN
             && !self.states.iter().all(|&s| s == cylinder)
         {
-            // Ends once both views have let go (at most an eighth flagged, states mixed).
+            // Ends once the views have let go (at most an eighth flagged, the mean loss under a
+            // quarter threshold, states mixed).
             self.active = None;
         }
         self.active
@@ -132,12 +152,31 @@ mod tests {
     }
 
     #[test]
+    fn a_mean_loss_of_a_quarter_threshold_is_continuous() {
+        // Deviations alternating -150 / -400 (mean -275, none flagged), states mixed.
+        let mut c = ContinuousMisfire::<4>::new(4);
+        for k in 0..MEAN_SPAN {
+            c.on_state((k % 4 + 1) as u8);
+            let d = if k % 2 == 0 { -150 } else { -400 };
+            let got = c.on_event(4, false, d, 1000);
+            assert_eq!(got, (k + 1 == MEAN_SPAN).then_some(4), "{k}");
+        }
+        // A weak cylinder: a tenth of a threshold, for ever.
+        let mut w = ContinuousMisfire::<4>::new(4);
+        for k in 0..100u8 {
+            w.on_state(k % 4 + 1);
+            assert_eq!(w.on_event(4, false, -100, 1000), None);
+        }
+    }
+
+    #[test]
     fn the_thesis_run_needs_a_mean_loss_too() {
-        // Deviations of a quarter threshold (no single flag), states all cylinder 4.
+        // Deviations of an eighth threshold and a bit (no single flag, not a quarter),
+        // states all cylinder 4.
         let mut c = ContinuousMisfire::<4>::new(4);
         for k in 0..SPAN {
             c.on_state(4);
-            let got = c.on_event(4, false, -250, 1000);
+            let got = c.on_event(4, false, -130, 1000);
             assert_eq!(got, (k + 1 == SPAN).then_some(4), "{k}");
         }
         // The same states with a mean loss of a tenth threshold: only the weakest cylinder.
@@ -145,12 +184,6 @@ mod tests {
         for _ in 0..40 {
             w.on_state(4);
             assert_eq!(w.on_event(4, false, -100, 1000), None);
-        }
-        // A large mean loss with mixed states: not this view either.
-        let mut m = ContinuousMisfire::<4>::new(4);
-        for k in 0..40u8 {
-            m.on_state(k % 4 + 1);
-            assert_eq!(m.on_event(4, false, -900, 1000), None);
         }
     }
 
