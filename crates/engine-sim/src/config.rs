@@ -6,8 +6,10 @@ use core::fmt;
 
 use misfire::Wheel;
 
+use crate::dynamics::Dynamics;
 use crate::firing::FiringOrder;
 use crate::params::ModelParams;
+use crate::physical::PhysicalParams;
 use crate::sensor::SensorParams;
 
 /// The fault of one cylinder.
@@ -117,6 +119,11 @@ pub struct EngineConfig {
     pub max_step_deg: f64,
     /// Seed of every random draw.
     pub seed: u64,
+    /// The crankshaft dynamics ([`Dynamics::Thesis`] by default). With
+    /// [`Dynamics::TorqueBalance`], `model`, `fluctuation_pp` and `reference_rpm` are not
+    /// used (still validated) and `load` maps onto the IMEP
+    /// ([`PhysicalParams::imep_pa`]).
+    pub dynamics: Dynamics,
 }
 
 /// Why a configuration was rejected.
@@ -181,6 +188,25 @@ impl EngineConfig {
             governor_gain: 0.5,
             max_step_deg: 0.25,
             seed: 0,
+            dynamics: Dynamics::Thesis,
+        }
+    }
+
+    /// A healthy engine with the torque-balance dynamics and the default physical parameters
+    /// ([`PhysicalParams::inline_four_2l`], the displacement shared by `firing_order`'s
+    /// cylinders) at `rpm` and `load` (0 = zero brake torque, 1 = full load; 0.2 is light
+    /// load). Everything else as [`EngineConfig::new`], except the noise: no additive speed
+    /// noise (the thesis's 10 % of the AC component is not a physical source), 2 %
+    /// cycle-to-cycle variation of the combustions.
+    pub fn torque_balance(firing_order: FiringOrder, wheel: Wheel, rpm: f64, load: f64) -> Self {
+        EngineConfig {
+            load,
+            noise: NoiseParams {
+                speed_noise: 0.0,
+                ..NoiseParams::default()
+            },
+            dynamics: Dynamics::TorqueBalance(PhysicalParams::inline_four_2l()),
+            ..EngineConfig::new(firing_order, wheel, rpm)
         }
     }
 
@@ -228,11 +254,26 @@ impl EngineConfig {
             "reference_rpm",
             "50 to 20000",
         )?;
-        check(
-            fin(self.load) && (0.01..=10.0).contains(&self.load),
-            "load",
-            "0.01 to 10",
-        )?;
+        match &self.dynamics {
+            Dynamics::Thesis => check(
+                fin(self.load) && (0.01..=10.0).contains(&self.load),
+                "load",
+                "0.01 to 10",
+            )?,
+            Dynamics::TorqueBalance(p) => {
+                check(
+                    fin(self.load) && (0.0..=1.5).contains(&self.load),
+                    "load",
+                    "0 to 1.5 (torque balance)",
+                )?;
+                check(
+                    self.rpm <= 10_000.0,
+                    "rpm",
+                    "at most 10000 (torque balance)",
+                )?;
+                p.validate(self.rpm)?;
+            }
+        }
         check(
             fin(self.tdc_offset_deg) && (0.0..720.0).contains(&self.tdc_offset_deg),
             "tdc_offset_deg",

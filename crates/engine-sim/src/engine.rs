@@ -17,10 +17,19 @@
 //! * The crank angle is integrated from `w` together with the model (RK4 in angle, steps of
 //!   at most `max_step_deg`, exact at every TDC and pulse end); tooth, cam and igniter edge
 //!   times are interpolated with cubic Hermite polynomials in angle (`dt/dtheta = 1/w`).
+//!
+//! With [`crate::Dynamics::TorqueBalance`] the same machinery (angle-domain RK4, boundaries,
+//! edge interpolation, sensors, faults, noise, governor, seeds) integrates the physical
+//! torque balance instead of Eq 5.16; see [`torque_balance`].
+
+mod torque_balance;
+
+pub use torque_balance::OperatingPoint;
 
 use misfire::{Channel, ToothEvent};
 
 use crate::config::{ConfigError, CylinderFault, EngineConfig, NoiseParams};
+use crate::dynamics::Dynamics;
 use crate::params::rad_s_from_rpm;
 use crate::rng::{Rng, Stream};
 use crate::sensor::{CaptureTimer, SensorParams, ToneWheel};
@@ -43,6 +52,10 @@ pub struct CombustionEvent {
     /// The input gain actually applied (0 for a misfire; cylinder gain times the
     /// cycle-to-cycle variation otherwise).
     pub gain: f64,
+    /// True crank speed at the TDC in rad/s (the speed the edge times follow, additive speed
+    /// noise included). With the torque-balance dynamics the crank's kinetic energy there
+    /// is `J_tdc w^2 / 2` ([`OperatingPoint::inertia_at_tdc_kg_m2`]).
+    pub tdc_speed_rad_s: f64,
 }
 
 /// What one simulation produced.
@@ -60,9 +73,11 @@ pub struct SimOutput {
 pub struct Calibration {
     /// Requested mean crank speed, rad/s.
     pub mean_rad_s: f64,
-    /// `s`: rad/s of crank speed per unit of the model's `v`.
+    /// `s`: rad/s of crank speed per unit of the model's `v` (0 with the torque balance,
+    /// which has no such scale).
     pub scale: f64,
-    /// `v_bar`: the healthy model's mean output at this operating point.
+    /// `v_bar`: the healthy model's mean output at this operating point (0 with the torque
+    /// balance).
     pub model_mean: f64,
     /// Healthy, noise-free peak-to-peak crank-speed fluctuation at this operating point,
     /// rad/s.
@@ -172,6 +187,8 @@ pub struct Simulator {
     rng_cycle: Rng,
     rng_road: Rng,
     timer: CaptureTimer,
+    // The torque-balance dynamics' state; `None` runs the thesis model.
+    tb: Option<torque_balance::TbState>,
 }
 
 impl Simulator {
@@ -179,6 +196,9 @@ impl Simulator {
     /// steady state just before the first cam edge.
     pub fn new(cfg: EngineConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
+        if let Dynamics::TorqueBalance(params) = cfg.dynamics {
+            return torque_balance::new(cfg, params);
+        }
         let w = rad_s_from_rpm(cfg.rpm);
         let w_ref = rad_s_from_rpm(cfg.reference_rpm);
         let reference = calibrate(&cfg, cfg.reference_rpm, 1.0, None, None);
@@ -246,11 +266,16 @@ impl Simulator {
         marks.sort_by(|x, y| x.0.total_cmp(&y.0));
 
         let mut bounds: Vec<(f64, Boundary)> = Vec::new();
+        // The torque balance's combustion pulse lasts the expansion stroke.
+        let pulse_deg = match cfg.dynamics {
+            Dynamics::Thesis => cfg.model.pulse_deg,
+            Dynamics::TorqueBalance(_) => torque_balance::PULSE_DEG,
+        };
         for slot in 0..n {
             let tdc = cfg.firing_order.tdc_cycle_deg(slot, cfg.tdc_offset_deg);
             bounds.push((tdc, Boundary::Tdc(slot)));
             bounds.push((
-                (tdc + cfg.model.pulse_deg).rem_euclid(720.0),
+                (tdc + pulse_deg).rem_euclid(720.0),
                 Boundary::PulseEnd(slot),
             ));
         }
@@ -310,6 +335,7 @@ impl Simulator {
             rng_cycle: Rng::new(seed, Stream::CycleVariation),
             rng_road: Rng::new(seed, Stream::RoughRoad),
             timer: CaptureTimer::new(sensor, seed),
+            tb: None,
             cfg,
         }
     }
@@ -335,6 +361,14 @@ impl Simulator {
     pub fn run_cycles(&mut self, cycles: u64, out: &mut SimOutput) {
         self.end_theta += 720.0 * cycles as f64;
         self.advance(self.end_theta, out);
+    }
+
+    /// The crank speed now, rad/s.
+    fn speed_rad_s(&self) -> f64 {
+        match &self.tb {
+            Some(tb) => tb.speed_with_noise(self.theta, tb.kin, self.noise),
+            None => self.omega(self.v),
+        }
     }
 
     /// Crank speed in rad/s for model output `v`.
@@ -375,6 +409,10 @@ impl Simulator {
 
     /// One RK4 step of Eq 5.16 and of `dt/dtheta = 1/w` from `self.theta` to `theta_b`.
     fn step(&mut self, theta_b: f64, out: &mut SimOutput) {
+        if self.tb.is_some() {
+            self.step_torque_balance(theta_b, out);
+            return;
+        }
         let theta_a = self.theta;
         let d_deg = theta_b - theta_a;
         let sd = self.calibration.noise_sd_rad_s;
@@ -413,6 +451,23 @@ impl Simulator {
         if self.emit {
             let ma = k1.2; // dt/dtheta at theta_a
             let mb = 1.0 / self.omega(vb);
+            self.emit_marks([theta_a, theta_b], [t, tb], [ma, mb], out);
+        }
+        self.theta = theta_b;
+        self.v = vb;
+        self.a = ab;
+        self.t = tb;
+    }
+
+    /// Emits the edges in `(theta_a, theta_b]`: cubic Hermite interpolation of the time
+    /// between the step's end times `t` and slopes `dt/dtheta` `m` (per radian).
+    fn emit_marks(&mut self, theta: [f64; 2], t: [f64; 2], m: [f64; 2], out: &mut SimOutput) {
+        let [theta_a, theta_b] = theta;
+        let [t, tb] = t;
+        let [ma, mb] = m;
+        let d_deg = theta_b - theta_a;
+        let hr = d_deg * DEG;
+        {
             loop {
                 let angle = self.mark_cursor.angle(&self.mark_angles);
                 if angle > theta_b {
@@ -434,15 +489,15 @@ impl Simulator {
                 self.mark_cursor.advance(self.marks.len());
             }
         }
-        self.theta = theta_b;
-        self.v = vb;
-        self.a = ab;
-        self.t = tb;
     }
 
     /// The idle governor, once per cycle at cylinder 1's TDC: integral action on the
     /// cycle-mean speed error, in units of the model's DC speed contribution.
     fn govern(&mut self) {
+        if self.tb.is_some() {
+            self.govern_torque_balance();
+            return;
+        }
         if let Some(t0) = self.last_cycle_t {
             let c = &self.calibration;
             let dc = c.scale * c.model_mean;
@@ -479,6 +534,7 @@ impl Simulator {
                 self.event_gain = if misfire { 0.0 } else { fault.gain * variation };
                 self.rough = self.cfg.noise.rough_road * r;
                 self.pulse_on = true;
+                self.torque_balance_at_tdc(slot);
                 if self.emit {
                     out.combustions.push(CombustionEvent {
                         cycle: (self.theta / 720.0).floor() as i64,
@@ -486,6 +542,7 @@ impl Simulator {
                         tdc_time_ns: (self.t * 1e9).round() as u64,
                         misfire,
                         gain: self.event_gain,
+                        tdc_speed_rad_s: self.speed_rad_s(),
                     });
                 }
             }

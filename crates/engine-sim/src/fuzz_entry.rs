@@ -4,7 +4,7 @@
 
 use misfire::Wheel;
 
-use crate::{CylinderFault, EngineConfig, FiringOrder, simulate};
+use crate::{CylinderFault, Dynamics, EngineConfig, FiringOrder, simulate};
 
 fn f64_at(data: &[u8], i: usize) -> f64 {
     let mut b = [0u8; 8];
@@ -15,8 +15,11 @@ fn f64_at(data: &[u8], i: usize) -> f64 {
 }
 
 /// Interprets `data` as `order;wheel;` text followed by raw `f64`s (rpm, TDC offset, cam
-/// angle, a misfire probability, a gain, the noise) and simulates one cycle if valid. Returns
-/// whether the configuration was accepted.
+/// angle, a misfire probability, a gain, the noise) and simulates one cycle if valid. If a
+/// 49th byte follows and is odd, the run uses the torque-balance dynamics with the `f64`s
+/// after it as load, inertia, reciprocating mass, rod ratio, compression ratio, rough road,
+/// full-load IMEP, load speed exponent, combustion peak angle and polytropic exponent (each
+/// missing one keeps its default). Returns whether the configuration was accepted.
 pub fn run_bytes(data: &[u8]) -> bool {
     let mut parts = data.splitn(3, |&b| b == b';');
     let (Some(order), Some(wheel), Some(nums)) = (parts.next(), parts.next(), parts.next()) else {
@@ -39,6 +42,28 @@ pub fn run_bytes(data: &[u8]) -> bool {
         },
     );
     cfg.noise.speed_noise = f64_at(nums, 40);
+    if nums.get(48).is_some_and(|b| b % 2 == 1) {
+        let field = |k: usize, default: f64| {
+            let at = 49 + 8 * k;
+            if nums.len() >= at + 8 {
+                f64_at(nums, at)
+            } else {
+                default
+            }
+        };
+        let mut p = crate::PhysicalParams::inline_four_2l();
+        cfg.load = field(0, 0.5);
+        p.inertia_kg_m2 = field(1, p.inertia_kg_m2);
+        p.reciprocating_mass_kg = field(2, p.reciprocating_mass_kg);
+        p.rod_ratio = field(3, p.rod_ratio);
+        p.compression_ratio = field(4, p.compression_ratio);
+        cfg.noise.rough_road = field(5, 0.0);
+        p.imep_full_pa = field(6, p.imep_full_pa);
+        p.load_speed_exponent = field(7, p.load_speed_exponent);
+        p.gas_peak_deg = field(8, p.gas_peak_deg);
+        p.polytropic_exponent = field(9, p.polytropic_exponent);
+        cfg.dynamics = Dynamics::TorqueBalance(p);
+    }
     // Keep a fuzz iteration short: slow engines take many steps per cycle.
     if cfg.rpm.is_nan() || cfg.rpm < 300.0 {
         return false;

@@ -22,15 +22,21 @@
 #![forbid(unsafe_code)]
 
 pub mod config;
+pub mod dynamics;
 pub mod engine;
 pub mod firing;
 pub mod fuzz_entry;
 pub mod params;
+pub mod physical;
 pub mod rng;
 pub mod sensor;
+pub mod slider_crank;
+pub mod torque;
 
 pub use config::{ConfigError, CylinderFault, EngineConfig, NoiseParams};
+pub use dynamics::Dynamics;
 pub use engine::{Calibration, CombustionEvent, SimOutput, Simulator, simulate};
 pub use firing::{FiringOrder, FiringOrderError};
 pub use params::ModelParams;
+pub use physical::PhysicalParams;
 pub use sensor::SensorParams;
