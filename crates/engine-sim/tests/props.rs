@@ -1,6 +1,6 @@
 //! Property tests: any valid configuration yields a well-formed, deterministic stream.
 
-use engine_sim::{CylinderFault, EngineConfig, FiringOrder, simulate};
+use engine_sim::{CylinderFault, Dynamics, EngineConfig, FiringOrder, simulate};
 use misfire::{Channel, Wheel};
 use proptest::prelude::*;
 
@@ -85,5 +85,89 @@ proptest! {
             data.extend_from_slice(&x.to_le_bytes());
         }
         prop_assert!(engine_sim::fuzz_entry::run_bytes(&data));
+    }
+}
+
+/// Torque-balance configurations: any cylinder count, wheel, speed, load, faults, noise.
+fn physical_config() -> impl Strategy<Value = EngineConfig> {
+    (
+        prop::sample::select(vec![1u8, 2, 3, 4, 5, 6, 8]),
+        prop::sample::select(vec!["12+1", "36-1", "60-2"]),
+        700.0f64..6500.0,
+        0.0f64..=1.0,
+        any::<u64>(),
+        prop::collection::vec((0.0f64..=1.0, 0.5f64..=1.0), 8),
+        (0.0f64..0.2, 0.0f64..0.1),
+    )
+        .prop_map(|(n, wheel, rpm, load, seed, faults, (rough, cv))| {
+            let mut cfg = EngineConfig::torque_balance(
+                FiringOrder::common(n).unwrap(),
+                Wheel::parse(wheel).unwrap(),
+                rpm,
+                load,
+            );
+            cfg.seed = seed;
+            cfg.noise.rough_road = rough;
+            cfg.noise.cycle_variation = cv;
+            for (i, (p, g)) in faults.into_iter().take(usize::from(n)).enumerate() {
+                cfg.faults[i] = CylinderFault {
+                    misfire_probability: p,
+                    gain: g,
+                };
+            }
+            cfg
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(10))]
+
+    #[test]
+    fn torque_balance_stream_is_well_formed(cfg in physical_config()) {
+        let out = simulate(&cfg, 3).unwrap();
+        prop_assert!(out.events.windows(2).all(|w| w[0].time_ns <= w[1].time_ns));
+        prop_assert_eq!(out.events.iter().filter(|e| e.channel == Channel::Cam).count(), 3);
+        let n = cfg.cylinders();
+        prop_assert_eq!(out.combustions.iter().filter(|c| c.cycle >= 0 && c.cycle < 2).count(), 2 * n);
+        prop_assert!(out.combustions.iter().all(|c| c.tdc_speed_rad_s.is_finite() && c.tdc_speed_rad_s > 0.0));
+        prop_assert_eq!(simulate(&cfg, 3).unwrap(), out);
+    }
+
+    /// The fuzz entry point with the torque-balance selector set and arbitrary numbers.
+    #[test]
+    fn arbitrary_torque_balance_bytes_never_panic(
+        rpm in 300.0f64..9000.0,
+        nums in prop::collection::vec(any::<f64>(), 0..11),
+        pick in prop::collection::vec(0.0f64..1.0, 11),
+    ) {
+        let mut data = b"1-3-4-2;36-1;".to_vec();
+        for x in [rpm, 90.0, 57.0, 0.5, 1.0, 0.0] {
+            data.extend_from_slice(&x.to_le_bytes());
+        }
+        data.push(1);
+        // Half of the fields in their plausible range, half arbitrary bit patterns.
+        let plausible = [0.5, 0.15, 0.5, 0.3, 10.0, 0.1, 11e5, 2.0, 20.0, 1.3, 0.0];
+        for (i, x) in nums.iter().enumerate() {
+            let v = if pick[i] < 0.5 { plausible[i] * (0.5 + pick[i] * 2.0) } else { *x };
+            data.extend_from_slice(&v.to_le_bytes());
+        }
+        let _ = engine_sim::fuzz_entry::run_bytes(&data);
+    }
+
+    /// A valid torque-balance configuration of the fuzz format runs.
+    #[test]
+    fn valid_torque_balance_fuzz_input_is_accepted(rpm in 800.0f64..6000.0, load in 0.0f64..=1.0) {
+        let mut data = b"1-3-4-2;60-2;".to_vec();
+        for x in [rpm, 90.0, 57.0, 0.1, 1.0, 0.0] {
+            data.extend_from_slice(&x.to_le_bytes());
+        }
+        data.push(3);
+        for x in [load, 0.15, 0.5, 0.3, 10.0, 0.05, 11e5, 2.0, 20.0, 1.3] {
+            data.extend_from_slice(&x.to_le_bytes());
+        }
+        prop_assert!(engine_sim::fuzz_entry::run_bytes(&data));
+        let mut cfg = EngineConfig::new(FiringOrder::common(4).unwrap(), Wheel::W60_2, rpm);
+        cfg.dynamics = Dynamics::TorqueBalance(engine_sim::PhysicalParams::inline_four_2l());
+        prop_assert!(cfg.validate().is_ok());
     }
 }

@@ -2,9 +2,10 @@
 //! energy balance, the misfire's energy signal, the reciprocating inertia torque, the load
 //! and governor, determinism and validation.
 
+use engine_sim::torque::TorqueModel;
 use engine_sim::{
-    CombustionEvent, CylinderFault, Dynamics, EngineConfig, FiringOrder, NoiseParams,
-    PhysicalParams, SensorParams, SimOutput, Simulator,
+    CombustionEvent, ConfigError, CylinderFault, Dynamics, EngineConfig, FiringOrder, NoiseParams,
+    PhysicalParams, SensorParams, SimOutput, Simulator, simulate,
 };
 use misfire::{Channel, Wheel};
 
@@ -273,4 +274,243 @@ fn continuous_misfire_energy_signal_is_w_and_the_speed_drop_falls_as_one_over_w(
         assert!((ratio - 1.0).abs() < 0.05, "{drops:?}");
     }
     assert!(drops[0].1 / drops[3].1 > 6.0, "{drops:?}");
+}
+
+/// No gas torque, no friction, no load: only the flywheel and the reciprocating masses.
+fn free_running(order: &str, rpm: f64) -> EngineConfig {
+    let mut cfg = quiet(order, Wheel::W60_2, rpm, 0.5);
+    let p = params(&mut cfg);
+    p.imep_full_pa = 0.0;
+    p.fmep_pa = [0.0; 3];
+    p.compression_ratio = 1.0;
+    cfg
+}
+
+#[test]
+fn reciprocating_inertia_alone_gives_a_relative_fluctuation_independent_of_speed() {
+    // Derivation: J_eff w dw/dtheta = T_rec = -m w^2 x' x'' (proportional to w^2), so
+    // dw/dtheta is proportional to w and dw/w does not depend on the speed: the amplitude
+    // grows as w. Exactly, K = J_eff(theta) w^2 / 2 is conserved, so
+    // w(theta) = sqrt(2K / J_eff(theta)), fastest where J_eff is smallest (every piston at a
+    // dead centre, i.e. at the TDCs), with period 720 / N.
+    for (order, teeth_per_period) in [("1-3-4-2", 30usize), ("1-2-3", 40)] {
+        let mut relative = Vec::new();
+        for rpm in [1000.0, 3000.0, 6000.0] {
+            let cfg = free_running(order, rpm);
+            let (sim, out) = run(&cfg, 4);
+            let op = sim.operating_point().unwrap();
+            let w0 = op.mean_rad_s;
+            assert_eq!(op.work_per_cylinder_j, 0.0);
+            relative.push(op.healthy_pp_rad_s / w0);
+            // The prediction from J_eff(theta) alone.
+            let n = cfg.cylinders();
+            let tdc: Vec<f64> = (0..n)
+                .map(|s| cfg.firing_order.tdc_cycle_deg(s, cfg.tdc_offset_deg))
+                .collect();
+            let model = TorqueModel::new(&PhysicalParams::inline_four_2l(), tdc, 0.0);
+            let samples: Vec<f64> = (0..7200)
+                .map(|k| model.inertia_kg_m2(k as f64 * 0.1))
+                .collect();
+            let (jmin, jmax) = samples
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), &j| (a.min(j), b.max(j)));
+            let sqrt_mean = samples.iter().map(|j| j.sqrt()).sum::<f64>() / samples.len() as f64;
+            let predicted = (jmin.powf(-0.5) - jmax.powf(-0.5)) * sqrt_mean;
+            assert!(
+                (op.healthy_pp_rad_s / w0 / predicted - 1.0).abs() < 1e-3,
+                "{order} {rpm}: {} vs {predicted}",
+                op.healthy_pp_rad_s / w0
+            );
+            // Fastest at the TDCs, where the speed is sqrt(2K / J).
+            let k = 0.5 * jmin * out.combustions[3].tdc_speed_rad_s.powi(2);
+            assert!(jmin == op.inertia_at_tdc_kg_m2);
+            let w_top = (2.0 * k / jmin).sqrt();
+            assert!(w_top > w0 * (1.0 + 0.3 * predicted), "{order} {rpm}");
+            // Period 720 / N on the tooth periods (away from the gap): index the intervals
+            // by wheel position (a gap interval spans 3 positions of the 60-2 wheel).
+            let crank = times(&out, Channel::Crank);
+            let pitch = 1e9 / (rpm / 60.0) / 60.0;
+            let mut by_position = std::collections::HashMap::new();
+            let mut position = 0usize;
+            for w in crank.windows(2) {
+                let p = (w[1] - w[0]) as f64;
+                if p > 1.5 * pitch {
+                    position += 3;
+                } else {
+                    by_position.insert(position, p);
+                    position += 1;
+                }
+            }
+            let mut compared = 0;
+            for (&q, &a) in &by_position {
+                if let Some(&b) = by_position.get(&(q + teeth_per_period)) {
+                    assert!(
+                        (a / b - 1.0).abs() < 1e-5,
+                        "{order} {rpm} position {q}: {a} {b}"
+                    );
+                    compared += 1;
+                }
+            }
+            assert!(compared > 100);
+        }
+        // Same relative fluctuation at every speed: the amplitude scales as w.
+        for r in &relative {
+            assert!(
+                (r / relative[0] - 1.0).abs() < 1e-4,
+                "{order}: {relative:?}"
+            );
+        }
+        // About 4 m r^2 / (2 J) for the four (1.2 %); the three cancel most of it (0.3 %).
+        assert!(relative[0] > 0.002 && relative[0] < 0.03, "{relative:?}");
+    }
+}
+
+#[test]
+fn same_seed_same_output_other_seed_other_output() {
+    let mut cfg =
+        EngineConfig::torque_balance(FiringOrder::common(4).unwrap(), Wheel::W60_2, 3500.0, 0.4);
+    cfg.set_fault(
+        3,
+        CylinderFault {
+            misfire_probability: 0.2,
+            gain: 0.95,
+        },
+    );
+    cfg.noise.rough_road = 0.1;
+    cfg.noise.speed_noise = 0.05;
+    cfg.ignition_advance_deg = Some(15.0);
+    cfg.seed = 21;
+    let a = simulate(&cfg, 20).unwrap();
+    assert_eq!(a, simulate(&cfg, 20).unwrap());
+    assert!(a.combustions.iter().any(|c| c.misfire));
+    cfg.seed = 22;
+    let b = simulate(&cfg, 20).unwrap();
+    assert_ne!(a.events, b.events);
+    assert_ne!(a.combustions, b.combustions);
+    // Running in pieces gives the same stream as in one go.
+    cfg.seed = 21;
+    let mut sim = Simulator::new(cfg).unwrap();
+    let mut out = SimOutput::default();
+    for _ in 0..4 {
+        sim.run_cycles(5, &mut out);
+    }
+    assert_eq!(out, a);
+}
+
+#[test]
+fn every_new_field_is_validated_with_a_typed_error() {
+    let base =
+        EngineConfig::torque_balance(FiringOrder::common(4).unwrap(), Wheel::W36_1, 3000.0, 0.5);
+    assert!(base.validate().is_ok());
+    type Edit = fn(&mut PhysicalParams);
+    let cases: [(&str, Edit); 13] = [
+        ("displacement_m3", |p| p.displacement_m3 = 0.0),
+        ("inertia_kg_m2", |p| p.inertia_kg_m2 = -1.0),
+        ("imep_full_pa", |p| p.imep_full_pa = f64::NAN),
+        ("imep_full_pa", |p| p.imep_full_pa = 1e5),
+        ("reciprocating_mass_kg", |p| p.reciprocating_mass_kg = -0.1),
+        ("crank_radius_m", |p| p.crank_radius_m = 0.0),
+        ("rod_ratio", |p| p.rod_ratio = 0.9),
+        ("compression_ratio", |p| p.compression_ratio = 0.5),
+        ("polytropic_exponent", |p| p.polytropic_exponent = 2.0),
+        ("intake_pressure_full_pa", |p| {
+            p.intake_pressure_full_pa = f64::INFINITY
+        }),
+        ("gas_peak_deg", |p| p.gas_peak_deg = 0.0),
+        ("fmep_pa", |p| p.fmep_pa[2] = -1.0),
+        ("load_speed_exponent", |p| p.load_speed_exponent = 5.0),
+    ];
+    for (field, edit) in cases {
+        let mut cfg = base.clone();
+        edit(params(&mut cfg));
+        let want = Err(ConfigError::OutOfRange {
+            field,
+            range: match cfg.validate() {
+                Err(ConfigError::OutOfRange { range, .. }) => range,
+                other => panic!("{field}: {other:?}"),
+            },
+        });
+        assert_eq!(cfg.validate(), want, "{field}");
+        assert_eq!(Simulator::new(cfg).err(), want.err(), "{field}");
+    }
+    for (load, rpm, field) in [
+        (1.6, 3000.0, "load"),
+        (-0.1, 3000.0, "load"),
+        (0.5, 12_000.0, "rpm"),
+    ] {
+        let mut cfg = base.clone();
+        cfg.load = load;
+        cfg.rpm = rpm;
+        assert!(
+            matches!(cfg.validate(), Err(ConfigError::OutOfRange { field: f, .. }) if f == field),
+            "{load} {rpm}"
+        );
+    }
+    // The thesis dynamics keeps its own load range.
+    let mut thesis = EngineConfig::new(FiringOrder::common(4).unwrap(), Wheel::W36_1, 3000.0);
+    thesis.load = 5.0;
+    assert!(thesis.validate().is_ok());
+}
+
+#[test]
+fn the_governor_restores_the_speed_after_a_dead_cylinder_and_leaves_a_healthy_engine_alone() {
+    let cycle_speeds = |out: &SimOutput, w0: f64| -> Vec<f64> {
+        let cams = times(out, Channel::Cam);
+        cams.windows(2)
+            .map(|c| FOUR_PI / ((c[1] - c[0]) as f64 * 1e-9) / w0)
+            .collect()
+    };
+    let w0 = 800.0 * std::f64::consts::TAU / 60.0;
+    let mut cfg = quiet("1-3-4-2", Wheel::W36_1, 800.0, 0.2);
+    cfg.governor_gain = 0.5;
+    let healthy = cycle_speeds(&simulate(&cfg, 20).unwrap(), w0);
+    assert!(
+        healthy.iter().all(|s| (s - 1.0).abs() < 1e-6),
+        "{healthy:?}"
+    );
+    cfg.set_fault(
+        2,
+        CylinderFault {
+            misfire_probability: 1.0,
+            gain: 1.0,
+        },
+    );
+    let governed = cycle_speeds(&simulate(&cfg, 80).unwrap(), w0);
+    cfg.governor_gain = 0.0;
+    let open = cycle_speeds(&simulate(&cfg, 80).unwrap(), w0);
+    let last = |v: &[f64]| v[v.len() - 1];
+    assert!(last(&open) < 0.9, "open loop {}", last(&open));
+    assert!(
+        (last(&governed) - 1.0).abs() < 0.01,
+        "governed {governed:?}"
+    );
+    assert!(governed.iter().all(|&s| s > 0.7), "{governed:?}");
+}
+
+#[test]
+fn rough_road_and_cycle_variation_spread_the_stroke_energy_by_their_share_of_w() {
+    for (rough, cv) in [(0.1, 0.0), (0.0, 0.05)] {
+        let mut cfg = quiet("1-3-4-2", Wheel::W36_1, 3000.0, 0.5);
+        cfg.noise.rough_road = rough;
+        cfg.noise.cycle_variation = cv;
+        cfg.seed = 2;
+        let (sim, out) = run(&cfg, 120);
+        let op = sim.operating_point().unwrap();
+        let dk: Vec<f64> = stroke_energy(&out, op.inertia_at_tdc_kg_m2)
+            .iter()
+            .map(|s| s.1 / op.work_per_cylinder_j)
+            .collect();
+        let mean = dk.iter().sum::<f64>() / dk.len() as f64;
+        let sd = (dk.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / dk.len() as f64).sqrt();
+        // 4 cylinders: a stroke's mean indicated work is W, the road torque's sd over a
+        // stroke is rough * W, the combustion's cv * W.
+        let want = rough + cv;
+        assert!((sd / want - 1.0).abs() < 0.15, "{rough} {cv}: sd {sd}");
+        assert!(mean.abs() < 0.02, "{mean}");
+        // The speed stays near the requested one (the load follows the cycle-mean speed).
+        let cams = times(&out, Channel::Cam);
+        let w =
+            FOUR_PI / ((cams[cams.len() - 1] - cams[0]) as f64 * 1e-9 / (cams.len() - 1) as f64);
+        assert!((w / op.mean_rad_s - 1.0).abs() < 0.01, "{w}");
+    }
 }
