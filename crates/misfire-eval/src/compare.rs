@@ -17,6 +17,12 @@ pub struct WindowScore {
     pub score: f64,
     /// The cylinder (1-based) the method would name.
     pub cylinder: u8,
+    /// The method's score of each cylinder (by cylinder number - 1); `score` is the largest.
+    pub per_cylinder: [f64; 4],
+}
+
+fn per_cylinder(v: &[f64]) -> [f64; 4] {
+    core::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
 }
 
 /// The methods compared.
@@ -53,6 +59,7 @@ pub fn limiting(states: &[u8], n: usize) -> WindowScore {
     WindowScore {
         score: x,
         cylinder: i as u8 + 1,
+        per_cylinder: per_cylinder(&pi),
     }
 }
 
@@ -62,9 +69,11 @@ pub fn largest_diagonal(states: &[u8], n: usize) -> WindowScore {
     let d: Vec<f64> = (0..n).map(|i| f64::from(f[i][i])).collect();
     let total: f64 = d.iter().sum();
     let (i, x) = argmax(&d);
+    let shares: Vec<f64> = d.iter().map(|v| v / total.max(1.0)).collect();
     WindowScore {
         score: x / total.max(1.0),
         cylinder: i as u8 + 1,
+        per_cylinder: per_cylinder(&shares),
     }
 }
 
@@ -133,6 +142,7 @@ impl Templates {
         WindowScore {
             score: x,
             cylinder: i as u8 + 1,
+            per_cylinder: per_cylinder(&shares),
         }
     }
 }
@@ -159,6 +169,7 @@ pub fn window_scores(o: &Outcome, templates: &Templates, n: usize) -> Vec<[Windo
                 WindowScore {
                     score: fx,
                     cylinder: fi as u8 + 1,
+                    per_cylinder: per_cylinder(&flags),
                 },
             ]
         })
@@ -197,6 +208,23 @@ pub fn roc(neg: &[WindowScore], pos: &[WindowScore], faulty: u8) -> Vec<RocPoint
         .collect()
 }
 
+/// ROC of one cylinder's own score (`per_cylinder[faulty - 1]`) over negative and positive
+/// windows, without asking the method to name it: whether the method's view of that cylinder
+/// carries the fault at all, even when another cylinder's bias tops it.
+pub fn roc_own(neg: &[WindowScore], pos: &[WindowScore], faulty: u8) -> Vec<RocPoint> {
+    let i = usize::from(faulty).saturating_sub(1).min(3);
+    let own = |v: &[WindowScore]| -> Vec<WindowScore> {
+        v.iter()
+            .map(|s| WindowScore {
+                score: s.per_cylinder[i],
+                cylinder: faulty,
+                per_cylinder: s.per_cylinder,
+            })
+            .collect()
+    };
+    roc(&own(neg), &own(pos), faulty)
+}
+
 /// Area under a ROC curve (trapezoids; the curve's end at the lowest threshold is joined to
 /// (1, its TPR)).
 pub fn auc(points: &[RocPoint]) -> f64 {
@@ -227,17 +255,25 @@ mod tests {
         let neg = [WindowScore {
             score: 0.1,
             cylinder: 1,
+            per_cylinder: [0.1, 0.0, 0.05, 0.0],
         }; 5];
         let pos = [WindowScore {
             score: 0.9,
-            cylinder: 3,
+            cylinder: 1,
+            per_cylinder: [0.9, 0.0, 0.3, 0.0],
         }; 5];
-        let r = roc(&neg, &pos, 3);
+        let r = roc(&neg, &pos, 1);
         assert!((auc(&r) - 1.0).abs() < 1e-12);
         assert_eq!(tpr_at_zero_fpr(&r), 1.0);
-        // Naming the wrong cylinder is not a detection.
-        let r = roc(&neg, &pos, 2);
+        // Naming the wrong cylinder is not a detection ...
+        let r = roc(&neg, &pos, 3);
         assert_eq!(tpr_at_zero_fpr(&r), 0.0);
+        assert_eq!(auc(&r), 0.0);
+        // ... but cylinder 3's own score still separates the windows.
+        let r = roc_own(&neg, &pos, 3);
+        assert!((auc(&r) - 1.0).abs() < 1e-12);
+        let r = roc_own(&neg, &pos, 2);
+        assert!(auc(&r) < 1.0);
     }
 
     #[test]

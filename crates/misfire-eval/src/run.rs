@@ -83,6 +83,12 @@ pub struct Outcome {
     pub emission_windows: Vec<(regulation::CodeSet, bool)>,
     /// First cycle (counted from the start of scoring) at which each cylinder's CUSUM alarmed.
     pub cusum_alarm_cycle: [Option<i64>; 4],
+    /// First cycle (from the start of scoring) at which each cylinder was in continuous
+    /// misfire ([`misfire::continuous`]).
+    pub continuous_cycle: [Option<i64>; 4],
+    /// Events the regulation windows counted (after the detector's hold and any rough-road
+    /// withdrawal), matched to the truth: (cylinder, true misfire, counted as a misfire).
+    pub counted: Vec<(u8, bool, bool)>,
     /// Thesis view: the limiting probability of the monitor's F (Eq 6.17, f64 analysis).
     pub limiting: Vec<f64>,
     /// Thesis view: the largest diagonal element of F (section 6.2.7), 1-based.
@@ -108,6 +114,15 @@ impl Outcome {
         let tp = judged.iter().filter(|e| e.truth && e.flagged).count();
         let fp = judged.iter().filter(|e| !e.truth && e.flagged).count();
         (judged.len(), pos, tp, fp)
+    }
+
+    /// Counted events, true misfires among them, counted true misfires, counted healthy
+    /// events as misfires (what the regulation windows saw).
+    pub fn counted_confusion(&self) -> (usize, usize, usize, usize) {
+        let pos = self.counted.iter().filter(|e| e.1).count();
+        let tp = self.counted.iter().filter(|e| e.1 && e.2).count();
+        let fp = self.counted.iter().filter(|e| !e.1 && e.2).count();
+        (self.counted.len(), pos, tp, fp)
     }
 
     /// Share of events suspended.
@@ -144,6 +159,13 @@ pub fn score(
     score_with(cfg, profile, learn_cycles, cycles, |_| {})
 }
 
+/// What the ECU tells the detector during a scored run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EcuInputs {
+    /// A rough road reported from outside (ABS wheel speeds) for the whole scored run.
+    pub rough_road: bool,
+}
+
 /// [`score`] with the simulated edges altered by `mutate` first (e.g. an electrical glitch).
 pub fn score_with(
     cfg: &EngineConfig,
@@ -152,8 +174,21 @@ pub fn score_with(
     cycles: u64,
     mutate: impl FnOnce(&mut SimOutput),
 ) -> Result<Outcome, String> {
+    score_ecu(cfg, profile, learn_cycles, cycles, mutate, EcuInputs::default())
+}
+
+/// [`score_with`] with inputs from the ECU.
+pub fn score_ecu(
+    cfg: &EngineConfig,
+    profile: Profile<4>,
+    learn_cycles: u32,
+    cycles: u64,
+    mutate: impl FnOnce(&mut SimOutput),
+    ecu: EcuInputs,
+) -> Result<Outcome, String> {
     let dc = detector_config(cfg);
     let mut d = Detector::new(dc, Some(profile)).map_err(|e| format!("{e:?}"))?;
+    d.set_rough_road(ecu.rough_road);
     let mut sim = simulate(cfg, u64::from(learn_cycles) + cycles)?;
     mutate(&mut sim);
     let n = cfg.cylinders();
@@ -181,8 +216,14 @@ pub fn score_with(
         ..Outcome::default()
     };
     let mut states = Vec::new();
+    let mut last_cycle = 0i64;
     for &e in &sim.events[start.saturating_sub(40)..] {
         let o = d.handle(e);
+        if let (Some((cyl, mis)), Some(t_ns)) = (o.committed, o.committed_tdc_ns)
+            && let Some(t) = nearest(&by_cyl, cyl, t_ns, tol)
+        {
+            out.counted.push((cyl, t.misfire, mis));
+        }
         if let Some(c) = o.monitor.cycle
             && let Some(s) = c.state
         {
@@ -197,6 +238,7 @@ pub fn score_with(
         if let Some(v) = o.verdict {
             match nearest(&by_cyl, v.cylinder, v.tdc_time_ns, tol) {
                 Some(t) => {
+                    last_cycle = t.cycle - start_cycle;
                     out.events.push(Scored {
                         cylinder: v.cylinder,
                         cycle: t.cycle - start_cycle,
@@ -214,6 +256,12 @@ pub fn score_with(
                     }
                 }
                 None => out.unmatched += 1,
+            }
+        }
+        if let Some(c) = o.continuous {
+            let slot = &mut out.continuous_cycle[usize::from(c) - 1];
+            if slot.is_none() {
+                *slot = Some(last_cycle);
             }
         }
         if let Some(r) = o.regulation

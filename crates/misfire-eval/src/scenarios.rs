@@ -1,18 +1,50 @@
-//! The simulated engines of the goals of issue 3: 4 cylinders, 36-1 wheel, 3 % cycle-to-cycle
-//! variation, 0.05 degree tooth error, 0.5 us timer.
+//! The simulated engines of the goals of issue 3: 4 cylinders, 36-1 wheel (and a 60-2 row),
+//! 3 % cycle-to-cycle variation, 0.05 degree tooth error, 0.5 us timer, on either of
+//! `engine-sim`'s dynamics.
 
 use engine_sim::{CylinderFault, EngineConfig, FiringOrder};
+use misfire::Wheel;
 
-/// A goal engine at `rpm` and `load` with seed `seed`, healthy.
-pub fn goal_engine(rpm: f64, load: f64, seed: u64) -> EngineConfig {
+/// Which engine model a scenario runs on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Model {
+    /// The thesis's hybrid model (`engine_sim::Dynamics::Thesis`, Eq 5.16), with the thesis's
+    /// 10 % additive speed noise.
+    Thesis,
+    /// The physical torque balance of a 2.0 l inline four
+    /// (`engine_sim::Dynamics::TorqueBalance` with its default parameters), no additive speed
+    /// noise.
+    TorqueBalance,
+}
+
+impl Model {
+    /// A short name for tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Thesis => "thesis model",
+            Model::TorqueBalance => "torque balance",
+        }
+    }
+}
+
+/// A goal engine on `model` with `wheel` at `rpm` and `load` with seed `seed`, healthy.
+pub fn goal_engine_on(model: Model, wheel: Wheel, rpm: f64, load: f64, seed: u64) -> EngineConfig {
     let order = FiringOrder::parse("1-3-4-2").unwrap_or_else(|_| unreachable!("valid literal"));
-    let mut cfg = EngineConfig::new(order, crate::run::GOAL_WHEEL, rpm);
+    let mut cfg = match model {
+        Model::Thesis => EngineConfig::new(order, wheel, rpm),
+        Model::TorqueBalance => EngineConfig::torque_balance(order, wheel, rpm, load),
+    };
     cfg.load = load;
     cfg.seed = seed;
     cfg.noise.cycle_variation = 0.03;
     cfg.sensor.spacing_error_sd_deg = 0.05;
     cfg.sensor.quantum_ns = 500;
     cfg
+}
+
+/// A goal engine on the thesis model with the 36-1 wheel.
+pub fn goal_engine(rpm: f64, load: f64, seed: u64) -> EngineConfig {
+    goal_engine_on(Model::Thesis, crate::run::GOAL_WHEEL, rpm, load, seed)
 }
 
 /// `cfg` with cylinder `cyl` misfiring with probability `p`.

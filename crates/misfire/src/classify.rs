@@ -406,6 +406,15 @@ impl<const N: usize> EventClassifier<N> {
         {
             self.rough_hold = hold;
         }
+        // At higher speed part of a misfire's speed loss shows in the next window: the stroke
+        // right after a flagged one is a misfire only if it lost at least half as much again.
+        let misfire_like = dev < -thr && (!next_to_flag || 2 * dev < self.last_flag_dev);
+        if misfire_like {
+            // Also while suspended: the strokes after a misfire-like loss are its recovery, so
+            // a continuous misfire's own pattern does not keep the rough-road rule engaged.
+            self.since_flag = 0;
+            self.last_flag_dev = dev;
+        }
         if self.external_rough {
             self.gate = Gate::RoughRoad;
             return v;
@@ -417,12 +426,8 @@ impl<const N: usize> EventClassifier<N> {
         }
         self.gate = Gate::Open;
         v.suspended = false;
-        // At higher speed part of a misfire's speed loss shows in the next window: the stroke
-        // right after a flagged one is a misfire only if it lost at least half as much again.
-        v.misfire = dev < -thr && (!next_to_flag || 2 * dev < self.last_flag_dev);
+        v.misfire = misfire_like;
         if v.misfire {
-            self.since_flag = 0;
-            self.last_flag_dev = dev;
         } else if !recovery {
             // Healthy event: the median of |d| moves one step towards it.
             let a16 = dev.unsigned_abs().saturating_mul(16);

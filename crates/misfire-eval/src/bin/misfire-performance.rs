@@ -8,10 +8,10 @@ use std::process::ExitCode;
 use engine_sim::{CylinderFault, EngineConfig};
 use misfire::cusum::{CusumConfig, average_run_length};
 use misfire::regulation::{CodeSet, MisfireCode};
-use misfire::{Profile, ToothEvent};
+use misfire::{Profile, ToothEvent, Wheel};
 use misfire_eval::compare::{self, METHODS, Templates, WINDOW_CYCLES, WindowScore};
-use misfire_eval::run::{self, Outcome};
-use misfire_eval::scenarios::{goal_engine, with_misfire};
+use misfire_eval::run::{self, EcuInputs, Outcome};
+use misfire_eval::scenarios::{Model, goal_engine_on, with_misfire};
 
 const LEARN: u32 = 200;
 
@@ -41,7 +41,14 @@ const NOTES: &str = "## 5. How to read this, and the limits\n\n\
 
 struct Ctx {
     quick: bool,
+    model: Model,
     doc: String,
+}
+
+impl Ctx {
+    fn engine(&self, rpm: f64, load: f64, seed: u64) -> EngineConfig {
+        goal_engine_on(self.model, run::GOAL_WHEEL, rpm, load, seed)
+    }
 }
 
 fn learned(cfg: &EngineConfig) -> Result<Profile<4>, String> {
@@ -62,39 +69,42 @@ fn speeds_label(rpm: f64, load: f64) -> String {
     format!("{rpm:.0} rpm, load {load:.1}")
 }
 
-/// Per-event detection over speed.
+fn wheel_name(w: Wheel) -> &'static str {
+    if w == Wheel::W60_2 { "60-2" } else { "36-1" }
+}
+
+/// Per-event detection over speed and load.
 fn per_event(ctx: &mut Ctx) -> Result<(), String> {
-    let points: &[(f64, f64)] = &[
-        (800.0, 1.0),
-        (800.0, 0.3),
-        (1200.0, 1.0),
-        (1600.0, 1.0),
-        (2000.0, 1.0),
-        (2500.0, 1.0),
-        (3000.0, 1.0),
-        (4000.0, 1.0),
-        (6000.0, 0.3),
-    ];
+    let points: Vec<(f64, f64, Wheel)> = match ctx.model {
+        Model::Thesis => vec![
+            (800.0, 1.0, Wheel::W36_1),
+            (800.0, 0.3, Wheel::W36_1),
+            (1200.0, 1.0, Wheel::W36_1),
+            (1600.0, 1.0, Wheel::W36_1),
+            (2000.0, 1.0, Wheel::W36_1),
+            (2500.0, 1.0, Wheel::W36_1),
+            (3000.0, 1.0, Wheel::W36_1),
+            (4000.0, 1.0, Wheel::W36_1),
+            (6000.0, 0.2, Wheel::W36_1),
+        ],
+        Model::TorqueBalance => vec![
+            (800.0, 1.0, Wheel::W36_1),
+            (800.0, 0.2, Wheel::W36_1),
+            (2000.0, 1.0, Wheel::W36_1),
+            (2000.0, 0.2, Wheel::W36_1),
+            (3000.0, 1.0, Wheel::W36_1),
+            (4000.0, 1.0, Wheel::W36_1),
+            (4000.0, 0.2, Wheel::W36_1),
+            (6000.0, 1.0, Wheel::W36_1),
+            (6000.0, 0.2, Wheel::W36_1),
+            (4000.0, 0.2, Wheel::W60_2),
+            (6000.0, 0.2, Wheel::W60_2),
+        ],
+    };
     let cycles = if ctx.quick { 200 } else { 600 };
-    let d = &mut ctx.doc;
-    writeln!(d, "## 1. Per-event detection over speed and load\n").ok();
-    writeln!(
-        d,
-        "Cylinder 3 misfires 20 % of its combustions (random); {cycles} scored cycles per point; \
-         detection = flagged misfires / true misfires among judged events; false events = \
-         flagged healthy events / judged healthy events; the misfire signal is the median \
-         deviation of true misfires, the noise the 99.9th percentile of |deviation| of healthy \
-         events.\n"
-    )
-    .ok();
-    writeln!(
-        d,
-        "| operating point | detection | false events | suspended | misfire signal (ppm) | healthy noise (ppm) | threshold (ppm) |"
-    )
-    .ok();
-    writeln!(d, "|---|---|---|---|---|---|---|").ok();
-    for &(rpm, load) in points {
-        let base = goal_engine(rpm, load, 21);
+    let mut rows = Vec::new();
+    for &(rpm, load, wheel) in &points {
+        let base = goal_engine_on(ctx.model, wheel, rpm, load, 21);
         let p = learned(&base)?;
         let o = run::score(&with_misfire(base, 3, 0.2), p, LEARN, cycles)?;
         let (judged, pos, tp, fp) = o.confusion();
@@ -119,15 +129,34 @@ fn per_event(ctx: &mut Ctx) -> Result<(), String> {
             .copied()
             .unwrap_or(0);
         let thr = o.events.last().map_or(0, |e| e.threshold_ppm);
-        writeln!(
-            d,
-            "| {} | {} ({tp}/{pos}) | {} ({fp}/{neg}) | {} | {med} | {q999} | {thr} |",
+        rows.push(format!(
+            "| {} | {} | {} ({tp}/{pos}) | {} ({fp}/{neg}) | {} | {med} | {q999} | {thr} |",
             speeds_label(rpm, load),
+            wheel_name(wheel),
             pct(tp as f64 / pos.max(1) as f64),
             pct_digits(fp as f64 / neg.max(1) as f64, 2),
             pct(o.suspended_share()),
-        )
-        .ok();
+        ));
+    }
+    let d = &mut ctx.doc;
+    writeln!(d, "### 1. Per-event detection over speed and load\n").ok();
+    writeln!(
+        d,
+        "Cylinder 3 misfires 20 % of its combustions (random); {cycles} scored cycles per point; \
+         detection = flagged misfires / true misfires among judged events; false events = \
+         flagged healthy events / judged healthy events; the misfire signal is the median \
+         deviation of true misfires, the noise the 99.9th percentile of |deviation| of healthy \
+         events.\n"
+    )
+    .ok();
+    writeln!(
+        d,
+        "| operating point | wheel | detection | false events | suspended | misfire signal (ppm) | healthy noise (ppm) | threshold (ppm) |"
+    )
+    .ok();
+    writeln!(d, "|---|---|---|---|---|---|---|---|").ok();
+    for r in rows {
+        writeln!(d, "{r}").ok();
     }
     writeln!(d).ok();
     Ok(())
@@ -139,18 +168,37 @@ fn windows_of(o: &Outcome) -> Vec<(CodeSet, bool)> {
 
 /// Window-level study: isolation of a 1 % misfire, false alarms, ROC of the four methods.
 fn windows(ctx: &mut Ctx) -> Result<(), String> {
-    let speeds: &[f64] = &[800.0, 2000.0, 3000.0, 4000.0];
-    let (pos_w, neg_w_idle, neg_w) = if ctx.quick { (4, 10, 4) } else { (20, 100, 20) };
+    let speeds: &[(f64, Wheel)] = match ctx.model {
+        Model::Thesis => &[
+            (800.0, Wheel::W36_1),
+            (2000.0, Wheel::W36_1),
+            (3000.0, Wheel::W36_1),
+            (4000.0, Wheel::W36_1),
+        ],
+        Model::TorqueBalance => &[
+            (800.0, Wheel::W36_1),
+            (2000.0, Wheel::W36_1),
+            (3000.0, Wheel::W36_1),
+            (4000.0, Wheel::W36_1),
+            (4000.0, Wheel::W60_2),
+        ],
+    };
+    let (pos_w, neg_w_idle, neg_w) = match (ctx.quick, ctx.model) {
+        (true, _) => (4, 10, 4),
+        (false, Model::Thesis) => (20, 100, 20),
+        (false, Model::TorqueBalance) => (20, 100, 40),
+    };
     let mut rows = Vec::new();
     let mut roc_rows = Vec::new();
-    for &rpm in speeds {
-        let base = goal_engine(rpm, 1.0, 31);
+    for &(rpm, wheel) in speeds {
+        let base = goal_engine_on(ctx.model, wheel, rpm, 1.0, 31);
         let p = learned(&base)?;
         // Templates for the baseline: healthy and continuous misfire of each cylinder.
-        let mut train = vec![run::score(&goal_engine(rpm, 1.0, 131), p, LEARN, 100)?];
+        let train_engine = goal_engine_on(ctx.model, wheel, rpm, 1.0, 131);
+        let mut train = vec![run::score(&train_engine, p, LEARN, 100)?];
         for c in 1..=4u8 {
             train.push(run::score(
-                &with_misfire(goal_engine(rpm, 1.0, 131), c, 1.0),
+                &with_misfire(train_engine.clone(), c, 1.0),
                 p,
                 LEARN,
                 100,
@@ -173,26 +221,39 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
             .filter(|(s, ex)| *ex && s.primary() == Some(MisfireCode::Cylinder(3)))
             .count();
         let (j, pos, tp, fp) = faulty.confusion();
+        let (hj, _, _, hfp) = healthy.confusion();
         rows.push(format!(
-            "| {rpm:.0} | {} ({isolated}/{}) | {false_alarms}/{} | {} | {} |",
+            "| {rpm:.0} | {} | {} ({isolated}/{}) | {false_alarms}/{} | {} | {} | {} ({hfp}/{hj}) |",
+            wheel_name(wheel),
             pct(isolated as f64 / fw.len().max(1) as f64),
             fw.len(),
             hw.len(),
             pct(tp as f64 / pos.max(1) as f64),
             pct_digits(fp as f64 / (j - pos).max(1) as f64, 3),
+            pct_digits(hfp as f64 / hj.max(1) as f64, 3),
         ));
+        if wheel != run::GOAL_WHEEL {
+            continue;
+        }
         let neg: Vec<[WindowScore; 4]> = compare::window_scores(&healthy, &t, 4);
         let posw: Vec<[WindowScore; 4]> = compare::window_scores(&faulty, &t, 4);
         for (m, name) in METHODS.iter().enumerate() {
             let ns: Vec<WindowScore> = neg.iter().map(|w| w[m]).collect();
             let ps: Vec<WindowScore> = posw.iter().map(|w| w[m]).collect();
             let r = compare::roc(&ns, &ps, 3);
+            let own = compare::roc_own(&ns, &ps, 3);
             let named = ps.iter().filter(|s| s.cylinder == 3).count();
+            let top: Vec<u8> = ps.iter().map(|s| s.cylinder).collect();
+            let mut hist = [0usize; 4];
+            for c in top {
+                hist[usize::from(c) - 1] += 1;
+            }
             roc_rows.push(format!(
-                "| {rpm:.0} | {name} | {:.3} | {} | {} | {} |",
+                "| {rpm:.0} | {name} | {:.3} | {} | {} | {hist:?} | {:.3} | {} |",
                 compare::auc(&r),
                 pct(compare::tpr_at_zero_fpr(&r)),
                 pct(named as f64 / ps.len().max(1) as f64),
+                compare::auc(&own),
                 roc_points(&r),
             ));
         }
@@ -200,46 +261,50 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
     let d = &mut ctx.doc;
     writeln!(
         d,
-        "## 2. One cylinder misfiring 1 % of the engine's combustions\n"
+        "### 2. One cylinder misfiring 1 % of the engine's combustions\n"
     )
     .ok();
     writeln!(
         d,
         "Cylinder 3 misfires 4 % of its combustions (1 % of all, about 20 per 1000 \
-         revolutions), {pos_w} consecutive 1000-revolution windows per speed; healthy: \
-         {neg_w_idle} windows at 800 rpm, {neg_w} at the other speeds (same engine, same \
-         learned profile). Isolated = the window exceeds the emissions rate (0.5 %) and the \
-         90 % / 10 % rule names P0303 alone.\n"
+         revolutions), {pos_w} consecutive 1000-revolution windows per speed (load 1.0); \
+         healthy: {neg_w_idle} windows at 800 rpm, {neg_w} at the other speeds (same engine, \
+         same learned profile). Isolated = the window exceeds the emissions rate (0.5 %) and \
+         the 90 % / 10 % rule names P0303 alone. The first window of each run is the \
+         detector's first 1000 revolutions.\n"
     )
     .ok();
     writeln!(
         d,
-        "| rpm | isolated in one window | healthy windows with an exceedance | per-event detection | false events |"
+        "| rpm | wheel | isolated in one window | healthy windows with an exceedance | per-event detection | false events (misfiring run) | false events (healthy run) |"
     )
     .ok();
-    writeln!(d, "|---|---|---|---|---|").ok();
+    writeln!(d, "|---|---|---|---|---|---|---|").ok();
     for r in rows {
         writeln!(d, "{r}").ok();
     }
     writeln!(
         d,
-        "\n### ROC over windows, the four methods on the same data\n"
+        "\n#### ROC over windows, the four methods on the same data (36-1)\n"
     )
     .ok();
     writeln!(
         d,
-        "Negatives: the healthy windows; positives: the misfiring windows, counted as detected \
-         only when the method names cylinder 3. Score per window: see each method's name. \
-         `named` = share of misfiring windows where the method's top cylinder is 3 (no \
-         threshold). Points: (FPR, TPR) at a few thresholds.\n"
+        "Negatives: the healthy windows; positives: the misfiring windows. `AUC (named)` counts \
+         a positive as detected only when the method's top cylinder is 3; `top cylinder` is \
+         how often each cylinder was the method's top one in the misfiring windows; \
+         `AUC (own score)` ranks the windows by the method's score of cylinder 3 alone (its \
+         limiting probability pi_3, its share of F's diagonal, its template share, its \
+         flags), whether or not another cylinder tops it. Points: (FPR, TPR) of the named \
+         ROC at a few thresholds.\n"
     )
     .ok();
     writeln!(
         d,
-        "| rpm | method | AUC | TPR at FPR 0 | named | ROC points |"
+        "| rpm | method | AUC (named) | TPR at FPR 0 | named | top cylinder [1, 2, 3, 4] | AUC (own score) | ROC points |"
     )
     .ok();
-    writeln!(d, "|---|---|---|---|---|---|").ok();
+    writeln!(d, "|---|---|---|---|---|---|---|---|").ok();
     for r in roc_rows {
         writeln!(d, "{r}").ok();
     }
@@ -290,11 +355,13 @@ fn delays(ctx: &mut Ctx) -> Result<(), String> {
         (2000.0, 1.0),
         (3000.0, 1.0),
         (4000.0, 1.0),
-        (6000.0, 0.3),
+        (4000.0, 0.2),
+        (6000.0, 1.0),
+        (6000.0, 0.2),
     ];
     let mut rows = Vec::new();
     for &(rpm, load) in points {
-        let base = goal_engine(rpm, load, 41);
+        let base = ctx.engine(rpm, load, 41);
         let p = learned(&base)?;
         let o = run::score(&with_misfire(base.clone(), 2, 1.0), p, LEARN, 60)?;
         let first_flag = o
@@ -303,64 +370,84 @@ fn delays(ctx: &mut Ctx) -> Result<(), String> {
             .find(|e| e.cylinder == 2 && e.flagged)
             .map(|e| e.cycle + 1);
         let (lim, diag) = thesis_delay(&o.states, 2, 0.35);
+        let others = (0..4)
+            .filter(|&c| c != 1 && o.continuous_cycle[c].is_some())
+            .count();
         let r = run::score(&with_misfire(base, 2, 0.04), p, LEARN, 1000)?;
         rows.push(format!(
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {}{} | {} | {} | {} | {} |",
             speeds_label(rpm, load),
             opt(first_flag),
             opt(o.cusum_alarm_cycle[1].map(|c| c + 1)),
+            opt(o.continuous_cycle[1].map(|c| c + 1)),
+            if others > 0 {
+                format!(" ({others} other cylinders too)")
+            } else {
+                String::new()
+            },
             opt(lim),
             opt(diag),
             opt(r.cusum_alarm_cycle[1].map(|c| c + 1)),
+            opt(r.continuous_cycle.iter().flatten().min().map(|c| c + 1)),
         ));
     }
     let cfg = CusumConfig::default();
     let d = &mut ctx.doc;
     writeln!(
         d,
-        "## 3. Detection delay (engine cycles from the fault's start)\n"
+        "### 3. Detection delay (engine cycles from the fault's start)\n"
     )
     .ok();
     writeln!(
         d,
-        "Continuous misfire of cylinder 2 from the first scored cycle; thesis views on the \
-         cumulative ones-seeded F (limiting probability of cylinder 2 above 1/N + 0.1; largest \
-         diagonal uniquely cylinder 2); CUSUM = the new per-cylinder CUSUM on the classifier's \
-         flags; last column: random 4 % misfire of cylinder 2 (1 % of the engine), CUSUM.\n"
+        "Continuous misfire of cylinder 2 from the first scored cycle; `continuous` = the \
+         detector's continuous-misfire decision (`misfire::continuous`: classifier flags in \
+         half of the cylinder's last 16 events, or the thesis's state on it in each of the last \
+         16 cycles with its mean deviation below -threshold/8); thesis views on the cumulative \
+         ones-seeded F (limiting probability of cylinder 2 above 1/N + 0.1; largest diagonal \
+         uniquely cylinder 2); CUSUM = the per-cylinder CUSUM on the counted events; last two \
+         columns: random 4 % misfire of cylinder 2 (1 % of the engine), 1000 cycles: the CUSUM \
+         alarm, and the continuous decision (which must not fire).\n"
     )
     .ok();
     writeln!(
         d,
-        "| operating point | first flag | CUSUM alarm | thesis pi > 0.35 | thesis largest diagonal | CUSUM, 4 % random |"
+        "| operating point | first flag | CUSUM alarm | continuous | thesis pi > 0.35 | thesis largest diagonal | CUSUM, 4 % random | continuous, 4 % random |"
     )
     .ok();
-    writeln!(d, "|---|---|---|---|---|---|").ok();
+    writeln!(d, "|---|---|---|---|---|---|---|---|").ok();
     for r in rows {
         writeln!(d, "{r}").ok();
     }
-    writeln!(
-        d,
-        "\n### CUSUM run lengths (exact, from its integer Markov chain)\n\n\
-         Weights `up = {}`, `down = {}`, `h = {}` (p0 = 0.001 against p1 = 0.04). Run lengths \
-         in events of one cylinder = engine cycles.\n",
-        cfg.up, cfg.down, cfg.h
-    )
-    .ok();
-    writeln!(d, "| flag rate p | average run length (cycles) |").ok();
-    writeln!(d, "|---|---|").ok();
-    for p in [0.0001, 0.0005, 0.001, 0.002, 0.01, 0.04, 0.1, 0.2, 1.0] {
-        writeln!(d, "| {p} | {:.4e} |", average_run_length(&cfg, p)).ok();
+    if ctx.model == Model::Thesis {
+        writeln!(
+            d,
+            "\n#### CUSUM run lengths (exact, from its integer Markov chain)\n\n\
+             Weights `up = {}`, `down = {}`, `h = {}` (p0 = 0.001 against p1 = 0.04). Run \
+             lengths in events of one cylinder = engine cycles.\n",
+            cfg.up, cfg.down, cfg.h
+        )
+        .ok();
+        writeln!(d, "| flag rate p | average run length (cycles) |").ok();
+        writeln!(d, "|---|---|").ok();
+        for p in [0.0001, 0.0005, 0.001, 0.002, 0.01, 0.04, 0.1, 0.2, 1.0] {
+            writeln!(d, "| {p} | {:.4e} |", average_run_length(&cfg, p)).ok();
+        }
     }
     writeln!(d).ok();
     Ok(())
 }
 
-/// Issue 3's hard cases at idle and at 2000 rpm.
+/// Issue 3's hard cases.
 fn hard_cases(ctx: &mut Ctx) -> Result<(), String> {
     let cycles = if ctx.quick { 1020 } else { 2040 };
+    let speeds: &[(f64, f64)] = match ctx.model {
+        Model::Thesis => &[(800.0, 1.0), (2000.0, 1.0)],
+        Model::TorqueBalance => &[(800.0, 1.0), (2000.0, 1.0), (4000.0, 1.0), (6000.0, 0.2)],
+    };
     let mut rows = Vec::new();
-    for &rpm in &[800.0, 2000.0] {
-        let base = goal_engine(rpm, 1.0, 51);
+    for &(rpm, load) in speeds {
+        let base = ctx.engine(rpm, load, 51);
         let p = learned(&base)?;
         let mut random = base.clone();
         for c in 1..=4 {
@@ -377,18 +464,47 @@ fn hard_cases(ctx: &mut Ctx) -> Result<(), String> {
         );
         let mut rough = base.clone();
         rough.noise.rough_road = 0.5;
-        let cases: Vec<(&str, EngineConfig)> = vec![
-            ("random misfire, 2 % in every cylinder", random),
-            ("paired cylinders 1 and 4 (360 deg apart), 4 % each", paired),
-            ("weak cylinder 4 (90 % power), no misfire", weak),
+        let rough_misfire = with_misfire(rough.clone(), 3, 0.04);
+        let cases: Vec<(&str, EngineConfig, EcuInputs)> = vec![
             (
-                "rough road (random load torque, sd 50 % of the combustion input), healthy",
+                "random misfire, 2 % in every cylinder",
+                random,
+                EcuInputs::default(),
+            ),
+            (
+                "paired cylinders 1 and 4 (360 deg apart), 4 % each",
+                paired,
+                EcuInputs::default(),
+            ),
+            (
+                "weak cylinder 4 (90 % power), no misfire",
+                weak,
+                EcuInputs::default(),
+            ),
+            (
+                "rough road (random load torque, sd 50 % of the combustion input), healthy, crank signal only",
+                rough.clone(),
+                EcuInputs::default(),
+            ),
+            (
+                "rough road, 4 % misfire in cylinder 3, crank signal only",
+                rough_misfire.clone(),
+                EcuInputs::default(),
+            ),
+            (
+                "rough road, healthy, reported by the ECU (`set_rough_road`)",
                 rough,
+                EcuInputs { rough_road: true },
+            ),
+            (
+                "rough road, 4 % misfire in cylinder 3, reported by the ECU",
+                rough_misfire,
+                EcuInputs { rough_road: true },
             ),
         ];
-        for (name, cfg) in cases {
-            let o = run::score(&cfg, p, LEARN, cycles)?;
-            rows.push(case_row(rpm, name, &o));
+        for (name, cfg, ecu) in cases {
+            let o = run::score_ecu(&cfg, p, LEARN, cycles, |_| {}, ecu)?;
+            rows.push(case_row(rpm, load, name, &o));
         }
         // Electrical glitch: a spurious crank edge in the middle of the scored run.
         let o = run::score_with(
@@ -404,18 +520,28 @@ fn hard_cases(ctx: &mut Ctx) -> Result<(), String> {
         )?;
         rows.push(case_row(
             rpm,
+            load,
             "glitch (one spurious crank edge) with 4 % misfire in cylinder 3",
             &o,
         ));
     }
     let d = &mut ctx.doc;
-    writeln!(d, "## 4. Hard cases ({cycles} cycles each)\n").ok();
+    writeln!(d, "### 4. Hard cases ({cycles} cycles each)\n").ok();
     writeln!(
         d,
-        "| rpm | case | true misfires per cylinder | flagged per cylinder | false events | suspended | codes | sync losses |"
+        "`flagged` = the classifier's immediate flags of judged events; `counted` = the \
+         misfires the regulation windows counted (after the detector's one-cycle hold, which a \
+         rough-road suspension withdraws, and with a continuous-misfire decision counting all \
+         of that cylinder's events); false = healthy combustions flagged / counted as \
+         misfires; codes = the 1000-revolution windows that exceeded the emissions rate.\n"
     )
     .ok();
-    writeln!(d, "|---|---|---|---|---|---|---|---|").ok();
+    writeln!(
+        d,
+        "| operating point | case | true misfires per cylinder | flagged per cylinder | false flagged | counted misfires (true / false) | suspended | codes | sync losses |"
+    )
+    .ok();
+    writeln!(d, "|---|---|---|---|---|---|---|---|---|").ok();
     for r in rows {
         writeln!(d, "{r}").ok();
     }
@@ -423,7 +549,7 @@ fn hard_cases(ctx: &mut Ctx) -> Result<(), String> {
     Ok(())
 }
 
-fn case_row(rpm: f64, name: &str, o: &Outcome) -> String {
+fn case_row(rpm: f64, load: f64, name: &str, o: &Outcome) -> String {
     let mut truth = [0u32; 4];
     let mut flagged = [0u32; 4];
     let mut fp = 0;
@@ -433,6 +559,7 @@ fn case_row(rpm: f64, name: &str, o: &Outcome) -> String {
         flagged[c] += u32::from(e.flagged);
         fp += u32::from(e.flagged && !e.truth);
     }
+    let (_, _, ctp, cfp) = o.counted_confusion();
     let codes: Vec<String> = o
         .emission_windows
         .iter()
@@ -450,13 +577,15 @@ fn case_row(rpm: f64, name: &str, o: &Outcome) -> String {
             v.join("+")
         })
         .collect();
+    let windows = o.emission_windows.len();
     format!(
-        "| {rpm:.0} | {name} | {truth:?} | {flagged:?} | {fp} | {} | {} | {} |",
+        "| {} | {name} | {truth:?} | {flagged:?} | {fp} | {ctp} / {cfp} | {} | {} | {} |",
+        speeds_label(rpm, load),
         pct(o.suspended_share()),
         if codes.is_empty() {
-            "none".to_string()
+            format!("none ({windows} windows)")
         } else {
-            codes.join(", ")
+            format!("{} of {windows} windows: {}", codes.len(), codes.join(", "))
         },
         o.sync_losses
     )
@@ -472,6 +601,7 @@ fn main() -> ExitCode {
         .unwrap_or_else(|| "docs/misfire-performance.md".into());
     let mut ctx = Ctx {
         quick,
+        model: Model::TorqueBalance,
         doc: String::new(),
     };
     let t0 = std::time::Instant::now();
@@ -479,24 +609,39 @@ fn main() -> ExitCode {
         ctx.doc,
         "# Misfire detection performance (issue 3)\n\n\
          Generated by `cargo run --release -p misfire-eval --bin misfire-performance{}` \
-         (deterministic: fixed seeds). Engine: `engine-sim` (the thesis's hybrid model), 4 \
-         cylinders, firing order 1-3-4-2, 36-1 wheel, 3 % cycle-to-cycle variation, the \
-         thesis's 10 % speed noise, 0.05 deg tooth-spacing error (sd), 0.5 us timer with \
-         0.1 us jitter. Each engine's profile is learned on the first {LEARN} + {LEARN} cycles of \
-         a healthy run with the same seed (same tone wheel); scoring starts after them. \
-         Detector: `misfire::Detector` with its defaults (classifier threshold 15 mean \
-         absolute deviations, CUSUM p0 = 0.001 / p1 = 0.04, emissions rate 0.5 %, catalyst \
-         rate 10 %).\n",
+         (deterministic: fixed seeds). Engines: `engine-sim` on two dynamics: the physical \
+         torque balance of a 2.0 l inline four (`Dynamics::TorqueBalance`, default \
+         parameters: the goal tables) and the thesis's hybrid model (`Dynamics::Thesis`, with \
+         the thesis's 10 % additive speed noise: for comparison). Both: 4 cylinders, firing \
+         order 1-3-4-2, 36-1 wheel (60-2 rows where marked), 3 % cycle-to-cycle variation, \
+         0.05 deg tooth-spacing error (sd), 0.5 us timer. Each engine's profile is learned on \
+         the first {LEARN} + {LEARN} cycles of a healthy run with the same seed (same tone \
+         wheel); scoring starts after them. Detector: `misfire::Detector` with its defaults \
+         (segment speeds fitted through every tooth edge, classifier threshold 18 running \
+         median absolute deviations and at least 8 sigma of the timer's quantisation noise, \
+         CUSUM p0 = 0.001 / p1 = 0.04, emissions rate 0.5 %, catalyst rate 10 %).\n",
         if quick { " -- --quick" } else { "" }
     )
     .ok();
     let steps: [Step; 4] = [per_event, windows, delays, hard_cases];
-    for step in steps {
-        if let Err(e) = step(&mut ctx) {
-            eprintln!("misfire-performance: {e}");
-            return ExitCode::FAILURE;
+    for model in [Model::TorqueBalance, Model::Thesis] {
+        ctx.model = model;
+        let title = match model {
+            Model::TorqueBalance => "## A. Torque-balance engine (the goals)\n",
+            Model::Thesis => "## B. Thesis model (for comparison)\n",
+        };
+        writeln!(ctx.doc, "{title}").ok();
+        for step in steps {
+            if let Err(e) = step(&mut ctx) {
+                eprintln!("misfire-performance: {e}");
+                return ExitCode::FAILURE;
+            }
+            eprintln!(
+                "misfire-performance: {} section done at {:.0?}",
+                model.name(),
+                t0.elapsed()
+            );
         }
-        eprintln!("misfire-performance: section done at {:.0?}", t0.elapsed());
     }
     ctx.doc.push_str(NOTES);
     writeln!(
