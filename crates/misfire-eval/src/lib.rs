@@ -5,5 +5,6 @@
 #![forbid(unsafe_code)]
 
 pub mod compare;
+pub mod par;
 pub mod run;
 pub mod scenarios;

@@ -6,11 +6,20 @@
 //! only the cycles after `learn_cycles`, so no noise sample of the learning stretch is ever
 //! scored.
 
-use engine_sim::{CombustionEvent, EngineConfig, SimOutput, Simulator};
+use engine_sim::{CombustionEvent, Dynamics, EngineConfig, SimOutput, Simulator};
 use misfire::analysis::{limiting_distribution, transition_matrix};
 use misfire::{
     Channel, Detector, DetectorConfig, MonitorConfig, Profile, ToothEvent, Wheel, regulation,
 };
+
+/// Window shift of the stroke windows on the torque-balance engine, mdeg after each firing
+/// TDC (the thesis model's default is half a window, 90 deg, because its speed trough lags the
+/// TDC). The metric compares the mean speeds of consecutive windows, so each combustion's work
+/// is weighted by a triangle centred on the window boundary; the torque-balance engine's
+/// combustion torque spans 0 - 180 deg after TDC with its peak near 20 deg, and a boundary at
+/// 45 deg keeps the stroke before a misfire from losing a third of it (with 90 deg it did, and
+/// was flagged with it: 86 false events in 2390 at 4000 rpm, 0 with 45 deg).
+pub const TORQUE_BALANCE_WINDOW_SHIFT_MDEG: i32 = 45_000;
 
 /// A detector configuration matching a simulated engine.
 pub fn detector_config(cfg: &EngineConfig) -> DetectorConfig<4> {
@@ -21,6 +30,13 @@ pub fn detector_config(cfg: &EngineConfig) -> DetectorConfig<4> {
         (cfg.tdc_offset_deg * 1000.0).round() as u32,
     )
     .with_firing_order(&order);
+    let mc = match cfg.dynamics {
+        Dynamics::Thesis => mc,
+        Dynamics::TorqueBalance(_) => MonitorConfig {
+            window_shift_mdeg: TORQUE_BALANCE_WINDOW_SHIFT_MDEG,
+            ..mc
+        },
+    };
     DetectorConfig::new(mc)
 }
 
@@ -174,7 +190,14 @@ pub fn score_with(
     cycles: u64,
     mutate: impl FnOnce(&mut SimOutput),
 ) -> Result<Outcome, String> {
-    score_ecu(cfg, profile, learn_cycles, cycles, mutate, EcuInputs::default())
+    score_ecu(
+        cfg,
+        profile,
+        learn_cycles,
+        cycles,
+        mutate,
+        EcuInputs::default(),
+    )
 }
 
 /// [`score_with`] with inputs from the ECU.

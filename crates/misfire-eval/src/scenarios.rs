@@ -27,12 +27,31 @@ impl Model {
     }
 }
 
+/// The integration step of the torque-balance runs, degrees: 1 instead of the simulator's
+/// 0.25 default, four times faster; over 200 cycles with 20 % misfire at 800 rpm / load 0.2,
+/// 4000 / 1.0 and 6000 / 0.2 every tooth edge lies within 15 ns of the 0.25-degree run's (the
+/// timer's quantum is 500 ns).
+pub const TORQUE_BALANCE_STEP_DEG: f64 = 1.0;
+
+/// Above this speed the torque-balance engine runs without the simulator's idle-speed governor
+/// (a real idle speed control is off above idle; with it a 20 % misfire keeps the engine
+/// ringing for several strokes after each misfire).
+pub const IDLE_GOVERNOR_MAX_RPM: f64 = 1000.0;
+
 /// A goal engine on `model` with `wheel` at `rpm` and `load` with seed `seed`, healthy.
 pub fn goal_engine_on(model: Model, wheel: Wheel, rpm: f64, load: f64, seed: u64) -> EngineConfig {
     let order = FiringOrder::parse("1-3-4-2").unwrap_or_else(|_| unreachable!("valid literal"));
     let mut cfg = match model {
         Model::Thesis => EngineConfig::new(order, wheel, rpm),
-        Model::TorqueBalance => EngineConfig::torque_balance(order, wheel, rpm, load),
+        Model::TorqueBalance => {
+            let mut c = EngineConfig::torque_balance(order, wheel, rpm, load);
+            c.max_step_deg = TORQUE_BALANCE_STEP_DEG;
+            // The idle-speed governor acts at idle only.
+            if rpm > IDLE_GOVERNOR_MAX_RPM {
+                c.governor_gain = 0.0;
+            }
+            c
+        }
     };
     cfg.load = load;
     cfg.seed = seed;

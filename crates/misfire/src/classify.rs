@@ -47,6 +47,8 @@ use crate::profile::{Profile, Q16_ONE};
 
 /// Metrics the robust reference is the median of: two engine cycles' worth (`2 N`).
 const RING: usize = 2 * MAX_CYLINDERS;
+/// Strokes after a loss that count as its recovery.
+const RECOVERY_STROKES: u8 = 6;
 use crate::stroke::StrokeObservation;
 
 /// Tuning of the classifier.
@@ -154,6 +156,14 @@ pub struct EventClassifier<const N: usize> {
     since_flag: u8,
     /// Deviation of the last flagged stroke, ppm.
     last_flag_dev: i64,
+    /// Strokes since the last loss of half a threshold or more (flagged or not), saturating.
+    since_loss: u8,
+    /// Deviation of that loss, ppm.
+    loss_dev: i64,
+    /// The last healthy stroke's spread and baseline update (|d| * 16, cylinder index,
+    /// clamped reference * 16), applied one stroke late unless the next stroke is a loss: the
+    /// stroke before a misfire already loses part of it (combustion starts before TDC).
+    pending: Option<(u64, u8, i64)>,
     /// Rough-road excursions among the last `2 N` strokes (bit per stroke, newest in bit 0).
     excursions: u32,
     /// The noise-model floor of the last stroke, ppm.
@@ -230,6 +240,9 @@ impl<const N: usize> EventClassifier<N> {
             rough_hold: 0,
             since_flag: u8::MAX,
             last_flag_dev: 0,
+            since_loss: u8::MAX,
+            loss_dev: 0,
+            pending: None,
             excursions: 0,
             noise_floor_ppm: 0,
             external_rough: false,
@@ -291,6 +304,8 @@ impl<const N: usize> EventClassifier<N> {
         self.filled = 0;
         self.head = 0;
         self.since_flag = u8::MAX;
+        self.since_loss = u8::MAX;
+        self.pending = None;
         self.excursions = 0;
         if self.profile.is_some() {
             self.gate = Gate::Filling;
@@ -378,12 +393,19 @@ impl<const N: usize> EventClassifier<N> {
         let dev = dev.clamp(i64::from(i32::MIN), i64::from(i32::MAX));
         v.deviation_ppm = dev as i32;
         let thr = i64::from(v.threshold_ppm);
-        // The strokes after a misfire recover part of its loss (on the simulator about a third
-        // each for the next two); a positive deviation larger than 60 % of the loss is no
-        // recovery but a load change.
-        let recovery = self.since_flag < 4 && dev * 10 <= -self.last_flag_dev * 6;
+        // The strokes after a misfire (or any loss of half a threshold) recover part of it (on
+        // the simulators about a third each for the next two, and an idle governor makes it
+        // ring for longer); a positive deviation larger than 60 % of the loss is no recovery
+        // but a load change.
+        let recovery = self.since_loss < RECOVERY_STROKES && dev * 10 <= -self.loss_dev * 6;
         let next_to_flag = self.since_flag == 0;
         self.since_flag = self.since_flag.saturating_add(1);
+        self.since_loss = self.since_loss.saturating_add(1);
+        let loss_like = 2 * dev < -thr;
+        if loss_like {
+            self.since_loss = 0;
+            self.loss_dev = dev;
+        }
         let rough_limit = thr * i64::from(self.cfg.rough_x10) / 10;
         let hold = u16::from(self.cfg.rough_hold_cycles) * u16::from(self.cylinders) + 1;
         if self.cfg.rough_x10 > 0 && !recovery && dev > rough_limit {
@@ -427,22 +449,35 @@ impl<const N: usize> EventClassifier<N> {
         self.gate = Gate::Open;
         v.suspended = false;
         v.misfire = misfire_like;
-        if v.misfire {
-        } else if !recovery {
-            // Healthy event: the median of |d| moves one step towards it.
-            let a16 = dev.unsigned_abs().saturating_mul(16);
-            let s16 = self.spread_x16;
-            let step = (s16 >> self.cfg.spread_shift).max(1);
-            self.spread_x16 = if a16 > u64::from(s16) {
-                s16.saturating_add(step)
-            } else {
-                s16.saturating_sub(step)
-            };
-            let b = i64::from(self.baseline_x16[ci]);
-            let r = rel.clamp(-thr, thr) * 16;
-            self.baseline_x16[ci] = (b + ((r - b) >> self.cfg.baseline_shift)) as i32;
+        // The previous healthy stroke counts unless this one is a loss.
+        let prev = self.pending.take();
+        if !loss_like && let Some((a16, pci, r16)) = prev {
+            self.learn_healthy(a16, usize::from(pci), r16);
+        }
+        if !v.misfire && !recovery && !loss_like {
+            self.pending = Some((
+                dev.unsigned_abs().saturating_mul(16),
+                ci as u8,
+                rel.clamp(-thr, thr) * 16,
+            ));
         }
         v
+    }
+
+    /// A healthy event: the median of |d| moves one step towards it, the cylinder's baseline
+    /// follows its reference-relative metric.
+    fn learn_healthy(&mut self, a16: u64, ci: usize, r16: i64) {
+        let s16 = self.spread_x16;
+        let step = (s16 >> self.cfg.spread_shift).max(1);
+        self.spread_x16 = if a16 > u64::from(s16) {
+            s16.saturating_add(step)
+        } else {
+            s16.saturating_sub(step)
+        };
+        if let Some(b) = self.baseline_x16.get_mut(ci) {
+            let b64 = i64::from(*b);
+            *b = (b64 + ((r16 - b64) >> self.cfg.baseline_shift)) as i32;
+        }
     }
 }
 

@@ -102,14 +102,23 @@ impl<const N: usize> ContinuousMisfire<N> {
         self.head[ci] = ((usize::from(self.head[ci]) + 1) % SPAN) as u8;
         let full = usize::from(self.seen[ci]) == SPAN;
         let by_flags = self.flags[ci].count_ones() as usize * 2 >= SPAN;
-        let by_mean = usize::from(self.seen[ci]) >= MEAN_SPAN && {
-            let sum: i64 = (1..=MEAN_SPAN)
+        // The mean-loss view is for a cylinder whose single events are *not* flagged: it
+        // averages the unflagged ones among the last MEAN_SPAN (at least six of them), and
+        // stays out while any cylinder has two or more flags among its last MEAN_SPAN events
+        // (the classifier sees the misfires itself; a misfire also disturbs its neighbours'
+        // deviations, which must not name them).
+        let recent_mask = (1u16 << MEAN_SPAN) - 1;
+        let quiet = (0..usize::from(self.cylinders))
+            .all(|c| (self.flags[c] & recent_mask).count_ones() < 2);
+        let by_mean = quiet && usize::from(self.seen[ci]) >= MEAN_SPAN && {
+            let (sum, n) = (1..=MEAN_SPAN)
+                .filter(|&k| self.flags[ci] & (1 << (k - 1)) == 0)
                 .map(|k| {
                     let i = (usize::from(self.head[ci]) + SPAN - k) % SPAN;
                     i64::from(self.dev[ci][i])
                 })
-                .sum();
-            sum * 4 < -i64::from(threshold_ppm) * MEAN_SPAN as i64
+                .fold((0i64, 0i64), |(s, n), d| (s + d, n + 1));
+            n * 4 >= 3 * MEAN_SPAN as i64 && sum * 4 < -i64::from(threshold_ppm) * n
         };
         let by_states = full
             && usize::from(self.states_len) == SPAN
@@ -118,7 +127,13 @@ impl<const N: usize> ContinuousMisfire<N> {
                 let sum: i64 = self.dev[ci].iter().map(|&d| i64::from(d)).sum();
                 sum * 8 < -i64::from(threshold_ppm) * SPAN as i64
             };
-        if by_flags || by_mean || by_states {
+        // The flags view may take over from the others; they may not take over from it.
+        let held_by_flags = self.active.is_some_and(|a| {
+            a != cylinder
+                && usize::from(a) >= 1
+                && self.flags[usize::from(a) - 1].count_ones() as usize * 2 >= SPAN
+        });
+        if by_flags || ((by_mean || by_states) && !held_by_flags) {
             self.active = Some(cylinder);
         } else if self.active == Some(cylinder)
             && self.flags[ci].count_ones() as usize * 8 <= SPAN
@@ -167,6 +182,21 @@ mod tests {
             w.on_state(k % 4 + 1);
             assert_eq!(w.on_event(4, false, -100, 1000), None);
         }
+        // A random misfire: one flagged loss of three thresholds among eight events is not a
+        // mean loss (flagged events are left out of the mean).
+        let mut r = ContinuousMisfire::<4>::new(4);
+        for k in 0..100u32 {
+            let f = k % 9 == 0;
+            assert_eq!(r.on_event(2, f, if f { -3000 } else { 0 }, 1000), None);
+        }
+        // A cylinder flagged continuously takes precedence over a neighbour whose deviations
+        // its misfires pull down (the stroke before a misfire loses too).
+        let mut n = ContinuousMisfire::<4>::new(4);
+        for _ in 0..SPAN {
+            n.on_event(4, false, -600, 1000);
+            n.on_event(2, true, -6000, 1000);
+        }
+        assert_eq!(n.active(), Some(2));
     }
 
     #[test]

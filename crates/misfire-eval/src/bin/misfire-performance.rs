@@ -45,12 +45,6 @@ struct Ctx {
     doc: String,
 }
 
-impl Ctx {
-    fn engine(&self, rpm: f64, load: f64, seed: u64) -> EngineConfig {
-        goal_engine_on(self.model, run::GOAL_WHEEL, rpm, load, seed)
-    }
-}
-
 fn learned(cfg: &EngineConfig) -> Result<Profile<4>, String> {
     run::learn(cfg, LEARN)
 }
@@ -88,8 +82,9 @@ fn per_event(ctx: &mut Ctx) -> Result<(), String> {
             (6000.0, 0.2, Wheel::W36_1),
         ],
         Model::TorqueBalance => vec![
-            (800.0, 1.0, Wheel::W36_1),
             (800.0, 0.2, Wheel::W36_1),
+            (800.0, 0.5, Wheel::W36_1),
+            (1500.0, 1.0, Wheel::W36_1),
             (2000.0, 1.0, Wheel::W36_1),
             (2000.0, 0.2, Wheel::W36_1),
             (3000.0, 1.0, Wheel::W36_1),
@@ -102,9 +97,9 @@ fn per_event(ctx: &mut Ctx) -> Result<(), String> {
         ],
     };
     let cycles = if ctx.quick { 200 } else { 600 };
-    let mut rows = Vec::new();
-    for &(rpm, load, wheel) in &points {
-        let base = goal_engine_on(ctx.model, wheel, rpm, load, 21);
+    let model = ctx.model;
+    let rows = misfire_eval::par::map(&points, |&(rpm, load, wheel)| {
+        let base = goal_engine_on(model, wheel, rpm, load, 21);
         let p = learned(&base)?;
         let o = run::score(&with_misfire(base, 3, 0.2), p, LEARN, cycles)?;
         let (judged, pos, tp, fp) = o.confusion();
@@ -129,15 +124,15 @@ fn per_event(ctx: &mut Ctx) -> Result<(), String> {
             .copied()
             .unwrap_or(0);
         let thr = o.events.last().map_or(0, |e| e.threshold_ppm);
-        rows.push(format!(
+        Ok(format!(
             "| {} | {} | {} ({tp}/{pos}) | {} ({fp}/{neg}) | {} | {med} | {q999} | {thr} |",
             speeds_label(rpm, load),
             wheel_name(wheel),
             pct(tp as f64 / pos.max(1) as f64),
             pct_digits(fp as f64 / neg.max(1) as f64, 2),
             pct(o.suspended_share()),
-        ));
-    }
+        ))
+    })?;
     let d = &mut ctx.doc;
     writeln!(d, "### 1. Per-event detection over speed and load\n").ok();
     writeln!(
@@ -168,33 +163,34 @@ fn windows_of(o: &Outcome) -> Vec<(CodeSet, bool)> {
 
 /// Window-level study: isolation of a 1 % misfire, false alarms, ROC of the four methods.
 fn windows(ctx: &mut Ctx) -> Result<(), String> {
-    let speeds: &[(f64, Wheel)] = match ctx.model {
+    let speeds: &[(f64, f64, Wheel)] = match ctx.model {
         Model::Thesis => &[
-            (800.0, Wheel::W36_1),
-            (2000.0, Wheel::W36_1),
-            (3000.0, Wheel::W36_1),
-            (4000.0, Wheel::W36_1),
+            (800.0, 1.0, Wheel::W36_1),
+            (2000.0, 1.0, Wheel::W36_1),
+            (3000.0, 1.0, Wheel::W36_1),
+            (4000.0, 1.0, Wheel::W36_1),
         ],
         Model::TorqueBalance => &[
-            (800.0, Wheel::W36_1),
-            (2000.0, Wheel::W36_1),
-            (3000.0, Wheel::W36_1),
-            (4000.0, Wheel::W36_1),
-            (4000.0, Wheel::W60_2),
+            (800.0, 0.2, Wheel::W36_1),
+            (2000.0, 1.0, Wheel::W36_1),
+            (3000.0, 1.0, Wheel::W36_1),
+            (4000.0, 1.0, Wheel::W36_1),
+            (4000.0, 0.2, Wheel::W36_1),
+            (4000.0, 1.0, Wheel::W60_2),
         ],
     };
     let (pos_w, neg_w_idle, neg_w) = match (ctx.quick, ctx.model) {
         (true, _) => (4, 10, 4),
         (false, Model::Thesis) => (20, 100, 20),
-        (false, Model::TorqueBalance) => (20, 100, 40),
+        (false, Model::TorqueBalance) => (20, 100, 10),
     };
-    let mut rows = Vec::new();
-    let mut roc_rows = Vec::new();
-    for &(rpm, wheel) in speeds {
-        let base = goal_engine_on(ctx.model, wheel, rpm, 1.0, 31);
+    let model = ctx.model;
+    let results = misfire_eval::par::map(speeds, |&(rpm, load, wheel)| {
+        let mut roc_rows = Vec::new();
+        let base = goal_engine_on(model, wheel, rpm, load, 31);
         let p = learned(&base)?;
         // Templates for the baseline: healthy and continuous misfire of each cylinder.
-        let train_engine = goal_engine_on(ctx.model, wheel, rpm, 1.0, 131);
+        let train_engine = goal_engine_on(model, wheel, rpm, load, 131);
         let mut train = vec![run::score(&train_engine, p, LEARN, 100)?];
         for c in 1..=4u8 {
             train.push(run::score(
@@ -206,13 +202,17 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
         }
         let t = Templates::train(&train, 4);
         let nw = if rpm == 800.0 { neg_w_idle } else { neg_w };
-        let healthy = run::score(&base, p, LEARN, (nw * WINDOW_CYCLES) as u64 + 2)?;
-        let faulty = run::score(
-            &with_misfire(base.clone(), 3, 0.04),
-            p,
-            LEARN,
-            (pos_w * WINDOW_CYCLES) as u64 + 2,
-        )?;
+        // The healthy and the misfiring run of the point side by side.
+        let faulty_cfg = with_misfire(base.clone(), 3, 0.04);
+        let (healthy, faulty) = std::thread::scope(|sc| {
+            let h = sc.spawn(|| run::score(&base, p, LEARN, (nw * WINDOW_CYCLES) as u64 + 2));
+            let f = run::score(&faulty_cfg, p, LEARN, (pos_w * WINDOW_CYCLES) as u64 + 2);
+            let h = h
+                .join()
+                .unwrap_or_else(|_| Err("the healthy run panicked".into()));
+            (h, f)
+        });
+        let (healthy, faulty) = (healthy?, faulty?);
         let hw = windows_of(&healthy);
         let fw = windows_of(&faulty);
         let false_alarms = hw.iter().filter(|(_, ex)| *ex).count();
@@ -222,8 +222,9 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
             .count();
         let (j, pos, tp, fp) = faulty.confusion();
         let (hj, _, _, hfp) = healthy.confusion();
-        rows.push(format!(
-            "| {rpm:.0} | {} | {} ({isolated}/{}) | {false_alarms}/{} | {} | {} | {} ({hfp}/{hj}) |",
+        let row = format!(
+            "| {} | {} | {} ({isolated}/{}) | {false_alarms}/{} | {} | {} | {} ({hfp}/{hj}) |",
+            speeds_label(rpm, load),
             wheel_name(wheel),
             pct(isolated as f64 / fw.len().max(1) as f64),
             fw.len(),
@@ -231,9 +232,9 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
             pct(tp as f64 / pos.max(1) as f64),
             pct_digits(fp as f64 / (j - pos).max(1) as f64, 3),
             pct_digits(hfp as f64 / hj.max(1) as f64, 3),
-        ));
+        );
         if wheel != run::GOAL_WHEEL {
-            continue;
+            return Ok((row, roc_rows));
         }
         let neg: Vec<[WindowScore; 4]> = compare::window_scores(&healthy, &t, 4);
         let posw: Vec<[WindowScore; 4]> = compare::window_scores(&faulty, &t, 4);
@@ -249,7 +250,8 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
                 hist[usize::from(c) - 1] += 1;
             }
             roc_rows.push(format!(
-                "| {rpm:.0} | {name} | {:.3} | {} | {} | {hist:?} | {:.3} | {} |",
+                "| {} | {name} | {:.3} | {} | {} | {hist:?} | {:.3} | {} |",
+                speeds_label(rpm, load),
                 compare::auc(&r),
                 pct(compare::tpr_at_zero_fpr(&r)),
                 pct(named as f64 / ps.len().max(1) as f64),
@@ -257,7 +259,10 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
                 roc_points(&r),
             ));
         }
-    }
+        Ok((row, roc_rows))
+    })?;
+    let rows: Vec<String> = results.iter().map(|r| r.0.clone()).collect();
+    let roc_rows: Vec<String> = results.into_iter().flat_map(|r| r.1).collect();
     let d = &mut ctx.doc;
     writeln!(
         d,
@@ -267,8 +272,8 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
     writeln!(
         d,
         "Cylinder 3 misfires 4 % of its combustions (1 % of all, about 20 per 1000 \
-         revolutions), {pos_w} consecutive 1000-revolution windows per speed (load 1.0); \
-         healthy: {neg_w_idle} windows at 800 rpm, {neg_w} at the other speeds (same engine, \
+         revolutions), {pos_w} consecutive 1000-revolution windows per operating point; \
+         healthy: {neg_w_idle} windows at 800 rpm, {neg_w} at the other points (same engine, \
          same learned profile). Isolated = the window exceeds the emissions rate (0.5 %) and \
          the 90 % / 10 % rule names P0303 alone. The first window of each run is the \
          detector's first 1000 revolutions.\n"
@@ -276,7 +281,7 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
     .ok();
     writeln!(
         d,
-        "| rpm | wheel | isolated in one window | healthy windows with an exceedance | per-event detection | false events (misfiring run) | false events (healthy run) |"
+        "| operating point | wheel | isolated in one window | healthy windows with an exceedance | per-event detection | false events (misfiring run) | false events (healthy run) |"
     )
     .ok();
     writeln!(d, "|---|---|---|---|---|---|---|").ok();
@@ -301,7 +306,7 @@ fn windows(ctx: &mut Ctx) -> Result<(), String> {
     .ok();
     writeln!(
         d,
-        "| rpm | method | AUC (named) | TPR at FPR 0 | named | top cylinder [1, 2, 3, 4] | AUC (own score) | ROC points |"
+        "| operating point | method | AUC (named) | TPR at FPR 0 | named | top cylinder [1, 2, 3, 4] | AUC (own score) | ROC points |"
     )
     .ok();
     writeln!(d, "|---|---|---|---|---|---|---|---|").ok();
@@ -350,8 +355,12 @@ fn opt(x: Option<impl std::fmt::Display>) -> String {
 
 /// Detection delays and the CUSUM's run lengths.
 fn delays(ctx: &mut Ctx) -> Result<(), String> {
+    let idle = match ctx.model {
+        Model::Thesis => (800.0, 1.0),
+        Model::TorqueBalance => (800.0, 0.2),
+    };
     let points: &[(f64, f64)] = &[
-        (800.0, 1.0),
+        idle,
         (2000.0, 1.0),
         (3000.0, 1.0),
         (4000.0, 1.0),
@@ -359,9 +368,9 @@ fn delays(ctx: &mut Ctx) -> Result<(), String> {
         (6000.0, 1.0),
         (6000.0, 0.2),
     ];
-    let mut rows = Vec::new();
-    for &(rpm, load) in points {
-        let base = ctx.engine(rpm, load, 41);
+    let model = ctx.model;
+    let rows = misfire_eval::par::map(points, |&(rpm, load)| {
+        let base = goal_engine_on(model, run::GOAL_WHEEL, rpm, load, 41);
         let p = learned(&base)?;
         let o = run::score(&with_misfire(base.clone(), 2, 1.0), p, LEARN, 60)?;
         let first_flag = o
@@ -374,7 +383,7 @@ fn delays(ctx: &mut Ctx) -> Result<(), String> {
             .filter(|&c| c != 1 && o.continuous_cycle[c].is_some())
             .count();
         let r = run::score(&with_misfire(base, 2, 0.04), p, LEARN, 1000)?;
-        rows.push(format!(
+        Ok(format!(
             "| {} | {} | {} | {}{} | {} | {} | {} | {} |",
             speeds_label(rpm, load),
             opt(first_flag),
@@ -389,8 +398,8 @@ fn delays(ctx: &mut Ctx) -> Result<(), String> {
             opt(diag),
             opt(r.cusum_alarm_cycle[1].map(|c| c + 1)),
             opt(r.continuous_cycle.iter().flatten().min().map(|c| c + 1)),
-        ));
-    }
+        ))
+    })?;
     let cfg = CusumConfig::default();
     let d = &mut ctx.doc;
     writeln!(
@@ -440,15 +449,38 @@ fn delays(ctx: &mut Ctx) -> Result<(), String> {
 
 /// Issue 3's hard cases.
 fn hard_cases(ctx: &mut Ctx) -> Result<(), String> {
-    let cycles = if ctx.quick { 1020 } else { 2040 };
+    let cycles = match (ctx.quick, ctx.model) {
+        (true, _) => 1020,
+        (false, Model::Thesis) => 2040,
+        (false, Model::TorqueBalance) => 1520,
+    };
     let speeds: &[(f64, f64)] = match ctx.model {
         Model::Thesis => &[(800.0, 1.0), (2000.0, 1.0)],
-        Model::TorqueBalance => &[(800.0, 1.0), (2000.0, 1.0), (4000.0, 1.0), (6000.0, 0.2)],
+        Model::TorqueBalance => &[(800.0, 0.2), (2000.0, 1.0), (4000.0, 1.0), (6000.0, 0.2)],
     };
-    let mut rows = Vec::new();
-    for &(rpm, load) in speeds {
-        let base = ctx.engine(rpm, load, 51);
-        let p = learned(&base)?;
+    let model = ctx.model;
+    let engines: Vec<(f64, f64, EngineConfig)> = speeds
+        .iter()
+        .map(|&(rpm, load)| {
+            (
+                rpm,
+                load,
+                goal_engine_on(model, run::GOAL_WHEEL, rpm, load, 51),
+            )
+        })
+        .collect();
+    let profiles = misfire_eval::par::map(&engines, |(_, _, base)| learned(base))?;
+    let mut jobs: Vec<(
+        f64,
+        f64,
+        Profile<4>,
+        &'static str,
+        EngineConfig,
+        EcuInputs,
+        bool,
+    )> = Vec::new();
+    for ((rpm, load, base), &p) in engines.iter().zip(&profiles) {
+        let (rpm, load) = (*rpm, *load);
         let mut random = base.clone();
         for c in 1..=4 {
             random = with_misfire(random, c, 0.02);
@@ -465,66 +497,75 @@ fn hard_cases(ctx: &mut Ctx) -> Result<(), String> {
         let mut rough = base.clone();
         rough.noise.rough_road = 0.5;
         let rough_misfire = with_misfire(rough.clone(), 3, 0.04);
-        let cases: Vec<(&str, EngineConfig, EcuInputs)> = vec![
-            (
-                "random misfire, 2 % in every cylinder",
-                random,
-                EcuInputs::default(),
-            ),
+        let none = EcuInputs::default();
+        let ecu = EcuInputs { rough_road: true };
+        let cases: [(&'static str, EngineConfig, EcuInputs, bool); 8] = [
+            ("random misfire, 2 % in every cylinder", random, none, false),
             (
                 "paired cylinders 1 and 4 (360 deg apart), 4 % each",
                 paired,
-                EcuInputs::default(),
+                none,
+                false,
             ),
             (
                 "weak cylinder 4 (90 % power), no misfire",
                 weak,
-                EcuInputs::default(),
+                none,
+                false,
             ),
             (
-                "rough road (random load torque, sd 50 % of the combustion input), healthy, crank signal only",
+                "rough road (random load torque, sd 50 % of the mean indicated torque), healthy, crank signal only",
                 rough.clone(),
-                EcuInputs::default(),
+                none,
+                false,
             ),
             (
                 "rough road, 4 % misfire in cylinder 3, crank signal only",
                 rough_misfire.clone(),
-                EcuInputs::default(),
+                none,
+                false,
             ),
             (
                 "rough road, healthy, reported by the ECU (`set_rough_road`)",
                 rough,
-                EcuInputs { rough_road: true },
+                ecu,
+                false,
             ),
             (
                 "rough road, 4 % misfire in cylinder 3, reported by the ECU",
                 rough_misfire,
-                EcuInputs { rough_road: true },
+                ecu,
+                false,
+            ),
+            (
+                "glitch (one spurious crank edge) with 4 % misfire in cylinder 3",
+                with_misfire(base.clone(), 3, 0.04),
+                none,
+                true,
             ),
         ];
-        for (name, cfg, ecu) in cases {
-            let o = run::score_ecu(&cfg, p, LEARN, cycles, |_| {}, ecu)?;
-            rows.push(case_row(rpm, load, name, &o));
+        for (name, cfg, e, glitch) in cases {
+            jobs.push((rpm, load, p, name, cfg, e, glitch));
         }
-        // Electrical glitch: a spurious crank edge in the middle of the scored run.
-        let o = run::score_with(
-            &with_misfire(base.clone(), 3, 0.04),
-            p,
+    }
+    let rows = misfire_eval::par::map(&jobs, |(rpm, load, p, name, cfg, ecu, glitch)| {
+        let o = run::score_ecu(
+            cfg,
+            *p,
             LEARN,
             cycles,
             |sim| {
-                let k = sim.events.len() * 3 / 4;
-                let t = (sim.events[k].time_ns + sim.events[k + 1].time_ns) / 2;
-                sim.events.insert(k + 1, ToothEvent::crank(t));
+                if *glitch {
+                    // Electrical glitch: a spurious crank edge three quarters into the run.
+                    let k = sim.events.len() * 3 / 4;
+                    let t = (sim.events[k].time_ns + sim.events[k + 1].time_ns) / 2;
+                    sim.events.insert(k + 1, ToothEvent::crank(t));
+                }
             },
+            *ecu,
         )?;
-        rows.push(case_row(
-            rpm,
-            load,
-            "glitch (one spurious crank edge) with 4 % misfire in cylinder 3",
-            &o,
-        ));
-    }
+        Ok(case_row(*rpm, *load, name, &o))
+    })?;
     let d = &mut ctx.doc;
     writeln!(d, "### 4. Hard cases ({cycles} cycles each)\n").ok();
     writeln!(
