@@ -36,7 +36,7 @@
 //! recovery stroke) cannot come from a misfire, and neither can several mid-sized deviations
 //! of either sign within two engine cycles (the dispersion of the metric across all cylinders:
 //! a misfire is one large loss and its recovery, a rough road moves every stroke), so counting
-//! is suspended for the next two engine cycles instead of flagging anything. An ECU that knows
+//! is suspended for the next six engine cycles instead of flagging anything. An ECU that knows
 //! of a rough road from elsewhere (ABS wheel speeds) suspends counting with
 //! [`EventClassifier::set_rough_road`].
 //!
@@ -82,8 +82,9 @@ impl Default for ClassifierConfig {
     /// Threshold 18 median absolute deviations (about 12 sigma of a Gaussian: the healthy
     /// deviations have heavier tails than a Gaussian, from the engine's ringing), floor 200
     /// ppm, median step 1/64, baselines 1/64, rough road at 0.7 thresholds or two excursions
-    /// above 0.35 thresholds in two cycles, held for 2 cycles; a 0.5 us timer, the threshold at
-    /// least 8 times its quantisation noise.
+    /// above 0.4 thresholds in two cycles, held for 6 cycles (a rough road lasts; with a
+    /// 2-cycle hold the gaps between bumps let load dips through as flags); a 0.5 us timer,
+    /// the threshold at least 8 times its quantisation noise.
     fn default() -> Self {
         ClassifierConfig {
             threshold_x10: 180,
@@ -91,7 +92,7 @@ impl Default for ClassifierConfig {
             spread_shift: 6,
             baseline_shift: 6,
             rough_x10: 7,
-            rough_hold_cycles: 2,
+            rough_hold_cycles: 6,
             rough_activity_x10: 4,
             rough_excursions: 2,
             timer_resolution_ns: 500,
@@ -560,11 +561,11 @@ mod tests {
         let v = c.on_stroke(&stroke(40, 4, 4_900_000));
         assert!(v.suspended && !v.misfire);
         assert_eq!(c.gate(), Gate::RoughRoad);
-        // Held for two cycles, then judging again.
-        for k in 41..49u64 {
+        // Held for six cycles, then judging again.
+        for k in 41..65u64 {
             assert!(c.on_stroke(&stroke(k, 4, 4_900_000)).suspended);
         }
-        assert!(!c.on_stroke(&stroke(49, 4, 4_900_000)).suspended);
+        assert!(!c.on_stroke(&stroke(65, 4, 4_900_000)).suspended);
     }
 
     #[test]
@@ -603,10 +604,10 @@ mod tests {
             assert!(v.suspended && !v.misfire);
         }
         c.set_rough_road(false);
-        for k in 40..48u64 {
+        for k in 40..64u64 {
             assert!(c.on_stroke(&stroke(k, 4, 4_800_000)).suspended, "{k}");
         }
-        assert!(!c.on_stroke(&stroke(48, 4, 4_800_000)).suspended);
+        assert!(!c.on_stroke(&stroke(64, 4, 4_800_000)).suspended);
     }
 
     #[test]
