@@ -89,29 +89,39 @@ impl Fit {
         if self.n == 0 {
             self.t0_ns = time_ns;
         }
-        let t = u32::try_from(time_ns.saturating_sub(self.t0_ns) >> FIT_SHIFT).unwrap_or(u32::MAX);
+        // 32-bit time and angle, 64-bit products and sums (UMULL / ADDS+ADC on a Cortex-M3).
+        // The sums cannot wrap for a window shorter than about 10 s (the decoder declares a
+        // stall long before); a wrapped fit of a garbage stream is caught by `speed`.
+        let t = u32::try_from(time_ns.wrapping_sub(self.t0_ns) >> FIT_SHIFT).unwrap_or(u32::MAX);
         let t64 = u64::from(t);
-        self.n += 1;
-        self.st = self.st.saturating_add(t64);
-        self.stt = self.stt.saturating_add(t64 * t64);
-        self.sa = self.sa.saturating_add(u64::from(angle_mdeg));
-        self.sat = self.sat.saturating_add(u64::from(angle_mdeg) * t64);
+        self.n = self.n.wrapping_add(1);
+        self.st = self.st.wrapping_add(t64);
+        self.stt = self.stt.wrapping_add(t64 * t64);
+        self.sa = self.sa.wrapping_add(u64::from(angle_mdeg));
+        self.sat = self.sat.wrapping_add(u64::from(angle_mdeg) * t64);
     }
 
-    /// The slope in mdeg/s, `None` with fewer than three edges or a degenerate fit.
+    /// The slope in mdeg/s, `None` with fewer than three edges, a degenerate fit or sums out
+    /// of range. One 64-bit division (`mdeg / 16 ns -> mdeg / s` is `* 15625 * 4000`).
     fn speed(&self) -> Option<u32> {
         if self.n < 3 {
             return None;
         }
-        let n = i128::from(self.n);
-        let num = n * i128::from(self.sat) - i128::from(self.sa) * i128::from(self.st);
-        let den = n * i128::from(self.stt) - i128::from(self.st) * i128::from(self.st);
+        let n = i64::from(self.n);
+        let (sat, sa, st, stt) = (
+            i64::try_from(self.sat).ok()?,
+            i64::try_from(self.sa).ok()?,
+            i64::try_from(self.st).ok()?,
+            i64::try_from(self.stt).ok()?,
+        );
+        let num = n.checked_mul(sat)?.checked_sub(sa.checked_mul(st)?)?;
+        let den = n.checked_mul(stt)?.checked_sub(st.checked_mul(st)?)?;
+        let den = den / 4000;
         if den <= 0 || num <= 0 {
             return None;
         }
-        // mdeg per 16 ns -> mdeg per s.
-        let v = num * i128::from(1_000_000_000u32 >> FIT_SHIFT) / den;
-        Some(u32::try_from(v).unwrap_or(u32::MAX))
+        let v = num.checked_mul(15_625)? / den;
+        u32::try_from(v).ok()
     }
 }
 
@@ -182,9 +192,15 @@ impl StrokeAcc {
             end_time_ns: end_ns,
             max_speed,
             min_speed,
-            segment_speed: self.fit.speed().unwrap_or_else(|| {
-                speed_mdeg_per_s(window_mdeg, end_ns.saturating_sub(self.start_ns))
-            }),
+            segment_speed: {
+                let ends = speed_mdeg_per_s(window_mdeg, end_ns.saturating_sub(self.start_ns));
+                // The fit, unless it is implausible next to the boundary estimate (a wrapped
+                // sum or a garbage stream): within a factor of 2.
+                match self.fit.speed() {
+                    Some(v) if v / 2 <= ends && ends / 2 <= v => v,
+                    _ => ends,
+                }
+            },
             teeth: self.teeth,
         }
     }
