@@ -17,27 +17,59 @@ const LEARN: u32 = 200;
 
 /// How to read the tables (true of the method, whatever the seeds).
 const NOTES: &str = "## 5. How to read this, and the limits\n\n\
-- The per-event metric is the relative kinetic-energy change between consecutive stroke \
-  windows. On `engine-sim` a misfire's signal in it falls with about the fourth power of the \
-  speed (column `misfire signal` of section 1), while the 0.5 us timer's quantisation noise \
-  on a window's boundary edges, relative to the window's duration, grows with the speed \
-  (column `healthy noise`: a floor of a few hundred ppm): above about 2500 rpm \
-  the misfire is inside the noise and nothing built on segment speeds of this simulator can \
-  detect single events; the thresholds adapt (they are 18 running median absolute \
-  deviations) so that the false-event rate stays near zero instead. A real engine's energy \
-  deficit falls with the square of the speed; whether the simulator's steeper fall is \
-  realistic is a question about its model (Eq 5.22's `k3 = w^2`).\n\
-- The thesis's views (limiting probability, largest diagonal) and the template baseline \
-  cannot see a 1 % misfire in a 1000-revolution window: one state per cycle always names \
-  some cylinder, and 20 extra states in 500 do not beat the cycle-to-cycle noise; their AUC \
-  counts a window as detected only when the faulty cylinder is named. They do isolate a \
-  continuous misfire within a few cycles (section 3).\n\
-- Regulation windows count judged events only: rough road and sync losses make a window \
-  span more than 1000 crank revolutions. Judged events are held one engine cycle before \
-  they are counted, so that a rough-road suspension also withdraws the events just before \
-  the bump; the per-event columns of section 4 are the classifier's immediate flags.\n\
+- **Metric and noise floor.** The per-event metric is the relative kinetic-energy change \
+  between consecutive stroke windows; each window's speed is a least-squares fit through all \
+  of its tooth edges (not two interpolated boundary times), which takes the 0.5 us timer's \
+  share of the noise down by about 2x; the threshold is 18 running median absolute \
+  deviations and at least 8 sigma of the timer's predicted quantisation noise for the \
+  window's duration. On the thesis model this moved the limit of per-event detection from \
+  about 2000 to about 2500 rpm and the 1 % isolation from 2000 to 3000 rpm (part B); above \
+  that its misfire signal (falling about as rpm^-4, column `misfire signal`) is inside the \
+  noise. On the torque-balance engine the signal falls as 1 / w^2 (the energy deficit of a \
+  misfire is the cylinder's work, whatever the speed) and stays 8 - 9 times the healthy \
+  99.9th percentile up to 6000 rpm at light load.\n\
+- **Engine calibration.** The stroke windows start 45 deg after each firing TDC on the \
+  torque-balance engine (90 deg, the monitor's default, on the thesis model): the metric \
+  weighs a combustion's work with a triangle centred on the window boundary, and with 90 deg \
+  a third of a misfire's loss fell into the stroke before it (flagged with it: 86 false \
+  events in 2390 at 4000 rpm, none at 45 deg). The simulator's idle governor (gain 0.5) acts \
+  at idle only (at or below 1000 rpm), and its integration step is 1 deg instead of 0.25 \
+  (edge times within 15 ns of the finer step over 200 cycles; 4x faster).\n\
+- **Idle with frequent misfire.** At idle with the governor, a 20 % misfire of one cylinder \
+  keeps the engine ringing (the governor answers each misfire for several strokes); the \
+  running spread then grows above the misfire signal and most single events are missed \
+  (section A1, 800 rpm); a 1 % misfire (4 % of a cylinder) is still seen in full (A2). \
+  At 800 rpm with load 0.7 or more and at 1000 rpm full load the torque-balance simulator's \
+  engine stalls within a second at 3 % cycle variation (its speed falls under 300 rpm and \
+  the crank decoder rightly loses sync), so those points are not in the tables.\n\
+- **The thesis's views and AUC 0.000.** Checked: not a scoring bug. The named ROC counts a \
+  window only when the method's top cylinder is the faulty one; the thesis's states of the \
+  healthy engine are not uniform even after the profile's peak correction (at 800 rpm on \
+  the thesis model about [157, 144, 107, 92] of 500), so 20 extra states of cylinder 3 in a \
+  1000-revolution window never make it the top one (column `top cylinder`: it is cylinder 1 \
+  or 2 in every window) and the named AUC is 0 by construction. `AUC (own score)` ranks the \
+  windows by the faulty cylinder's own score instead: the thesis views carry little of a \
+  1 % misfire (0.2 - 0.8 depending on the point), the classifier all of it. The thesis \
+  views do isolate a continuous misfire within a few cycles (section 3).\n\
+- **Continuous misfire.** The detector's continuous decision (`misfire::continuous`) comes \
+  from its classifier's flags (8 of a cylinder's last 16 events) on the torque-balance engine \
+  at every speed; its mean-loss and thesis-state views exist for misfires the single events \
+  cannot resolve (the thesis model above 3000 rpm), where they fire or not as part B shows.\n\
+- **Rough road.** The crank signal alone suspends almost everything on a rough road of this \
+  severity (load torque per stroke with sd 50 % of the mean indicated torque moves every \
+  stroke by a large part of a misfire's signal): a misfire cannot be told from a load dip \
+  there, and suspending is what the regulations allow. An ECU that knows the road is rough \
+  (ABS wheel speeds) calls `Detector::set_rough_road(true)`: then nothing is judged or \
+  counted. Regulation windows count judged events only, so a window spans more than 1000 \
+  crank revolutions when events are suspended. Judged events are held one engine cycle \
+  before they are counted, so a suspension also withdraws the events just before it; \
+  `flagged` columns are the classifier's immediate flags, `counted` what the windows saw.\n\
+- **Window counts.** Healthy windows: 100 at idle (one engine) and 10 at each other point of \
+  the torque-balance engine (20 on the thesis model); \
+  the first and last window of each run are partial or the detector's first 1000 \
+  revolutions, which is why 99 or 9 complete windows are judged.\n\
 - The CUSUM's run lengths are exact for independent flags at the given rate; the measured \
-  false-flag rate of the healthy windows is in section 2.\n\n";
+  false-flag rates are in sections 1 and 2.\n\n";
 
 struct Ctx {
     quick: bool,
