@@ -23,8 +23,8 @@ const NOTES: &str = "## 5. How to read this, and the limits\n\n\
   share of the noise down by about 2x; the threshold is 18 running median absolute \
   deviations and at least 8 sigma of the timer's predicted quantisation noise for the \
   window's duration. On the thesis model this moved the limit of per-event detection from \
-  about 2000 to about 2500 rpm and the 1 % isolation from 2000 to 3000 rpm (part B); above \
-  that its misfire signal (falling about as rpm^-4, column `misfire signal`) is inside the \
+  about 2000 rpm (90 %) to 3000 rpm (94 %) and the 1 % isolation from 2000 to 3000 rpm (part \
+  B); above that its misfire signal (falling about as rpm^-4, column `misfire signal`) is inside the \
   noise. On the torque-balance engine the signal falls as 1 / w^2 (the energy deficit of a \
   misfire is the cylinder's work, whatever the speed) and stays 8 - 9 times the healthy \
   99.9th percentile up to 6000 rpm at light load.\n\
@@ -38,7 +38,8 @@ const NOTES: &str = "## 5. How to read this, and the limits\n\n\
 - **Idle with frequent misfire.** At idle with the governor, a 20 % misfire of one cylinder \
   keeps the engine ringing (the governor answers each misfire for several strokes); the \
   running spread then grows above the misfire signal and most single events are missed \
-  (section A1, 800 rpm); a 1 % misfire (4 % of a cylinder) is still seen in full (A2). \
+  (section A1, 800 rpm; at load 0.5 almost everything is suspended); a 1 % misfire (4 % of \
+  a cylinder) is still seen in full (A2). \
   At 800 rpm with load 0.7 or more and at 1000 rpm full load the torque-balance simulator's \
   engine stalls within a second at 3 % cycle variation (its speed falls under 300 rpm and \
   the crank decoder rightly loses sync), so those points are not in the tables.\n\
@@ -49,7 +50,8 @@ const NOTES: &str = "## 5. How to read this, and the limits\n\n\
   1000-revolution window never make it the top one (column `top cylinder`: it is cylinder 1 \
   or 2 in every window) and the named AUC is 0 by construction. `AUC (own score)` ranks the \
   windows by the faulty cylinder's own score instead: the thesis views carry little of a \
-  1 % misfire (0.2 - 0.8 depending on the point), the classifier all of it. The thesis \
+  1 % misfire (0.03 - 0.75 depending on the point, 0.5 = none; some are below 0.5 because \
+  a misfire's recovery strokes add states to other cylinders), the classifier all of it. The thesis \
   views do isolate a continuous misfire within a few cycles (section 3).\n\
 - **Continuous misfire.** The detector's continuous decision (`misfire::continuous`) comes \
   from its classifier's flags (8 of a cylinder's last 16 events) on the torque-balance engine \
