@@ -9,8 +9,20 @@
 //!
 //! # Commands and replies (spaces in commands are ignored, as for AT commands)
 //! - `OBKI`: identity, one line `OBDKIT TAP 1`.
-//! - `OBKT`: stream crank tooth events, one line each, until any character is received:
-//!   `T tttttttt nnnn`: time in µs (low 32 bits, hex) and tooth index (hex).
+//! - `OBKT`: stream the capture's edges in time order, one line each, until any character
+//!   is received:
+//!   - `T tttttttt nnnn`: a crank tooth: time in µs (low 32 bits, hex) and tooth index or
+//!     running crank-edge counter (hex, wraps at 2^16).
+//!   - `C tttttttt nnnn`: a cam (phase) edge, one per engine cycle: time in µs (low 32
+//!     bits, hex, the same time base as the teeth) and a running cam-edge counter (hex,
+//!     wraps at 2^16).
+//!   - `I tttttttt c`: an igniter pulse of cylinder `c` (1-based, one hex digit), for boards
+//!     that tap an igniter instead of a cam sensor.
+//!
+//!   All three lines are three space-separated fields with a one-letter tag. A host that
+//!   knows only `T` lines skips `C` / `I` lines as it skips any line it does not parse (the
+//!   echo, `BUFFER FULL`); a dongle that has no cam input never sends them, and the host's
+//!   monitor then has no phase (status `NoPhase`) until it gets one from elsewhere.
 //! - `OBKM`: the monitor's latest per-cylinder results, one line each, then the prompt
 //!   (`NO DATA` when there are none): `M c pppp nnnnnnnn`: cylinder (1-based, hex digit),
 //!   misfire probability in 1/10000 (hex), misfires counted (hex).
@@ -31,6 +43,23 @@ pub struct ToothRecord {
     pub tooth: u16,
 }
 
+/// One edge of the tap's stream: a crank tooth, a cam edge or an igniter pulse, in the
+/// time order the capture saw them (`OBKT`, see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TapEdge {
+    /// A crank tooth (`T` line).
+    Crank(ToothRecord),
+    /// A cam edge (`C` line); `tooth` is the running cam-edge counter.
+    Cam(ToothRecord),
+    /// An igniter pulse (`I` line).
+    Ignition {
+        /// When the pulse was seen.
+        time: Instant,
+        /// Cylinder number, 1-based (1-15).
+        cylinder: u8,
+    },
+}
+
 /// One cylinder's monitor result.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CylinderRecord {
@@ -44,9 +73,15 @@ pub struct CylinderRecord {
 
 /// Where the tap's data comes from (the firmware implements it over the misfire monitor).
 pub trait TapSource {
-    /// The next tooth event not yet streamed, if any.
+    /// The next tooth event not yet streamed, if any (a source with crank teeth only).
     fn next_tooth(&mut self) -> Option<ToothRecord> {
         None
+    }
+    /// The next edge (crank, cam or igniter) not yet streamed, oldest first. The default
+    /// streams [`next_tooth`](Self::next_tooth) as crank edges, so a crank-only source needs
+    /// nothing more.
+    fn next_edge(&mut self) -> Option<TapEdge> {
+        self.next_tooth().map(TapEdge::Crank)
     }
     /// The next per-cylinder result not yet reported, if any.
     fn next_cylinder(&mut self) -> Option<CylinderRecord> {
@@ -105,6 +140,20 @@ pub enum TapLine {
         /// Tooth index.
         tooth: u16,
     },
+    /// `C ...`: a cam edge.
+    Cam {
+        /// Time in µs, low 32 bits.
+        time_low: u32,
+        /// Running cam-edge counter.
+        edge: u16,
+    },
+    /// `I ...`: an igniter pulse.
+    Ignition {
+        /// Time in µs, low 32 bits.
+        time_low: u32,
+        /// Cylinder number, 1-based (1-15; 0 is refused).
+        cylinder: u8,
+    },
     /// `M ...`.
     Cylinder(CylinderRecord),
 }
@@ -117,7 +166,9 @@ fn hex_field(f: &[u8], n: usize) -> Option<u32> {
         .try_fold(0u32, |a, c| Some(a << 4 | digit_value(*c)? as u32))
 }
 
-/// Read one tap output line.
+/// Read one tap output line (the grammar in the module documentation): `None` for any
+/// line that is not exactly one of them (wrong tag, field width, non-hex digit, extra field,
+/// cylinder 0), so garbage is skipped, never trusted.
 pub fn parse_tap_line(line: &[u8]) -> Option<TapLine> {
     let mut f = crate::reply::status::trim(line).split(|c| *c == b' ');
     match f.next()? {
@@ -127,6 +178,21 @@ pub fn parse_tap_line(line: &[u8]) -> Option<TapLine> {
             f.next()
                 .is_none()
                 .then_some(TapLine::Tooth { time_low, tooth })
+        }
+        b"C" => {
+            let time_low = hex_field(f.next()?, 8)?;
+            let edge = hex_field(f.next()?, 4)? as u16;
+            f.next()
+                .is_none()
+                .then_some(TapLine::Cam { time_low, edge })
+        }
+        b"I" => {
+            let time_low = hex_field(f.next()?, 8)?;
+            let cylinder = hex_field(f.next()?, 1)? as u8;
+            (cylinder != 0 && f.next().is_none()).then_some(TapLine::Ignition {
+                time_low,
+                cylinder,
+            })
         }
         b"M" => {
             let cylinder = hex_field(f.next()?, 1)? as u8;
@@ -150,6 +216,44 @@ pub fn write_tooth(out: &mut crate::dongle::output::Output, r: &ToothRecord) {
     write_hex(out, r.time.as_micros() as u32, 8);
     out.raw(b" ");
     write_hex(out, r.tooth as u32, 4);
+}
+
+/// Write the line of one stream edge (`T`, `C` or `I`, without the line end). An igniter
+/// cylinder outside 1-15 is written as its low hex digit (the source's bug, not a panic).
+pub fn write_edge(out: &mut crate::dongle::output::Output, e: &TapEdge) {
+    match e {
+        TapEdge::Crank(r) => write_tooth(out, r),
+        TapEdge::Cam(r) => {
+            out.raw(b"C ");
+            write_hex(out, r.time.as_micros() as u32, 8);
+            out.raw(b" ");
+            write_hex(out, r.tooth as u32, 4);
+        }
+        TapEdge::Ignition { time, cylinder } => {
+            out.raw(b"I ");
+            write_hex(out, time.as_micros() as u32, 8);
+            out.raw(b" ");
+            write_hex(out, *cylinder as u32 & 0xF, 1);
+        }
+    }
+}
+
+/// The line a stream edge parses back to (what the host reads from [`write_edge`]'s line).
+pub fn edge_line(e: &TapEdge) -> TapLine {
+    match e {
+        TapEdge::Crank(r) => TapLine::Tooth {
+            time_low: r.time.as_micros() as u32,
+            tooth: r.tooth,
+        },
+        TapEdge::Cam(r) => TapLine::Cam {
+            time_low: r.time.as_micros() as u32,
+            edge: r.tooth,
+        },
+        TapEdge::Ignition { time, cylinder } => TapLine::Ignition {
+            time_low: time.as_micros() as u32,
+            cylinder: *cylinder & 0xF,
+        },
+    }
 }
 
 /// Write a cylinder line (without the line end).
@@ -205,5 +309,37 @@ mod tests {
             })
         );
         assert_eq!(parse_tap_line(b"T 1 2"), None);
+    }
+
+    #[test]
+    fn cam_and_igniter_lines_round_trip() {
+        let edges = [
+            TapEdge::Cam(ToothRecord {
+                time: Instant(0x1_0000_0123),
+                tooth: 0xBEEF,
+            }),
+            TapEdge::Ignition {
+                time: Instant(77),
+                cylinder: 12,
+            },
+            TapEdge::Crank(ToothRecord {
+                time: Instant(5),
+                tooth: 1,
+            }),
+        ];
+        let want: [&[u8]; 3] = [b"C 00000123 BEEF", b"I 0000004D C", b"T 00000005 0001"];
+        for (e, w) in edges.iter().zip(want) {
+            let mut out = crate::dongle::output::Output::default();
+            write_edge(&mut out, e);
+            let mut buf = [0u8; 64];
+            let n = out.drain_into(&mut buf);
+            assert_eq!(&buf[..n], w);
+            assert_eq!(parse_tap_line(&buf[..n]), Some(edge_line(e)));
+        }
+        // Cylinder 0, a short time, an extra field, a lower-case tag: refused.
+        assert_eq!(parse_tap_line(b"I 0000004D 0"), None);
+        assert_eq!(parse_tap_line(b"C 0123 BEEF"), None);
+        assert_eq!(parse_tap_line(b"C 00000123 BEEF 1"), None);
+        assert_eq!(parse_tap_line(b"c 00000123 BEEF"), None);
     }
 }

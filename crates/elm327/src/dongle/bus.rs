@@ -39,8 +39,20 @@ pub enum BusFault {
     Feedback,
 }
 
+/// What [`ObdBus::start_init`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InitStart {
+    /// The bus is ready for `protocol` already (CAN: the bit rate is set; a K-line session
+    /// that is still open).
+    Done,
+    /// The initialisation runs on the bus; its result comes back through
+    /// [`Interpreter::on_bus_init`](super::Interpreter::on_bus_init).
+    Pending,
+}
+
 /// The vehicle bus as the interpreter sees it. Calls return at once: the bus queues the
-/// frame; received frames come back later through `Interpreter::on_frame`.
+/// frame; received frames come back later through `Interpreter::on_frame`, and a K-line
+/// initialisation's result through `Interpreter::on_bus_init`.
 pub trait ObdBus {
     /// Queue `frame` on `protocol`'s bus.
     fn transmit(
@@ -50,9 +62,25 @@ pub trait ObdBus {
         now: Instant,
     ) -> Result<(), BusFault>;
 
-    /// Initialise a K-line / J1850 protocol before its first request (ISO 9141-2 5-baud
-    /// init, ISO 14230-2 fast init). Returns once the bus is initialised or failed.
-    fn init(&mut self, protocol: Protocol, now: Instant) -> Result<(), BusFault>;
+    /// Start initialising a K-line / J1850 protocol before its first request (ISO 9141-2
+    /// §5.2 5-baud init, ISO 14230-2 §5.2.4.2.3 fast init). Returns at once: `Done` when the
+    /// bus needs no waiting, `Pending` when the bus will report the result later through
+    /// `Interpreter::on_bus_init` (a 5-baud init takes about 2.5 s), or the fault that
+    /// prevents starting. [`close`](Self::close) aborts an initialisation in progress.
+    ///
+    /// The default runs [`init`](Self::init), for buses whose initialisation completes
+    /// within the call.
+    fn start_init(&mut self, protocol: Protocol, now: Instant) -> Result<InitStart, BusFault> {
+        self.init(protocol, now).map(|()| InitStart::Done)
+    }
+
+    /// An initialisation that completes within the call (a bus with nothing to wait for);
+    /// only called through the default [`start_init`](Self::start_init). A bus that
+    /// implements `start_init` need not implement this (the default: `Unsupported`).
+    fn init(&mut self, protocol: Protocol, now: Instant) -> Result<(), BusFault> {
+        let _ = (protocol, now);
+        Err(BusFault::Unsupported)
+    }
 
     /// Close the protocol (`AT PC`, a protocol change, a reset).
     fn close(&mut self);

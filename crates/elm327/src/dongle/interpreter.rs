@@ -5,7 +5,7 @@
 use heapless::Vec;
 use obd_wire::{CanFrame, CanId, Duration, Instant};
 
-use super::bus::{BusFault, ObdBus, RxFrame, TxFrame};
+use super::bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame};
 use super::output::Output;
 use super::settings::Settings;
 use crate::at::{AtCommand, HeaderBytes};
@@ -13,7 +13,7 @@ use crate::hex::{digit_value, nibble};
 use crate::protocol::{Family, Protocol, SEARCH_ORDER};
 use crate::reply::assemble::{j1850_crc, sum_check};
 use crate::reply::status::AdapterError;
-use crate::tap::{TAP_IDENTITY, TapCommand, TapSource, write_cylinder, write_tooth};
+use crate::tap::{TAP_IDENTITY, TapCommand, TapSource, write_cylinder, write_edge};
 
 /// The version line `AT Z`, `AT WS` and `AT I` print: the string apps look for.
 pub const IDENTITY: &str = "ELM327 v1.5";
@@ -27,6 +27,27 @@ const STREAM_RESERVE: usize = 64;
 const STREAM_PERIOD: Duration = Duration::from_millis(5);
 /// Multi-frame messages tracked at once for the response count.
 const MAX_OPEN: usize = 8;
+/// The interpreter's own bound on a bus initialisation it waits for
+/// ([`Interpreter::on_bus_init`]): the ISO 9141-2 §5.3.1 5-baud init (W5 0.3 s, 2 s of
+/// address, W1..W4 under 0.4 s) is under 3 s, the ISO 14230-2 fast init under 0.5 s; a bus
+/// that has not answered by then failed (`BUS INIT: ...ERROR`).
+pub const INIT_TIMEOUT: Duration = Duration::from_secs(5);
+/// `BUS INIT: ...` prints its three dots one at a time while the bus initialises, this far
+/// apart (the last one at the latest when the result comes).
+pub const INIT_DOT_PERIOD: Duration = Duration::from_millis(800);
+/// Dots of `BUS INIT: ...`.
+const INIT_DOTS: u8 = 3;
+
+/// A bus initialisation the interpreter waits for.
+#[derive(Debug, Clone, Copy)]
+struct InitWait {
+    /// Give up at this time.
+    deadline: Instant,
+    /// Print the next dot at this time.
+    next_dot: Instant,
+    /// Dots printed so far (only when not searching).
+    dots: u8,
+}
 
 #[derive(Debug)]
 struct Request {
@@ -40,6 +61,8 @@ struct Request {
     messages: u8,
     frames: u16,
     open: Vec<(u32, i16), MAX_OPEN>,
+    /// Waiting for [`Interpreter::on_bus_init`] on `protocol`.
+    init: Option<InitWait>,
 }
 
 #[derive(Debug)]
@@ -150,6 +173,15 @@ impl Interpreter {
     /// When [`poll`](Self::poll) must be called next (a response timeout or a stream tick).
     pub fn poll_at(&self) -> Option<Instant> {
         match &self.mode {
+            Mode::Request(Request {
+                init: Some(w),
+                searching,
+                ..
+            }) => Some(if *searching || w.dots >= INIT_DOTS {
+                w.deadline
+            } else {
+                w.deadline.min(w.next_dot)
+            }),
             Mode::Request(r) => Some(r.deadline),
             Mode::TapTeeth(t) | Mode::TapMonitor(t) => Some(*t),
             Mode::Idle | Mode::Monitor => None,
@@ -160,8 +192,15 @@ impl Interpreter {
     pub fn receive<E: ObdBus + TapSource>(&mut self, input: &[u8], now: Instant, env: &mut E) {
         for &b in input {
             if !self.is_idle() {
-                // Any character stops a running operation (data sheet: "STOPPED").
-                if matches!(self.mode, Mode::Request(_)) {
+                // Any character stops a running operation (data sheet: "STOPPED"), a bus
+                // initialisation included (the bus abandons it).
+                if let Mode::Request(r) = &self.mode {
+                    if let Some(w) = r.init {
+                        env.close();
+                        if !r.searching {
+                            self.print_dots(w.dots);
+                        }
+                    }
                     self.out.line(AdapterError::Stopped.text().as_bytes());
                 }
                 self.mode = Mode::Idle;
@@ -436,11 +475,71 @@ impl Interpreter {
             messages: 0,
             frames: 0,
             open: Vec::new(),
+            init: None,
         });
         self.try_next(now, env);
     }
 
-    /// Send the request on the next candidate protocol, or give up.
+    /// The rest of `BUS INIT: ...`'s dots, `printed` of them being out already.
+    fn print_dots(&mut self, printed: u8) {
+        for _ in printed..INIT_DOTS {
+            self.out.raw(b".");
+        }
+    }
+
+    /// The bus reports the result of the initialisation it started when
+    /// [`ObdBus::start_init`] answered [`InitStart::Pending`]. The interpreter prints
+    /// `OK` or `ERROR` after `BUS INIT: ...` (nothing while searching), then sends the request
+    /// with its response timeout starting at `now`; a failure while searching goes on to the
+    /// next protocol. A result nobody waits for (the init was stopped or timed out) is
+    /// ignored.
+    pub fn on_bus_init<E: ObdBus>(
+        &mut self,
+        result: Result<(), BusFault>,
+        now: Instant,
+        env: &mut E,
+    ) {
+        let Mode::Request(r) = &mut self.mode else {
+            return;
+        };
+        let Some(w) = r.init.take() else { return };
+        let searching = r.searching;
+        if !searching {
+            self.print_dots(w.dots);
+        }
+        self.after_init(result, searching, now, env);
+    }
+
+    /// An initialisation ended: print the verdict, then send or go on.
+    fn after_init<E: ObdBus>(
+        &mut self,
+        result: Result<(), BusFault>,
+        searching: bool,
+        now: Instant,
+        env: &mut E,
+    ) {
+        if !searching {
+            self.out.line(if result.is_ok() { b"OK" } else { b"ERROR" });
+        }
+        match result {
+            Ok(()) => {
+                if !self.send(now, env) {
+                    self.try_next(now, env);
+                }
+            }
+            Err(_) if searching => {
+                env.close();
+                self.try_next(now, env);
+            }
+            Err(_) => {
+                env.close();
+                self.finish();
+            }
+        }
+    }
+
+    /// Send the request on the next candidate protocol (initialising it first if it needs
+    /// it), or give up.
     fn try_next<E: ObdBus>(&mut self, now: Instant, env: &mut E) {
         loop {
             let Mode::Request(r) = &mut self.mode else {
@@ -454,46 +553,78 @@ impl Interpreter {
             r.protocol = p;
             if p.needs_init() && self.active != Some(p) {
                 if !searching {
-                    self.out.raw(b"BUS INIT: ...");
+                    self.out.raw(b"BUS INIT: ");
                 }
-                let res = env.init(p, now);
-                if !searching {
-                    self.out.line(if res.is_ok() { b"OK" } else { b"ERROR" });
-                }
-                if res.is_err() {
-                    if searching {
-                        continue;
+                match env.start_init(p, now) {
+                    Ok(InitStart::Pending) => {
+                        let dots = u8::from(!searching);
+                        if dots > 0 {
+                            self.out.raw(b".");
+                        }
+                        if let Mode::Request(r) = &mut self.mode {
+                            r.init = Some(InitWait {
+                                deadline: now + INIT_TIMEOUT,
+                                next_dot: now + INIT_DOT_PERIOD,
+                                dots,
+                            });
+                        }
+                        return;
                     }
-                    return self.finish();
+                    Ok(InitStart::Done) => {
+                        if !searching {
+                            self.print_dots(0);
+                        }
+                        return self.after_init(Ok(()), searching, now, env);
+                    }
+                    Err(f) => {
+                        if !searching {
+                            self.print_dots(0);
+                        }
+                        return self.after_init(Err(f), searching, now, env);
+                    }
                 }
             }
-            let Mode::Request(r) = &mut self.mode else {
+            if self.send(now, env) {
                 return;
-            };
-            let mut buf: Vec<u8, 16> = Vec::new();
-            let frame = match request_frame(&self.settings, p, &r.data, &mut buf) {
-                Some(f) => f,
-                None => {
-                    if searching {
-                        continue;
-                    }
-                    return self.error(AdapterError::Unknown);
+            }
+        }
+    }
+
+    /// Send the request on the current protocol; false if the search should go on to the
+    /// next candidate (the request could not be framed or sent there).
+    fn send<E: ObdBus>(&mut self, now: Instant, env: &mut E) -> bool {
+        let Mode::Request(r) = &mut self.mode else {
+            return true;
+        };
+        let p = r.protocol;
+        let searching = r.searching;
+        let mut buf: Vec<u8, 16> = Vec::new();
+        let frame = match request_frame(&self.settings, p, &r.data, &mut buf) {
+            Some(f) => f,
+            None => {
+                if searching {
+                    return false;
                 }
-            };
-            match env.transmit(p, frame, now) {
-                Ok(()) => {
-                    r.sent_at = now;
-                    r.deadline = now + self.settings.response_timeout();
-                    r.messages = 0;
-                    r.frames = 0;
-                    r.open.clear();
-                    if !self.settings.responses {
-                        self.finish();
-                    }
-                    return;
+                self.error(AdapterError::Unknown);
+                return true;
+            }
+        };
+        match env.transmit(p, frame, now) {
+            Ok(()) => {
+                r.sent_at = now;
+                r.deadline = now + self.settings.response_timeout();
+                r.messages = 0;
+                r.frames = 0;
+                r.open.clear();
+                if !self.settings.responses {
+                    self.finish();
                 }
-                Err(_) if searching => continue,
-                Err(f) => return self.error(fault_error(f)),
+                true
+            }
+            Err(_) if searching => false,
+            Err(f) => {
+                self.error(fault_error(f));
+                true
             }
         }
     }
@@ -501,6 +632,24 @@ impl Interpreter {
     /// Time passed: a response timeout or a stream tick.
     pub fn poll<E: ObdBus + TapSource>(&mut self, now: Instant, env: &mut E) {
         match &mut self.mode {
+            Mode::Request(r) if r.init.is_some() => {
+                let Some(w) = r.init.as_mut() else { return };
+                if now >= w.deadline {
+                    // The bus never reported: the initialisation failed.
+                    let dots = w.dots;
+                    let searching = r.searching;
+                    r.init = None;
+                    if !searching {
+                        self.print_dots(dots);
+                    }
+                    return self.after_init(Err(BusFault::InitFailed), searching, now, env);
+                }
+                if !r.searching && w.dots < INIT_DOTS && now >= w.next_dot {
+                    w.dots += 1;
+                    w.next_dot = now + INIT_DOT_PERIOD;
+                    self.out.raw(b".");
+                }
+            }
             Mode::Request(r) if now >= r.deadline => {
                 if r.frames > 0 {
                     self.finish();
@@ -515,8 +664,8 @@ impl Interpreter {
             Mode::TapTeeth(next) if now >= *next => {
                 *next = now + STREAM_PERIOD;
                 while self.out.free() >= STREAM_RESERVE {
-                    let Some(t) = env.next_tooth() else { return };
-                    write_tooth(&mut self.out, &t);
+                    let Some(e) = env.next_edge() else { return };
+                    write_edge(&mut self.out, &e);
                     self.out.eol();
                 }
                 self.error(AdapterError::BufferFull);
@@ -546,6 +695,8 @@ impl Interpreter {
                     RxFrame::NonCan(b) => self.print_non_can(b, true),
                 }
             }
+            // Nothing is listened to while the bus initialises.
+            Mode::Request(r) if r.init.is_some() => {}
             Mode::Request(r) => {
                 let protocol = r.protocol;
                 let accepted = match frame {

@@ -7,6 +7,6 @@ pub mod interpreter;
 pub mod output;
 pub mod settings;
 
-pub use bus::{BusFault, ObdBus, RxFrame, TxFrame};
-pub use interpreter::{DESCRIPTION, IDENTITY, Interpreter};
+pub use bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame};
+pub use interpreter::{DESCRIPTION, IDENTITY, INIT_DOT_PERIOD, INIT_TIMEOUT, Interpreter};
 pub use settings::Settings;
