@@ -8,7 +8,7 @@ use crate::dongle::{BusFault, Interpreter, ObdBus, RxFrame, TxFrame};
 use crate::protocol::{ALL, Protocol};
 use crate::reply::values::{parse_dp, parse_dpn, parse_identity, parse_voltage};
 use crate::reply::{ReplyFormat, classify, lines, parse_response};
-use crate::tap::{TapSource, parse_tap_line};
+use crate::tap::{TapEdge, TapLine, TapSource, ToothRecord, edge_line, parse_tap_line, write_edge};
 
 /// The reply grammar on arbitrary bytes: the first two bytes choose the session format,
 /// the rest is the reply. Also checks that every line the AT grammar accepts survives an
@@ -35,11 +35,36 @@ pub fn reply(data: &[u8]) {
         let _ = parse_voltage(line);
         let _ = parse_dpn(line);
         let _ = parse_dp(line);
-        let _ = parse_tap_line(line);
+        if let Some(l) = parse_tap_line(line) {
+            tap_line_round_trip(l);
+        }
         if let Ok(cmd) = AtCommand::parse(line) {
             assert_eq!(AtCommand::parse(cmd.encode().as_bytes()), Ok(cmd));
         }
     }
+}
+
+/// A parsed stream line written back by the dongle's writer parses to the same line.
+fn tap_line_round_trip(l: TapLine) {
+    let rec = |t: u32, n: u16| ToothRecord {
+        time: Instant(u64::from(t)),
+        tooth: n,
+    };
+    let edge = match l {
+        TapLine::Tooth { time_low, tooth } => TapEdge::Crank(rec(time_low, tooth)),
+        TapLine::Cam { time_low, edge } => TapEdge::Cam(rec(time_low, edge)),
+        TapLine::Ignition { time_low, cylinder } => TapEdge::Ignition {
+            time: Instant(u64::from(time_low)),
+            cylinder,
+        },
+        TapLine::Cylinder(_) => return,
+    };
+    assert_eq!(edge_line(&edge), l);
+    let mut out = crate::dongle::output::Output::default();
+    write_edge(&mut out, &edge);
+    let mut buf = [0u8; 32];
+    let n = out.drain_into(&mut buf);
+    assert_eq!(parse_tap_line(&buf[..n]), Some(l));
 }
 
 /// A bus that accepts everything on CAN 11/500 and answers nothing by itself.

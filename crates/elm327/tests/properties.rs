@@ -15,6 +15,30 @@ use elm327::reply::{ReplyFormat, parse_response};
 use obd_wire::{Duration, Instant};
 use proptest::prelude::*;
 
+/// A tap source with one edge and a bus with nothing on it.
+struct OneEdge(Option<elm327::tap::TapEdge>);
+
+impl elm327::tap::TapSource for OneEdge {
+    fn next_edge(&mut self) -> Option<elm327::tap::TapEdge> {
+        self.0.take()
+    }
+}
+
+impl elm327::dongle::ObdBus for OneEdge {
+    fn transmit(
+        &mut self,
+        _: Protocol,
+        _: elm327::dongle::TxFrame<'_>,
+        _: Instant,
+    ) -> Result<(), elm327::dongle::BusFault> {
+        Err(elm327::dongle::BusFault::Unsupported)
+    }
+    fn close(&mut self) {}
+    fn supply_millivolts(&mut self) -> Option<u32> {
+        None
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
 
@@ -31,6 +55,40 @@ proptest! {
         let mut data = vec![fmt.0, fmt.1];
         data.extend_from_slice(text.as_bytes());
         elm327::fuzz_entry::reply(&data);
+    }
+
+    #[test]
+    fn tap_lines_never_panic_and_round_trip(
+        text in "([TCIM] ?[0-9A-Fa-f]{0,9} ?[0-9A-F]{0,5}( [0-9A-F]{1,8})?|[ -~]{0,20})(\r[TCI] [0-9A-F]{8} [0-9A-F]{1,4}){0,4}",
+    ) {
+        let mut data = vec![0, 0];
+        data.extend_from_slice(text.as_bytes());
+        // The reply entry parses every line as a tap line too and checks the round trip.
+        elm327::fuzz_entry::reply(&data);
+    }
+
+    #[test]
+    fn every_stream_edge_is_written_as_a_line_that_parses_back(
+        kind in 0u8..3, t in any::<u64>(), n in any::<u16>(), cyl in 1u8..16,
+    ) {
+        use elm327::tap::{TapEdge, ToothRecord, edge_line, parse_tap_line};
+        let rec = ToothRecord { time: Instant(t), tooth: n };
+        let e = match kind {
+            0 => TapEdge::Crank(rec),
+            1 => TapEdge::Cam(rec),
+            _ => TapEdge::Ignition { time: Instant(t), cylinder: cyl },
+        };
+        let mut i = elm327::dongle::Interpreter::new();
+        let mut src = OneEdge(Some(e));
+        i.receive(b"ATE0\rOBKT\r", Instant(0), &mut src);
+        i.poll(Instant(0), &mut src);
+        let mut buf = [0u8; 256];
+        let n = i.read_output(&mut buf);
+        // After the prompt of `ATE0`: the streamed line.
+        let text = &buf[..n];
+        let start = text.iter().rposition(|c| *c == b'>').map_or(0, |p| p + 1);
+        let line = text[start..].strip_suffix(b"\r").expect("a whole streamed line");
+        prop_assert_eq!(parse_tap_line(line), Some(edge_line(&e)));
     }
 
     #[test]
