@@ -3,8 +3,8 @@
 //! whatever happened (host bytes, tooth events, time).
 
 use elm327::Protocol;
-use elm327::dongle::{BusFault, Interpreter, ObdBus, RxFrame, TxFrame};
-use elm327::tap::{CylinderRecord, TapSource, ToothRecord};
+use elm327::dongle::{BusFault, InitStart, Interpreter, ObdBus, RxFrame, TxFrame};
+use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord};
 use misfire::ToothEvent;
 use misfire::monitor::Monitor;
 use obd_wire::Instant;
@@ -47,17 +47,17 @@ impl<P: CanPort, const N: usize, K: KLinePort> ObdBus for Env<P, N, K> {
             _ => Err(BusFault::Unsupported),
         }
     }
-    fn init(&mut self, protocol: Protocol, now: Instant) -> Result<(), BusFault> {
+    fn start_init(&mut self, protocol: Protocol, now: Instant) -> Result<InitStart, BusFault> {
         if protocol.can_bitrate().is_some() {
             if let Some(k) = &mut self.kline {
                 k.close();
             }
-            return self.bus.init(protocol, now);
+            return self.bus.start_init(protocol, now);
         }
         match &mut self.kline {
             Some(k) if protocol.needs_init() => {
                 self.bus.close();
-                k.init(protocol, now)
+                k.start_init(protocol, now)
             }
             _ => Err(BusFault::Unsupported),
         }
@@ -76,6 +76,9 @@ impl<P: CanPort, const N: usize, K: KLinePort> ObdBus for Env<P, N, K> {
 impl<P, const N: usize, K> TapSource for Env<P, N, K> {
     fn next_tooth(&mut self) -> Option<ToothRecord> {
         self.tap.next_tooth()
+    }
+    fn next_edge(&mut self) -> Option<TapEdge> {
+        self.tap.next_edge()
     }
     fn next_cylinder(&mut self) -> Option<CylinderRecord> {
         self.tap.next_cylinder()
@@ -142,6 +145,10 @@ impl<P: CanPort, const N: usize, K: KLinePort> Dongle<P, N, K> {
         let mut kline_at = None;
         if let Some(k) = &mut self.env.kline {
             kline_at = k.service();
+            // A K-line initialisation ended: the interpreter sends its request now.
+            if let Some(result) = k.take_init_result() {
+                self.interp.on_bus_init(result, now, &mut self.env);
+            }
         }
         for _ in 0..crate::kline_bus::RX_FRAMES {
             let Some(f) = self.env.kline.as_mut().and_then(|k| k.next_frame()) else {

@@ -3,17 +3,22 @@
 //! `obd_kline` tester core (initialisation, paced requests, echo removal, response
 //! collection, keep-alive; ISO 9141-2 §5, ISO 14230-2 §5, ISO 14230-4 §5-6).
 //!
-//! The interpreter's contract makes [`ObdBus::init`] blocking; this bus also runs a request
-//! to its end (P2 silence after the last response, SAE J1979 §5.2) inside
-//! [`ObdBus::transmit`], because the interpreter starts its response timeout at the time it
-//! passed in, which is before a K-line exchange (P3 + paced request bytes + P2) has even
-//! begun. Both loops wait on the port's own clock and end within the tester's bounded
-//! timeouts, with a step and time guard on top. The collected responses come back, rebuilt
-//! as whole frames (header, data, checksum), through [`KLineObdBus::next_frame`]; between
-//! requests [`KLineObdBus::service`] keeps the session alive.
+//! The initialisation does not block: [`ObdBus::start_init`] starts the tester's 5-baud or
+//! fast init and answers `Pending`; [`KLineObdBus::service`] drives it on the port's clock
+//! and [`KLineObdBus::take_init_result`] hands the result to the caller, which passes it to
+//! `Interpreter::on_bus_init` (the interpreter starts the request's response timeout then).
+//! A request, however, still runs to its end (P2 silence after the last response, SAE J1979
+//! §5.2) inside [`ObdBus::transmit`]: the P3 wait and the paced request bytes come before the
+//! ECU can answer, and the exchange's echo and busy errors map onto `FB ERROR` / `BUS BUSY`
+//! only as `transmit`'s result. That loop waits on the port's own clock and ends within the
+//! tester's bounded timeouts, with a step and time guard on top; a session lost since the
+//! last request (keep-alive unanswered) is re-initialised inside it the same way. The
+//! collected responses come back, rebuilt as whole frames (header, data, checksum), through
+//! [`KLineObdBus::next_frame`]; between requests [`KLineObdBus::service`] keeps the session
+//! alive.
 
 use elm327::Protocol;
-use elm327::dongle::{BusFault, ObdBus, TxFrame};
+use elm327::dongle::{BusFault, InitStart, ObdBus, TxFrame};
 use heapless::{Deque, Vec};
 use obd_kline::frame::{
     ISO9141_REQUEST_PRIORITY, ISO9141_REQUEST_TARGET, ISO9141_RESPONSE_PRIORITY,
@@ -32,8 +37,9 @@ pub const MAX_RX_DATA: usize = 16;
 pub const MAX_RX_FRAME: usize = 4 + MAX_RX_DATA + 1;
 /// Response frames held between a request and the interpreter taking them.
 pub const RX_FRAMES: usize = 8;
-/// Longest blocking initialisation: W5 + the 2 s address + W1..W4 maxima is under 3 s
-/// (ISO 9141-2 §5.3.1); the tester's own timeouts end it earlier.
+/// Longest initialisation: W5 + the 2 s address + W1..W4 maxima is under 3 s
+/// (ISO 9141-2 §5.3.1); the tester's own timeouts end it earlier. (Under the interpreter's
+/// own bound, `elm327::dongle::INIT_TIMEOUT`.)
 pub const INIT_LIMIT: Duration = Duration::from_secs(4);
 /// Longest blocking request: P3 + request bytes + one P2* window (ISO 14230-4 §6, 5 s) with
 /// margin; the tester's own timeouts end it earlier.
@@ -107,6 +113,10 @@ pub struct KLineObdBus<K> {
     frames: Deque<Vec<u8, MAX_RX_FRAME>, RX_FRAMES>,
     dropped: u32,
     five_baud_failed: Option<Instant>,
+    /// The initialisation in progress: the protocol wanted, its mode, when to give up.
+    init: Option<(obd_kline::Protocol, InitMode, Instant)>,
+    /// The result of the last initialisation, until taken.
+    init_result: Option<Result<(), BusFault>>,
 }
 
 impl<K> core::fmt::Debug for KLineObdBus<K> {
@@ -128,7 +138,20 @@ impl<K: KLinePort> KLineObdBus<K> {
             frames: Deque::new(),
             dropped: 0,
             five_baud_failed: None,
+            init: None,
+            init_result: None,
         }
+    }
+
+    /// The result of the initialisation [`ObdBus::start_init`] started, once it is known
+    /// (for `Interpreter::on_bus_init`).
+    pub fn take_init_result(&mut self) -> Option<Result<(), BusFault>> {
+        self.init_result.take()
+    }
+
+    /// True while an initialisation runs.
+    pub fn initialising(&self) -> bool {
+        self.init.is_some()
     }
 
     /// The port.
@@ -160,7 +183,31 @@ impl<K: KLinePort> KLineObdBus<K> {
         while let Some(e) = self.tester.poll_event() {
             self.on_event(e);
         }
-        self.tester.next_deadline()
+        // Out of time, or the tester has nothing left to wait for without having connected
+        // (it gave up): the initialisation failed.
+        if let Some((_, _, until)) = self.init
+            && (self.port.now() >= until || self.tester.next_deadline().is_none())
+        {
+            self.init_failed();
+        }
+        let limit = self.init.map(|(_, _, until)| until);
+        match (self.tester.next_deadline(), limit) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// The initialisation in progress failed (no or wrong answer, or its time ran out).
+    fn init_failed(&mut self) {
+        let Some((_, mode, _)) = self.init.take() else {
+            return;
+        };
+        self.tester.disconnect();
+        self.port.release();
+        if mode == InitMode::FiveBaud {
+            self.five_baud_failed = Some(self.port.now());
+        }
+        self.init_result = Some(Err(BusFault::InitFailed));
     }
 
     fn perform(&mut self, a: LineAction) {
@@ -191,10 +238,24 @@ impl<K: KLinePort> KLineObdBus<K> {
         }
     }
 
-    /// An event outside a blocking call: keep late responses, drop the rest.
+    /// An event outside a blocking call: the initialisation's outcome, late responses; the
+    /// rest is dropped.
     fn on_event(&mut self, e: Event) {
-        if let Event::Response { source, data } = e {
-            self.keep(source, &data);
+        match (e, self.init) {
+            (Event::Connected { protocol, .. }, Some((want, _, _))) => {
+                self.init = None;
+                self.init_result = Some(if protocol == want {
+                    self.five_baud_failed = None;
+                    Ok(())
+                } else {
+                    // Key bytes of the other 5-baud protocol: the session stays open for
+                    // the search's next try.
+                    Err(BusFault::InitFailed)
+                });
+            }
+            (Event::Error(_), Some(_)) => self.init_failed(),
+            (Event::Response { source, data }, _) => self.keep(source, &data),
+            _ => {}
         }
     }
 
@@ -234,9 +295,11 @@ impl<K: KLinePort> KLineObdBus<K> {
         None
     }
 
-    fn connect(&mut self, want: obd_kline::Protocol) -> Result<(), BusFault> {
+    /// Whether an initialisation for `want` is needed (`Ok(Some(mode))`), not needed
+    /// (`Ok(None)`: the session is open), or known to fail without trying.
+    fn init_needed(&mut self, want: obd_kline::Protocol) -> Result<Option<InitMode>, BusFault> {
         if self.tester.protocol() == Some(want) {
-            return Ok(());
+            return Ok(None);
         }
         let both_five_baud = !matches!(want, obd_kline::Protocol::KwpFast)
             && matches!(
@@ -259,6 +322,15 @@ impl<K: KLinePort> KLineObdBus<K> {
         if mode == InitMode::FiveBaud && just_failed {
             return Err(BusFault::InitFailed);
         }
+        Ok(Some(mode))
+    }
+
+    /// A blocking re-initialisation inside a request, for a session lost since the last one.
+    fn connect(&mut self, want: obd_kline::Protocol) -> Result<(), BusFault> {
+        let Some(mode) = self.init_needed(want)? else {
+            return Ok(());
+        };
+        let start = self.port.now();
         self.frames.clear();
         self.tester.connect(start, mode);
         let until = start + INIT_LIMIT;
@@ -330,12 +402,23 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
         self.exchange(data)
     }
 
-    fn init(&mut self, protocol: Protocol, _now: Instant) -> Result<(), BusFault> {
+    fn start_init(&mut self, protocol: Protocol, _now: Instant) -> Result<InitStart, BusFault> {
         let want = kline_protocol(protocol).ok_or(BusFault::Unsupported)?;
-        self.connect(want)
+        self.init = None;
+        self.init_result = None;
+        let Some(mode) = self.init_needed(want)? else {
+            return Ok(InitStart::Done);
+        };
+        let start = self.port.now();
+        self.frames.clear();
+        self.tester.connect(start, mode);
+        self.init = Some((want, mode, start + INIT_LIMIT));
+        Ok(InitStart::Pending)
     }
 
     fn close(&mut self) {
+        self.init = None;
+        self.init_result = None;
         self.tester.disconnect();
         self.port.release();
         self.frames.clear();

@@ -2,9 +2,12 @@
 //! fed by the crank capture, served to the host through the interpreter's `OBK` commands
 //! ([`elm327::tap`]).
 //!
-//! - `OBKT` streams the raw crank edges so the host can run the full analysis itself. The
-//!   `tooth` field of each record is a running edge counter (wrapping at 2^16), so the host
-//!   sees any record the dongle had to drop.
+//! - `OBKT` streams the raw crank and cam edges, in the time order of the capture (one
+//!   queue for both), so the host can run the full analysis itself, phase included: `T`
+//!   lines for crank teeth, `C` lines for cam edges (`elm327::tap`). The counter field of each
+//!   record is a running counter of its own channel (wrapping at 2^16), so the host sees any
+//!   record the dongle had to drop; [`Tap::dropped_teeth`] / [`Tap::dropped_cams`] count them
+//!   here. Igniter pulses (`misfire::Channel::Ignition`) go out as `I` lines.
 //! - `OBKM` / `OBKMS` report per cylinder the limiting probability of the thesis's Markov
 //!   chain (Eq 6.17, `MarkovCounters::limiting_q30`, in 1/10000) and how many engine cycles
 //!   named that cylinder as the state (Eq 6.9: the cylinder with the largest speed loss).
@@ -17,13 +20,14 @@
 //! about 1.8 M instructions on the Cortex-M3 (measured on the QEMU image), eighteen times the
 //! rest of the cycle's work.
 
-use elm327::tap::{CylinderRecord, TapSource, ToothRecord};
+use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord};
 use heapless::Deque;
 use misfire::monitor::{Monitor, Output};
 use misfire::{Channel, ToothEvent};
 use obd_wire::Instant;
 
-/// Crank edges kept for `OBKT` while the host has not read them (oldest dropped first).
+/// Crank, cam and igniter edges kept for `OBKT` while the host has not read them (oldest
+/// dropped first, and counted).
 pub const TOOTH_BACKLOG: usize = 32;
 /// Power-iteration steps for the limiting distribution (each is N² multiply-adds).
 pub const LIMIT_ITERATIONS: u32 = 64;
@@ -32,9 +36,11 @@ pub const LIMIT_ITERATIONS: u32 = 64;
 #[derive(Debug)]
 pub struct Tap<const N: usize> {
     monitor: Monitor<N>,
-    teeth: Deque<ToothRecord, TOOTH_BACKLOG>,
+    teeth: Deque<TapEdge, TOOTH_BACKLOG>,
     edges: u16,
+    cams: u16,
     dropped_teeth: u32,
+    dropped_cams: u32,
     probability: [u16; N],
     cursor: u8,
 }
@@ -47,7 +53,9 @@ impl<const N: usize> Tap<N> {
             monitor,
             teeth: Deque::new(),
             edges: 0,
+            cams: 0,
             dropped_teeth: 0,
+            dropped_cams: 0,
             probability: [0; N],
             cursor: n, // nothing to report yet
         }
@@ -63,26 +71,47 @@ impl<const N: usize> Tap<N> {
         self.dropped_teeth
     }
 
+    /// Cam and igniter edges dropped because the host did not read the `OBKT` stream fast
+    /// enough.
+    pub fn dropped_cams(&self) -> u32 {
+        self.dropped_cams
+    }
+
     /// Per-cylinder limiting probabilities in 1/10000 as last reported, by cylinder number - 1.
     pub fn probabilities(&self) -> &[u16; N] {
         &self.probability
     }
 
-    /// One edge from the crank capture (integer path; the limiting distribution is
-    /// recomputed once per completed engine cycle).
+    /// One edge from the crank / cam capture, in time order (integer path; the limiting
+    /// distribution is computed only when a report asks for it).
     pub fn on_event(&mut self, ev: ToothEvent) -> Output<N> {
-        if ev.channel == Channel::Crank {
-            if self.teeth.is_full() {
-                self.teeth.pop_front();
-                self.dropped_teeth = self.dropped_teeth.saturating_add(1);
+        let time = Instant(ev.time_ns / 1_000);
+        let edge = match ev.channel {
+            Channel::Crank => {
+                self.edges = self.edges.wrapping_add(1);
+                TapEdge::Crank(ToothRecord {
+                    time,
+                    tooth: self.edges.wrapping_sub(1),
+                })
             }
-            let rec = ToothRecord {
-                time: Instant(ev.time_ns / 1_000),
-                tooth: self.edges,
-            };
-            let _ = self.teeth.push_back(rec);
-            self.edges = self.edges.wrapping_add(1);
+            Channel::Cam => {
+                self.cams = self.cams.wrapping_add(1);
+                TapEdge::Cam(ToothRecord {
+                    time,
+                    tooth: self.cams.wrapping_sub(1),
+                })
+            }
+            Channel::Ignition(cylinder) => TapEdge::Ignition { time, cylinder },
+        };
+        if self.teeth.is_full()
+            && let Some(old) = self.teeth.pop_front()
+        {
+            match old {
+                TapEdge::Crank(_) => self.dropped_teeth = self.dropped_teeth.saturating_add(1),
+                _ => self.dropped_cams = self.dropped_cams.saturating_add(1),
+            }
         }
+        let _ = self.teeth.push_back(edge);
         let out = self.monitor.handle(ev);
         if out.cycle.is_some_and(|c| c.state.is_some()) {
             // A new cycle entered the chain: a fresh report is due (computed when asked).
@@ -106,6 +135,16 @@ impl<const N: usize> Tap<N> {
 
 impl<const N: usize> TapSource for Tap<N> {
     fn next_tooth(&mut self) -> Option<ToothRecord> {
+        // Crank-only readers skip the other edges.
+        while let Some(e) = self.teeth.pop_front() {
+            if let TapEdge::Crank(r) = e {
+                return Some(r);
+            }
+        }
+        None
+    }
+
+    fn next_edge(&mut self) -> Option<TapEdge> {
         self.teeth.pop_front()
     }
 
@@ -124,5 +163,55 @@ impl<const N: usize> TapSource for Tap<N> {
             probability: self.probability[i],
             misfires: self.monitor.markov().state_counts()[i],
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use misfire::{MonitorConfig, Wheel};
+
+    fn tap() -> Tap<4> {
+        let cfg = MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
+        Tap::new(Monitor::new(cfg).expect("valid config"))
+    }
+
+    #[test]
+    fn crank_and_cam_edges_stream_in_capture_order_with_their_own_counters() {
+        let mut t = tap();
+        t.on_event(ToothEvent::crank(1_000));
+        t.on_event(ToothEvent::cam(1_500));
+        t.on_event(ToothEvent::crank(2_000));
+        t.on_event(ToothEvent::cam(9_000));
+        let rec = |us, n| ToothRecord {
+            time: Instant(us),
+            tooth: n,
+        };
+        assert_eq!(t.next_edge(), Some(TapEdge::Crank(rec(1, 0))));
+        assert_eq!(t.next_edge(), Some(TapEdge::Cam(rec(1, 0))));
+        assert_eq!(t.next_edge(), Some(TapEdge::Crank(rec(2, 1))));
+        assert_eq!(t.next_edge(), Some(TapEdge::Cam(rec(9, 1))));
+        assert_eq!(t.next_edge(), None);
+    }
+
+    #[test]
+    fn a_full_backlog_drops_the_oldest_edges_and_counts_them_per_channel() {
+        let mut t = tap();
+        t.on_event(ToothEvent::cam(0));
+        for k in 0..TOOTH_BACKLOG as u64 + 5 {
+            t.on_event(ToothEvent::crank(1_000 * (k + 1)));
+        }
+        assert_eq!(t.dropped_cams(), 1);
+        assert_eq!(t.dropped_teeth(), 5);
+        // The oldest kept is crank edge 5 (counters show the gap to the host).
+        match t.next_edge() {
+            Some(TapEdge::Crank(r)) => assert_eq!(r.tooth, 5),
+            other => panic!("{other:?}"),
+        }
+        // A crank-only reader skips cam edges.
+        let mut t = tap();
+        t.on_event(ToothEvent::cam(0));
+        t.on_event(ToothEvent::crank(3_000));
+        assert_eq!(t.next_tooth().map(|r| r.time), Some(Instant(3)));
     }
 }

@@ -124,7 +124,7 @@ fn main() -> ! {
     loop {
         let n = host.read(&mut inbuf);
         if n > 0 {
-            // May block inside a K-line initialisation or request (on the K-line's clock).
+            // May block inside a K-line request (on the K-line's clock); initialisations do not.
             app.on_host_bytes(&inbuf[..n], clock::now());
         }
         crank_queue::drain(&mut edges, EDGES_PER_PASS, |ev| app.on_tooth(ev));

@@ -527,14 +527,10 @@ impl Interpreter {
                     self.try_next(now, env);
                 }
             }
-            Err(_) if searching => {
-                env.close();
-                self.try_next(now, env);
-            }
-            Err(_) => {
-                env.close();
-                self.finish();
-            }
+            // The bus cleaned up after its own failure (a K-line bus may keep a session whose
+            // key bytes named the search's next protocol).
+            Err(_) if searching => self.try_next(now, env),
+            Err(_) => self.finish(),
         }
     }
 
@@ -635,10 +631,11 @@ impl Interpreter {
             Mode::Request(r) if r.init.is_some() => {
                 let Some(w) = r.init.as_mut() else { return };
                 if now >= w.deadline {
-                    // The bus never reported: the initialisation failed.
+                    // The bus never reported: the initialisation failed; the bus abandons it.
                     let dots = w.dots;
                     let searching = r.searching;
                     r.init = None;
+                    env.close();
                     if !searching {
                         self.print_dots(dots);
                     }
