@@ -1,8 +1,9 @@
 //! The firmware's QEMU image driven from the host exactly as over USB: QEMU's serial port
 //! (a TCP socket on 127.0.0.1) is the dongle's host link, and obdkit's own ELM327 driver
 //! (`elm327::blocking::Elm327` as an `obd_service::Transport`, under `obd_service::Client`)
-//! talks to it: ATZ / ATI, 01 00, the stored P0303 of the built-in car, and the misfire
-//! monitor's verdict for the cylinder-3 scenario the image replays.
+//! talks to it: ATZ / ATI, 01 00, the stored P0303 of the built-in car, the misfire
+//! monitor's verdict for the cylinder-3 scenario the image replays, and the `OBKT` tap
+//! stream with its crank (`T`) and cam (`C`) lines.
 //!
 //! Needs `qemu-system-arm` and the image (`firmware/ci.sh` builds it and runs this test with
 //! `OBDKIT_QEMU_ELF` set); without them the test says it skipped.
@@ -91,6 +92,21 @@ fn read_to_prompt(link: &mut TcpStream, limit: Duration) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
+/// Everything the link sends for `d`.
+fn read_for(link: &mut TcpStream, d: Duration) -> String {
+    let end = Instant::now() + d;
+    let mut out = Vec::new();
+    let mut buf = [0u8; 4096];
+    while Instant::now() < end {
+        match link.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => out.extend_from_slice(&buf[..n]),
+            Err(_) => {}
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
 #[test]
 fn obdkit_drives_the_qemu_firmware_over_its_serial_port() {
     let Some(elf) = image() else {
@@ -166,6 +182,64 @@ fn obdkit_drives_the_qemu_firmware_over_its_serial_port() {
         .map(|(i, _)| i + 1);
     assert_eq!(best, Some(3), "the monitor names cylinder 3: {verdict:?}");
     assert!(verdict[2] > 8_000, "and is sure of it: {verdict:?}");
+
+    // The tap stream carries the cam line: the replayed table's crank teeth and its one cam
+    // edge per engine cycle, in capture order on one time base.
+    let link = elm.link_mut();
+    link.write_all(b"OBKT\r").expect("write OBKT");
+    let streamed = read_for(link, Duration::from_secs(3));
+    link.write_all(b"\r").expect("stop the stream");
+    let _ = read_to_prompt(link, Duration::from_secs(3));
+    let lines: Vec<TapLine> = streamed
+        .split(|c| c == '\r' || c == '\n' || c == '>')
+        .filter_map(|l| parse_tap_line(l.as_bytes()))
+        .collect();
+    let times: Vec<u32> = lines
+        .iter()
+        .filter_map(|l| match *l {
+            TapLine::Tooth { time_low, .. } | TapLine::Cam { time_low, .. } => Some(time_low),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        times.windows(2).all(|w| w[0] <= w[1]),
+        "crank and cam lines in time order"
+    );
+    let cams: Vec<usize> = (0..lines.len())
+        .filter(|&i| matches!(lines[i], TapLine::Cam { .. }))
+        .collect();
+    eprintln!(
+        "OBKT: {} lines in 3 s, {} cam lines",
+        lines.len(),
+        cams.len()
+    );
+    assert!(cams.len() >= 3, "cam lines streamed: {streamed:?}");
+    // Between two cam edges one engine cycle of a 36-1 wheel: 70 teeth, when nothing was
+    // dropped in between (the crank counters are consecutive).
+    for w in cams.windows(2) {
+        let teeth: Vec<u16> = lines[w[0]..w[1]]
+            .iter()
+            .filter_map(|l| match *l {
+                TapLine::Tooth { tooth, .. } => Some(tooth),
+                _ => None,
+            })
+            .collect();
+        let contiguous = teeth.windows(2).all(|p| p[1] == p[0].wrapping_add(1));
+        if contiguous {
+            assert_eq!(teeth.len(), 70, "teeth per engine cycle");
+        }
+    }
+    let TapLine::Cam { edge: first, .. } = lines[cams[0]] else {
+        unreachable!()
+    };
+    let TapLine::Cam { edge: last, .. } = lines[cams[cams.len() - 1]] else {
+        unreachable!()
+    };
+    assert_eq!(
+        usize::from(last.wrapping_sub(first)),
+        cams.len() - 1,
+        "no cam edge dropped"
+    );
 
     // Line noise and an over-long line: `?`, and the dongle keeps answering.
     let noise = elm
