@@ -3,19 +3,23 @@
 //! [`RealTimeReplay`]) and yields an updated [`LiveSnapshot`] at the end of every engine cycle,
 //! for the TUI to draw.
 //!
-//! The dongle's `OBKT` line is `T tttttttt nnnn` (time in us, low 32 bits; tooth index); the
-//! caller parses it with `elm327::tap::parse_tap_line` and passes the two fields to
-//! [`LiveTap::push_tap_tooth`], which unwraps the 32-bit time ([`TimeUnwrapper`]). The tap
-//! streams crank teeth only: the 720-degree phase then needs a cam or igniter input
-//! ([`LiveTap::push`] with a cam event), otherwise the monitor stays in `NoPhase` and the
-//! snapshot says so.
+//! The dongle's `OBKT` stream (`elm327::tap`) has three edge lines, in capture order on one
+//! time base (µs, low 32 bits): `T tttttttt nnnn` for a crank tooth, `C tttttttt nnnn` for a
+//! cam edge, `I tttttttt c` for an igniter pulse of cylinder `c`. The caller parses each
+//! with `elm327::tap::parse_tap_line` and passes the fields to [`LiveTap::push_tap_tooth`],
+//! [`LiveTap::push_tap_cam`] or [`LiveTap::push_tap_ignition`]; all three unwrap the 32-bit
+//! time on one [`TimeUnwrapper`], so the cam edge lands between the right teeth and the
+//! monitor finds the 720-degree phase from the tap alone (thesis section 7.3.1.2; cycle angle
+//! 0 is the first reference tooth after the cam edge, `misfire::phase`). A dongle without a
+//! cam input sends `T` lines only: the monitor then stays in `NoPhase` and the snapshot says
+//! so (`status`, and `phase_edges` stays 0).
 
 use std::time::Duration;
 
 use crate::classify::Gate;
 use crate::config::ConfigError;
 use crate::detector::{Detector, DetectorConfig, DetectorOutput};
-use crate::event::ToothEvent;
+use crate::event::{Channel, ToothEvent};
 use crate::markov::Q30_ONE;
 use crate::monitor::Status;
 use crate::profile::Profile;
@@ -58,6 +62,8 @@ pub struct LiveSnapshot {
     pub cycles: u32,
     /// Sync losses.
     pub sync_losses: u32,
+    /// Cam and igniter edges received (0: the source sends no phase input).
+    pub phase_edges: u32,
     /// Judged events per cylinder (index = cylinder number - 1).
     pub judged: Vec<u32>,
     /// Misfires per cylinder.
@@ -81,6 +87,7 @@ pub struct LiveSnapshot {
 pub struct LiveTap<const N: usize> {
     detector: Detector<N>,
     clock: TimeUnwrapper,
+    phase_edges: u32,
 }
 
 impl<const N: usize> LiveTap<N> {
@@ -89,6 +96,7 @@ impl<const N: usize> LiveTap<N> {
         Ok(LiveTap {
             detector: Detector::new(cfg, profile)?,
             clock: TimeUnwrapper::default(),
+            phase_edges: 0,
         })
     }
 
@@ -100,6 +108,9 @@ impl<const N: usize> LiveTap<N> {
     /// Feeds one event; returns a fresh snapshot when an engine cycle completed, and the
     /// detector's output.
     pub fn push(&mut self, ev: ToothEvent) -> (DetectorOutput<N>, Option<LiveSnapshot>) {
+        if ev.channel != Channel::Crank {
+            self.phase_edges = self.phase_edges.saturating_add(1);
+        }
         let out = self.detector.handle(ev);
         let snap = (out.monitor.cycle.is_some() || out.learned.is_some()).then(|| self.snapshot());
         (out, snap)
@@ -110,6 +121,28 @@ impl<const N: usize> LiveTap<N> {
     pub fn push_tap_tooth(&mut self, time_low_us: u32, _tooth: u16) -> Option<LiveSnapshot> {
         let t = self.clock.unwrap_ns(time_low_us);
         self.push(ToothEvent::crank(t)).1
+    }
+
+    /// Feeds one `OBKT` cam line (`C tttttttt nnnn`): the phase input, on the same time line
+    /// as the teeth. The edge counter is not needed (a missed cam edge only delays the
+    /// phase; a wrong one is a phase error the monitor counts and recovers from).
+    pub fn push_tap_cam(&mut self, time_low_us: u32, _edge: u16) -> Option<LiveSnapshot> {
+        let t = self.clock.unwrap_ns(time_low_us);
+        self.push(ToothEvent::cam(t)).1
+    }
+
+    /// Feeds one `OBKT` igniter line (`I tttttttt c`, cylinder `c` 1-based): the phase from
+    /// the firing cylinder (`misfire::phase`). Cylinder 0 or above `N` is ignored.
+    pub fn push_tap_ignition(&mut self, time_low_us: u32, cylinder: u8) -> Option<LiveSnapshot> {
+        if cylinder == 0 || usize::from(cylinder) > N {
+            return None;
+        }
+        let t = self.clock.unwrap_ns(time_low_us);
+        self.push(ToothEvent {
+            time_ns: t,
+            channel: Channel::Ignition(cylinder),
+        })
+        .1
     }
 
     /// The current view.
@@ -135,6 +168,7 @@ impl<const N: usize> LiveTap<N> {
             },
             cycles: d.monitor().complete_cycles(),
             sync_losses: d.monitor().sync_losses(),
+            phase_edges: self.phase_edges,
             judged: judged[..n].to_vec(),
             misfires: misfires[..n].to_vec(),
             misfire_rate: (0..n)
@@ -236,6 +270,26 @@ mod tests {
     }
 
     #[test]
+    fn without_cam_lines_the_tap_says_no_phase() {
+        let mc = MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
+        let mut tap = LiveTap::new(DetectorConfig::new(mc), None).unwrap();
+        let mut t_us = 0u32;
+        for k in 0..(72 * 6u32) {
+            if k % 36 != 35 {
+                tap.push_tap_tooth(t_us, (k % 36) as u16);
+            }
+            t_us += 1666;
+        }
+        let s = tap.snapshot();
+        assert_eq!(s.status, "NoPhase");
+        assert_eq!(s.phase_edges, 0);
+        // Igniter lines of an impossible cylinder are ignored.
+        assert_eq!(tap.push_tap_ignition(t_us, 0), None);
+        assert_eq!(tap.push_tap_ignition(t_us, 9), None);
+        assert_eq!(tap.snapshot().phase_edges, 0);
+    }
+
+    #[test]
     fn a_live_tap_reports_every_cycle_from_tap_lines() {
         let mc = MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
         let mut cfg = DetectorConfig::new(mc);
@@ -246,8 +300,8 @@ mod tests {
         let mut snaps = vec![];
         for k in 0..(72 * 12u32) {
             if k % 72 == 60 {
-                let ns = tap.clock.unwrap_ns(t_us) + 1000;
-                tap.push(ToothEvent::cam(ns));
+                // Between the previous tooth and this one, as the dongle streams it.
+                tap.push_tap_cam(t_us.wrapping_sub(100), (k / 72) as u16);
             }
             if k % 36 != 35
                 && let Some(s) = tap.push_tap_tooth(t_us, (k % 36) as u16)
@@ -264,6 +318,7 @@ mod tests {
         assert_eq!(last.misfires, vec![0; 4]);
         assert!(last.judged.iter().all(|&j| j > 0), "{last:?}");
         assert!(last.dtc.is_empty() && !last.mil);
+        assert_eq!(tap.snapshot().phase_edges, 12);
         let s: f64 = last.limiting_probability.iter().sum();
         assert!((s - 1.0).abs() < 1e-6);
     }
