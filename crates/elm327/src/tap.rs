@@ -189,10 +189,8 @@ pub fn parse_tap_line(line: &[u8]) -> Option<TapLine> {
         b"I" => {
             let time_low = hex_field(f.next()?, 8)?;
             let cylinder = hex_field(f.next()?, 1)? as u8;
-            (cylinder != 0 && f.next().is_none()).then_some(TapLine::Ignition {
-                time_low,
-                cylinder,
-            })
+            (cylinder != 0 && f.next().is_none())
+                .then_some(TapLine::Ignition { time_low, cylinder })
         }
         b"M" => {
             let cylinder = hex_field(f.next()?, 1)? as u8;

@@ -150,7 +150,11 @@ fn a_character_during_the_init_stops_it() {
     let closes = b.bus.closes;
     b.input("X", ms(1_000));
     assert_eq!(b.take(), "BUS INIT: ...STOPPED\r\r>");
-    assert_eq!(b.bus.closes, closes + 1, "the bus is told to abandon the init");
+    assert_eq!(
+        b.bus.closes,
+        closes + 1,
+        "the bus is told to abandon the init"
+    );
     assert!(b.i.is_idle());
     // The bus's late report is ignored: nothing printed, nothing sent.
     b.i.on_bus_init(Ok(()), ms(2_500), &mut b.bus);
@@ -184,7 +188,11 @@ fn the_search_waits_for_each_init_silently_and_goes_on_after_a_failure() {
     assert_eq!(b.i.poll_at(), Some(ms(0) + INIT_TIMEOUT));
     b.i.on_bus_init(Err(BusFault::InitFailed), ms(2_600), &mut b.bus);
     assert_eq!(b.take(), "");
-    assert_eq!(b.bus.inits.len(), 2, "the next K-line protocol is initialised");
+    assert_eq!(
+        b.bus.inits.len(),
+        2,
+        "the next K-line protocol is initialised"
+    );
     assert_ne!(b.bus.inits[1].0, first);
     assert_eq!(b.bus.inits[1].1, ms(2_600));
     b.i.on_bus_init(Ok(()), ms(3_000), &mut b.bus);

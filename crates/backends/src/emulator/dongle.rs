@@ -72,9 +72,6 @@ pub struct VirtualDongle {
     byte_time: Duration,
     tx_free: Instant,
     rx_free: Instant,
-    /// Time the interpreter's clock lags the vehicle's during this request (blocking
-    /// K-line inits, see [`SimBus::take_blocked`]).
-    debt: Duration,
 }
 
 impl VirtualDongle {
@@ -108,7 +105,6 @@ impl VirtualDongle {
             byte_time: byte_time(baud),
             tx_free: now,
             rx_free: now,
-            debt: Duration::ZERO,
         }
     }
 
@@ -143,7 +139,6 @@ impl VirtualDongle {
     /// A supply brown-out: `LV RESET`, every setting lost.
     pub fn brown_out(&mut self) {
         self.interp.brown_out(&mut self.bus);
-        self.settle();
     }
 
     /// One round of the serve loop: write pending output, read what the host sent (one
@@ -164,9 +159,7 @@ impl VirtualDongle {
                 if self.interp.is_idle() {
                     self.run_bus(clock.now());
                 }
-                let t = self.itime(clock.now());
-                self.interp.receive(&inbuf[..n], t, &mut self.bus);
-                self.settle();
+                self.interp.receive(&inbuf[..n], clock.now(), &mut self.bus);
             }
             Err(e)
                 if matches!(
@@ -185,47 +178,30 @@ impl VirtualDongle {
         Ok(true)
     }
 
-    /// The interpreter's time for vehicle time `t`.
-    fn itime(&self, t: Instant) -> Instant {
-        Instant(t.0.saturating_sub(self.debt.0))
-    }
-
-    /// Account for time the bus spent blocked; forget the lag once the request is over.
-    fn settle(&mut self) {
-        self.debt = self.debt + self.bus.take_blocked();
-        if self.interp.is_idle() {
-            self.debt = Duration::ZERO;
-        }
-    }
-
-    /// Pump the bus up to `horizon` (or the interpreter's next deadline) and poll.
+    /// Pump the bus up to `horizon` (or the interpreter's next deadline) and poll. A K-line
+    /// initialisation runs inside the pump a slice at a time; its result goes to the
+    /// interpreter as soon as it is known.
     fn run_bus(&mut self, horizon: Instant) {
         let clock = self.bus.clock().clone();
-        let until = self
-            .interp
-            .poll_at()
-            .map_or(horizon, |t| (t + self.debt).min(horizon));
+        let until = self.interp.poll_at().map_or(horizon, |t| t.min(horizon));
         while let Some(ev) = self.bus.pump(until) {
             match ev {
-                BusEvent::Can(f, at) => {
-                    let t = self.itime(at);
-                    self.interp.on_frame(RxFrame::Can(f), t, &mut self.bus)
-                }
+                BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, &mut self.bus),
                 BusEvent::KLine(m, at) => {
-                    let t = self.itime(at);
-                    self.interp.on_frame(RxFrame::NonCan(&m), t, &mut self.bus)
+                    self.interp.on_frame(RxFrame::NonCan(&m), at, &mut self.bus)
                 }
             }
-            self.settle();
             if self.interp.has_output() {
                 break;
             }
         }
+        if let Some(result) = self.bus.take_init_result() {
+            self.interp.on_bus_init(result, clock.now(), &mut self.bus);
+        }
         if let Some(t) = self.interp.poll_at() {
-            let now = self.itime(clock.now());
+            let now = clock.now();
             if now >= t {
                 self.interp.poll(now, &mut self.bus);
-                self.settle();
             }
         }
     }

@@ -1,4 +1,5 @@
-//! The dongle's K-line initialisations, performed on the simulated line in real time:
+//! The dongle's K-line initialisations, performed on the simulated line in real time, as a
+//! state machine ([`KLineInit`]) the virtual dongle's bus drives between its other work:
 //! the ISO 9141-2 §8.2.1 / ISO 14230-2 §5.2.4.2.2 5-baud address (address 0x33 bit-banged
 //! with the break condition, 200 ms per bit, then sync 0x55, key bytes, inverted key byte 2
 //! after W4, inverted address) and the ISO 14230-2 §5.2.4.2.3 fast init (TiniL 25 ms low,
@@ -42,90 +43,324 @@ impl KeyBytes {
     }
 }
 
-fn read_ecu(line: &mut SimKLine, deadline: Instant) -> Option<u8> {
-    line.read(deadline).map(|b| b.byte)
+/// How an initialisation ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InitOutcome {
+    /// The 5-baud init completed with these key bytes.
+    KeyBytes(KeyBytes),
+    /// The fast init's StartCommunication was answered positively.
+    FastInitOk,
+    /// No (or a wrong) answer.
+    Failed,
 }
 
-/// Bit-bang the 5-baud address `addr` (start bit, 8 data bits LSB first, stop bit).
-pub fn send_five_baud(line: &mut SimKLine, addr: u8) {
-    let clock = line.clock().clone();
-    let t0 = clock.now();
-    // bit 0 = start (low), bits 1..=8 data (0 = low), bit 9 = stop (high).
-    for i in 0..10u64 {
-        let low = match i {
-            0 => true,
-            9 => false,
-            _ => addr >> (i - 1) & 1 == 0,
-        };
-        clock.wait_until(t0 + Duration(FIVE_BAUD_BIT.0 * i));
-        line.set_break(low);
-    }
-    clock.wait_until(t0 + Duration(FIVE_BAUD_BIT.0 * 10));
+#[derive(Clone, Debug)]
+enum State {
+    /// Bit `bit` of the 5-baud address starts at `t0 + bit` bit times (bit 10: the end).
+    Address {
+        t0: Instant,
+        bit: u64,
+    },
+    Sync {
+        deadline: Instant,
+    },
+    Kb1 {
+        deadline: Instant,
+    },
+    Kb2 {
+        kb1: u8,
+        deadline: Instant,
+    },
+    W4 {
+        kb: KeyBytes,
+        at: Instant,
+    },
+    Echo {
+        kb: KeyBytes,
+        deadline: Instant,
+    },
+    InvAddr {
+        kb: KeyBytes,
+        deadline: Instant,
+    },
+    WakeLow {
+        until: Instant,
+    },
+    WakeHigh {
+        until: Instant,
+    },
+    StartComm {
+        deadline: Instant,
+        seen: usize,
+        got: Vec<u8>,
+    },
+    Done(InitOutcome),
 }
 
-/// The ISO 9141-2 / ISO 14230-4 5-baud init; `None` when the ECU did not complete it.
-pub fn five_baud_init(line: &mut SimKLine) -> Option<KeyBytes> {
-    line.set_baud(BAUD);
-    line.set_break(false);
-    send_five_baud(line, OBD_ADDRESS);
-    let clock = line.clock().clone();
-    let sync = read_ecu(line, clock.now() + W1_MAX)?;
-    if sync != 0x55 {
-        return None;
+/// One initialisation in progress on the simulated line, as a state machine the bus drives
+/// a slice at a time ([`KLineInit::poll`]), so the interpreter is never blocked by it.
+#[derive(Clone, Debug)]
+pub struct KLineInit {
+    state: State,
+}
+
+/// Whether a byte came, the wait ran out, or the slice ended first.
+enum Read {
+    Byte(ecu_sim::kline_bus::KByte),
+    TimedOut,
+    Later,
+}
+
+fn read_by(line: &mut SimKLine, deadline: Instant, until: Instant) -> Read {
+    match line.read(deadline.min(until)) {
+        Some(b) => Read::Byte(b),
+        None if line.clock().now() >= deadline => Read::TimedOut,
+        None => Read::Later,
     }
-    let kb1 = read_ecu(line, clock.now() + W23_MAX)?;
-    let kb2 = read_ecu(line, clock.now() + W23_MAX)?;
-    clock.wait_until(clock.now() + W4);
-    line.write(&[!kb2]);
-    // The half-duplex line reads our own byte back first.
-    let echo = read_ecu(line, clock.now() + INV_ADDR_MAX)?;
-    if echo != !kb2 {
-        return None;
-    }
-    let inv = read_ecu(line, clock.now() + INV_ADDR_MAX)?;
-    (inv == !OBD_ADDRESS).then_some(KeyBytes { kb1, kb2 })
 }
 
 fn checksum(b: &[u8]) -> u8 {
     b.iter().fold(0u8, |a, x| a.wrapping_add(*x))
 }
 
-/// The ISO 14230-2 fast init; true when the ECU answered StartCommunication positively.
-pub fn fast_init(line: &mut SimKLine) -> bool {
-    line.set_baud(BAUD);
-    let clock = line.clock().clone();
-    line.set_break(true);
-    clock.wait_until(clock.now() + TINIL);
-    line.set_break(false);
-    clock.wait_until(clock.now() + TINIL);
+/// The StartCommunication request of the fast init (ISO 14230-2 §5.2.4.2.3).
+fn start_communication() -> [u8; 5] {
     let mut req = [0xC1, 0x33, 0xF1, 0x81, 0];
     req[4] = checksum(&req[..4]);
-    line.write(&req);
-    let deadline = clock.now() + START_COMM_MAX + Duration::from_millis(10);
-    let mut seen = 0usize;
-    let mut got: Vec<u8> = Vec::new();
-    while let Some(b) = read_ecu(line, deadline) {
-        seen += 1;
-        if seen <= req.len() {
-            continue; // echo
-        }
-        got.push(b);
-        // Format byte 0x8L / 0xCL: header 3 bytes + L data + checksum (L = 0: a length byte).
-        let fmt = got[0];
-        let (hdr, len) = match fmt & 0x3F {
-            0 => match got.get(3) {
-                Some(&l) => (4, l as usize),
-                None => continue,
+    req
+}
+
+impl KLineInit {
+    /// Starts the ISO 9141-2 / ISO 14230-4 5-baud init now (10400 baud, line released; the
+    /// address's first bit is sent on the first [`poll`](Self::poll)).
+    pub fn five_baud(line: &mut SimKLine) -> Self {
+        line.set_baud(BAUD);
+        line.set_break(false);
+        KLineInit {
+            state: State::Address {
+                t0: line.clock().now(),
+                bit: 0,
             },
-            l => (3, l as usize),
-        };
-        let total = hdr + len + 1;
-        if got.len() >= total {
-            let body = &got[..total - 1];
-            return checksum(body) == got[total - 1] && body.get(hdr) == Some(&0xC1);
         }
     }
-    false
+
+    /// Starts the ISO 14230-2 fast init now: the line goes low for TiniL.
+    pub fn fast(line: &mut SimKLine) -> Self {
+        line.set_baud(BAUD);
+        line.set_break(true);
+        KLineInit {
+            state: State::WakeLow {
+                until: line.clock().now() + TINIL,
+            },
+        }
+    }
+
+    /// Runs the initialisation on the line's clock until it ends (its outcome) or until
+    /// `until` (`None`: call again). Never waits past `until`.
+    pub fn poll(&mut self, line: &mut SimKLine, until: Instant) -> Option<InitOutcome> {
+        let clock = line.clock().clone();
+        // Every state either moves on, ends, or returns at `until`; the guard only bounds a
+        // bug.
+        for _ in 0..1_000 {
+            let fail = State::Done(InitOutcome::Failed);
+            self.state = match core::mem::replace(&mut self.state, fail) {
+                State::Address { t0, bit } => {
+                    let at = t0 + Duration(FIVE_BAUD_BIT.0 * bit);
+                    if at > until {
+                        clock.wait_until(until);
+                        self.state = State::Address { t0, bit };
+                        return None;
+                    }
+                    clock.wait_until(at);
+                    if bit == 10 {
+                        State::Sync {
+                            deadline: at + W1_MAX,
+                        }
+                    } else {
+                        // bit 0 = start (low), bits 1..=8 data LSB first (0 = low), 9 = stop.
+                        let low = match bit {
+                            0 => true,
+                            9 => false,
+                            _ => OBD_ADDRESS >> (bit - 1) & 1 == 0,
+                        };
+                        line.set_break(low);
+                        State::Address { t0, bit: bit + 1 }
+                    }
+                }
+                State::Sync { deadline } => match read_by(line, deadline, until) {
+                    Read::Byte(b) if b.byte == 0x55 => State::Kb1 {
+                        deadline: b.at + W23_MAX,
+                    },
+                    Read::Byte(_) | Read::TimedOut => State::Done(InitOutcome::Failed),
+                    Read::Later => {
+                        self.state = State::Sync { deadline };
+                        return None;
+                    }
+                },
+                State::Kb1 { deadline } => match read_by(line, deadline, until) {
+                    Read::Byte(b) => State::Kb2 {
+                        kb1: b.byte,
+                        deadline: b.at + W23_MAX,
+                    },
+                    Read::TimedOut => State::Done(InitOutcome::Failed),
+                    Read::Later => {
+                        self.state = State::Kb1 { deadline };
+                        return None;
+                    }
+                },
+                State::Kb2 { kb1, deadline } => match read_by(line, deadline, until) {
+                    Read::Byte(b) => State::W4 {
+                        kb: KeyBytes { kb1, kb2: b.byte },
+                        at: b.at + W4,
+                    },
+                    Read::TimedOut => State::Done(InitOutcome::Failed),
+                    Read::Later => {
+                        self.state = State::Kb2 { kb1, deadline };
+                        return None;
+                    }
+                },
+                State::W4 { kb, at } => {
+                    if at > until {
+                        clock.wait_until(until);
+                        self.state = State::W4 { kb, at };
+                        return None;
+                    }
+                    clock.wait_until(at);
+                    line.write(&[!kb.kb2]);
+                    State::Echo {
+                        kb,
+                        deadline: clock.now() + INV_ADDR_MAX,
+                    }
+                }
+                // The half-duplex line reads our own byte back first.
+                State::Echo { kb, deadline } => match read_by(line, deadline, until) {
+                    Read::Byte(b) if b.byte == !kb.kb2 => State::InvAddr {
+                        kb,
+                        deadline: b.at + INV_ADDR_MAX,
+                    },
+                    Read::Byte(_) | Read::TimedOut => State::Done(InitOutcome::Failed),
+                    Read::Later => {
+                        self.state = State::Echo { kb, deadline };
+                        return None;
+                    }
+                },
+                State::InvAddr { kb, deadline } => match read_by(line, deadline, until) {
+                    Read::Byte(b) if b.byte == !OBD_ADDRESS => {
+                        State::Done(InitOutcome::KeyBytes(kb))
+                    }
+                    Read::Byte(_) | Read::TimedOut => State::Done(InitOutcome::Failed),
+                    Read::Later => {
+                        self.state = State::InvAddr { kb, deadline };
+                        return None;
+                    }
+                },
+                State::WakeLow { until: end } => {
+                    if end > until {
+                        clock.wait_until(until);
+                        self.state = State::WakeLow { until: end };
+                        return None;
+                    }
+                    clock.wait_until(end);
+                    line.set_break(false);
+                    State::WakeHigh { until: end + TINIL }
+                }
+                State::WakeHigh { until: end } => {
+                    if end > until {
+                        clock.wait_until(until);
+                        self.state = State::WakeHigh { until: end };
+                        return None;
+                    }
+                    clock.wait_until(end);
+                    line.write(&start_communication());
+                    State::StartComm {
+                        deadline: clock.now() + START_COMM_MAX + Duration::from_millis(10),
+                        seen: 0,
+                        got: Vec::new(),
+                    }
+                }
+                State::StartComm {
+                    deadline,
+                    mut seen,
+                    mut got,
+                } => match read_by(line, deadline, until) {
+                    Read::Byte(b) => {
+                        seen += 1;
+                        if seen > start_communication().len() {
+                            got.push(b.byte);
+                        }
+                        match start_comm_verdict(&got) {
+                            Some(ok) => State::Done(if ok {
+                                InitOutcome::FastInitOk
+                            } else {
+                                InitOutcome::Failed
+                            }),
+                            None => State::StartComm {
+                                deadline,
+                                seen,
+                                got,
+                            },
+                        }
+                    }
+                    Read::TimedOut => State::Done(InitOutcome::Failed),
+                    Read::Later => {
+                        self.state = State::StartComm {
+                            deadline,
+                            seen,
+                            got,
+                        };
+                        return None;
+                    }
+                },
+                State::Done(o) => {
+                    self.state = State::Done(o);
+                    return Some(o);
+                }
+            };
+        }
+        Some(InitOutcome::Failed)
+    }
+}
+
+/// The StartCommunication response once complete: `Some(true)` for a positive one with a
+/// valid checksum. Format byte 0x8L / 0xCL: header 3 bytes + L data + checksum (L = 0: a
+/// length byte after the header).
+fn start_comm_verdict(got: &[u8]) -> Option<bool> {
+    let fmt = *got.first()?;
+    let (hdr, len) = match fmt & 0x3F {
+        0 => (4, usize::from(*got.get(3)?)),
+        l => (3, usize::from(l)),
+    };
+    let total = hdr + len + 1;
+    if got.len() < total {
+        return None;
+    }
+    let body = &got[..total - 1];
+    Some(checksum(body) == got[total - 1] && body.get(hdr) == Some(&0xC1))
+}
+
+/// Runs an initialisation to its end (no other work in between).
+fn run(mut init: KLineInit, line: &mut SimKLine) -> InitOutcome {
+    loop {
+        let until = line.clock().now() + Duration::from_secs(1);
+        if let Some(o) = init.poll(line, until) {
+            return o;
+        }
+    }
+}
+
+/// The ISO 9141-2 / ISO 14230-4 5-baud init run to its end; `None` when the ECU did not
+/// complete it.
+pub fn five_baud_init(line: &mut SimKLine) -> Option<KeyBytes> {
+    match run(KLineInit::five_baud(line), line) {
+        InitOutcome::KeyBytes(k) => Some(k),
+        _ => None,
+    }
+}
+
+/// The ISO 14230-2 fast init run to its end; true when the ECU answered StartCommunication
+/// positively.
+pub fn fast_init(line: &mut SimKLine) -> bool {
+    run(KLineInit::fast(line), line) == InitOutcome::FastInitOk
 }
 
 #[cfg(test)]
@@ -161,6 +396,43 @@ mod tests {
             took <= Duration::from_millis(2_000 + 300 + 50 + 100),
             "{took:?}"
         );
+    }
+
+    #[test]
+    fn the_init_runs_in_slices_and_never_waits_past_a_slice() {
+        for (p, fast) in [
+            (SimProtocol::Iso9141_2, false),
+            (SimProtocol::KwpFast, true),
+        ] {
+            let mut l = line(p);
+            let mut init = if fast {
+                KLineInit::fast(&mut l)
+            } else {
+                KLineInit::five_baud(&mut l)
+            };
+            let mut slices = 0;
+            let out = loop {
+                let until = l.clock().now() + Duration::from_millis(2);
+                let r = init.poll(&mut l, until);
+                assert!(l.clock().now() <= until);
+                slices += 1;
+                if let Some(o) = r {
+                    break o;
+                }
+            };
+            if fast {
+                assert_eq!(out, InitOutcome::FastInitOk);
+                assert!(slices >= 25, "{slices}");
+            } else {
+                assert!(
+                    matches!(out, InitOutcome::KeyBytes(k) if k.is_iso9141()),
+                    "{out:?}"
+                );
+                assert!(slices >= 1_000, "{slices}");
+            }
+            // Done stays done.
+            assert_eq!(init.poll(&mut l, l.clock().now()), Some(out));
+        }
     }
 
     #[test]

@@ -93,12 +93,21 @@ pub fn spawn_pty(opts: DongleOptions) -> io::Result<DongleHandle> {
 /// its car between connections.
 pub fn spawn_tcp(addr: &str, opts: DongleOptions) -> io::Result<DongleHandle> {
     let listener = TcpListener::bind(addr)?;
+    // As for the pty: the car is built and driven before the port is handed out.
+    serve_tcp(listener, VirtualDongle::new(opts))
+}
+
+/// Serve `dongle` (any car, any clock: e.g. a `VirtualDongle::on_vehicle` on a virtual
+/// clock for tests) on TCP at `addr`, as [`spawn_tcp`] does.
+pub fn spawn_tcp_dongle(addr: &str, dongle: VirtualDongle) -> io::Result<DongleHandle> {
+    serve_tcp(TcpListener::bind(addr)?, dongle)
+}
+
+fn serve_tcp(listener: TcpListener, mut dongle: VirtualDongle) -> io::Result<DongleHandle> {
     listener.set_nonblocking(true)?;
     let local = listener.local_addr()?;
     let control = Arc::new(Control::default());
     let c = control.clone();
-    // As for the pty: the car is built and driven before the port is handed out.
-    let mut dongle = VirtualDongle::new(opts);
     let thread = std::thread::Builder::new()
         .name("virtual-dongle-tcp".into())
         .spawn(move || {

@@ -5,7 +5,9 @@
 //! CAN (ISO 15765-4): frames go to the simulated bus at the bit rate of the protocol the
 //! interpreter uses (500 k / 250 k; an ECU hears nothing at the wrong rate or ID width);
 //! received frames come back through [`SimBus::pump`]. K-line (ISO 9141-2, ISO 14230-4):
-//! initialisation by [`super::kline_init`], requests sent no sooner than P3min after the
+//! initialisation by [`super::kline_init`]'s state machine, started by
+//! [`ObdBus::start_init`] and run by [`SimBus::pump`] (its result through
+//! [`SimBus::take_init_result`], for `Interpreter::on_bus_init`), requests sent no sooner than P3min after the
 //! last ECU byte, echo removed, ECU messages delimited by the inter-message gap, and the
 //! ELM327's periodic wake-up message (every [`KEEP_ALIVE`] without a request) so the ECU
 //! does not end the session after P3max. SAE J1850 is not modelled (`UNABLE TO CONNECT`).
@@ -20,12 +22,13 @@ use ecu_sim::kline_bus::SimKLine;
 use ecu_sim::misfire_counter::MisfireCounter;
 use ecu_sim::vehicle::CYLINDERS;
 use elm327::Protocol;
-use elm327::dongle::{BusFault, ObdBus, TxFrame};
-use elm327::tap::{CylinderRecord, TapSource, ToothRecord};
+use elm327::dongle::{BusFault, InitStart, ObdBus, TxFrame};
+use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord};
+use misfire::Channel;
 use obd_kline::timing::P3_MIN;
 use obd_wire::{CanFrame, Duration, Instant};
 
-use super::kline_init::{fast_init, five_baud_init};
+use super::kline_init::{InitOutcome, KLineInit};
 
 /// Silence after an ECU byte that ends a K-line message (ISO 9141-2 P1 max is 20 ms, P2
 /// min 25 ms; the simulated ECUs send bytes 0.5 ms apart).
@@ -71,8 +74,22 @@ pub struct SimBus {
     events: VecDeque<BusEvent>,
     tap_cursor: usize,
     last_tap_window: Option<u32>,
-    blocked: Duration,
+    /// The K-line initialisation in progress and the protocol it is for.
+    init: Option<(Protocol, KLineInit)>,
+    init_result: Option<Result<(), BusFault>>,
+    /// The crank's edges not yet streamed by `OBKT`, and their running counters.
+    edges: VecDeque<TapEdge>,
+    crank_count: u16,
+    cam_count: u16,
+    /// When the tap last asked for an edge (a longer pause starts a new stream).
+    last_edge_pull: Option<Instant>,
+    dropped_edges: u64,
 }
+
+/// Crank / cam edges held for the `OBKT` stream (about two engine cycles at 6000 rpm would
+/// be 140; this is about 4 s at idle): when the host reads slower, the oldest are dropped
+/// and the running counters show the gap.
+pub const TAP_BACKLOG: usize = 2_048;
 
 impl SimBus {
     /// The bus of `vehicle` (both its CAN bus and its K-line).
@@ -87,8 +104,19 @@ impl SimBus {
             events: VecDeque::new(),
             tap_cursor: 0,
             last_tap_window: None,
-            blocked: Duration::ZERO,
+            init: None,
+            init_result: None,
+            edges: VecDeque::new(),
+            crank_count: 0,
+            cam_count: 0,
+            last_edge_pull: None,
+            dropped_edges: 0,
         }
+    }
+
+    /// `OBKT` edges dropped because the host read slower than the engine turned.
+    pub fn dropped_edges(&self) -> u64 {
+        self.dropped_edges
     }
 
     /// The clock the vehicle (and so the dongle) runs on.
@@ -96,16 +124,47 @@ impl SimBus {
         &self.clock
     }
 
-    /// Time spent blocked inside [`ObdBus::init`] since the last call (a K-line init takes
-    /// seconds; the interpreter's clock must not count it against the request's timeout).
-    pub fn take_blocked(&mut self) -> Duration {
-        core::mem::take(&mut self.blocked)
+    /// The result of the K-line initialisation [`ObdBus::start_init`] started, once
+    /// [`pump`](Self::pump) has run it to its end.
+    pub fn take_init_result(&mut self) -> Option<Result<(), BusFault>> {
+        self.init_result.take()
     }
 
-    /// The next event, waiting on the vehicle clock until `until` at most.
+    /// True while a K-line initialisation runs.
+    pub fn initialising(&self) -> bool {
+        self.init.is_some()
+    }
+
+    /// The next event, waiting on the vehicle clock until `until` at most. While a K-line
+    /// initialisation runs, runs it up to `until` instead (`None`; its result, once there,
+    /// through [`take_init_result`](Self::take_init_result)).
     pub fn pump(&mut self, until: Instant) -> Option<BusEvent> {
         if let Some(e) = self.events.pop_front() {
             return Some(e);
+        }
+        if let Some((p, init)) = &mut self.init {
+            let p = *p;
+            if let Some(outcome) = init.poll(&mut self.kline, until) {
+                self.init = None;
+                let ok = match (p, outcome) {
+                    (Protocol::Iso9141, InitOutcome::KeyBytes(k)) => k.is_iso9141(),
+                    (Protocol::Kwp5Baud, InitOutcome::KeyBytes(k)) => k.is_kwp(),
+                    (Protocol::KwpFast, InitOutcome::FastInitOk) => true,
+                    _ => false,
+                };
+                if ok {
+                    let now = self.clock.now();
+                    self.k.active = Some(p);
+                    self.k.last_ecu_end = now;
+                    self.k.last_request = now;
+                }
+                self.init_result = Some(if ok {
+                    Ok(())
+                } else {
+                    Err(BusFault::InitFailed)
+                });
+            }
+            return None;
         }
         if self.k.active.is_some() {
             self.pump_kline(until);
@@ -196,30 +255,6 @@ impl SimBus {
         self.k.discard = true;
         self.kline_write(&m);
     }
-
-    fn kline_init(&mut self, p: Protocol) -> bool {
-        let start = self.clock.now();
-        let ok = self.kline_init_inner(p);
-        self.blocked = self.blocked + (self.clock.now() - start);
-        ok
-    }
-
-    fn kline_init_inner(&mut self, p: Protocol) -> bool {
-        self.k = KLineState::default();
-        let ok = match p {
-            Protocol::Iso9141 => five_baud_init(&mut self.kline).is_some_and(|k| k.is_iso9141()),
-            Protocol::Kwp5Baud => five_baud_init(&mut self.kline).is_some_and(|k| k.is_kwp()),
-            Protocol::KwpFast => fast_init(&mut self.kline),
-            _ => false,
-        };
-        if ok {
-            let now = self.clock.now();
-            self.k.active = Some(p);
-            self.k.last_ecu_end = now;
-            self.k.last_request = now;
-        }
-        ok
-    }
 }
 
 impl ObdBus for SimBus {
@@ -241,7 +276,8 @@ impl ObdBus for SimBus {
                 if !protocol.needs_init() {
                     return Err(BusFault::Unsupported); // J1850: no transceiver modelled
                 }
-                if self.k.active != Some(protocol) && !self.kline_init(protocol) {
+                // No session (never initialised, or lost): the interpreter initialises again.
+                if self.k.active != Some(protocol) {
                     return Err(BusFault::InitFailed);
                 }
                 let mut m = body.to_vec();
@@ -259,20 +295,27 @@ impl ObdBus for SimBus {
         }
     }
 
-    fn init(&mut self, protocol: Protocol, _now: Instant) -> Result<(), BusFault> {
+    fn start_init(&mut self, protocol: Protocol, _now: Instant) -> Result<InitStart, BusFault> {
         if !protocol.needs_init() {
-            return Ok(());
+            return Ok(InitStart::Done);
         }
-        if self.kline_init(protocol) {
-            Ok(())
-        } else {
-            Err(BusFault::InitFailed)
-        }
+        self.k = KLineState::default();
+        self.init_result = None;
+        let init = match protocol {
+            Protocol::Iso9141 | Protocol::Kwp5Baud => KLineInit::five_baud(&mut self.kline),
+            Protocol::KwpFast => KLineInit::fast(&mut self.kline),
+            // J1850: no transceiver modelled.
+            _ => return Err(BusFault::Unsupported),
+        };
+        self.init = Some((protocol, init));
+        Ok(InitStart::Pending)
     }
 
     fn close(&mut self) {
         self.k = KLineState::default();
         self.events.clear();
+        self.init = None;
+        self.init_result = None;
     }
 
     fn supply_millivolts(&mut self) -> Option<u32> {
@@ -280,7 +323,59 @@ impl ObdBus for SimBus {
     }
 }
 
+/// A pause between two `OBKT` reads longer than this starts a new stream: what the crank
+/// did before it is not sent (the host wants the live signal, not a backlog).
+pub const STREAM_GAP: Duration = Duration::from_millis(200);
+
 impl SimBus {
+    /// Moves the crank's new edges into the tap's backlog.
+    fn refill_edges(&mut self) {
+        let now = self.clock.now();
+        let fresh = self
+            .last_edge_pull
+            .is_none_or(|t| now.saturating_since(t) > STREAM_GAP);
+        self.last_edge_pull = Some(now);
+        let car = if self.can.protocol().is_can() {
+            self.can.fast_forward(0.0);
+            self.can.car_mut()
+        } else {
+            self.kline.fast_forward(0.0);
+            self.kline.car_mut()
+        };
+        let events = car.crank_mut().drain_events();
+        if fresh {
+            // A new stream: only what the crank does from now on.
+            drop(events);
+            self.edges.clear();
+            return;
+        }
+        for ev in events {
+            let time = Instant(ev.time_ns / 1_000);
+            let edge = match ev.channel {
+                Channel::Crank => {
+                    self.crank_count = self.crank_count.wrapping_add(1);
+                    TapEdge::Crank(ToothRecord {
+                        time,
+                        tooth: self.crank_count.wrapping_sub(1),
+                    })
+                }
+                Channel::Cam => {
+                    self.cam_count = self.cam_count.wrapping_add(1);
+                    TapEdge::Cam(ToothRecord {
+                        time,
+                        tooth: self.cam_count.wrapping_sub(1),
+                    })
+                }
+                Channel::Ignition(cylinder) => TapEdge::Ignition { time, cylinder },
+            };
+            if self.edges.len() == TAP_BACKLOG {
+                self.edges.pop_front();
+                self.dropped_edges += 1;
+            }
+            self.edges.push_back(edge);
+        }
+    }
+
     /// The ECU's misfire counters and the crank monitor's limiting probability per
     /// cylinder (Q30).
     fn misfire(&mut self) -> (&MisfireCounter, [u32; CYLINDERS]) {
@@ -298,15 +393,30 @@ impl SimBus {
     }
 }
 
-/// The tap over the simulated engine. `OBKT` streams nothing yet (the simulated crank's
-/// tooth events, `ecu_sim::crank`, are not decoded into tooth indexes here); `OBKM` /
-/// `OBKMS` report one round of four records (one per cylinder) at first and after each
+/// The tap over the simulated engine. `OBKT` streams the simulated crank's edges
+/// (`ecu_sim::crank::CrankSim::drain_events`: the 36-1 wheel's teeth and the cam edge, in
+/// time order, on the crank's own time base) as `T` and `C` lines with running counters per
+/// channel; edges older than the stream (a pause of more than [`STREAM_GAP`] between two
+/// reads starts a new one) are not sent, and at most [`TAP_BACKLOG`] wait (the oldest
+/// dropped, the counters showing the gap). `OBKM` / `OBKMS` report one round of four records (one per cylinder) at first and after each
 /// completed 1000-revolution window: the limiting probability of the misfire monitor that
 /// runs on the simulated crank (thesis section 6.2.5) and the misfires the ECU counted this
 /// driving cycle.
 impl TapSource for SimBus {
     fn next_tooth(&mut self) -> Option<ToothRecord> {
-        None
+        loop {
+            match self.next_edge()? {
+                TapEdge::Crank(r) => return Some(r),
+                _ => continue,
+            }
+        }
+    }
+
+    fn next_edge(&mut self) -> Option<TapEdge> {
+        if self.edges.is_empty() {
+            self.refill_edges();
+        }
+        self.edges.pop_front()
     }
 
     fn next_cylinder(&mut self) -> Option<CylinderRecord> {

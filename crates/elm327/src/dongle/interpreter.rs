@@ -617,6 +617,13 @@ impl Interpreter {
                 }
                 true
             }
+            // The K-line session was lost since the last request (the ECU ended it): the
+            // protocol is initialised again, once, as the ELM327 does.
+            Err(BusFault::InitFailed) if p.needs_init() && self.active == Some(p) => {
+                self.active = None;
+                let _ = r.candidates.insert(0, p);
+                false
+            }
             Err(_) if searching => false,
             Err(f) => {
                 self.error(fault_error(f));
@@ -660,12 +667,17 @@ impl Interpreter {
             }
             Mode::TapTeeth(next) if now >= *next => {
                 *next = now + STREAM_PERIOD;
+                // The host has not taken what the last tick left in a full buffer: it does
+                // not keep up, the stream stops. (Edges that did not fit wait in the source,
+                // whose own bounded backlog counts what it has to drop.)
+                if self.out.free() < STREAM_RESERVE {
+                    return self.error(AdapterError::BufferFull);
+                }
                 while self.out.free() >= STREAM_RESERVE {
                     let Some(e) = env.next_edge() else { return };
                     write_edge(&mut self.out, &e);
                     self.out.eol();
                 }
-                self.error(AdapterError::BufferFull);
             }
             Mode::TapMonitor(next) if now >= *next => {
                 *next = now + STREAM_PERIOD;
