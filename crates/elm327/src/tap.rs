@@ -28,7 +28,10 @@
 //!   misfire probability in 1/10000 (hex), misfires counted (hex).
 //! - `OBKMS`: the same lines streamed as the monitor produces them, until any character.
 //!
-//! Streams stop with `BUFFER FULL` when the host does not read fast enough.
+//! Streams stop with `BUFFER FULL` when the host does not read fast enough: for `OBKT`,
+//! when the output the previous stream tick left in a full buffer has not been taken; the
+//! edges that did not fit wait in the source ([`TapSource::next_edge`]), whose bounded
+//! backlog drops (and counts) the oldest.
 
 use obd_wire::Instant;
 

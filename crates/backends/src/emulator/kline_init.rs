@@ -431,7 +431,8 @@ mod tests {
                 assert!(slices >= 1_000, "{slices}");
             }
             // Done stays done.
-            assert_eq!(init.poll(&mut l, l.clock().now()), Some(out));
+            let now = l.clock().now();
+            assert_eq!(init.poll(&mut l, now), Some(out));
         }
     }
 

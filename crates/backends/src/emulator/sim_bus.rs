@@ -449,6 +449,26 @@ mod tests {
         SimBus::new(SimVehicle::new(p, Scenario::Healthy, 3))
     }
 
+    /// Starts a K-line init and pumps the bus (2 ms slices) until it reports.
+    fn init(b: &mut SimBus, p: Protocol) {
+        let now = b.clock().now();
+        assert_eq!(b.start_init(p, now), Ok(InitStart::Pending));
+        let mut slices = 0;
+        loop {
+            let until = b.clock().now() + Duration::from_millis(2);
+            assert_eq!(b.pump(until), None, "no frames during the init");
+            slices += 1;
+            if let Some(r) = b.take_init_result() {
+                assert_eq!(r, Ok(()));
+                break;
+            }
+            assert!(slices < 10_000, "the init ends");
+        }
+        assert!(!b.initialising());
+        // The whole 5-baud init went by in slices, none longer than asked.
+        assert!(slices > 1_000, "{slices}");
+    }
+
     fn events_until(b: &mut SimBus, t: Instant) -> Vec<BusEvent> {
         let mut v = Vec::new();
         while b.clock().now() < t {
@@ -462,8 +482,8 @@ mod tests {
     #[test]
     fn kline_request_after_init_is_answered_by_both_ecus() {
         let mut b = bus(SimProtocol::Iso9141_2);
+        init(&mut b, Protocol::Iso9141);
         let now = b.clock().now();
-        b.init(Protocol::Iso9141, now).unwrap();
         let now = b.clock().now();
         b.transmit(
             Protocol::Iso9141,
@@ -511,8 +531,8 @@ mod tests {
     #[test]
     fn kline_session_is_kept_alive() {
         let mut b = bus(SimProtocol::Iso9141_2);
+        init(&mut b, Protocol::Iso9141);
         let now = b.clock().now();
-        b.init(Protocol::Iso9141, now).unwrap();
         // 12 s without a request: the keep-alive keeps the ECU inside P3max, and its
         // answers are not shown.
         let ev = events_until(&mut b, now + Duration::from_secs(12));
