@@ -11,9 +11,10 @@
 //! §5.2) inside [`ObdBus::transmit`]: the P3 wait and the paced request bytes come before the
 //! ECU can answer, and the exchange's echo and busy errors map onto `FB ERROR` / `BUS BUSY`
 //! only as `transmit`'s result. That loop waits on the port's own clock and ends within the
-//! tester's bounded timeouts, with a step and time guard on top; a session lost since the
-//! last request (keep-alive unanswered) is re-initialised inside it the same way. The
-//! collected responses come back, rebuilt as whole frames (header, data, checksum), through
+//! tester's bounded timeouts, with a step and time guard on top. A session lost since the
+//! last request (keep-alive unanswered) makes `transmit` answer `InitFailed` at once; the
+//! interpreter then initialises the protocol again through `start_init`. The collected
+//! responses come back, rebuilt as whole frames (header, data, checksum), through
 //! [`KLineObdBus::next_frame`]; between requests [`KLineObdBus::service`] keeps the session
 //! alive.
 
@@ -325,36 +326,6 @@ impl<K: KLinePort> KLineObdBus<K> {
         Ok(Some(mode))
     }
 
-    /// A blocking re-initialisation inside a request, for a session lost since the last one.
-    fn connect(&mut self, want: obd_kline::Protocol) -> Result<(), BusFault> {
-        let Some(mode) = self.init_needed(want)? else {
-            return Ok(());
-        };
-        let start = self.port.now();
-        self.frames.clear();
-        self.tester.connect(start, mode);
-        let until = start + INIT_LIMIT;
-        loop {
-            match self.next_event_blocking(until) {
-                Some(Event::Connected { protocol, .. }) if protocol == want => {
-                    self.five_baud_failed = None;
-                    return Ok(());
-                }
-                // Key bytes of the other 5-baud protocol: the session stays open.
-                Some(Event::Connected { .. }) => return Err(BusFault::InitFailed),
-                Some(Event::Error(_)) | None => {
-                    self.tester.disconnect();
-                    self.port.release();
-                    if mode == InitMode::FiveBaud {
-                        self.five_baud_failed = Some(self.port.now());
-                    }
-                    return Err(BusFault::InitFailed);
-                }
-                Some(_) => {}
-            }
-        }
-    }
-
     fn exchange(&mut self, data: &[u8]) -> Result<(), BusFault> {
         self.tester.request(data).map_err(|e| match e {
             RequestError::NotConnected => BusFault::InitFailed,
@@ -397,8 +368,12 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
         };
         // Only the J1979 functional header: the tester core frames requests itself.
         let data = request_data(want, bytes).ok_or(BusFault::Unsupported)?;
-        // A session lost since the last request (keep-alive unanswered) is re-initialised.
-        self.connect(want)?;
+        // No session for `want` (never initialised, or lost since the last request: the
+        // keep-alive went unanswered): the interpreter initialises it again
+        // (`ObdBus::start_init`), without blocking here.
+        if self.tester.protocol() != Some(want) || self.init.is_some() {
+            return Err(BusFault::InitFailed);
+        }
         self.exchange(data)
     }
 

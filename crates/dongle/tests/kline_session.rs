@@ -281,7 +281,35 @@ fn a_lost_session_is_initialised_again_on_the_next_request() {
     // Let the ECU's own P3 max run out so it waits for a new init.
     b.idle(Duration::from_secs(6));
     let out = b.command("010C");
+    // The dongle initialises again, without blocking, and says so as an ELM327 does.
+    assert!(out.contains("BUS INIT: ...OK"), "{out:?}");
     assert!(out.contains("41 0C"), "{out:?}");
+}
+
+#[test]
+fn a_character_during_the_kline_init_stops_it_and_releases_the_line() {
+    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
+    assert!(b.command("ATSP3").contains("OK"));
+    let now = b.now();
+    b.dongle.on_host_bytes(b"0100\r", now);
+    // One second into the 5-baud address: the dongle keeps answering its host link.
+    let first = b.drain_until_prompt(Duration::from_millis(1_000));
+    assert!(
+        first.contains("BUS INIT: .") && !first.contains('>'),
+        "{first:?}"
+    );
+    assert!(b.dongle.kline().expect("kline").initialising());
+    let now = b.now();
+    b.dongle.on_host_bytes(b"X", now);
+    let out = first + &b.drain_until_prompt(Duration::from_millis(100));
+    assert!(out.ends_with("BUS INIT: ...STOPPED\r\r>"), "{out:?}");
+    let k = b.dongle.kline().expect("kline");
+    assert!(!k.initialising() && k.session().is_none());
+    // After W5 the next request initialises from scratch and is answered.
+    b.idle(Duration::from_secs(3));
+    let out = b.command("0100");
+    assert!(out.contains("BUS INIT: ...OK"), "{out:?}");
+    assert!(out.contains("41 00"), "{out:?}");
 }
 
 #[test]

@@ -18,6 +18,8 @@ struct SlowKLine {
     inits: Vec<(Protocol, Instant)>,
     sent: Vec<(Protocol, Vec<u8>, Instant)>,
     closes: u32,
+    /// The session is gone (the ECU ended it): the next transmit fails.
+    lost: bool,
 }
 
 impl TapSource for SlowKLine {}
@@ -25,6 +27,9 @@ impl TapSource for SlowKLine {}
 impl ObdBus for SlowKLine {
     fn transmit(&mut self, p: Protocol, f: TxFrame<'_>, now: Instant) -> Result<(), BusFault> {
         match f {
+            TxFrame::NonCan(_) if p.needs_init() && core::mem::take(&mut self.lost) => {
+                Err(BusFault::InitFailed)
+            }
             TxFrame::NonCan(b) if p.needs_init() => {
                 self.sent.push((p, b.to_vec(), now));
                 Ok(())
@@ -211,4 +216,34 @@ fn frames_during_the_init_are_not_taken_as_the_answer() {
     b.i.on_frame(RxFrame::NonCan(&pid00_reply()), ms(100), &mut b.bus);
     assert_eq!(b.take(), "BUS INIT: .");
     assert_eq!(b.i.active_protocol(), None);
+}
+
+#[test]
+fn a_session_lost_since_the_last_request_is_initialised_again() {
+    let mut b = Bench::new("3");
+    b.input("0100\r", ms(0));
+    b.i.on_bus_init(Ok(()), ms(2_500), &mut b.bus);
+    b.i.on_frame(RxFrame::NonCan(&pid00_reply()), ms(2_600), &mut b.bus);
+    b.run_until(ms(3_000));
+    assert!(b.take().ends_with("41 00 BE 1F B8 10\r\r>"));
+    b.bus.lost = true;
+    b.input("0100\r", ms(10_000));
+    // The bus refused: the interpreter starts the init again instead of failing.
+    assert_eq!(b.bus.inits.len(), 2);
+    assert_eq!(b.take(), "BUS INIT: .");
+    b.i.on_bus_init(Ok(()), ms(12_500), &mut b.bus);
+    assert_eq!(b.take(), "..OK\r");
+    assert_eq!(b.bus.sent.len(), 2);
+    // A refusal right after a fresh init is an error, not another init (no loop).
+    b.i.on_frame(RxFrame::NonCan(&pid00_reply()), ms(12_600), &mut b.bus);
+    b.run_until(ms(13_000));
+    b.take();
+    b.bus.lost = true;
+    b.input("0100\r", ms(20_000));
+    assert_eq!(b.bus.inits.len(), 3);
+    b.bus.lost = true;
+    b.i.on_bus_init(Ok(()), ms(22_000), &mut b.bus);
+    assert_eq!(b.take(), "BUS INIT: ...OK\rBUS INIT: ...ERROR\r\r>");
+    assert_eq!(b.bus.inits.len(), 3);
+    assert!(b.i.is_idle());
 }
