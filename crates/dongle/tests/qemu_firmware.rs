@@ -191,7 +191,7 @@ fn obdkit_drives_the_qemu_firmware_over_its_serial_port() {
     link.write_all(b"\r").expect("stop the stream");
     let _ = read_to_prompt(link, Duration::from_secs(3));
     let lines: Vec<TapLine> = streamed
-        .split(|c| c == '\r' || c == '\n' || c == '>')
+        .split(['\r', '\n', '>'])
         .filter_map(|l| parse_tap_line(l.as_bytes()))
         .collect();
     let times: Vec<u32> = lines

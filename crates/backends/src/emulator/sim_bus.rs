@@ -484,7 +484,6 @@ mod tests {
         let mut b = bus(SimProtocol::Iso9141_2);
         init(&mut b, Protocol::Iso9141);
         let now = b.clock().now();
-        let now = b.clock().now();
         b.transmit(
             Protocol::Iso9141,
             TxFrame::NonCan(&[0x68, 0x6A, 0xF1, 0x01, 0x00]),
