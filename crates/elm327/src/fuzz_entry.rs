@@ -4,7 +4,7 @@
 use obd_wire::{CanFrame, CanId, Duration, Instant};
 
 use crate::at::AtCommand;
-use crate::dongle::{BusFault, Interpreter, ObdBus, RxFrame, TxFrame};
+use crate::dongle::{BusFault, InitStart, Interpreter, ObdBus, RxFrame, TxFrame};
 use crate::protocol::{ALL, Protocol};
 use crate::reply::values::{parse_dp, parse_dpn, parse_identity, parse_voltage};
 use crate::reply::{ReplyFormat, classify, lines, parse_response};
@@ -67,24 +67,27 @@ fn tap_line_round_trip(l: TapLine) {
     assert_eq!(parse_tap_line(&buf[..n]), Some(l));
 }
 
-/// A bus that accepts everything on CAN 11/500 and answers nothing by itself.
+/// A bus that accepts everything on CAN 11/500 and the K-line protocols and answers nothing
+/// by itself.
 struct FuzzBus;
 
 impl TapSource for FuzzBus {}
 
 impl ObdBus for FuzzBus {
     fn transmit(&mut self, p: Protocol, _: TxFrame<'_>, _: Instant) -> Result<(), BusFault> {
-        if p == Protocol::Can11_500 || p == Protocol::Iso9141 {
+        if p == Protocol::Can11_500 || p.needs_init() {
             Ok(())
         } else {
             Err(BusFault::Unsupported)
         }
     }
-    fn init(&mut self, p: Protocol, _: Instant) -> Result<(), BusFault> {
-        if p == Protocol::Iso9141 {
-            Ok(())
-        } else {
-            Err(BusFault::InitFailed)
+    /// ISO 9141-2 initialises at once, the KWP protocols report later (through
+    /// `on_bus_init`, when the fuzz input says so), the rest fail.
+    fn start_init(&mut self, p: Protocol, _: Instant) -> Result<InitStart, BusFault> {
+        match p {
+            Protocol::Iso9141 => Ok(InitStart::Done),
+            Protocol::Kwp5Baud | Protocol::KwpFast => Ok(InitStart::Pending),
+            _ => Err(BusFault::InitFailed),
         }
     }
     fn close(&mut self) {}
@@ -94,7 +97,8 @@ impl ObdBus for FuzzBus {
 }
 
 /// The interpreter on arbitrary bytes: each chunk is a control byte and up to 8 bytes that
-/// go to the serial input, arrive as a CAN or K-line frame, or let time pass. After every
+/// go to the serial input, arrive as a CAN or K-line frame (an empty one: the bus reports
+/// its initialisation, success if the control byte's top bit is set), or let time pass. After every
 /// step the output is drained and the interpreter must not ask to be polled in the past.
 pub fn interpreter(data: &[u8]) {
     let mut i = Interpreter::new();
@@ -112,6 +116,15 @@ pub fn interpreter(data: &[u8]) {
                 if let Ok(f) = CanFrame::new(CanId::Standard(0x7E8 | (*c as u16 >> 5)), chunk) {
                     i.on_frame(RxFrame::Can(f), now, &mut bus);
                 }
+            }
+            // An empty K-line frame stands for the bus's init report instead.
+            2 if chunk.is_empty() => {
+                let r = if *c & 0x80 != 0 {
+                    Ok(())
+                } else {
+                    Err(BusFault::InitFailed)
+                };
+                i.on_bus_init(r, now, &mut bus);
             }
             2 => i.on_frame(RxFrame::NonCan(chunk), now, &mut bus),
             _ => {
