@@ -139,9 +139,14 @@ fn main() -> ! {
             host.write(&outbuf[..k]);
         }
         // Sleep until an interrupt (host byte, K-line byte, edge, or TIM2's 7.28 ms
-        // update) unless something is due within a millisecond or work is waiting.
+        // update) unless something is due within a millisecond or work is waiting. During a
+        // K-line initialisation the loop does not sleep: the wake-up pattern's 25 ms phases
+        // must hold to ±1 ms (ISO 14230-2 §5.2.4.2.3) and the 5-baud bits to ±5 %, and the
+        // init now runs through `poll` instead of blocking (the crank edges keep flowing
+        // into the monitor meanwhile).
         let soon = next.is_some_and(|t| t.0 <= clock::now().0 + 1_000);
-        if n == 0 && !soon && !app.has_output() && !edges.ready() {
+        let initialising = app.kline().is_some_and(|k| k.initialising());
+        if n == 0 && !soon && !initialising && !app.has_output() && !edges.ready() {
             cortex_m::asm::wfi();
         }
     }
