@@ -1,4 +1,5 @@
-//! The dongle's K-line bus: host CPU per blocking initialisation + `01 00` request through
+//! The dongle's K-line bus: host CPU per initialisation (`start_init`, then `service` until
+//! the result, `dongle::sim::kline_drive::run_init`) + `01 00` request through
 //! the `KLinePort` trait (simulated line, virtual clock), per idle `service` call (what the
 //! main loop pays between requests), and the memory the K-line side adds to the
 //! application (printed once).
@@ -6,6 +7,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dongle::KLineObdBus;
+use dongle::sim::kline_drive::run_init;
 use dongle::sim::kline_line::SimKLine;
 use elm327::Protocol;
 use elm327::dongle::{ObdBus, TxFrame};
@@ -20,7 +22,7 @@ fn session(p: Protocol, k: K, req: &[u8]) -> usize {
     let mut line = SimKLine::<1>::new(Instant(0));
     line.add_ecu(EcuConfig::new(k, 0x10));
     let mut bus = KLineObdBus::new(line);
-    bus.init(p, Instant(0)).expect("init");
+    run_init(&mut bus, p).expect("init");
     bus.transmit(p, TxFrame::NonCan(req), Instant(0))
         .expect("request");
     let mut n = 0;
@@ -46,7 +48,7 @@ fn bench(c: &mut Criterion) {
     let mut line = SimKLine::<1>::new(Instant(0));
     line.add_ecu(EcuConfig::new(K::KwpFast, 0x10));
     let mut bus = KLineObdBus::new(line);
-    bus.init(Protocol::KwpFast, Instant(0)).expect("init");
+    run_init(&mut bus, Protocol::KwpFast).expect("init");
     c.bench_function("kline_bus/idle service (session open)", |b| {
         b.iter(|| black_box(bus.service()))
     });

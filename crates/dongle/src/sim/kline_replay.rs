@@ -82,32 +82,12 @@ impl KLinePort for ReplayLine<'_> {
     }
 }
 
-/// Drives a pending initialisation as the dongle's main loop does (service, then wait on the
-/// port's clock until the bus's next deadline); true if it succeeded. The bus must end it
-/// within its own bound: a step guard makes a hang a failure instead of a loop.
-fn run_init(bus: &mut crate::KLineObdBus<ReplayLine<'_>>) -> bool {
-    for _ in 0..200_000 {
-        let next = bus.service();
-        if let Some(r) = bus.take_init_result() {
-            return r.is_ok();
-        }
-        let now = bus.port_mut().now();
-        let Some(t) = next else {
-            // Nothing to wait for and no result: a bus bug.
-            panic!("a pending K-line init with nothing to wait for");
-        };
-        let step = now + Duration::from_micros(1);
-        bus.port_mut().wait_until(if t < step { step } else { t });
-    }
-    panic!("a K-line init did not end within its bound");
-}
-
 /// Runs the K-line bus against `script` for each of ELM327 protocols 3, 4 and 5: an
 /// initialisation, then (if it succeeded) a `01 00` request and a service pass. Returns how
 /// many frames the interpreter would have been handed. The fuzz target's entry point.
 pub fn exercise(script: &[u8]) -> usize {
     use elm327::Protocol;
-    use elm327::dongle::{InitStart, ObdBus, TxFrame};
+    use elm327::dongle::{ObdBus, TxFrame};
     let mut frames = 0;
     for (p, header) in [
         (Protocol::Iso9141, [0x68, 0x6A, 0xF1]),
@@ -116,11 +96,9 @@ pub fn exercise(script: &[u8]) -> usize {
     ] {
         let mut bus = crate::KLineObdBus::new(ReplayLine::new(script));
         let now = Instant(0);
-        let ready = match bus.start_init(p, now) {
-            Ok(InitStart::Done) => true,
-            Ok(InitStart::Pending) => run_init(&mut bus),
-            Err(_) => false,
-        };
+        let ready = super::kline_drive::run_init(&mut bus, p).is_ok();
+        // Whatever the line did, the initialisation ended within its bound.
+        assert!(!bus.initialising(), "a K-line init did not end");
         if ready {
             let req = [header[0], header[1], header[2], 0x01, 0x00];
             let _ = bus.transmit(p, TxFrame::NonCan(&req), now);

@@ -10,6 +10,7 @@
 
 pub mod car;
 pub mod crank;
+pub mod kline_drive;
 pub mod kline_line;
 pub mod kline_replay;
 pub mod server;
