@@ -43,9 +43,11 @@ pub struct PhysicalParams {
     /// 0.845-2.0 l: 97, 15 and 5 kPa).
     pub fmep_pa: [f64; 3],
     /// Exponent `e` of the load torque's dependence on the cycle-mean speed,
-    /// `T_load = T_load0 (w_cycle / w_0)^e` (default 2: road load dominated by aerodynamic
-    /// drag). The load acts through the driveline, which passes only the cycle-mean speed,
-    /// so within a cycle it is constant (updated every stroke from the last cycle).
+    /// `T_load = T_load0 (w_cycle / w_0)^e` (default 1: between rolling resistance, 0, and
+    /// aerodynamic drag, 2; with 2 the bare engine's load loop turns unstable at 800 rpm and
+    /// full load, where one stroke's work is as large as the flywheel's kinetic energy). The
+    /// load acts through the driveline, which passes only the cycle-mean speed, so within a
+    /// stroke it is constant (updated every TDC from the last 720 degrees).
     pub load_speed_exponent: f64,
 }
 
@@ -64,7 +66,7 @@ impl PhysicalParams {
             intake_pressure_full_pa: 1.0e5,
             gas_peak_deg: 20.0,
             fmep_pa: [97.0e3, 15.0e3, 5.0e3],
-            load_speed_exponent: 2.0,
+            load_speed_exponent: 1.0,
         }
     }
 

@@ -106,6 +106,11 @@ fn physical_config() -> impl Strategy<Value = EngineConfig> {
                 rpm,
                 load,
             );
+            // Cylinders of the default 0.5 l each below four (a 2 l single cannot idle on a
+            // 0.15 kg m^2 flywheel: its compression stroke takes more than the flywheel holds).
+            if let Dynamics::TorqueBalance(p) = &mut cfg.dynamics {
+                p.displacement_m3 = 0.5e-3 * f64::from(n.min(4));
+            }
             cfg.seed = seed;
             cfg.noise.rough_road = rough;
             cfg.noise.cycle_variation = cv;

@@ -237,8 +237,8 @@ impl Simulator {
                 let w_cycle = FOUR_PI / (t - *prev);
                 let ratio = w_cycle / tb.w0;
                 tb.load_nm = tb.load0_nm
-                    * if tb.exponent == 2.0 {
-                        ratio * ratio
+                    * if tb.exponent == 1.0 {
+                        ratio
                     } else {
                         ratio.powf(tb.exponent)
                     };
