@@ -63,6 +63,16 @@ impl SliderCrank {
         self.radius_m * (c + l * ((c * c - s2) + l * l * s2 * s2) / (root * root * root))
     }
 
+    /// `x(phi)` and `x'(phi)` from `sin phi` and `cos phi` (one root for both).
+    pub fn displacement_and_velocity(&self, sin_phi: f64, cos_phi: f64) -> (f64, f64) {
+        let (s, c, l) = (sin_phi, cos_phi, self.rod_ratio);
+        let root = (1.0 - l * l * s * s).sqrt();
+        (
+            self.radius_m * ((1.0 - c) + l * s * s / (1.0 + root)),
+            self.radius_m * s * (1.0 + l * c / root),
+        )
+    }
+
     /// `J_rec(phi) = m x'(phi)^2`, the inertia the reciprocating mass `m` adds to the crank.
     pub fn reciprocating_inertia_kg_m2(&self, mass_kg: f64, phi: f64) -> f64 {
         let v = self.velocity_m_per_rad(phi);

@@ -32,8 +32,10 @@ const DEG: f64 = core::f64::consts::PI / 180.0;
 #[derive(Clone, Debug, PartialEq)]
 pub struct TorqueModel {
     crank: SliderCrank,
-    /// Cycle angles of each firing slot's TDC, degrees.
+    /// Cycle angles of each firing slot's TDC, degrees in `[0, 720)`.
     tdc_deg: Vec<f64>,
+    /// Their sines and cosines.
+    tdc_sin_cos: Vec<(f64, f64)>,
     flywheel_kg_m2: f64,
     rec_mass_kg: f64,
     piston_area_m2: f64,
@@ -51,6 +53,8 @@ impl TorqueModel {
     /// The model of `params` at `imep_pa` for the firing TDCs at cycle angles `tdc_deg`
     /// (one per firing slot, degrees).
     pub fn new(params: &PhysicalParams, tdc_deg: Vec<f64>, imep_pa: f64) -> Self {
+        let tdc_deg: Vec<f64> = tdc_deg.iter().map(|a| a.rem_euclid(720.0)).collect();
+        let tdc_sin_cos = tdc_deg.iter().map(|a| (a * DEG).sin_cos()).collect();
         let n = tdc_deg.len().max(1) as f64;
         let crank = params.crank();
         let swept = params.displacement_m3 / n;
@@ -73,6 +77,7 @@ impl TorqueModel {
         TorqueModel {
             crank,
             tdc_deg,
+            tdc_sin_cos,
             flywheel_kg_m2: params.inertia_kg_m2,
             rec_mass_kg: params.reciprocating_mass_kg,
             piston_area_m2: area,
@@ -142,7 +147,10 @@ impl TorqueModel {
     }
 
     fn compression_at(&self, phi: f64, xp: f64) -> f64 {
-        let x = self.crank.displacement_m(phi);
+        self.compression_with(self.crank.displacement_m(phi), xp)
+    }
+
+    fn compression_with(&self, x: f64, xp: f64) -> f64 {
         let ratio =
             (self.clearance_m3 + self.swept_m3) / (self.clearance_m3 + self.piston_area_m2 * x);
         let p = self.bdc_pressure_pa * ratio.powf(self.kappa);
@@ -150,22 +158,30 @@ impl TorqueModel {
     }
 
     /// `J_eff(theta)` and the gas torque `sum_i (scale g_i W f(phi_i) + T_comp,i)` at cycle
-    /// angle `theta_deg`, for per-slot combustion gains `gains` (in firing-slot order) and a
-    /// common `scale` (the idle governor).
+    /// angle `theta_deg`, for per-slot combustion gains `gains` (in firing-slot order; missing
+    /// ones are 0) and a common `scale` (the idle governor). One `sin_cos` for all cylinders
+    /// (`phi_i = theta - tdc_i` by the angle-difference identities).
     pub fn inertia_and_gas_torque(&self, theta_deg: f64, gains: &[f64], scale: f64) -> (f64, f64) {
+        let local = theta_deg.rem_euclid(720.0);
+        let (s0, c0) = (local * DEG).sin_cos();
         let mut j = self.flywheel_kg_m2;
         let mut t = 0.0;
-        for slot in 0..self.tdc_deg.len() {
-            let gain = gains.get(slot).copied().unwrap_or(0.0);
-            let phi_deg = self.phase_deg(slot, theta_deg);
-            let phi = phi_deg * DEG;
-            let xp = self.crank.velocity_m_per_rad(phi);
+        for (slot, (&tdc, &(sa, ca))) in self.tdc_deg.iter().zip(&self.tdc_sin_cos).enumerate() {
+            let mut phi_deg = local - tdc;
+            if phi_deg >= 360.0 {
+                phi_deg -= 720.0;
+            } else if phi_deg < -360.0 {
+                phi_deg += 720.0;
+            }
+            let (s, c) = (s0 * ca - c0 * sa, c0 * ca + s0 * sa);
+            let (x, xp) = self.crank.displacement_and_velocity(s, c);
             j += self.rec_mass_kg * xp * xp;
             if self.compression && phi_deg > -180.0 && phi_deg < 180.0 {
-                t += self.compression_at(phi, xp);
+                t += self.compression_with(x, xp);
             }
+            let gain = gains.get(slot).copied().unwrap_or(0.0);
             if gain != 0.0 && (0.0..180.0).contains(&phi_deg) {
-                t += scale * gain * self.work_j * self.combustion_profile(phi);
+                t += scale * gain * self.work_j * self.combustion_profile(phi_deg * DEG);
             }
         }
         (j, t)
@@ -245,8 +261,20 @@ mod tests {
                 let th = 3.7 * k as f64;
                 let a = m.inertia_kg_m2(th);
                 assert!((a - m.inertia_kg_m2(th + period)).abs() < 1e-15, "{n} {th}");
-                let (j, _) = m.inertia_and_gas_torque(th, &vec![1.0; n], 1.0);
+                let (j, t) = m.inertia_and_gas_torque(th, &vec![1.0; n], 1.0);
                 assert!((a - j).abs() < 1e-15);
+                // The fast evaluation agrees with the per-cylinder functions.
+                let slow: f64 = (0..n)
+                    .map(|s| {
+                        let phi = (th - 90.0 - 720.0 * s as f64 / n as f64).rem_euclid(720.0);
+                        let phi = if phi >= 360.0 { phi - 720.0 } else { phi };
+                        m.compression_torque_nm(s, th) + m.work_j * m.combustion_profile(phi * DEG)
+                    })
+                    .sum();
+                assert!(
+                    (t - slow).abs() < 1e-9 * (1.0 + slow.abs()),
+                    "{n} {th}: {t} {slow}"
+                );
             }
             assert!(m.inertia_kg_m2(0.0) > m.flywheel_inertia_kg_m2());
         }

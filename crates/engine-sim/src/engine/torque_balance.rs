@@ -81,6 +81,9 @@ pub(super) struct TbState {
     /// Calibration: the load stays `load0_nm`.
     freeze_load: bool,
     gov_integral: f64,
+    /// `(theta, J_eff, gas torque)` at the end of the last step, valid until a boundary
+    /// changes a gain, the governor or the road torque.
+    cache: Option<(f64, f64, f64)>,
     mean_indicated_nm: f64,
     k_floor: f64,
     op: OperatingPoint,
@@ -122,6 +125,7 @@ impl TbState {
             tdc_times,
             freeze_load: true,
             gov_integral: 0.0,
+            cache: None,
             mean_indicated_nm,
             k_floor: 0.5 * params.inertia_kg_m2 * (0.05 * w0) * (0.05 * w0),
             op: OperatingPoint {
@@ -189,8 +193,17 @@ impl Simulator {
         let floor = 0.05 * tb.w0;
         let stroke_nm = tb.load_nm + self.rough * tb.mean_indicated_nm;
         let scale = self.governor;
-        let f = |theta: f64, k: f64| -> (f64, f64) {
-            let (j, gas) = tb.model.inertia_and_gas_torque(theta, &tb.gains, scale);
+        // Everything but friction depends on the angle only: three evaluations per step, the
+        // first of them the last step's end.
+        let at = |theta: f64| tb.model.inertia_and_gas_torque(theta, &tb.gains, scale);
+        let a = match tb.cache {
+            Some((th, j, t)) if th == theta_a => (j, t),
+            _ => at(theta_a),
+        };
+        let mid = theta_a + 0.5 * d_deg;
+        let m = at(mid);
+        let b = at(theta_b);
+        let f = |k: f64, (j, gas): (f64, f64)| -> (f64, f64) {
             let w = (2.0 * k / j).max(0.0).sqrt();
             (
                 gas - friction(&tb.fric_nm, w) - stroke_nm,
@@ -198,15 +211,14 @@ impl Simulator {
             )
         };
         let hr = d_deg * DEG;
-        let mid = theta_a + 0.5 * d_deg;
         let (k, t) = (tb.kin, self.t);
-        let k1 = f(theta_a, k);
-        let k2 = f(mid, k + 0.5 * hr * k1.0);
-        let k3 = f(mid, k + 0.5 * hr * k2.0);
-        let k4 = f(theta_b, k + hr * k3.0);
+        let k1 = f(k, a);
+        let k2 = f(k + 0.5 * hr * k1.0, m);
+        let k3 = f(k + 0.5 * hr * k2.0, m);
+        let k4 = f(k + hr * k3.0, b);
         let kb = (k + hr / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0)).max(tb.k_floor);
         let tb_time = t + hr / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
-        let wb = tb.speed(theta_b, kb);
+        let wb = (2.0 * kb / b.0).max(0.0).sqrt();
         if let Some(s) = self.stats.as_mut() {
             s.min = s.min.min(wb);
             s.max = s.max.max(wb);
@@ -219,6 +231,7 @@ impl Simulator {
         self.t = tb_time;
         if let Some(tb) = self.tb.as_mut() {
             tb.kin = kb;
+            tb.cache = Some((theta_b, b.0, b.1));
         }
     }
 
@@ -229,6 +242,7 @@ impl Simulator {
         let Some(tb) = self.tb.as_mut() else {
             return;
         };
+        tb.cache = None;
         if let Some(g) = tb.gains.get_mut(slot) {
             *g = gain;
         }
