@@ -20,7 +20,8 @@
 //!
 //! With [`crate::Dynamics::TorqueBalance`] the same machinery (angle-domain RK4, boundaries,
 //! edge interpolation, sensors, faults, noise, governor, seeds) integrates the physical
-//! torque balance instead of Eq 5.16; see [`torque_balance`].
+//! torque balance instead of Eq 5.16 (the module `engine/torque_balance.rs`; the model is
+//! described in [`crate::torque`] and `docs/engine-sim.md`).
 
 mod torque_balance;
 

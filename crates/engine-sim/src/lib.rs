@@ -1,7 +1,17 @@
-//! Hybrid (switched second-order) engine model producing crank tone-wheel tooth timing, with
-//! misfire scenarios: the model of *Misfire fault detection in spark ignition engine using
-//! hybrid model* (2010), chapter 5, with the parameters of its Table 7.1 and the scenarios of
-//! its sections 7.3 - 7.5. Equation numbers in the docs are the thesis's.
+//! Engine models producing crank tone-wheel tooth timing, with misfire scenarios.
+//!
+//! Two crankshaft dynamics ([`Dynamics`], on [`EngineConfig::dynamics`]):
+//!
+//! * [`Dynamics::Thesis`] (the default): the hybrid (switched second-order) model of
+//!   *Misfire fault detection in spark ignition engine using hybrid model* (2010), chapter 5,
+//!   with the parameters of its Table 7.1 and the scenarios of its sections 7.3 - 7.5.
+//!   Equation numbers in the docs are the thesis's. How its output becomes crank speed, and
+//!   the calibration, are described in [`engine`].
+//! * [`Dynamics::TorqueBalance`] ([`EngineConfig::torque_balance`]): the physical torque
+//!   balance of the crankshaft, with combustion and compression torques, slider-crank
+//!   reciprocating inertia, friction and load ([`torque`], [`slider_crank`], [`physical`],
+//!   `docs/engine-sim.md`): a misfire removes one cylinder's indicated work whatever the
+//!   speed.
 //!
 //! ```
 //! use engine_sim::{simulate, CylinderFault, EngineConfig, FiringOrder};
@@ -12,13 +22,20 @@
 //! let out = simulate(&cfg, 10).unwrap();
 //! assert_eq!(out.events.iter().filter(|e| e.channel == misfire::Channel::Cam).count(), 10);
 //! assert!(out.combustions.iter().filter(|c| c.cylinder == 3).all(|c| c.misfire));
+//!
+//! // The same engine with the physical dynamics at 6000 rpm, light load.
+//! let mut cfg = EngineConfig::torque_balance(FiringOrder::common(4).unwrap(), Wheel::W36_1, 6000.0, 0.2);
+//! cfg.set_fault(3, CylinderFault { misfire_probability: 1.0, gain: 1.0 });
+//! let out = simulate(&cfg, 10).unwrap();
+//! assert!(out.combustions.iter().filter(|c| c.cylinder == 3).all(|c| c.misfire));
 //! ```
 //!
-//! How the model's output becomes crank speed, and the calibration, are described in
-//! [`engine`]. Throughput (criterion, `cargo bench -p engine-sim --bench simulate`): about
-//! 0.85 ms per engine cycle for 4 cylinders on a 36-1 wheel at 800 rpm (2880 RK4 steps of
-//! 0.25 degrees), i.e. about 1 200 cycles per second, 175 times real time; building a
-//! simulator (three calibration runs) about 50 ms.
+//! Throughput (criterion, `cargo bench -p engine-sim --bench simulate`, 4 cylinders, 36-1
+//! wheel, 800 rpm, default noise, 0.25 degree RK4 steps, measured on the shared 2-core machine
+//! under load): the thesis dynamics about 1 970 engine cycles per second (0.51 ms per cycle),
+//! the torque balance about 470 (2.1 ms per cycle, 4.2 times slower: per step three
+//! evaluations of every cylinder's slider crank, compression and combustion torque); building
+//! a simulator (its calibration) about 29 ms and 25 ms.
 #![forbid(unsafe_code)]
 
 pub mod config;
