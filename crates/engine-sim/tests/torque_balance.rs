@@ -446,6 +446,18 @@ fn every_new_field_is_validated_with_a_typed_error() {
             "{load} {rpm}"
         );
     }
+    // Valid fields, but no sustainable cycle: a 2 l single cylinder at 700 rpm on a
+    // 0.15 kg m^2 flywheel (its compression takes more than the flywheel holds).
+    let single =
+        EngineConfig::torque_balance(FiringOrder::common(1).unwrap(), Wheel::W36_1, 700.0, 0.75);
+    assert!(single.validate().is_ok());
+    assert!(matches!(
+        Simulator::new(single).err(),
+        Some(ConfigError::OutOfRange {
+            field: "physical parameters",
+            ..
+        })
+    ));
     // The thesis dynamics keeps its own load range.
     let mut thesis = EngineConfig::new(FiringOrder::common(4).unwrap(), Wheel::W36_1, 3000.0);
     thesis.load = 5.0;
