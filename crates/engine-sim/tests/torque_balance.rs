@@ -526,3 +526,22 @@ fn rough_road_and_cycle_variation_spread_the_stroke_energy_by_their_share_of_w()
         assert!((w / op.mean_rad_s - 1.0).abs() < 0.01, "{w}");
     }
 }
+
+#[test]
+fn gas_torque_fluctuation_falls_as_one_over_w_squared_and_inertia_takes_over_at_speed() {
+    // Without reciprocating mass the energy swing over a stroke is a fixed function of the
+    // angle (same IMEP at every speed: constant friction mep), so dw/w = dK / (J w^2).
+    let pp = |rpm: f64, m_rec: f64| {
+        let mut cfg = quiet("1-3-4-2", Wheel::W36_1, rpm, 0.3);
+        let p = params(&mut cfg);
+        p.fmep_pa = [100e3, 0.0, 0.0];
+        p.reciprocating_mass_kg = m_rec;
+        let sim = Simulator::new(cfg).unwrap();
+        let op = sim.operating_point().unwrap();
+        op.healthy_pp_rad_s / op.mean_rad_s
+    };
+    let (a, b) = (pp(3000.0, 0.0), pp(6000.0, 0.0));
+    assert!((a / b / 4.0 - 1.0).abs() < 0.02, "{a} {b}");
+    // With the default 0.5 kg the inertia's speed-independent ~1 % dominates at 6000 rpm.
+    assert!(pp(6000.0, 0.5) > 3.0 * b, "{} vs {b}", pp(6000.0, 0.5));
+}
