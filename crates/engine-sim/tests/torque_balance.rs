@@ -545,3 +545,46 @@ fn gas_torque_fluctuation_falls_as_one_over_w_squared_and_inertia_takes_over_at_
     // With the default 0.5 kg the inertia's speed-independent ~1 % dominates at 6000 rpm.
     assert!(pp(6000.0, 0.5) > 3.0 * b, "{} vs {b}", pp(6000.0, 0.5));
 }
+
+mod energy_props {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(8))]
+
+        /// For any geometry, inertia and operating point, every stroke's kinetic-energy
+        /// change is the work of the net torque (3 or 4 cylinders, constant friction mep,
+        /// speed-independent load, random combustion gains). The ranges keep even six
+        /// misfires in a row above the stall floor, which would add energy.
+        #[test]
+        fn stroke_energy_identity_holds_for_any_geometry(
+            four in any::<bool>(),
+            rpm in 2500.0f64..6000.0,
+            load in 0.1f64..0.6,
+            inertia in 0.12f64..0.4,
+            m_rec in 0.0f64..1.0,
+            lambda in 0.0f64..0.4,
+            cr in 1.0f64..14.0,
+            seed in any::<u64>(),
+        ) {
+            let mut cfg = energy_config(if four { "1-3-4-2" } else { "1-2-3" });
+            cfg.rpm = rpm;
+            cfg.load = load;
+            cfg.seed = seed;
+            let p = params(&mut cfg);
+            p.inertia_kg_m2 = inertia;
+            p.reciprocating_mass_kg = m_rec;
+            p.rod_ratio = lambda;
+            p.compression_ratio = cr;
+            let n = cfg.cylinders() as f64;
+            let (sim, out) = run(&cfg, 6);
+            let op = sim.operating_point().unwrap();
+            let resisting = (op.load_torque_nm + op.friction_torque_nm) * FOUR_PI / n;
+            for (c, dk) in stroke_energy(&out, op.inertia_at_tdc_kg_m2) {
+                let work = c.gain * op.work_per_cylinder_j - resisting;
+                prop_assert!((dk - work).abs() < 1e-6 * op.work_per_cylinder_j, "{c:?}: {dk} vs {work}");
+            }
+        }
+    }
+}
