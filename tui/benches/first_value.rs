@@ -31,7 +31,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("connect_to_first_live_value_replay", |b| {
         b.iter(|| {
             let w = Worker::spawn(Box::new(obdkit::device::open));
-            w.send(Request::Connect(spec.clone()));
+            w.send(Request::Connect(spec.clone().into()));
             w.send(Request::StartLive {
                 pids: vec![Pid(0x0C)],
                 interval: Duration::from_millis(100),
@@ -82,7 +82,7 @@ fn bench(c: &mut Criterion) {
                     .parse()
                     .unwrap();
             let w = Worker::spawn(Box::new(obdkit::device::open));
-            w.send(Request::Connect(spec));
+            w.send(Request::Connect(spec.into()));
             w.send(Request::StartLive {
                 pids: vec![Pid(0x0C)],
                 interval: Duration::from_millis(100),

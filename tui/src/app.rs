@@ -8,7 +8,7 @@ use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout};
 
-use crate::device::DeviceSpec;
+use crate::device::Target;
 use crate::device::list::DeviceChoice;
 use crate::ui::Screen;
 use crate::ui::connect::{ConnectScreen, ConnectStatus};
@@ -92,6 +92,8 @@ pub struct App {
     busy: Option<(&'static str, Instant)>,
     now: Instant,
     last_misfire: Option<Instant>,
+    /// A misfire source was chosen on the Connect screen: show it once it opens.
+    show_misfire: bool,
 }
 
 impl App {
@@ -112,11 +114,12 @@ impl App {
             busy: None,
             now,
             last_misfire: None,
+            show_misfire: false,
         }
     }
 
     /// Connect at start-up (`obdkit --sim`, `obdkit --device ...`).
-    pub fn start_with(&mut self, spec: DeviceSpec) -> Vec<Request> {
+    pub fn start_with(&mut self, spec: Target) -> Vec<Request> {
         self.connect.connect(spec)
     }
 
@@ -188,7 +191,9 @@ impl App {
             return Vec::new();
         }
         if self.screen().captures_text() {
-            return self.screen_mut().handle_key(key);
+            let out = self.screen_mut().handle_key(key);
+            self.note_misfire_choice(&out);
+            return out;
         }
         match key.code {
             KeyCode::Char('q') => {
@@ -202,7 +207,17 @@ impl App {
             KeyCode::Tab => self.select(TABS[(self.tab.index() + 1) % TABS.len()]),
             KeyCode::BackTab => self.select(TABS[(self.tab.index() + TABS.len() - 1) % TABS.len()]),
             KeyCode::Char(c @ '1'..='6') => self.select(TABS[(c as u8 - b'1') as usize]),
-            _ => self.screen_mut().handle_key(key),
+            _ => {
+                let out = self.screen_mut().handle_key(key);
+                self.note_misfire_choice(&out);
+                out
+            }
+        }
+    }
+
+    fn note_misfire_choice(&mut self, out: &[Request]) {
+        if out.iter().any(|r| matches!(r, Request::OpenMisfire(_))) {
+            self.show_misfire = true;
         }
     }
 
@@ -292,13 +307,23 @@ impl App {
             Event::NotConnected => self.set_connected(false),
             Event::MisfireSource(r) => match r {
                 Ok(src) => {
-                    if src.is_some() {
+                    let opened = src.is_some();
+                    if opened {
                         self.misfire.data = None;
                     }
+                    self.connect.misfire_source = src.clone();
+                    self.connect.misfire_error = None;
                     self.misfire.feed = src;
                     self.misfire.feed_error = None;
+                    if opened && std::mem::take(&mut self.show_misfire) {
+                        return self.select(Tab::Misfire);
+                    }
                 }
-                Err(e) => self.misfire.feed_error = Some(e),
+                Err(e) => {
+                    self.show_misfire = false;
+                    self.connect.misfire_error = Some(e.clone());
+                    self.misfire.feed_error = Some(e);
+                }
             },
         }
         Vec::new()

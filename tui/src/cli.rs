@@ -3,7 +3,7 @@
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::device::DeviceSpec;
+use crate::device::{DeviceSpec, Target};
 use crate::pid::Pid;
 
 /// The text after `obdkit --help`: examples, device syntax and the exit codes
@@ -31,7 +31,10 @@ pub const AFTER_HELP: &str = concat!(
     "  socketcan:can0                Linux SocketCAN interface\n",
     "  slcan:/dev/ttyACM0[@BAUD]     SLCAN (Lawicel) USB-CAN stick\n",
     "  kkl:/dev/ttyUSB0              raw K-line (KKL) cable\n",
-    "  sim[:SCENARIO]                built-in simulated vehicle (default scenario misfire3)\n",
+    "  sim[:SCENARIO]                built-in simulated vehicle (default scenario misfire3;\n",
+    "                                scenarios healthy, misfire3, lean, o2; --sim-protocol picks\n",
+    "                                can11-500 (default), can29-500, can11-250, can29-250,\n",
+    "                                kwp-fast, kwp-5baud or iso9141)\n",
     "  replay:FILE                   a session recorded with --record FILE\n",
     "\n",
     "Exit codes:\n",
@@ -55,6 +58,11 @@ pub struct Cli {
     /// Use the built-in simulated vehicle (same as --device sim:misfire3)
     #[arg(long, global = true)]
     pub sim: bool,
+
+    /// The protocol the simulated car speaks (with --sim or --device sim:...): can11-500
+    /// (default), can29-500, can11-250, can29-250, kwp-fast, kwp-5baud, iso9141
+    #[arg(long, global = true, value_name = "PROTOCOL")]
+    pub sim_protocol: Option<ecu_sim::Protocol>,
 
     /// Print machine-readable JSON instead of text (headless commands)
     #[arg(long, global = true)]
@@ -150,6 +158,14 @@ impl Cli {
         }
     }
 
+    /// [`Cli::device_spec`] with the simulated car's protocol (`--sim-protocol`).
+    pub fn target(&self) -> Option<Target> {
+        self.device_spec().map(|spec| Target {
+            spec,
+            sim_protocol: self.sim_protocol,
+        })
+    }
+
     /// The Misfire screen's source named on the command line, if any.
     pub fn misfire_feed(&self) -> Result<Option<crate::misfire_live::source::FeedSpec>, String> {
         use crate::misfire_live::source::FeedSpec;
@@ -193,6 +209,10 @@ mod tests {
         }
         let c = parse(&["vin", "--sim"]).unwrap();
         assert_eq!(c.device_spec(), Some("sim:misfire3".parse().unwrap()));
+        let c = parse(&["dtc", "--sim", "--sim-protocol", "iso9141"]).unwrap();
+        assert_eq!(c.target(), Some("sim:misfire3@iso9141".parse().unwrap()));
+        let e = parse(&["dtc", "--sim", "--sim-protocol", "j1850"]).unwrap_err();
+        assert!(e.to_string().contains("iso9141"), "{e}");
     }
 
     #[test]

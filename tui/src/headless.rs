@@ -8,14 +8,14 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 
 use crate::cli::{Cli, Command, DtcArgs, LiveArgs};
-use crate::device::{DeviceError, DeviceSpec};
+use crate::device::{DeviceError, Target};
 use crate::exit::Exit;
 use crate::export;
 use crate::units::{self, UnitSystem};
 use crate::vehicle::{ClearConfirmation, DtcKind, Vehicle, VehicleError};
 
 /// Opens a device for a headless command (the binary passes [`crate::device::open`]).
-pub type OpenFn<'a> = &'a mut dyn FnMut(&DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError>;
+pub type OpenFn<'a> = &'a mut dyn FnMut(&Target) -> Result<Box<dyn Vehicle>, DeviceError>;
 
 /// Why `dtc --clear` refuses without `--yes` (printed, exit 3).
 pub const CLEAR_REFUSAL: &str = "refusing to clear trouble codes without --yes.
@@ -92,7 +92,7 @@ pub fn run(
         // `obdkit emulate` is the device itself: the binary runs it through `emulate_cli::run`.
         return o.fail(Exit::Usage, "usage", "obdkit emulate runs without a device");
     }
-    let Some(spec) = cli.device_spec() else {
+    let Some(spec) = cli.target() else {
         return o.fail(
             Exit::Usage,
             "usage",

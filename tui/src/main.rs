@@ -12,7 +12,7 @@ fn main() {
         None => match cli
             .misfire_feed()
             .map_err(std::io::Error::other)
-            .and_then(|feed| obdkit::terminal::run(cli.device_spec(), cli.record.clone(), feed))
+            .and_then(|feed| obdkit::terminal::run(cli.target(), cli.record.clone(), feed))
         {
             Ok(()) => Exit::Ok.code(),
             Err(e) => {

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use crossterm::event::{self, Event as TermEvent, KeyEventKind};
 
 use crate::app::App;
-use crate::device::{self, DeviceSpec};
+use crate::device::{self, Target};
 use crate::misfire_live::source::FeedSpec;
 use crate::worker::{Request, Worker};
 
@@ -20,7 +20,7 @@ pub const FRAME: Duration = Duration::from_millis(50);
 /// A Misfire screen source given on the command line (`--misfire-file`, `--misfire-tap`) is
 /// opened at start and the Misfire screen shown.
 pub fn run(
-    start: Option<DeviceSpec>,
+    start: Option<Target>,
     record: Option<PathBuf>,
     misfire: Option<FeedSpec>,
 ) -> io::Result<()> {

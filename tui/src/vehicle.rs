@@ -223,6 +223,83 @@ pub struct MisfireView {
     pub warnings: Vec<String>,
     /// The ECU's Mode 06 misfire counts per cylinder 1..N (MIDs A2.., TID 0B), if read.
     pub ecu_counts: Vec<Option<u32>>,
+    /// obdkit's regulation monitor (`misfire::RegulationMonitor`: CARB 13 CCR
+    /// 1968.2(e)(3) windows and codes), when the view comes from a live monitor.
+    #[serde(default)]
+    pub regulation: Option<RegulationView>,
+}
+
+/// Where a misfire code stands in the regulation monitor (CARB 13 CCR 1968.2(e)(3.4.2),
+/// `misfire::regulation::CodeStatus`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CodeState {
+    /// Not set.
+    #[default]
+    Clear,
+    /// Detected once (Mode 07).
+    Pending,
+    /// Detected again in a later trip (Mode 03), MIL on.
+    Confirmed,
+}
+
+impl CodeState {
+    /// From the monitor's status of one code.
+    pub fn of(s: &misfire::regulation::CodeStatus) -> Self {
+        if s.confirmed {
+            CodeState::Confirmed
+        } else if s.pending {
+            CodeState::Pending
+        } else {
+            CodeState::Clear
+        }
+    }
+
+    /// The word the screen uses (`pending`, `confirmed`), empty when clear.
+    pub fn word(self) -> &'static str {
+        match self {
+            CodeState::Clear => "",
+            CodeState::Pending => "pending",
+            CodeState::Confirmed => "confirmed",
+        }
+    }
+}
+
+/// One cylinder in the regulation view: the current (open) 200- and 1000-revolution
+/// windows, its P030n code and its CUSUM early warning.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CylinderRegulation {
+    /// Misfires counted in the current 200-revolution (catalyst-damage) window.
+    pub misfires_200: u32,
+    /// Their rate: misfires / judged combustions of this cylinder in that window.
+    pub rate_200: f64,
+    /// Misfires counted in the current 1000-revolution (emissions) window.
+    pub misfires_1000: u32,
+    /// Their rate in that window.
+    pub rate_1000: f64,
+    /// P030n of this cylinder.
+    pub code: CodeState,
+    /// The cylinder's CUSUM on its misfire flags has alarmed (early warning).
+    pub early_warning: bool,
+}
+
+/// The regulation monitor's state as the Misfire screen shows it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RegulationView {
+    /// Per cylinder 1..N.
+    pub cylinders: Vec<CylinderRegulation>,
+    /// Revolutions into the current 200-revolution window.
+    pub revs_200: u32,
+    /// Revolutions into the current 1000-revolution window.
+    pub revs_1000: u32,
+    /// P0300 (random / multiple cylinders).
+    pub multiple: CodeState,
+    /// MIL commanded on.
+    pub mil_on: bool,
+    /// MIL blinking: the last 200-revolution window exceeded the catalyst-damage rate.
+    pub mil_blinking: bool,
+    /// Whether events are counted now, in words (`counting`, `learning profile`,
+    /// `counting suspended: rough road`).
+    pub gate: String,
 }
 
 /// Proof that the user confirmed clearing codes (service 04). Only [`ClearConfirmation::typed`]

@@ -6,7 +6,7 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, TryRecvError};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
-use crate::device::{DeviceError, DeviceSpec};
+use crate::device::{DeviceError, DeviceSpec, Target};
 use crate::misfire_live::source::{POLL, VehicleCrank};
 use crate::misfire_live::{EngineSetup, HostMonitor, MisfireFeed};
 use crate::pid::Pid;
@@ -19,7 +19,7 @@ use crate::vehicle::{
 #[derive(Debug)]
 pub enum Request {
     /// Open a device and identify adapter and car.
-    Connect(DeviceSpec),
+    Connect(Target),
     /// Close the device.
     Disconnect,
     /// Re-read the overview.
@@ -94,7 +94,7 @@ pub enum Event {
 }
 
 /// How the worker opens devices (the product passes [`crate::device::open`]).
-pub type Opener = Box<dyn FnMut(&DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError> + Send>;
+pub type Opener = Box<dyn FnMut(&Target) -> Result<Box<dyn Vehicle>, DeviceError> + Send>;
 
 /// The UI's end of the worker.
 pub struct Worker {
@@ -204,6 +204,7 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
     let mut vehicle: Option<Box<dyn Vehicle>> = None;
     let mut live: Option<Live> = None;
     let mut feed: Option<Feed> = None;
+    let mut connected: Option<DeviceSpec> = None;
     loop {
         let live_due = match &live {
             Some(l) if vehicle.is_some() => Some(l.next),
@@ -269,6 +270,7 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
             Some(Request::Connect(spec)) => {
                 live = None;
                 vehicle = None;
+                connected = None;
                 if feed.as_ref().is_some_and(|f| f.from_vehicle) {
                     feed = None;
                 }
@@ -293,13 +295,14 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
                                 send(Event::Connected(id));
                                 send(Event::Overview(v.overview()));
                                 if feed.as_ref().is_none_or(|f| f.from_vehicle) {
-                                    feed = vehicle_feed(v.as_mut(), &spec);
+                                    feed = vehicle_feed(v.as_mut(), &spec.spec);
                                     if let Some(f) = &feed {
                                         send(Event::MisfireSource(Ok(Some(f.feed.describe()))));
                                     }
                                 }
                                 send(Event::Idle);
                                 vehicle = Some(v);
+                                connected = Some(spec.spec.clone());
                             }
                         }
                     }
@@ -308,11 +311,31 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
             Some(Request::Disconnect) => {
                 live = None;
                 vehicle = None;
+                connected = None;
                 if feed.as_ref().is_some_and(|f| f.from_vehicle) {
                     feed = None;
                     send(Event::MisfireSource(Ok(None)));
                 }
                 send(Event::Disconnected);
+            }
+            Some(Request::OpenMisfire(crate::misfire_live::source::FeedSpec::Vehicle)) => {
+                let opened = match (vehicle.as_mut(), connected.as_ref()) {
+                    (Some(v), Some(spec)) => vehicle_feed(v.as_mut(), spec).ok_or_else(|| {
+                        format!(
+                            "{spec} streams no crank tooth events (the built-in simulator does)"
+                        )
+                    }),
+                    _ => Err("not connected: connect the simulated car first".to_string()),
+                };
+                match opened {
+                    Ok(f) => {
+                        send(Event::MisfireSource(Ok(Some(f.feed.describe()))));
+                        feed = Some(f);
+                    }
+                    Err(e) => {
+                        send(Event::MisfireSource(Err(e)));
+                    }
+                }
             }
             Some(Request::OpenMisfire(spec)) => {
                 send(Event::Busy("opening the misfire source"));

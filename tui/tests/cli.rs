@@ -9,7 +9,7 @@ use std::process::Command as Proc;
 
 use clap::Parser;
 use obdkit::cli::Cli;
-use obdkit::device::{DeviceError, DeviceSpec};
+use obdkit::device::DeviceError;
 use obdkit::exit::Exit;
 use obdkit::vehicle::Vehicle;
 
@@ -95,7 +95,7 @@ fn run(args: &[&str]) -> (Exit, String, Vec<String>) {
     let cli = Cli::try_parse_from(std::iter::once("obdkit").chain(args.iter().copied())).unwrap();
     let (v, calls) = common::ScriptedVehicle::new();
     let mut v = Some(v);
-    let mut open = move |_: &DeviceSpec| -> Result<Box<dyn Vehicle>, DeviceError> {
+    let mut open = move |_: &obdkit::device::Target| -> Result<Box<dyn Vehicle>, DeviceError> {
         Ok(Box::new(v.take().unwrap()))
     };
     let (mut out, mut err) = (Vec::new(), Vec::new());

@@ -77,7 +77,7 @@ fn misfire3_file() -> std::path::PathBuf {
 }
 
 fn no_device() -> Worker {
-    Worker::spawn(Box::new(|_spec: &obdkit::device::DeviceSpec| {
+    Worker::spawn(Box::new(|_spec: &obdkit::device::Target| {
         Err(obdkit::device::DeviceError::Open(
             "no device in this test".into(),
         ))

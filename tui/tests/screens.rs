@@ -359,15 +359,56 @@ fn misfire_screen_verdict_bars_matrix_chart() {
             "cylinder 3: misfire likely, 0.65 (threshold 0.40)",
             "early warning: cylinder 3 CUSUM alarm at cycle 412",
             "engine cycles: 2000",
-            "healthy = 0.25 each; threshold 0.40",
+            "threshold 0.40",
             "0.645",
-            "31.0 %",
+            "31.0%",
             "Transition counts F",
             "Convergence of pi over engine cycles",
         ],
     );
     let cyl3 = l.iter().find(|x| x.contains("0.645")).unwrap();
     assert!(cyl3.contains("37"), "ECU count beside estimate: {cyl3}");
+}
+
+/// The regulation view beside pi, readable in 80x24: open windows, code, CUSUM, MIL, gate.
+#[test]
+fn misfire_screen_regulation_view_in_80x24() {
+    let mut app = connected_app();
+    app.handle_key(key('6'));
+    app.apply(Event::Misfire(Ok(common::misfire())));
+    let l = lines(&app, 80, 24);
+    capture("misfire-80x24", &l);
+    assert_has(
+        &l,
+        &[
+            "cylinder 3: misfire likely, 0.65 (threshold 0.40)",
+            "regulation: P0303 pending; MIL blinking; counting",
+            "windows 50/200 and 500/1000 rev",
+            "200 rev",
+            "1000 rev",
+            "CUSUM",
+            " q quit",
+        ],
+    );
+    let cyl3 = l.iter().find(|x| x.starts_with("│3   ")).unwrap();
+    for cell in [
+        "0.645",
+        "155",
+        "7 28.0%",
+        "140 28.0%",
+        "P0303 pending",
+        "alarm",
+        "37",
+    ] {
+        assert!(cyl3.contains(cell), "{cell} not in {cyl3}");
+    }
+    let cyl1 = l.iter().find(|x| x.starts_with("│1   ")).unwrap();
+    assert!(cyl1.contains("0 0.0%") && cyl1.contains(" ok "), "{cyl1}");
+    // The gate in words when events are not counted.
+    let mut v = common::misfire();
+    v.regulation.as_mut().unwrap().gate = "counting suspended: rough road".into();
+    app.apply(Event::Misfire(Ok(v)));
+    assert_has(&lines(&app, 80, 24), &["counting suspended: rough road"]);
 }
 
 #[test]
@@ -464,7 +505,7 @@ fn misfire_screen_takes_ecu_counts_from_mode06() {
     let l = lines(&app, 120, 36);
     let row = |c: &str| {
         l.iter()
-            .find(|x| x.starts_with(&format!("│{c}    ")))
+            .find(|x| x.starts_with(&format!("│{c}   ")))
             .cloned()
             .unwrap()
     };

@@ -170,7 +170,7 @@ fn worker_and_screens_over_the_j1979_client() {
     use obdkit::worker::{Event, Request, Worker};
     use ratatui::{Terminal, backend::TestBackend};
     let mut once = Some(vehicle());
-    let w = Worker::spawn(Box::new(move |_s: &obdkit::device::DeviceSpec| {
+    let w = Worker::spawn(Box::new(move |_s: &obdkit::device::Target| {
         once.take()
             .map(|v| Box::new(v) as Box<dyn Vehicle>)
             .ok_or(DeviceError::Open("once".into()))

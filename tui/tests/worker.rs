@@ -5,7 +5,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use obdkit::device::{DeviceError, DeviceSpec};
+use obdkit::device::DeviceError;
 use obdkit::pid::Pid;
 use obdkit::vehicle::{ClearConfirmation, Vehicle};
 use obdkit::worker::{Event, Request, Worker};
@@ -15,7 +15,7 @@ const WAIT: Duration = Duration::from_secs(10);
 fn scripted() -> (Worker, std::sync::Arc<std::sync::Mutex<Vec<String>>>) {
     let (v, calls) = common::ScriptedVehicle::new();
     let mut v = Some(v);
-    let w = Worker::spawn(Box::new(move |_spec: &DeviceSpec| {
+    let w = Worker::spawn(Box::new(move |_spec: &obdkit::device::Target| {
         v.take()
             .map(|v| Box::new(v) as Box<dyn Vehicle>)
             .ok_or(DeviceError::Open("already opened".into()))
@@ -137,7 +137,7 @@ fn dtcs_freeze_and_clear() {
 fn a_dead_adapter_never_blocks_the_ui_side() {
     let (_release, hang_rx) = std::sync::mpsc::channel::<()>();
     let mut v = Some(common::HungVehicle(hang_rx));
-    let w = Worker::spawn(Box::new(move |_s: &DeviceSpec| {
+    let w = Worker::spawn(Box::new(move |_s: &obdkit::device::Target| {
         v.take()
             .map(|v| Box::new(v) as Box<dyn Vehicle>)
             .ok_or(DeviceError::Open("x".into()))

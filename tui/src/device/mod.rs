@@ -1,5 +1,6 @@
 //! Devices: the `--device` syntax, opening a device, and listing the devices on this machine.
 
+mod delegate;
 pub mod elm327;
 pub mod list;
 pub mod open;
@@ -7,7 +8,9 @@ pub mod recording;
 pub mod replay;
 pub mod service_vehicle;
 pub mod sim;
+pub mod target;
 
 /// The one `--device` syntax (issue 5 item 2), from `backends::device`.
 pub use backends::device::{DEFAULT_SIM_SCENARIO, DeviceSpec, SpecError};
 pub use open::{DeviceError, open};
+pub use target::Target;

@@ -8,7 +8,7 @@
 //! |---|---|---|
 //! | `elm327:` / `elm327+tcp://` | `backends::elm327_transport` ([`super::elm327`]) | identity and battery voltage read off the adapter |
 //! | `socketcan:` / `slcan:` / `kkl:` | `backends::device::open` | protocol detected by the backend |
-//! | `sim[:SCENARIO]` | `backends::sim::open_sim` ([`super::sim`]) | its crank feeds the Misfire screen |
+//! | `sim[:SCENARIO]` | `backends::sim::open_sim` ([`super::sim`]) | any of the seven protocols ([`Target::sim_protocol`]); its crank feeds the Misfire screen |
 //! | `replay:FILE` | `session_log::ReplayTransport` ([`super::replay`]) | a recording made with `--record FILE` |
 //!
 //! Every device's transport can be recorded (`--record`, [`super::recording`]); no device is
@@ -18,10 +18,10 @@ use core::fmt;
 
 use std::path::{Path, PathBuf};
 
-use super::DeviceSpec;
 use super::recording::Link;
 use super::replay::ReplayCar;
 use super::service_vehicle::ServiceVehicle;
+use super::{DeviceSpec, Target};
 use crate::vehicle::Identity;
 use crate::vehicle::Vehicle;
 
@@ -79,19 +79,27 @@ fn framing_words(f: obd_service::Framing) -> &'static str {
 }
 
 /// Open a device. Blocks while the adapter is initialised; call it from the worker thread.
-pub fn open(spec: &DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError> {
-    open_recording(spec, None)
+pub fn open(target: &Target) -> Result<Box<dyn Vehicle>, DeviceError> {
+    open_recording(target, None)
 }
 
 /// [`open`], recording the session to `record` if given (`crates/session-log`: the
 /// transport wrapped in `RecordingTransport`, a session appended to the file and flushed per
 /// line; decoded values and misfire snapshots recorded too). A replay is not re-recorded.
 pub fn open_recording(
-    spec: &DeviceSpec,
+    target: &Target,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
+    let spec = &target.spec;
     match spec {
-        DeviceSpec::Sim { scenario } => super::sim::open_sim(*scenario, true, record),
+        DeviceSpec::Sim { scenario } => super::sim::open_sim(
+            *scenario,
+            target
+                .sim_protocol
+                .unwrap_or(super::target::DEFAULT_SIM_PROTOCOL),
+            true,
+            record,
+        ),
         DeviceSpec::Elm327Tcp { host, port } => super::elm327::open_tcp(host, *port, record),
         DeviceSpec::Elm327Serial { path, baud } => super::elm327::open_serial(path, *baud, record),
         DeviceSpec::Replay { file } => ReplayCar::open(
@@ -129,8 +137,8 @@ pub fn open_recording(
 /// recording path.
 pub fn opener(
     record: Option<PathBuf>,
-) -> impl FnMut(&DeviceSpec) -> Result<Box<dyn Vehicle>, DeviceError> + Send + 'static {
-    move |spec| open_recording(spec, record.as_deref())
+) -> impl FnMut(&Target) -> Result<Box<dyn Vehicle>, DeviceError> + Send + 'static {
+    move |target| open_recording(target, record.as_deref())
 }
 
 #[cfg(test)]
@@ -139,10 +147,10 @@ mod tests {
 
     #[test]
     fn devices_that_cannot_open_say_why() {
-        let spec: DeviceSpec = "socketcan:obdkit-no-such-can".parse().unwrap();
+        let spec: Target = "socketcan:obdkit-no-such-can".parse().unwrap();
         let e = open(&spec).err().unwrap().to_string();
         assert!(e.contains("socketcan:obdkit-no-such-can"), "{e}");
-        let spec: DeviceSpec = "kkl:/dev/obdkit-no-such-port".parse().unwrap();
+        let spec: Target = "kkl:/dev/obdkit-no-such-port".parse().unwrap();
         let e = open(&spec).err().unwrap().to_string();
         assert!(e.contains("/dev/obdkit-no-such-port"), "{e}");
         let e = "sim:flat-tyre"
@@ -151,7 +159,7 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(e.contains("flat-tyre"), "{e}");
-        let spec: DeviceSpec = "replay:/nonexistent/x.rec".parse().unwrap();
+        let spec: Target = "replay:/nonexistent/x.rec".parse().unwrap();
         let e = open(&spec).err().unwrap().to_string();
         assert!(e.contains("/nonexistent/x.rec"), "{e}");
     }

@@ -9,11 +9,7 @@ use session_log::{MisfireSnapshot, Pacing, Recording, ReplayTransport};
 
 use super::open::DeviceError;
 use super::service_vehicle::ServiceVehicle;
-use crate::pid::Pid;
-use crate::vehicle::{
-    ClearConfirmation, DtcKind, EcuDtcs, FreezeFrame, Identity, LiveValue, MisfireView,
-    Mode06Result, Overview, Vehicle, VehicleError,
-};
+use crate::vehicle::{ClearConfirmation, Identity, MisfireView, Vehicle, VehicleError};
 
 /// A recorded session as a vehicle.
 pub struct ReplayCar {
@@ -55,27 +51,7 @@ impl ReplayCar {
 }
 
 impl Vehicle for ReplayCar {
-    fn identity(&mut self) -> Result<Identity, VehicleError> {
-        self.inner.identity()
-    }
-    fn overview(&mut self) -> Result<Overview, VehicleError> {
-        self.inner.overview()
-    }
-    fn dtcs(&mut self, kinds: &[DtcKind]) -> Result<Vec<EcuDtcs>, VehicleError> {
-        self.inner.dtcs(kinds)
-    }
-    fn freeze_frames(&mut self) -> Result<Vec<FreezeFrame>, VehicleError> {
-        self.inner.freeze_frames()
-    }
-    fn supported_pids(&mut self) -> Result<Vec<Pid>, VehicleError> {
-        self.inner.supported_pids()
-    }
-    fn read_pids(&mut self, pids: &[Pid]) -> Result<Vec<LiveValue>, VehicleError> {
-        self.inner.read_pids(pids)
-    }
-    fn mode06(&mut self) -> Result<Vec<Mode06Result>, VehicleError> {
-        self.inner.mode06()
-    }
+    super::delegate::delegate_j1979!(inner);
     /// A replay never clears anything.
     fn clear_dtcs(&mut self, _c: ClearConfirmation) -> Result<(), VehicleError> {
         Err(VehicleError::NotAvailable(

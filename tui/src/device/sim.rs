@@ -1,5 +1,6 @@
 //! The built-in simulated vehicle (`sim[:SCENARIO]`, `obdkit --sim`): `ecu_sim`'s car on
-//! ISO 15765-4 CAN 11/500 behind `backends::sim::open_sim`, on the real clock (bus and ECU
+//! any of its seven protocols (ISO 15765-4 CAN 11/500 unless chosen) behind
+//! `backends::sim::open_sim`, on the real clock (bus and ECU
 //! timing as a real car has them), through [`ServiceVehicle`]. Its crank (`ecu_sim::crank`:
 //! engine-sim's model with the scenario's faults) streams tooth events to the host-side
 //! misfire monitor ([`Vehicle::tooth_events`]).
@@ -9,11 +10,7 @@ use std::path::Path;
 use super::open::DeviceError;
 use super::recording::Link;
 use super::service_vehicle::ServiceVehicle;
-use crate::pid::Pid;
-use crate::vehicle::{
-    ClearConfirmation, DtcKind, EcuDtcs, FreezeFrame, Identity, LiveValue, MisfireView,
-    Mode06Result, Overview, Vehicle, VehicleError,
-};
+use crate::vehicle::{ClearConfirmation, Identity, MisfireView, Vehicle, VehicleError};
 use backends::sim::SimTransport;
 
 /// The seed of the simulated car (one fixed car, so every run shows the same VIN).
@@ -24,28 +21,44 @@ pub struct SimCar {
     inner: ServiceVehicle<Link<SimTransport>>,
 }
 
-/// Open the simulator running `scenario` (`healthy`, `misfire3`, `lean`, `o2`).
-/// Record the session to `record` if given.
+/// Open the simulator running `scenario` (`healthy`, `misfire3`, `lean`, `o2`) on
+/// `protocol`. Record the session to `record` if given.
 pub fn open_sim(
     scenario: ecu_sim::Scenario,
+    protocol: ecu_sim::Protocol,
     realtime: bool,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    open_sim_car(scenario, realtime, record).map(|c| Box::new(c) as Box<dyn Vehicle>)
+    open_sim_car_on(scenario, protocol, realtime, record).map(|c| Box::new(c) as Box<dyn Vehicle>)
 }
 
-/// [`open_sim`], unboxed.
+/// The simulator on ISO 15765-4 CAN 11/500, unboxed.
 pub fn open_sim_car(
     scenario: ecu_sim::Scenario,
     realtime: bool,
     record: Option<&Path>,
 ) -> Result<SimCar, DeviceError> {
-    let protocol = ecu_sim::Protocol::Can11_500;
+    open_sim_car_on(
+        scenario,
+        super::target::DEFAULT_SIM_PROTOCOL,
+        realtime,
+        record,
+    )
+}
+
+/// [`open_sim`], unboxed. The K-line protocols initialise the bus (5-baud init takes about
+/// 2.5 s of bus time) on the first request, as a real K-line car does.
+pub fn open_sim_car_on(
+    scenario: ecu_sim::Scenario,
+    protocol: ecu_sim::Protocol,
+    realtime: bool,
+    record: Option<&Path>,
+) -> Result<SimCar, DeviceError> {
     let transport = backends::sim::open_sim(protocol, scenario, SIM_SEED, realtime);
     let identity = Identity {
         adapter: format!("obdkit built-in simulator ({})", scenario.name()),
         battery_volts: None,
-        protocol: "ISO 15765-4 CAN 11/500 (simulated)".into(),
+        protocol: format!("{} (simulated)", protocol.description()),
     };
     let (link, rec) = Link::open(
         transport,
@@ -66,27 +79,7 @@ impl SimCar {
 }
 
 impl Vehicle for SimCar {
-    fn identity(&mut self) -> Result<Identity, VehicleError> {
-        self.inner.identity()
-    }
-    fn overview(&mut self) -> Result<Overview, VehicleError> {
-        self.inner.overview()
-    }
-    fn dtcs(&mut self, kinds: &[DtcKind]) -> Result<Vec<EcuDtcs>, VehicleError> {
-        self.inner.dtcs(kinds)
-    }
-    fn freeze_frames(&mut self) -> Result<Vec<FreezeFrame>, VehicleError> {
-        self.inner.freeze_frames()
-    }
-    fn supported_pids(&mut self) -> Result<Vec<Pid>, VehicleError> {
-        self.inner.supported_pids()
-    }
-    fn read_pids(&mut self, pids: &[Pid]) -> Result<Vec<LiveValue>, VehicleError> {
-        self.inner.read_pids(pids)
-    }
-    fn mode06(&mut self) -> Result<Vec<Mode06Result>, VehicleError> {
-        self.inner.mode06()
-    }
+    super::delegate::delegate_j1979!(inner);
     fn clear_dtcs(&mut self, c: ClearConfirmation) -> Result<(), VehicleError> {
         self.inner.clear_dtcs(c)
     }

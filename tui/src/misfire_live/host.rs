@@ -2,16 +2,79 @@
 //! `misfire::live::LiveTap` (issue 3 item 6); at each completed engine cycle the limiting
 //! probability (thesis Eq 6.17) is sampled for the convergence chart (thesis Figure 7.7), and
 //! [`HostMonitor::view`] assembles the screen's [`MisfireView`]: pi, misfire rates, the
-//! transition counts F (Eq 7.2), the threshold `1/N + 0.1`, early warnings and codes.
+//! transition counts F (Eq 7.2), the threshold `1/N + 0.1`, and the regulation view
+//! (`misfire::RegulationMonitor`: the current 200- / 1000-revolution windows per cylinder,
+//! pending / confirmed P030n and P0300, MIL, the CUSUM early warning, and whether events are
+//! counted now).
 
 use std::collections::VecDeque;
 
-use misfire::detector::DetectorConfig;
+use misfire::classify::Gate;
+use misfire::detector::{DetectorConfig, DetectorOutput};
 use misfire::live::{LiveSnapshot, LiveTap};
+use misfire::monitor::Status;
+use misfire::regulation::{CATALYST_REVS, EMISSION_REVS, MisfireCode};
 use misfire::{MAX_CYLINDERS, MarkovCounters, ToothEvent};
 
 use super::engine::EngineSetup;
-use crate::vehicle::MisfireView;
+use crate::vehicle::{CodeState, CylinderRegulation, MisfireView, RegulationView};
+
+/// The judged events counted into the regulation monitor's open window since it last
+/// closed: the same events, in the same order, as `RegulationMonitor::on_event` saw them
+/// (`DetectorOutput::committed`), reset when the output says the window closed.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct OpenWindow {
+    /// Misfires per cylinder (by cylinder number - 1).
+    pub misfires: Vec<u32>,
+    /// Judged combustions per cylinder.
+    pub judged: Vec<u32>,
+}
+
+impl OpenWindow {
+    fn new(n: usize) -> Self {
+        OpenWindow {
+            misfires: vec![0; n],
+            judged: vec![0; n],
+        }
+    }
+
+    fn count(&mut self, cylinder: u8, misfire: bool) {
+        let i = usize::from(cylinder).wrapping_sub(1);
+        if let (Some(j), Some(m)) = (self.judged.get_mut(i), self.misfires.get_mut(i)) {
+            *j += 1;
+            *m += u32::from(misfire);
+        }
+    }
+
+    fn reset(&mut self) {
+        self.misfires.iter_mut().for_each(|x| *x = 0);
+        self.judged.iter_mut().for_each(|x| *x = 0);
+    }
+
+    /// Crankshaft revolutions in the window: `N / 2` combustions per revolution.
+    pub fn revolutions(&self) -> u32 {
+        let events: u32 = self.judged.iter().sum();
+        events * 2 / (self.judged.len().max(1) as u32)
+    }
+
+    /// Misfire rate of cylinder `i` (0-based) in the window.
+    pub fn rate(&self, i: usize) -> f64 {
+        f64::from(self.misfires[i]) / f64::from(self.judged[i].max(1))
+    }
+}
+
+/// Whether the detector counts events now, in the mechanic's words.
+pub fn gate_words(status: Status, learning_profile: bool, gate: Gate) -> &'static str {
+    match (status, learning_profile, gate) {
+        (Status::Searching, ..) => "counting suspended: searching for the crank reference",
+        (Status::NoPhase, ..) => "counting suspended: no phase (no cam or igniter edge yet)",
+        (_, true, _) => "learning profile (engine assumed healthy): nothing counted yet",
+        (_, _, Gate::Unlearned) => "not learned: no profile yet, nothing counted",
+        (_, _, Gate::Filling) => "counting suspended: refilling after a sync loss",
+        (_, _, Gate::RoughRoad) => "counting suspended: rough road",
+        (_, _, Gate::Open) => "counting",
+    }
+}
 
 /// Most convergence samples kept; when full, every other one is dropped and the sampling
 /// stride doubles, so an hour-long session stays bounded and still spans the whole run.
@@ -41,6 +104,8 @@ pub struct HostMonitor {
     stride: u64,
     events: u64,
     ecu_counts: Vec<Option<u32>>,
+    window_200: OpenWindow,
+    window_1000: OpenWindow,
 }
 
 impl HostMonitor {
@@ -61,6 +126,8 @@ impl HostMonitor {
             stride: 1,
             events: 0,
             ecu_counts: Vec::new(),
+            window_200: OpenWindow::new(usize::from(engine.cylinders)),
+            window_1000: OpenWindow::new(usize::from(engine.cylinders)),
         })
     }
 
@@ -68,15 +135,57 @@ impl HostMonitor {
     pub fn push(&mut self, ev: ToothEvent) {
         self.events += 1;
         let (out, snap) = self.tap.push(ev);
-        if let Some(v) = out.verdict
-            && v.misfire
-            && !v.suspended
-            && v.cylinder >= 1
-        {
-            self.flagged.record(v.cylinder.saturating_sub(1));
-        }
+        self.commit(&out);
         if let Some(snap) = snap {
             self.take(snap);
+        }
+    }
+
+    /// A judged event the detector counted (after its one-cycle hold): into the chain of
+    /// flagged cycles and the open windows. Verdicts a rough-road suspension withdrew
+    /// never get here, so the chain and the windows agree with the regulation counts.
+    fn commit(&mut self, out: &DetectorOutput<MAX_CYLINDERS>) {
+        let Some((cylinder, misfire)) = out.committed else {
+            return;
+        };
+        if misfire && cylinder >= 1 {
+            self.flagged.record(cylinder - 1);
+        }
+        self.window_200.count(cylinder, misfire);
+        self.window_1000.count(cylinder, misfire);
+        if let Some(r) = out.regulation {
+            if r.catalyst_window.is_some() {
+                self.window_200.reset();
+            }
+            if r.emission_window.is_some() {
+                self.window_1000.reset();
+            }
+        }
+    }
+
+    /// The regulation view now: open windows, codes, MIL, early warnings and the gate.
+    pub fn regulation(&self) -> RegulationView {
+        let d = self.tap.detector();
+        let reg = d.regulation();
+        let alarms = d.cusum().alarms();
+        let n = self.cylinders;
+        RegulationView {
+            cylinders: (0..n)
+                .map(|i| CylinderRegulation {
+                    misfires_200: self.window_200.misfires[i],
+                    rate_200: self.window_200.rate(i),
+                    misfires_1000: self.window_1000.misfires[i],
+                    rate_1000: self.window_1000.rate(i),
+                    code: CodeState::of(&reg.status(MisfireCode::Cylinder(i as u8 + 1))),
+                    early_warning: alarms & (1 << i) != 0,
+                })
+                .collect(),
+            revs_200: self.window_200.revolutions().min(CATALYST_REVS),
+            revs_1000: self.window_1000.revolutions().min(EMISSION_REVS),
+            multiple: CodeState::of(&reg.status(MisfireCode::Multiple)),
+            mil_on: reg.mil_on(),
+            mil_blinking: reg.mil_blinking(),
+            gate: gate_words(d.monitor().status(), d.learning(), d.classifier().gate()).to_string(),
         }
     }
 
@@ -136,7 +245,7 @@ impl HostMonitor {
         let n = self.cylinders;
         let f = self.flagged.transition_counts();
         let transition_counts = (0..n).map(|i| f[i][..n].to_vec()).collect();
-        let mut warnings: Vec<String> = self.notes.clone();
+        let warnings: Vec<String> = self.notes.clone();
         let (status, pi, rate, counts, cycles, sync_losses) = match &self.last {
             None => (
                 if self.events == 0 {
@@ -165,19 +274,6 @@ impl HostMonitor {
                     }
                     _ => format!("running: {}", s.gate),
                 };
-                for c in &s.early_warning {
-                    warnings.push(format!(
-                        "early warning: cylinder {c} (CUSUM on its misfire flags alarmed)"
-                    ));
-                }
-                for code in &s.dtc {
-                    warnings.push(format!(
-                        "obdkit's regulation monitor sets {code} (CARB 1000/200-revolution windows)"
-                    ));
-                }
-                if s.mil_blinking {
-                    warnings.push("catalyst-damage misfire rate: MIL would blink".into());
-                }
                 let pi = if s.status == "Running" {
                     self.flagged_pi()
                 } else {
@@ -215,6 +311,7 @@ impl HostMonitor {
             threshold: self.threshold(),
             warnings,
             ecu_counts: self.ecu_counts.clone(),
+            regulation: Some(self.regulation()),
         }
     }
 }

@@ -141,6 +141,9 @@ pub enum FeedSpec {
         /// 1.0 = real time.
         speed: f64,
     },
+    /// The connected device's own crank stream (the built-in simulator's), opened by the
+    /// worker from the vehicle it holds.
+    Vehicle,
     /// The obdkit dongle's crank tap on a WiFi link.
     Tap {
         /// Host name or address.
@@ -169,9 +172,13 @@ impl FeedSpec {
         })
     }
 
-    /// Open the source and its host monitor.
+    /// Open the source and its host monitor ([`FeedSpec::Vehicle`] is opened by the worker,
+    /// which holds the vehicle).
     pub fn open(&self) -> Result<MisfireFeed, String> {
         match self {
+            FeedSpec::Vehicle => {
+                Err("the connected device's crank is opened with the device".into())
+            }
             FeedSpec::File { path, speed } => {
                 let (src, setup, missing) = super::file::FileReplay::open(path, *speed)?;
                 let notes = if missing.is_empty() {

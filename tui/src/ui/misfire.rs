@@ -1,7 +1,11 @@
-//! Misfire screen: obdkit's per-cylinder limiting probability (thesis Eq 6.17) as bars with
-//! the misfire rates, the transition-count matrix F (Eq 7.2), the convergence of pi over
-//! cycles (Figure 7.7), the verdict in words with its threshold, early warnings, and the ECU's
-//! own Mode 06 misfire counts beside obdkit's estimate.
+//! Misfire screen: obdkit's per-cylinder limiting probability (thesis Eq 6.17) as bars, next
+//! to the regulation view (`misfire::RegulationMonitor`, CARB 13 CCR 1968.2(e)(3)): misfires
+//! and rates in the current 200- and 1000-revolution windows, the P030n / P0300 code the
+//! monitor would set (pending / confirmed), the MIL, the CUSUM early warning and whether
+//! events are counted now ("learning profile", "counting suspended: rough road"); the
+//! transition-count matrix F (Eq 7.2), the convergence of pi over cycles (Figure 7.7), the
+//! verdict in words with its threshold, and the ECU's own Mode 06 misfire counts. Readable
+//! in 80x24 (the bar, then the thesis columns, are dropped when narrow).
 
 use crossterm::event::{KeyCode, KeyEvent};
 use ratatui::Frame;
@@ -13,7 +17,7 @@ use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Paragraph, Row, T
 
 use super::Screen;
 use super::common::{header, not_connected};
-use crate::vehicle::MisfireView;
+use crate::vehicle::{CodeState, CylinderRegulation, MisfireView, RegulationView};
 use crate::worker::Request;
 
 /// The Misfire screen's state.
@@ -46,6 +50,18 @@ const KEYS: &[(&str, &str)] = &[
     (
         "verdict",
         "pi over the threshold and at least 10 misfires counted",
+    ),
+    (
+        "200 / 1000 rev",
+        "misfires and rate in the open regulation windows (catalyst / emissions)",
+    ),
+    (
+        "code",
+        "the P030n the regulation monitor sets: pending, then confirmed next trip",
+    ),
+    (
+        "CUSUM",
+        "early warning: alarm when the cylinder's flags drift up",
     ),
     (
         "--sim",
@@ -110,6 +126,39 @@ fn bar(p: f64, width: usize) -> String {
     format!("{}{}", "#".repeat(n), ".".repeat(width - n))
 }
 
+/// The regulation monitor's line: P0300, MIL, and whether events are counted now.
+pub fn regulation_line(r: &RegulationView) -> String {
+    let mut codes: Vec<String> = r
+        .cylinders
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.code != CodeState::Clear)
+        .map(|(i, c)| format!("P030{} {}", i + 1, c.code.word()))
+        .collect();
+    if r.multiple != CodeState::Clear {
+        codes.insert(0, format!("P0300 {}", r.multiple.word()));
+    }
+    let codes = if codes.is_empty() {
+        "no code".to_string()
+    } else {
+        codes.join(", ")
+    };
+    let mil = match (r.mil_on, r.mil_blinking) {
+        (_, true) => "MIL blinking",
+        (true, false) => "MIL on",
+        (false, false) => "MIL off",
+    };
+    format!("regulation: {codes}; {mil}; {}", r.gate)
+}
+
+/// One cylinder's code cell: `P0303 pending`, `P0303 confirmed`, or `-`.
+fn code_cell(cyl: usize, c: &CylinderRegulation) -> String {
+    match c.code {
+        CodeState::Clear => "-".into(),
+        s => format!("P030{} {}", cyl, s.word()),
+    }
+}
+
 impl MisfireScreen {
     fn render_view(&self, frame: &mut Frame, area: Rect, v: &MisfireView) {
         let n = v
@@ -118,17 +167,6 @@ impl MisfireScreen {
             .max(v.misfire_rate.len())
             .max(v.transition_counts.len());
         let verdict = verdict(v);
-        let [top, cyl, bottom] = Layout::vertical([
-            Constraint::Length(
-                verdict.len() as u16
-                    + v.warnings.len() as u16
-                    + 3
-                    + u16::from(!v.status.is_empty()),
-            ),
-            Constraint::Length(n as u16 + 3),
-            Constraint::Min(6),
-        ])
-        .areas(area);
         let mut lines: Vec<Line> = verdict
             .iter()
             .map(|s| {
@@ -140,6 +178,16 @@ impl MisfireScreen {
                 Line::styled(s.clone(), header().fg(colour))
             })
             .collect();
+        if let Some(r) = &v.regulation {
+            let colour = if r.mil_on || r.mil_blinking {
+                Color::Red
+            } else if r.gate == "counting" {
+                Color::Reset
+            } else {
+                Color::Yellow
+            };
+            lines.push(Line::styled(regulation_line(r), Style::new().fg(colour)));
+        }
         for w in &v.warnings {
             lines.push(Line::styled(w.clone(), Style::new().fg(Color::Yellow)));
         }
@@ -150,14 +198,39 @@ impl MisfireScreen {
         if !v.status.is_empty() {
             lines.push(Line::from(format!("monitor: {}", v.status)));
         }
+        // Lines wrap in narrow terminals: count what they take.
+        let inner_w = area.width.saturating_sub(2).max(1) as usize;
+        let top_h: usize = lines
+            .iter()
+            .map(|l| l.width().max(1).div_ceil(inner_w))
+            .sum();
+        let [top, cyl, bottom] = Layout::vertical([
+            Constraint::Length(top_h as u16 + 2),
+            Constraint::Length(n as u16 + 3),
+            Constraint::Min(6),
+        ])
+        .areas(area);
         frame.render_widget(
             Paragraph::new(lines)
                 .block(Block::bordered().title(" Misfire verdict "))
                 .wrap(Wrap { trim: false }),
             top,
         );
+        self.render_table(frame, cyl, v, n);
+        self.render_history(frame, bottom, v, n);
+    }
 
-        let bar_w = (cyl.width as usize).saturating_sub(70).clamp(10, 40);
+    /// Per cylinder: pi (bar and number), misfires counted, the current 200- and
+    /// 1000-revolution windows, the code, the CUSUM warning, the ECU's Mode 06 count; on wide
+    /// terminals also the thesis's every-cycle pi and the rate over the whole run.
+    fn render_table(&self, frame: &mut Frame, area: Rect, v: &MisfireView, n: usize) {
+        let inner = area.width.saturating_sub(2);
+        let wide = inner >= 110;
+        // Fixed columns: cyl, pi, misfires, 200 rev, 1000 rev, code, CUSUM, ECU (+ gaps).
+        let fixed = 3 + 5 + 8 + 10 + 10 + 15 + 5 + 5 + 8 + if wide { 9 + 7 + 2 } else { 0 };
+        let bar_w = inner.saturating_sub(fixed).min(40);
+        let show_bar = bar_w >= 5;
+        let reg = v.regulation.as_ref();
         let rows: Vec<Row> = (0..n)
             .map(|i| {
                 let p = v.limiting_probability.get(i).copied();
@@ -166,66 +239,109 @@ impl MisfireScreen {
                 } else {
                     Color::Green
                 };
-                let rate = v
-                    .misfire_rate
-                    .get(i)
-                    .map_or("-".into(), |r| format!("{:.1} %", r * 100.0));
-                let ecu = v
-                    .ecu_counts
-                    .get(i)
-                    .copied()
-                    .flatten()
-                    .map_or("-".into(), |c| c.to_string());
-                Row::new(vec![
-                    Span::raw(format!("{}", i + 1)),
-                    Span::styled(bar(p.unwrap_or(0.0), bar_w), Style::new().fg(colour)),
-                    Span::raw(p.map_or("-".into(), |p| format!("{p:.3}"))),
-                    Span::raw(
+                let c = reg.and_then(|r| r.cylinders.get(i));
+                let window = |m: Option<(u32, f64)>| {
+                    m.map_or("-".into(), |(m, r)| format!("{m} {:.1}%", r * 100.0))
+                };
+                let mut cells = vec![Span::raw(format!("{}", i + 1))];
+                if show_bar {
+                    cells.push(Span::styled(
+                        bar(p.unwrap_or(0.0), bar_w as usize),
+                        Style::new().fg(colour),
+                    ));
+                }
+                cells.push(Span::styled(
+                    p.map_or("-".into(), |p| format!("{p:.3}")),
+                    Style::new().fg(colour),
+                ));
+                if wide {
+                    cells.push(Span::raw(
                         v.every_cycle_pi
                             .get(i)
                             .map_or("-".into(), |p| format!("{p:.3}")),
-                    ),
-                    Span::raw(rate),
-                    Span::raw(
-                        v.misfire_counts
+                    ));
+                    cells.push(Span::raw(
+                        v.misfire_rate
                             .get(i)
-                            .map_or("-".into(), |c| c.to_string()),
-                    ),
-                    Span::raw(ecu),
-                ])
+                            .map_or("-".into(), |r| format!("{:.1}%", r * 100.0)),
+                    ));
+                }
+                cells.push(Span::raw(
+                    v.misfire_counts
+                        .get(i)
+                        .map_or("-".into(), |c| c.to_string()),
+                ));
+                cells.push(Span::raw(window(c.map(|c| (c.misfires_200, c.rate_200)))));
+                cells.push(Span::raw(window(c.map(|c| (c.misfires_1000, c.rate_1000)))));
+                let code = c.map_or("-".into(), |c| code_cell(i + 1, c));
+                let code_style = match c.map(|c| c.code) {
+                    Some(CodeState::Confirmed) => Style::new().fg(Color::Red),
+                    Some(CodeState::Pending) => Style::new().fg(Color::Yellow),
+                    _ => Style::new(),
+                };
+                cells.push(Span::styled(code, code_style));
+                cells.push(match c {
+                    Some(c) if c.early_warning => {
+                        Span::styled("alarm", Style::new().fg(Color::Yellow))
+                    }
+                    Some(_) => Span::raw("ok"),
+                    None => Span::raw("-"),
+                });
+                cells.push(Span::raw(
+                    v.ecu_counts
+                        .get(i)
+                        .copied()
+                        .flatten()
+                        .map_or("-".into(), |c| c.to_string()),
+                ));
+                Row::new(cells)
             })
             .collect();
-        let table = Table::new(
-            rows,
-            [
-                Constraint::Length(4),
-                Constraint::Length(bar_w as u16),
-                Constraint::Length(6),
-                Constraint::Length(9),
-                Constraint::Length(9),
-                Constraint::Length(9),
-                Constraint::Length(12),
-            ],
-        )
-        .header(
-            Row::new(vec![
-                "Cyl",
-                "limiting probability",
-                "pi",
-                "pi thesis",
-                "rate",
-                "misfires",
-                "ECU Mode 06",
-            ])
-            .style(header()),
-        )
-        .block(Block::bordered().title(format!(
-            " Per cylinder (healthy = {:.2} each; threshold {:.2}) ",
-            if n > 0 { 1.0 / n as f64 } else { 0.0 },
-            v.threshold
-        )));
-        frame.render_widget(table, cyl);
+        let mut widths = vec![Constraint::Length(3)];
+        let mut head = vec!["Cyl"];
+        if show_bar {
+            widths.push(Constraint::Length(bar_w));
+            head.push(if bar_w >= 20 {
+                "limiting probability"
+            } else {
+                "pi"
+            });
+        }
+        widths.push(Constraint::Length(5));
+        head.push(if show_bar { "" } else { "pi" });
+        if wide {
+            widths.extend([Constraint::Length(9), Constraint::Length(7)]);
+            head.extend(["pi thesis", "rate"]);
+        }
+        widths.extend([
+            Constraint::Length(8),
+            Constraint::Length(10),
+            Constraint::Length(10),
+            Constraint::Length(15),
+            Constraint::Length(5),
+            Constraint::Length(5),
+        ]);
+        head.extend(["misfires", "200 rev", "1000 rev", "code", "CUSUM", "ECU"]);
+        let windows = reg.map_or(String::new(), |r| {
+            format!(
+                " windows {}/{} and {}/{} rev;",
+                r.revs_200,
+                misfire::regulation::CATALYST_REVS,
+                r.revs_1000,
+                misfire::regulation::EMISSION_REVS
+            )
+        });
+        let table = Table::new(rows, widths)
+            .header(Row::new(head).style(header()))
+            .block(Block::bordered().title(format!(
+                " Per cylinder:{windows} threshold {:.2} ",
+                v.threshold
+            )));
+        frame.render_widget(table, area);
+    }
 
+    /// The transition counts F and the convergence chart of pi.
+    fn render_history(&self, frame: &mut Frame, bottom: Rect, v: &MisfireView, n: usize) {
         let [matrix, chart] =
             Layout::horizontal([Constraint::Length((n as u16) * 8 + 8), Constraint::Min(20)])
                 .areas(bottom);

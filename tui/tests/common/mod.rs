@@ -140,6 +140,28 @@ pub fn misfire() -> MisfireView {
         threshold: 0.4,
         warnings: vec!["early warning: cylinder 3 CUSUM alarm at cycle 412".into()],
         ecu_counts: vec![Some(0), None, Some(37), Some(0)],
+        regulation: Some(RegulationView {
+            cylinders: (0..4)
+                .map(|i| CylinderRegulation {
+                    misfires_200: if i == 2 { 7 } else { 0 },
+                    rate_200: if i == 2 { 0.28 } else { 0.0 },
+                    misfires_1000: [0, 1, 140, 0][i],
+                    rate_1000: [0.0, 0.004, 0.28, 0.0][i],
+                    code: if i == 2 {
+                        CodeState::Pending
+                    } else {
+                        CodeState::Clear
+                    },
+                    early_warning: i == 2,
+                })
+                .collect(),
+            revs_200: 50,
+            revs_1000: 500,
+            multiple: CodeState::Clear,
+            mil_on: false,
+            mil_blinking: true,
+            gate: "counting".into(),
+        }),
     }
 }
 
