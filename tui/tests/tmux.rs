@@ -281,3 +281,84 @@ fn wifi_elm327_tui() {
     capture("tmux-elm327-live", &s);
     t.keys(&["q"]);
 }
+
+/// The mechanic picks the simulated car on the Connect screen, on ISO 9141-2 (K-line,
+/// 5-baud init) with the misfire3 scenario, and reads P0303 on the trouble-code screen once
+/// the simulated ECU has set it (cylinder 3 misfires from 60 s after start; the bound is
+/// generous, nothing is asserted about how long it took).
+#[test]
+fn connect_screen_picks_the_simulated_car_on_iso9141() {
+    let Some(t) = start("") else { return };
+    t.wait_all(&["Devices", "Choose the adapter", "q quit"]);
+    // The simulator is the last row; Left from CAN 11/500 wraps to ISO 9141-2.
+    t.keys(&["End"]);
+    t.wait_all(&["> Built-in simulator (misfire3, CAN 11/500)", "Protocol: <"]);
+    t.keys(&["Left"]);
+    t.wait_all(&["Built-in simulator (misfire3, ISO 9141-2)", "Scenario: misfire3"]);
+    // `s` cycles the scenario: round the four back to misfire3.
+    t.keys(&["s"]);
+    t.wait_for("Scenario: lean");
+    t.keys(&["s", "s", "s"]);
+    let s = t.wait_all(&["Built-in simulator (misfire3, ISO 9141-2)", "q quit"]);
+    capture("tmux-connect-sim-iso9141", &s);
+    t.keys(&["Enter"]);
+    let s = t.wait_all_within(
+        &["Connected", "Protocol: ISO 9141-2 (simulated)", "q quit"],
+        Duration::from_secs(60),
+    );
+    capture("tmux-connect-sim-iso9141-connected", &s);
+    t.keys(&["3"]);
+    let deadline = Instant::now() + Duration::from_secs(400);
+    loop {
+        let s = t.screen();
+        if s.contains("P0303") && s.contains("q quit") {
+            capture("tmux-iso9141-dtc-p0303", &s);
+            break;
+        }
+        assert!(Instant::now() < deadline, "P0303 never appeared:\n{s}");
+        std::thread::sleep(Duration::from_secs(5));
+        // Read the codes again (the screen reads them once when shown).
+        t.keys(&["r"]);
+    }
+    t.keys(&["q"]);
+}
+
+/// A tooth file chosen on the Connect screen (`f`): a wrong path is explained in words, the
+/// right one opens the Misfire screen with its per-cylinder regulation view.
+#[test]
+fn connect_screen_picks_a_tooth_file_as_misfire_source() {
+    let path = common::misfire3_file("tmux");
+    let Some(t) = start("") else { return };
+    t.wait_all(&["Misfire screen source", "q quit"]);
+    t.keys(&["f"]);
+    t.wait_for("Tooth-event file (CSV)");
+    t.keys(&["-l", "/nonexistent/obdkit-no-such.csv"]);
+    t.keys(&["Enter"]);
+    t.wait_all(&["did not open", "obdkit-no-such.csv", "q quit"]);
+    t.keys(&["f"]);
+    t.wait_for("Tooth-event file (CSV)");
+    t.keys(&["-l", &path.display().to_string()]);
+    t.keys(&["Enter"]);
+    let s = t.wait_all(&[
+        "source: file misfire3.csv (real speed)",
+        "Per cylinder",
+        "200 rev",
+        "1000 rev",
+        "CUSUM",
+        "regulation:",
+        "q quit",
+    ]);
+    capture("tmux-misfire-file-source", &s);
+    // Four cylinder rows, each with its window cells.
+    for c in 1..=4 {
+        assert!(
+            s.lines().any(|l| l.starts_with(&format!("│{c}   "))),
+            "cylinder {c} row missing:\n{s}"
+        );
+    }
+    // The same screen in 80x24.
+    t.cmd(&["resize-window", "-t", "obdkit", "-x", "80", "-y", "24"]);
+    let s = t.wait_all(&["200 rev", "CUSUM", "regulation:", "q quit"]);
+    capture("tmux-misfire-file-source-80x24", &s);
+    t.keys(&["q"]);
+}

@@ -277,3 +277,49 @@ impl Vehicle for HungVehicle {
         Err(self.hang())
     }
 }
+
+/// A tooth-event CSV (issue 2 format) of 500 healthy cycles at 800 rpm (the monitor learns
+/// over the first 350), then 700 with cylinder 3 misfiring 30 % of its strokes.
+pub fn misfire3_file(tag: &str) -> std::path::PathBuf {
+    use engine_sim::{CylinderFault, EngineConfig, FiringOrder, SimOutput, Simulator};
+    use misfire::io::event_csv::{Metadata, write_tooth_csv};
+    let cfg = EngineConfig::new(
+        FiringOrder::parse("1-3-4-2").unwrap(),
+        misfire::Wheel::W36_1,
+        800.0,
+    );
+    let mut out = SimOutput::default();
+    Simulator::new(cfg.clone())
+        .unwrap()
+        .run_cycles(500, &mut out);
+    let last = out.events.last().unwrap().time_ns;
+    let mut faulty = cfg.clone();
+    faulty.set_fault(
+        3,
+        CylinderFault {
+            misfire_probability: 0.3,
+            gain: 1.0,
+        },
+    );
+    let mut out2 = SimOutput::default();
+    Simulator::new(faulty).unwrap().run_cycles(700, &mut out2);
+    let first = out2.events[0].time_ns;
+    let mut events = out.events;
+    events.extend(out2.events.into_iter().map(|e| misfire::ToothEvent {
+        time_ns: e.time_ns - first + last + 2_000_000,
+        channel: e.channel,
+    }));
+    let meta = Metadata {
+        wheel: Some(misfire::Wheel::W36_1),
+        cylinders: Some(4),
+        firing_order: Some(vec![1, 3, 4, 2]),
+        tdc_offset_deg: Some(cfg.tdc_offset_deg),
+        other: Vec::new(),
+    };
+    let dir = std::env::temp_dir().join(format!("obdkit-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("misfire3.csv");
+    let mut f = std::fs::File::create(&path).unwrap();
+    write_tooth_csv(&mut f, &meta, &events).unwrap();
+    path
+}
