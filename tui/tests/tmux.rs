@@ -294,7 +294,10 @@ fn connect_screen_picks_the_simulated_car_on_iso9141() {
     t.keys(&["End"]);
     t.wait_all(&["> Built-in simulator (misfire3, CAN 11/500)", "Protocol: <"]);
     t.keys(&["Left"]);
-    t.wait_all(&["Built-in simulator (misfire3, ISO 9141-2)", "Scenario: misfire3"]);
+    t.wait_all(&[
+        "Built-in simulator (misfire3, ISO 9141-2)",
+        "Scenario: misfire3",
+    ]);
     // `s` cycles the scenario: round the four back to misfire3.
     t.keys(&["s"]);
     t.wait_for("Scenario: lean");

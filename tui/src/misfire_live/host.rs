@@ -246,6 +246,7 @@ impl HostMonitor {
         let f = self.flagged.transition_counts();
         let transition_counts = (0..n).map(|i| f[i][..n].to_vec()).collect();
         let warnings: Vec<String> = self.notes.clone();
+        let (judged, misfires) = self.tap.detector().counts();
         let (status, pi, rate, counts, cycles, sync_losses) = match &self.last {
             None => (
                 if self.events == 0 {
@@ -282,8 +283,12 @@ impl HostMonitor {
                 (
                     status,
                     pi,
-                    s.misfire_rate.clone(),
-                    s.misfires.clone(),
+                    // The detector's counts now (the snapshot is a cycle old): the same
+                    // events as the chain of flagged cycles and the open windows.
+                    (0..n)
+                        .map(|i| f64::from(misfires[i]) / f64::from(judged[i].max(1)))
+                        .collect(),
+                    misfires[..n].to_vec(),
                     u64::from(s.cycles),
                     u64::from(s.sync_losses),
                 )
@@ -394,6 +399,67 @@ mod tests {
             "{:?}",
             v.misfire_rate
         );
+    }
+
+    /// The chain of flagged cycles, the misfire counts and the open regulation windows are
+    /// fed the same committed events: verdicts a rough-road suspension withdraws are in
+    /// none of them (the chain used to take every verdict, so it held misfires the counts
+    /// and the regulation monitor never had).
+    #[test]
+    fn chain_counts_and_windows_agree() {
+        // 300 faulty cycles: the detector of `crates/misfire` stops counting this misfire
+        // after about 350 faulty cycles (see the report of branch tui3), so the open window
+        // is kept inside the stretch where it counts.
+        let v = run(Some((3, 0.3)), 400, 300);
+        let seeded = v.transition_counts.len() * v.transition_counts.len();
+        let transitions: u64 = v
+            .transition_counts
+            .iter()
+            .flatten()
+            .map(|&c| u64::from(c))
+            .sum::<u64>()
+            - seeded as u64;
+        let misfires: u64 = v.misfire_counts.iter().map(|&c| u64::from(c)).sum();
+        assert!(misfires > 50, "{:?}", v.misfire_counts);
+        assert_eq!(transitions, misfires - 1, "{v:?}");
+        let r = v.regulation.as_ref().unwrap();
+        assert_eq!(r.gate, "counting");
+        assert!(r.revs_1000 < 1000 && r.revs_200 < 200);
+        assert_eq!(r.revs_1000 % 200, r.revs_200, "{r:?}");
+        for (i, c) in r.cylinders.iter().enumerate() {
+            assert!(c.misfires_200 <= c.misfires_1000, "{r:?}");
+            assert!(c.misfires_1000 <= v.misfire_counts[i], "{r:?}");
+        }
+        assert!(r.cylinders[2].rate_1000 > 0.1, "{r:?}");
+        assert!(r.cylinders[0].rate_1000 < 0.05, "{r:?}");
+        assert!(r.cylinders[2].early_warning, "{r:?}");
+        assert_eq!(
+            r.cylinders[2].code,
+            CodeState::Clear,
+            "no window closed yet: {r:?}"
+        );
+        // Once a 1000-revolution window with cylinder 3's misfires has closed: P0303 alone.
+        let r = run(Some((3, 0.3)), 400, 600).regulation.unwrap();
+        assert_eq!(r.cylinders[2].code, CodeState::Pending, "{r:?}");
+        assert_eq!(r.multiple, CodeState::Clear, "{r:?}");
+        assert!(
+            r.cylinders
+                .iter()
+                .filter(|c| c.code != CodeState::Clear)
+                .count()
+                == 1
+        );
+    }
+
+    #[test]
+    fn gate_in_words() {
+        assert_eq!(
+            gate_words(Status::Running, false, Gate::RoughRoad),
+            "counting suspended: rough road"
+        );
+        assert!(gate_words(Status::Running, true, Gate::Unlearned).starts_with("learning profile"));
+        assert!(gate_words(Status::NoPhase, false, Gate::Open).contains("no phase"));
+        assert_eq!(gate_words(Status::Running, false, Gate::Open), "counting");
     }
 
     #[test]
