@@ -1,0 +1,70 @@
+//! The simulated drive's false misfire flags (seen last session: "later in the run the live
+//! classifier flags every cylinder at higher rpm"). Ignored: it fails today, and the cause is
+//! outside tui/ (see the diagnosis below and the report of branch tui3). Run it with
+//! `cargo test -p obdkit --test sim_drive_misfire -- --ignored --nocapture`.
+//!
+//! Diagnosis: on the *healthy* simulated car, the Misfire screen's monitor (the same
+//! `HostMonitor` the screen uses, fed by the car's crank on a virtual clock) counts false
+//! misfires on cylinders 2 and 4 only, about 2 % of their combustions over ten minutes, and
+//! nearly all of them within 0.3 s after `ecu_sim::crank` switched its operating point to a
+//! lower rpm bin. Each bin is its own cached engine-sim `Simulator` running at the bin's
+//! centre speed, so a switch is an instantaneous speed step of one bin ratio (about 7 %),
+//! always at the same crank angle (every `run_cycles` call ends there): the stroke across
+//! it shows the energy loss of a misfire. In steady driving, at 2400 rpm as at idle, there is
+//! almost no false flag, so it is not a profile learnt at idle failing at speed.
+#![allow(missing_docs)]
+
+use obdkit::misfire_live::{EngineSetup, HostMonitor};
+use obdkit::vehicle::Vehicle;
+
+#[test]
+#[ignore = "fails until ecu-sim's crank changes operating point without a speed step"]
+fn healthy_simulated_drive_has_no_false_misfires() {
+    let mut car =
+        obdkit::device::sim::open_sim_car(ecu_sim::Scenario::Healthy, false, None).unwrap();
+    let mut m = HostMonitor::new(&EngineSetup::sim_car(), "sim".into(), Vec::new()).unwrap();
+    let mut last_bin = 0.0;
+    let mut since_down = u32::MAX;
+    let mut prev = vec![0u32; 4];
+    let (mut after_down, mut elsewhere) = ([0u32; 4], [0u32; 4]);
+    // Ten minutes of the drive, polled every 100 ms as the worker does.
+    for _ in 0..6000 {
+        car.transport_mut().fast_forward(0.1);
+        for e in car.tooth_events().unwrap() {
+            m.push(e);
+        }
+        let bin = car
+            .transport_mut()
+            .car_mut()
+            .crank()
+            .model_rpm()
+            .unwrap_or(0.0);
+        since_down = if bin < last_bin {
+            0
+        } else {
+            since_down.saturating_add(1)
+        };
+        last_bin = bin;
+        let now = m.view().misfire_counts;
+        for c in 0..4 {
+            let new = now[c] - prev[c];
+            if since_down <= 3 {
+                after_down[c] += new;
+            } else {
+                elsewhere[c] += new;
+            }
+        }
+        prev = now;
+    }
+    let v = m.view();
+    println!("misfires counted within 0.3 s after a switch to a lower rpm bin: {after_down:?}");
+    println!("misfires counted elsewhere: {elsewhere:?}");
+    println!("rates: {:?}; cycles {}", v.misfire_rate, v.cycles);
+    // A healthy engine: no cylinder near the 0.5 % emissions rate of the regulation monitor.
+    assert!(
+        v.misfire_rate.iter().all(|&r| r < 0.002),
+        "false misfires on the healthy simulated car: rates {:?}, {after_down:?} of the counts \
+         within 0.3 s after ecu-sim's crank dropped an rpm bin, {elsewhere:?} elsewhere",
+        v.misfire_rate
+    );
+}
