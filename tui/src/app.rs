@@ -278,16 +278,8 @@ impl App {
                 // them from the Mode 06 results read on screen 5 (MIDs A2-AD, TID 0B).
                 if let (Ok(v), Some(Ok(results))) = (&mut r, &self.mode06.data) {
                     if v.ecu_counts.iter().all(Option::is_none) {
-                        let counts = crate::ui::mode06::misfire_counts(results);
-                        v.ecu_counts = (1..=v.limiting_probability.len() as u8)
-                            .map(|c| {
-                                counts
-                                    .iter()
-                                    .find(|e| e.0 == c)
-                                    .and_then(|e| e.1)
-                                    .map(|x| x as u32)
-                            })
-                            .collect();
+                        v.ecu_counts =
+                            crate::ui::mode06::ecu_counts(results, v.limiting_probability.len());
                     }
                 }
                 self.misfire.data = Some(r);

@@ -226,7 +226,7 @@ pub struct MisfireView {
     /// obdkit's regulation monitor (`misfire::RegulationMonitor`: CARB 13 CCR
     /// 1968.2(e)(3) windows and codes), when the view comes from a live monitor.
     #[serde(default)]
-    pub regulation: Option<RegulationView>,
+    pub regulation: Option<Box<RegulationView>>,
 }
 
 /// Where a misfire code stands in the regulation monitor (CARB 13 CCR 1968.2(e)(3.4.2),

@@ -361,19 +361,9 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
                         f.last_mode06 = Some(Instant::now());
                         send(Event::Busy("reading the ECU's Mode 06 misfire counts"));
                         if let Ok(results) = v.mode06() {
-                            let counts = crate::ui::mode06::misfire_counts(&results);
                             let n = f.feed.cylinders();
-                            f.feed.set_ecu_counts(
-                                (1..=n as u8)
-                                    .map(|c| {
-                                        counts
-                                            .iter()
-                                            .find(|e| e.0 == c)
-                                            .and_then(|e| e.1)
-                                            .map(|x| x as u32)
-                                    })
-                                    .collect(),
-                            );
+                            f.feed
+                                .set_ecu_counts(crate::ui::mode06::ecu_counts(&results, n));
                         }
                         send(Event::Idle);
                     }

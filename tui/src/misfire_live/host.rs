@@ -316,7 +316,7 @@ impl HostMonitor {
             threshold: self.threshold(),
             warnings,
             ecu_counts: self.ecu_counts.clone(),
-            regulation: Some(self.regulation()),
+            regulation: Some(Box::new(self.regulation())),
         }
     }
 }

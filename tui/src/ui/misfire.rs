@@ -297,31 +297,30 @@ impl MisfireScreen {
                 Row::new(cells)
             })
             .collect();
-        let mut widths = vec![Constraint::Length(3)];
-        let mut head = vec!["Cyl"];
+        // (header, width) of each column, in the order of the cells above.
+        let mut columns: Vec<(&str, u16)> = vec![("Cyl", 3)];
         if show_bar {
-            widths.push(Constraint::Length(bar_w));
-            head.push(if bar_w >= 20 {
+            let name = if bar_w >= 20 {
                 "limiting probability"
             } else {
                 "pi"
-            });
+            };
+            columns.push((name, bar_w));
         }
-        widths.push(Constraint::Length(5));
-        head.push(if show_bar { "" } else { "pi" });
+        columns.push((if show_bar { "" } else { "pi" }, 5));
         if wide {
-            widths.extend([Constraint::Length(9), Constraint::Length(7)]);
-            head.extend(["pi thesis", "rate"]);
+            columns.extend([("pi thesis", 9), ("rate", 7)]);
         }
-        widths.extend([
-            Constraint::Length(8),
-            Constraint::Length(10),
-            Constraint::Length(10),
-            Constraint::Length(15),
-            Constraint::Length(5),
-            Constraint::Length(5),
+        columns.extend([
+            ("misfires", 8),
+            ("200 rev", 10),
+            ("1000 rev", 10),
+            ("code", 15),
+            ("CUSUM", 5),
+            ("ECU", 5),
         ]);
-        head.extend(["misfires", "200 rev", "1000 rev", "code", "CUSUM", "ECU"]);
+        let head: Vec<&str> = columns.iter().map(|c| c.0).collect();
+        let widths: Vec<Constraint> = columns.iter().map(|c| Constraint::Length(c.1)).collect();
         let windows = reg.map_or(String::new(), |r| {
             format!(
                 " windows {}/{} and {}/{} rev;",

@@ -54,6 +54,21 @@ pub fn misfire_counts(results: &[Mode06Result]) -> Vec<(u8, Option<f64>, Option<
     out
 }
 
+/// The ECU's misfire count (TID $0B, the EWMA over ten driving cycles) of cylinders 1..=n,
+/// as the Misfire screen shows it beside obdkit's estimate.
+pub fn ecu_counts(results: &[Mode06Result], n: usize) -> Vec<Option<u32>> {
+    let counts = misfire_counts(results);
+    (1..=n.min(12) as u8)
+        .map(|c| {
+            counts
+                .iter()
+                .find(|e| e.0 == c)
+                .and_then(|e| e.1)
+                .map(|x| x as u32)
+        })
+        .collect()
+}
+
 impl Screen for Mode06Screen {
     fn render(&self, frame: &mut Frame, area: Rect) {
         let title = " Mode 06 monitor results ";

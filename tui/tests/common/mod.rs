@@ -140,7 +140,7 @@ pub fn misfire() -> MisfireView {
         threshold: 0.4,
         warnings: vec!["early warning: cylinder 3 CUSUM alarm at cycle 412".into()],
         ecu_counts: vec![Some(0), None, Some(37), Some(0)],
-        regulation: Some(RegulationView {
+        regulation: Some(Box::new(RegulationView {
             cylinders: (0..4)
                 .map(|i| CylinderRegulation {
                     misfires_200: if i == 2 { 7 } else { 0 },
@@ -161,7 +161,7 @@ pub fn misfire() -> MisfireView {
             mil_on: false,
             mil_blinking: true,
             gate: "counting".into(),
-        }),
+        })),
     }
 }
 
