@@ -525,3 +525,138 @@ fn misfire_screen_takes_ecu_counts_from_mode06() {
         l.join("\n")
     );
 }
+
+/// The simulator row: Left / Right pick the protocol (all seven, wrapping), `s` the
+/// scenario; Enter connects to exactly that car; `e` fills in its device string.
+#[test]
+fn connect_screen_simulator_protocol_and_scenario() {
+    use obdkit::device::Target;
+    let mut app = App::new(fixed_choices(), None);
+    app.handle_key(code(KeyCode::End));
+    let l = lines(&app, 100, 24);
+    assert_has(
+        &l,
+        &[
+            "> Built-in simulator (misfire3, CAN 11/500)",
+            "Protocol: < ISO 15765-4 (CAN 11/500) >",
+            "Scenario: misfire3",
+        ],
+    );
+    // Right goes through all seven protocols and back.
+    let mut seen = Vec::new();
+    for _ in 0..7 {
+        app.handle_key(code(KeyCode::Right));
+        seen.push(app.connect.sim_protocol);
+    }
+    assert_eq!(seen.last(), Some(&ecu_sim::Protocol::Can11_500));
+    for p in ecu_sim::Protocol::ALL {
+        assert!(seen.contains(&p), "{p} never offered");
+    }
+    app.handle_key(code(KeyCode::Left));
+    app.handle_key(key('s'));
+    let l = lines(&app, 100, 24);
+    capture("connect-sim-choice", &l);
+    assert_has(
+        &l,
+        &[
+            "Built-in simulator (lean, ISO 9141-2)",
+            "Protocol: < ISO 9141-2 >",
+            "Scenario: lean",
+        ],
+    );
+    let r = app.handle_key(code(KeyCode::Enter));
+    let want: Target = "sim:lean@iso9141".parse().unwrap();
+    assert!(
+        matches!(&r[..], [Request::Connect(t)] if *t == want),
+        "{r:?}"
+    );
+    // `e` fills in the chosen row; the first character typed replaces it, Enter parses it.
+    let mut app = App::new(fixed_choices(), None);
+    app.handle_key(key('e'));
+    assert_has(
+        &lines(&app, 100, 24),
+        &["> elm327+tcp://192.168.0.10:35000_"],
+    );
+    for c in "sim:o2@kwp-fast".chars() {
+        app.handle_key(key(c));
+    }
+    let r = app.handle_key(code(KeyCode::Enter));
+    let want: Target = "sim:o2@kwp-fast".parse().unwrap();
+    assert!(
+        matches!(&r[..], [Request::Connect(t)] if *t == want),
+        "{r:?}"
+    );
+    assert_eq!(app.connect.sim_scenario, ecu_sim::Scenario::O2);
+    // A wrong protocol is explained, nothing is opened.
+    let mut app = App::new(fixed_choices(), None);
+    app.handle_key(key('e'));
+    for c in "sim:misfire3@j1850".chars() {
+        app.handle_key(key(c));
+    }
+    assert!(app.handle_key(code(KeyCode::Enter)).is_empty());
+    assert_has(&lines(&app, 120, 24), &["unknown protocol \"j1850\""]);
+}
+
+/// The misfire source on the Connect screen: `f` a tooth file, `t` the dongle tap, `c` the
+/// device's crank; an error stays on the Connect screen in words, an opened source shows
+/// screen 6.
+#[test]
+fn connect_screen_misfire_source() {
+    use obdkit::misfire_live::source::FeedSpec;
+    let mut app = App::new(fixed_choices(), None);
+    assert_has(
+        &lines(&app, 100, 24),
+        &[
+            "Misfire screen source",
+            "f tooth file, t dongle tap, c device crank",
+        ],
+    );
+    app.handle_key(key('f'));
+    assert_has(&lines(&app, 100, 24), &["Tooth-event file (CSV)"]);
+    for c in "/tmp/run.csv".chars() {
+        app.handle_key(key(c));
+    }
+    let r = app.handle_key(code(KeyCode::Enter));
+    assert!(
+        matches!(&r[..], [Request::OpenMisfire(FeedSpec::File { path, speed })]
+            if path.to_str() == Some("/tmp/run.csv") && *speed == 1.0),
+        "{r:?}"
+    );
+    app.apply(Event::MisfireSource(Err(
+        "/tmp/run.csv: No such file or directory".into(),
+    )));
+    assert_eq!(app.tab, Tab::Connect);
+    assert_has(
+        &lines(&app, 130, 24),
+        &["did not open: /tmp/run.csv: No such file or directory"],
+    );
+    // The tap: the usual address is filled in; a bad one is explained under the field.
+    app.handle_key(key('t'));
+    assert_has(&lines(&app, 100, 24), &["> 192.168.0.10:35000_"]);
+    for c in "dongle".chars() {
+        app.handle_key(key(c));
+    }
+    assert!(app.handle_key(code(KeyCode::Enter)).is_empty());
+    assert_has(&lines(&app, 100, 24), &["`dongle`: expected HOST:PORT"]);
+    for c in ":35000".chars() {
+        app.handle_key(key(c));
+    }
+    let r = app.handle_key(code(KeyCode::Enter));
+    assert!(
+        matches!(&r[..], [Request::OpenMisfire(FeedSpec::Tap { host, port: 35000 })] if host == "dongle"),
+        "{r:?}"
+    );
+    // Opened: the Misfire screen is shown and asked for a view.
+    let r = app.apply(Event::MisfireSource(Ok(Some(
+        "dongle crank tap on dongle:35000".into(),
+    ))));
+    assert_eq!(app.tab, Tab::Misfire);
+    assert!(matches!(&r[..], [Request::Misfire]), "{r:?}");
+    app.handle_key(key('1'));
+    assert_has(&lines(&app, 100, 24), &["dongle crank tap on dongle:35000"]);
+    let r = app.handle_key(key('c'));
+    assert!(
+        matches!(&r[..], [Request::OpenMisfire(FeedSpec::Vehicle)]),
+        "{r:?}"
+    );
+}

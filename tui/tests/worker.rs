@@ -191,3 +191,21 @@ fn the_simulated_car_through_the_worker() {
     assert!((v.threshold - 0.35).abs() < 1e-9);
     w.shutdown();
 }
+
+/// `c` on the Connect screen without a connected simulator: an error in words, at once.
+#[test]
+fn device_crank_as_misfire_source_needs_a_connected_simulator() {
+    use obdkit::misfire_live::source::FeedSpec;
+    let w = Worker::spawn(Box::new(obdkit::device::open));
+    w.send(Request::OpenMisfire(FeedSpec::Vehicle));
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    let mut got = None;
+    while std::time::Instant::now() < deadline && got.is_none() {
+        if let Some(Event::MisfireSource(r)) = w.recv_timeout(Duration::from_millis(50)) {
+            got = Some(r);
+        }
+    }
+    let e = got.expect("no answer").unwrap_err();
+    assert!(e.contains("not connected"), "{e}");
+    w.shutdown();
+}

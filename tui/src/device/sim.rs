@@ -58,7 +58,10 @@ pub fn open_sim_car_on(
     let identity = Identity {
         adapter: format!("obdkit built-in simulator ({})", scenario.name()),
         battery_volts: None,
-        protocol: format!("{} (simulated)", protocol.description()),
+        protocol: format!(
+            "{} (simulated)",
+            protocol.description().replace(['(', ')'], "")
+        ),
     };
     let (link, rec) = Link::open(
         transport,
