@@ -298,3 +298,27 @@ fn headless_commands_on_the_simulated_car() {
     let (code, _, err) = bin(&["freeze", "--device", "sim:lean"]);
     assert_eq!(code, 0, "{err}");
 }
+
+/// `--sim-protocol` reaches the simulated car: `obdkit scan --sim --sim-protocol kwp-fast`
+/// through the product's opener talks ISO 14230-4 (fast init) to it.
+#[test]
+fn sim_protocol_flag_opens_the_simulated_car_on_that_protocol() {
+    let cli =
+        Cli::try_parse_from(["obdkit", "scan", "--sim", "--sim-protocol", "kwp-fast"]).unwrap();
+    let mut open = obdkit::device::open::opener(None);
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let code = obdkit::headless::run(
+        &cli,
+        cli.command.as_ref().unwrap(),
+        &mut open,
+        &mut out,
+        &mut err,
+    );
+    let out = String::from_utf8(out).unwrap();
+    assert_eq!(code, Exit::Ok, "{out}{}", String::from_utf8_lossy(&err));
+    assert!(
+        out.contains("protocol  ISO 14230-4 KWP FAST (simulated)"),
+        "{out}"
+    );
+    assert!(out.contains("VIN       1"), "{out}");
+}
