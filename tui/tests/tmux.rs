@@ -361,7 +361,7 @@ fn connect_screen_picks_a_tooth_file_as_misfire_source() {
     }
     // The same screen in 80x24.
     t.cmd(&["resize-window", "-t", "obdkit", "-x", "80", "-y", "24"]);
-    let s = t.wait_all(&["200 rev", "CUSUM", "regulation:", "q quit"]);
+    let s = t.wait_all(&["200 rev", "CUSUM", "learning profile", "q quit"]);
     capture("tmux-misfire-file-source-80x24", &s);
     t.keys(&["q"]);
 }

@@ -66,11 +66,11 @@ impl OpenWindow {
 /// Whether the detector counts events now, in the mechanic's words.
 pub fn gate_words(status: Status, learning_profile: bool, gate: Gate) -> &'static str {
     match (status, learning_profile, gate) {
-        (Status::Searching, ..) => "counting suspended: searching for the crank reference",
-        (Status::NoPhase, ..) => "counting suspended: no phase (no cam or igniter edge yet)",
-        (_, true, _) => "learning profile (engine assumed healthy): nothing counted yet",
-        (_, _, Gate::Unlearned) => "not learned: no profile yet, nothing counted",
-        (_, _, Gate::Filling) => "counting suspended: refilling after a sync loss",
+        (Status::Searching, ..) => "counting suspended: no crank sync yet",
+        (Status::NoPhase, ..) => "counting suspended: no phase (no cam edge yet)",
+        (_, true, _) => "learning profile (engine assumed healthy)",
+        (_, _, Gate::Unlearned) => "not learned: no profile yet",
+        (_, _, Gate::Filling) => "counting suspended: after a sync loss",
         (_, _, Gate::RoughRoad) => "counting suspended: rough road",
         (_, _, Gate::Open) => "counting",
     }
