@@ -1,4 +1,5 @@
-//! cargo-fuzz target: arbitrary bytes as a `--device` string, a PID argument and a session
+//! cargo-fuzz target: arbitrary bytes as a `--device` string, a Connect-screen target
+//! (`sim:misfire3@iso9141`), a tap address, a PID argument and a session
 //! recording (`obdkit::fuzzing::inputs_entry`). The same entry point runs under proptest in
 //! `tui/src/fuzzing.rs`.
 #![no_main]

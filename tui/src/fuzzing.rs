@@ -1,5 +1,6 @@
 //! The fuzz entry point for everything obdkit parses from users and files: `--device` strings,
-//! PID arguments and session recordings. Used by `fuzz/fuzz_targets/obdkit_inputs.rs` and by
+//! the Connect screen's typed targets (`sim:misfire3@iso9141`) and tap addresses, PID
+//! arguments and session recordings. Used by `fuzz/fuzz_targets/obdkit_inputs.rs` and by
 //! a proptest in `cargo test`.
 
 use crate::device::DeviceSpec;
@@ -14,6 +15,15 @@ pub fn inputs_entry(data: &[u8]) -> usize {
         // A parsed spec prints back to a string that parses to the same spec.
         let again: Result<DeviceSpec, _> = spec.to_string().parse();
         assert_eq!(again.as_ref(), Ok(&spec));
+        ok += 1;
+    }
+    // The Connect screen's typed string: a device, or the simulator with its protocol.
+    if let Ok(t) = text.parse::<crate::device::Target>() {
+        let again: Result<crate::device::Target, _> = t.to_string().parse();
+        assert_eq!(again.as_ref(), Ok(&t));
+        ok += 1;
+    }
+    if crate::misfire_live::source::FeedSpec::tap(&text).is_ok() {
         ok += 1;
     }
     if text.parse::<Pid>().is_ok() {
@@ -78,6 +88,10 @@ mod tests {
     fn known_inputs() {
         assert!(inputs_entry(b"sim:healthy") >= 1);
         assert!(inputs_entry(b"0C") >= 1);
+        // Only the Connect screen's target syntax takes `@PROTOCOL`; only the tap HOST:PORT.
+        assert_eq!(inputs_entry(b"sim:misfire3@iso9141"), 1);
+        assert_eq!(inputs_entry(b"192.168.0.10:35000"), 1);
+        assert_eq!(inputs_entry(b"sim:misfire3@j1850"), 0);
         // A real recording: read (1) and replayable (2); a torn last line is dropped.
         let path = std::env::temp_dir().join(format!("obdkit-fuzz-{}.obdrec", std::process::id()));
         let _ = std::fs::remove_file(&path);
