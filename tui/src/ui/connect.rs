@@ -85,29 +85,15 @@ pub struct ConnectScreen {
 
 const KEYS: &[(&str, &str)] = &[
     ("Up / Down", "choose a device"),
+    ("Home / End", "first / last device (simulator)"),
     ("Enter", "connect to the chosen device"),
-    (
-        "Left / Right",
-        "simulator row: the simulated car's protocol (7)",
-    ),
-    (
-        "s",
-        "simulator row: the scenario (healthy, misfire3, lean, o2)",
-    ),
-    (
-        "e",
-        "type or edit a device string (elm327+tcp://HOST:PORT, sim:misfire3@iso9141)",
-    ),
+    ("Left / Right", "simulator: its protocol (7)"),
+    ("s", "simulator: its scenario (4)"),
+    ("e", "type / edit a device string"),
     ("d", "disconnect"),
-    ("f", "Misfire screen source: a tooth-event file (CSV)"),
-    (
-        "t",
-        "Misfire screen source: the dongle's crank tap HOST:PORT",
-    ),
-    (
-        "c",
-        "Misfire screen source: the connected device's crank (simulator)",
-    ),
+    ("f", "misfire source: a tooth file (CSV)"),
+    ("t", "misfire source: dongle tap HOST:PORT"),
+    ("c", "misfire source: the device's crank"),
 ];
 
 /// The simulated car's protocol in a few words.
