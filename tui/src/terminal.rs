@@ -24,8 +24,7 @@ pub fn run(
     record: Option<PathBuf>,
     misfire: Option<FeedSpec>,
 ) -> io::Result<()> {
-    let (mut choices, note) = device::list::serial_choices();
-    choices.extend(device::list::fixed_choices());
+    let (choices, note) = device::list::all_choices();
     let mut app = App::new(choices, note);
     let worker = Worker::spawn(Box::new(device::open::opener(record)));
     if let Some(spec) = start {

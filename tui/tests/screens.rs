@@ -660,3 +660,16 @@ fn connect_screen_misfire_source() {
         "{r:?}"
     );
 }
+
+/// `r` scans the machine again (serial ports from /sys, SocketCAN interfaces); the cursor
+/// stays on the device it was on.
+#[test]
+fn connect_screen_rescan_keeps_the_cursor() {
+    let mut app = App::new(fixed_choices(), None);
+    app.handle_key(code(KeyCode::End));
+    app.handle_key(key('r'));
+    let (now, _) = obdkit::device::list::all_choices();
+    assert!(now.len() >= fixed_choices().len());
+    let l = lines(&app, 100, 30);
+    assert_has(&l, &["> Built-in simulator (misfire3", "WiFi ELM327"]);
+}

@@ -74,6 +74,14 @@ pub fn fixed_choices() -> Vec<DeviceChoice> {
     out
 }
 
+/// Every row of the Connect screen: the serial ports found now, then [`fixed_choices`];
+/// with the enumeration problem, if any.
+pub fn all_choices() -> (Vec<DeviceChoice>, Option<String>) {
+    let (mut choices, note) = serial_choices();
+    choices.extend(fixed_choices());
+    (choices, note)
+}
+
 /// Serial ports found on this machine, each offered as an ELM327 (the common case); SLCAN and
 /// KKL cables on the same port are chosen by typing the device string (`e` on the Connect
 /// screen). An enumeration error gives an empty list and the message.

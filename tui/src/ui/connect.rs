@@ -86,6 +86,7 @@ pub struct ConnectScreen {
 const KEYS: &[(&str, &str)] = &[
     ("Up / Down", "choose a device"),
     ("Home / End", "first / last device (simulator)"),
+    ("r", "look for serial ports and CAN again"),
     ("Enter", "connect to the chosen device"),
     ("Left / Right", "simulator: its protocol (7)"),
     ("s", "simulator: its scenario (4)"),
@@ -164,6 +165,17 @@ impl ConnectScreen {
         self.device = Some(target.clone());
         self.status = ConnectStatus::Connecting(Vec::new());
         vec![Request::Connect(target)]
+    }
+
+    /// Offer these devices instead (a new scan of the machine); the cursor stays on the same
+    /// device when it is still there.
+    pub fn set_choices(&mut self, choices: Vec<DeviceChoice>, list_note: Option<String>) {
+        let at = self.choices.get(self.cursor).map(|c| c.spec.clone());
+        self.cursor = at
+            .and_then(|s| choices.iter().position(|c| c.spec == s))
+            .unwrap_or(0);
+        self.choices = choices;
+        self.list_note = list_note;
     }
 
     fn on_sim_row(&self) -> bool {
@@ -445,6 +457,10 @@ impl Screen for ConnectScreen {
             KeyCode::Char('e') => {
                 let text = self.chosen().map(|t| t.to_string()).unwrap_or_default();
                 self.edit(Field::Device, text);
+            }
+            KeyCode::Char('r') => {
+                let (choices, note) = crate::device::list::all_choices();
+                self.set_choices(choices, note);
             }
             KeyCode::Char('f') => self.edit(Field::ToothFile, String::new()),
             KeyCode::Char('t') => {
