@@ -91,23 +91,33 @@ fn missing_device_exits_1_with_the_reason() {
     }
 }
 
-fn run(args: &[&str]) -> (Exit, String, Vec<String>) {
+/// `obdkit ARGS` through `headless::run` with this opener; exit code, stdout, stderr.
+fn run_with(args: &[&str], open: obdkit::headless::OpenFn) -> (Exit, String, String) {
     let cli = Cli::try_parse_from(std::iter::once("obdkit").chain(args.iter().copied())).unwrap();
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let code = obdkit::headless::run(
+        &cli,
+        cli.command.as_ref().unwrap(),
+        open,
+        &mut out,
+        &mut err,
+    );
+    (
+        code,
+        String::from_utf8(out).unwrap(),
+        String::from_utf8_lossy(&err).into_owned(),
+    )
+}
+
+fn run(args: &[&str]) -> (Exit, String, Vec<String>) {
     let (v, calls) = common::ScriptedVehicle::new();
     let mut v = Some(v);
     let mut open = move |_: &obdkit::device::Target| -> Result<Box<dyn Vehicle>, DeviceError> {
         Ok(Box::new(v.take().unwrap()))
     };
-    let (mut out, mut err) = (Vec::new(), Vec::new());
-    let code = obdkit::headless::run(
-        &cli,
-        cli.command.as_ref().unwrap(),
-        &mut open,
-        &mut out,
-        &mut err,
-    );
+    let (code, out, _) = run_with(args, &mut open);
     let calls = calls.lock().unwrap().clone();
-    (code, String::from_utf8(out).unwrap(), calls)
+    (code, out, calls)
 }
 
 #[test]
@@ -303,19 +313,9 @@ fn headless_commands_on_the_simulated_car() {
 /// through the product's opener talks ISO 14230-4 (fast init) to it.
 #[test]
 fn sim_protocol_flag_opens_the_simulated_car_on_that_protocol() {
-    let cli =
-        Cli::try_parse_from(["obdkit", "scan", "--sim", "--sim-protocol", "kwp-fast"]).unwrap();
     let mut open = obdkit::device::open::opener(None);
-    let (mut out, mut err) = (Vec::new(), Vec::new());
-    let code = obdkit::headless::run(
-        &cli,
-        cli.command.as_ref().unwrap(),
-        &mut open,
-        &mut out,
-        &mut err,
-    );
-    let out = String::from_utf8(out).unwrap();
-    assert_eq!(code, Exit::Ok, "{out}{}", String::from_utf8_lossy(&err));
+    let (code, out, err) = run_with(&["scan", "--sim", "--sim-protocol", "kwp-fast"], &mut open);
+    assert_eq!(code, Exit::Ok, "{out}{err}");
     assert!(
         out.contains("protocol  ISO 14230-4 KWP FAST (simulated)"),
         "{out}"
