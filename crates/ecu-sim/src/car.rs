@@ -1,14 +1,24 @@
 //! The whole simulated car: the physical model plus the engine ECU's diagnostic state
-//! (misfire counting, fuel-trim and O2-sensor monitors, DTC memory, readiness, counters
+//! (misfire monitor, fuel-trim and O2-sensor monitors, DTC memory, readiness, counters
 //! since clear), advanced together in fixed steps so that it is deterministic per seed.
+//!
+//! Misfire: the crank model's per-combustion-event flags ([`crate::crank`],
+//! [`crate::crank::CycleVerdict::events`]) drive one `misfire::RegulationMonitor` (issue 3
+//! item 3; CARB 13 CCR 1968.2(e)(3)): its 200 / 1000-revolution windows, the 90 % / 10 % rule,
+//! pending / confirmed / MIL. Its codes are the engine ECU's misfire DTCs (services 07 / 03 /
+//! 0A), its MIL is in PID 01 01, its `mode06` answers MIDs $A1 - $AD, service 04 calls
+//! `clear_codes`, and the end of each driving cycle of the car model
+//! ([`crate::vehicle::drive_cycles_completed`], or [`Car::end_driving_cycle`]) calls
+//! `end_trip`. The other monitors' codes live in [`DtcStore`].
 
 use crate::crank::CrankSim;
-use crate::dtc::{self, Dtc, DtcStore};
+use crate::dtc::{self, Dtc, DtcStore, FreezeFrame};
 use crate::misfire_counter::MisfireCounter;
 use crate::readiness::{Monitor, Readiness};
 use crate::scenario::Scenario;
-use crate::vehicle::{CYLINDERS, Snapshot, Vehicle};
+use crate::vehicle::{self, CYLINDERS, Snapshot, Vehicle};
 use crate::vin;
+use misfire::{MisfireCode, RegulationConfig, RegulationMonitor};
 
 /// Integration step of the model, s.
 pub const STEP_S: f64 = 0.1;
@@ -33,8 +43,12 @@ pub struct EcuIdentity {
 pub struct Car {
     vehicle: Vehicle,
     misfire: MisfireCounter,
+    regulation: RegulationMonitor<CYLINDERS>,
+    drive_cycles: u64,
     crank: CrankSim,
-    /// Engine ECU fault memory.
+    /// Engine ECU fault memory of the monitors other than misfire (their codes, the freeze
+    /// frame, permanent codes of every monitor); the misfire codes are the
+    /// [`Car::regulation`] monitor's ([`Car::pending_dtcs`], [`Car::confirmed_dtcs`]).
     pub dtcs: DtcStore,
     /// Engine ECU readiness monitors.
     pub readiness: Readiness,
@@ -51,7 +65,6 @@ pub struct Car {
     warmed: bool,
     start_coolant: f64,
     lean_s: f64,
-    misfire_fails: u32,
     o2_switch_ms: f64,
     o2_tested: bool,
     cleared_once: bool,
@@ -73,6 +86,8 @@ impl Car {
         Car {
             vehicle,
             misfire: MisfireCounter::default(),
+            regulation: RegulationMonitor::new(RegulationConfig::new(CYLINDERS as u8)),
+            drive_cycles: 0,
             crank,
             dtcs: DtcStore::default(),
             readiness: Readiness::default(),
@@ -95,7 +110,6 @@ impl Car {
             warmed: false,
             start_coolant,
             lean_s: 0.0,
-            misfire_fails: 0,
             o2_switch_ms: 0.0,
             o2_tested: false,
             cleared_once: false,
@@ -117,9 +131,54 @@ impl Car {
         self.vehicle.snapshot()
     }
 
-    /// Misfire counters (Mode 06 MIDs A1-A5).
+    /// The misfire counts of the current driving cycle and the windows closed, copied from
+    /// [`Car::regulation`] (for the virtual dongle's tap).
     pub fn misfire(&self) -> &MisfireCounter {
         &self.misfire
+    }
+
+    /// The engine ECU's misfire monitor: windows, codes, MIL, Mode 06 (issue 3 item 3).
+    pub fn regulation(&self) -> &RegulationMonitor<CYLINDERS> {
+        &self.regulation
+    }
+
+    /// Driving cycles ended since engine start.
+    pub fn drive_cycles(&self) -> u64 {
+        self.drive_cycles
+    }
+
+    /// Pending codes (service 07): the misfire monitor's pending codes, then the others'.
+    pub fn pending_dtcs(&self) -> Vec<Dtc> {
+        self.misfire_codes(|s| s.pending)
+            .chain(self.dtcs.pending.iter().copied())
+            .collect()
+    }
+
+    /// Confirmed (stored) codes (service 03): the misfire monitor's, then the others'.
+    pub fn confirmed_dtcs(&self) -> Vec<Dtc> {
+        self.misfire_codes(|s| s.confirmed)
+            .chain(self.dtcs.confirmed.iter().copied())
+            .collect()
+    }
+
+    /// Permanent codes (service 0A).
+    pub fn permanent_dtcs(&self) -> &[Dtc] {
+        &self.dtcs.permanent
+    }
+
+    /// The MIL is commanded on (PID 01 01 byte A bit 7): by the misfire monitor or another.
+    pub fn mil_on(&self) -> bool {
+        self.dtcs.mil || self.regulation.mil_on()
+    }
+
+    fn misfire_codes(
+        &self,
+        pick: impl Fn(&misfire::CodeStatus) -> bool + 'static,
+    ) -> impl Iterator<Item = Dtc> + '_ {
+        self.regulation
+            .codes()
+            .filter(move |(_, s)| pick(s))
+            .map(|(c, _)| misfire_dtc(c))
     }
 
     /// The simulated crank and its misfire monitor (Markov counters, per-cylinder counts).
@@ -175,7 +234,7 @@ impl Car {
         let t = s.run_time_s;
         self.since_clear_s += dt;
         self.since_clear_km += s.speed_kmh * dt / 3600.0;
-        if self.dtcs.mil {
+        if self.mil_on() {
             self.mil_s += dt;
             self.mil_km += s.speed_kmh * dt / 3600.0;
         }
@@ -188,42 +247,24 @@ impl Car {
             self.readiness.warm_s += dt;
         }
 
-        // Misfire monitor: the crank model's cycles through the monitor, 1000-revolution
-        // windows of its verdicts.
+        // Misfire monitor: the crank model's cycles through the thesis monitor, their
+        // per-event flags through the regulation windows and code life cycle.
         let verdicts = self.crank.advance(t, dt, s.rpm, s.load_pct);
-        let windows: Vec<_> = verdicts
-            .into_iter()
-            .filter_map(|v| self.misfire.record(v))
-            .collect();
-        for w in windows {
-            if w.failed {
-                self.misfire_fails += 1;
-                // The window's failure names a cylinder when one cylinder has more than half
-                // of this driving cycle's misfires (more of them than one window holds, so
-                // less noisy); otherwise random/multiple (P0300).
-                let counts = self.misfire.this_cycle;
-                let total: u32 = counts.iter().sum();
-                let (cyl, worst) = counts
-                    .iter()
-                    .enumerate()
-                    .max_by_key(|(_, c)| **c)
-                    .map(|(i, c)| (i, *c))
-                    .unwrap_or((0, 0));
-                let code = if 2 * worst > total {
-                    dtc::misfire_dtc(cyl + 1)
-                } else {
-                    dtc::P0300
-                };
-                if self.misfire_fails >= 2 {
-                    self.dtcs.confirm(code, &s);
-                } else {
-                    self.dtcs.set_pending(code, &s);
-                }
-            } else {
-                for c in 1..=CYLINDERS {
-                    self.dtcs.passed(dtc::misfire_dtc(c));
+        let mut passed = false;
+        for v in verdicts {
+            for (cylinder, misfire) in v.events() {
+                let e = self.regulation.on_event(cylinder, misfire);
+                if let Some(exceeded) = e.emission_window {
+                    self.misfire.windows = self.misfire.windows.saturating_add(1);
+                    passed |= !exceeded;
                 }
             }
+        }
+        self.sync_misfire_memory(&s, passed);
+        let cycles = vehicle::drive_cycles_completed(t);
+        if cycles > self.drive_cycles {
+            self.drive_cycles = cycles;
+            self.end_driving_cycle();
         }
 
         // Fuel system monitor: lean bank 1.
@@ -260,20 +301,87 @@ impl Car {
         }
     }
 
-    /// Service 04: clear DTCs, freeze frame, Mode 06 results and readiness; reset the
-    /// since-clear counters (J1979 §6.5 lists what is erased).
+    /// The end of a driving cycle (key off and on): the misfire monitor's `end_trip` ages its
+    /// codes (pending erased or confirmed, the MIL off after three good trips) and updates
+    /// its Mode 06 EWMA. Called by the car model at the end of each loop of its drive
+    /// profile; a test may call it to key the car off and on at any time.
+    pub fn end_driving_cycle(&mut self) {
+        self.regulation.end_trip();
+        let s = self.vehicle.snapshot();
+        self.sync_misfire_memory(&s, false);
+    }
+
+    /// Brings the fault memory in line with the misfire monitor: the counts copy, a freeze
+    /// frame for the first misfire code (misfire codes freeze at the pending stage,
+    /// 40 CFR 86.1806-05(j)) and dropped with it, permanent codes for confirmed ones, erased
+    /// when the monitor no longer commands the MIL for them, or, after a service 04, when a
+    /// 1000-revolution window `passed` (J1979 service 0A).
+    fn sync_misfire_memory(&mut self, now: &Snapshot, passed: bool) {
+        for (c, n) in self
+            .misfire
+            .this_cycle
+            .iter_mut()
+            .zip(self.regulation.trip_counts())
+        {
+            *c = u32::from(*n);
+        }
+        let trip = *self.regulation.trip_counts();
+        // The code a freeze frame names: the set cylinder code with most misfires this trip,
+        // else P0300.
+        let stored = self
+            .regulation
+            .codes()
+            .filter(|(_, st)| st.pending || st.confirmed)
+            .max_by_key(|(code, _)| match code {
+                MisfireCode::Multiple => 0,
+                MisfireCode::Cylinder(c) => {
+                    1 + u32::from(
+                        trip.get(usize::from(*c).wrapping_sub(1))
+                            .copied()
+                            .unwrap_or(0),
+                    )
+                }
+            })
+            .map(|(code, _)| misfire_dtc(code));
+        if let Some(dtc) = stored
+            && self.dtcs.freeze.is_none()
+        {
+            self.dtcs.freeze = Some(FreezeFrame { dtc, values: *now });
+        }
+        let any = stored.is_some();
+        for (code, st) in self.regulation.codes() {
+            let dtc = misfire_dtc(code);
+            if st.confirmed && st.mil {
+                if !self.dtcs.permanent.contains(&dtc) {
+                    self.dtcs.permanent.push(dtc);
+                }
+            } else if st.confirmed || passed {
+                self.dtcs.permanent.retain(|d| *d != dtc);
+            }
+        }
+        if let Some(f) = self.dtcs.freeze
+            && is_misfire_dtc(f.dtc)
+            && !any
+        {
+            self.dtcs.freeze = None;
+        }
+    }
+
+    /// Service 04: clear DTCs (the misfire monitor's `clear_codes` too), freeze frame and
+    /// readiness; reset the since-clear counters (J1979 §6.5 lists what is erased). The
+    /// misfire monitor's Mode 06 counts are not reset (`RegulationMonitor` has no call for
+    /// it).
     pub fn clear_diagnostics(&mut self) {
         self.dtcs.clear();
+        self.regulation.clear_codes();
         self.readiness.clear();
         self.readiness.blocked.clear();
-        self.misfire.clear();
         self.since_clear_km = 0.0;
         self.since_clear_s = 0.0;
         self.mil_km = 0.0;
         self.mil_s = 0.0;
         self.warmups = 0;
         self.lean_s = 0.0;
-        self.misfire_fails = 0;
         self.o2_tested = false;
         self.o2_switch_ms = 0.0;
         self.cleared_once = true;
@@ -284,40 +392,73 @@ impl Car {
         self.cleared_once
     }
 
-    /// All stored codes of the engine ECU.
-    pub fn confirmed(&self) -> &[Dtc] {
-        &self.dtcs.confirmed
+    /// All stored codes of the engine ECU ([`Car::confirmed_dtcs`]).
+    pub fn confirmed(&self) -> Vec<Dtc> {
+        self.confirmed_dtcs()
     }
+}
+
+/// The DTC of a misfire code (SAE J2012: P0300, P0301 - P0312).
+pub fn misfire_dtc(code: MisfireCode) -> Dtc {
+    Dtc(u16::from_be_bytes(code.to_bytes()))
+}
+
+/// P0300 - P0312.
+fn is_misfire_dtc(d: Dtc) -> bool {
+    (0x0300..=0x0312).contains(&d.0)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    use misfire::MisfireCode::Cylinder;
+
+    /// P0303 through the regulation monitor: pending in a driving cycle (at the first
+    /// 1000-revolution window after a start), confirmed with the MIL when detected again in a
+    /// later one, never before a driving cycle has ended; the freeze frame names P0303.
     #[test]
-    fn misfire3_goes_pending_then_confirmed_with_mil() {
+    fn misfire3_goes_pending_then_confirmed_with_mil_in_a_later_driving_cycle() {
         let mut car = Car::new(Scenario::Misfire3, 3);
         car.advance_to(60.0);
-        assert!(car.dtcs.pending.is_empty());
-        let mut pending_at = None;
+        assert!(car.pending_dtcs().is_empty());
+        let p0303 = misfire_dtc(Cylinder(3));
+        let (mut pending_at, mut confirmed_at) = (None, None);
         let mut t = 60.0;
-        while t < 900.0 && !car.dtcs.mil {
+        while t < 900.0 && confirmed_at.is_none() {
             t += 1.0;
             car.advance_to(t);
-            if pending_at.is_none() && !car.dtcs.pending.is_empty() {
-                pending_at = Some(t);
-                assert!(car.dtcs.confirmed.is_empty());
+            if pending_at.is_none() && car.pending_dtcs().contains(&p0303) {
+                pending_at = Some((t, car.drive_cycles()));
+                assert!(car.confirmed_dtcs().is_empty() && !car.mil_on());
+            }
+            if car.confirmed_dtcs().contains(&p0303) {
+                confirmed_at = Some((t, car.drive_cycles()));
             }
         }
-        assert!(car.dtcs.mil, "MIL never came on");
-        assert!(pending_at.is_some());
-        assert_eq!(car.dtcs.confirmed, vec![dtc::misfire_dtc(3)]);
-        assert_eq!(car.dtcs.freeze.unwrap().dtc, dtc::misfire_dtc(3));
-        // Counts come from the monitor on the simulated crank: cylinder 3 dominates, and
-        // the engine model really misfired cylinder 3 only.
-        let m = car.misfire();
-        assert!(m.this_cycle[2] > 2 * m.this_cycle[0], "{:?}", m.this_cycle);
-        assert!(m.this_cycle[2] > 10 * (m.this_cycle[1] + m.this_cycle[3] + 1));
+        let (p, c) = (
+            pending_at.expect("never pending"),
+            confirmed_at.expect("never confirmed"),
+        );
+        assert!(p.0 < c.0 && p.1 < c.1, "pending {p:?} confirmed {c:?}");
+        assert!(car.mil_on());
+        assert_eq!(car.dtcs.freeze.unwrap().dtc, p0303);
+        assert!(car.permanent_dtcs().contains(&p0303));
+        let st = car.regulation().status(Cylinder(3));
+        assert!(st.confirmed && st.mil && !st.pending);
+        // PID 01 01 counts the confirmed codes; the MIL minutes run.
+        car.advance_to(t + 60.0);
+        assert!(car.mil_min() > 0.9);
+        // The counts copy follows the monitor, and the engine model really misfired
+        // cylinder 3 only.
+        let trip: Vec<u32> = car
+            .regulation()
+            .trip_counts()
+            .iter()
+            .map(|&n| u32::from(n))
+            .collect();
+        assert_eq!(car.misfire().this_cycle.to_vec(), trip);
+        assert!(car.misfire().windows >= 10);
         let truth = car.crank().true_misfires();
         assert!(
             truth[2] > 0 && truth[0] + truth[1] + truth[3] == 0,
@@ -325,11 +466,38 @@ mod tests {
         );
     }
 
+    /// Each loop of the drive profile is a driving cycle: the monitor's trip ends at
+    /// 285 s, 525 s, ... (the Mode 06 TID $0C count restarts, the EWMA takes the trip).
+    #[test]
+    fn driving_cycles_of_the_car_model_end_the_monitor_trip() {
+        let mut car = Car::new(Scenario::Misfire3, 3);
+        let end1 = vehicle::IDLE_S + vehicle::DRIVE_LOOP_S;
+        car.advance_to(end1 - 1.0);
+        assert_eq!(car.drive_cycles(), 0);
+        let before = car.regulation().trip_counts()[2];
+        assert!(before > 0);
+        car.advance_to(end1 + 0.5);
+        assert_eq!(car.drive_cycles(), 1);
+        assert!(car.regulation().trip_counts()[2] < before);
+        let [ewma, _] = car.regulation().mode06(0xA4).unwrap();
+        assert!(ewma.value > 0);
+        car.advance_to(end1 + vehicle::DRIVE_LOOP_S + 0.5);
+        assert_eq!(car.drive_cycles(), 2);
+        car.end_driving_cycle();
+        assert_eq!(
+            car.drive_cycles(),
+            2,
+            "a manual key cycle is not a loop of the profile"
+        );
+    }
+
     #[test]
     fn healthy_car_stays_clean_and_monitors_complete() {
         let mut car = Car::new(Scenario::Healthy, 3);
         car.advance_to(900.0);
-        assert!(car.dtcs.pending.is_empty() && !car.dtcs.mil);
+        assert!(car.pending_dtcs().is_empty() && car.confirmed_dtcs().is_empty());
+        assert!(!car.mil_on());
+        assert_eq!(car.drive_cycles(), 3);
         assert_eq!(car.readiness.bytes_cd().1, 0);
         assert_eq!(car.warmups(), 1);
         assert!(car.since_clear_km() > 5.0);
@@ -349,12 +517,17 @@ mod tests {
     #[test]
     fn clear_erases_all_but_permanent() {
         let mut car = Car::new(Scenario::Misfire3, 3);
-        car.advance_to(600.0);
-        assert!(car.dtcs.mil);
+        car.advance_to(700.0);
+        assert!(car.mil_on());
         car.clear_diagnostics();
-        assert!(car.dtcs.confirmed.is_empty() && car.dtcs.freeze.is_none());
-        assert!(!car.dtcs.permanent.is_empty());
+        assert!(car.confirmed_dtcs().is_empty() && car.pending_dtcs().is_empty());
+        assert!(!car.mil_on() && car.dtcs.freeze.is_none());
+        assert!(
+            car.regulation()
+                .codes()
+                .all(|(_, s)| s == Default::default())
+        );
+        assert!(car.permanent_dtcs().contains(&misfire_dtc(Cylinder(3))));
         assert_ne!(car.readiness.bytes_cd().1, 0);
-        assert_eq!(car.misfire().this_cycle, [0; 4]);
     }
 }

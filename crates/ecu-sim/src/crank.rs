@@ -1,7 +1,8 @@
 //! The simulated crank: `engine-sim`'s hybrid engine model (thesis chapter 5) run at the
 //! car's operating point with the scenario's cylinder faults, its tone-wheel tooth events fed
-//! to a real `misfire::Monitor` (thesis chapter 6), whose per-cycle verdicts are what the
-//! engine ECU counts for Mode 06 and the misfire DTCs.
+//! to a real `misfire::Monitor` (thesis chapter 6), whose per-cycle verdicts, as
+//! per-combustion-event flags ([`CycleVerdict::events`]), drive the engine ECU's
+//! `misfire::RegulationMonitor` (Mode 06 and the misfire DTCs, [`crate::car`]).
 //!
 //! How the operating point is followed cheaply: the car's rpm is mapped to geometric bins
 //! [`RPM_BIN_RATIO`] apart (with hysteresis), its calculated load to [`LOAD_LEVELS`], and
@@ -93,6 +94,13 @@ pub const LEARN_CYCLES: u32 = 150;
 pub const THRESHOLD_MARGIN: f64 = 1.3;
 /// Lowest count threshold, fraction of nominal crank speed.
 pub const MIN_THRESHOLD: f64 = 0.001;
+/// A counted misfire must be a fresh drop: the state cylinder's residual exceeds the
+/// residual of the stroke fired just before it (the previous cylinder in firing order, in
+/// the previous cycle for the first) by at least this fraction of its speed loss. The
+/// crank's recovery after a misfire lasts two to three cycles at 1500 rpm (the model's slow
+/// pole, about 0.19 s); during it the first cylinder of each cycle is the slowest, but it is
+/// faster than the stroke before it, so it is not counted.
+pub const DROP_FRACTION: f64 = 0.5;
 /// Tooth events kept for [`CrankSim::drain_events`] (about 230 engine cycles).
 pub const RECENT_CAPACITY: usize = 16_384;
 
@@ -163,6 +171,18 @@ pub struct CycleVerdict {
     pub misfire: Option<u8>,
 }
 
+impl CycleVerdict {
+    /// The cycle as the per-combustion-event flags `misfire::RegulationMonitor::on_event`
+    /// counts (issue 3 item 3: windows of judged combustion events, `N / 2` per revolution):
+    /// one `(cylinder, misfire)` per cylinder in firing order, the flagged cylinder's event
+    /// a misfire, the others judged healthy.
+    pub fn events(self) -> impl Iterator<Item = (u8, bool)> {
+        FIRING_ORDER
+            .into_iter()
+            .map(move |c| (c, self.misfire == Some(c)))
+    }
+}
+
 /// A snapshot of the crank monitor's results for a misfire screen.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct MisfireStatus {
@@ -191,6 +211,8 @@ pub struct CrankSim {
     monitor: Option<Monitor<CYLINDERS>>,
     calibrations: HashMap<(i32, u8), Calib>,
     last_misfire: Option<usize>,
+    /// The previous evaluated cycle: its index and residuals.
+    prev_cycle: Option<(u32, [i64; CYLINDERS])>,
     markov: MarkovCounters<CYLINDERS>,
     all_states: MarkovCounters<CYLINDERS>,
     flagged: [u64; CYLINDERS],
@@ -233,6 +255,7 @@ impl CrankSim {
             monitor: None,
             calibrations: HashMap::new(),
             last_misfire: None,
+            prev_cycle: None,
             markov: MarkovCounters::new(CYLINDERS as u8, true),
             all_states: MarkovCounters::new(CYLINDERS as u8, true),
             flagged: [0; CYLINDERS],
@@ -353,6 +376,7 @@ impl CrankSim {
         self.monitor = Monitor::new(monitor_config(reference)).ok();
         self.all_states.break_chain();
         self.last_misfire = None;
+        self.prev_cycle = None;
     }
 
     /// Make `p` the current operating point, building and calibrating it if new; false if
@@ -460,7 +484,18 @@ impl CrankSim {
         let recovering = self
             .last_misfire
             .is_some_and(|prev| position(i) < position(prev));
-        let misfire = loss >= threshold && !recovering;
+        let nominal = p.nominal_mdeg_s();
+        let pos = position(i);
+        let before = if pos > 0 {
+            Some(obs.residual[usize::from(FIRING_ORDER[pos - 1]) - 1])
+        } else {
+            self.prev_cycle
+                .filter(|(k, _)| k.wrapping_add(1) == obs.index)
+                .map(|(_, r)| r[usize::from(FIRING_ORDER[CYLINDERS - 1]) - 1])
+        };
+        let drop = before.map_or(loss, |b| (obs.residual[i] - b) as f64 / nominal);
+        self.prev_cycle = Some((obs.index, obs.residual));
+        let misfire = loss >= threshold && !recovering && drop >= DROP_FRACTION * loss;
         self.last_misfire = misfire.then_some(i);
         if misfire {
             self.flagged[i] += 1;

@@ -8,7 +8,7 @@
 
 use crate::car::{Car, EcuIdentity, O2_SWITCH_LIMIT_MS};
 use crate::dtc::Dtc;
-use crate::vehicle::{CYLINDERS, Snapshot};
+use crate::vehicle::Snapshot;
 use obd_service::Framing;
 
 /// Which ECU of the car answers.
@@ -128,13 +128,13 @@ pub fn serve(
             if !args.is_empty() {
                 return nrc(sid, 0x12);
             }
-            let list: &[Dtc] = match (ecu, sid) {
-                (EcuKind::Transmission, _) => &[],
-                (_, 0x03) => &car.dtcs.confirmed,
-                (_, 0x07) => &car.dtcs.pending,
-                _ => &car.dtcs.permanent,
+            let list: Vec<Dtc> = match (ecu, sid) {
+                (EcuKind::Transmission, _) => Vec::new(),
+                (_, 0x03) => car.confirmed_dtcs(),
+                (_, 0x07) => car.pending_dtcs(),
+                _ => car.permanent_dtcs().to_vec(),
             };
-            dtc_messages(sid + 0x40, list, framing)
+            dtc_messages(sid + 0x40, &list, framing)
         }
         0x04 => {
             if !args.is_empty() {
@@ -184,8 +184,8 @@ fn pid_data(car: &Car, ecu: EcuKind, pid: u8, s: &Snapshot) -> Option<Vec<u8>> {
     }
     Some(match pid {
         0x01 => {
-            let n = car.dtcs.confirmed.len().min(0x7F) as u8;
-            let a = if car.dtcs.mil { 0x80 | n } else { n };
+            let n = car.confirmed_dtcs().len().min(0x7F) as u8;
+            let a = if car.mil_on() { 0x80 | n } else { n };
             // Byte B: misfire, fuel and comprehensive monitors supported (bits 0-2),
             // complete (bits 4-6 clear) once warm; bit 3 clear = spark ignition.
             let warm = car.readiness.warm_s > 0.0;
@@ -344,7 +344,6 @@ struct TestResult {
 }
 
 fn mid_results(car: &Car, mid: u8) -> Option<Vec<TestResult>> {
-    let m = car.misfire();
     Some(match mid {
         // O2 sensor monitor B1S1: TID 05 rich-to-lean switch time, UASID 0x10 (1 ms/bit).
         0x01 => {
@@ -373,34 +372,20 @@ fn mid_results(car: &Car, mid: u8) -> Option<Vec<TestResult>> {
                 max,
             }]
         }
-        // Misfire: A1 all cylinders, A2.. cylinder 1..; TID 0B EWMA, 0C this cycle (counts).
-        0xA1..=0xAD => {
-            let (ewma, now) = if mid == 0xA1 {
-                (m.ewma.iter().sum::<f64>(), m.this_cycle.iter().sum::<u32>())
-            } else {
-                let c = (mid - 0xA2) as usize;
-                if c >= CYLINDERS {
-                    return None;
-                }
-                (m.ewma[c], m.this_cycle[c])
-            };
-            vec![
-                TestResult {
-                    tid: 0x0B,
-                    uasid: 0x24,
-                    value: ewma.round() as u16,
-                    min: 0,
-                    max: 0xFFFF,
-                },
-                TestResult {
-                    tid: 0x0C,
-                    uasid: 0x24,
-                    value: now.min(0xFFFF) as u16,
-                    min: 0,
-                    max: 0xFFFF,
-                },
-            ]
-        }
+        // Misfire: A1 all cylinders, A2.. cylinder 1..; TID 0B EWMA over ten driving cycles,
+        // 0C this (or the last) driving cycle, from the regulation monitor.
+        0xA1..=0xAD => car
+            .regulation()
+            .mode06(mid)?
+            .into_iter()
+            .map(|t| TestResult {
+                tid: t.tid,
+                uasid: t.unit_scaling,
+                value: t.value,
+                min: t.min,
+                max: t.max,
+            })
+            .collect(),
         _ => return None,
     })
 }
@@ -696,16 +681,25 @@ mod tests {
         assert_eq!(n[0].len(), 23);
     }
 
+    /// Services 03 / 07 / 0A, PID 01 01, the freeze frame and Mode 06 A1-A5 all serve the
+    /// regulation monitor's state; service 04 clears its codes.
     #[test]
     fn dtcs_freeze_frame_mode06_and_clear_for_misfire3() {
         let mut c = Car::new(Scenario::Misfire3, 5);
         c.advance_to(700.0);
+        let confirmed = c.confirmed_dtcs();
+        assert!(confirmed.contains(&Dtc::p(0x0303)), "{confirmed:?}");
         let r = serve(&mut c, Engine, Framing::Can, Functional, &[0x03]);
-        assert_eq!(r, vec![vec![0x43, 0x01, 0x03, 0x03]]);
+        assert_eq!(r, dtc_messages(0x43, &confirmed, Framing::Can));
+        assert_eq!(r[0][1] as usize, confirmed.len());
         let k = serve(&mut c, Engine, Framing::KLine, Functional, &[0x03]);
-        assert_eq!(k, vec![vec![0x43, 0x03, 0x03, 0, 0, 0, 0]]);
+        assert_eq!(k, dtc_messages(0x43, &confirmed, Framing::KLine));
         let mil = serve(&mut c, Engine, Framing::Can, Functional, &[0x01, 0x01]);
-        assert_eq!(mil[0][2], 0x81);
+        assert_eq!(mil[0][2], 0x80 | confirmed.len() as u8);
+        // Confirmed codes are no longer pending.
+        let p = serve(&mut c, Engine, Framing::Can, Functional, &[0x07]);
+        assert_eq!(p, dtc_messages(0x47, &c.pending_dtcs(), Framing::Can));
+        assert!(!c.pending_dtcs().iter().any(|d| confirmed.contains(d)));
         let ff = serve(
             &mut c,
             Engine,
@@ -714,19 +708,27 @@ mod tests {
             &[0x02, 0x02, 0x00],
         );
         assert_eq!(ff, vec![vec![0x42, 0x02, 0x00, 0x03, 0x03]]);
+        for mid in 0xA1..=0xA5u8 {
+            let m6 = serve(&mut c, Engine, Framing::Can, Functional, &[0x06, mid]);
+            let [b, t] = c.regulation().mode06(mid).unwrap();
+            let mut want = vec![0x46];
+            for x in [b, t] {
+                want.extend([mid, x.tid, x.unit_scaling]);
+                want.extend(x.value.to_be_bytes());
+                want.extend(x.min.to_be_bytes());
+                want.extend(x.max.to_be_bytes());
+            }
+            assert_eq!(m6, vec![want], "MID {mid:02X}");
+        }
         let m6 = serve(&mut c, Engine, Framing::Can, Functional, &[0x06, 0xA4]);
         let m = &m6[0];
         assert_eq!(&m[..4], &[0x46, 0xA4, 0x0B, 0x24]);
         assert_eq!(&m[10..13], &[0xA4, 0x0C, 0x24]);
         let count3 = u16::from_be_bytes([m[13], m[14]]);
-        let m6c1 = serve(&mut c, Engine, Framing::Can, Functional, &[0x06, 0xA2]);
-        let count1 = u16::from_be_bytes([m6c1[0][13], m6c1[0][14]]);
-        assert!(
-            // From the monitor on the simulated crank (cylinder 1, which fires just before
-            // 3, collects some of its misfires; see crank.rs).
-            count3 > 50 && count3 > 2 * count1,
-            "{count3} {count1}"
-        );
+        let m6c2 = serve(&mut c, Engine, Framing::Can, Functional, &[0x06, 0xA3]);
+        let count2 = u16::from_be_bytes([m6c2[0][13], m6c2[0][14]]);
+        assert!(count3 > 20 && count3 > 5 * count2, "{count3} {count2}");
+        assert!(serve(&mut c, Engine, Framing::Can, Functional, &[0x06, 0xA6]).is_empty());
         assert_eq!(
             serve(&mut c, Engine, Framing::Can, Functional, &[0x04]),
             vec![vec![0x44]]
@@ -736,8 +738,13 @@ mod tests {
             vec![vec![0x43, 0x00]]
         );
         assert_eq!(
-            serve(&mut c, Engine, Framing::Can, Functional, &[0x0A]),
-            vec![vec![0x4A, 0x01, 0x03, 0x03]]
+            serve(&mut c, Engine, Framing::Can, Functional, &[0x01, 0x01])[0][2],
+            0x00
+        );
+        let perm = serve(&mut c, Engine, Framing::Can, Functional, &[0x0A]);
+        assert!(
+            perm[0].chunks(2).skip(1).any(|d| d == [0x03, 0x03]),
+            "{perm:02X?}"
         );
         let ff = serve(
             &mut c,

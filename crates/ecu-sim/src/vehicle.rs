@@ -28,6 +28,22 @@ const LOOP: [(f64, f64); 9] = [
     (240.0, 0.0),
 ];
 const LOOP_S: f64 = 240.0;
+/// Length of one loop of the drive profile, s: the warm-up idle plus the first loop, and each
+/// later loop, is one driving cycle of the car model ([`drive_cycles_completed`]).
+pub const DRIVE_LOOP_S: f64 = LOOP_S;
+
+/// Driving cycles completed by engine run time `t` s: the car's drive profile ends each loop
+/// standing still for 30 s, where the model's driver keys off and on again (a warm restart the
+/// physics does not model; the engine ECU ends its driving cycle there, SAE J1979 §3 /
+/// CARB 13 CCR 1968.2(c) "driving cycle": engine start to engine shut-off). The first cycle is
+/// the warm-up idle plus the first loop.
+pub fn drive_cycles_completed(t: f64) -> u64 {
+    if t.is_finite() && t >= IDLE_S + LOOP_S {
+        ((t - IDLE_S) / LOOP_S).floor() as u64
+    } else {
+        0
+    }
+}
 
 /// Every live value the ECU reports, at one instant (SI-ish units, J1979 value ranges).
 #[derive(Clone, Copy, Debug, PartialEq)]
