@@ -48,8 +48,9 @@ pub struct KByte {
     pub at: Instant,
 }
 
-/// A byte in flight: arrival time, value, sender (`None` = tester).
-type Wire = (Instant, u8, Option<usize>);
+/// A byte in flight: arrival time (end of its stop bit), value, sender (`None` = tester),
+/// and when its start bit pulled the line low.
+type Wire = (Instant, u8, Option<usize>, Instant);
 
 /// The vehicle's K-line with its ECUs, driven by tester calls.
 pub struct SimKLine {
@@ -177,8 +178,9 @@ impl SimKLine {
         let bt = byte_time(self.tester_baud);
         let mut t = now.max(self.line_free);
         for &b in bytes {
+            let start = t;
             t += bt;
-            insert_sorted(&mut self.wire, (t, b, None));
+            insert_sorted(&mut self.wire, (t, b, None, start));
             // The tester's UART reads its own byte back (half-duplex echo).
             insert_rx(&mut self.rx, KByte { byte: b, at: t });
         }
@@ -213,19 +215,23 @@ impl SimKLine {
     fn run_until(&mut self, t: Instant, stop_on_rx: bool) {
         for _ in 0..1_000_000 {
             let at = self.now;
-            // Every ECU acts at `at` until it has nothing more to do.
+            // Every ECU acts at `at` until it has nothing more to do; one that sees another
+            // node's byte on the line waits for it (listen before talk, below).
             for i in 0..self.ecus.len() {
+                if self.line_busy_for(i, at) {
+                    continue;
+                }
                 while let Some(a) = self.ecus[i].1.poll(at) {
                     if let LineAction::Send(b) = a {
                         let arrival = at + byte_time(BAUD);
-                        insert_sorted(&mut self.wire, (arrival, b, Some(i)));
+                        insert_sorted(&mut self.wire, (arrival, b, Some(i), at));
                         self.line_free = self.line_free.max(arrival);
                     }
                 }
             }
             self.drain_events(at);
             // Deliver bytes that have arrived.
-            if let Some(&(arr, b, from)) = self.wire.front() {
+            if let Some(&(arr, b, from, _)) = self.wire.front() {
                 if arr <= at {
                     self.wire.pop_front();
                     let reaches_ecus = from.is_some() || self.baud_ok();
@@ -247,7 +253,11 @@ impl SimKLine {
                 }
             }
             let mut next = self.wire.front().map(|w| w.0);
-            for (_, e) in &self.ecus {
+            for (i, (_, e)) in self.ecus.iter().enumerate() {
+                // A waiting ECU acts again once the byte it saw has arrived (the wire front).
+                if self.line_busy_for(i, at) {
+                    continue;
+                }
                 if let Some(d) = e.next_deadline() {
                     next = Some(next.map_or(d, |n: Instant| n.min(d)));
                 }
@@ -260,6 +270,19 @@ impl SimKLine {
                 }
             }
         }
+    }
+
+    /// Listen before talk (ISO 9141-2 §5.3.2 / ISO 14230-2 §5.3: an ECU answers P2 after the
+    /// line went idle, so answers follow one another and never overlap): ECU `i` sees the
+    /// start bit of another node's byte at once (the line is low), not only when the byte's
+    /// stop bit has arrived, and does not act until that byte has been delivered (then its
+    /// core sees the byte, restarts its P2 wait and waits for the end of that message). Two
+    /// ECUs whose P2 ends within a byte time of each other thus answer in turn instead of
+    /// colliding; at the very same microsecond the lower index (the engine) wins.
+    fn line_busy_for(&self, i: usize, at: Instant) -> bool {
+        self.wire
+            .iter()
+            .any(|&(arr, _, from, start)| from != Some(i) && start <= at && at <= arr)
     }
 
     fn maybe_corrupt(&mut self, i: usize, b: u8) -> u8 {
@@ -426,6 +449,49 @@ mod tests {
         );
         // The transmission answers at least P2min after the engine's last byte.
         assert!(got[16].at - got[15].at >= Duration::from_millis(25));
+    }
+
+    /// Seed 11: over 300 functional requests the two ECUs never talk at once. Every byte the
+    /// tester reads arrives at least one byte time after the previous one (overlapping bytes
+    /// would not), both ECUs answer every request (ten bytes each), and the second answer
+    /// starts at least P2min (25 ms) after the first one's last byte.
+    #[test]
+    fn seed_11_ecus_listen_before_talking_and_answer_in_turn() {
+        let clock = Arc::new(VirtualClock::new());
+        let car = Car::new(Scenario::Healthy, 11);
+        let mut k = SimKLine::new(clock.clone(), car, Protocol::Iso9141_2, 11);
+        five_baud(&mut k, &clock, 0x33);
+        let sync = k.read(clock.now() + Duration::from_millis(400)).unwrap();
+        assert_eq!(sync.byte, 0x55);
+        let kb = read_all(&mut k, &clock, 25);
+        assert_eq!(kb.iter().map(|b| b.byte).collect::<Vec<_>>(), [0x08, 0x08]);
+        // read_all waited 25 ms (W4) after the second key byte.
+        k.write(&[!0x08]);
+        let inv = read_all(&mut k, &clock, 60);
+        assert_eq!(inv.last().map(|b| b.byte), Some(0xCC));
+        let req = [0x68, 0x6A, 0xF1, 0x01, 0x00];
+        let mut m = req.to_vec();
+        m.push(checksum(&req));
+        let bt = byte_time(BAUD);
+        for n in 0..300 {
+            clock.wait_until(clock.now() + Duration::from_millis(60));
+            k.write(&m);
+            let got = read_all(&mut k, &clock, 60);
+            assert_eq!(got.len(), 6 + 20, "request {n}: {got:02X?}");
+            assert!(
+                got.windows(2).all(|w| w[1].at - w[0].at >= bt),
+                "request {n}"
+            );
+            let (first, second) = (&got[6..16], &got[16..26]);
+            let mut sources = [first[2].byte, second[2].byte];
+            sources.sort_unstable();
+            assert_eq!(sources, [0x10, 0x18], "request {n}");
+            // The second answer's first byte ends P2 + one byte time after the first's end.
+            assert!(
+                second[0].at - first[9].at >= Duration::from_millis(25) + bt,
+                "request {n}"
+            );
+        }
     }
 
     #[test]
