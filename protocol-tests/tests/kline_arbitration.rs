@@ -10,7 +10,6 @@
 //! dongle / ELM327 path runs on the same simulated K-line).
 
 use backends::sim::{self, SimTransport};
-use ecu_sim::scenario::MISFIRE3_ONSET_S;
 use ecu_sim::{Protocol, Scenario};
 use obd_service::{EcuId, Transport};
 use protocol_tests::*;
@@ -41,15 +40,14 @@ fn seed_11_both_ecus_answer_every_request_in_turn() {
     }
 }
 
-/// Mode 07 then Mode 03 on ISO 9141-2, for 30 seeds of a misfiring car (P0303 pending or
-/// stored): every answer decodes, from both ECUs (the transmission answers an empty list).
+/// Mode 07 then Mode 03 on ISO 9141-2, for 20 seeds (before the fix about one request in
+/// 25 failed): every answer decodes, from both ECUs (each answers a list, empty or not).
 #[test]
 fn iso9141_mode03_after_mode07_decodes_for_every_seed() {
     let p = Protocol::Iso9141_2;
-    for seed in 1..=30u64 {
+    for seed in 1..=20u64 {
         let mut t = sim::open_sim(p, Scenario::Misfire3, seed, false);
-        t.fast_forward(MISFIRE3_ONSET_S);
-        for round in 0..6 {
+        for round in 0..10 {
             let what = format!("seed {seed} round {round}");
             both_answer(&mut t, p, &[0x07], &what);
             both_answer(&mut t, p, &[0x03], &what);

@@ -55,7 +55,18 @@ fn j1979_dtcs_freeze_frame_readiness_and_clear_round_trip_on_every_protocol() {
                 .find(|x| x.ecu == engine_id(p))
                 .expect("engine answered");
             let codes: Vec<String> = e.dtcs.iter().map(|d| d.to_string()).collect();
-            assert_eq!(codes, vec!["P0303"], "{p} {kind:?}");
+            let car = c.transport_mut().car_mut();
+            let want = match kind {
+                DtcKind::Stored => car.confirmed_dtcs(),
+                DtcKind::Pending => car.pending_dtcs(),
+                DtcKind::Permanent => car.permanent_dtcs().to_vec(),
+            };
+            let want: Vec<String> = want.iter().map(|d| d.to_string()).collect();
+            assert_eq!(codes, want, "{p} {kind:?}");
+            // misfire3 after 700 s (three driving cycles): P0303 confirmed, alone.
+            if kind != DtcKind::Pending {
+                assert_eq!(codes, vec!["P0303"], "{p} {kind:?}");
+            }
         }
         let ff = c.freeze_frame(0).unwrap_or_else(|e| panic!("{p}: {e}"));
         let f = ff
@@ -106,10 +117,10 @@ fn j1979_mode06_misfire_counts_round_trip_on_can() {
             "{p}: {} vs {truth}",
             count(3)
         );
-        // The counts come from the misfire monitor on the simulated crank: cylinder 1, which
-        // fires just before 3, collects some of its misfires (ecu_sim::crank).
+        // The counts come from the misfire monitor on the simulated crank (ecu_sim::crank);
+        // cylinder 3 has most of them.
         assert!(
-            count(3) > 2.0 * count(1),
+            count(3) > 3.0 * (count(1) + count(2) + count(4)),
             "{p}: {} vs {}",
             count(3),
             count(1)

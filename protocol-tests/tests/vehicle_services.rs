@@ -71,23 +71,25 @@ fn j1979_6_9_vin_on_every_protocol() {
     }
 }
 
-/// SAE J1979 §6.3 / §6.7 / §6.10 (services 03, 07, 0A) and §6.1 PID 01: the misfire3 car
-/// has P0303 stored, pending and permanent, the MIL on and one DTC counted; CAN replies
-/// carry the count byte, K-line replies three padded codes per message.
+/// SAE J1979 §6.3 / §6.7 / §6.10 (services 03, 07, 0A) and §6.1 PID 01: after 700 s (the
+/// third driving cycle) the misfire3 car has P0303 stored and permanent, no longer pending
+/// (the regulation monitor confirmed it in the second cycle), the MIL on and one DTC
+/// counted; CAN replies carry the count byte, K-line replies three padded codes per message.
 #[test]
 fn j1979_6_3_dtcs_mil_and_count_for_misfire3_on_every_protocol() {
     for p in Protocol::ALL {
         let mut t = open(p, Scenario::Misfire3);
         t.fast_forward(700.0);
-        for sid in [0x03u8, 0x07, 0x0A] {
+        for (sid, want) in [(0x03u8, 1), (0x07, 0), (0x0A, 1)] {
             let r = ask(&mut t, &[sid]);
             let m = from(&r, engine_id(p));
             if p.is_can() {
-                assert_eq!(m[0][..2], [sid + 0x40, 1], "{p} {sid:02X}");
+                assert_eq!(m[0][..2], [sid + 0x40, want], "{p} {sid:02X}");
             } else {
                 assert_eq!(m[0].len(), 7, "{p}");
             }
-            assert_eq!(dtcs(&m, p.is_can()), vec!["P0303"], "{p} service {sid:02X}");
+            let codes = if want == 1 { vec!["P0303"] } else { vec![] };
+            assert_eq!(dtcs(&m, p.is_can()), codes, "{p} service {sid:02X}");
             // The transmission answers with no codes.
             assert!(dtcs(&from(&r, transmission_id(p)), p.is_can()).is_empty());
         }
@@ -142,9 +144,9 @@ fn j1979_6_6_mode06_misfire_counts() {
             let c3 = count(&mut t, 0xA4);
             let c1 = count(&mut t, 0xA2);
             let all = count(&mut t, 0xA1);
-            // Counted by the misfire monitor on the simulated crank: cylinder 1, which fires
-            // just before 3, collects some of its misfires (ecu_sim::crank).
-            assert!(c3 > 100 && c3 > 2 * c1, "{p}: {c3} vs {c1}");
+            // Counted by the misfire monitor on the simulated crank (ecu_sim::crank) in the
+            // current driving cycle (the third, 175 s old).
+            assert!(c3 > 30 && c3 > 3 * c1, "{p}: {c3} vs {c1}");
             assert!(all >= c3);
         } else {
             let r = ask(&mut t, &[0x06, 0x05]);

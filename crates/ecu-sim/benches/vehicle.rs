@@ -1,8 +1,11 @@
 //! CPU cost of the simulated vehicle: one simulated minute of the car model (engine-sim
 //! crank model, misfire monitor, operating-point calibrations and ECU monitors included),
 //! one simulated second of the crank alone at a steady operating point (what the TUI pays
-//! per second of real time once the operating points are built), and one functional 01 00
-//! exchange on the in-memory CAN bus (request frame, two ECU answers, on a virtual clock).
+//! per second of real time once the operating points are built), the first visit of a new
+//! operating point with its calibration computed there (the stall a real-time session saw)
+//! and with it already in `ecu_sim::calibration_cache` (what is left on the real-time path),
+//! and one functional 01 00 exchange on the in-memory CAN bus (request frame, two ECU
+//! answers, on a virtual clock).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ecu_sim::can_bus::SimCan;
@@ -47,6 +50,31 @@ fn crank_second(c: &mut Criterion) {
     }
 }
 
+fn new_operating_point(c: &mut Criterion) {
+    // A fresh seed per iteration: its tone wheel, hence its calibrations, are new.
+    let mut seed = 1_000_000u64;
+    c.bench_function(
+        "crank: new operating point, calibration computed (stall)",
+        |b| {
+            b.iter(|| {
+                seed += 1;
+                let mut crank = CrankSim::new(Scenario::Misfire3, seed);
+                crank.prepare(200.0, 1500.0, 25.0);
+                black_box(crank.calibrated_points())
+            })
+        },
+    );
+    let mut warm = CrankSim::new(Scenario::Misfire3, 7);
+    warm.prepare(200.0, 1500.0, 25.0);
+    c.bench_function("crank: new operating point, calibration cached", |b| {
+        b.iter(|| {
+            let mut crank = CrankSim::new(Scenario::Misfire3, 7);
+            crank.prepare(200.0, 1500.0, 25.0);
+            black_box(crank.calibrated_points())
+        })
+    });
+}
+
 fn can_exchange(c: &mut Criterion) {
     let clock = Arc::new(VirtualClock::new());
     let mut bus = SimCan::new(
@@ -69,5 +97,11 @@ fn can_exchange(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, car_minute, crank_second, can_exchange);
+criterion_group!(
+    benches,
+    car_minute,
+    crank_second,
+    new_operating_point,
+    can_exchange
+);
 criterion_main!(benches);

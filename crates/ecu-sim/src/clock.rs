@@ -10,6 +10,11 @@ pub trait Clock: Send + Sync {
     fn now(&self) -> Instant;
     /// Block (real time) or jump (virtual time) until `deadline`; returns at once if it is past.
     fn wait_until(&self, deadline: Instant);
+    /// True if time passes by itself (work done on a request delays the answer in real
+    /// time); the simulated car then prepares its crank calibrations ahead of time.
+    fn is_real_time(&self) -> bool {
+        false
+    }
 }
 
 /// A virtual clock: `wait_until` jumps to the deadline, so a 2 s 5-baud init costs no wall time.
@@ -71,6 +76,9 @@ impl Clock for RealClock {
         if deadline > now {
             std::thread::sleep(std::time::Duration::from_micros((deadline - now).0));
         }
+    }
+    fn is_real_time(&self) -> bool {
+        true
     }
 }
 

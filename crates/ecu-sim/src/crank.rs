@@ -59,6 +59,7 @@ use misfire::{
     Wheel,
 };
 
+use crate::calibration_cache;
 use crate::scenario::{MISFIRE3_ONSET_S, Scenario};
 use crate::vehicle::CYLINDERS;
 
@@ -106,10 +107,10 @@ pub const RECENT_CAPACITY: usize = 16_384;
 
 /// One operating point: rpm bin, load level, misfire-probability step of cylinder 3.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct Point {
-    rpm_bin: i32,
-    load: u8,
-    fault: u8,
+pub(crate) struct Point {
+    pub(crate) rpm_bin: i32,
+    pub(crate) load: u8,
+    pub(crate) fault: u8,
 }
 
 impl Point {
@@ -130,8 +131,8 @@ struct Cached {
 }
 
 /// Per-operating-point calibration from the healthy model.
-#[derive(Clone, Copy, Debug)]
-struct Calib {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Calib {
     /// Mean healthy peak of each cylinder / nominal speed.
     ratios: [f64; CYLINDERS],
     /// Count threshold on the speed loss, fraction of nominal speed.
@@ -235,6 +236,68 @@ pub fn misfire3_probability(scenario: Scenario, t: f64) -> f64 {
     }
 }
 
+/// The engine model of operating point `p` for the car of `seed` (its tone wheel).
+fn engine_config(seed: u64, p: Point) -> Option<EngineConfig> {
+    let order = FiringOrder::new(FIRING_ORDER.to_vec()).ok()?;
+    let mut cfg = EngineConfig::new(order, WHEEL, p.rpm());
+    cfg.load = LOAD_LEVELS[usize::from(p.load)];
+    cfg.max_step_deg = MAX_STEP_DEG;
+    cfg.tdc_offset_deg = TDC_OFFSET_DEG;
+    cfg.seed = seed;
+    cfg.set_fault(
+        3,
+        CylinderFault {
+            misfire_probability: (f64::from(p.fault) * FAULT_STEP).min(1.0),
+            gain: 1.0,
+        },
+    );
+    Some(cfg)
+}
+
+/// Calibration of operating point `p` (rpm bin and load; the same wheel) on the healthy
+/// model at that point: the per-cylinder mean peak over [`LEARN_CYCLES`] cycles divided
+/// by the nominal crank speed (Eq 6.8's reference "tuned offline on a healthy engine"),
+/// then the largest speed loss those healthy cycles show with that reference.
+pub(crate) fn calibrate(seed: u64, p: Point) -> Option<Calib> {
+    let healthy = Point { fault: 0, ..p };
+    let mut sim = Simulator::new(engine_config(seed, healthy)?).ok()?;
+    let mut out = SimOutput::default();
+    sim.run_cycles(u64::from(LEARN_CYCLES) + 3, &mut out);
+    let mut m = Monitor::new(monitor_config(Reference::Uniform)).ok()?;
+    let nominal = p.nominal_mdeg_s();
+    let (mut sum, mut n) = ([0.0; CYLINDERS], 0u32);
+    for e in &out.events {
+        if let Some(obs) = m.handle(*e).cycle {
+            if obs.peaks.iter().all(|&x| x > 0) {
+                for (s, &x) in sum.iter_mut().zip(&obs.peaks) {
+                    *s += f64::from(x) / nominal;
+                }
+                n += 1;
+            }
+        }
+    }
+    if n == 0 {
+        return None;
+    }
+    let ratios = sum.map(|s| s / f64::from(n));
+    let mut m = Monitor::new(monitor_config(fixed(ratios, nominal))).ok()?;
+    let mut worst = 0.0f64;
+    for e in &out.events {
+        if let Some((_, loss)) = m
+            .handle(*e)
+            .cycle
+            .as_ref()
+            .and_then(|o| loss_of(o, nominal))
+        {
+            worst = worst.max(loss);
+        }
+    }
+    Some(Calib {
+        ratios,
+        threshold: (THRESHOLD_MARGIN * worst).max(MIN_THRESHOLD),
+    })
+}
+
 fn monitor_config(reference: Reference<CYLINDERS>) -> MonitorConfig<CYLINDERS> {
     let mut c = MonitorConfig::new(CYLINDERS as u8, WHEEL, (TDC_OFFSET_DEG * 1000.0) as u32)
         .with_firing_order(&FIRING_ORDER);
@@ -292,25 +355,8 @@ impl CrankSim {
         }
     }
 
-    fn config(&self, p: Point) -> Option<EngineConfig> {
-        let order = FiringOrder::new(FIRING_ORDER.to_vec()).ok()?;
-        let mut cfg = EngineConfig::new(order, WHEEL, p.rpm());
-        cfg.load = LOAD_LEVELS[usize::from(p.load)];
-        cfg.max_step_deg = MAX_STEP_DEG;
-        cfg.tdc_offset_deg = TDC_OFFSET_DEG;
-        cfg.seed = self.seed;
-        cfg.set_fault(
-            3,
-            CylinderFault {
-                misfire_probability: (f64::from(p.fault) * FAULT_STEP).min(1.0),
-                gain: 1.0,
-            },
-        );
-        Some(cfg)
-    }
-
     fn build(&self, p: Point) -> Option<Cached> {
-        let mut sim = Simulator::new(self.config(p)?).ok()?;
+        let mut sim = Simulator::new(engine_config(self.seed, p)?).ok()?;
         // One cycle to reach the cycle boundary every later call ends on.
         let mut warm = SimOutput::default();
         sim.run_cycles(1, &mut warm);
@@ -318,54 +364,10 @@ impl CrankSim {
         Some(Cached { sim, last_local_ns })
     }
 
-    /// Calibration of operating point `p` (rpm bin and load; the same wheel) on the healthy
-    /// model at that point: the per-cylinder mean peak over [`LEARN_CYCLES`] cycles divided
-    /// by the nominal crank speed (Eq 6.8's reference "tuned offline on a healthy engine"),
-    /// then the largest speed loss those healthy cycles show with that reference.
-    fn calibrate(&self, p: Point) -> Option<Calib> {
-        let healthy = Point { fault: 0, ..p };
-        let mut sim = Simulator::new(self.config(healthy)?).ok()?;
-        let mut out = SimOutput::default();
-        sim.run_cycles(u64::from(LEARN_CYCLES) + 3, &mut out);
-        let mut m = Monitor::new(monitor_config(Reference::Uniform)).ok()?;
-        let nominal = p.nominal_mdeg_s();
-        let (mut sum, mut n) = ([0.0; CYLINDERS], 0u32);
-        for e in &out.events {
-            if let Some(obs) = m.handle(*e).cycle {
-                if obs.peaks.iter().all(|&x| x > 0) {
-                    for (s, &x) in sum.iter_mut().zip(&obs.peaks) {
-                        *s += f64::from(x) / nominal;
-                    }
-                    n += 1;
-                }
-            }
-        }
-        if n == 0 {
-            return None;
-        }
-        let ratios = sum.map(|s| s / f64::from(n));
-        let mut m = Monitor::new(monitor_config(fixed(ratios, nominal))).ok()?;
-        let mut worst = 0.0f64;
-        for e in &out.events {
-            if let Some((_, loss)) = m
-                .handle(*e)
-                .cycle
-                .as_ref()
-                .and_then(|o| loss_of(o, nominal))
-            {
-                worst = worst.max(loss);
-            }
-        }
-        Some(Calib {
-            ratios,
-            threshold: (THRESHOLD_MARGIN * worst).max(MIN_THRESHOLD),
-        })
-    }
-
     fn new_monitor(&mut self, p: Point) {
         let key = (p.rpm_bin, p.load);
         if !self.calibrations.contains_key(&key) {
-            if let Some(c) = self.calibrate(p) {
+            if let Some(c) = calibration_cache::get_or_compute(self.seed, p) {
                 self.calibrations.insert(key, c);
             }
         }

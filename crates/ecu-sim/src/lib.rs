@@ -14,6 +14,7 @@
 //! `obd_service::Transport`; `docs/conformance-vehicle.md` lists what is tested.
 #![forbid(unsafe_code)]
 
+pub mod calibration_cache;
 pub mod can_bus;
 pub mod can_ecu;
 pub mod can_timing;

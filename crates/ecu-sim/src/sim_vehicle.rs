@@ -28,13 +28,19 @@ impl SimVehicle {
         Self::with_clock(protocol, scenario, seed, Arc::new(VirtualClock::new()))
     }
 
-    /// A car on the given clock (a [`crate::RealClock`] for the tools).
+    /// A car on the given clock (a [`crate::RealClock`] for the tools). On a real-time clock
+    /// the crank's operating-point calibrations are computed on a worker thread from now on
+    /// ([`crate::calibration_cache::precompute_in_background`]), so that answering a request
+    /// does not stall on one when the car reaches a new operating point.
     pub fn with_clock(
         protocol: Protocol,
         scenario: Scenario,
         seed: u64,
         clock: Arc<dyn Clock>,
     ) -> Self {
+        if clock.is_real_time() {
+            crate::calibration_cache::precompute_in_background(seed);
+        }
         let car = Car::new(scenario, seed);
         SimVehicle {
             can: SimCan::new(clock.clone(), car.clone(), protocol, seed),
