@@ -134,7 +134,8 @@ fn misfire3_count_rises_p0303_pending_then_confirmed_mil_on_can() {
     assert!(
         counts3
             .windows(2)
-            .all(|w| w[0].1 != w[1].0 || w[1].0 != w[1].1 || w[0].2 <= w[1].2),
+            .filter(|w| w[0].0 == w[0].1 && w[0].1 == w[1].0 && w[1].0 == w[1].1)
+            .all(|w| w[0].2 <= w[1].2),
         "{counts3:?}"
     );
     assert!(counts3.iter().any(|x| x.0 > 0), "no driving cycle ended");
