@@ -12,7 +12,7 @@
 //! `end_trip`. The other monitors' codes live in [`DtcStore`].
 
 use crate::crank::CrankSim;
-use crate::dtc::{self, Dtc, DtcStore, FreezeFrame};
+use crate::dtc::{self, Dtc, DtcStore, FreezeFrame, is_misfire_dtc, misfire_dtc};
 use crate::misfire_counter::MisfireCounter;
 use crate::readiness::{Monitor, Readiness};
 use crate::scenario::Scenario;
@@ -396,16 +396,6 @@ impl Car {
     pub fn confirmed(&self) -> Vec<Dtc> {
         self.confirmed_dtcs()
     }
-}
-
-/// The DTC of a misfire code (SAE J2012: P0300, P0301 - P0312).
-pub fn misfire_dtc(code: MisfireCode) -> Dtc {
-    Dtc(u16::from_be_bytes(code.to_bytes()))
-}
-
-/// P0300 - P0312.
-fn is_misfire_dtc(d: Dtc) -> bool {
-    (0x0300..=0x0312).contains(&d.0)
 }
 
 #[cfg(test)]

@@ -1,5 +1,7 @@
 //! Diagnostic trouble codes as the ECU stores them: pending, confirmed (stored) and
 //! permanent lists, the MIL, and the freeze frame (SAE J1979 services 02, 03, 04, 07, 0A).
+//! The misfire codes' life cycle is `misfire::RegulationMonitor`'s ([`crate::car`]); this
+//! store holds the other monitors' codes, and the freeze frame and permanent codes of all.
 
 use crate::vehicle::Snapshot;
 use core::fmt;
@@ -28,16 +30,19 @@ impl fmt::Display for Dtc {
     }
 }
 
-/// P0300: random/multiple cylinder misfire detected.
-pub const P0300: Dtc = Dtc::p(0x0300);
 /// P0171: system too lean, bank 1.
 pub const P0171: Dtc = Dtc::p(0x0171);
 /// P0133: O2 sensor circuit slow response, bank 1 sensor 1.
 pub const P0133: Dtc = Dtc::p(0x0133);
 
-/// P0301-P030C: misfire detected in cylinder `n` (1-based).
-pub const fn misfire_dtc(cyl: usize) -> Dtc {
-    Dtc::p(0x0300 + cyl as u16)
+/// The DTC of a misfire code (SAE J2012: P0300, P0301 - P0312).
+pub fn misfire_dtc(code: misfire::MisfireCode) -> Dtc {
+    Dtc(u16::from_be_bytes(code.to_bytes()))
+}
+
+/// True for P0300 - P0312.
+pub fn is_misfire_dtc(d: Dtc) -> bool {
+    (0x0300..=0x0312).contains(&d.0)
 }
 
 /// The data the ECU froze when the first emission-related DTC was stored (J1979 service 02,
@@ -114,8 +119,19 @@ mod tests {
 
     #[test]
     fn codes_format_and_encode() {
-        assert_eq!(misfire_dtc(3).to_string(), "P0303");
-        assert_eq!(misfire_dtc(3).to_bytes(), [0x03, 0x03]);
+        assert_eq!(
+            misfire_dtc(misfire::MisfireCode::Cylinder(3)).to_string(),
+            "P0303"
+        );
+        assert_eq!(
+            misfire_dtc(misfire::MisfireCode::Cylinder(3)).to_bytes(),
+            [0x03, 0x03]
+        );
+        assert_eq!(
+            misfire_dtc(misfire::MisfireCode::Cylinder(12)).to_string(),
+            "P0312"
+        );
+        assert!(is_misfire_dtc(Dtc::p(0x0300)) && !is_misfire_dtc(P0171));
         assert_eq!(Dtc(0x4123).to_string(), "C0123");
         assert_eq!(Dtc(0xC001).to_string(), "U0001");
     }
@@ -124,16 +140,25 @@ mod tests {
     fn lifecycle_pending_confirmed_clear_permanent() {
         let s = Vehicle::new(Scenario::Healthy, 1).snapshot();
         let mut st = DtcStore::default();
-        st.set_pending(misfire_dtc(3), &s);
-        assert_eq!(st.pending, vec![misfire_dtc(3)]);
+        st.set_pending(misfire_dtc(misfire::MisfireCode::Cylinder(3)), &s);
+        assert_eq!(
+            st.pending,
+            vec![misfire_dtc(misfire::MisfireCode::Cylinder(3))]
+        );
         assert!(!st.mil && st.freeze.is_some());
-        st.confirm(misfire_dtc(3), &s);
+        st.confirm(misfire_dtc(misfire::MisfireCode::Cylinder(3)), &s);
         assert!(st.mil);
-        assert_eq!(st.permanent, vec![misfire_dtc(3)]);
+        assert_eq!(
+            st.permanent,
+            vec![misfire_dtc(misfire::MisfireCode::Cylinder(3))]
+        );
         st.clear();
         assert!(st.pending.is_empty() && st.confirmed.is_empty() && st.freeze.is_none());
-        assert_eq!(st.permanent, vec![misfire_dtc(3)]);
-        st.passed(misfire_dtc(3));
+        assert_eq!(
+            st.permanent,
+            vec![misfire_dtc(misfire::MisfireCode::Cylinder(3))]
+        );
+        st.passed(misfire_dtc(misfire::MisfireCode::Cylinder(3)));
         assert!(st.permanent.is_empty());
     }
 }
