@@ -7,8 +7,8 @@
 //! load level, so it is cached per `(seed, rpm bin, load)` band for the whole process, the way
 //! an ECU's misfire calibration maps are rpm x load tables built offline. Computed on first
 //! use it stalls the caller (about 15 ms in a release build, see `benches/vehicle.rs`):
-//! [`precompute_in_background`] fills every band of a seed on a worker thread, so that a
-//! real-time session finds them ready. Because a value is the same whichever thread computes
+//! [`precompute_in_background`] fills every band of a seed on a worker thread (half a core at
+//! most), so that a real-time session finds them ready. Because a value is the same whichever thread computes
 //! it, the simulation stays deterministic per seed whether a band was ready or not.
 
 use crate::crank::{self, Calib, LOAD_LEVELS, Point, RPM_BINS};
@@ -53,7 +53,8 @@ fn bands() -> impl Iterator<Item = Point> {
 }
 
 /// Start calibrating every band of `seed` on a worker thread (once per seed and process;
-/// later calls return at once). Returns the worker's handle when this call started it.
+/// later calls return at once), at most half the time busy (it sleeps as long as each band
+/// took). Returns the worker's handle when this call started it.
 pub fn precompute_in_background(seed: u64) -> Option<std::thread::JoinHandle<()>> {
     static STARTED: OnceLock<Mutex<HashSet<u64>>> = OnceLock::new();
     let first = STARTED
@@ -68,7 +69,11 @@ pub fn precompute_in_background(seed: u64) -> Option<std::thread::JoinHandle<()>
         .name(format!("ecu-sim calibration {seed}"))
         .spawn(move || {
             for p in bands() {
+                let t0 = std::time::Instant::now();
                 get_or_compute(seed, p);
+                // Half a core at most: the real-time session it works for (and, on a
+                // 2-core machine, the tester beside it) keeps the other half.
+                std::thread::sleep(t0.elapsed());
             }
         })
         .ok()
