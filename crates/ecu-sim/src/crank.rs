@@ -24,8 +24,10 @@
 //! reference whenever the operating point changes (it re-synchronises within two cycles).
 //!
 //! The reference and the count threshold come from a calibration of each operating point
-//! (rpm bin, load level) on the healthy model with the car's own wheel, built the first time
-//! the car reaches that point (as an ECU's misfire calibration maps are rpm x load tables):
+//! (rpm bin, load level) on the healthy model with the car's own wheel, computed the first
+//! time any car of that seed reaches that band in the process, or ahead of time on a
+//! real-time clock ([`crate::calibration_cache`]; as an ECU's misfire calibration maps are
+//! rpm x load tables):
 //! [`LEARN_CYCLES`] healthy cycles give the per-cylinder mean peak (Eq 6.8's reference
 //! "tuned offline on a healthy engine") and the largest speed loss a healthy engine shows
 //! there; the threshold is [`THRESHOLD_MARGIN`] times that loss. (A reference learned once on
@@ -33,14 +35,18 @@
 //! the per-cylinder bias is not proportional to speed, and a healthy engine then piles its
 //! states on cylinders 1 and 4.)
 //!
-//! What counts as a misfire (`misfire::detector`'s per-combustion-event classifier is not
-//! wired in yet): a cycle whose
+//! What counts as a misfire (`misfire::Detector`'s per-combustion-event classifier was tried
+//! here and is not wired in, see `docs/conformance-vehicle.md`): a cycle whose
 //! Eq 6.9 state cylinder `s` has a speed loss `r_s - mean(r_j, j != s)` (Eq 6.8 residuals,
-//! as a fraction of nominal speed) of at least the point's threshold, except that in the
-//! cycle right after a counted misfire a cylinder firing *before* the one that misfired is
-//! not counted (the model's slow pole, about 0.19 s, means the crank is still recovering
-//! there; without this rule cylinder 1 collects about a third of cylinder 3's misfires). At
-//! most one misfire is counted per cycle. Above about 1500 rpm the misfire signal on this
+//! as a fraction of nominal speed) of at least the point's threshold, and whose residual
+//! exceeds the residual of the stroke fired just before it by at least [`DROP_FRACTION`] of
+//! that loss (a fresh drop), except that in the cycle right after a counted misfire a
+//! cylinder firing *before* the one that misfired is not counted. Both rules reject the
+//! crank's recovery: the model's slow pole (about 0.19 s) keeps the crank slow for two to
+//! three cycles at 1500 rpm, and in those cycles the first cylinder (1) is the slowest
+//! relative to the others; without them cylinder 1 collected a third to all as many counts
+//! as cylinder 3 in `misfire3` (P0300 and P0301 under the 90 % / 10 % rule), with them
+//! about a tenth. At most one misfire is counted per cycle. Above about 1500 rpm the misfire signal on this
 //! model is below the healthy noise, so the threshold is rarely crossed there: the counts
 //! come mostly from idle and low-speed driving, as with a real monitor's reduced detection
 //! at high speed and light load.
@@ -655,6 +661,24 @@ mod tests {
         let s = c.status();
         assert_eq!(s.counts, f);
         assert_eq!(s.true_misfires, truth);
+    }
+
+    /// At 1600 rpm (urban driving) the crank stays slow for two to three cycles after a
+    /// misfire; the fresh-drop rule keeps those recovery cycles off cylinder 1, so cylinder
+    /// 3 gets nine tenths of the counts (its P0303 alone under the 90 % / 10 % rule).
+    #[test]
+    fn recovery_after_a_misfire_is_not_counted_on_another_cylinder() {
+        let mut c = CrankSim::new(Scenario::Misfire3, 1);
+        let mut t = MISFIRE3_ONSET_S + MISFIRE3_RAMP_S;
+        while t < MISFIRE3_ONSET_S + MISFIRE3_RAMP_S + 60.0 {
+            c.advance(t, 0.1, 1600.0, 25.0);
+            t += 0.1;
+        }
+        let f = c.flagged();
+        let others = f[0] + f[1] + f[3];
+        assert!(f[2] > 30, "{f:?}");
+        assert!(9 * others <= f[2], "{f:?}");
+        assert!(f[2] <= c.true_misfires()[2], "{f:?}");
     }
 
     #[test]

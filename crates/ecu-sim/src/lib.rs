@@ -5,8 +5,10 @@
 //!   ([`can_bus::SimCan`]: exact frame times, arbitration, ECUs on `obd_isotp::EcuEndpoint`)
 //!   and a K-line ([`kline_bus::SimKLine`]: byte times, echo, line levels, ECUs on
 //!   `obd_kline::EcuResponder`); the ECUs listen on the bus of the car's protocol only.
-//! - [`car::Car`] is the engine and its ECU's memory ([`vehicle`] physics, [`crank`] (engine-sim model + misfire monitor), [`misfire_counter`],
-//!   [`dtc`], [`readiness`]); [`server::serve`] answers SAE J1979 services 01-0A from it.
+//! - [`car::Car`] is the engine and its ECU's memory ([`vehicle`] physics, [`crank`]
+//!   (engine-sim model + misfire monitor, calibrations in [`calibration_cache`]), the
+//!   `misfire::RegulationMonitor` for the misfire codes and Mode 06, [`dtc`], [`readiness`]);
+//!   [`server::serve`] answers SAE J1979 services 01-0A from it.
 //! - [`fault::Faults`] injects dropped/corrupted/late frames, wrong sequence numbers,
 //!   response-pending, busy-repeat and an ECU that stops answering.
 //!
