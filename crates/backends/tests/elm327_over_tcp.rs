@@ -41,7 +41,7 @@ fn real_time_turn() -> std::sync::MutexGuard<'static, ()> {
 #[test]
 fn can_session_0100_vin_dtcs_two_ecus() {
     let _turn = real_time_turn();
-    let d = dongle(Protocol::Can11_500, Scenario::Misfire3, 400.0);
+    let d = dongle(Protocol::Can11_500, Scenario::Misfire3, 700.0);
     let port = d.addr.unwrap().port();
     let mut elm = open_tcp("127.0.0.1", port, Config::default()).unwrap();
     let s = elm.session().unwrap();
@@ -65,7 +65,7 @@ fn can_session_0100_vin_dtcs_two_ecus() {
     assert_eq!(text.len(), 17);
     assert!(text.chars().all(|c| c.is_ascii_alphanumeric()), "{text}");
 
-    // Stored DTCs after 400 s with cylinder 3 misfiring: P0300-family code from the engine.
+    // Stored DTCs after 700 s (confirmed in the second driving cycle) with cylinder 3 misfiring: P0300-family code from the engine.
     let dtc = Transport::request(&mut elm, &[0x03]).unwrap();
     let e = dtc.iter().find(|m| m.ecu == ENGINE).unwrap();
     assert_eq!(e.data[0], 0x43);
