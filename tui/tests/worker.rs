@@ -5,7 +5,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use obdkit::device::{DeviceError, DeviceSpec};
+use obdkit::device::DeviceError;
 use obdkit::pid::Pid;
 use obdkit::vehicle::{ClearConfirmation, Vehicle};
 use obdkit::worker::{Event, Request, Worker};
@@ -15,7 +15,7 @@ const WAIT: Duration = Duration::from_secs(10);
 fn scripted() -> (Worker, std::sync::Arc<std::sync::Mutex<Vec<String>>>) {
     let (v, calls) = common::ScriptedVehicle::new();
     let mut v = Some(v);
-    let w = Worker::spawn(Box::new(move |_spec: &DeviceSpec| {
+    let w = Worker::spawn(Box::new(move |_spec: &obdkit::device::Target| {
         v.take()
             .map(|v| Box::new(v) as Box<dyn Vehicle>)
             .ok_or(DeviceError::Open("already opened".into()))
@@ -137,7 +137,7 @@ fn dtcs_freeze_and_clear() {
 fn a_dead_adapter_never_blocks_the_ui_side() {
     let (_release, hang_rx) = std::sync::mpsc::channel::<()>();
     let mut v = Some(common::HungVehicle(hang_rx));
-    let w = Worker::spawn(Box::new(move |_s: &DeviceSpec| {
+    let w = Worker::spawn(Box::new(move |_s: &obdkit::device::Target| {
         v.take()
             .map(|v| Box::new(v) as Box<dyn Vehicle>)
             .ok_or(DeviceError::Open("x".into()))
@@ -189,5 +189,23 @@ fn the_simulated_car_through_the_worker() {
     assert_eq!(v.source, "simulated car's crank (misfire3)");
     assert_eq!(v.transition_counts.len(), 4);
     assert!((v.threshold - 0.35).abs() < 1e-9);
+    w.shutdown();
+}
+
+/// `c` on the Connect screen without a connected simulator: an error in words, at once.
+#[test]
+fn device_crank_as_misfire_source_needs_a_connected_simulator() {
+    use obdkit::misfire_live::source::FeedSpec;
+    let w = Worker::spawn(Box::new(obdkit::device::open));
+    w.send(Request::OpenMisfire(FeedSpec::Vehicle));
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    let mut got = None;
+    while std::time::Instant::now() < deadline && got.is_none() {
+        if let Some(Event::MisfireSource(r)) = w.recv_timeout(Duration::from_millis(50)) {
+            got = Some(r);
+        }
+    }
+    let e = got.expect("no answer").unwrap_err();
+    assert!(e.contains("not connected"), "{e}");
     w.shutdown();
 }

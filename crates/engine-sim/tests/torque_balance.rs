@@ -446,6 +446,18 @@ fn every_new_field_is_validated_with_a_typed_error() {
             "{load} {rpm}"
         );
     }
+    // Valid fields, but no sustainable cycle: a 2 l single cylinder at 700 rpm on a
+    // 0.15 kg m^2 flywheel (its compression takes more than the flywheel holds).
+    let single =
+        EngineConfig::torque_balance(FiringOrder::common(1).unwrap(), Wheel::W36_1, 700.0, 0.75);
+    assert!(single.validate().is_ok());
+    assert!(matches!(
+        Simulator::new(single).err(),
+        Some(ConfigError::OutOfRange {
+            field: "physical parameters",
+            ..
+        })
+    ));
     // The thesis dynamics keeps its own load range.
     let mut thesis = EngineConfig::new(FiringOrder::common(4).unwrap(), Wheel::W36_1, 3000.0);
     thesis.load = 5.0;
@@ -512,5 +524,67 @@ fn rough_road_and_cycle_variation_spread_the_stroke_energy_by_their_share_of_w()
         let w =
             FOUR_PI / ((cams[cams.len() - 1] - cams[0]) as f64 * 1e-9 / (cams.len() - 1) as f64);
         assert!((w / op.mean_rad_s - 1.0).abs() < 0.01, "{w}");
+    }
+}
+
+#[test]
+fn gas_torque_fluctuation_falls_as_one_over_w_squared_and_inertia_takes_over_at_speed() {
+    // Without reciprocating mass the energy swing over a stroke is a fixed function of the
+    // angle (same IMEP at every speed: constant friction mep), so dw/w = dK / (J w^2).
+    let pp = |rpm: f64, m_rec: f64| {
+        let mut cfg = quiet("1-3-4-2", Wheel::W36_1, rpm, 0.3);
+        let p = params(&mut cfg);
+        p.fmep_pa = [100e3, 0.0, 0.0];
+        p.reciprocating_mass_kg = m_rec;
+        let sim = Simulator::new(cfg).unwrap();
+        let op = sim.operating_point().unwrap();
+        op.healthy_pp_rad_s / op.mean_rad_s
+    };
+    let (a, b) = (pp(3000.0, 0.0), pp(6000.0, 0.0));
+    assert!((a / b / 4.0 - 1.0).abs() < 0.02, "{a} {b}");
+    // With the default 0.5 kg the inertia's speed-independent ~1 % dominates at 6000 rpm.
+    assert!(pp(6000.0, 0.5) > 3.0 * b, "{} vs {b}", pp(6000.0, 0.5));
+}
+
+mod energy_props {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(8))]
+
+        /// For any geometry, inertia and operating point, every stroke's kinetic-energy
+        /// change is the work of the net torque (3 or 4 cylinders, constant friction mep,
+        /// speed-independent load, random combustion gains). The ranges keep even six
+        /// misfires in a row above the stall floor, which would add energy.
+        #[test]
+        fn stroke_energy_identity_holds_for_any_geometry(
+            four in any::<bool>(),
+            rpm in 2500.0f64..6000.0,
+            load in 0.1f64..0.6,
+            inertia in 0.12f64..0.4,
+            m_rec in 0.0f64..1.0,
+            lambda in 0.0f64..0.4,
+            cr in 1.0f64..14.0,
+            seed in any::<u64>(),
+        ) {
+            let mut cfg = energy_config(if four { "1-3-4-2" } else { "1-2-3" });
+            cfg.rpm = rpm;
+            cfg.load = load;
+            cfg.seed = seed;
+            let p = params(&mut cfg);
+            p.inertia_kg_m2 = inertia;
+            p.reciprocating_mass_kg = m_rec;
+            p.rod_ratio = lambda;
+            p.compression_ratio = cr;
+            let n = cfg.cylinders() as f64;
+            let (sim, out) = run(&cfg, 6);
+            let op = sim.operating_point().unwrap();
+            let resisting = (op.load_torque_nm + op.friction_torque_nm) * FOUR_PI / n;
+            for (c, dk) in stroke_energy(&out, op.inertia_at_tdc_kg_m2) {
+                let work = c.gain * op.work_per_cylinder_j - resisting;
+                prop_assert!((dk - work).abs() < 1e-6 * op.work_per_cylinder_j, "{c:?}: {dk} vs {work}");
+            }
+        }
     }
 }

@@ -96,7 +96,10 @@ pub fn exercise(script: &[u8]) -> usize {
     ] {
         let mut bus = crate::KLineObdBus::new(ReplayLine::new(script));
         let now = Instant(0);
-        if bus.init(p, now).is_ok() {
+        let ready = super::kline_drive::run_init(&mut bus, p).is_ok();
+        // Whatever the line did, the initialisation ended within its bound.
+        assert!(!bus.initialising(), "a K-line init did not end");
+        if ready {
             let req = [header[0], header[1], header[2], 0x01, 0x00];
             let _ = bus.transmit(p, TxFrame::NonCan(&req), now);
             let _ = bus.service();
