@@ -3,7 +3,7 @@
 //! whatever happened (host bytes, tooth events, time).
 
 use elm327::Protocol;
-use elm327::dongle::{BusFault, InitStart, Interpreter, ObdBus, RxFrame, TxFrame};
+use elm327::dongle::{BusFault, InitStart, Interpreter, ObdBus, RxFrame, TxFrame, TxStatus};
 use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord};
 use misfire::ToothEvent;
 use misfire::monitor::Monitor;
@@ -44,6 +44,20 @@ impl<P: CanPort, const N: usize, K: KLinePort> ObdBus for Env<P, N, K> {
         }
         match &mut self.kline {
             Some(k) if protocol.needs_init() => k.transmit(protocol, frame, now),
+            _ => Err(BusFault::Unsupported),
+        }
+    }
+    fn transmit_request(
+        &mut self,
+        protocol: Protocol,
+        frame: TxFrame<'_>,
+        now: Instant,
+    ) -> Result<TxStatus, BusFault> {
+        if protocol.can_bitrate().is_some() {
+            return self.bus.transmit_request(protocol, frame, now);
+        }
+        match &mut self.kline {
+            Some(k) if protocol.needs_init() => k.transmit_request(protocol, frame, now),
             _ => Err(BusFault::Unsupported),
         }
     }
@@ -150,12 +164,24 @@ impl<P: CanPort, const N: usize, K: KLinePort> Dongle<P, N, K> {
                 self.interp.on_bus_init(result, now, &mut self.env);
             }
         }
+        // The queued K-line request went on the line: its response timeout starts.
+        if let Some(at) = self.env.kline.as_mut().and_then(|k| k.take_request_sent()) {
+            self.interp.on_request_sent(at);
+        }
         for _ in 0..crate::kline_bus::RX_FRAMES {
             let Some(f) = self.env.kline.as_mut().and_then(|k| k.next_frame()) else {
                 break;
             };
             self.interp
                 .on_frame(RxFrame::NonCan(&f), now, &mut self.env);
+        }
+        if let Some(fault) = self
+            .env
+            .kline
+            .as_mut()
+            .and_then(|k| k.take_request_failure())
+        {
+            self.interp.on_request_failed(fault, now, &mut self.env);
         }
         if self.interp.poll_at().is_some_and(|t| t <= now) {
             self.interp.poll(now, &mut self.env);

@@ -3,29 +3,38 @@
 //! `obd_kline` tester core (initialisation, paced requests, echo removal, response
 //! collection, keep-alive; ISO 9141-2 §5, ISO 14230-2 §5, ISO 14230-4 §5-6).
 //!
-//! The initialisation does not block: [`ObdBus::start_init`] starts the tester's 5-baud or
-//! fast init and answers `Pending`; [`KLineObdBus::service`] drives it on the port's clock
-//! and [`KLineObdBus::take_init_result`] hands the result to the caller, which passes it to
-//! `Interpreter::on_bus_init` (the interpreter starts the request's response timeout then).
-//! A request, however, still runs to its end (P2 silence after the last response, SAE J1979
-//! §5.2) inside [`ObdBus::transmit`]: the P3 wait and the paced request bytes come before the
-//! ECU can answer, and the exchange's echo and busy errors map onto `FB ERROR` / `BUS BUSY`
-//! only as `transmit`'s result. That loop waits on the port's own clock and ends within the
-//! tester's bounded timeouts, with a step and time guard on top. A session lost since the
-//! last request (keep-alive unanswered) makes `transmit` answer `InitFailed` at once; the
-//! interpreter then initialises the protocol again through `start_init`. The collected
-//! responses come back, rebuilt as whole frames (header, data, checksum), through
-//! [`KLineObdBus::next_frame`]; between requests [`KLineObdBus::service`] keeps the session
-//! alive.
+//! Nothing here blocks: the bus is a state machine the dongle's main loop drives through
+//! [`KLineObdBus::service`] (line actions due, received bytes, the tester's events), never
+//! waiting on the port's clock itself.
+//!
+//! - Initialisation: [`ObdBus::start_init`] starts the tester's 5-baud or fast init and
+//!   answers `Pending`; `service` runs it; [`KLineObdBus::take_init_result`] hands the result
+//!   to the caller for `Interpreter::on_bus_init`.
+//! - Request: [`ObdBus::transmit_request`] hands it to the tester and answers
+//!   [`TxStatus::Queued`]: the tester sends it once P3 has passed and any keep-alive exchange
+//!   in progress is over (ISO 14230-4 §6). The bus counts the bytes the tester sends (a
+//!   keep-alive's bytes come first, the request's after them) and, when the request's last
+//!   byte is out, reports the time through [`KLineObdBus::take_request_sent`] for
+//!   `Interpreter::on_request_sent` (the response timeout starts there; a busy-repeat,
+//!   ISO 14230-3 NRC 0x21, reports again). Responses come back as they arrive, rebuilt as
+//!   whole frames (header, data, checksum), through [`KLineObdBus::next_frame`]; an exchange
+//!   that fails (echo wrong or missing: `FB ERROR`; busy-repeats exhausted: `BUS BUSY`;
+//!   session lost: re-initialised) through [`KLineObdBus::take_request_failure`] for
+//!   `Interpreter::on_request_failed`. A request that comes while the previous exchange
+//!   still collects (its P2 silence, SAE J1979 §5.2) waits in the bus and goes out after it;
+//!   what the old exchange still receives then is dropped.
+//! - Between requests the tester keeps the session alive (ISO 14230-4 §6.3 keep-alive); a
+//!   session lost since the last request makes `transmit_request` answer `InitFailed` at
+//!   once, and the interpreter initialises the protocol again through `start_init`.
 
 use elm327::Protocol;
-use elm327::dongle::{BusFault, InitStart, ObdBus, TxFrame};
+use elm327::dongle::{BusFault, InitStart, ObdBus, TxFrame, TxStatus};
 use heapless::{Deque, Vec};
 use obd_kline::frame::{
     ISO9141_REQUEST_PRIORITY, ISO9141_REQUEST_TARGET, ISO9141_RESPONSE_PRIORITY,
     ISO9141_RESPONSE_TARGET, OBD_FUNCTIONAL_ADDRESS, TESTER_ADDRESS,
 };
-use obd_kline::tester::{Event, LinkError, RequestError};
+use obd_kline::tester::{Event, KEEP_ALIVE_REQUEST, LinkError, RequestError, frame_request};
 use obd_kline::{InitMode, LineAction, Tester};
 use obd_wire::{Duration, Instant};
 
@@ -42,16 +51,14 @@ pub const RX_FRAMES: usize = 8;
 /// (ISO 9141-2 §5.3.1); the tester's own timeouts end it earlier. (Under the interpreter's
 /// own bound, `elm327::dongle::INIT_TIMEOUT`.)
 pub const INIT_LIMIT: Duration = Duration::from_secs(4);
-/// Longest blocking request: P3 + request bytes + one P2* window (ISO 14230-4 §6, 5 s) with
-/// margin; the tester's own timeouts end it earlier.
-pub const REQUEST_LIMIT: Duration = Duration::from_secs(6);
+/// Data bytes of a request the bus holds while the previous exchange ends (SAE J1979 §5.2:
+/// at most 7).
+pub const MAX_TX_DATA: usize = 8;
 /// A 5-baud initialisation that failed this recently (on the port's clock) is not repeated
 /// for the other 5-baud protocol: the protocol search tries ISO 9141-2 and then KWP 5-baud
 /// right after it, and both use the same address-0x33 initialisation (ISO 9141-2 §5.2.2,
 /// ISO 14230-2 §5.2.4.1), whose key bytes tell the two apart.
 pub const SAME_SEARCH: Duration = Duration::from_millis(200);
-/// Loop steps a blocking call may take (each is a byte, an action or a wait).
-const MAX_STEPS: u32 = 100_000;
 
 /// The K-line protocol an ELM327 protocol number means.
 pub fn kline_protocol(p: Protocol) -> Option<obd_kline::Protocol> {
@@ -118,6 +125,25 @@ pub struct KLineObdBus<K> {
     init: Option<(obd_kline::Protocol, InitMode, Instant)>,
     /// The result of the last initialisation, until taken.
     init_result: Option<Result<(), BusFault>>,
+    /// The interpreter's request the tester is sending or collecting answers for.
+    exchange: Option<Exchange>,
+    /// A request that waits for `exchange` to end (the interpreter gave up on that one).
+    next: Option<(obd_kline::Protocol, Vec<u8, MAX_TX_DATA>)>,
+    /// Bytes of a keep-alive request the tester has still to send.
+    keep_alive_left: usize,
+    /// When the request's last byte went out, until taken.
+    sent: Option<Instant>,
+    /// Why the exchange failed, until taken.
+    failure: Option<BusFault>,
+}
+
+/// The interpreter's request in the tester.
+#[derive(Clone, Copy, Debug)]
+struct Exchange {
+    /// Bytes of the framed request (header, data, checksum).
+    len: usize,
+    /// Request bytes the tester has sent (a busy-repeat sends them again).
+    sent: usize,
 }
 
 impl<K> core::fmt::Debug for KLineObdBus<K> {
@@ -141,7 +167,29 @@ impl<K: KLinePort> KLineObdBus<K> {
             five_baud_failed: None,
             init: None,
             init_result: None,
+            exchange: None,
+            next: None,
+            keep_alive_left: 0,
+            sent: None,
+            failure: None,
         }
+    }
+
+    /// When the request [`ObdBus::transmit_request`] queued went on the line (its last byte
+    /// sent), once (for `Interpreter::on_request_sent`).
+    pub fn take_request_sent(&mut self) -> Option<Instant> {
+        self.sent.take()
+    }
+
+    /// Why the queued request's exchange failed, once (for `Interpreter::on_request_failed`).
+    pub fn take_request_failure(&mut self) -> Option<BusFault> {
+        self.failure.take()
+    }
+
+    /// True while a request's exchange runs (queued, sending, or collecting answers until
+    /// the P2 silence).
+    pub fn exchanging(&self) -> bool {
+        self.exchange.is_some() || self.next.is_some()
     }
 
     /// The result of the initialisation [`ObdBus::start_init`] started, once it is known
@@ -191,6 +239,24 @@ impl<K: KLinePort> KLineObdBus<K> {
         {
             self.init_failed();
         }
+        // The session ended under a running exchange (the tester is idle now).
+        if self.exchange.is_some() && !self.tester.is_connected() {
+            self.exchange_failed(BusFault::InitFailed);
+        }
+        if self.exchange.is_none()
+            && let Some((want, data)) = self.next.take()
+        {
+            if self.tester.protocol() != Some(want) {
+                self.failure = Some(BusFault::InitFailed);
+            } else if let Err(f) = self.start_exchange(&data) {
+                self.failure = Some(f);
+            }
+            // The request may be due at once (P3 passed long ago).
+            self.pump();
+            while let Some(e) = self.tester.poll_event() {
+                self.on_event(e);
+            }
+        }
         let limit = self.init.map(|(_, _, until)| until);
         match (self.tester.next_deadline(), limit) {
             (Some(a), Some(b)) => Some(a.min(b)),
@@ -216,7 +282,63 @@ impl<K: KLinePort> KLineObdBus<K> {
             LineAction::SetBaud(b) => self.port.set_baud(b),
             LineAction::Drive { level, .. } => self.port.drive(level),
             LineAction::Release => self.port.release(),
-            LineAction::Send(b) => self.port.send(b),
+            LineAction::Send(b) => {
+                self.port.send(b);
+                self.count_sent();
+            }
+        }
+    }
+
+    /// One byte went out: a keep-alive's, or the interpreter's request's (the tester sends
+    /// a keep-alive only with no request queued, and a queued request only after the
+    /// keep-alive exchange, ISO 14230-4 §6.3).
+    fn count_sent(&mut self) {
+        if self.init.is_some() || !self.tester.is_connected() {
+            return;
+        }
+        if self.keep_alive_left > 0 {
+            self.keep_alive_left -= 1;
+            return;
+        }
+        match &mut self.exchange {
+            Some(x) => {
+                x.sent += 1;
+                if x.sent % x.len == 0 && self.next.is_none() {
+                    self.sent = Some(self.port.now());
+                }
+            }
+            None => {
+                // The first byte of a keep-alive request (SAE J1979 `01 00` wake-up frame).
+                let len = self
+                    .tester
+                    .protocol()
+                    .and_then(|p| frame_request(p, &KEEP_ALIVE_REQUEST).ok())
+                    .map_or(0, |f| f.len());
+                self.keep_alive_left = len.saturating_sub(1);
+            }
+        }
+    }
+
+    /// Hands `data` to the tester as the interpreter's request.
+    fn start_exchange(&mut self, data: &[u8]) -> Result<(), BusFault> {
+        let protocol = self.tester.protocol().ok_or(BusFault::InitFailed)?;
+        let len = frame_request(protocol, data)
+            .map_err(|_| BusFault::Unsupported)?
+            .len();
+        self.tester.request(data).map_err(|e| match e {
+            RequestError::NotConnected => BusFault::InitFailed,
+            RequestError::Busy => BusFault::Busy,
+            RequestError::Frame(_) => BusFault::Unsupported,
+        })?;
+        self.exchange = Some(Exchange { len, sent: 0 });
+        Ok(())
+    }
+
+    /// The running exchange ended with `fault`: reported unless a newer request waits.
+    fn exchange_failed(&mut self, fault: BusFault) {
+        if self.exchange.take().is_some() && self.next.is_none() {
+            self.sent = None;
+            self.failure = Some(fault);
         }
     }
 
@@ -239,9 +361,35 @@ impl<K: KLinePort> KLineObdBus<K> {
         }
     }
 
-    /// An event outside a blocking call: the initialisation's outcome, late responses; the
-    /// rest is dropped.
+    /// A tester event: the initialisation's outcome, the exchange's answers and end; the
+    /// rest (a keep-alive's errors, stray bytes) is dropped.
     fn on_event(&mut self, e: Event) {
+        if let Event::Error(_) = e {
+            // A keep-alive cut short by an echo error sends no more bytes.
+            self.keep_alive_left = 0;
+        }
+        if self.exchange.is_some() && self.init.is_none() {
+            match &e {
+                Event::RequestDone { .. } => {
+                    self.exchange = None;
+                    return;
+                }
+                Event::Error(LinkError::EchoMismatch { .. } | LinkError::EchoTimeout) => {
+                    return self.exchange_failed(BusFault::Feedback);
+                }
+                Event::Error(LinkError::BusyRepeatExhausted { .. }) => {
+                    return self.exchange_failed(BusFault::Busy);
+                }
+                Event::Error(LinkError::KeepAliveUnanswered | LinkError::SessionExpired) => {
+                    return self.exchange_failed(BusFault::InitFailed);
+                }
+                // The answers of an exchange the interpreter gave up on are not shown.
+                Event::Response { .. } if self.next.is_some() => return,
+                // NoResponse is followed by RequestDone; a bad frame or a stray byte is
+                // skipped (the interpreter answers NO DATA if nothing else came).
+                _ => {}
+            }
+        }
         match (e, self.init) {
             (Event::Connected { protocol, .. }, Some((want, _, _))) => {
                 self.init = None;
@@ -270,30 +418,6 @@ impl<K: KLinePort> KLineObdBus<K> {
         if !kept {
             self.dropped = self.dropped.saturating_add(1);
         }
-    }
-
-    /// Drives the tester on the port's clock until it reports an event; `None` at `until`,
-    /// when the tester is idle with nothing to wait for, or after [`MAX_STEPS`].
-    fn next_event_blocking(&mut self, until: Instant) -> Option<Event> {
-        for _ in 0..MAX_STEPS {
-            // A timer transition may report an event without a line action.
-            let acted = self.pump();
-            if let Some(e) = self.tester.poll_event() {
-                return Some(e);
-            }
-            if acted {
-                continue;
-            }
-            let now = self.port.now();
-            if now >= until {
-                return None;
-            }
-            let deadline = self.tester.next_deadline()?;
-            let step = now + Duration::from_micros(1);
-            self.port
-                .wait_until(if deadline < step { step } else { deadline }.min(until));
-        }
-        None
     }
 
     /// Whether an initialisation for `want` is needed (`Ok(Some(mode))`), not needed
@@ -325,34 +449,6 @@ impl<K: KLinePort> KLineObdBus<K> {
         }
         Ok(Some(mode))
     }
-
-    fn exchange(&mut self, data: &[u8]) -> Result<(), BusFault> {
-        self.tester.request(data).map_err(|e| match e {
-            RequestError::NotConnected => BusFault::InitFailed,
-            RequestError::Busy => BusFault::Busy,
-            RequestError::Frame(_) => BusFault::Unsupported,
-        })?;
-        let until = self.port.now() + REQUEST_LIMIT;
-        loop {
-            match self.next_event_blocking(until) {
-                Some(Event::Response { source, data }) => self.keep(source, &data),
-                Some(Event::RequestDone { .. }) | None => return Ok(()),
-                Some(Event::Error(e)) => match e {
-                    LinkError::EchoMismatch { .. } | LinkError::EchoTimeout => {
-                        return Err(BusFault::Feedback);
-                    }
-                    LinkError::BusyRepeatExhausted { .. } => return Err(BusFault::Busy),
-                    LinkError::KeepAliveUnanswered | LinkError::SessionExpired => {
-                        return Err(BusFault::InitFailed);
-                    }
-                    // NoResponse is followed by RequestDone; a bad frame or a stray byte
-                    // is skipped (the interpreter answers NO DATA if nothing else came).
-                    _ => {}
-                },
-                Some(Event::Connected { .. }) => {}
-            }
-        }
-    }
 }
 
 impl<K: KLinePort> ObdBus for KLineObdBus<K> {
@@ -360,8 +456,17 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
         &mut self,
         protocol: Protocol,
         frame: TxFrame<'_>,
-        _now: Instant,
+        now: Instant,
     ) -> Result<(), BusFault> {
+        self.transmit_request(protocol, frame, now).map(|_| ())
+    }
+
+    fn transmit_request(
+        &mut self,
+        protocol: Protocol,
+        frame: TxFrame<'_>,
+        _now: Instant,
+    ) -> Result<TxStatus, BusFault> {
         let want = kline_protocol(protocol).ok_or(BusFault::Unsupported)?;
         let TxFrame::NonCan(bytes) = frame else {
             return Err(BusFault::Unsupported);
@@ -374,7 +479,17 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
         if self.tester.protocol() != Some(want) || self.init.is_some() {
             return Err(BusFault::InitFailed);
         }
-        self.exchange(data)
+        self.sent = None;
+        self.failure = None;
+        if self.exchange.is_some() {
+            // The previous exchange still collects: this request goes out after it.
+            let data = Vec::from_slice(data).map_err(|_| BusFault::Unsupported)?;
+            self.next = Some((want, data));
+            return Ok(TxStatus::Queued);
+        }
+        self.next = None;
+        self.start_exchange(data)?;
+        Ok(TxStatus::Queued)
     }
 
     fn start_init(&mut self, protocol: Protocol, _now: Instant) -> Result<InitStart, BusFault> {
@@ -386,6 +501,9 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
         };
         let start = self.port.now();
         self.frames.clear();
+        self.exchange = None;
+        self.next = None;
+        self.keep_alive_left = 0;
         self.tester.connect(start, mode);
         self.init = Some((want, mode, start + INIT_LIMIT));
         Ok(InitStart::Pending)
@@ -394,6 +512,11 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
     fn close(&mut self) {
         self.init = None;
         self.init_result = None;
+        self.exchange = None;
+        self.next = None;
+        self.keep_alive_left = 0;
+        self.sent = None;
+        self.failure = None;
         self.tester.disconnect();
         self.port.release();
         self.frames.clear();

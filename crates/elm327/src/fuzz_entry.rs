@@ -4,7 +4,7 @@
 use obd_wire::{CanFrame, CanId, Duration, Instant};
 
 use crate::at::AtCommand;
-use crate::dongle::{BusFault, InitStart, Interpreter, ObdBus, RxFrame, TxFrame};
+use crate::dongle::{BusFault, InitStart, Interpreter, ObdBus, RxFrame, TxFrame, TxStatus};
 use crate::protocol::{ALL, Protocol};
 use crate::reply::values::{parse_dp, parse_dpn, parse_identity, parse_voltage};
 use crate::reply::{ReplyFormat, classify, lines, parse_response};
@@ -81,6 +81,21 @@ impl ObdBus for FuzzBus {
             Err(BusFault::Unsupported)
         }
     }
+    /// K-line requests wait for the line (reported through `on_request_sent` /
+    /// `on_request_failed`, when the fuzz input says so); CAN goes out at once.
+    fn transmit_request(
+        &mut self,
+        p: Protocol,
+        f: TxFrame<'_>,
+        now: Instant,
+    ) -> Result<TxStatus, BusFault> {
+        self.transmit(p, f, now)?;
+        Ok(if p.needs_init() {
+            TxStatus::Queued
+        } else {
+            TxStatus::Sent
+        })
+    }
     /// ISO 9141-2 initialises at once, the KWP protocols report later (through
     /// `on_bus_init`, when the fuzz input says so), the rest fail.
     fn start_init(&mut self, p: Protocol, _: Instant) -> Result<InitStart, BusFault> {
@@ -98,7 +113,8 @@ impl ObdBus for FuzzBus {
 
 /// The interpreter on arbitrary bytes: each chunk is a control byte and up to 8 bytes that
 /// go to the serial input, arrive as a CAN or K-line frame (an empty one: the bus reports
-/// its initialisation, success if the control byte's top bit is set), or let time pass. After every
+/// its initialisation, success if the control byte's top bit is set; a one-byte one: the
+/// bus reports a queued request sent or failed), or let time pass. After every
 /// step the output is drained and the interpreter must not ask to be polled in the past.
 pub fn interpreter(data: &[u8]) {
     let mut i = Interpreter::new();
@@ -126,6 +142,13 @@ pub fn interpreter(data: &[u8]) {
                 };
                 i.on_bus_init(r, now, &mut bus);
             }
+            // A one-byte K-line frame stands for the bus's report on a queued request.
+            2 if chunk.len() == 1 => match chunk[0] % 4 {
+                0 => i.on_request_sent(now),
+                1 => i.on_request_failed(BusFault::Feedback, now, &mut bus),
+                2 => i.on_request_failed(BusFault::Busy, now, &mut bus),
+                _ => i.on_request_failed(BusFault::InitFailed, now, &mut bus),
+            },
             2 => i.on_frame(RxFrame::NonCan(chunk), now, &mut bus),
             _ => {
                 now += Duration::from_millis(*c as u64);

@@ -83,11 +83,12 @@ impl KLinePort for ReplayLine<'_> {
 }
 
 /// Runs the K-line bus against `script` for each of ELM327 protocols 3, 4 and 5: an
-/// initialisation, then (if it succeeded) a `01 00` request and a service pass. Returns how
+/// initialisation, then (if it succeeded) a `01 00` request run to the end of its exchange
+/// (within its bound, whatever the line does). Returns how
 /// many frames the interpreter would have been handed. The fuzz target's entry point.
 pub fn exercise(script: &[u8]) -> usize {
     use elm327::Protocol;
-    use elm327::dongle::{ObdBus, TxFrame};
+    use elm327::dongle::ObdBus;
     let mut frames = 0;
     for (p, header) in [
         (Protocol::Iso9141, [0x68, 0x6A, 0xF1]),
@@ -95,14 +96,13 @@ pub fn exercise(script: &[u8]) -> usize {
         (Protocol::KwpFast, [0xC2, 0x33, 0xF1]),
     ] {
         let mut bus = crate::KLineObdBus::new(ReplayLine::new(script));
-        let now = Instant(0);
         let ready = super::kline_drive::run_init(&mut bus, p).is_ok();
         // Whatever the line did, the initialisation ended within its bound.
         assert!(!bus.initialising(), "a K-line init did not end");
         if ready {
             let req = [header[0], header[1], header[2], 0x01, 0x00];
-            let _ = bus.transmit(p, TxFrame::NonCan(&req), now);
-            let _ = bus.service();
+            let _ = super::kline_drive::run_request(&mut bus, p, &req);
+            assert!(!bus.exchanging(), "a K-line request did not end");
         }
         while bus.next_frame().is_some() {
             frames += 1;

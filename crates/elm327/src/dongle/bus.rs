@@ -50,6 +50,21 @@ pub enum InitStart {
     Pending,
 }
 
+/// What [`ObdBus::transmit_request`] did with a request.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TxStatus {
+    /// The request is on the line now: the response timeout (SAE J1979 §5.2 P2, `AT ST`)
+    /// starts at the time passed in (CAN: the frame is in the controller).
+    Sent,
+    /// The bus holds the request until the line is free (a K-line bus waits for P3 after the
+    /// last ECU byte and for a keep-alive exchange in progress, ISO 14230-4 §6.3). The
+    /// response timeout starts when the bus reports the request on the line through
+    /// [`Interpreter::on_request_sent`](super::Interpreter::on_request_sent); an exchange the
+    /// bus could not complete comes back through
+    /// [`Interpreter::on_request_failed`](super::Interpreter::on_request_failed).
+    Queued,
+}
+
 /// The vehicle bus as the interpreter sees it. Calls return at once: the bus queues the
 /// frame; received frames come back later through `Interpreter::on_frame`, and a K-line
 /// initialisation's result through `Interpreter::on_bus_init`.
@@ -61,6 +76,18 @@ pub trait ObdBus {
         frame: TxFrame<'_>,
         now: Instant,
     ) -> Result<(), BusFault>;
+
+    /// Queue an OBD request (the interpreter's own frames; flow control goes through
+    /// [`transmit`](Self::transmit)). A bus whose requests wait for the line answers
+    /// [`TxStatus::Queued`] and reports later; the default sends at once through `transmit`.
+    fn transmit_request(
+        &mut self,
+        protocol: Protocol,
+        frame: TxFrame<'_>,
+        now: Instant,
+    ) -> Result<TxStatus, BusFault> {
+        self.transmit(protocol, frame, now).map(|()| TxStatus::Sent)
+    }
 
     /// Start initialising a K-line / J1850 protocol before its first request (ISO 9141-2
     /// §5.2 5-baud init, ISO 14230-2 §5.2.4.2.3 fast init). Returns at once: `Done` when the

@@ -5,7 +5,7 @@
 use heapless::Vec;
 use obd_wire::{CanFrame, CanId, Duration, Instant};
 
-use super::bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame};
+use super::bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame, TxStatus};
 use super::output::Output;
 use super::settings::Settings;
 use crate::at::{AtCommand, HeaderBytes};
@@ -35,6 +35,12 @@ pub const INIT_TIMEOUT: Duration = Duration::from_secs(5);
 /// `BUS INIT: ...` prints its three dots one at a time while the bus initialises, this far
 /// apart (the last one at the latest when the result comes).
 pub const INIT_DOT_PERIOD: Duration = Duration::from_millis(800);
+/// The interpreter's own bound on a request the bus holds ([`TxStatus::Queued`]) before it
+/// reports it on the line ([`Interpreter::on_request_sent`]): a K-line bus waits for P3
+/// (55 ms, ISO 14230-4 §6) and for a keep-alive exchange in progress (its request bytes,
+/// P2 50 ms per answering ECU, the P2 silence), well under a second. A request still held
+/// then is `NO DATA`.
+pub const QUEUE_TIMEOUT: Duration = Duration::from_secs(1);
 /// Dots of `BUS INIT: ...`.
 const INIT_DOTS: u8 = 3;
 
@@ -63,6 +69,9 @@ struct Request {
     open: Vec<(u32, i16), MAX_OPEN>,
     /// Waiting for [`Interpreter::on_bus_init`] on `protocol`.
     init: Option<InitWait>,
+    /// The bus holds the request ([`TxStatus::Queued`]): the response timeout has not
+    /// started; `deadline` is the [`QUEUE_TIMEOUT`] bound.
+    queued: bool,
 }
 
 #[derive(Debug)]
@@ -476,6 +485,7 @@ impl Interpreter {
             frames: 0,
             open: Vec::new(),
             init: None,
+            queued: false,
         });
         self.try_next(now, env);
     }
@@ -605,10 +615,17 @@ impl Interpreter {
                 return true;
             }
         };
-        match env.transmit(p, frame, now) {
-            Ok(()) => {
+        match env.transmit_request(p, frame, now) {
+            Ok(status) => {
+                let queued = status == TxStatus::Queued;
+                r.queued = queued;
                 r.sent_at = now;
-                r.deadline = now + self.settings.response_timeout();
+                r.deadline = now
+                    + if queued {
+                        QUEUE_TIMEOUT
+                    } else {
+                        self.settings.response_timeout()
+                    };
                 r.messages = 0;
                 r.frames = 0;
                 r.open.clear();
@@ -617,18 +634,67 @@ impl Interpreter {
                 }
                 true
             }
+            Err(f) => self.refused(f),
+        }
+    }
+
+    /// The bus refused the request or could not complete it; false if the search (or a
+    /// re-initialisation) should go on with the next candidate.
+    fn refused(&mut self, f: BusFault) -> bool {
+        let Mode::Request(r) = &mut self.mode else {
+            return true;
+        };
+        let p = r.protocol;
+        match f {
             // The K-line session was lost since the last request (the ECU ended it): the
             // protocol is initialised again, once, as the ELM327 does.
-            Err(BusFault::InitFailed) if p.needs_init() && self.active == Some(p) => {
+            BusFault::InitFailed if p.needs_init() && self.active == Some(p) => {
                 self.active = None;
                 let _ = r.candidates.insert(0, p);
                 false
             }
-            Err(_) if searching => false,
-            Err(f) => {
+            _ if r.searching => false,
+            f => {
                 self.error(fault_error(f));
                 true
             }
+        }
+    }
+
+    /// The bus put the request it held ([`TxStatus::Queued`]) on the line at `now` (a
+    /// K-line bus: its last byte went out after P3 and any keep-alive exchange, ISO 14230-4
+    /// §6). The response timeout (`AT ST`, SAE J1979 §5.2 P2) starts here; a bus that sends
+    /// the request again (ISO 14230-3 negative response 0x21, busy-repeat) reports again and
+    /// the timeout restarts, as long as no answer came yet. Ignored when no request waits.
+    pub fn on_request_sent(&mut self, now: Instant) {
+        let Mode::Request(r) = &mut self.mode else {
+            return;
+        };
+        if r.init.is_some() || r.frames > 0 {
+            return;
+        }
+        r.queued = false;
+        r.sent_at = now;
+        r.deadline = now + self.settings.response_timeout();
+    }
+
+    /// The bus could not complete the request it accepted: the same ELM327 message as if
+    /// [`ObdBus::transmit_request`] had refused it (`FB ERROR` for a wrong echo, `BUS BUSY`
+    /// after the busy-repeats, a lost K-line session initialised again once, the search going
+    /// on). When answers were shown already the request just ends. Ignored when no request
+    /// waits.
+    pub fn on_request_failed<E: ObdBus>(&mut self, fault: BusFault, now: Instant, env: &mut E) {
+        let Mode::Request(r) = &self.mode else {
+            return;
+        };
+        if r.init.is_some() {
+            return;
+        }
+        if r.frames > 0 {
+            return self.finish();
+        }
+        if !self.refused(fault) {
+            self.try_next(now, env);
         }
     }
 

@@ -7,6 +7,8 @@ pub mod interpreter;
 pub mod output;
 pub mod settings;
 
-pub use bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame};
-pub use interpreter::{DESCRIPTION, IDENTITY, INIT_DOT_PERIOD, INIT_TIMEOUT, Interpreter};
+pub use bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame, TxStatus};
+pub use interpreter::{
+    DESCRIPTION, IDENTITY, INIT_DOT_PERIOD, INIT_TIMEOUT, Interpreter, QUEUE_TIMEOUT,
+};
 pub use settings::Settings;
