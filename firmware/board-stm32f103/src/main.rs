@@ -124,7 +124,7 @@ fn main() -> ! {
     loop {
         let n = host.read(&mut inbuf);
         if n > 0 {
-            // May block inside a K-line request (on the K-line's clock); initialisations do not.
+            // Returns at once: a K-line request is queued and runs through `poll`.
             app.on_host_bytes(&inbuf[..n], clock::now());
         }
         crank_queue::drain(&mut edges, EDGES_PER_PASS, |ev| app.on_tooth(ev));
@@ -143,10 +143,14 @@ fn main() -> ! {
         // K-line initialisation the loop does not sleep: the wake-up pattern's 25 ms phases
         // must hold to ±1 ms (ISO 14230-2 §5.2.4.2.3) and the 5-baud bits to ±5 %, and the
         // init now runs through `poll` instead of blocking (the crank edges keep flowing
-        // into the monitor meanwhile).
+        // into the monitor meanwhile). The same holds while a K-line request's exchange runs
+        // (P3, the request bytes' P4 spacing, the P2 window: ISO 14230-4 §6), which also runs
+        // through `poll` and no longer blocks the loop.
         let soon = next.is_some_and(|t| t.0 <= clock::now().0 + 1_000);
-        let initialising = app.kline().is_some_and(|k| k.initialising());
-        if n == 0 && !soon && !initialising && !app.has_output() && !edges.ready() {
+        let kline_busy = app
+            .kline()
+            .is_some_and(|k| k.initialising() || k.exchanging());
+        if n == 0 && !soon && !kline_busy && !app.has_output() && !edges.ready() {
             cortex_m::asm::wfi();
         }
     }

@@ -32,6 +32,7 @@ pub struct SimKLine<const E: usize> {
     baud: Option<u32>,
     overruns: u32,
     drives: u32,
+    sent: u32,
 }
 
 impl<const E: usize> core::fmt::Debug for SimKLine<E> {
@@ -56,6 +57,7 @@ impl<const E: usize> SimKLine<E> {
             baud: None,
             overruns: 0,
             drives: 0,
+            sent: 0,
         }
     }
 
@@ -73,6 +75,11 @@ impl<const E: usize> SimKLine<E> {
     /// The ECU at `index`, to inject faults (`set_silent`).
     pub fn ecu_mut(&mut self, index: usize) -> Option<&mut EcuResponder> {
         self.ecus.get_mut(index)
+    }
+
+    /// Bytes the tester has sent since the line was made (its requests and keep-alives).
+    pub fn tester_bytes(&self) -> u32 {
+        self.sent
     }
 
     /// The baud rate the tester set last.
@@ -161,6 +168,7 @@ impl<const E: usize> KLinePort for SimKLine<E> {
     }
 
     fn send(&mut self, byte: u8) {
+        self.sent = self.sent.saturating_add(1);
         self.put_on_wire(byte);
     }
 
