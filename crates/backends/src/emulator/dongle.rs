@@ -180,11 +180,13 @@ impl VirtualDongle {
 
     /// Pump the bus up to `horizon` (or the interpreter's next deadline) and poll. A K-line
     /// initialisation runs inside the pump a slice at a time; its result goes to the
-    /// interpreter as soon as it is known.
+    /// interpreter as soon as it is known, and so does the time a held K-line request went
+    /// on the line (before its answers).
     fn run_bus(&mut self, horizon: Instant) {
         let clock = self.bus.clock().clone();
         let until = self.interp.poll_at().map_or(horizon, |t| t.min(horizon));
         while let Some(ev) = self.bus.pump(until) {
+            self.report_sent();
             match ev {
                 BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, &mut self.bus),
                 BusEvent::KLine(m, at) => {
@@ -195,6 +197,7 @@ impl VirtualDongle {
                 break;
             }
         }
+        self.report_sent();
         if let Some(result) = self.bus.take_init_result() {
             self.interp.on_bus_init(result, clock.now(), &mut self.bus);
         }
@@ -203,6 +206,13 @@ impl VirtualDongle {
             if now >= t {
                 self.interp.poll(now, &mut self.bus);
             }
+        }
+    }
+
+    /// A K-line request the bus held went on the line: its response timeout starts then.
+    fn report_sent(&mut self) {
+        if let Some(at) = self.bus.take_request_sent() {
+            self.interp.on_request_sent(at);
         }
     }
 

@@ -7,10 +7,14 @@
 //! received frames come back through [`SimBus::pump`]. K-line (ISO 9141-2, ISO 14230-4):
 //! initialisation by [`super::kline_init`]'s state machine, started by
 //! [`ObdBus::start_init`] and run by [`SimBus::pump`] (its result through
-//! [`SimBus::take_init_result`], for `Interpreter::on_bus_init`), requests sent no sooner than P3min after the
-//! last ECU byte, echo removed, ECU messages delimited by the inter-message gap, and the
-//! ELM327's periodic wake-up message (every [`KEEP_ALIVE`] without a request) so the ECU
-//! does not end the session after P3max. SAE J1850 is not modelled (`UNABLE TO CONNECT`).
+//! [`SimBus::take_init_result`], for `Interpreter::on_bus_init`); a request is held
+//! ([`TxStatus::Queued`]) until P3min after the last ECU byte and until the answers to a
+//! wake-up message in progress are in ([`KEEP_ALIVE_WINDOW`]), written by [`SimBus::pump`],
+//! and reported on the line through [`SimBus::take_request_sent`] (for
+//! `Interpreter::on_request_sent`: the response timeout starts there); echo removed, ECU
+//! messages delimited by the inter-message gap, and the ELM327's periodic wake-up message
+//! (every [`KEEP_ALIVE`] without a request) so the ECU does not end the session after
+//! P3max; its answers are not shown. SAE J1850 is not modelled (`UNABLE TO CONNECT`).
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -22,10 +26,10 @@ use ecu_sim::kline_bus::SimKLine;
 use ecu_sim::misfire_counter::MisfireCounter;
 use ecu_sim::vehicle::CYLINDERS;
 use elm327::Protocol;
-use elm327::dongle::{BusFault, InitStart, ObdBus, TxFrame};
+use elm327::dongle::{BusFault, InitStart, ObdBus, TxFrame, TxStatus};
 use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord};
 use misfire::Channel;
-use obd_kline::timing::P3_MIN;
+use obd_kline::timing::{P2_MAX, P3_MIN};
 use obd_wire::{CanFrame, Duration, Instant};
 
 use super::kline_init::{InitOutcome, KLineInit};
@@ -36,6 +40,10 @@ pub const MESSAGE_GAP: Duration = Duration::from_millis(10);
 /// The ELM327 sends its wake-up message after this long without a request (`AT SW` default
 /// 0x92 × 20 ms ≈ 3 s), keeping the ECU inside P3max (5 s).
 pub const KEEP_ALIVE: Duration = Duration::from_millis(2_900);
+/// After a wake-up message, a request waits this long at least for the ECUs' answers to
+/// begin (its own bytes' echo, about 6 ms, and P2max 50 ms, ISO 9141-2 §7 / ISO 14230-2
+/// §6), then for P3min after the last of them.
+pub const KEEP_ALIVE_WINDOW: Duration = Duration(P2_MAX.0 + 20_000);
 /// The supply voltage the simulated car shows at pin 16 (`AT RV`), millivolts.
 pub const SUPPLY_MV: u32 = 13_800;
 
@@ -59,10 +67,14 @@ struct KLineState {
     last_at: Instant,
     last_ecu_end: Instant,
     last_request: Instant,
-    /// A request waiting for P3min to pass.
-    pending: Option<(Instant, Vec<u8>)>,
+    /// A request waiting for P3min to pass and for a keep-alive's answers.
+    pending: Option<Vec<u8>>,
     /// Messages are the answer to our keep-alive: not shown.
     discard: bool,
+    /// The keep-alive's answers begin by then (a request waits for them).
+    keep_alive_until: Instant,
+    /// When the held request went on the line, until taken.
+    sent: Option<Instant>,
 }
 
 /// The simulated vehicle as the dongle interpreter's bus.
@@ -135,6 +147,27 @@ impl SimBus {
         self.init.is_some()
     }
 
+    /// When the K-line request [`ObdBus::transmit_request`] held went on the line, once
+    /// (for `Interpreter::on_request_sent`).
+    pub fn take_request_sent(&mut self) -> Option<Instant> {
+        self.k.sent.take()
+    }
+
+    /// The earliest time a held K-line request may go out: P3min after the last ECU byte
+    /// (ISO 9141-2 §7), after a wake-up message's answers; `None` while our own bytes or an
+    /// ECU message are still on the line.
+    fn request_due(&self) -> Option<Instant> {
+        if self.k.echo_left > 0 || !self.k.msg.is_empty() {
+            return None;
+        }
+        let after_ecu = self.k.last_ecu_end + P3_MIN + Duration::from_millis(1);
+        Some(if self.k.discard {
+            after_ecu.max(self.k.keep_alive_until)
+        } else {
+            after_ecu
+        })
+    }
+
     /// The next event, waiting on the vehicle clock until `until` at most. While a K-line
     /// initialisation runs, runs it up to `until` instead (`None`; its result, once there,
     /// through [`take_init_result`](Self::take_init_result)).
@@ -186,11 +219,11 @@ impl SimBus {
 
     fn pump_kline(&mut self, until: Instant) {
         let now = self.clock.now();
-        if let Some((at, _)) = &self.k.pending {
-            if now >= *at {
-                if let Some((_, m)) = self.k.pending.take() {
-                    self.kline_write(&m);
-                }
+        if self.k.pending.is_some() && self.request_due().is_some_and(|t| now >= t) {
+            if let Some(m) = self.k.pending.take() {
+                self.k.discard = false;
+                self.kline_write(&m);
+                self.k.sent = Some(self.clock.now());
             }
         }
         if self.k.pending.is_none()
@@ -201,9 +234,10 @@ impl SimBus {
         {
             self.keep_alive();
         }
-        let until = match &self.k.pending {
-            Some((at, _)) => until.min(*at),
-            None => until.min(self.k.last_request + KEEP_ALIVE),
+        let until = match (&self.k.pending, self.request_due()) {
+            (Some(_), Some(at)) => until.min(at.max(now)),
+            (Some(_), None) => until,
+            (None, _) => until.min(self.k.last_request + KEEP_ALIVE),
         };
         loop {
             let limit = if self.k.msg.is_empty() {
@@ -254,6 +288,7 @@ impl SimBus {
         m.push(Self::kline_checksum(&m));
         self.k.discard = true;
         self.kline_write(&m);
+        self.k.keep_alive_until = self.clock.now() + KEEP_ALIVE_WINDOW;
     }
 }
 
@@ -262,15 +297,27 @@ impl ObdBus for SimBus {
         &mut self,
         protocol: Protocol,
         frame: TxFrame<'_>,
-        _now: Instant,
+        now: Instant,
     ) -> Result<(), BusFault> {
+        self.transmit_request(protocol, frame, now).map(|_| ())
+    }
+
+    fn transmit_request(
+        &mut self,
+        protocol: Protocol,
+        frame: TxFrame<'_>,
+        _now: Instant,
+    ) -> Result<TxStatus, BusFault> {
         match frame {
             TxFrame::Can(f) => {
                 let rate = protocol.can_bitrate().ok_or(BusFault::Unsupported)?;
                 if self.can.tester_bitrate() != rate {
                     self.can.set_tester_bitrate(rate);
                 }
-                self.can.send(f).map_err(|_| BusFault::CanError)
+                self.can
+                    .send(f)
+                    .map(|()| TxStatus::Sent)
+                    .map_err(|_| BusFault::CanError)
             }
             TxFrame::NonCan(body) => {
                 if !protocol.needs_init() {
@@ -282,15 +329,16 @@ impl ObdBus for SimBus {
                 }
                 let mut m = body.to_vec();
                 m.push(Self::kline_checksum(body));
-                self.k.discard = false;
                 let now = self.clock.now();
-                let earliest = self.k.last_ecu_end + P3_MIN + Duration::from_millis(1);
-                if now >= earliest && self.k.echo_left == 0 {
+                self.k.sent = None;
+                if self.request_due().is_some_and(|t| now >= t) {
+                    self.k.discard = false;
                     self.kline_write(&m);
+                    Ok(TxStatus::Sent)
                 } else {
-                    self.k.pending = Some((earliest.max(now), m));
+                    self.k.pending = Some(m);
+                    Ok(TxStatus::Queued)
                 }
-                Ok(())
             }
         }
     }
@@ -537,5 +585,46 @@ mod tests {
         let ev = events_until(&mut b, now + Duration::from_secs(12));
         assert!(ev.is_empty(), "{ev:?}");
         assert!(b.kline.session_active());
+    }
+
+    #[test]
+    fn a_request_during_the_wake_up_message_waits_for_its_answers() {
+        let mut b = bus(SimProtocol::Iso9141_2);
+        init(&mut b, Protocol::Iso9141);
+        // Run up to the wake-up message: the bus writes it KEEP_ALIVE after the init.
+        let start = b.clock().now();
+        let ka = start + KEEP_ALIVE + Duration::from_millis(1);
+        assert!(events_until(&mut b, ka).is_empty());
+        assert!(b.k.discard, "the wake-up message went out");
+        let now = b.clock().now();
+        let st = b.transmit_request(
+            Protocol::Iso9141,
+            TxFrame::NonCan(&[0x68, 0x6A, 0xF1, 0x01, 0x0C]),
+            now,
+        );
+        assert_eq!(st, Ok(TxStatus::Queued));
+        let mut sent = None;
+        let mut msgs = Vec::new();
+        while b.clock().now() < now + Duration::from_millis(600) {
+            let until = b.clock().now() + Duration::from_millis(2);
+            let ev = b.pump(until);
+            sent = b.take_request_sent().or(sent);
+            if let Some(BusEvent::KLine(m, at)) = ev {
+                let s = sent.expect("no answer before the request went out");
+                assert!(at > s);
+                msgs.push(m);
+            }
+        }
+        let s = sent.expect("the request went out");
+        // After the wake-up's answers (P2min 25 ms at least) and P3min after them.
+        assert!(
+            s - now > P3_MIN + Duration::from_millis(25),
+            "{:?}",
+            s - now
+        );
+        // Only the request's answer (the engine ECU's; the TCM has no PID 0C), none of the
+        // wake-up's (41 00 from both).
+        assert_eq!(msgs.len(), 1, "{msgs:02X?}");
+        assert!(msgs.iter().all(|m| m[3..5] == [0x41, 0x0C]), "{msgs:02X?}");
     }
 }
