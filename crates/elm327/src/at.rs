@@ -120,6 +120,12 @@ pub enum AtCommand {
     ProtocolClose,
     /// `LP`: go to low power mode.
     LowPower,
+    /// `BRD hh`: try the host link at 4000 / hh kbaud (ELM327 data sheet, "Using Higher
+    /// RS232 Baud Rates": `OK`, switch, the ID string at the new rate, a CR from the host
+    /// within the `BRT` time keeps it). 00 is not accepted.
+    BaudRateDivisor(u8),
+    /// `BRT hh`: the `BRD` handshake's timeout, hh × 5 ms (default 0F, 75 ms).
+    BaudRateTimeout(u8),
 }
 
 /// Why a command line is not an AT command obdkit knows.
@@ -284,6 +290,12 @@ fn protocol_cmds(i: &[u8]) -> Res<'_, AtCommand> {
         value(AtCommand::DescribeProtocol, t("DP")),
         map(preceded(t("SH"), header), AtCommand::SetHeader),
         map(preceded(t("ST"), byte), AtCommand::SetTimeout),
+        alt((
+            map_opt(preceded(t("BRD"), byte), |v| {
+                (v != 0).then_some(AtCommand::BaudRateDivisor(v))
+            }),
+            map(preceded(t("BRT"), byte), AtCommand::BaudRateTimeout),
+        )),
         map(
             preceded(t("CRA"), opt(filter)),
             AtCommand::CanReceiveAddress,
@@ -407,6 +419,8 @@ impl AtCommand {
             C::MonitorAll => s.write_str("MA"),
             C::ProtocolClose => s.write_str("PC"),
             C::LowPower => s.write_str("LP"),
+            C::BaudRateDivisor(v) => write!(s, "BRD{v:02X}"),
+            C::BaudRateTimeout(v) => write!(s, "BRT{v:02X}"),
         }
     }
 }
@@ -421,6 +435,24 @@ fn write_header(s: &mut String<MAX_AT_LINE>, h: &HeaderBytes) -> core::fmt::Resu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn baud_rate_divisor_and_timeout() {
+        assert_eq!(
+            AtCommand::parse(b"AT BRD 23"),
+            Ok(AtCommand::BaudRateDivisor(0x23))
+        );
+        assert_eq!(
+            AtCommand::parse(b"ATBRT0F"),
+            Ok(AtCommand::BaudRateTimeout(0x0F))
+        );
+        // The data sheet: "The value 00 is not accepted by the BRD command."
+        assert!(AtCommand::parse(b"ATBRD00").is_err());
+        assert!(AtCommand::parse(b"ATBRD").is_err());
+        for c in [AtCommand::BaudRateDivisor(8), AtCommand::BaudRateTimeout(0)] {
+            assert_eq!(AtCommand::parse(c.encode().as_bytes()), Ok(c));
+        }
+    }
 
     #[test]
     fn parses_with_spaces_and_case() {

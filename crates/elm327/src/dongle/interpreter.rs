@@ -41,6 +41,12 @@ pub const INIT_DOT_PERIOD: Duration = Duration::from_millis(800);
 /// P2 50 ms per answering ECU, the P2 silence), well under a second. A request still held
 /// then is `NO DATA`.
 pub const QUEUE_TIMEOUT: Duration = Duration::from_secs(1);
+/// The host link's rate at power-on and after `AT Z` (ELM327 data sheet: 38400 baud with
+/// pin 6 high; `AT PP 0C` is not implemented).
+pub const DEFAULT_BAUD: u32 = 38_400;
+/// `AT BRD hh` sets the host link to this clock divided by hh (data sheet: "4000 divided by
+/// the divisor" kbps).
+pub const BRD_CLOCK: u32 = 4_000_000;
 /// Dots of `BUS INIT: ...`.
 const INIT_DOTS: u8 = 3;
 
@@ -74,9 +80,29 @@ struct Request {
     queued: bool,
 }
 
+/// Where an `AT BRD` handshake is (data sheet, "Using Higher RS232 Baud Rates").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BaudStage {
+    /// `OK` sent at the old rate; the switch waits for it to go out.
+    Switching,
+    /// Switched: the host gets the `BRT` time to switch too (`until`).
+    Settling,
+    /// The ID string went out at the new rate: a CR must come by `until`.
+    AwaitCr,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct BaudTry {
+    stage: BaudStage,
+    /// The rate to go back to when the host does not answer.
+    old: u32,
+    until: Instant,
+}
+
 #[derive(Debug)]
 enum Mode {
     Idle,
+    Baud(BaudTry),
     Request(Request),
     Monitor,
     TapTeeth(Instant),
@@ -97,6 +123,11 @@ pub struct Interpreter {
     active: Option<Protocol>,
     latency: Option<Duration>,
     low_power: bool,
+    /// The host link's rate now.
+    baud: u32,
+    /// A rate change placed in the output: after this many more output bytes, the caller
+    /// switches its UART to the rate.
+    switch: Option<(u32, usize)>,
 }
 
 impl Default for Interpreter {
@@ -129,7 +160,40 @@ impl Interpreter {
             active: None,
             latency: None,
             low_power: false,
+            baud: DEFAULT_BAUD,
+            switch: None,
         }
+    }
+
+    /// The host link's rate the interpreter works at (`AT BRD`).
+    pub fn baud(&self) -> u32 {
+        self.baud
+    }
+
+    /// A host link rate change, once the output before it has been read: the caller lets
+    /// those bytes leave its UART, then sets it to the returned rate and passes the time
+    /// (`AT BRD`'s `BRT` wait starts there; data sheet, "Using Higher RS232 Baud Rates").
+    /// Output read afterwards is at the new rate.
+    pub fn take_baud_change(&mut self, now: Instant) -> Option<u32> {
+        match self.switch {
+            Some((rate, 0)) => {
+                self.switch = None;
+                self.baud = rate;
+                if let Mode::Baud(t) = &mut self.mode {
+                    if t.stage == BaudStage::Switching {
+                        t.stage = BaudStage::Settling;
+                        t.until = now + self.settings.baud_timeout();
+                    }
+                }
+                Some(rate)
+            }
+            _ => None,
+        }
+    }
+
+    /// Places a rate change after the output buffered now.
+    fn schedule_switch(&mut self, rate: u32) {
+        self.switch = Some((rate, self.out.len()));
     }
 
     /// Print the power-on banner (`\r\rELM327 v1.5\r\r>`), as the chip does at reset.
@@ -164,14 +228,26 @@ impl Interpreter {
         core::mem::take(&mut self.low_power)
     }
 
-    /// True when output waits to be sent.
+    /// True when output waits to be sent (before a pending rate change: that output only).
     pub fn has_output(&self) -> bool {
-        !self.out.is_empty()
+        match self.switch {
+            Some((_, left)) => left > 0,
+            None => !self.out.is_empty(),
+        }
     }
 
-    /// Move output bytes into `buf`; returns how many.
+    /// Move output bytes into `buf`; returns how many. Stops at a host link rate change
+    /// ([`take_baud_change`](Self::take_baud_change)) until the caller has made it.
     pub fn read_output(&mut self, buf: &mut [u8]) -> usize {
-        self.out.drain_into(buf)
+        match &mut self.switch {
+            Some((_, left)) => {
+                let m = (*left).min(buf.len());
+                let n = self.out.drain_into(&mut buf[..m]);
+                *left -= n;
+                n
+            }
+            None => self.out.drain_into(buf),
+        }
     }
 
     /// True while no request, monitor or stream is running.
@@ -193,13 +269,22 @@ impl Interpreter {
             }),
             Mode::Request(r) => Some(r.deadline),
             Mode::TapTeeth(t) | Mode::TapMonitor(t) => Some(*t),
-            Mode::Idle | Mode::Monitor => None,
+            Mode::Baud(t) if t.stage != BaudStage::Switching => Some(t.until),
+            Mode::Idle | Mode::Monitor | Mode::Baud(_) => None,
         }
     }
 
     /// Bytes received on the serial link.
     pub fn receive<E: ObdBus + TapSource>(&mut self, input: &[u8], now: Instant, env: &mut E) {
         for &b in input {
+            if let Mode::Baud(t) = self.mode {
+                // The handshake only listens for the host's CR at the new rate.
+                if t.stage == BaudStage::AwaitCr && b == b'\r' {
+                    self.out.line(b"OK");
+                    self.finish();
+                }
+                continue;
+            }
             if !self.is_idle() {
                 // Any character stops a running operation (data sheet: "STOPPED"), a bus
                 // initialisation included (the bus abandons it).
@@ -283,6 +368,10 @@ impl Interpreter {
 
     fn reset(&mut self, env: &mut impl ObdBus) {
         env.close();
+        // A full reset goes back to the power-on rate; the banner comes at that rate.
+        if self.baud != DEFAULT_BAUD {
+            self.schedule_switch(DEFAULT_BAUD);
+        }
         self.settings = Settings::default();
         self.active = None;
         self.latency = None;
@@ -398,6 +487,21 @@ impl Interpreter {
                 env.close();
             }
             C::LowPower => self.low_power = true,
+            C::BaudRateTimeout(v) => s.baud_timeout = v,
+            C::BaudRateDivisor(d) => {
+                // `OK` without a prompt at the old rate, then the switch.
+                self.out.line(b"OK");
+                let old = self.baud;
+                self.schedule_switch(BRD_CLOCK / u32::from(d));
+                self.mode = Mode::Baud(BaudTry {
+                    stage: BaudStage::Switching,
+                    old,
+                    until: Instant::ZERO,
+                });
+                // A bare CR later does not start another handshake.
+                self.last.clear();
+                return;
+            }
         }
         self.sync_output_format();
         self.ok();
@@ -743,6 +847,22 @@ impl Interpreter {
                     let Some(e) = env.next_edge() else { return };
                     write_edge(&mut self.out, &e);
                     self.out.eol();
+                }
+            }
+            Mode::Baud(t) if t.stage != BaudStage::Switching && now >= t.until => {
+                let t = *t;
+                if t.stage == BaudStage::Settling {
+                    // The ID string at the new rate; the host answers with a CR if it read it.
+                    self.out.line(IDENTITY.as_bytes());
+                    self.mode = Mode::Baud(BaudTry {
+                        stage: BaudStage::AwaitCr,
+                        until: now + self.settings.baud_timeout(),
+                        ..t
+                    });
+                } else {
+                    // No CR in the window: back to the old rate, the prompt there.
+                    self.schedule_switch(t.old);
+                    self.finish();
                 }
             }
             Mode::TapMonitor(next) if now >= *next => {

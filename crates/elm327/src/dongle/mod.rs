@@ -9,6 +9,7 @@ pub mod settings;
 
 pub use bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame, TxStatus};
 pub use interpreter::{
-    DESCRIPTION, IDENTITY, INIT_DOT_PERIOD, INIT_TIMEOUT, Interpreter, QUEUE_TIMEOUT,
+    BRD_CLOCK, DEFAULT_BAUD, DESCRIPTION, IDENTITY, INIT_DOT_PERIOD, INIT_TIMEOUT, Interpreter,
+    QUEUE_TIMEOUT,
 };
 pub use settings::Settings;

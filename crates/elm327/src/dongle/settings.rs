@@ -9,6 +9,8 @@ use crate::protocol::Protocol;
 
 /// The default `AT ST` value: 0x32 × 4 ms = 200 ms.
 pub const DEFAULT_TIMEOUT: u8 = 0x32;
+/// The `AT BRT` default: 0F × 5 ms = 75 ms (ELM327 data sheet, "BRT hh").
+pub const DEFAULT_BAUD_TIMEOUT: u8 = 0x0F;
 
 /// Every setting the AT commands change.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -39,6 +41,8 @@ pub struct Settings {
     pub auto: bool,
     /// `ST`: the response timeout in units of 4 ms.
     pub timeout: u8,
+    /// `BRT`: the `AT BRD` handshake's timeout in units of 5 ms (00: 256 units).
+    pub baud_timeout: u8,
     /// `AT0` / `AT1` / `AT2`: adaptive timing mode (default 1).
     pub adaptive: u8,
     /// `SH`: the request header, `None` = the protocol's default.
@@ -69,6 +73,7 @@ impl Default for Settings {
             protocol: None,
             auto: true,
             timeout: DEFAULT_TIMEOUT,
+            baud_timeout: DEFAULT_BAUD_TIMEOUT,
             adaptive: 1,
             header: None,
             receive_filter: None,
@@ -80,6 +85,16 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The `AT BRT` timeout as a duration (hh × 5 ms; 00 counts as 256).
+    pub fn baud_timeout(&self) -> Duration {
+        let units = if self.baud_timeout == 0 {
+            256
+        } else {
+            u64::from(self.baud_timeout)
+        };
+        Duration::from_millis(units * 5)
+    }
+
     /// The `AT ST` timeout as a duration (hh × 4 ms; 0 means the default).
     pub fn response_timeout(&self) -> Duration {
         let units = if self.timeout == 0 {
