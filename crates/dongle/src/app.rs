@@ -205,6 +205,13 @@ impl<P: CanPort, const N: usize, K: KLinePort> Dongle<P, N, K> {
         self.interp.read_output(buf)
     }
 
+    /// A host link rate change (`AT BRD`, `AT Z`), once the output before it has been read:
+    /// let those bytes leave the UART, set it to the returned baud rate, then go on
+    /// (`Interpreter::take_baud_change`).
+    pub fn take_baud_change(&mut self, now: Instant) -> Option<u32> {
+        self.interp.take_baud_change(now)
+    }
+
     /// True when output waits for the host link.
     pub fn has_output(&self) -> bool {
         self.interp.has_output()

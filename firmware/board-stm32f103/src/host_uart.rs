@@ -1,11 +1,11 @@
 //! USART1 (PA9 TX, PA10 RX) at 38400 baud 8N1, the ELM327's default: the host link to the
-//! USB-serial bridge or Bluetooth SPP module.
+//! USB-serial bridge or Bluetooth SPP module. `AT BRD hh` re-programs its rate
+//! ([`HostLink::set_baud`], BRR = f_PCLK2 / baud) once the bytes before the change are out.
 //!
 //! Interrupt-driven both ways, through bounded lock-free rings (`heapless::spsc`). The F103
 //! USART has no receive FIFO (one data register, RM0008 §27.3.3): at 38400 baud a byte
-//! arrives every 260 µs, and the main loop blocks for up to ~3 s inside a K-line
-//! initialisation (the interpreter's `ObdBus::init` contract), so polling would lose
-//! bytes. Transmission drains a ring on TXE so that writing a long reply never stalls the
+//! arrives every 260 µs (20 µs at 500 kbaud), faster than one main-loop pass with the
+//! misfire monitor in it, so polling would lose bytes. Transmission drains a ring on TXE so that writing a long reply never stalls the
 //! main loop (and the crank queue behind it).
 
 use core::cell::RefCell;
@@ -73,6 +73,23 @@ impl HostLink {
             n += 1;
         }
         n
+    }
+
+    /// True when every queued reply byte has left the wire (ring empty, USART1 TC set).
+    pub fn tx_idle(&self) -> bool {
+        self.tx.len() == 0 && usart1().sr().read().tc().bit_is_set()
+    }
+
+    /// Sets USART1 to `baud` with `pclk2_hz` on APB2 (RM0008 §27.3.4: BRR = f_PCLK2 / baud,
+    /// 4 fraction bits), for `AT BRD`. Call when [`tx_idle`](Self::tx_idle).
+    pub fn set_baud(&mut self, pclk2_hz: u32, baud: u32) {
+        let baud = baud.max(1);
+        let brr = (pclk2_hz + baud / 2) / baud;
+        let brr = brr.clamp(16, 0xFFFF) as u16;
+        usart1().brr().write(|w| {
+            w.div_mantissa().set(brr >> 4);
+            w.div_fraction().set((brr & 0xF) as u8)
+        });
     }
 
     /// Free room in the transmit ring.

@@ -63,6 +63,7 @@ fn main() -> ! {
         &mut flash.acr,
     );
     let pclk1 = rcc.clocks.pclk1().raw();
+    let pclk2 = rcc.clocks.pclk2().raw();
 
     let mut gpioa = dp.GPIOA.split(&mut rcc);
     let mut gpiob = dp.GPIOB.split(&mut rcc);
@@ -137,6 +138,12 @@ fn main() -> ! {
             }
             let k = app.read_output(&mut outbuf[..room]);
             host.write(&outbuf[..k]);
+        }
+        // `AT BRD`: once the bytes before the rate change are on the wire, switch USART1.
+        if !app.has_output() && host.tx_idle() {
+            if let Some(baud) = app.take_baud_change(clock::now()) {
+                host.set_baud(pclk2, baud);
+            }
         }
         // Sleep until an interrupt (host byte, K-line byte, edge, or TIM2's 7.28 ms
         // update) unless something is due within a millisecond or work is waiting. During a

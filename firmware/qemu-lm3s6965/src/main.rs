@@ -13,10 +13,10 @@ mod uart;
 
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::hprintln;
+use dongle::Dongle;
 use dongle::crank_queue;
 use dongle::sim::car::SimCar;
 use dongle::sim::crank::CrankPlayer;
-use dongle::Dongle;
 use embedded_io::Write;
 use misfire::{Monitor, MonitorConfig, Wheel};
 
@@ -30,18 +30,28 @@ fn monitor_config() -> MonitorConfig<4> {
 
 #[entry]
 fn main() -> ! {
-    let Some(p) = cortex_m::Peripherals::take() else { fail("peripherals taken twice") };
+    let Some(p) = cortex_m::Peripherals::take() else {
+        fail("peripherals taken twice")
+    };
     clock::start(p.SYST);
 
     match cost::measure(monitor_config(), CRANK) {
         Some(c) => hprintln!(
             "obdkit-cost events={} cycles={} cal_insns={} cal_ticks={} handle_ticks={} limit_ticks={} table_cycles={}",
-            c.events, c.cycles, c.cal_insns, c.cal_ticks, c.handle_ticks, c.limit_ticks, CRANK_CYCLES
+            c.events,
+            c.cycles,
+            c.cal_insns,
+            c.cal_ticks,
+            c.handle_ticks,
+            c.limit_ticks,
+            CRANK_CYCLES
         ),
         None => hprintln!("obdkit-cost unavailable"),
     }
 
-    let Ok(monitor) = Monitor::new(monitor_config()) else { fail("monitor configuration") };
+    let Ok(monitor) = Monitor::new(monitor_config()) else {
+        fail("monitor configuration")
+    };
     let mut dongle: Dongle<SimCar, 4> = Dongle::new(SimCar::new(), monitor);
     let mut crank = capture::init(CrankPlayer::new(CRANK), clock::now().0 * 1_000);
     let mut host = uart::Uart0::take();
@@ -71,6 +81,12 @@ fn main() -> ! {
                 break;
             }
             let _ = host.write_all(&outbuf[..k]);
+        }
+        // `AT BRD`: the output before the rate change is written; switch once it is out.
+        if !dongle.has_output() {
+            if let Some(baud) = dongle.take_baud_change(now) {
+                host.set_baud(baud);
+            }
         }
         if n == 0 {
             // Sleep until the next SysTick (100 us) or UART activity.

@@ -9,6 +9,12 @@ const DR: usize = 0x000;
 const FR: usize = 0x018;
 const FR_RXFE: u32 = 1 << 4;
 const FR_TXFF: u32 = 1 << 5;
+const FR_BUSY: u32 = 1 << 3;
+const IBRD: usize = 0x024;
+const FBRD: usize = 0x028;
+const LCR_H: usize = 0x02C;
+/// The UART clock: the LM3S6965 system clock at its 50 MHz maximum.
+pub const UART_CLOCK_HZ: u32 = 50_000_000;
 
 /// The host-link UART. Non-blocking receive, blocking transmit (the FIFO drains at line rate).
 pub struct Uart0 {
@@ -33,6 +39,31 @@ impl Uart0 {
         }
         // SAFETY: reading DR pops one byte of the RX FIFO; fixed MMIO address.
         Some(unsafe { read_volatile((UART0 + DR) as *const u32) } as u8)
+    }
+
+    /// True when the transmitter has sent everything (PL011 FR.BUSY clear).
+    pub fn tx_idle(&self) -> bool {
+        Self::fr() & FR_BUSY == 0
+    }
+
+    /// Sets the rate (`AT BRD`): PL011 TRM §3.3.6, divisor = UARTCLK / (16 × baud) as a
+    /// 16-bit integer (IBRD) and 6-bit fraction (FBRD), latched by a write of LCR_H. QEMU's
+    /// model has no line timing, so this only keeps the registers true.
+    pub fn set_baud(&mut self, baud: u32) {
+        while !self.tx_idle() {}
+        let baud = u64::from(baud.max(1));
+        // Divisor × 64, rounded: 4 × UARTCLK / baud.
+        let div64 = (4 * u64::from(UART_CLOCK_HZ) + baud / 2) / baud;
+        let ibrd = ((div64 >> 6) as u32).clamp(1, 0xFFFF);
+        let fbrd = (div64 & 0x3F) as u32;
+        // SAFETY: IBRD, FBRD and LCR_H are UART0 configuration registers at fixed MMIO
+        // addresses; the transmitter is idle (checked above).
+        unsafe {
+            write_volatile((UART0 + IBRD) as *mut u32, ibrd);
+            write_volatile((UART0 + FBRD) as *mut u32, fbrd);
+            let lcr = read_volatile((UART0 + LCR_H) as *const u32);
+            write_volatile((UART0 + LCR_H) as *mut u32, lcr);
+        }
     }
 
     /// Sends one byte, waiting while the TX FIFO is full.
