@@ -161,3 +161,38 @@ impl Write for SerialStream {
         Ok(())
     }
 }
+
+/// The `AT BRD` divisors tried before streaming the misfire tap, fastest first, with the
+/// standard host rate each stands for (4 MHz / 0x08 = 500 000 exactly; 4 MHz / 0x23 =
+/// 114 286, 0.8 % from 115 200, inside a UART's tolerance).
+pub const TAP_DIVISORS: [(u8, u32); 2] = [(0x08, 500_000), (0x23, 115_200)];
+
+/// Raises an adapter on a serial port from `current` to the fastest rate of
+/// [`TAP_DIVISORS`] that survives the `AT BRD` handshake
+/// ([`Elm327::try_baud_divisor`]); an adapter that answers `?` or fails every handshake
+/// stays at `current`. Returns the rate in use.
+pub fn raise_baud<C: elm327::blocking::Clock>(
+    elm: &mut elm327::blocking::Elm327<SerialStream, C>,
+    current: u32,
+) -> Result<u32, elm327::blocking::DriverError> {
+    raise_baud_with(elm, current, |port, rate| {
+        port.set_baud(rate).map_err(io::Error::other)
+    })
+}
+
+/// [`raise_baud`] on any link, `switch` setting the host end's rate (a no-op on a virtual
+/// line or TCP bridge).
+pub fn raise_baud_with<L: Read + Write, C: elm327::blocking::Clock>(
+    elm: &mut elm327::blocking::Elm327<L, C>,
+    current: u32,
+    mut switch: impl FnMut(&mut L, u32) -> io::Result<()>,
+) -> Result<u32, elm327::blocking::DriverError> {
+    let step = obd_wire::Duration::from_millis(200);
+    for (divisor, rate) in TAP_DIVISORS {
+        match elm.try_baud_divisor(divisor, rate, current, step, &mut switch)? {
+            Some(r) => return Ok(r),
+            None => continue,
+        }
+    }
+    Ok(current)
+}

@@ -219,15 +219,31 @@ impl VirtualDongle {
     fn write_output<L: Write>(&mut self, link: &mut L) -> io::Result<()> {
         let clock = self.bus.clock().clone();
         let mut out = [0u8; CHUNK];
-        while self.interp.has_output() {
-            let n = self.interp.read_output(&mut out);
-            if n == 0 {
-                break;
+        loop {
+            while self.interp.has_output() {
+                let n = self.interp.read_output(&mut out);
+                if n == 0 {
+                    break;
+                }
+                self.tx_free =
+                    self.tx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
+                clock.wait_until(self.tx_free);
+                link.write_all(&out[..n])?;
             }
-            self.tx_free = self.tx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
-            clock.wait_until(self.tx_free);
-            link.write_all(&out[..n])?;
+            // `AT BRD` / `AT Z`: the bytes before the change are out; later ones go at the
+            // new rate (byte time simulated when the dongle was made with one).
+            let now = clock.now().max(self.tx_free);
+            match self.interp.take_baud_change(now) {
+                Some(rate) if self.byte_time != Duration::ZERO => self.byte_time = byte_time(rate),
+                Some(_) => {}
+                None => break,
+            }
         }
         link.flush()
+    }
+
+    /// The host link's rate the dongle works at (38400 until an `AT BRD` handshake).
+    pub fn link_rate(&self) -> u32 {
+        self.interp.baud()
     }
 }

@@ -206,6 +206,90 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
         }
     }
 
+    /// Reads for up to `limit` or until `done(bytes so far)`; returns what came.
+    fn read_until(
+        &mut self,
+        limit: Duration,
+        mut done: impl FnMut(&[u8]) -> bool,
+    ) -> Result<Vec<u8>, DriverError> {
+        let end = self.clock.now() + limit;
+        let mut got = Vec::new();
+        let mut buf = [0u8; 128];
+        while self.clock.now() < end && !done(&got) {
+            match self.link.read(&mut buf) {
+                Ok(0) => return Err(DriverError::Disconnected),
+                Ok(n) => {
+                    self.stats.bytes_read += n as u64;
+                    got.extend_from_slice(&buf[..n]);
+                }
+                Err(e) if is_idle(e.kind()) => self.clock.wait(POLL_WAIT),
+                Err(e) => return Err(DriverError::Io(e.kind())),
+            }
+        }
+        Ok(got)
+    }
+
+    fn write_raw(&mut self, bytes: &[u8]) -> Result<(), DriverError> {
+        self.link
+            .write_all(bytes)
+            .and_then(|_| self.link.flush())
+            .map_err(|e| DriverError::Io(e.kind()))?;
+        self.stats.bytes_written += bytes.len() as u64;
+        Ok(())
+    }
+
+    /// Tries the host link at 4 MHz / `divisor` with the `AT BRD` handshake (ELM327 data
+    /// sheet, "Using Higher RS232 Baud Rates"): `OK` at the old rate, then `switch(link,
+    /// rate)` sets the host's port to `rate` (the standard rate nearest 4 MHz / divisor:
+    /// the caller's choice), the ID string must arrive at the new rate, a CR answers it
+    /// and `OK` confirms. `Ok(Some(rate))` when the new rate holds; `Ok(None)` when the
+    /// adapter does not know the command (`?`, an old or cloned ELM327) or the handshake
+    /// failed, the port then set back to `current` (the adapter falls back by itself after
+    /// its `AT BRT` window). `timeout` bounds each step (the adapter's `BRT` wait is 75 ms by
+    /// default).
+    pub fn try_baud_divisor(
+        &mut self,
+        divisor: u8,
+        rate: u32,
+        current: u32,
+        timeout: Duration,
+        mut switch: impl FnMut(&mut L, u32) -> std::io::Result<()>,
+    ) -> Result<Option<u32>, DriverError> {
+        if self.x.desynced() {
+            self.resync()?;
+        }
+        self.last_request = None;
+        self.stats.commands += 1;
+        let cmd = std::format!("ATBRD{divisor:02X}\r");
+        self.write_raw(cmd.as_bytes())?;
+        // `OK` + CR (no prompt), or `?` and the prompt.
+        let first = self.read_until(timeout, |b| {
+            b.contains(&b'>') || b.windows(3).any(|w| w == b"OK\r")
+        })?;
+        if !first.windows(3).any(|w| w == b"OK\r") {
+            self.x.mark_synced();
+            return Ok(None);
+        }
+        switch(&mut self.link, rate).map_err(|e| DriverError::Io(e.kind()))?;
+        // The adapter waits its BRT time, then sends the ID string at the new rate.
+        let id = self.read_until(timeout + timeout, |b| {
+            find_identity(b).is_some() && (b.ends_with(b"\r") || b.ends_with(b"\n"))
+        })?;
+        if find_identity(&id).is_some() {
+            self.write_raw(b"\r")?;
+            let ok = self.read_until(timeout + timeout, |b| b.contains(&b'>'))?;
+            if lines(&ok).any(|l| classify(l) == Line::Ok) {
+                self.x.mark_synced();
+                return Ok(Some(rate));
+            }
+        }
+        // Not understood at the new rate: back to the old one, where the adapter returns
+        // after its window and prints a prompt.
+        switch(&mut self.link, current).map_err(|e| DriverError::Io(e.kind()))?;
+        self.drain()?;
+        Ok(None)
+    }
+
     /// Reset and initialise the adapter, detect the protocol and the speed-ups.
     pub fn init(&mut self) -> Result<&Session, DriverError> {
         self.session = None;
