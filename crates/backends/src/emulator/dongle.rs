@@ -180,11 +180,13 @@ impl VirtualDongle {
 
     /// Pump the bus up to `horizon` (or the interpreter's next deadline) and poll. A K-line
     /// initialisation runs inside the pump a slice at a time; its result goes to the
-    /// interpreter as soon as it is known.
+    /// interpreter as soon as it is known, and so does the time a held K-line request went
+    /// on the line (before its answers).
     fn run_bus(&mut self, horizon: Instant) {
         let clock = self.bus.clock().clone();
         let until = self.interp.poll_at().map_or(horizon, |t| t.min(horizon));
         while let Some(ev) = self.bus.pump(until) {
+            self.report_sent();
             match ev {
                 BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, &mut self.bus),
                 BusEvent::KLine(m, at) => {
@@ -195,6 +197,7 @@ impl VirtualDongle {
                 break;
             }
         }
+        self.report_sent();
         if let Some(result) = self.bus.take_init_result() {
             self.interp.on_bus_init(result, clock.now(), &mut self.bus);
         }
@@ -206,18 +209,41 @@ impl VirtualDongle {
         }
     }
 
+    /// A K-line request the bus held went on the line: its response timeout starts then.
+    fn report_sent(&mut self) {
+        if let Some(at) = self.bus.take_request_sent() {
+            self.interp.on_request_sent(at);
+        }
+    }
+
     fn write_output<L: Write>(&mut self, link: &mut L) -> io::Result<()> {
         let clock = self.bus.clock().clone();
         let mut out = [0u8; CHUNK];
-        while self.interp.has_output() {
-            let n = self.interp.read_output(&mut out);
-            if n == 0 {
-                break;
+        loop {
+            while self.interp.has_output() {
+                let n = self.interp.read_output(&mut out);
+                if n == 0 {
+                    break;
+                }
+                self.tx_free =
+                    self.tx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
+                clock.wait_until(self.tx_free);
+                link.write_all(&out[..n])?;
             }
-            self.tx_free = self.tx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
-            clock.wait_until(self.tx_free);
-            link.write_all(&out[..n])?;
+            // `AT BRD` / `AT Z`: the bytes before the change are out; later ones go at the
+            // new rate (byte time simulated when the dongle was made with one).
+            let now = clock.now().max(self.tx_free);
+            match self.interp.take_baud_change(now) {
+                Some(rate) if self.byte_time != Duration::ZERO => self.byte_time = byte_time(rate),
+                Some(_) => {}
+                None => break,
+            }
         }
         link.flush()
+    }
+
+    /// The host link's rate the dongle works at (38400 until an `AT BRD` handshake).
+    pub fn link_rate(&self) -> u32 {
+        self.interp.baud()
     }
 }
