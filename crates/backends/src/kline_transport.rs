@@ -192,7 +192,7 @@ impl<L: KLineLink> Transport for KLineTransport<L> {
                     }
                     Event::Error(obd_kline::LinkError::NoResponse) => {}
                     Event::Error(e) => return Err(link_error(e)),
-                    Event::Connected { .. } => {}
+                    Event::Connected { .. } | Event::ResponsePending { .. } => {}
                 }
             }
             if self.link.now() - start > STEP_LIMIT {

@@ -168,6 +168,15 @@ impl<P: CanPort, const N: usize, K: KLinePort> Dongle<P, N, K> {
         if let Some(at) = self.env.kline.as_mut().and_then(|k| k.take_request_sent()) {
             self.interp.on_request_sent(at);
         }
+        // An ECU asked for more time (`7F sid 78`): the response timer becomes P2*max.
+        if let Some(at) = self
+            .env
+            .kline
+            .as_mut()
+            .and_then(|k| k.take_response_pending())
+        {
+            self.interp.on_response_pending(at);
+        }
         for _ in 0..crate::kline_bus::RX_FRAMES {
             let Some(f) = self.env.kline.as_mut().and_then(|k| k.next_frame()) else {
                 break;

@@ -135,6 +135,8 @@ pub struct KLineObdBus<K> {
     sent: Option<Instant>,
     /// Why the exchange failed, until taken.
     failure: Option<BusFault>,
+    /// When an ECU last answered `7F sid 78` to the running exchange, not yet reported.
+    pending: Option<Instant>,
 }
 
 /// The interpreter's request in the tester.
@@ -171,6 +173,7 @@ impl<K: KLinePort> KLineObdBus<K> {
             next: None,
             keep_alive_left: 0,
             sent: None,
+            pending: None,
             failure: None,
         }
     }
@@ -179,6 +182,13 @@ impl<K: KLinePort> KLineObdBus<K> {
     /// sent), once (for `Interpreter::on_request_sent`).
     pub fn take_request_sent(&mut self) -> Option<Instant> {
         self.sent.take()
+    }
+
+    /// When an ECU last said "response pending" (`7F sid 78`, ISO 14230-3) to the running
+    /// exchange, once (for `Interpreter::on_response_pending`: the answer may now take up to
+    /// P2*max).
+    pub fn take_response_pending(&mut self) -> Option<Instant> {
+        self.pending.take()
     }
 
     /// Why the queued request's exchange failed, once (for `Interpreter::on_request_failed`).
@@ -372,6 +382,10 @@ impl<K: KLinePort> KLineObdBus<K> {
             match &e {
                 Event::RequestDone { .. } => {
                     self.exchange = None;
+                    return;
+                }
+                Event::ResponsePending { .. } if self.next.is_none() => {
+                    self.pending = Some(self.port.now());
                     return;
                 }
                 Event::Error(LinkError::EchoMismatch { .. } | LinkError::EchoTimeout) => {

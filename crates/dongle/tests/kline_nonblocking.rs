@@ -296,3 +296,30 @@ fn no_call_into_the_dongle_takes_virtual_time_whatever_the_kline_does() {
     // Conformance bound on the virtual clock: not a microsecond inside any call.
     assert_eq!(b.longest_call, Duration::ZERO);
 }
+
+/// An ECU that answers "response pending" (`7F 01 78`) and its real answer 2 s later (within
+/// P2*max, ISO 14230-4 §6.4): the interpreter's response timer (`AT ST`, 200 ms) is extended
+/// to P2*max, so the answer is shown instead of `NO DATA`; the `7F` frame is not shown (the
+/// tester hides it, as before the exchange became non-blocking).
+#[test]
+fn a_response_pending_ecu_is_waited_for() {
+    let mut b = Bench::new(&[iso9141()]);
+    assert!(b.command("ATE0").contains("OK"));
+    assert!(b.command("ATSP3").contains("OK"));
+    assert!(b.command("0100").contains("41 00"));
+    b.line().response_pending = Some(Duration::from_secs(2));
+    let asked = b.now();
+    let out = b.command("010C");
+    assert!(out.contains("41 0C"), "{out:?}");
+    assert!(!out.contains("NO DATA"), "{out:?}");
+    assert!(!out.contains("7F"), "{out:?}");
+    assert!(
+        b.now() - asked >= Duration::from_secs(2),
+        "answered before the ECU did"
+    );
+    assert_eq!(b.longest_call, Duration::ZERO);
+    // Past P2*max the request ends: an ECU that never follows its 78 up gives NO DATA.
+    b.line().response_pending = Some(Duration::from_secs(8));
+    let out = b.command("010D");
+    assert!(out.contains("NO DATA"), "{out:?}");
+}

@@ -104,6 +104,15 @@ pub enum Event {
         /// The data field, service identifier first.
         data: heapless::Vec<u8, MAX_DATA>,
     },
+    /// An ECU answered `7F sid 78` (ISO 14230-3 response pending): it will answer within
+    /// P2*max instead of P2max, and the tester now waits that long. Reported so a shell with
+    /// its own response timer (an ELM327 interpreter) can extend it too.
+    ResponsePending {
+        /// The ECU's source address.
+        source: u8,
+        /// The service identifier the ECU is still working on.
+        sid: u8,
+    },
     /// The P2 window after the last response passed in silence: the request is over.
     RequestDone {
         /// How many response frames were reported.
@@ -618,8 +627,12 @@ impl Tester {
             Err(e) => self.push_event(Event::Error(LinkError::Frame(e))),
             Ok(f) => match *f.data {
                 [NEGATIVE_RESPONSE, sid, NRC_BUSY_REPEAT] => *busy = Some(sid),
-                [NEGATIVE_RESPONSE, _, NRC_RESPONSE_PENDING] => {
+                [NEGATIVE_RESPONSE, sid, NRC_RESPONSE_PENDING] => {
                     *deadline = end + P2_STAR_MAX + BYTE_TIME + TICK;
+                    if !*keep_alive {
+                        let source = f.header.source().unwrap_or(0);
+                        self.push_event(Event::ResponsePending { source, sid });
+                    }
                 }
                 _ => {
                     *responses = responses.saturating_add(1);

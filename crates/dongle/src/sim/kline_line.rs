@@ -26,6 +26,9 @@ pub struct SimKLine<const E: usize> {
     ecus: Vec<EcuResponder, E>,
     /// The engine's values the ECUs answer from.
     pub state: EngineState,
+    /// Fault injection: when set, every ECU first answers `7F sid 78` (response pending,
+    /// ISO 14230-4 §6.4) and sends its real answer this long after that frame.
+    pub response_pending: Option<Duration>,
     level: LineLevel,
     wire: Option<(Instant, u8)>,
     rx: Deque<(Instant, u8), RX_SLOTS>,
@@ -51,6 +54,7 @@ impl<const E: usize> SimKLine<E> {
             now: start,
             ecus: Vec::new(),
             state: EngineState::default(),
+            response_pending: None,
             level: LineLevel::High,
             wire: None,
             rx: Deque::new(),
@@ -130,7 +134,15 @@ impl<const E: usize> SimKLine<E> {
                 any = true;
                 if let EcuEvent::Request { data } = ev {
                     if let Some(resp) = respond(&mut self.state, &data) {
-                        let _ = self.ecus[i].respond(&resp);
+                        match (self.response_pending, data.first()) {
+                            (Some(delay), Some(&sid)) => {
+                                let _ = self.ecus[i].respond_negative(sid, 0x78);
+                                let _ = self.ecus[i].respond_after(&resp, delay);
+                            }
+                            _ => {
+                                let _ = self.ecus[i].respond(&resp);
+                            }
+                        }
                     }
                 }
             }

@@ -41,6 +41,10 @@ pub const INIT_DOT_PERIOD: Duration = Duration::from_millis(800);
 /// P2 50 ms per answering ECU, the P2 silence), well under a second. A request still held
 /// then is `NO DATA`.
 pub const QUEUE_TIMEOUT: Duration = Duration::from_secs(1);
+
+/// How long an ECU that answered "response pending" (`7F sid 78`) may take for its answer:
+/// P2*max of ISO 14230-2 §7.2 / SAE J1979 (5 s).
+pub const RESPONSE_PENDING_TIMEOUT: Duration = Duration::from_secs(5);
 /// The host link's rate at power-on and after `AT Z` (ELM327 data sheet: 38400 baud with
 /// pin 6 high; `AT PP 0C` is not implemented).
 pub const DEFAULT_BAUD: u32 = 38_400;
@@ -780,6 +784,21 @@ impl Interpreter {
         r.queued = false;
         r.sent_at = now;
         r.deadline = now + self.settings.response_timeout();
+    }
+
+    /// An ECU answered the running request with "response pending" (`7F sid 78`, ISO 14230-3
+    /// §4.4, reported by a bus whose tester hides that frame, as the K-line tester does): the
+    /// response timer becomes [`RESPONSE_PENDING_TIMEOUT`] from `now` (P2*max) instead of
+    /// `AT ST`. Ignored when no request waits or it is still initialising.
+    pub fn on_response_pending(&mut self, now: Instant) {
+        let Mode::Request(r) = &mut self.mode else {
+            return;
+        };
+        if r.init.is_some() {
+            return;
+        }
+        r.queued = false;
+        r.deadline = r.deadline.max(now + RESPONSE_PENDING_TIMEOUT);
     }
 
     /// The bus could not complete the request it accepted: the same ELM327 message as if

@@ -10,6 +10,6 @@ pub mod settings;
 pub use bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame, TxStatus};
 pub use interpreter::{
     BRD_CLOCK, DEFAULT_BAUD, DESCRIPTION, IDENTITY, INIT_DOT_PERIOD, INIT_TIMEOUT, Interpreter,
-    QUEUE_TIMEOUT,
+    QUEUE_TIMEOUT, RESPONSE_PENDING_TIMEOUT,
 };
 pub use settings::Settings;
