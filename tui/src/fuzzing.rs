@@ -42,8 +42,9 @@ pub fn inputs_entry(data: &[u8]) -> usize {
     ok
 }
 
-/// Feed arbitrary bytes to the dongle tap's line parser (`OBKT` stream) and the teeth it
-/// accepts to the host misfire monitor; returns the teeth parsed. Must never panic.
+/// Feed arbitrary bytes to the dongle tap's line parser (`OBKT` stream) and the edge lines
+/// it accepts (crank teeth, cam edges, igniter pulses) to the host misfire monitor; returns
+/// the lines parsed. Must never panic.
 pub fn tap_entry(data: &[u8]) -> usize {
     struct Nothing;
     impl std::io::Read for Nothing {
@@ -67,8 +68,8 @@ pub fn tap_entry(data: &[u8]) -> usize {
         "fuzz".into(),
         Vec::new(),
     ) {
-        for &(t, n) in &teeth {
-            m.push_tap_tooth(t, n);
+        for l in &teeth {
+            m.push_tap_line(l);
         }
         let _ = m.view();
     }
@@ -82,6 +83,10 @@ mod tests {
     #[test]
     fn tap_lines_reach_the_monitor() {
         assert_eq!(tap_entry(b"T 00000001 0000\rT 00000002 0001\rjunk\r"), 2);
+        assert_eq!(
+            tap_entry(b"T 00000001 0000\rC 00000002 0001\rI 00000003 9\rM 1 0000 00000000\r"),
+            3
+        );
     }
 
     #[test]

@@ -300,6 +300,14 @@ pub struct RegulationView {
     /// Whether events are counted now, in words (`counting`, `learning profile`,
     /// `counting suspended: rough road`).
     pub gate: String,
+    /// The driving cycle of this session the codes are counted in, 1-based (0: not known,
+    /// e.g. a view from before driving cycles were shown).
+    #[serde(default)]
+    pub trip: u32,
+    /// The driving cycle in words: what ended the last one, and that a pending code is only
+    /// confirmed by a detection in the next driving cycle (CARB 13 CCR 1968.2(e)(3.4.2)).
+    #[serde(default)]
+    pub trip_note: String,
 }
 
 /// Proof that the user confirmed clearing codes (service 04). Only [`ClearConfirmation::typed`]

@@ -1,20 +1,33 @@
 //! The host-side monitor behind the Misfire screen: every tooth event goes through
-//! `misfire::live::LiveTap` (issue 3 item 6); at each completed engine cycle the limiting
-//! probability (thesis Eq 6.17) is sampled for the convergence chart (thesis Figure 7.7), and
-//! [`HostMonitor::view`] assembles the screen's [`MisfireView`]: pi, misfire rates, the
-//! transition counts F (Eq 7.2), the threshold `1/N + 0.1`, and the regulation view
-//! (`misfire::RegulationMonitor`: the current 200- / 1000-revolution windows per cylinder,
-//! pending / confirmed P030n and P0300, MIL, the CUSUM early warning, and whether events are
-//! counted now).
+//! `misfire::detector::Detector` (the thesis's Markov monitor plus the per-event classifier,
+//! regulation windows and CUSUM early warning, issue 3 item 6); at each completed engine
+//! cycle the limiting probability (thesis Eq 6.17) is sampled for the convergence chart
+//! (thesis Figure 7.7), and [`HostMonitor::view`] assembles the screen's [`MisfireView`]: pi,
+//! misfire rates, the transition counts F (Eq 7.2), the threshold `1/N + 0.1`, and the
+//! regulation view (`misfire::RegulationMonitor`: the current 200- / 1000-revolution windows
+//! per cylinder, pending / confirmed P030n and P0300, MIL, the CUSUM early warning, whether
+//! events are counted now, and the driving cycle).
+//!
+//! Driving cycles (CARB 13 CCR 1968.2(c) "driving cycle", (e)(3.4.2): a pending code is
+//! confirmed when the misfire is detected again in the next one) are never invented: a trip
+//! ends only when the source says so, [`HostMonitor::end_trip`] at a file's end, or when the
+//! crank teeth stop for more than [`ENGINE_STOP_NS`] and start again (the engine was stopped
+//! and restarted: a new start).
+//!
+//! The dongle's `OBKT` lines (`elm327::tap`: `T` crank teeth, `C` cam edges, `I` igniter
+//! pulses) carry 32-bit microsecond times on one time base; [`HostMonitor::push_tap_line`]
+//! unwraps all three on one `misfire::live::TimeUnwrapper`, so a cam edge lands between the
+//! right teeth and the monitor finds the 720-degree phase from the tap alone.
 
 use std::collections::VecDeque;
 
+use elm327::tap::TapLine;
 use misfire::classify::Gate;
-use misfire::detector::{DetectorConfig, DetectorOutput};
-use misfire::live::{LiveSnapshot, LiveTap};
+use misfire::detector::{Detector, DetectorConfig, DetectorOutput};
+use misfire::markov::Q30_ONE;
 use misfire::monitor::Status;
 use misfire::regulation::{CATALYST_REVS, EMISSION_REVS, MisfireCode};
-use misfire::{MAX_CYLINDERS, MarkovCounters, ToothEvent};
+use misfire::{Channel, MAX_CYLINDERS, MarkovCounters, ToothEvent};
 
 use super::engine::EngineSetup;
 use crate::vehicle::{CodeState, CylinderRegulation, MisfireView, RegulationView};
@@ -76,6 +89,16 @@ pub fn gate_words(status: Status, learning_profile: bool, gate: Gate) -> &'stati
     }
 }
 
+/// The classifier's gate as the status line names it.
+fn gate_name(g: Gate) -> &'static str {
+    match g {
+        Gate::Open => "judging",
+        Gate::Unlearned => "no profile yet",
+        Gate::Filling => "filling (after a sync loss)",
+        Gate::RoughRoad => "rough road: counting suspended",
+    }
+}
+
 /// Most convergence samples kept; when full, every other one is dropped and the sampling
 /// stride doubles, so an hour-long session stays bounded and still spans the whole run.
 pub const CONVERGENCE_CAP: usize = 512;
@@ -83,6 +106,23 @@ pub const CONVERGENCE_CAP: usize = 512;
 /// Misfire events a cylinder needs before the verdict can name it (a handful of false flags
 /// on a healthy engine must not make a chain of three states "likely").
 pub const MIN_VERDICT_EVENTS: u32 = 10;
+
+/// A gap between crank teeth longer than this (2 s, ns on the tooth time line) is an engine
+/// stop; the next tooth is a new start and begins a new driving cycle. At the slowest
+/// cranking speed (about 100 rpm) a 36-1 wheel's missing-tooth gap lasts about 33 ms.
+pub const ENGINE_STOP_NS: u64 = 2_000_000_000;
+
+/// The monitor's state at the last completed engine cycle.
+#[derive(Clone, Debug, PartialEq)]
+struct CycleState {
+    status: Status,
+    learning_profile: bool,
+    gate: Gate,
+    cycles: u32,
+    sync_losses: u32,
+    /// Eq 6.17 over every evaluated cycle, cylinder 1 first.
+    every_cycle_pi: Vec<f64>,
+}
 
 /// A live misfire monitor on the host.
 ///
@@ -93,13 +133,17 @@ pub const MIN_VERDICT_EVENTS: u32 = 10;
 /// every-cycle chain names the most biased cylinder whenever tone-wheel error and speed
 /// changes dominate (issue 3's first two points); the flagged chain does not.
 pub struct HostMonitor {
-    tap: LiveTap<MAX_CYLINDERS>,
+    detector: Detector<MAX_CYLINDERS>,
     flagged: MarkovCounters<MAX_CYLINDERS>,
     clock: misfire::live::TimeUnwrapper,
     cylinders: usize,
     source: String,
     notes: Vec<String>,
-    last: Option<LiveSnapshot>,
+    last: Option<CycleState>,
+    phase_edges: u64,
+    last_crank_ns: Option<u64>,
+    trips_ended: u32,
+    last_trip_end: Option<&'static str>,
     convergence: VecDeque<(u64, Vec<f64>)>,
     stride: u64,
     events: u64,
@@ -113,15 +157,20 @@ impl HostMonitor {
     /// `notes` are shown with the warnings (e.g. engine settings taken by default).
     pub fn new(engine: &EngineSetup, source: String, notes: Vec<String>) -> Result<Self, String> {
         let cfg = DetectorConfig::new(engine.monitor_config()?);
-        let tap = LiveTap::new(cfg, None).map_err(|e| format!("monitor rejected: {e:?}"))?;
+        let detector =
+            Detector::new(cfg, None).map_err(|e| format!("monitor rejected: {e:?}"))?;
         Ok(HostMonitor {
-            tap,
+            detector,
             flagged: MarkovCounters::new(engine.cylinders, true),
             clock: misfire::live::TimeUnwrapper::default(),
             cylinders: usize::from(engine.cylinders),
             source,
             notes,
             last: None,
+            phase_edges: 0,
+            last_crank_ns: None,
+            trips_ended: 0,
+            last_trip_end: None,
             convergence: VecDeque::new(),
             stride: 1,
             events: 0,
@@ -131,13 +180,71 @@ impl HostMonitor {
         })
     }
 
-    /// Feed one tooth event (crank, cam or igniter edge).
+    /// Feed one tooth event (crank, cam or igniter edge). A crank tooth more than
+    /// [`ENGINE_STOP_NS`] after the last one is a new engine start: the driving cycle ends
+    /// first ([`HostMonitor::end_trip`]).
     pub fn push(&mut self, ev: ToothEvent) {
         self.events += 1;
-        let (out, snap) = self.tap.push(ev);
+        if ev.channel == Channel::Crank {
+            if let Some(last) = self.last_crank_ns
+                && ev.time_ns.saturating_sub(last) > ENGINE_STOP_NS
+            {
+                self.end_trip(
+                    "the engine stopped (no crank teeth for over 2 s) and started again",
+                );
+            }
+            self.last_crank_ns = Some(ev.time_ns);
+        } else {
+            self.phase_edges += 1;
+        }
+        let out = self.detector.handle(ev);
         self.commit(&out);
-        if let Some(snap) = snap {
-            self.take(snap);
+        if out.monitor.cycle.is_some() || out.learned.is_some() {
+            self.take(self.cycle_state());
+        }
+    }
+
+    /// Ends the driving cycle (key off, CARB 13 CCR 1968.2(e)(3.4.2)): the regulation
+    /// monitor ages its codes (a code pending in this cycle and detected again in the next
+    /// is confirmed) and starts a new trip with fresh windows. `why` is shown on screen.
+    /// Only a source's own end (a file replayed to its end) or an engine stop seen on the
+    /// tooth time line ends a trip: obdkit never invents an ignition cycle.
+    pub fn end_trip(&mut self, why: &'static str) {
+        self.detector.end_trip();
+        self.window_200.reset();
+        self.window_1000.reset();
+        self.trips_ended += 1;
+        self.last_trip_end = Some(why);
+    }
+
+    /// Driving cycles ended so far in this session.
+    pub fn trips_ended(&self) -> u32 {
+        self.trips_ended
+    }
+
+    /// Cam and igniter edges received (0: the source sends no phase input).
+    pub fn phase_edges(&self) -> u64 {
+        self.phase_edges
+    }
+
+    /// The detector (for what the view does not show).
+    pub fn detector(&self) -> &Detector<MAX_CYLINDERS> {
+        &self.detector
+    }
+
+    fn cycle_state(&self) -> CycleState {
+        let d = &self.detector;
+        let pi = d.monitor().markov().limiting_q30(64);
+        CycleState {
+            status: d.monitor().status(),
+            learning_profile: d.learning(),
+            gate: d.classifier().gate(),
+            cycles: d.monitor().complete_cycles(),
+            sync_losses: d.monitor().sync_losses(),
+            every_cycle_pi: pi[..self.cylinders]
+                .iter()
+                .map(|&q| f64::from(q) / f64::from(Q30_ONE))
+                .collect(),
         }
     }
 
@@ -165,7 +272,7 @@ impl HostMonitor {
 
     /// The regulation view now: open windows, codes, MIL, early warnings and the gate.
     pub fn regulation(&self) -> RegulationView {
-        let d = self.tap.detector();
+        let d = &self.detector;
         let reg = d.regulation();
         let alarms = d.cusum().alarms();
         let n = self.cylinders;
@@ -186,14 +293,75 @@ impl HostMonitor {
             mil_on: reg.mil_on(),
             mil_blinking: reg.mil_blinking(),
             gate: gate_words(d.monitor().status(), d.learning(), d.classifier().gate()).to_string(),
+            trip: self.trips_ended + 1,
+            trip_note: self.trip_note(),
         }
     }
 
-    /// Feed one `OBKT` tap line's fields (`T tttttttt nnnn`, elm327 crate's `parse_tap_line`).
+    /// The driving cycle in words: which one this is, what ended the last one, and that a
+    /// pending code needs the next driving cycle to be confirmed.
+    pub fn trip_note(&self) -> String {
+        let reg = self.detector.regulation();
+        let (mut pending, mut confirmed) = (false, false);
+        for (_, s) in reg.codes() {
+            confirmed |= s.confirmed;
+            pending |= s.pending && !s.confirmed;
+        }
+        let mut w = format!("driving cycle {} of this session", self.trips_ended + 1);
+        if let Some(why) = self.last_trip_end {
+            w.push_str(&format!(" (the last one ended: {why})"));
+        }
+        w.push_str(if pending {
+            ": a pending code is confirmed (MIL on) only if the misfire is detected again in the next driving cycle: stop the engine, restart it and drive"
+        } else if confirmed {
+            ": confirmed codes were detected in two driving cycles"
+        } else {
+            ": a code found now is pending; it needs the next driving cycle to be confirmed"
+        });
+        w
+    }
+
+    /// Feed one `OBKT` line (`elm327::tap::parse_tap_line`): a crank tooth, a cam edge or
+    /// an igniter pulse; other lines are ignored.
+    pub fn push_tap_line(&mut self, line: &TapLine) {
+        match *line {
+            TapLine::Tooth { time_low, tooth } => self.push_tap_tooth(time_low, tooth),
+            TapLine::Cam { time_low, edge } => self.push_tap_cam(time_low, edge),
+            TapLine::Ignition { time_low, cylinder } => self.push_tap_ignition(time_low, cylinder),
+            TapLine::Cylinder(_) => {}
+        }
+    }
+
+    /// Feed one `OBKT` tooth line's fields (`T tttttttt nnnn`): the 32-bit microsecond time
+    /// is unwrapped; the tooth index is not needed (the decoder finds the reference gap).
     pub fn push_tap_tooth(&mut self, time_low_us: u32, tooth: u16) {
-        let _ = tooth; // the decoder finds the reference gap itself
+        let _ = tooth;
         let t = self.clock.unwrap_ns(time_low_us);
         self.push(ToothEvent::crank(t));
+    }
+
+    /// Feed one `OBKT` cam line's fields (`C tttttttt nnnn`): the phase input (thesis
+    /// section 7.3.1.2), unwrapped on the teeth's time line. The edge counter is not needed
+    /// (a missed cam edge only delays the phase; a wrong one is a phase error the monitor
+    /// counts and recovers from).
+    pub fn push_tap_cam(&mut self, time_low_us: u32, edge: u16) {
+        let _ = edge;
+        let t = self.clock.unwrap_ns(time_low_us);
+        self.push(ToothEvent::cam(t));
+    }
+
+    /// Feed one `OBKT` igniter line's fields (`I tttttttt c`, cylinder `c` 1-based): the
+    /// phase from the firing cylinder (`misfire::phase`), on the teeth's time line. A
+    /// cylinder the engine does not have is ignored.
+    pub fn push_tap_ignition(&mut self, time_low_us: u32, cylinder: u8) {
+        if cylinder == 0 || usize::from(cylinder) > self.cylinders {
+            return;
+        }
+        let t = self.clock.unwrap_ns(time_low_us);
+        self.push(ToothEvent {
+            time_ns: t,
+            channel: Channel::Ignition(cylinder),
+        });
     }
 
     /// The ECU's own Mode 06 misfire counts (MIDs A2.., TID 0B) to show beside the estimate.
@@ -211,9 +379,9 @@ impl HostMonitor {
         self.events
     }
 
-    fn take(&mut self, snap: LiveSnapshot) {
+    fn take(&mut self, snap: CycleState) {
         let cycle = u64::from(snap.cycles);
-        if snap.status == "Running" && cycle % self.stride == 0 {
+        if snap.status == Status::Running && cycle % self.stride == 0 {
             let pi = self.flagged_pi();
             self.convergence.push_back((cycle, pi));
             if self.convergence.len() >= CONVERGENCE_CAP {
@@ -246,7 +414,7 @@ impl HostMonitor {
         let f = self.flagged.transition_counts();
         let transition_counts = (0..n).map(|i| f[i][..n].to_vec()).collect();
         let warnings: Vec<String> = self.notes.clone();
-        let (judged, misfires) = self.tap.detector().counts();
+        let (judged, misfires) = self.detector.counts();
         let (status, pi, rate, counts, cycles, sync_losses) = match &self.last {
             None => (
                 if self.events == 0 {
@@ -258,24 +426,27 @@ impl HostMonitor {
                 vec![0.0; n],
                 vec![0; n],
                 0,
-                u64::from(self.tap.detector().monitor().sync_losses()),
+                u64::from(self.detector.monitor().sync_losses()),
             ),
             Some(s) => {
                 let status = match s.status {
-                    "Searching" => "searching for the crank reference".to_string(),
-                    "NoPhase" => {
-                        "no cam or igniter edge yet: the 720-degree phase is unknown".to_string()
+                    Status::Searching => "searching for the crank reference".to_string(),
+                    Status::NoPhase if self.phase_edges == 0 => {
+                        "no phase: no cam or igniter edge from the source yet, the 720-degree phase is unknown".to_string()
                     }
-                    "Learning" => format!(
+                    Status::NoPhase => {
+                        "no phase yet: waiting for the next cam or igniter edge".to_string()
+                    }
+                    Status::Learning => format!(
                         "learning the healthy reference (first {} cycles)",
                         super::engine::LEARN_CYCLES
                     ),
                     _ if s.learning_profile => {
                         "learning the tooth profile (engine assumed healthy)".to_string()
                     }
-                    _ => format!("running: {}", s.gate),
+                    _ => format!("running: {}", gate_name(s.gate)),
                 };
-                let pi = if s.status == "Running" {
+                let pi = if s.status == Status::Running {
                     self.flagged_pi()
                 } else {
                     Vec::new()
@@ -297,8 +468,8 @@ impl HostMonitor {
         let every_cycle_pi = self
             .last
             .as_ref()
-            .filter(|s| s.status == "Running")
-            .map(|s| s.limiting_probability.clone())
+            .filter(|s| s.status == Status::Running)
+            .map(|s| s.every_cycle_pi.clone())
             .unwrap_or_default();
         let verdict_min_events = MIN_VERDICT_EVENTS;
         MisfireView {

@@ -15,8 +15,9 @@ pub const POLL: Duration = Duration::from_millis(100);
 pub enum Teeth {
     /// Timed edges (crank, cam, igniter) on one monotonic time base.
     Events(Vec<misfire::ToothEvent>),
-    /// `OBKT` tap fields: 32-bit microsecond time and tooth index.
-    Tap(Vec<(u32, u16)>),
+    /// `OBKT` tap lines in stream order: crank teeth, cam edges and igniter pulses, each
+    /// with its 32-bit microsecond time on one time base (`elm327::tap`).
+    Tap(Vec<elm327::tap::TapLine>),
 }
 
 /// A live stream of tooth events.
@@ -65,6 +66,7 @@ pub struct MisfireFeed {
     source: Box<dyn MisfireSource>,
     monitor: HostMonitor,
     error: Option<String>,
+    ended: bool,
 }
 
 impl MisfireFeed {
@@ -74,6 +76,7 @@ impl MisfireFeed {
             source,
             monitor,
             error: None,
+            ended: false,
         }
     }
 
@@ -96,14 +99,24 @@ impl MisfireFeed {
                 self.error = None;
                 self.push_events(evs);
             }
-            Ok(Teeth::Tap(teeth)) => {
+            Ok(Teeth::Tap(lines)) => {
                 self.error = None;
-                for (t, n) in teeth {
-                    self.monitor.push_tap_tooth(t, n);
+                for l in &lines {
+                    self.monitor.push_tap_line(l);
                 }
             }
             Err(e) => self.error = Some(e),
         }
+        // The source's own end (a file replayed to its end) ends the driving cycle, once.
+        if !self.ended && self.source.finished() {
+            self.ended = true;
+            self.monitor.end_trip("the tooth file was replayed to its end");
+        }
+    }
+
+    /// The host monitor.
+    pub fn monitor(&self) -> &HostMonitor {
+        &self.monitor
     }
 
     /// The ECU's own Mode 06 counts, shown beside obdkit's estimate.
@@ -194,14 +207,7 @@ impl FeedSpec {
             }
             FeedSpec::Tap { host, port } => {
                 let src = super::tap::open_tcp(host, *port)?;
-                let monitor = HostMonitor::new(
-                    &EngineSetup::sim_car(),
-                    src.describe(),
-                    vec![
-                        "the tap streams crank teeth only: without a cam edge the 720-degree phase stays unknown"
-                            .into(),
-                    ],
-                )?;
+                let monitor = HostMonitor::new(&EngineSetup::sim_car(), src.describe(), Vec::new())?;
                 Ok(MisfireFeed::new(Box::new(src), monitor))
             }
         }

@@ -1,7 +1,8 @@
 //! The obdkit dongle's crank tap over its ELM327 link (`elm327::tap`): the host sends `OBKT`
-//! and reads `T tttttttt nnnn` lines (time in µs, low 32 bits; tooth index) until it sends
-//! any character. Lines that are not tooth lines (the echo, `BUFFER FULL`, garbage) are
-//! counted and skipped, never trusted.
+//! and reads edge lines until it sends any character: `T tttttttt nnnn` crank teeth,
+//! `C tttttttt nnnn` cam edges and `I tttttttt c` igniter pulses (time in µs, low 32 bits,
+//! one time base for all three). Lines that are none of these (the echo, `BUFFER FULL`,
+//! `M` monitor lines, garbage) are counted and skipped, never trusted.
 
 use std::io::{ErrorKind, Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
@@ -41,18 +42,22 @@ impl<L: Read + Write + Send> TapStream<L> {
         }
     }
 
-    /// Lines that were not tooth lines.
+    /// Lines that were not edge lines.
     pub fn skipped(&self) -> u64 {
         self.skipped
     }
 
-    /// Split `bytes` into lines and parse the tooth lines.
-    pub fn feed(&mut self, bytes: &[u8], out: &mut Vec<(u32, u16)>) {
+    /// Split `bytes` into lines and parse the edge lines (`T`, `C`, `I`), in stream order.
+    pub fn feed(&mut self, bytes: &[u8], out: &mut Vec<TapLine>) {
         for &b in bytes {
             if b == b'\r' || b == b'\n' || b == b'>' {
                 if !self.line.is_empty() {
                     match parse_tap_line(&self.line) {
-                        Some(TapLine::Tooth { time_low, tooth }) => out.push((time_low, tooth)),
+                        Some(
+                            l @ (TapLine::Tooth { .. }
+                            | TapLine::Cam { .. }
+                            | TapLine::Ignition { .. }),
+                        ) => out.push(l),
                         _ => {
                             self.skipped += 1;
                             if self.line.starts_with(b"BUFFER FULL") {
@@ -169,7 +174,9 @@ mod tests {
 
     #[test]
     fn sends_obkt_and_parses_tooth_lines_skipping_garbage() {
-        let rx = b"OBKT\rT 000003E8 0001\r\nT 000007D0 0002\rgarbage\r\xff\xfe\rT 1 2\r".to_vec();
+        let rx = b"OBKT\rT 000003E8 0001\r\nT 000007D0 0002\rgarbage\r\xff\xfe\rT 1 2\r\
+C 000007D8 0005\rI 000007E0 3\rI 000007E0 0\rM 1 0000 00000000\r"
+            .to_vec();
         let mut t = TapStream::new(
             Link {
                 rx: Cursor::new(rx),
@@ -178,8 +185,30 @@ mod tests {
             "test".into(),
         );
         let got = t.poll(None, Instant::now()).unwrap();
-        assert_eq!(got, Teeth::Tap(vec![(1000, 1), (2000, 2)]));
-        assert_eq!(t.skipped(), 4);
+        assert_eq!(
+            got,
+            Teeth::Tap(vec![
+                TapLine::Tooth {
+                    time_low: 1000,
+                    tooth: 1
+                },
+                TapLine::Tooth {
+                    time_low: 2000,
+                    tooth: 2
+                },
+                TapLine::Cam {
+                    time_low: 2008,
+                    edge: 5
+                },
+                TapLine::Ignition {
+                    time_low: 2016,
+                    cylinder: 3
+                },
+            ])
+        );
+        // The echo, garbage, the bad bytes, the short tooth line, cylinder 0 and the
+        // monitor line.
+        assert_eq!(t.skipped(), 6);
         assert_eq!(t.link.tx, b"OBKT\r");
         // Only one OBKT, however often it is polled.
         t.poll(None, Instant::now()).unwrap();
@@ -198,7 +227,13 @@ mod tests {
         let mut out = Vec::new();
         t.feed(b"T 0000", &mut out);
         t.feed(b"0010 000A\r", &mut out);
-        assert_eq!(out, vec![(16, 10)]);
+        assert_eq!(
+            out,
+            vec![TapLine::Tooth {
+                time_low: 16,
+                tooth: 10
+            }]
+        );
     }
 
     #[test]

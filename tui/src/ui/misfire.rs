@@ -187,6 +187,9 @@ impl MisfireScreen {
                 Color::Yellow
             };
             lines.push(Line::styled(regulation_line(r), Style::new().fg(colour)));
+            if !r.trip_note.is_empty() {
+                lines.push(Line::from(r.trip_note.clone()));
+            }
         }
         for w in &v.warnings {
             lines.push(Line::styled(w.clone(), Style::new().fg(Color::Yellow)));

@@ -161,6 +161,8 @@ pub fn misfire() -> MisfireView {
             mil_on: false,
             mil_blinking: true,
             gate: "counting".into(),
+            trip: 1,
+            trip_note: "driving cycle 1 of this session: a pending code is confirmed (MIL on) only if the misfire is detected again in the next driving cycle: stop the engine, restart it and drive".into(),
         })),
     }
 }
