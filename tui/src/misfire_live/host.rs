@@ -142,6 +142,8 @@ pub struct HostMonitor {
     last: Option<CycleState>,
     phase_edges: u64,
     last_crank_ns: Option<u64>,
+    last_tap_tooth: Option<u16>,
+    tap_gaps: u32,
     trips_ended: u32,
     last_trip_end: Option<&'static str>,
     convergence: VecDeque<(u64, Vec<f64>)>,
@@ -157,8 +159,7 @@ impl HostMonitor {
     /// `notes` are shown with the warnings (e.g. engine settings taken by default).
     pub fn new(engine: &EngineSetup, source: String, notes: Vec<String>) -> Result<Self, String> {
         let cfg = DetectorConfig::new(engine.monitor_config()?);
-        let detector =
-            Detector::new(cfg, None).map_err(|e| format!("monitor rejected: {e:?}"))?;
+        let detector = Detector::new(cfg, None).map_err(|e| format!("monitor rejected: {e:?}"))?;
         Ok(HostMonitor {
             detector,
             flagged: MarkovCounters::new(engine.cylinders, true),
@@ -169,6 +170,8 @@ impl HostMonitor {
             last: None,
             phase_edges: 0,
             last_crank_ns: None,
+            last_tap_tooth: None,
+            tap_gaps: 0,
             trips_ended: 0,
             last_trip_end: None,
             convergence: VecDeque::new(),
@@ -189,9 +192,7 @@ impl HostMonitor {
             if let Some(last) = self.last_crank_ns
                 && ev.time_ns.saturating_sub(last) > ENGINE_STOP_NS
             {
-                self.end_trip(
-                    "the engine stopped (no crank teeth for over 2 s) and started again",
-                );
+                self.end_trip("the engine stopped (no crank teeth for over 2 s) and started again");
             }
             self.last_crank_ns = Some(ev.time_ns);
         } else {
@@ -333,11 +334,29 @@ impl HostMonitor {
     }
 
     /// Feed one `OBKT` tooth line's fields (`T tttttttt nnnn`): the 32-bit microsecond time
-    /// is unwrapped; the tooth index is not needed (the decoder finds the reference gap).
+    /// is unwrapped. The decoder finds the reference gap itself; the running crank-edge
+    /// counter `nnnn` tells an engine stop from lost lines: a gap of more than
+    /// [`ENGINE_STOP_NS`] with the counter one on from the last tooth is an engine stop and
+    /// a new start (the driving cycle ends), while a gap with a counter jump is teeth the
+    /// dongle dropped (`BUFFER FULL` backlog, `elm327::tap`) and ends nothing.
     pub fn push_tap_tooth(&mut self, time_low_us: u32, tooth: u16) {
-        let _ = tooth;
         let t = self.clock.unwrap_ns(time_low_us);
+        if let (Some(last_t), Some(last_n)) = (self.last_crank_ns, self.last_tap_tooth)
+            && t.saturating_sub(last_t) > ENGINE_STOP_NS
+            && tooth != last_n.wrapping_add(1)
+        {
+            self.tap_gaps += 1;
+            // Not a stop: the next push must not end the trip.
+            self.last_crank_ns = None;
+        }
+        self.last_tap_tooth = Some(tooth);
         self.push(ToothEvent::crank(t));
+    }
+
+    /// Gaps of more than 2 s in the tap's teeth with teeth missing (counter jumps): lines
+    /// the dongle dropped, not engine stops.
+    pub fn tap_gaps(&self) -> u32 {
+        self.tap_gaps
     }
 
     /// Feed one `OBKT` cam line's fields (`C tttttttt nnnn`): the phase input (thesis
@@ -393,6 +412,15 @@ impl HostMonitor {
         self.last = Some(snap);
     }
 
+    /// The status while the 720-degree phase is unknown (thesis section 7.3.1.2).
+    fn no_phase_words(&self) -> &'static str {
+        if self.phase_edges == 0 {
+            "no phase: no cam or igniter edge from the source yet, the 720-degree phase is unknown"
+        } else {
+            "no phase yet: waiting for the next cam or igniter edge"
+        }
+    }
+
     /// Eq 6.17 on the chain of flagged cycles, per cylinder 1..N.
     pub fn flagged_pi(&self) -> Vec<f64> {
         let q = self.flagged.limiting_q30(64);
@@ -413,12 +441,20 @@ impl HostMonitor {
         let n = self.cylinders;
         let f = self.flagged.transition_counts();
         let transition_counts = (0..n).map(|i| f[i][..n].to_vec()).collect();
-        let warnings: Vec<String> = self.notes.clone();
+        let mut warnings: Vec<String> = self.notes.clone();
+        if self.tap_gaps > 0 {
+            warnings.push(format!(
+                "the dongle dropped crank teeth {} time(s) (the host read too slowly): the monitor resynchronised; not taken as an engine stop",
+                self.tap_gaps
+            ));
+        }
         let (judged, misfires) = self.detector.counts();
         let (status, pi, rate, counts, cycles, sync_losses) = match &self.last {
             None => (
                 if self.events == 0 {
                     "waiting for tooth events".to_string()
+                } else if self.detector.monitor().status() == Status::NoPhase {
+                    self.no_phase_words().to_string()
                 } else {
                     "searching for the crank reference".to_string()
                 },
@@ -431,12 +467,7 @@ impl HostMonitor {
             Some(s) => {
                 let status = match s.status {
                     Status::Searching => "searching for the crank reference".to_string(),
-                    Status::NoPhase if self.phase_edges == 0 => {
-                        "no phase: no cam or igniter edge from the source yet, the 720-degree phase is unknown".to_string()
-                    }
-                    Status::NoPhase => {
-                        "no phase yet: waiting for the next cam or igniter edge".to_string()
-                    }
+                    Status::NoPhase => self.no_phase_words().to_string(),
                     Status::Learning => format!(
                         "learning the healthy reference (first {} cycles)",
                         super::engine::LEARN_CYCLES
@@ -530,6 +561,273 @@ mod tests {
             }
         }
         m.view()
+    }
+
+    /// `healthy` cycles, then `faulty` cycles with cylinder 3 misfiring 30 %, at 800 rpm,
+    /// as one monotonic event stream (the second part starts 2 ms after the first ends).
+    fn events(healthy: u64, faulty: u64) -> Vec<ToothEvent> {
+        let setup = EngineSetup::sim_car();
+        let cfg = EngineConfig::new(FiringOrder::parse("1-3-4-2").unwrap(), setup.wheel, 800.0);
+        let mut out = SimOutput::default();
+        Simulator::new(cfg.clone())
+            .unwrap()
+            .run_cycles(healthy, &mut out);
+        let mut evs = std::mem::take(&mut out.events);
+        let mut faulty_cfg = cfg;
+        faulty_cfg.set_fault(
+            3,
+            CylinderFault {
+                misfire_probability: 0.3,
+                gain: 1.0,
+            },
+        );
+        Simulator::new(faulty_cfg)
+            .unwrap()
+            .run_cycles(faulty, &mut out);
+        append(&mut evs, out.events, 2_000_000);
+        evs
+    }
+
+    /// Append `more` to `evs`, its first event `gap_ns` after the last of `evs`.
+    fn append(evs: &mut Vec<ToothEvent>, more: Vec<ToothEvent>, gap_ns: u64) {
+        let last = evs.last().map_or(0, |e| e.time_ns);
+        let first = more.first().map_or(0, |e| e.time_ns);
+        evs.extend(more.into_iter().map(|e| ToothEvent {
+            time_ns: e.time_ns - first + last + gap_ns,
+            channel: e.channel,
+        }));
+    }
+
+    /// The events as the dongle's `OBKT` lines: 32-bit microsecond times, running
+    /// counters per channel (the counter starts at `crank_from`).
+    fn tap_lines(evs: &[ToothEvent], crank_from: u16) -> Vec<TapLine> {
+        let (mut crank, mut cam) = (crank_from, 0u16);
+        evs.iter()
+            .map(|e| {
+                let time_low = (e.time_ns / 1000) as u32;
+                match e.channel {
+                    Channel::Crank => {
+                        crank = crank.wrapping_add(1);
+                        TapLine::Tooth {
+                            time_low,
+                            tooth: crank.wrapping_sub(1),
+                        }
+                    }
+                    Channel::Cam => {
+                        cam = cam.wrapping_add(1);
+                        TapLine::Cam {
+                            time_low,
+                            edge: cam.wrapping_sub(1),
+                        }
+                    }
+                    Channel::Ignition(cylinder) => TapLine::Ignition { time_low, cylinder },
+                }
+            })
+            .collect()
+    }
+
+    fn monitor() -> HostMonitor {
+        HostMonitor::new(&EngineSetup::sim_car(), "test".into(), Vec::new()).unwrap()
+    }
+
+    /// Crank teeth alone leave the phase unknown; the same stream with its cam lines, on
+    /// the teeth's time line (32-bit microseconds, past a counter wrap), runs and names
+    /// cylinder 3.
+    #[test]
+    fn tap_cam_lines_give_the_phase() {
+        let evs = events(400, 800);
+        assert!(evs.iter().any(|e| e.channel == Channel::Cam));
+        // Start 10 s before the 32-bit microsecond counter wraps.
+        let shift = (u64::from(u32::MAX) - 10_000_000) * 1000;
+        let shifted: Vec<ToothEvent> = evs
+            .iter()
+            .map(|e| ToothEvent {
+                time_ns: e.time_ns + shift,
+                channel: e.channel,
+            })
+            .collect();
+        let lines = tap_lines(&shifted, 0);
+        let mut teeth_only = monitor();
+        for l in lines.iter().filter(|l| matches!(l, TapLine::Tooth { .. })) {
+            teeth_only.push_tap_line(l);
+        }
+        let v = teeth_only.view();
+        assert!(v.status.starts_with("no phase"), "{}", v.status);
+        assert!(v.limiting_probability.is_empty());
+        assert_eq!(teeth_only.phase_edges(), 0);
+
+        let mut m = monitor();
+        for l in &lines {
+            m.push_tap_line(l);
+        }
+        // A monitor line and igniter pulses of cylinders the engine lacks change nothing.
+        m.push_tap_line(&TapLine::Ignition {
+            time_low: 1,
+            cylinder: 9,
+        });
+        let v = m.view();
+        assert!(v.status.starts_with("running"), "{}", v.status);
+        assert_eq!(m.trips_ended(), 0, "the counter wrap is no engine stop");
+        // The wrap of the 32-bit time changes nothing: the same stream from time 0 gives
+        // the same counts (and the one sync loss at the splice of the two simulator runs).
+        let mut unshifted = monitor();
+        for e in &evs {
+            unshifted.push(*e);
+        }
+        let u = unshifted.view();
+        assert_eq!(u.misfire_counts, v.misfire_counts);
+        assert_eq!(u.sync_losses, v.sync_losses);
+        assert!(v.sync_losses <= 1, "{v:?}");
+        assert!(m.phase_edges() >= 1100, "{}", m.phase_edges());
+        let best = (0..4)
+            .max_by(|&a, &b| v.limiting_probability[a].total_cmp(&v.limiting_probability[b]))
+            .unwrap();
+        assert_eq!(best, 2, "{v:?}");
+        assert!(v.limiting_probability[2] > v.threshold, "{v:?}");
+    }
+
+    /// Igniter pulses instead of a cam edge also give the phase.
+    #[test]
+    fn tap_igniter_lines_give_the_phase() {
+        let evs = events(300, 0);
+        // An igniter pulse of cylinder 1 where the simulator put its cam edge.
+        let lines: Vec<TapLine> = tap_lines(&evs, 0)
+            .into_iter()
+            .map(|l| match l {
+                TapLine::Cam { time_low, .. } => TapLine::Ignition {
+                    time_low,
+                    cylinder: 1,
+                },
+                l => l,
+            })
+            .collect();
+        let mut m = monitor();
+        for l in &lines {
+            m.push_tap_line(l);
+        }
+        let v = m.view();
+        assert!(m.phase_edges() > 250, "{}", m.phase_edges());
+        assert!(!v.status.starts_with("no phase"), "{}", v.status);
+        assert!(v.cycles > 250, "{v:?}");
+    }
+
+    /// One long drive: the code reaches pending and stays there, however long it runs
+    /// (obdkit does not invent a second driving cycle), and the screen says why.
+    #[test]
+    fn one_driving_cycle_never_confirms() {
+        let mut m = monitor();
+        for e in events(400, 2000) {
+            m.push(e);
+        }
+        let r = m.view().regulation.unwrap();
+        assert_eq!(r.cylinders[2].code, CodeState::Pending, "{r:?}");
+        assert_eq!(r.trip, 1);
+        assert!(
+            r.trip_note.contains("next driving cycle"),
+            "{}",
+            r.trip_note
+        );
+        assert!(
+            r.trip_note.contains("stop the engine, restart it"),
+            "{}",
+            r.trip_note
+        );
+    }
+
+    /// The engine stops (no teeth for 3 s) and starts again: a new driving cycle, and the
+    /// misfire seen again in it confirms P0303. A 1.5 s gap is no stop; nor is a gap in the
+    /// tap whose crank counter jumped (teeth the dongle dropped).
+    #[test]
+    fn an_engine_stop_ends_the_driving_cycle_and_the_next_one_confirms() {
+        // Trip 1: healthy, then cylinder 3 misfiring until a 1000-revolution window closed.
+        let first = events(400, 600);
+        // After the restart: the engine warms up healthy, then misfires again. (The
+        // detector of `crates/misfire` stops counting a constant misfire after about 350
+        // faulty cycles, see `chain_counts_and_windows_agree`; the healthy stretch between
+        // keeps each misfiring stretch inside what it counts.)
+        let second = events(300, 700);
+
+        // Through the tap, with the running counter continuous across the gaps.
+        let mut m = monitor();
+        let mut evs = first.clone();
+        let n = evs.len();
+        append(&mut evs, events(20, 0), 1_500_000_000);
+        for l in tap_lines(&evs, 0) {
+            m.push_tap_line(&l);
+        }
+        let r = m.regulation();
+        assert_eq!(m.trips_ended(), 0, "1.5 s is no stop");
+        assert_eq!(r.cylinders[2].code, CodeState::Pending, "{r:?}");
+        let n_before = evs.len();
+        append(&mut evs, second.clone(), 3_000_000_000);
+        for l in &tap_lines(&evs, 0)[n_before..] {
+            m.push_tap_line(l);
+        }
+        let v = m.view();
+        let r = v.regulation.as_ref().unwrap();
+        assert_eq!(m.trips_ended(), 1, "{r:?}");
+        assert_eq!(r.trip, 2);
+        assert!(
+            r.trip_note.contains("the engine stopped"),
+            "{}",
+            r.trip_note
+        );
+        assert_eq!(r.cylinders[2].code, CodeState::Confirmed, "{r:?}");
+        assert!(r.mil_on, "{r:?}");
+        assert_eq!(r.cylinders[0].code, CodeState::Clear, "{r:?}");
+        assert!(
+            r.trip_note.contains("detected in two driving cycles"),
+            "{}",
+            r.trip_note
+        );
+
+        // The same 3 s gap with the crank counter jumping: dropped lines, no new cycle.
+        let mut m = monitor();
+        let mut evs = first;
+        append(&mut evs, second, 3_000_000_000);
+        let mut lines = tap_lines(&evs[..n], 0);
+        let crank_before = lines
+            .iter()
+            .filter(|l| matches!(l, TapLine::Tooth { .. }))
+            .count() as u16;
+        lines.extend(tap_lines(&evs[n..], crank_before.wrapping_add(5_000)));
+        for l in &lines {
+            m.push_tap_line(l);
+        }
+        let v = m.view();
+        assert_eq!(m.trips_ended(), 0);
+        assert_eq!(m.tap_gaps(), 1);
+        assert!(
+            v.warnings.iter().any(|w| w.contains("dropped crank teeth")),
+            "{v:?}"
+        );
+        let r = v.regulation.unwrap();
+        assert_ne!(r.cylinders[2].code, CodeState::Confirmed, "{r:?}");
+        assert_eq!(r.trip, 1);
+    }
+
+    /// A tooth file replayed to its end ends the driving cycle, once.
+    #[test]
+    fn a_file_end_ends_the_driving_cycle() {
+        let src = super::super::file::FileReplay::new("t.csv".into(), events(50, 0), 1e6);
+        let mut feed = super::super::source::MisfireFeed::new(Box::new(src), monitor());
+        let t0 = std::time::Instant::now();
+        feed.poll(None, t0);
+        assert_eq!(
+            feed.monitor().trips_ended(),
+            0,
+            "the first poll gives the first event"
+        );
+        feed.poll(None, t0 + std::time::Duration::from_secs(1));
+        feed.poll(None, t0 + std::time::Duration::from_secs(2));
+        assert_eq!(feed.monitor().trips_ended(), 1);
+        let r = feed.view().regulation.unwrap();
+        assert_eq!(r.trip, 2);
+        assert!(
+            r.trip_note.contains("replayed to its end"),
+            "{}",
+            r.trip_note
+        );
     }
 
     #[test]

@@ -110,7 +110,8 @@ impl MisfireFeed {
         // The source's own end (a file replayed to its end) ends the driving cycle, once.
         if !self.ended && self.source.finished() {
             self.ended = true;
-            self.monitor.end_trip("the tooth file was replayed to its end");
+            self.monitor
+                .end_trip("the tooth file was replayed to its end");
         }
     }
 
@@ -207,7 +208,8 @@ impl FeedSpec {
             }
             FeedSpec::Tap { host, port } => {
                 let src = super::tap::open_tcp(host, *port)?;
-                let monitor = HostMonitor::new(&EngineSetup::sim_car(), src.describe(), Vec::new())?;
+                let monitor =
+                    HostMonitor::new(&EngineSetup::sim_car(), src.describe(), Vec::new())?;
                 Ok(MisfireFeed::new(Box::new(src), monitor))
             }
         }
