@@ -77,7 +77,61 @@ fn recorded_session_replays_exchanges_values_and_misfire() {
     assert_eq!(m.misfire_counts, common::misfire().misfire_counts);
     assert_eq!(m.transition_counts, common::misfire().transition_counts);
     assert!(m.source.contains("test fixture"), "{}", m.source);
+    // Format version 2: the regulation view comes back whole.
+    assert_eq!(m.regulation, common::misfire().regulation);
     let _ = std::fs::remove_file(path);
+}
+
+fn screen(view: obdkit::vehicle::MisfireView) -> String {
+    use obdkit::app::{App, Tab};
+    use ratatui::Terminal;
+    use ratatui::backend::TestBackend;
+    use obdkit::worker::Event;
+    let mut app = App::new(obdkit::device::list::fixed_choices(), None);
+    app.start_with("sim".parse().unwrap());
+    app.apply(Event::Connected(common::identity()));
+    let _ = app.select(Tab::Misfire);
+    app.apply(Event::Misfire(Ok(view)));
+    let mut t = Terminal::new(TestBackend::new(120, 40)).unwrap();
+    t.draw(|f| app.render(f)).unwrap();
+    let buf = t.backend().buffer().clone();
+    (0..40)
+        .map(|y| (0..120).map(|x| buf[(x, y)].symbol()).collect::<String>())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn a_replayed_session_shows_the_recorded_regulation_view() {
+    let path = tmp("regulation.obdrec");
+    record_session(&path);
+    let mut r = ReplayCar::open(&path, Pacing::Instant).unwrap();
+    let text = screen(r.misfire().unwrap());
+    assert!(
+        text.contains("regulation: P0303 pending; MIL blinking; counting"),
+        "{text}"
+    );
+    assert!(text.contains("driving cycle 1 of this session"), "{text}");
+    // The window columns: cylinder 3's 1000-revolution count and rate.
+    assert!(text.contains("140 28.0%"), "{text}");
+    let _ = std::fs::remove_file(path);
+}
+
+/// A recording written by the version-1 recorder (before the regulation view was
+/// recorded; `crates/session-log/tests/data/v1-misfire.obdrec`) still replays: the
+/// probabilities and counts, and no regulation line.
+#[test]
+fn a_version_1_recording_replays_without_a_regulation_view() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../crates/session-log/tests/data/v1-misfire.obdrec");
+    let mut r = ReplayCar::open(&path, Pacing::Instant).unwrap();
+    let m = r.misfire().unwrap();
+    assert_eq!(m.misfire_counts, vec![0, 1, 63, 0]);
+    assert_eq!(m.regulation, None);
+    assert_eq!(m.ecu_counts, vec![Some(0), Some(0), Some(37), Some(0)]);
+    let text = screen(m);
+    assert!(text.contains("cylinder 3: misfire likely"), "{text}");
+    assert!(!text.contains("regulation:"), "{text}");
 }
 
 #[test]

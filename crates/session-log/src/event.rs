@@ -2,7 +2,7 @@
 //! (see `docs/session-recording.md`).
 //!
 //! ```text
-//! {"kind":"header","format":"obdkit-session","version":1,"obdkit":"0.1.0","started":"2026-12-12T15:19:27.000Z","started_unix_ms":1796829567000,"device":"elm327:/dev/ttyUSB0","protocol":"ISO 15765-4 CAN 11/500","framing":"can"}
+//! {"kind":"header","format":"obdkit-session","version":2,"obdkit":"0.1.0","started":"2026-12-12T15:19:27.000Z","started_unix_ms":1796829567000,"device":"elm327:/dev/ttyUSB0","protocol":"ISO 15765-4 CAN 11/500","framing":"can"}
 //! {"kind":"request","t_us":1200,"seq":1,"data":"010C"}
 //! {"kind":"response","t_us":48200,"seq":1,"latency_us":47000,"replies":[{"ecu":"7E8","data":"410C1AF8"}]}
 //! {"kind":"response","t_us":98000,"seq":2,"latency_us":50000,"error":{"type":"no_response"}}
@@ -18,8 +18,12 @@ use crate::hex::HexBytes;
 /// The value of the header's `format` field.
 pub const FORMAT: &str = "obdkit-session";
 
-/// The format version this crate writes and reads.
-pub const VERSION: u32 = 1;
+/// The format version this crate writes; it reads this and every earlier one.
+///
+/// - 1: the first format.
+/// - 2: `misfire` lines may carry `regulation` ([`crate::RegulationSnapshot`]). A version-1
+///   file has no such field and reads as before (no regulation view).
+pub const VERSION: u32 = 2;
 
 /// The first line of a recording session (a file appended to several times holds several
 /// sessions, each starting with its header; `t_us` counts from the latest header).
@@ -241,6 +245,10 @@ pub struct MisfireSnapshot {
     /// The ECU's own Mode 06 misfire counts (MIDs A2-AD), cylinder 1 first, if read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ecu_counts: Option<Vec<u64>>,
+    /// The regulation view (windows, codes, MIL, early warnings, gate, driving cycle), if
+    /// the monitor had one (format version 2; absent in version 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regulation: Option<crate::RegulationSnapshot>,
 }
 
 /// A free-text note (user action, "clear DTCs confirmed", connect progress).

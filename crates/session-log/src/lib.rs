@@ -50,6 +50,7 @@ mod nullable;
 pub mod reader;
 pub mod recorder;
 pub mod recording_transport;
+pub mod regulation;
 pub mod replay;
 
 pub use clock::{Clock, ManualClock, SystemClock};
@@ -57,4 +58,5 @@ pub use event::{Event, Header, MisfireSnapshot};
 pub use reader::{Exchange, ReadError, Recording, Session, SkippedLine};
 pub use recorder::{Pending, Recorder, RecorderHealth, SessionInfo};
 pub use recording_transport::RecordingTransport;
+pub use regulation::{RecordedCode, RecordedCylinder, RegulationSnapshot};
 pub use replay::{Pacing, ReplayError, ReplayTransport};

@@ -392,12 +392,12 @@ mod tests {
             err(&text(&[&other])),
             ReadError::NotARecording { line: 1 }
         ));
-        let v2 = HEADER.replace("\"version\":1", "\"version\":2");
+        let v3 = HEADER.replace("\"version\":1", "\"version\":3");
         assert!(matches!(
-            err(&text(&[&v2])),
+            err(&text(&[&v3])),
             ReadError::UnsupportedVersion {
                 line: 1,
-                version: 2
+                version: 3
             }
         ));
         match err(&text(&[HEADER, "{not json", REQ1])) {

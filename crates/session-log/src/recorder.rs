@@ -330,7 +330,7 @@ mod tests {
         let text = String::from_utf8(sink.buf.lock().unwrap().clone()).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 3);
-        assert!(lines[0].starts_with(r#"{"kind":"header","format":"obdkit-session","version":1,"#));
+        assert!(lines[0].starts_with(r#"{"kind":"header","format":"obdkit-session","version":2,"#));
         assert!(lines[0].contains(r#""started":"2027-01-03T15:19:27.000Z""#));
         assert!(lines[0].contains(r#""framing":"can""#));
         assert_eq!(

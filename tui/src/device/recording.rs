@@ -93,6 +93,77 @@ pub fn snapshot(v: &crate::vehicle::MisfireView) -> session_log::MisfireSnapshot
                     .collect()
             })
             .filter(|c: &Vec<u64>| !c.is_empty()),
+        regulation: v.regulation.as_deref().map(regulation_snapshot),
+    }
+}
+
+fn recorded_code(c: crate::vehicle::CodeState) -> session_log::RecordedCode {
+    use crate::vehicle::CodeState;
+    match c {
+        CodeState::Clear => session_log::RecordedCode::Clear,
+        CodeState::Pending => session_log::RecordedCode::Pending,
+        CodeState::Confirmed => session_log::RecordedCode::Confirmed,
+    }
+}
+
+fn code_state(c: session_log::RecordedCode) -> crate::vehicle::CodeState {
+    use crate::vehicle::CodeState;
+    match c {
+        session_log::RecordedCode::Clear => CodeState::Clear,
+        session_log::RecordedCode::Pending => CodeState::Pending,
+        session_log::RecordedCode::Confirmed => CodeState::Confirmed,
+    }
+}
+
+/// The regulation view as the recording's `regulation` field (format version 2).
+pub fn regulation_snapshot(r: &crate::vehicle::RegulationView) -> session_log::RegulationSnapshot {
+    session_log::RegulationSnapshot {
+        cylinders: r
+            .cylinders
+            .iter()
+            .map(|c| session_log::RecordedCylinder {
+                misfires_200: c.misfires_200,
+                rate_200: c.rate_200,
+                misfires_1000: c.misfires_1000,
+                rate_1000: c.rate_1000,
+                code: recorded_code(c.code),
+                early_warning: c.early_warning,
+            })
+            .collect(),
+        revs_200: r.revs_200,
+        revs_1000: r.revs_1000,
+        multiple: recorded_code(r.multiple),
+        mil_on: r.mil_on,
+        mil_blinking: r.mil_blinking,
+        gate: r.gate.clone(),
+        trip: r.trip,
+        trip_note: r.trip_note.clone(),
+    }
+}
+
+/// A recorded regulation view back as the screen's (`replay:FILE`).
+pub fn regulation_view(r: &session_log::RegulationSnapshot) -> crate::vehicle::RegulationView {
+    crate::vehicle::RegulationView {
+        cylinders: r
+            .cylinders
+            .iter()
+            .map(|c| crate::vehicle::CylinderRegulation {
+                misfires_200: c.misfires_200,
+                rate_200: c.rate_200,
+                misfires_1000: c.misfires_1000,
+                rate_1000: c.rate_1000,
+                code: code_state(c.code),
+                early_warning: c.early_warning,
+            })
+            .collect(),
+        revs_200: r.revs_200,
+        revs_1000: r.revs_1000,
+        multiple: code_state(r.multiple),
+        mil_on: r.mil_on,
+        mil_blinking: r.mil_blinking,
+        gate: r.gate.clone(),
+        trip: r.trip,
+        trip_note: r.trip_note.clone(),
     }
 }
 
@@ -133,6 +204,8 @@ pub fn view(s: &session_log::MisfireSnapshot) -> crate::vehicle::MisfireView {
                     .collect()
             })
             .unwrap_or_default(),
+        // Format version 2 records the regulation view; a version-1 recording has none.
+        regulation: s.regulation.as_ref().map(|r| Box::new(regulation_view(r))),
         ..Default::default()
     }
 }
