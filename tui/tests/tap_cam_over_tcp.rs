@@ -113,6 +113,7 @@ fn the_dongle_tap_with_its_cam_line_gives_the_misfire_screen_phase_and_cylinder_
     }
     let v = last.expect("no misfire view from the tap");
     let text = lines(&app, 120, 40);
+    capture("misfire-live-tap", &text);
     eprintln!(
         "{text}\nfirst phased view at cycle {first_phased:?}; sync losses {}; warnings {:?}; driving cycle {:?}",
         v.sync_losses,
@@ -164,4 +165,15 @@ fn the_dongle_tap_with_its_cam_line_gives_the_misfire_screen_phase_and_cylinder_
     assert_eq!(best, 2, "{:?}", v.misfire_counts);
     w.shutdown();
     server.stop().expect("stop");
+}
+
+/// With `OBDKIT_WRITE_CAPTURES` set, write the screen to `docs/captures/NAME.txt` (the
+/// mechanics' guide's captures).
+fn capture(name: &str, text: &str) {
+    if std::env::var_os("OBDKIT_WRITE_CAPTURES").is_some() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/captures");
+        std::fs::create_dir_all(dir).unwrap();
+        let trimmed: Vec<&str> = text.lines().map(str::trim_end).collect();
+        std::fs::write(format!("{dir}/{name}.txt"), trimmed.join("\n") + "\n").unwrap();
+    }
 }
