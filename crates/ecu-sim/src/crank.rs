@@ -1,7 +1,8 @@
 //! The simulated crank: `engine-sim`'s hybrid engine model (thesis chapter 5) run at the
 //! car's operating point with the scenario's cylinder faults, its tone-wheel tooth events fed
-//! to a real `misfire::Monitor` (thesis chapter 6), whose per-cycle verdicts are what the
-//! engine ECU counts for Mode 06 and the misfire DTCs.
+//! to a real `misfire::Monitor` (thesis chapter 6), whose per-cycle verdicts, as
+//! per-combustion-event flags ([`CycleVerdict::events`]), drive the engine ECU's
+//! `misfire::RegulationMonitor` (Mode 06 and the misfire DTCs, [`crate::car`]).
 //!
 //! How the operating point is followed cheaply: the car's rpm is mapped to geometric bins
 //! [`RPM_BIN_RATIO`] apart (with hysteresis), its calculated load to [`LOAD_LEVELS`], and
@@ -23,8 +24,10 @@
 //! reference whenever the operating point changes (it re-synchronises within two cycles).
 //!
 //! The reference and the count threshold come from a calibration of each operating point
-//! (rpm bin, load level) on the healthy model with the car's own wheel, built the first time
-//! the car reaches that point (as an ECU's misfire calibration maps are rpm x load tables):
+//! (rpm bin, load level) on the healthy model with the car's own wheel, computed the first
+//! time any car of that seed reaches that band in the process, or ahead of time on a
+//! real-time clock ([`crate::calibration_cache`]; as an ECU's misfire calibration maps are
+//! rpm x load tables):
 //! [`LEARN_CYCLES`] healthy cycles give the per-cylinder mean peak (Eq 6.8's reference
 //! "tuned offline on a healthy engine") and the largest speed loss a healthy engine shows
 //! there; the threshold is [`THRESHOLD_MARGIN`] times that loss. (A reference learned once on
@@ -32,14 +35,18 @@
 //! the per-cylinder bias is not proportional to speed, and a healthy engine then piles its
 //! states on cylinders 1 and 4.)
 //!
-//! What counts as a misfire (`misfire::detector`'s per-combustion-event classifier is not
-//! wired in yet): a cycle whose
+//! What counts as a misfire (`misfire::Detector`'s per-combustion-event classifier was tried
+//! here and is not wired in, see `docs/conformance-vehicle.md`): a cycle whose
 //! Eq 6.9 state cylinder `s` has a speed loss `r_s - mean(r_j, j != s)` (Eq 6.8 residuals,
-//! as a fraction of nominal speed) of at least the point's threshold, except that in the
-//! cycle right after a counted misfire a cylinder firing *before* the one that misfired is
-//! not counted (the model's slow pole, about 0.19 s, means the crank is still recovering
-//! there; without this rule cylinder 1 collects about a third of cylinder 3's misfires). At
-//! most one misfire is counted per cycle. Above about 1500 rpm the misfire signal on this
+//! as a fraction of nominal speed) of at least the point's threshold, and whose residual
+//! exceeds the residual of the stroke fired just before it by at least [`DROP_FRACTION`] of
+//! that loss (a fresh drop), except that in the cycle right after a counted misfire a
+//! cylinder firing *before* the one that misfired is not counted. Both rules reject the
+//! crank's recovery: the model's slow pole (about 0.19 s) keeps the crank slow for two to
+//! three cycles at 1500 rpm, and in those cycles the first cylinder (1) is the slowest
+//! relative to the others; without them cylinder 1 collected a third to all as many counts
+//! as cylinder 3 in `misfire3` (P0300 and P0301 under the 90 % / 10 % rule), with them
+//! about a tenth. At most one misfire is counted per cycle. Above about 1500 rpm the misfire signal on this
 //! model is below the healthy noise, so the threshold is rarely crossed there: the counts
 //! come mostly from idle and low-speed driving, as with a real monitor's reduced detection
 //! at high speed and light load.
@@ -58,6 +65,7 @@ use misfire::{
     Wheel,
 };
 
+use crate::calibration_cache;
 use crate::scenario::{MISFIRE3_ONSET_S, Scenario};
 use crate::vehicle::CYLINDERS;
 
@@ -93,15 +101,22 @@ pub const LEARN_CYCLES: u32 = 150;
 pub const THRESHOLD_MARGIN: f64 = 1.3;
 /// Lowest count threshold, fraction of nominal crank speed.
 pub const MIN_THRESHOLD: f64 = 0.001;
+/// A counted misfire must be a fresh drop: the state cylinder's residual exceeds the
+/// residual of the stroke fired just before it (the previous cylinder in firing order, in
+/// the previous cycle for the first) by at least this fraction of its speed loss. The
+/// crank's recovery after a misfire lasts two to three cycles at 1500 rpm (the model's slow
+/// pole, about 0.19 s); during it the first cylinder of each cycle is the slowest, but it is
+/// faster than the stroke before it, so it is not counted.
+pub const DROP_FRACTION: f64 = 0.5;
 /// Tooth events kept for [`CrankSim::drain_events`] (about 230 engine cycles).
 pub const RECENT_CAPACITY: usize = 16_384;
 
 /// One operating point: rpm bin, load level, misfire-probability step of cylinder 3.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct Point {
-    rpm_bin: i32,
-    load: u8,
-    fault: u8,
+pub(crate) struct Point {
+    pub(crate) rpm_bin: i32,
+    pub(crate) load: u8,
+    pub(crate) fault: u8,
 }
 
 impl Point {
@@ -122,8 +137,8 @@ struct Cached {
 }
 
 /// Per-operating-point calibration from the healthy model.
-#[derive(Clone, Copy, Debug)]
-struct Calib {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Calib {
     /// Mean healthy peak of each cylinder / nominal speed.
     ratios: [f64; CYLINDERS],
     /// Count threshold on the speed loss, fraction of nominal speed.
@@ -163,6 +178,18 @@ pub struct CycleVerdict {
     pub misfire: Option<u8>,
 }
 
+impl CycleVerdict {
+    /// The cycle as the per-combustion-event flags `misfire::RegulationMonitor::on_event`
+    /// counts (issue 3 item 3: windows of judged combustion events, `N / 2` per revolution):
+    /// one `(cylinder, misfire)` per cylinder in firing order, the flagged cylinder's event
+    /// a misfire, the others judged healthy.
+    pub fn events(self) -> impl Iterator<Item = (u8, bool)> {
+        FIRING_ORDER
+            .into_iter()
+            .map(move |c| (c, self.misfire == Some(c)))
+    }
+}
+
 /// A snapshot of the crank monitor's results for a misfire screen.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct MisfireStatus {
@@ -191,6 +218,8 @@ pub struct CrankSim {
     monitor: Option<Monitor<CYLINDERS>>,
     calibrations: HashMap<(i32, u8), Calib>,
     last_misfire: Option<usize>,
+    /// The previous evaluated cycle: its index and residuals.
+    prev_cycle: Option<(u32, [i64; CYLINDERS])>,
     markov: MarkovCounters<CYLINDERS>,
     all_states: MarkovCounters<CYLINDERS>,
     flagged: [u64; CYLINDERS],
@@ -213,6 +242,68 @@ pub fn misfire3_probability(scenario: Scenario, t: f64) -> f64 {
     }
 }
 
+/// The engine model of operating point `p` for the car of `seed` (its tone wheel).
+fn engine_config(seed: u64, p: Point) -> Option<EngineConfig> {
+    let order = FiringOrder::new(FIRING_ORDER.to_vec()).ok()?;
+    let mut cfg = EngineConfig::new(order, WHEEL, p.rpm());
+    cfg.load = LOAD_LEVELS[usize::from(p.load)];
+    cfg.max_step_deg = MAX_STEP_DEG;
+    cfg.tdc_offset_deg = TDC_OFFSET_DEG;
+    cfg.seed = seed;
+    cfg.set_fault(
+        3,
+        CylinderFault {
+            misfire_probability: (f64::from(p.fault) * FAULT_STEP).min(1.0),
+            gain: 1.0,
+        },
+    );
+    Some(cfg)
+}
+
+/// Calibration of operating point `p` (rpm bin and load; the same wheel) on the healthy
+/// model at that point: the per-cylinder mean peak over [`LEARN_CYCLES`] cycles divided
+/// by the nominal crank speed (Eq 6.8's reference "tuned offline on a healthy engine"),
+/// then the largest speed loss those healthy cycles show with that reference.
+pub(crate) fn calibrate(seed: u64, p: Point) -> Option<Calib> {
+    let healthy = Point { fault: 0, ..p };
+    let mut sim = Simulator::new(engine_config(seed, healthy)?).ok()?;
+    let mut out = SimOutput::default();
+    sim.run_cycles(u64::from(LEARN_CYCLES) + 3, &mut out);
+    let mut m = Monitor::new(monitor_config(Reference::Uniform)).ok()?;
+    let nominal = p.nominal_mdeg_s();
+    let (mut sum, mut n) = ([0.0; CYLINDERS], 0u32);
+    for e in &out.events {
+        if let Some(obs) = m.handle(*e).cycle {
+            if obs.peaks.iter().all(|&x| x > 0) {
+                for (s, &x) in sum.iter_mut().zip(&obs.peaks) {
+                    *s += f64::from(x) / nominal;
+                }
+                n += 1;
+            }
+        }
+    }
+    if n == 0 {
+        return None;
+    }
+    let ratios = sum.map(|s| s / f64::from(n));
+    let mut m = Monitor::new(monitor_config(fixed(ratios, nominal))).ok()?;
+    let mut worst = 0.0f64;
+    for e in &out.events {
+        if let Some((_, loss)) = m
+            .handle(*e)
+            .cycle
+            .as_ref()
+            .and_then(|o| loss_of(o, nominal))
+        {
+            worst = worst.max(loss);
+        }
+    }
+    Some(Calib {
+        ratios,
+        threshold: (THRESHOLD_MARGIN * worst).max(MIN_THRESHOLD),
+    })
+}
+
 fn monitor_config(reference: Reference<CYLINDERS>) -> MonitorConfig<CYLINDERS> {
     let mut c = MonitorConfig::new(CYLINDERS as u8, WHEEL, (TDC_OFFSET_DEG * 1000.0) as u32)
         .with_firing_order(&FIRING_ORDER);
@@ -233,6 +324,7 @@ impl CrankSim {
             monitor: None,
             calibrations: HashMap::new(),
             last_misfire: None,
+            prev_cycle: None,
             markov: MarkovCounters::new(CYLINDERS as u8, true),
             all_states: MarkovCounters::new(CYLINDERS as u8, true),
             flagged: [0; CYLINDERS],
@@ -269,25 +361,8 @@ impl CrankSim {
         }
     }
 
-    fn config(&self, p: Point) -> Option<EngineConfig> {
-        let order = FiringOrder::new(FIRING_ORDER.to_vec()).ok()?;
-        let mut cfg = EngineConfig::new(order, WHEEL, p.rpm());
-        cfg.load = LOAD_LEVELS[usize::from(p.load)];
-        cfg.max_step_deg = MAX_STEP_DEG;
-        cfg.tdc_offset_deg = TDC_OFFSET_DEG;
-        cfg.seed = self.seed;
-        cfg.set_fault(
-            3,
-            CylinderFault {
-                misfire_probability: (f64::from(p.fault) * FAULT_STEP).min(1.0),
-                gain: 1.0,
-            },
-        );
-        Some(cfg)
-    }
-
     fn build(&self, p: Point) -> Option<Cached> {
-        let mut sim = Simulator::new(self.config(p)?).ok()?;
+        let mut sim = Simulator::new(engine_config(self.seed, p)?).ok()?;
         // One cycle to reach the cycle boundary every later call ends on.
         let mut warm = SimOutput::default();
         sim.run_cycles(1, &mut warm);
@@ -295,54 +370,10 @@ impl CrankSim {
         Some(Cached { sim, last_local_ns })
     }
 
-    /// Calibration of operating point `p` (rpm bin and load; the same wheel) on the healthy
-    /// model at that point: the per-cylinder mean peak over [`LEARN_CYCLES`] cycles divided
-    /// by the nominal crank speed (Eq 6.8's reference "tuned offline on a healthy engine"),
-    /// then the largest speed loss those healthy cycles show with that reference.
-    fn calibrate(&self, p: Point) -> Option<Calib> {
-        let healthy = Point { fault: 0, ..p };
-        let mut sim = Simulator::new(self.config(healthy)?).ok()?;
-        let mut out = SimOutput::default();
-        sim.run_cycles(u64::from(LEARN_CYCLES) + 3, &mut out);
-        let mut m = Monitor::new(monitor_config(Reference::Uniform)).ok()?;
-        let nominal = p.nominal_mdeg_s();
-        let (mut sum, mut n) = ([0.0; CYLINDERS], 0u32);
-        for e in &out.events {
-            if let Some(obs) = m.handle(*e).cycle {
-                if obs.peaks.iter().all(|&x| x > 0) {
-                    for (s, &x) in sum.iter_mut().zip(&obs.peaks) {
-                        *s += f64::from(x) / nominal;
-                    }
-                    n += 1;
-                }
-            }
-        }
-        if n == 0 {
-            return None;
-        }
-        let ratios = sum.map(|s| s / f64::from(n));
-        let mut m = Monitor::new(monitor_config(fixed(ratios, nominal))).ok()?;
-        let mut worst = 0.0f64;
-        for e in &out.events {
-            if let Some((_, loss)) = m
-                .handle(*e)
-                .cycle
-                .as_ref()
-                .and_then(|o| loss_of(o, nominal))
-            {
-                worst = worst.max(loss);
-            }
-        }
-        Some(Calib {
-            ratios,
-            threshold: (THRESHOLD_MARGIN * worst).max(MIN_THRESHOLD),
-        })
-    }
-
     fn new_monitor(&mut self, p: Point) {
         let key = (p.rpm_bin, p.load);
         if !self.calibrations.contains_key(&key) {
-            if let Some(c) = self.calibrate(p) {
+            if let Some(c) = calibration_cache::get_or_compute(self.seed, p) {
                 self.calibrations.insert(key, c);
             }
         }
@@ -353,6 +384,7 @@ impl CrankSim {
         self.monitor = Monitor::new(monitor_config(reference)).ok();
         self.all_states.break_chain();
         self.last_misfire = None;
+        self.prev_cycle = None;
     }
 
     /// Make `p` the current operating point, building and calibrating it if new; false if
@@ -460,7 +492,18 @@ impl CrankSim {
         let recovering = self
             .last_misfire
             .is_some_and(|prev| position(i) < position(prev));
-        let misfire = loss >= threshold && !recovering;
+        let nominal = p.nominal_mdeg_s();
+        let pos = position(i);
+        let before = if pos > 0 {
+            Some(obs.residual[usize::from(FIRING_ORDER[pos - 1]) - 1])
+        } else {
+            self.prev_cycle
+                .filter(|(k, _)| k.wrapping_add(1) == obs.index)
+                .map(|(_, r)| r[usize::from(FIRING_ORDER[CYLINDERS - 1]) - 1])
+        };
+        let drop = before.map_or(loss, |b| (obs.residual[i] - b) as f64 / nominal);
+        self.prev_cycle = Some((obs.index, obs.residual));
+        let misfire = loss >= threshold && !recovering && drop >= DROP_FRACTION * loss;
         self.last_misfire = misfire.then_some(i);
         if misfire {
             self.flagged[i] += 1;
@@ -618,6 +661,24 @@ mod tests {
         let s = c.status();
         assert_eq!(s.counts, f);
         assert_eq!(s.true_misfires, truth);
+    }
+
+    /// At 1600 rpm (urban driving) the crank stays slow for two to three cycles after a
+    /// misfire; the fresh-drop rule keeps those recovery cycles off cylinder 1, so cylinder
+    /// 3 gets nine tenths of the counts (its P0303 alone under the 90 % / 10 % rule).
+    #[test]
+    fn recovery_after_a_misfire_is_not_counted_on_another_cylinder() {
+        let mut c = CrankSim::new(Scenario::Misfire3, 1);
+        let mut t = MISFIRE3_ONSET_S + MISFIRE3_RAMP_S;
+        while t < MISFIRE3_ONSET_S + MISFIRE3_RAMP_S + 60.0 {
+            c.advance(t, 0.1, 1600.0, 25.0);
+            t += 0.1;
+        }
+        let f = c.flagged();
+        let others = f[0] + f[1] + f[3];
+        assert!(f[2] > 30, "{f:?}");
+        assert!(9 * others <= f[2], "{f:?}");
+        assert!(f[2] <= c.true_misfires()[2], "{f:?}");
     }
 
     #[test]

@@ -6,11 +6,20 @@
 //! only the cycles after `learn_cycles`, so no noise sample of the learning stretch is ever
 //! scored.
 
-use engine_sim::{CombustionEvent, EngineConfig, SimOutput, Simulator};
+use engine_sim::{CombustionEvent, Dynamics, EngineConfig, SimOutput, Simulator};
 use misfire::analysis::{limiting_distribution, transition_matrix};
 use misfire::{
     Channel, Detector, DetectorConfig, MonitorConfig, Profile, ToothEvent, Wheel, regulation,
 };
+
+/// Window shift of the stroke windows on the torque-balance engine, mdeg after each firing
+/// TDC (the thesis model's default is half a window, 90 deg, because its speed trough lags the
+/// TDC). The metric compares the mean speeds of consecutive windows, so each combustion's work
+/// is weighted by a triangle centred on the window boundary; the torque-balance engine's
+/// combustion torque spans 0 - 180 deg after TDC with its peak near 20 deg, and a boundary at
+/// 45 deg keeps the stroke before a misfire from losing a third of it (with 90 deg it did, and
+/// was flagged with it: 86 false events in 2390 at 4000 rpm, 0 with 45 deg).
+pub const TORQUE_BALANCE_WINDOW_SHIFT_MDEG: i32 = 45_000;
 
 /// A detector configuration matching a simulated engine.
 pub fn detector_config(cfg: &EngineConfig) -> DetectorConfig<4> {
@@ -21,6 +30,13 @@ pub fn detector_config(cfg: &EngineConfig) -> DetectorConfig<4> {
         (cfg.tdc_offset_deg * 1000.0).round() as u32,
     )
     .with_firing_order(&order);
+    let mc = match cfg.dynamics {
+        Dynamics::Thesis => mc,
+        Dynamics::TorqueBalance(_) => MonitorConfig {
+            window_shift_mdeg: TORQUE_BALANCE_WINDOW_SHIFT_MDEG,
+            ..mc
+        },
+    };
     DetectorConfig::new(mc)
 }
 
@@ -83,6 +99,12 @@ pub struct Outcome {
     pub emission_windows: Vec<(regulation::CodeSet, bool)>,
     /// First cycle (counted from the start of scoring) at which each cylinder's CUSUM alarmed.
     pub cusum_alarm_cycle: [Option<i64>; 4],
+    /// First cycle (from the start of scoring) at which each cylinder was in continuous
+    /// misfire ([`misfire::continuous`]).
+    pub continuous_cycle: [Option<i64>; 4],
+    /// Events the regulation windows counted (after the detector's hold and any rough-road
+    /// withdrawal), matched to the truth: (cylinder, true misfire, counted as a misfire).
+    pub counted: Vec<(u8, bool, bool)>,
     /// Thesis view: the limiting probability of the monitor's F (Eq 6.17, f64 analysis).
     pub limiting: Vec<f64>,
     /// Thesis view: the largest diagonal element of F (section 6.2.7), 1-based.
@@ -108,6 +130,15 @@ impl Outcome {
         let tp = judged.iter().filter(|e| e.truth && e.flagged).count();
         let fp = judged.iter().filter(|e| !e.truth && e.flagged).count();
         (judged.len(), pos, tp, fp)
+    }
+
+    /// Counted events, true misfires among them, counted true misfires, counted healthy
+    /// events as misfires (what the regulation windows saw).
+    pub fn counted_confusion(&self) -> (usize, usize, usize, usize) {
+        let pos = self.counted.iter().filter(|e| e.1).count();
+        let tp = self.counted.iter().filter(|e| e.1 && e.2).count();
+        let fp = self.counted.iter().filter(|e| !e.1 && e.2).count();
+        (self.counted.len(), pos, tp, fp)
     }
 
     /// Share of events suspended.
@@ -144,6 +175,13 @@ pub fn score(
     score_with(cfg, profile, learn_cycles, cycles, |_| {})
 }
 
+/// What the ECU tells the detector during a scored run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EcuInputs {
+    /// A rough road reported from outside (ABS wheel speeds) for the whole scored run.
+    pub rough_road: bool,
+}
+
 /// [`score`] with the simulated edges altered by `mutate` first (e.g. an electrical glitch).
 pub fn score_with(
     cfg: &EngineConfig,
@@ -152,8 +190,28 @@ pub fn score_with(
     cycles: u64,
     mutate: impl FnOnce(&mut SimOutput),
 ) -> Result<Outcome, String> {
+    score_ecu(
+        cfg,
+        profile,
+        learn_cycles,
+        cycles,
+        mutate,
+        EcuInputs::default(),
+    )
+}
+
+/// [`score_with`] with inputs from the ECU.
+pub fn score_ecu(
+    cfg: &EngineConfig,
+    profile: Profile<4>,
+    learn_cycles: u32,
+    cycles: u64,
+    mutate: impl FnOnce(&mut SimOutput),
+    ecu: EcuInputs,
+) -> Result<Outcome, String> {
     let dc = detector_config(cfg);
     let mut d = Detector::new(dc, Some(profile)).map_err(|e| format!("{e:?}"))?;
+    d.set_rough_road(ecu.rough_road);
     let mut sim = simulate(cfg, u64::from(learn_cycles) + cycles)?;
     mutate(&mut sim);
     let n = cfg.cylinders();
@@ -181,8 +239,14 @@ pub fn score_with(
         ..Outcome::default()
     };
     let mut states = Vec::new();
+    let mut last_cycle = 0i64;
     for &e in &sim.events[start.saturating_sub(40)..] {
         let o = d.handle(e);
+        if let (Some((cyl, mis)), Some(t_ns)) = (o.committed, o.committed_tdc_ns)
+            && let Some(t) = nearest(&by_cyl, cyl, t_ns, tol)
+        {
+            out.counted.push((cyl, t.misfire, mis));
+        }
         if let Some(c) = o.monitor.cycle
             && let Some(s) = c.state
         {
@@ -197,6 +261,7 @@ pub fn score_with(
         if let Some(v) = o.verdict {
             match nearest(&by_cyl, v.cylinder, v.tdc_time_ns, tol) {
                 Some(t) => {
+                    last_cycle = t.cycle - start_cycle;
                     out.events.push(Scored {
                         cylinder: v.cylinder,
                         cycle: t.cycle - start_cycle,
@@ -214,6 +279,12 @@ pub fn score_with(
                     }
                 }
                 None => out.unmatched += 1,
+            }
+        }
+        if let Some(c) = o.continuous {
+            let slot = &mut out.continuous_cycle[usize::from(c) - 1];
+            if slot.is_none() {
+                *slot = Some(last_cycle);
             }
         }
         if let Some(r) = o.regulation

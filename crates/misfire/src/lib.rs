@@ -25,8 +25,10 @@
 #[cfg(any(test, feature = "std"))]
 extern crate std;
 
+pub mod catalyst;
 pub mod classify;
 pub mod config;
+pub mod continuous;
 pub mod cusum;
 pub mod decoder;
 pub mod detector;
@@ -58,7 +60,9 @@ pub use markov::MarkovCounters;
 pub use monitor::{CycleObservation, Monitor, Output, Status, SyncEvent};
 pub use stroke::StrokeObservation;
 
+pub use catalyst::CatalystTable;
 pub use classify::{ClassifierConfig, EventClassifier, EventVerdict, Gate};
+pub use continuous::ContinuousMisfire;
 pub use cusum::{Cusum, CusumConfig};
 pub use detector::{Detector, DetectorConfig, DetectorOutput};
 pub use profile::{Profile, ProfileLearner, Q16_ONE};

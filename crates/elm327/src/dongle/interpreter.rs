@@ -5,7 +5,7 @@
 use heapless::Vec;
 use obd_wire::{CanFrame, CanId, Duration, Instant};
 
-use super::bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame};
+use super::bus::{BusFault, InitStart, ObdBus, RxFrame, TxFrame, TxStatus};
 use super::output::Output;
 use super::settings::Settings;
 use crate::at::{AtCommand, HeaderBytes};
@@ -35,6 +35,18 @@ pub const INIT_TIMEOUT: Duration = Duration::from_secs(5);
 /// `BUS INIT: ...` prints its three dots one at a time while the bus initialises, this far
 /// apart (the last one at the latest when the result comes).
 pub const INIT_DOT_PERIOD: Duration = Duration::from_millis(800);
+/// The interpreter's own bound on a request the bus holds ([`TxStatus::Queued`]) before it
+/// reports it on the line ([`Interpreter::on_request_sent`]): a K-line bus waits for P3
+/// (55 ms, ISO 14230-4 §6) and for a keep-alive exchange in progress (its request bytes,
+/// P2 50 ms per answering ECU, the P2 silence), well under a second. A request still held
+/// then is `NO DATA`.
+pub const QUEUE_TIMEOUT: Duration = Duration::from_secs(1);
+/// The host link's rate at power-on and after `AT Z` (ELM327 data sheet: 38400 baud with
+/// pin 6 high; `AT PP 0C` is not implemented).
+pub const DEFAULT_BAUD: u32 = 38_400;
+/// `AT BRD hh` sets the host link to this clock divided by hh (data sheet: "4000 divided by
+/// the divisor" kbps).
+pub const BRD_CLOCK: u32 = 4_000_000;
 /// Dots of `BUS INIT: ...`.
 const INIT_DOTS: u8 = 3;
 
@@ -63,11 +75,34 @@ struct Request {
     open: Vec<(u32, i16), MAX_OPEN>,
     /// Waiting for [`Interpreter::on_bus_init`] on `protocol`.
     init: Option<InitWait>,
+    /// The bus holds the request ([`TxStatus::Queued`]): the response timeout has not
+    /// started; `deadline` is the [`QUEUE_TIMEOUT`] bound.
+    queued: bool,
+}
+
+/// Where an `AT BRD` handshake is (data sheet, "Using Higher RS232 Baud Rates").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BaudStage {
+    /// `OK` sent at the old rate; the switch waits for it to go out.
+    Switching,
+    /// Switched: the host gets the `BRT` time to switch too (`until`).
+    Settling,
+    /// The ID string went out at the new rate: a CR must come by `until`.
+    AwaitCr,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct BaudTry {
+    stage: BaudStage,
+    /// The rate to go back to when the host does not answer.
+    old: u32,
+    until: Instant,
 }
 
 #[derive(Debug)]
 enum Mode {
     Idle,
+    Baud(BaudTry),
     Request(Request),
     Monitor,
     TapTeeth(Instant),
@@ -88,6 +123,11 @@ pub struct Interpreter {
     active: Option<Protocol>,
     latency: Option<Duration>,
     low_power: bool,
+    /// The host link's rate now.
+    baud: u32,
+    /// A rate change placed in the output: after this many more output bytes, the caller
+    /// switches its UART to the rate.
+    switch: Option<(u32, usize)>,
 }
 
 impl Default for Interpreter {
@@ -120,7 +160,40 @@ impl Interpreter {
             active: None,
             latency: None,
             low_power: false,
+            baud: DEFAULT_BAUD,
+            switch: None,
         }
+    }
+
+    /// The host link's rate the interpreter works at (`AT BRD`).
+    pub fn baud(&self) -> u32 {
+        self.baud
+    }
+
+    /// A host link rate change, once the output before it has been read: the caller lets
+    /// those bytes leave its UART, then sets it to the returned rate and passes the time
+    /// (`AT BRD`'s `BRT` wait starts there; data sheet, "Using Higher RS232 Baud Rates").
+    /// Output read afterwards is at the new rate.
+    pub fn take_baud_change(&mut self, now: Instant) -> Option<u32> {
+        match self.switch {
+            Some((rate, 0)) => {
+                self.switch = None;
+                self.baud = rate;
+                if let Mode::Baud(t) = &mut self.mode {
+                    if t.stage == BaudStage::Switching {
+                        t.stage = BaudStage::Settling;
+                        t.until = now + self.settings.baud_timeout();
+                    }
+                }
+                Some(rate)
+            }
+            _ => None,
+        }
+    }
+
+    /// Places a rate change after the output buffered now.
+    fn schedule_switch(&mut self, rate: u32) {
+        self.switch = Some((rate, self.out.len()));
     }
 
     /// Print the power-on banner (`\r\rELM327 v1.5\r\r>`), as the chip does at reset.
@@ -155,14 +228,26 @@ impl Interpreter {
         core::mem::take(&mut self.low_power)
     }
 
-    /// True when output waits to be sent.
+    /// True when output waits to be sent (before a pending rate change: that output only).
     pub fn has_output(&self) -> bool {
-        !self.out.is_empty()
+        match self.switch {
+            Some((_, left)) => left > 0,
+            None => !self.out.is_empty(),
+        }
     }
 
-    /// Move output bytes into `buf`; returns how many.
+    /// Move output bytes into `buf`; returns how many. Stops at a host link rate change
+    /// ([`take_baud_change`](Self::take_baud_change)) until the caller has made it.
     pub fn read_output(&mut self, buf: &mut [u8]) -> usize {
-        self.out.drain_into(buf)
+        match &mut self.switch {
+            Some((_, left)) => {
+                let m = (*left).min(buf.len());
+                let n = self.out.drain_into(&mut buf[..m]);
+                *left -= n;
+                n
+            }
+            None => self.out.drain_into(buf),
+        }
     }
 
     /// True while no request, monitor or stream is running.
@@ -184,13 +269,22 @@ impl Interpreter {
             }),
             Mode::Request(r) => Some(r.deadline),
             Mode::TapTeeth(t) | Mode::TapMonitor(t) => Some(*t),
-            Mode::Idle | Mode::Monitor => None,
+            Mode::Baud(t) if t.stage != BaudStage::Switching => Some(t.until),
+            Mode::Idle | Mode::Monitor | Mode::Baud(_) => None,
         }
     }
 
     /// Bytes received on the serial link.
     pub fn receive<E: ObdBus + TapSource>(&mut self, input: &[u8], now: Instant, env: &mut E) {
         for &b in input {
+            if let Mode::Baud(t) = self.mode {
+                // The handshake only listens for the host's CR at the new rate.
+                if t.stage == BaudStage::AwaitCr && b == b'\r' {
+                    self.out.line(b"OK");
+                    self.finish();
+                }
+                continue;
+            }
             if !self.is_idle() {
                 // Any character stops a running operation (data sheet: "STOPPED"), a bus
                 // initialisation included (the bus abandons it).
@@ -274,6 +368,10 @@ impl Interpreter {
 
     fn reset(&mut self, env: &mut impl ObdBus) {
         env.close();
+        // A full reset goes back to the power-on rate; the banner comes at that rate.
+        if self.baud != DEFAULT_BAUD {
+            self.schedule_switch(DEFAULT_BAUD);
+        }
         self.settings = Settings::default();
         self.active = None;
         self.latency = None;
@@ -389,6 +487,21 @@ impl Interpreter {
                 env.close();
             }
             C::LowPower => self.low_power = true,
+            C::BaudRateTimeout(v) => s.baud_timeout = v,
+            C::BaudRateDivisor(d) => {
+                // `OK` without a prompt at the old rate, then the switch.
+                self.out.line(b"OK");
+                let old = self.baud;
+                self.schedule_switch(BRD_CLOCK / u32::from(d));
+                self.mode = Mode::Baud(BaudTry {
+                    stage: BaudStage::Switching,
+                    old,
+                    until: Instant::ZERO,
+                });
+                // A bare CR later does not start another handshake.
+                self.last.clear();
+                return;
+            }
         }
         self.sync_output_format();
         self.ok();
@@ -476,6 +589,7 @@ impl Interpreter {
             frames: 0,
             open: Vec::new(),
             init: None,
+            queued: false,
         });
         self.try_next(now, env);
     }
@@ -605,10 +719,17 @@ impl Interpreter {
                 return true;
             }
         };
-        match env.transmit(p, frame, now) {
-            Ok(()) => {
+        match env.transmit_request(p, frame, now) {
+            Ok(status) => {
+                let queued = status == TxStatus::Queued;
+                r.queued = queued;
                 r.sent_at = now;
-                r.deadline = now + self.settings.response_timeout();
+                r.deadline = now
+                    + if queued {
+                        QUEUE_TIMEOUT
+                    } else {
+                        self.settings.response_timeout()
+                    };
                 r.messages = 0;
                 r.frames = 0;
                 r.open.clear();
@@ -617,18 +738,67 @@ impl Interpreter {
                 }
                 true
             }
+            Err(f) => self.refused(f),
+        }
+    }
+
+    /// The bus refused the request or could not complete it; false if the search (or a
+    /// re-initialisation) should go on with the next candidate.
+    fn refused(&mut self, f: BusFault) -> bool {
+        let Mode::Request(r) = &mut self.mode else {
+            return true;
+        };
+        let p = r.protocol;
+        match f {
             // The K-line session was lost since the last request (the ECU ended it): the
             // protocol is initialised again, once, as the ELM327 does.
-            Err(BusFault::InitFailed) if p.needs_init() && self.active == Some(p) => {
+            BusFault::InitFailed if p.needs_init() && self.active == Some(p) => {
                 self.active = None;
                 let _ = r.candidates.insert(0, p);
                 false
             }
-            Err(_) if searching => false,
-            Err(f) => {
+            _ if r.searching => false,
+            f => {
                 self.error(fault_error(f));
                 true
             }
+        }
+    }
+
+    /// The bus put the request it held ([`TxStatus::Queued`]) on the line at `now` (a
+    /// K-line bus: its last byte went out after P3 and any keep-alive exchange, ISO 14230-4
+    /// §6). The response timeout (`AT ST`, SAE J1979 §5.2 P2) starts here; a bus that sends
+    /// the request again (ISO 14230-3 negative response 0x21, busy-repeat) reports again and
+    /// the timeout restarts, as long as no answer came yet. Ignored when no request waits.
+    pub fn on_request_sent(&mut self, now: Instant) {
+        let Mode::Request(r) = &mut self.mode else {
+            return;
+        };
+        if r.init.is_some() || r.frames > 0 {
+            return;
+        }
+        r.queued = false;
+        r.sent_at = now;
+        r.deadline = now + self.settings.response_timeout();
+    }
+
+    /// The bus could not complete the request it accepted: the same ELM327 message as if
+    /// [`ObdBus::transmit_request`] had refused it (`FB ERROR` for a wrong echo, `BUS BUSY`
+    /// after the busy-repeats, a lost K-line session initialised again once, the search going
+    /// on). When answers were shown already the request just ends. Ignored when no request
+    /// waits.
+    pub fn on_request_failed<E: ObdBus>(&mut self, fault: BusFault, now: Instant, env: &mut E) {
+        let Mode::Request(r) = &self.mode else {
+            return;
+        };
+        if r.init.is_some() {
+            return;
+        }
+        if r.frames > 0 {
+            return self.finish();
+        }
+        if !self.refused(fault) {
+            self.try_next(now, env);
         }
     }
 
@@ -677,6 +847,22 @@ impl Interpreter {
                     let Some(e) = env.next_edge() else { return };
                     write_edge(&mut self.out, &e);
                     self.out.eol();
+                }
+            }
+            Mode::Baud(t) if t.stage != BaudStage::Switching && now >= t.until => {
+                let t = *t;
+                if t.stage == BaudStage::Settling {
+                    // The ID string at the new rate; the host answers with a CR if it read it.
+                    self.out.line(IDENTITY.as_bytes());
+                    self.mode = Mode::Baud(BaudTry {
+                        stage: BaudStage::AwaitCr,
+                        until: now + self.settings.baud_timeout(),
+                        ..t
+                    });
+                } else {
+                    // No CR in the window: back to the old rate, the prompt there.
+                    self.schedule_switch(t.old);
+                    self.finish();
                 }
             }
             Mode::TapMonitor(next) if now >= *next => {
