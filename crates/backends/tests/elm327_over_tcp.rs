@@ -46,7 +46,7 @@ fn can_session_0100_vin_dtcs_two_ecus() {
     let mut elm = open_tcp("127.0.0.1", port, Config::default()).unwrap();
     let s = elm.session().unwrap();
     assert_eq!(s.protocol, elm327::Protocol::Can11_500);
-    assert_eq!(s.ecus, 2);
+    assert_eq!(s.ecus, 2, "{s:?}");
     assert_eq!(Transport::framing(&elm), Framing::Can);
 
     let r = Transport::request(&mut elm, &[0x01, 0x00]).unwrap();

@@ -186,13 +186,7 @@ impl VirtualDongle {
         let clock = self.bus.clock().clone();
         let until = self.interp.poll_at().map_or(horizon, |t| t.min(horizon));
         while let Some(ev) = self.bus.pump(until) {
-            self.report_sent();
-            match ev {
-                BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, &mut self.bus),
-                BusEvent::KLine(m, at) => {
-                    self.interp.on_frame(RxFrame::NonCan(&m), at, &mut self.bus)
-                }
-            }
+            self.deliver(ev);
             if self.interp.has_output() {
                 break;
             }
@@ -204,8 +198,24 @@ impl VirtualDongle {
         if let Some(t) = self.interp.poll_at() {
             let now = clock.now();
             if now >= t {
+                // Frames that reached the bus before the deadline are the request's, even
+                // when this thread got to them late (the host was busy simulating the car):
+                // deliver them before the timeout ends the request.
+                while self.interp.poll_at().is_some_and(|d| d <= now && d == t) {
+                    let Some(ev) = self.bus.pump(t) else { break };
+                    self.deliver(ev);
+                }
                 self.interp.poll(now, &mut self.bus);
             }
+        }
+    }
+
+    /// One bus event to the interpreter, at the time it reached the bus.
+    fn deliver(&mut self, ev: BusEvent) {
+        self.report_sent();
+        match ev {
+            BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, &mut self.bus),
+            BusEvent::KLine(m, at) => self.interp.on_frame(RxFrame::NonCan(&m), at, &mut self.bus),
         }
     }
 
