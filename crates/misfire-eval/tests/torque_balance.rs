@@ -68,3 +68,26 @@ fn a_rough_road_reported_by_the_ecu_counts_nothing() {
     assert!(o.counted.is_empty());
     assert!(o.events.iter().all(|e| e.suspended && !e.flagged));
 }
+
+/// A heavy random misfire (30 % of one cylinder's combustions) is counted at about its true
+/// rate: the continuous decision may fire on such a cylinder (half of 16 events flagged), but
+/// while it holds only the events that lost speed count, so the cylinder is not credited with
+/// the combustions it did fire (it was counted at 47 % for a 30 % fault before).
+#[test]
+fn a_heavy_random_misfire_is_counted_at_its_rate() {
+    for (rpm, load, seed) in [(800.0, 0.2, 61), (2000.0, 1.0, 62)] {
+        let base = engine(rpm, load, seed);
+        let p = run::learn(&base, LEARN).unwrap();
+        let o = run::score(&with_misfire(base, 3, 0.3), p, LEARN, 600).unwrap();
+        let mine: Vec<_> = o.counted.iter().filter(|(c, _, _)| *c == 3).collect();
+        let judged = mine.len() as u32;
+        let counted = mine.iter().filter(|(_, _, m)| *m).count() as u32;
+        let truth = mine.iter().filter(|(_, t, _)| *t).count() as f64 / f64::from(judged.max(1));
+        let rate = f64::from(counted) / f64::from(judged.max(1));
+        assert!(judged > 300, "{rpm}: {judged}");
+        assert!(
+            (rate - truth).abs() < 0.08,
+            "{rpm}: counted {rate:.3} against a true {truth:.3}"
+        );
+    }
+}

@@ -22,7 +22,7 @@
 //!   some cylinder) from being called dead once the classifier's per-cylinder baseline has
 //!   absorbed it.
 //!
-//! While a cylinder is in continuous misfire, the detector counts each of its judged events as
+//! While a cylinder is in continuous misfire, the detector counts each of its judged events that lost speed (deviation below a quarter of the threshold's loss) as
 //! a misfire in the regulation windows. `no_std`, no allocation, integers only.
 
 /// Events (engine cycles) the flag and thesis views look back over.

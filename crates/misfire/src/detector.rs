@@ -103,6 +103,9 @@ const HOLD: usize = MAX_HOLD_CYCLES as usize * crate::config::MAX_CYLINDERS;
 struct Held {
     cylinder: u8,
     misfire: bool,
+    /// The event lost speed (deviation below a quarter of the threshold's loss): in continuous
+    /// misfire such an event counts as a misfire even when it did not pass the threshold.
+    loss: bool,
     tdc_ns: u64,
 }
 
@@ -304,9 +307,11 @@ impl<const N: usize> Detector<N> {
                     self.commit(h, &mut out);
                 }
                 let tail = (usize::from(self.hold_head) + usize::from(self.hold_len)) % HOLD;
+                let quarter = i64::from(v.threshold_ppm / 4);
                 self.hold[tail] = Held {
                     cylinder: v.cylinder,
                     misfire: v.misfire,
+                    loss: i64::from(v.deviation_ppm) < -quarter,
                     tdc_ns: v.tdc_time_ns,
                 };
                 self.hold_len += 1;
@@ -316,11 +321,14 @@ impl<const N: usize> Detector<N> {
         out
     }
 
-    /// Counts one judged event that survived its hold (a misfire when flagged, or when its
-    /// cylinder is in continuous misfire).
+    /// Counts one judged event that survived its hold: a misfire when flagged, or when its
+    /// cylinder is in continuous misfire and the event lost speed (a dead cylinder whose single
+    /// events drown in the timer noise at high speed is still counted, but a cylinder that
+    /// misfires at random -- which may pass the continuous decision's flag view -- is not
+    /// credited with the events it fired).
     fn commit(&mut self, h: Held, out: &mut DetectorOutput<N>) {
         let cylinder = h.cylinder;
-        let misfire = h.misfire || self.continuous.active() == Some(cylinder);
+        let misfire = h.misfire || (h.loss && self.continuous.active() == Some(cylinder));
         out.committed_tdc_ns = Some(h.tdc_ns);
         let ci = usize::from(cylinder) - 1;
         self.judged[ci] = self.judged[ci].saturating_add(1);
