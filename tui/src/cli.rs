@@ -64,6 +64,12 @@ pub struct Cli {
     #[arg(long, global = true, value_name = "PROTOCOL")]
     pub sim_protocol: Option<ecu_sim::Protocol>,
 
+    /// Start the simulated car this many seconds into its drive, as a car that arrives at the
+    /// shop after being driven (the scenario's codes already set: misfire3 has P0303 pending
+    /// after about 330 s and confirmed, MIL on, after about 570 s). Default 0: a car just started
+    #[arg(long, global = true, value_name = "SECONDS")]
+    pub sim_start: Option<u32>,
+
     /// Print machine-readable JSON instead of text (headless commands)
     #[arg(long, global = true)]
     pub json: bool,

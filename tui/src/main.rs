@@ -8,6 +8,7 @@ use obdkit::exit::Exit;
 
 fn main() {
     let mut cli = Cli::parse();
+    obdkit::device::sim::set_start_offset_s(cli.sim_start.unwrap_or(0));
     let code = match cli.command.take() {
         None => match cli
             .misfire_feed()

@@ -288,7 +288,11 @@ fn wifi_elm327_tui() {
 /// generous, nothing is asserted about how long it took).
 #[test]
 fn connect_screen_picks_the_simulated_car_on_iso9141() {
-    let Some(t) = start("") else { return };
+    // The car arrives after a 600 s drive: misfire3's P0303 is stored by then (the regulation
+    // monitor confirms it in the second driving cycle), so the test does not wait out the drive.
+    let Some(t) = start("--sim-start 600") else {
+        return;
+    };
     t.wait_all(&["Devices", "Choose the adapter", "q quit"]);
     // The simulator is the last row; Left from CAN 11/500 wraps to ISO 9141-2.
     t.keys(&["End"]);
@@ -311,7 +315,7 @@ fn connect_screen_picks_the_simulated_car_on_iso9141() {
     );
     capture("tmux-connect-sim-iso9141-connected", &s);
     t.keys(&["3"]);
-    let deadline = Instant::now() + Duration::from_secs(400);
+    let deadline = Instant::now() + Duration::from_secs(180);
     loop {
         let s = t.screen();
         if s.contains("P0303") && s.contains("q quit") {

@@ -6,6 +6,7 @@
 //! misfire monitor ([`Vehicle::tooth_events`]).
 
 use std::path::Path;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 use super::open::DeviceError;
 use super::recording::Link;
@@ -15,6 +16,21 @@ use backends::sim::SimTransport;
 
 /// The seed of the simulated car (one fixed car, so every run shows the same VIN).
 pub const SIM_SEED: u64 = 1;
+
+/// Seconds the simulated car has been driven when obdkit opens it (`--sim-start`).
+static START_OFFSET_S: AtomicU32 = AtomicU32::new(0);
+
+/// Every simulated car opened from now on starts `secs` seconds into its drive (the car's
+/// model, DTC lifecycle and crank run ahead on opening: about 1-2 s of CPU for 600 s).
+/// A process-wide choice of the command line (`--sim-start`), like the device itself.
+pub fn set_start_offset_s(secs: u32) {
+    START_OFFSET_S.store(secs, Ordering::Relaxed);
+}
+
+/// The start offset [`set_start_offset_s`] chose.
+pub fn start_offset_s() -> u32 {
+    START_OFFSET_S.load(Ordering::Relaxed)
+}
 
 /// The simulated car: J1979 through [`ServiceVehicle`] plus its crank stream.
 pub struct SimCar {
@@ -54,7 +70,11 @@ pub fn open_sim_car_on(
     realtime: bool,
     record: Option<&Path>,
 ) -> Result<SimCar, DeviceError> {
-    let transport = backends::sim::open_sim(protocol, scenario, SIM_SEED, realtime);
+    let mut transport = backends::sim::open_sim(protocol, scenario, SIM_SEED, realtime);
+    let offset = start_offset_s();
+    if offset > 0 {
+        transport.fast_forward(f64::from(offset));
+    }
     let identity = Identity {
         adapter: format!("obdkit built-in simulator ({})", scenario.name()),
         battery_volts: None,
