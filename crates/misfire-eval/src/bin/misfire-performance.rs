@@ -606,8 +606,8 @@ fn hard_cases(ctx: &mut Ctx) -> Result<(), String> {
         d,
         "`flagged` = the classifier's immediate flags of judged events; `counted` = the \
          misfires the regulation windows counted (after the detector's one-cycle hold, which a \
-         rough-road suspension withdraws, and with a continuous-misfire decision counting all \
-         of that cylinder's events); false = healthy combustions flagged / counted as \
+         rough-road suspension withdraws, and with a continuous-misfire decision counting that \
+         cylinder's events that lost speed); false = healthy combustions flagged / counted as \
          misfires; codes = the 1000-revolution windows that exceeded the emissions rate.\n"
     )
     .ok();
