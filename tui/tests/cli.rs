@@ -13,6 +13,15 @@ use obdkit::device::DeviceError;
 use obdkit::exit::Exit;
 use obdkit::vehicle::Vehicle;
 
+/// The tests that talk to the simulated car on the real clock take turns: K-line timing (the
+/// 25 ms fast-init wake-up, P2) measured on a 2-core machine starved by a parallel test's
+/// processes fails the way a real car would refuse a sloppy tester.
+static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn real_time_turn() -> std::sync::MutexGuard<'static, ()> {
+    REAL_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn bin(args: &[&str]) -> (i32, String, String) {
     let out = Proc::new(env!("CARGO_BIN_EXE_obdkit"))
         .args(args)
@@ -262,6 +271,7 @@ fn tui_without_a_terminal_fails_cleanly() {
 
 #[test]
 fn headless_commands_on_the_simulated_car() {
+    let _turn = real_time_turn();
     let (code, out, err) = bin(&["scan", "--sim"]);
     assert_eq!(code, 0, "{err}");
     assert!(
@@ -313,6 +323,7 @@ fn headless_commands_on_the_simulated_car() {
 /// through the product's opener talks ISO 14230-4 (fast init) to it.
 #[test]
 fn sim_protocol_flag_opens_the_simulated_car_on_that_protocol() {
+    let _turn = real_time_turn();
     let mut open = obdkit::device::open::opener(None);
     let (code, out, err) = run_with(&["scan", "--sim", "--sim-protocol", "kwp-fast"], &mut open);
     assert_eq!(code, Exit::Ok, "{out}{err}");

@@ -21,6 +21,14 @@ pub trait KLineLink {
     fn send_byte(&mut self, byte: u8) -> Result<(), LinkError>;
     /// The next byte from the line (echo or ECU), or `Ok(None)` once `deadline` passed.
     fn recv_byte(&mut self, deadline: Instant) -> Result<Option<u8>, LinkError>;
+    /// [`KLineLink::recv_byte`] with the time the byte's stop bit ended, where the link knows
+    /// it (a simulated line, a UART with receive timestamps); otherwise the time it was read.
+    /// The tester judges P1/P2 windows by it, so a byte that arrived in time still counts
+    /// when the host read it late.
+    fn recv_byte_at(&mut self, deadline: Instant) -> Result<Option<(Instant, u8)>, LinkError> {
+        let b = self.recv_byte(deadline)?;
+        Ok(b.map(|b| (self.now(), b)))
+    }
 }
 
 impl<L: KLineLink + ?Sized> KLineLink for &mut L {
@@ -41,6 +49,9 @@ impl<L: KLineLink + ?Sized> KLineLink for &mut L {
     }
     fn recv_byte(&mut self, deadline: Instant) -> Result<Option<u8>, LinkError> {
         (**self).recv_byte(deadline)
+    }
+    fn recv_byte_at(&mut self, deadline: Instant) -> Result<Option<(Instant, u8)>, LinkError> {
+        (**self).recv_byte_at(deadline)
     }
 }
 
@@ -66,5 +77,8 @@ impl KLineLink for SimKLine {
     }
     fn recv_byte(&mut self, deadline: Instant) -> Result<Option<u8>, LinkError> {
         Ok(self.read(deadline).map(|b| b.byte))
+    }
+    fn recv_byte_at(&mut self, deadline: Instant) -> Result<Option<(Instant, u8)>, LinkError> {
+        Ok(self.read(deadline).map(|b| (b.at, b.byte)))
     }
 }

@@ -104,8 +104,7 @@ impl<L: KLineLink> KLineTransport<L> {
             return Ok(());
         }
         self.spins = 0;
-        if let Some(b) = self.link.recv_byte(deadline)? {
-            let t = self.link.now();
+        if let Some((t, b)) = self.link.recv_byte_at(deadline)? {
             self.tester.on_byte(t, b);
         }
         while let Some(ev) = self.tester.poll_event() {

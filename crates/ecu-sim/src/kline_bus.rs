@@ -278,11 +278,14 @@ impl SimKLine {
     /// stop bit has arrived, and does not act until that byte has been delivered (then its
     /// core sees the byte, restarts its P2 wait and waits for the end of that message). Two
     /// ECUs whose P2 ends within a byte time of each other thus answer in turn instead of
-    /// colliding; at the very same microsecond the lower index (the engine) wins.
+    /// colliding; at the very same microsecond the lower index (the engine) wins. Only other
+    /// ECUs' bytes hold an ECU: its core already waits for the end of the tester's message,
+    /// and holding it on the tester's bytes as well made ISO 14230 fast-init sessions on the
+    /// real clock fail about one time in three (`obdkit --sim --sim-protocol kwp-fast`).
     fn line_busy_for(&self, i: usize, at: Instant) -> bool {
-        self.wire
-            .iter()
-            .any(|&(arr, _, from, start)| from != Some(i) && start <= at && at <= arr)
+        self.wire.iter().any(|&(arr, _, from, start)| {
+            from.is_some() && from != Some(i) && start <= at && at <= arr
+        })
     }
 
     fn maybe_corrupt(&mut self, i: usize, b: u8) -> u8 {
