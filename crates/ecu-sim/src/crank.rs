@@ -11,8 +11,24 @@
 //! 25 ms in a debug build), which carries on where it stopped when the car comes back to
 //! that point. All simulators share one seed, so they share one tone wheel (the same
 //! 0.05° spacing errors), as a real car would. Every `run_cycles` call ends at the same
-//! crank angle, so switching simulators between calls keeps the crank angle continuous;
-//! the time base is shifted so that tooth times stay monotonic.
+//! crank angle, so switching simulators between calls keeps the crank angle continuous.
+//!
+//! The crank's speed is continuous too ([`CrankSim::drain_events`]): a band's simulator runs
+//! at the band's centre speed, and its tooth intervals are stretched by the ratio of that
+//! centre to the crank's mean speed ([`CrankSim::mean_rpm`]), a first-order lag
+//! ([`SPEED_TAU_S`]) that follows the car's rpm, updated at every edge. The band is chosen
+//! from that mean speed, so the stretch stays within the hysteresis (±4.7 %). At a band
+//! switch the new simulator continues at the same crank angle (the cycle boundary) and at
+//! the same mean speed, so the tooth period changes only by the difference between the two
+//! bands' own fluctuation at that angle (a pure time scaling leaves the angle-domain
+//! waveform alone). Without the stretch a switch was an instant step of one bin ratio
+//! (about 7 %), which host-side misfire classifiers read as a misfire.
+//!
+//! The ECU's own monitor (below) reads each band's simulator in its own time base (its
+//! intervals not stretched, shifted so that they stay monotonic), against that band's
+//! calibration and rebuilt at each switch: a pure time scaling multiplies every speed of a
+//! cycle alike, so this is the stretched crank read with a reference that follows the mean
+//! speed.
 //!
 //! The monitor: 36-1 wheel, firing order 1-3-4-2, the crate's default longest-period peak
 //! and half-stroke window shift. For the first [`LEARN_CYCLES`] evaluated cycles (all before
@@ -110,6 +126,13 @@ pub const MIN_THRESHOLD: f64 = 0.001;
 pub const DROP_FRACTION: f64 = 0.5;
 /// Tooth events kept for [`CrankSim::drain_events`] (about 230 engine cycles).
 pub const RECENT_CAPACITY: usize = 16_384;
+/// Time constant (s) of the crank's mean speed following the car's rpm: the car model's rpm
+/// steps at a gear change and jitters at idle; the crankshaft's inertia does not (engine-sim's
+/// slow pole is about 0.19 s at 1500 rpm).
+pub const SPEED_TAU_S: f64 = 0.4;
+/// Largest ratio between the crank's mean speed and its band's centre speed (either way);
+/// only reached below the lowest or above the highest bin.
+pub const MAX_STRETCH: f64 = 1.25;
 
 /// One operating point: rpm bin, load level, misfire-probability step of cylinder 3.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -213,7 +236,12 @@ pub struct CrankSim {
     seed: u64,
     sims: HashMap<Point, Cached>,
     current: Option<Point>,
+    /// The monitor's time base (band time, shifted): the last event time, ns.
     last_global_ns: u64,
+    /// The crank's mean speed now, rpm ([`CrankSim::mean_rpm`]).
+    mean_rpm: Option<f64>,
+    /// The continuous time base of [`CrankSim::drain_events`]: the last event time, ns.
+    export_ns: f64,
     owed_cycles: f64,
     monitor: Option<Monitor<CYLINDERS>>,
     calibrations: HashMap<(i32, u8), Calib>,
@@ -320,6 +348,8 @@ impl CrankSim {
             sims: HashMap::new(),
             current: None,
             last_global_ns: 0,
+            mean_rpm: None,
+            export_ns: 0.0,
             owed_cycles: 0.0,
             monitor: None,
             calibrations: HashMap::new(),
@@ -428,13 +458,19 @@ impl CrankSim {
         if !(rpm.is_finite() && dt.is_finite()) || rpm <= 0.0 || dt <= 0.0 {
             return verdicts;
         }
-        self.owed_cycles += rpm / 120.0 * dt;
+        let top = RPM_BIN_BASE * RPM_BIN_RATIO.powi(RPM_BINS);
+        let target = rpm.clamp(RPM_BIN_BASE / MAX_STRETCH, top * MAX_STRETCH);
+        let mean0 = self.mean_rpm.unwrap_or(target);
+        // Cycles owed: the mean speed's integral over this step (the first-order lag's exact
+        // solution), so that the continuous time base stays on the engine run time.
+        let lag = 1.0 - (-dt / SPEED_TAU_S).exp();
+        self.owed_cycles += (target * dt + (mean0 - target) * SPEED_TAU_S * lag) / 120.0;
         let n = self.owed_cycles.floor();
         if n < 1.0 {
             return verdicts;
         }
         self.owed_cycles -= n;
-        let p = self.point_for(t, rpm, load_pct);
+        let p = self.point_for(t, mean0, load_pct);
         if !self.enter(p) {
             return verdicts;
         }
@@ -442,12 +478,15 @@ impl CrankSim {
             return verdicts;
         };
         let offset = self.last_global_ns.saturating_sub(cached.last_local_ns);
+        let mut prev_local = cached.last_local_ns;
         self.out.events.clear();
         self.out.combustions.clear();
         cached.sim.run_cycles(n as u64, &mut self.out);
         if let Some(e) = self.out.events.last() {
             cached.last_local_ns = e.time_ns;
         }
+        let band = p.rpm();
+        let mut mean = mean0;
         for c in &self.out.combustions {
             self.combustions += 1;
             if c.misfire {
@@ -463,11 +502,22 @@ impl CrankSim {
                 channel: e.channel,
             };
             self.last_global_ns = self.last_global_ns.max(ev.time_ns);
+            // The same edge on the continuous time base: the band's interval stretched from
+            // its centre speed to the mean speed, which then follows the car's rpm.
+            let local_dt = e.time_ns.saturating_sub(prev_local) as f64;
+            prev_local = prev_local.max(e.time_ns);
+            let speed = mean.clamp(band / MAX_STRETCH, band * MAX_STRETCH);
+            let export_dt = local_dt * band / speed;
+            self.export_ns += export_dt;
+            mean += (target - mean) * (1.0 - (-export_dt * 1e-9 / SPEED_TAU_S).exp());
             if self.recent.len() == RECENT_CAPACITY {
                 self.recent.pop_front();
                 self.dropped_events += 1;
             }
-            self.recent.push_back(ev);
+            self.recent.push_back(ToothEvent {
+                time_ns: self.export_ns.round() as u64,
+                channel: e.channel,
+            });
             let obs = self.monitor.as_mut().and_then(|m| m.handle(ev).cycle);
             if let Some(obs) = obs {
                 if let Some(v) = self.evaluate(&obs, p) {
@@ -476,6 +526,7 @@ impl CrankSim {
             }
         }
         self.out.events = events;
+        self.mean_rpm = Some(mean);
         verdicts
     }
 
@@ -583,14 +634,21 @@ impl CrankSim {
         self.build_errors
     }
 
-    /// The crank rpm the model runs at now (the current bin's centre), if it has run.
+    /// The rpm the current band's simulator runs at (the bin's centre), if it has run.
     pub fn model_rpm(&self) -> Option<f64> {
         self.current.map(Point::rpm)
     }
 
+    /// The crank's mean speed now, rpm, if it has run: the car's rpm through a first-order
+    /// lag of [`SPEED_TAU_S`] (the speed of [`CrankSim::drain_events`]'s crank).
+    pub fn mean_rpm(&self) -> Option<f64> {
+        self.mean_rpm
+    }
+
     /// Takes the buffered tooth events (crank, cam) in time order, oldest first, for a
     /// host-side monitor. Times are ns on the crank's own time base (monotonic, about the
-    /// engine run time). At most [`RECENT_CAPACITY`] are kept between calls.
+    /// engine run time), continuous across operating-point switches (see the module docs).
+    /// At most [`RECENT_CAPACITY`] are kept between calls.
     pub fn drain_events(&mut self) -> std::collections::vec_deque::Drain<'_, ToothEvent> {
         self.recent.drain(..)
     }
@@ -698,7 +756,11 @@ mod tests {
         c.advance(100.0, 0.1, 1.0e6, 1.0e6);
         let top = RPM_BIN_BASE * RPM_BIN_RATIO.powi(RPM_BINS);
         assert!(c.model_rpm().is_some_and(|r| (r - top).abs() < 1e-6));
+        // The crank's mean speed follows the car's rpm with a lag, and the band follows the
+        // mean speed: the next step runs at the lowest bin.
         c.advance(100.0, 240.0, 1.0, -50.0);
+        assert!(c.mean_rpm().is_some_and(|r| r < RPM_BIN_BASE));
+        c.advance(100.0, 0.1, 1.0, -50.0);
         assert!(
             c.model_rpm()
                 .is_some_and(|r| (r - RPM_BIN_BASE).abs() < 1e-6)
@@ -717,5 +779,79 @@ mod tests {
             misfire3_probability(Scenario::Misfire3, MISFIRE3_ONSET_S + MISFIRE3_RAMP_S / 2.0);
         assert!((half - MISFIRE3_PEAK / 2.0).abs() < 1e-12);
         assert_eq!(misfire3_probability(Scenario::Misfire3, 1e4), MISFIRE3_PEAK);
+    }
+
+    /// Relative tooth-period steps of a drained crank signal: `(step at a band switch,
+    /// elsewhere)` maxima and the switch count. `switches` are the indices (into `events`) of
+    /// the first edge each new band emitted. The missing-tooth gap's period is halved (it
+    /// spans two pitches).
+    fn period_steps(events: &[ToothEvent], switches: &[usize]) -> (f64, f64, usize) {
+        let crank: Vec<(usize, u64)> = events
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.channel == misfire::Channel::Crank)
+            .map(|(i, e)| (i, e.time_ns))
+            .collect();
+        let raw: Vec<f64> = crank.windows(2).map(|w| (w[1].1 - w[0].1) as f64).collect();
+        let mut periods = raw.clone();
+        for k in 1..raw.len() - 1 {
+            if raw[k] > 1.5 * raw[k - 1].min(raw[k + 1]) {
+                periods[k] /= 2.0;
+            }
+        }
+        // periods[k] ends at crank[k + 1]; a switch at event index s touches the period
+        // ending at the first crank edge at or after s and the next one.
+        let mut at_switch = vec![false; periods.len()];
+        for &s in switches {
+            if let Some(k) = crank.iter().position(|&(i, _)| i >= s) {
+                for j in [k, k + 1] {
+                    if let Some(x) = j.checked_sub(1).and_then(|j| at_switch.get_mut(j)) {
+                        *x = true;
+                    }
+                }
+            }
+        }
+        let (mut switch_max, mut steady_max) = (0.0f64, 0.0f64);
+        // Skip the first cycles (engine start).
+        for k in 200..periods.len() {
+            let step = (periods[k] / periods[k - 1] - 1.0).abs();
+            if at_switch[k] || at_switch[k - 1] {
+                switch_max = switch_max.max(step);
+            } else {
+                steady_max = steady_max.max(step);
+            }
+        }
+        (switch_max, steady_max, switches.len())
+    }
+
+    /// Requirement of branch `crankstep`: over the first driving cycle of the car's profile
+    /// (idle, 50 km/h and 90 km/h with gear changes, dozens of band switches both ways) the
+    /// largest relative tooth-period step across a band switch is no larger than the largest
+    /// one in steady running (it was about 7 %, one bin ratio, before the crank's speed was
+    /// made continuous).
+    #[test]
+    fn a_band_switch_steps_the_tooth_period_no_more_than_steady_running() {
+        let mut car = crate::car::Car::new(Scenario::Healthy, 3);
+        let (mut events, mut switches) = (Vec::new(), Vec::new());
+        let mut band = None;
+        let mut t = 0.0;
+        while t < crate::vehicle::IDLE_S + crate::vehicle::DRIVE_LOOP_S {
+            t += crate::car::STEP_S;
+            car.advance_to(t);
+            let now = car.crank().model_rpm();
+            if band.is_some() && now != band {
+                switches.push(events.len());
+            }
+            band = now;
+            events.extend(car.crank_mut().drain_events());
+        }
+        let (at_switch, steady, n) = period_steps(&events, &switches);
+        println!(
+            "{n} band switches: largest tooth-period step at a switch {:.3} %, elsewhere {:.3} %",
+            100.0 * at_switch,
+            100.0 * steady
+        );
+        assert!(n >= 20, "{n}");
+        assert!(at_switch <= steady, "{at_switch} > {steady}");
     }
 }
