@@ -760,7 +760,7 @@ mod tests {
         // mean speed: the next step runs at the lowest bin.
         c.advance(100.0, 240.0, 1.0, -50.0);
         assert!(c.mean_rpm().is_some_and(|r| r < RPM_BIN_BASE));
-        c.advance(100.0, 0.1, 1.0, -50.0);
+        c.advance(100.0, 1.0, 1.0, -50.0);
         assert!(
             c.model_rpm()
                 .is_some_and(|r| (r - RPM_BIN_BASE).abs() < 1e-6)
