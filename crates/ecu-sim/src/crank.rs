@@ -15,8 +15,8 @@
 //!
 //! The crank's speed is continuous too ([`CrankSim::drain_events`]): a band's simulator runs
 //! at the band's centre speed, and its tooth intervals are stretched by the ratio of that
-//! centre to the crank's mean speed ([`CrankSim::mean_rpm`]), a first-order lag
-//! ([`SPEED_TAU_S`]) that follows the car's rpm, updated at every edge. The band is chosen
+//! centre to the crank's mean speed ([`CrankSim::mean_rpm`]), a second-order lag
+//! ([`crate::crank_speed`]) that follows the car's rpm, updated at every edge. The band is chosen
 //! from that mean speed, so the stretch stays within the hysteresis (±4.7 %). At a band
 //! switch the new simulator continues at the same crank angle (the cycle boundary) and at
 //! the same mean speed, so the tooth period changes only by the difference between the two
@@ -82,6 +82,7 @@ use misfire::{
 };
 
 use crate::calibration_cache;
+use crate::crank_speed::CrankSpeed;
 use crate::scenario::{MISFIRE3_ONSET_S, Scenario};
 use crate::vehicle::CYLINDERS;
 
@@ -126,10 +127,6 @@ pub const MIN_THRESHOLD: f64 = 0.001;
 pub const DROP_FRACTION: f64 = 0.5;
 /// Tooth events kept for [`CrankSim::drain_events`] (about 230 engine cycles).
 pub const RECENT_CAPACITY: usize = 16_384;
-/// Time constant (s) of the crank's mean speed following the car's rpm: the car model's rpm
-/// steps at a gear change and jitters at idle; the crankshaft's inertia does not (engine-sim's
-/// slow pole is about 0.19 s at 1500 rpm).
-pub const SPEED_TAU_S: f64 = 0.4;
 /// Largest ratio between the crank's mean speed and its band's centre speed (either way);
 /// only reached below the lowest or above the highest bin.
 pub const MAX_STRETCH: f64 = 1.25;
@@ -238,8 +235,8 @@ pub struct CrankSim {
     current: Option<Point>,
     /// The monitor's time base (band time, shifted): the last event time, ns.
     last_global_ns: u64,
-    /// The crank's mean speed now, rpm ([`CrankSim::mean_rpm`]).
-    mean_rpm: Option<f64>,
+    /// The crank's mean speed ([`CrankSim::mean_rpm`]).
+    speed: Option<CrankSpeed>,
     /// The continuous time base of [`CrankSim::drain_events`]: the last event time, ns.
     export_ns: f64,
     owed_cycles: f64,
@@ -348,7 +345,7 @@ impl CrankSim {
             sims: HashMap::new(),
             current: None,
             last_global_ns: 0,
-            mean_rpm: None,
+            speed: None,
             export_ns: 0.0,
             owed_cycles: 0.0,
             monitor: None,
@@ -460,11 +457,11 @@ impl CrankSim {
         }
         let top = RPM_BIN_BASE * RPM_BIN_RATIO.powi(RPM_BINS);
         let target = rpm.clamp(RPM_BIN_BASE / MAX_STRETCH, top * MAX_STRETCH);
-        let mean0 = self.mean_rpm.unwrap_or(target);
-        // Cycles owed: the mean speed's integral over this step (the first-order lag's exact
-        // solution), so that the continuous time base stays on the engine run time.
-        let lag = 1.0 - (-dt / SPEED_TAU_S).exp();
-        self.owed_cycles += (target * dt + (mean0 - target) * SPEED_TAU_S * lag) / 120.0;
+        let mut speed = self.speed.unwrap_or(CrankSpeed::new(target));
+        let mean0 = speed.mean();
+        // Cycles owed: the mean speed's integral over this step, so that the continuous time
+        // base stays on the engine run time.
+        self.owed_cycles += speed.integral(target, dt) / 120.0;
         let n = self.owed_cycles.floor();
         if n < 1.0 {
             return verdicts;
@@ -486,7 +483,6 @@ impl CrankSim {
             cached.last_local_ns = e.time_ns;
         }
         let band = p.rpm();
-        let mut mean = mean0;
         for c in &self.out.combustions {
             self.combustions += 1;
             if c.misfire {
@@ -506,10 +502,10 @@ impl CrankSim {
             // its centre speed to the mean speed, which then follows the car's rpm.
             let local_dt = e.time_ns.saturating_sub(prev_local) as f64;
             prev_local = prev_local.max(e.time_ns);
-            let speed = mean.clamp(band / MAX_STRETCH, band * MAX_STRETCH);
-            let export_dt = local_dt * band / speed;
+            let mean = speed.mean().clamp(band / MAX_STRETCH, band * MAX_STRETCH);
+            let export_dt = local_dt * band / mean;
             self.export_ns += export_dt;
-            mean += (target - mean) * (1.0 - (-export_dt * 1e-9 / SPEED_TAU_S).exp());
+            speed.step(target, export_dt * 1e-9);
             if self.recent.len() == RECENT_CAPACITY {
                 self.recent.pop_front();
                 self.dropped_events += 1;
@@ -526,7 +522,7 @@ impl CrankSim {
             }
         }
         self.out.events = events;
-        self.mean_rpm = Some(mean);
+        self.speed = Some(speed);
         verdicts
     }
 
@@ -639,10 +635,10 @@ impl CrankSim {
         self.current.map(Point::rpm)
     }
 
-    /// The crank's mean speed now, rpm, if it has run: the car's rpm through a first-order
-    /// lag of [`SPEED_TAU_S`] (the speed of [`CrankSim::drain_events`]'s crank).
+    /// The crank's mean speed now, rpm, if it has run: the car's rpm through
+    /// [`crate::crank_speed`]'s lag (the speed of [`CrankSim::drain_events`]'s crank).
     pub fn mean_rpm(&self) -> Option<f64> {
-        self.mean_rpm
+        self.speed.map(|s| s.mean())
     }
 
     /// Takes the buffered tooth events (crank, cam) in time order, oldest first, for a

@@ -23,6 +23,7 @@ pub mod can_timing;
 pub mod car;
 pub mod clock;
 pub mod crank;
+pub mod crank_speed;
 pub mod dtc;
 pub mod fault;
 pub mod fuzzing;
