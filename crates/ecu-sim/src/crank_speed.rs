@@ -33,12 +33,14 @@ impl CrankSpeed {
         self.mean
     }
 
-    /// Follow `target` rpm for `h` s (exact for a constant target over `h`'s first stage,
-    /// stable for any `h >= 0`).
+    /// Follow `target` rpm for `h` s: the exact solution of the two stages for a constant
+    /// target (so any split of an interval gives the same result), stable for any `h >= 0`.
     pub fn step(&mut self, target: f64, h: f64) {
-        let a = 1.0 - (-h.max(0.0) / STAGE_TAU_S).exp();
-        self.stage += (target - self.stage) * a;
-        self.mean += (self.stage - self.mean) * a;
+        let x = h.max(0.0) / STAGE_TAU_S;
+        let e = (-x).exp();
+        let (d1, d2) = (self.stage - target, self.mean - target);
+        self.stage = target + d1 * e;
+        self.mean = target + (d2 + d1 * x) * e;
     }
 
     /// The integral of the mean speed over the next `dt` s following `target`, rpm x s,

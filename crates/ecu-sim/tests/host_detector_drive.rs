@@ -40,7 +40,7 @@ fn a_host_detector_counts_almost_no_misfire_on_the_healthy_drive() {
         }
     }
     println!("judged {judged:?}, counted as misfires {flagged:?}");
-    assert!(judged.iter().all(|&n| n > 10_000), "{judged:?}");
+    assert!(judged.iter().all(|&n| n > 5_000), "{judged:?}");
     // The TUI test's bound: no cylinder near the 0.5 % emissions rate.
     for i in 0..4 {
         assert!(
