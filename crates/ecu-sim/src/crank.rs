@@ -56,8 +56,10 @@
 //! Eq 6.9 state cylinder `s` has a speed loss `r_s - mean(r_j, j != s)` (Eq 6.8 residuals,
 //! as a fraction of nominal speed) of at least the point's threshold, and whose residual
 //! exceeds the residual of the stroke fired just before it by at least [`DROP_FRACTION`] of
-//! that loss (a fresh drop), except that in the cycle right after a counted misfire a
-//! cylinder firing *before* the one that misfired is not counted. Both rules reject the
+//! that loss (a fresh drop; not counted when that stroke was not evaluated, as for the first
+//! cylinder in the first cycle after a band switch rebuilt the monitor), except that in the
+//! cycle right after a counted misfire a cylinder firing *before* the one that misfired is
+//! not counted. Both rules reject the
 //! crank's recovery: the model's slow pole (about 0.19 s) keeps the crank slow for two to
 //! three cycles at 1500 rpm, and in those cycles the first cylinder (1) is the slowest
 //! relative to the others; without them cylinder 1 collected a third to all as many counts
@@ -548,9 +550,12 @@ impl CrankSim {
                 .filter(|(k, _)| k.wrapping_add(1) == obs.index)
                 .map(|(_, r)| r[usize::from(FIRING_ORDER[CYLINDERS - 1]) - 1])
         };
-        let drop = before.map_or(loss, |b| (obs.residual[i] - b) as f64 / nominal);
+        // No stroke before it in this monitor (the first cycle after a rebuild at a band
+        // switch): whether the drop is fresh is unknown, so it is not counted.
+        let drop = before.map(|b| (obs.residual[i] - b) as f64 / nominal);
         self.prev_cycle = Some((obs.index, obs.residual));
-        let misfire = loss >= threshold && !recovering && drop >= DROP_FRACTION * loss;
+        let misfire =
+            loss >= threshold && !recovering && drop.is_some_and(|d| d >= DROP_FRACTION * loss);
         self.last_misfire = misfire.then_some(i);
         if misfire {
             self.flagged[i] += 1;

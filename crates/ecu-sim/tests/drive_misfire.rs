@@ -1,7 +1,7 @@
 //! The car over its whole drive profile on a virtual clock (several driving cycles of the
 //! idle / urban / extra-urban loop, dozens of crank operating-point switches): a healthy car
 //! never sets a misfire code (P0300 - P0304, pending or confirmed), and `misfire3` sets
-//! P0303 first and no other cylinder code.
+//! P0303 alone.
 #![allow(missing_docs)]
 
 use ecu_sim::Scenario;
@@ -40,24 +40,15 @@ fn healthy_car_sets_no_misfire_code_over_four_driving_cycles_for_several_seeds()
     }
 }
 
-/// `misfire3` sets P0303 first and no other cylinder's code. Not asserted: P0303 *alone* --
-/// seed 1 also sets P0300 (with this branch at 329 s, next to P0303; on main at 809 s, with
-/// P0301), from the ECU monitor's classifier (counts off cylinder 3 in the recovery after a
-/// misfire), not from a band switch; see the branch report.
+/// `misfire3` sets P0303 and no other misfire code (before the fresh-drop rule skipped the
+/// first cycle after a band switch, seed 1 also set P0300 with P0301 at 809 s on main, and
+/// P0300 at 328 s once the crank's speed followed the car with a lag).
 #[test]
-fn misfire3_sets_p0303_first_and_no_other_cylinder_code_over_the_drive() {
+fn misfire3_sets_p0303_alone_over_the_drive() {
     for seed in [1, 3] {
         let seen = misfire_codes_seen(Scenario::Misfire3, seed);
-        let p0303 = seen.iter().find(|(d, _)| *d == Dtc::p(0x0303));
-        assert!(
-            p0303.is_some_and(|(_, t)| seen.iter().all(|(_, u)| u >= t)),
-            "seed {seed}: {seen:?}"
-        );
-        assert!(
-            seen.iter()
-                .all(|(d, _)| [Dtc::p(0x0300), Dtc::p(0x0303)].contains(d)),
-            "seed {seed}: {seen:?}"
-        );
+        let codes: Vec<Dtc> = seen.iter().map(|(d, _)| *d).collect();
+        assert_eq!(codes, vec![Dtc::p(0x0303)], "seed {seed}: {seen:?}");
         println!("seed {seed}: {seen:?}");
     }
 }
