@@ -18,7 +18,6 @@ use obdkit::misfire_live::{EngineSetup, HostMonitor};
 use obdkit::vehicle::Vehicle;
 
 #[test]
-#[ignore = "fails until ecu-sim's crank changes operating point without a speed step"]
 fn healthy_simulated_drive_has_no_false_misfires() {
     let mut car =
         obdkit::device::sim::open_sim_car(ecu_sim::Scenario::Healthy, false, None).unwrap();
