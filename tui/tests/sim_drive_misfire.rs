@@ -1,17 +1,14 @@
-//! The simulated drive's false misfire flags (seen last session: "later in the run the live
-//! classifier flags every cylinder at higher rpm"). Ignored: it fails today, and the cause is
-//! outside tui/ (see the diagnosis below and the report of branch tui3). Run it with
-//! `cargo test -p obdkit --test sim_drive_misfire -- --ignored --nocapture`.
+//! The simulated drive's false misfire flags (seen in session 1: "later in the run the live
+//! classifier flags every cylinder at higher rpm"): the Misfire screen's monitor (the same
+//! `HostMonitor` the screen uses, fed by the healthy car's crank on a virtual clock) must
+//! count almost no misfire over ten minutes of the drive profile.
 //!
-//! Diagnosis: on the *healthy* simulated car, the Misfire screen's monitor (the same
-//! `HostMonitor` the screen uses, fed by the car's crank on a virtual clock) counts false
-//! misfires on cylinders 2 and 4 only, about 2 % of their combustions over ten minutes, and
-//! nearly all of them within 0.3 s after `ecu_sim::crank` switched its operating point to a
-//! lower rpm bin. Each bin is its own cached engine-sim `Simulator` running at the bin's
-//! centre speed, so a switch is an instantaneous speed step of one bin ratio (about 7 %),
-//! always at the same crank angle (every `run_cycles` call ends there): the stroke across
-//! it shows the energy loss of a misfire. In steady driving, at 2400 rpm as at idle, there is
-//! almost no false flag, so it is not a profile learnt at idle failing at speed.
+//! The cause was in `ecu_sim::crank`: each rpm bin was its own cached engine-sim `Simulator`
+//! at the bin's centre speed, so an operating-point switch was an instantaneous speed step of
+//! one bin ratio (about 7 %, more at gear changes), always at the same crank angle, and the
+//! stroke across it looked like a misfire (305 false flags on cylinders 2 and 4, 299 of them
+//! within 0.3 s after a switch). The crank's tooth intervals now follow a smoothly lagged mean
+//! speed (`ecu_sim::crank_speed`); this test failed before that and passes since.
 #![allow(missing_docs)]
 
 use obdkit::misfire_live::{EngineSetup, HostMonitor};
