@@ -201,7 +201,7 @@ impl VirtualDongle {
                 // Frames that reached the bus before the deadline are the request's, even
                 // when this thread got to them late (the host was busy simulating the car):
                 // deliver them before the timeout ends the request.
-                while self.interp.poll_at().is_some_and(|d| d <= now && d == t) {
+                while self.interp.poll_at() == Some(t) {
                     let Some(ev) = self.bus.pump(t) else { break };
                     self.deliver(ev);
                 }
