@@ -509,11 +509,18 @@ impl<const N: usize> RegulationMonitor<N> {
         self.window_catalyst = None;
     }
 
-    /// Clears all codes (Mode 04).
+    /// Clears all codes and the misfire monitor's test results (Mode 04: SAE J1979 service 04
+    /// clears the DTCs and the on-board monitoring test results of service 06, so the Mode 06
+    /// misfire counts of MIDs A1-AD, TIDs 0B/0C, restart from zero). The open windows keep
+    /// counting: the regulation judges the engine, not what a scan tool cleared.
     pub fn clear_codes(&mut self) {
         self.codes = [CodeStatus::default(); 13];
         self.warm_ups = [0; 13];
         self.detected_since_warm_up = 0;
+        self.trip_counts = [0; N];
+        self.last_trip_counts = [0; N];
+        self.trip_events = 0;
+        self.ewma_q8 = [0; N];
     }
 
     /// The status of `code`.
@@ -856,6 +863,27 @@ mod tests {
         m.end_warm_up_cycle();
         assert_eq!(m.status(cyl(3)), CodeStatus::default());
         assert_eq!(m.codes().filter(|(_, s)| s.confirmed).count(), 0);
+    }
+
+    #[test]
+    fn mode04_clears_the_mode06_misfire_results() {
+        let mut m = RegulationMonitor::<4>::new(RegulationConfig::new(4));
+        for k in 0..4000u32 {
+            m.on_event((k % 4 + 1) as u8, k % 4 == 2 && k % 40 < 4);
+        }
+        m.end_trip();
+        for k in 0..400u32 {
+            m.on_event((k % 4 + 1) as u8, k % 4 == 2);
+        }
+        let [ewma, trip] = m.mode06(0xA4).unwrap();
+        assert!(ewma.value > 0 && trip.value > 0, "{ewma:?} {trip:?}");
+        m.clear_codes();
+        for mid in 0xA1..=0xA5 {
+            let [ewma, trip] = m.mode06(mid).unwrap();
+            assert_eq!((ewma.value, trip.value), (0, 0), "MID {mid:02X}");
+        }
+        assert_eq!(m.trip_counts(), &[0; 4]);
+        assert!(m.codes().all(|(_, st)| !st.pending && !st.confirmed));
     }
 
     #[test]
