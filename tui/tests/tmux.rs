@@ -12,6 +12,8 @@ use std::time::{Duration, Instant};
 
 struct Tmux {
     socket: String,
+    /// This test's turn (see [`TURN`]); released when the session is killed.
+    _turn: std::sync::MutexGuard<'static, ()>,
 }
 
 impl Tmux {
@@ -98,12 +100,19 @@ fn capture(name: &str, screen: &str) {
 /// first test to finish).
 static NEXT_SOCKET: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
+/// The TUI sessions take turns: each runs the simulated car (crank included) on the real
+/// clock in a debug build, and six at once on 2 cores starve each other until a car can no
+/// longer keep up with real time.
+static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn start(args: &str) -> Option<Tmux> {
     if Command::new("tmux").arg("-V").output().is_err() {
         println!("SKIPPED: tmux is not installed, the end-to-end TUI test cannot run");
         return None;
     }
+    let turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
     let t = Tmux {
+        _turn: turn,
         socket: format!(
             "obdkit-test-{}-{}",
             std::process::id(),
