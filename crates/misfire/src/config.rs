@@ -50,6 +50,15 @@ pub enum ResidualKind<const N: usize> {
     /// cycle takes the cycle's last stroke as its previous, as Eq 6.18's `w_4 - w_1` does) is
     /// assigned to cylinder `c`, so the largest one names the cylinder whose stroke lost speed.
     ConsecutiveDifference,
+    /// The trend-free state (not the thesis's literal residual; see [`crate::residual`]):
+    /// each stroke is judged against the stroke before it in firing order, across cycle
+    /// boundaries, by the change of the crank's kinetic energy between their windows,
+    /// `r_c = (w_prev^2 - w_c^2) / (2 w_mean)` on profile-corrected segment speeds (mdeg/s).
+    /// A speed trend within the cycle (acceleration, a load that answers late, the random
+    /// walk of combustion variation) moves every stroke's `r` alike, so the state (the
+    /// largest `r`) no longer favours the cycle's first or last stroke as Eq 6.8's level
+    /// and Eq 6.18's wrap-around do.
+    TrendFree,
 }
 
 /// Where the 720-degree phase comes from.
@@ -108,8 +117,9 @@ pub struct MonitorConfig<const N: usize> {
 
 impl<const N: usize> MonitorConfig<N> {
     /// A configuration with the defaults: the thesis's microcontroller peak (longest tooth
-    /// period, section 6.2.7), the uniform model reference (Eq 6.7), phase from cam or
-    /// igniter, firing order `1..=cylinders` until set, and windows shifted by half a
+    /// period, section 6.2.7) for the thesis's residuals, the trend-free state
+    /// ([`ResidualKind::TrendFree`]; the thesis's Eq 6.8 / 6.18 stay selectable), phase from
+    /// cam or igniter, firing order `1..=cylinders` until set, and windows shifted by half a
     /// stroke (`360/N` degrees) after TDC. The shift is not in the thesis: on two independent
     /// simulated engines (this crate's test generator and `engine-sim`) TDC-aligned windows
     /// attribute a misfire to the *next* cylinder in firing order, because the crank-speed
@@ -128,7 +138,7 @@ impl<const N: usize> MonitorConfig<N> {
             wheel,
             tolerance_permille: crate::decoder::DEFAULT_TOLERANCE_PERMILLE,
             peak: PeakKind::LongestPeriod,
-            residual: ResidualKind::ModelReference(Reference::Uniform),
+            residual: ResidualKind::TrendFree,
             phase: PhaseSource::Auto,
             window_shift_mdeg: (CYCLE_MDEG / 2 / u32::from(cylinders.max(1))) as i32,
         }

@@ -30,7 +30,8 @@ use crate::cusum::{Cusum, CusumConfig};
 use crate::event::ToothEvent;
 use crate::monitor::{Monitor, Output, SyncEvent};
 use crate::profile::{Profile, ProfileLearner};
-use crate::regulation::{RegulationConfig, RegulationEvent, RegulationMonitor};
+use crate::regulation::{MisfireCode, RegulationConfig, RegulationEvent, RegulationMonitor};
+use crate::verdict::{CountEvidence, Evidence, Verdict};
 use obd_wire::Instant;
 
 /// Everything the detector needs.
@@ -127,6 +128,10 @@ pub struct Detector<const N: usize> {
     /// Load from the ECU, per mille (the catalyst table's load axis).
     load_permille: Option<u16>,
     hold_cycles: u8,
+    /// Tooth-spacing corrections installed.
+    corrected: bool,
+    /// The learner (when there is one) learns corrections, not only the spread.
+    learns_corrections: bool,
 }
 
 impl<const N: usize> Detector<N> {
@@ -148,6 +153,8 @@ impl<const N: usize> Detector<N> {
             continuous: ContinuousMisfire::new(n),
             load_permille: None,
             hold_cycles: cfg.hold_cycles.clamp(1, MAX_HOLD_CYCLES),
+            corrected: false,
+            learns_corrections: cfg.learn_corrections,
         };
         match profile {
             Some(p) if p.cylinders == n && p.is_plausible() => d.install(p),
@@ -165,7 +172,16 @@ impl<const N: usize> Detector<N> {
 
     fn install(&mut self, p: Profile<N>) {
         self.monitor.set_peak_correction(p.peak_q16);
+        self.monitor.set_segment_correction(p.segment_q16);
+        self.corrected = true;
         self.classifier.set_profile(p);
+    }
+
+    /// Whether tooth-spacing corrections are in use (a profile was given or learned with
+    /// them): without them the thesis's chain can be biased by the wheel
+    /// ([`crate::verdict::tooth_error_allowance_ppm`]).
+    pub fn corrected(&self) -> bool {
+        self.corrected
     }
 
     /// The thesis monitor (Markov counters, sync counts, status).
@@ -224,6 +240,41 @@ impl<const N: usize> Detector<N> {
         (&self.judged, &self.misfires)
     }
 
+    /// Every view of the run so far, for [`crate::verdict::decide`]: the regulation codes, the
+    /// continuous decision, the counts, the CUSUM alarms and the thesis's chain (with the
+    /// tooth-error allowance when no profile corrects the wheel).
+    pub fn evidence(&self) -> Evidence<N> {
+        let n = usize::from(self.monitor.config().cylinders).min(N);
+        let (mut codes, mut multiple) = (0u16, false);
+        for (code, status) in self.regulation.codes() {
+            if !(status.pending || status.confirmed) {
+                continue;
+            }
+            match code {
+                MisfireCode::Multiple => multiple = true,
+                MisfireCode::Cylinder(c) if c >= 1 && usize::from(c) <= n => codes |= 1 << (c - 1),
+                MisfireCode::Cylinder(_) => {}
+            }
+        }
+        Evidence {
+            cylinders: self.monitor.config().cylinders,
+            counts: Some(CountEvidence {
+                judged: self.judged,
+                misfires: self.misfires,
+                codes,
+                multiple,
+                continuous: self.continuous.active(),
+                early_warning: self.cusum.alarms(),
+            }),
+            chain: self.monitor.chain_evidence(!self.corrected),
+        }
+    }
+
+    /// The one verdict now ([`crate::verdict`]).
+    pub fn verdict(&self) -> Verdict {
+        crate::verdict::decide(&self.evidence())
+    }
+
     /// When to call [`Self::handle_timeout`] (the monitor's stall deadline).
     pub fn poll_at(&self) -> Option<Instant> {
         self.monitor.poll_at()
@@ -274,7 +325,10 @@ impl<const N: usize> Detector<N> {
                 && let Some(p) = learner.add_metric_deviation(d)
             {
                 self.learner = None;
+                let was = self.corrected;
                 self.install(p);
+                // A spread-only learner keeps the identity corrections: still uncorrected.
+                self.corrected = was || self.learns_corrections;
                 out.learned = Some(p);
             }
             return out;

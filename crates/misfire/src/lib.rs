@@ -40,6 +40,7 @@ pub mod profile;
 pub mod regulation;
 pub mod residual;
 pub mod stroke;
+pub mod verdict;
 pub mod wheel;
 
 #[cfg(feature = "std")]
@@ -70,4 +71,5 @@ pub use regulation::{
     CodeSet, CodeStatus, MisfireCode, Mode06Test, RegulationConfig, RegulationEvent,
     RegulationMonitor,
 };
+pub use verdict::{DecidedBy, Verdict};
 pub use wheel::{Wheel, WheelError};

@@ -13,7 +13,7 @@ use crate::decoder::{Decoded, SyncLossReason, ToothDecoder};
 use crate::event::{Channel, ToothEvent};
 use crate::markov::MarkovCounters;
 use crate::phase::{PhaseChange, PhaseTracker};
-use crate::residual::{residual, state_of};
+use crate::residual::{residual, state_of, trend_free};
 use crate::stroke::{StrokeAcc, StrokeObservation};
 use obd_wire::Instant;
 
@@ -40,9 +40,12 @@ pub struct CycleObservation<const N: usize> {
     pub segment_speeds: [u32; N],
     /// Per-cylinder firing TDC times, ns, by cylinder number - 1.
     pub tdc_time_ns: [u64; N],
-    /// Residual (Eq 6.8 or 6.18), mdeg/s, positive = lost speed, by cylinder number - 1.
+    /// Residual (Eq 6.8, Eq 6.18 or the trend-free loss), mdeg/s, positive = lost speed, by
+    /// cylinder number - 1.
     pub residual: [i64; N],
-    /// The cycle's state (Eq 6.9) as a cylinder number, or `None` while learning the reference.
+    /// The cycle's state (Eq 6.9) as a cylinder number, or `None` while learning the reference
+    /// (or, with the trend-free residual, when the stroke before the cycle was not seen: the
+    /// first cycle after a sync or phase loss).
     pub state: Option<u8>,
 }
 
@@ -104,6 +107,22 @@ pub struct Monitor<const N: usize> {
     starts: [u32; N],
     /// Profile correction of the peaks (Q16, by cylinder number - 1), see [`crate::profile`].
     peak_q16: [u32; N],
+    /// Profile correction of the segment speeds (Q16, by cylinder number - 1), for the
+    /// trend-free state.
+    seg_q16: [u32; N],
+    /// Corrected segment speeds of the cycle in progress, by cylinder number - 1.
+    seg_corrected: [u32; N],
+    /// The first half interval beside an extra tooth (cycle angle, start time, period,
+    /// interval), waiting for its second half.
+    half: Option<(u32, u64, u32, u32)>,
+    /// The last finished stroke: its firing position and corrected segment speed.
+    last_stroke: Option<(u8, u32)>,
+    /// The corrected segment speed of the stroke before this cycle's first one.
+    before: Option<u32>,
+    /// Sums over the cycles that produced a state: each cylinder's trend-free loss and the
+    /// cycle's mean corrected segment speed (mdeg/s), for [`Self::mean_loss_ppm`].
+    loss_sum: [i64; N],
+    speed_sum: u64,
 }
 
 impl<const N: usize> Monitor<N> {
@@ -140,6 +159,13 @@ impl<const N: usize> Monitor<N> {
                 st
             },
             peak_q16: [crate::profile::Q16_ONE; N],
+            seg_q16: [crate::profile::Q16_ONE; N],
+            seg_corrected: [0; N],
+            half: None,
+            last_stroke: None,
+            before: None,
+            loss_sum: [0; N],
+            speed_sum: 0,
             pitch_mdeg: match cfg.wheel {
                 crate::wheel::Wheel::MissingTooth { positions, .. }
                 | crate::wheel::Wheel::ExtraTooth { positions } => {
@@ -154,6 +180,43 @@ impl<const N: usize> Monitor<N> {
     /// longer pile onto the cylinders a tooth-spacing error favours.
     pub fn set_peak_correction(&mut self, q16: [u32; N]) {
         self.peak_q16 = q16;
+    }
+
+    /// Applies a learned profile's segment-speed corrections (Q16, by cylinder number - 1) to
+    /// the trend-free state ([`ResidualKind::TrendFree`]): a tone wheel's tooth-spacing error
+    /// makes some windows read fast and others slow, which the state would otherwise pile
+    /// onto one cylinder.
+    pub fn set_segment_correction(&mut self, q16: [u32; N]) {
+        self.seg_q16 = q16;
+    }
+
+    /// Each cylinder's mean trend-free loss over the cycles whose preceding stroke was seen, ppm of the
+    /// mean speed (positive = the cylinder loses speed on average; by cylinder number - 1).
+    /// A weak cylinder shows as a positive mean loss; so does an uncorrected tooth-spacing
+    /// error, which [`crate::verdict::tooth_error_allowance_ppm`] bounds.
+    pub fn mean_loss_ppm(&self) -> [i32; N] {
+        let mut out = [0i32; N];
+        if self.speed_sum == 0 {
+            return out;
+        }
+        for c in 0..usize::from(self.cfg.cylinders).min(N) {
+            let v = i128::from(self.loss_sum[c]) * 1_000_000 / i128::from(self.speed_sum);
+            out[c] = v.clamp(i128::from(i32::MIN), i128::from(i32::MAX)) as i32;
+        }
+        out
+    }
+
+    /// The chain's evidence for [`crate::verdict::decide`]: state counts, cycles and mean
+    /// losses (trend-free, whatever residual gives the states), with the tooth-error allowance
+    /// when `uncorrected` (no profile corrects the wheel).
+    pub fn chain_evidence(&self, uncorrected: bool) -> crate::verdict::ChainEvidence<N> {
+        crate::verdict::ChainEvidence {
+            state_counts: *self.markov.state_counts(),
+            cycles: self.markov.cycles(),
+            mean_loss_ppm: self.mean_loss_ppm(),
+            allowance_ppm: uncorrected
+                .then(|| crate::verdict::tooth_error_allowance_ppm(&self.cfg)),
+        }
     }
 
     /// The peak corrections in use (Q16; all `Q16_ONE` = none).
@@ -254,6 +317,8 @@ impl<const N: usize> Monitor<N> {
     fn drop_cycle(&mut self) {
         self.stroke = None;
         self.mask = 0;
+        self.last_stroke = None;
+        self.before = None;
         self.markov.break_chain();
     }
 
@@ -262,6 +327,7 @@ impl<const N: usize> Monitor<N> {
         self.phase.reset();
         self.last_crank = None;
         self.last_cycle = None;
+        self.half = None;
     }
 
     fn on_ignition(&mut self, c: u8) -> Option<SyncEvent> {
@@ -317,9 +383,51 @@ impl<const N: usize> Monitor<N> {
             return;
         };
         if let Some(c_prev) = self.last_cycle {
-            self.on_interval(c_prev, prev_time, tooth.period_ns, tooth.interval_mdeg, out);
+            self.on_tooth_interval(c_prev, prev_time, tooth.period_ns, tooth.interval_mdeg, out);
         }
         self.last_cycle = Some(c);
+    }
+
+    /// Hands one decoded tooth interval to the stroke windows as whole pitches, so that every
+    /// window's speed fit sees the same pattern of edges whatever the wheel's reference: a
+    /// missing-tooth gap of `k` pitches becomes `k` intervals with the missing edges' times
+    /// interpolated linearly, and the two half intervals beside an extra tooth become one
+    /// interval (the extra tooth's edge is left out). Without this, the least-squares speed of
+    /// a window that holds the gap differs from the others' by the curvature of the speed
+    /// within the stroke (about 90 ppm at idle), a fixed bias the trend-free state would pile
+    /// onto the cylinder after it. None of these intervals takes part in the thesis's peaks,
+    /// which skip the reference as before.
+    fn on_tooth_interval(
+        &mut self,
+        c_prev: u32,
+        t_prev: u64,
+        period: u32,
+        interval: u32,
+        out: &mut Output<N>,
+    ) {
+        let pitch = self.pitch_mdeg.max(1);
+        if interval == pitch {
+            self.half = None;
+            self.on_interval(c_prev, t_prev, period, interval, true, out);
+        } else if interval > pitch {
+            self.half = None;
+            let k = (interval / pitch).max(1);
+            let (mut c, mut t) = (c_prev, t_prev);
+            for j in 1..=k {
+                let end = t_prev + u64::from(period) * u64::from(j) / u64::from(k);
+                let p = u32::try_from(end - t).unwrap_or(u32::MAX);
+                self.on_interval(c, t, p, pitch, false, out);
+                c = wrap_cycle(c + pitch);
+                t = end;
+            }
+        } else {
+            match self.half.take() {
+                Some((c0, t0, p0, i0)) if i0 + interval == pitch => {
+                    self.on_interval(c0, t0, p0.saturating_add(period), pitch, false, out);
+                }
+                _ => self.half = Some((c_prev, t_prev, period, interval)),
+            }
+        }
     }
 
     fn on_interval(
@@ -328,9 +436,9 @@ impl<const N: usize> Monitor<N> {
         t_prev: u64,
         period: u32,
         interval: u32,
+        regular: bool,
         out: &mut Output<N>,
     ) {
-        let regular = interval == self.pitch_mdeg;
         // Per-tooth path: 32-bit arithmetic only (a 64-bit division is a library call on a
         // Cortex-M3); angles are below 2 * 720 000 mdeg, so wrapping is a compare-subtract.
         let mid = wrap_cycle(c_prev + interval / 2);
@@ -361,6 +469,7 @@ impl<const N: usize> Monitor<N> {
                 self.finish_stroke(&s, t_cross, out);
             } else {
                 self.mask = 0;
+                self.last_stroke = None;
             }
             if k == 0 {
                 self.mask = 0;
@@ -370,6 +479,7 @@ impl<const N: usize> Monitor<N> {
             self.stroke = Some(acc);
         } else {
             self.mask = 0;
+            self.last_stroke = None;
             let mut acc = StrokeAcc::new(k as u8, t_cross, false, rel);
             acc.add(period, interval, rel, regular, t_prev + u64::from(period));
             self.stroke = Some(acc);
@@ -397,10 +507,17 @@ impl<const N: usize> Monitor<N> {
         };
         self.peaks[ci] = crate::profile::Profile::<N>::apply(raw, self.peak_q16[ci]);
         self.segments[ci] = obs.segment_speed;
+        let corrected = crate::profile::Profile::<N>::apply(obs.segment_speed, self.seg_q16[ci]);
+        self.seg_corrected[ci] = corrected;
         self.tdc[ci] = obs.tdc_time_ns;
         if pos == 0 {
             self.mask = 0;
+            self.before = match self.last_stroke {
+                Some((p, w)) if usize::from(p) == n - 1 => Some(w),
+                _ => None,
+            };
         }
+        self.last_stroke = Some((s.position, corrected));
         self.mask |= 1 << pos;
         if pos == n - 1 {
             let all = if n >= 16 { u16::MAX } else { (1u16 << n) - 1 };
@@ -431,10 +548,33 @@ impl<const N: usize> Monitor<N> {
             }
             r = [0; N];
         } else {
-            r = residual(&self.cfg, &self.peaks, &self.reference);
-            let s = state_of(&r, n);
-            self.markov.record(s);
-            state = Some(s + 1);
+            // The trend-free losses, whatever residual gives the state: their means are the
+            // chain's evidence of a weak cylinder ([`Self::mean_loss_ppm`]).
+            let losses = self.before.map(|b| trend_free(&self.cfg, b, &self.seg_corrected));
+            if let Some(l) = &losses {
+                for c in 0..n {
+                    self.loss_sum[c] = self.loss_sum[c].saturating_add(l[c]);
+                }
+                let total: u64 = self.seg_corrected[..n].iter().map(|&x| u64::from(x)).sum();
+                self.speed_sum = self.speed_sum.saturating_add(total / n as u64);
+            }
+            let r_state = if self.cfg.residual == ResidualKind::TrendFree {
+                losses
+            } else {
+                Some(residual(&self.cfg, &self.peaks, &self.reference))
+            };
+            match r_state {
+                Some(x) => {
+                    r = x;
+                    let s = state_of(&r, n);
+                    self.markov.record(s);
+                    state = Some(s + 1);
+                }
+                None => {
+                    r = [0; N];
+                    self.markov.break_chain();
+                }
+            }
         }
         CycleObservation {
             index,
@@ -473,7 +613,7 @@ mod tests {
              MonitorConfig<4> = {config} B, Monitor<4> total = {total} B"
         );
         assert!(markov <= 128);
-        assert!(total <= 512, "{total}");
+        assert!(total <= 640, "{total}");
     }
 
     #[test]

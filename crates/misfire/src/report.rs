@@ -13,6 +13,7 @@ use crate::detector::{Detector, DetectorConfig};
 use crate::event::ToothEvent;
 use crate::io::event_csv::Metadata;
 use crate::profile::Profile;
+use crate::verdict::{DecidedBy, Verdict};
 use crate::wheel::Wheel;
 use std::collections::BTreeMap;
 use std::fmt;
@@ -24,6 +25,8 @@ use std::{format, vec};
 /// Which residual the analysis uses (see [`ResidualKind`]).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub enum ResidualChoice {
+    /// The trend-free state ([`ResidualKind::TrendFree`]): the default.
+    TrendFree,
     /// Eq 6.7/6.8 with the uniform reference (the state is the lowest peak).
     ModelUniform,
     /// Eq 6.8 with the per-cylinder reference learned over the first `cycles` cycles.
@@ -69,8 +72,8 @@ fn ser_wheel<S: serde::Serializer>(w: &Wheel, s: S) -> Result<S::Ok, S::Error> {
 }
 
 impl AnalyzeConfig {
-    /// The defaults of [`MonitorConfig::new`] (longest tooth period per stroke, uniform model
-    /// reference, phase from cam or igniter, windows half a stroke after TDC) for an engine.
+    /// The defaults of [`MonitorConfig::new`] (the trend-free state; longest tooth period per
+    /// stroke for the thesis's residuals, phase from cam or igniter, windows half a stroke after TDC) for an engine.
     pub fn new(cylinders: u8, firing_order: Vec<u8>, wheel: Wheel, tdc_offset_deg: f64) -> Self {
         AnalyzeConfig {
             cylinders,
@@ -78,7 +81,7 @@ impl AnalyzeConfig {
             wheel,
             tdc_offset_deg,
             peak: PeakKind::LongestPeriod,
-            residual: ResidualChoice::ModelUniform,
+            residual: ResidualChoice::TrendFree,
             phase: PhaseSource::Auto,
             threshold: None,
             tolerance_permille: crate::decoder::DEFAULT_TOLERANCE_PERMILLE,
@@ -150,6 +153,7 @@ impl AnalyzeConfig {
         }
         c.window_shift_mdeg = (self.window_shift_deg * 1000.0).round() as i32;
         c.residual = match &self.residual {
+            ResidualChoice::TrendFree => ResidualKind::TrendFree,
             ResidualChoice::ModelUniform => ResidualKind::ModelReference(Reference::Uniform),
             ResidualChoice::ModelLearned { cycles } => {
                 ResidualKind::ModelReference(Reference::Learn { cycles: *cycles })
@@ -258,21 +262,14 @@ pub struct CycleRow {
     pub segment_speeds: Vec<f64>,
 }
 
-/// The result of [`analyze`].
+/// The thesis's view of a run (chapters 6 and 7): the Markov chain of the cycles' states.
+/// It names *some* cylinder in every cycle, so its shares measure a bias; it decides the
+/// verdict only as [`crate::verdict`] allows (a weak cylinder with significant evidence).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Report {
-    /// Cylinders.
-    pub cylinders: u8,
-    /// Cycles that produced a state (the Markov chain's length).
-    pub cycles: u32,
-    /// Complete cycles including reference-learning ones.
-    pub complete_cycles: u32,
-    /// Confirmed crank syncs lost.
-    pub sync_losses: u32,
-    /// Crank syncs confirmed (first and re-syncs).
-    pub syncs: u32,
-    /// Cam/igniter inputs that contradicted the phase.
-    pub phase_errors: u32,
+pub struct ThesisView {
+    /// The residual that gave the states (`"trend-free"`, `"uniform"`, `"learned"`, `"fixed"`,
+    /// `"difference"`).
+    pub residual: String,
     /// Cycles per state.
     pub state_counts: Vec<u32>,
     /// F (ones-seeded), rows = from.
@@ -287,8 +284,45 @@ pub struct Report {
     pub eigenvalues: Vec<Complex>,
     /// Section 6.2.7: cylinder with the largest diagonal element of F (None on a tie).
     pub largest_diagonal: Option<u8>,
-    /// Threshold applied to the limiting probability.
+    /// Threshold of the thesis's decision (section 6.2.5) on the limiting probability.
     pub threshold: f64,
+    /// The thesis's own decision: cylinders whose limiting probability exceeds the threshold
+    /// (shown for comparison; the verdict is [`Report::suspect_cylinders`]).
+    pub suspects: Vec<u8>,
+    /// The cylinders the chain's significance test names ([`crate::verdict::chain_names`]).
+    pub significant: Vec<u8>,
+    /// Each cylinder's mean trend-free loss, ppm of the mean speed (positive = it loses speed).
+    pub mean_loss_ppm: Vec<i32>,
+    /// The mean loss an uncorrected tooth-spacing error could explain (ppm), or null when a
+    /// profile corrects the wheel.
+    pub tooth_error_allowance_ppm: Option<u32>,
+}
+
+/// The result of [`analyze`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Report {
+    /// Cylinders.
+    pub cylinders: u8,
+    /// The verdict: the cylinders named, ascending; empty when no misfire or weak cylinder
+    /// was found ([`crate::verdict::decide`] over every view below).
+    pub suspect_cylinders: Vec<u8>,
+    /// Which view decided (`"regulation"`, `"continuous_misfire"`, `"counts"`,
+    /// `"early_warning"`, `"chain"`, `"nothing"`).
+    pub decided_by: DecidedBy,
+    /// A P0300 (multiple / random misfire) code is set.
+    pub multiple_misfire: bool,
+    /// The verdict in words.
+    pub verdict: String,
+    /// Cycles that produced a state (the Markov chain's length).
+    pub cycles: u32,
+    /// Complete cycles including reference-learning ones.
+    pub complete_cycles: u32,
+    /// Confirmed crank syncs lost.
+    pub sync_losses: u32,
+    /// Crank syncs confirmed (first and re-syncs).
+    pub syncs: u32,
+    /// Cam/igniter inputs that contradicted the phase.
+    pub phase_errors: u32,
     /// Part 2: combustions the per-event classifier flagged as misfires, by cylinder number.
     pub misfire_counts: Vec<u32>,
     /// Part 2: combustions the classifier judged (not suspended), by cylinder number.
@@ -300,13 +334,15 @@ pub struct Report {
     pub dtc: Option<String>,
     /// Part 2: every pending or confirmed code.
     pub dtc_codes: Vec<String>,
+    /// Part 2: the cylinder in continuous misfire at the end of the run, if any.
+    pub continuous_misfire: Option<u8>,
     /// Part 2: cylinders whose early-warning CUSUM alarmed.
     pub early_warning: Vec<u8>,
     /// Part 2: where the classifier's profile came from (`"file"`, or `"spread learned in
     /// place, no tooth-error correction"`).
     pub profile: String,
-    /// Cylinders whose limiting probability exceeds the threshold; empty when healthy.
-    pub suspect_cylinders: Vec<u8>,
+    /// The thesis's chain.
+    pub thesis: ThesisView,
     /// Model reference used (deg/s, by cylinder number), empty for the uniform reference.
     pub reference: Vec<f64>,
     /// One row per combustion event of a cycle that produced a state (for `--events`).
@@ -332,45 +368,116 @@ impl Report {
     /// This run as one labelled instance of the ROC study ([`crate::analysis::roc`]).
     pub fn labelled(&self, faulty: Vec<u8>) -> crate::analysis::roc::LabelledRun {
         crate::analysis::roc::LabelledRun {
-            transition_counts: self.transition_counts.clone(),
+            transition_counts: self.thesis.transition_counts.clone(),
             faulty,
         }
     }
 
-    /// A few lines a mechanic can read: which cylinder, how sure, how much data.
+    /// A few lines a mechanic can read: the verdict, how much data, and the thesis's chain
+    /// for comparison.
     pub fn summary(&self) -> String {
-        let n = f64::from(self.cylinders.max(1));
         let mut out = String::new();
         out.push_str(&format!(
             "{} engine cycles analysed ({} crank sync losses, {} phase errors).\n",
             self.cycles, self.sync_losses, self.phase_errors
         ));
-        if self.suspect_cylinders.is_empty() {
-            let max = self
-                .limiting_probability
-                .iter()
-                .copied()
-                .fold(0.0, f64::max);
-            out.push_str(&format!(
-                "No misfiring cylinder: every cylinder's share is at most {:.0} % (even share {:.0} %, alarm above {:.0} %).\n",
-                100.0 * max,
-                100.0 / n,
-                100.0 * self.threshold
-            ));
-        } else {
-            for &c in &self.suspect_cylinders {
-                let p = self.limiting_probability[usize::from(c) - 1];
-                out.push_str(&format!(
-                    "Cylinder {c} is losing power: it is the weakest cylinder in {:.0} % of cycles in the long run (even share {:.0} %).\n",
-                    100.0 * p,
-                    100.0 / n
-                ));
-            }
-        }
+        out.push_str(&self.verdict);
+        out.push('\n');
         if self.cycles < 400 {
             out.push_str("Fewer than 400 cycles: the thesis needs 400-500 for a firm result; record longer.\n");
         }
         out
+    }
+}
+
+/// The verdict in words (one or two sentences), from [`crate::verdict::decide`]'s result and
+/// the counts behind it.
+///
+/// `counted`: the per-event classifier judged combustions in this run (otherwise a cylinder
+/// the chain names may be misfiring as well as weak).
+pub fn verdict_words(
+    v: &Verdict,
+    misfire_rate: &[f64],
+    state_counts: &[u32],
+    cycles: u32,
+    dtc: Option<&str>,
+    counted: bool,
+) -> String {
+    let names: Vec<u8> = v.suspect_cylinders().collect();
+    let list = |c: &[u8]| {
+        c.iter()
+            .map(u8::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let rate = |c: u8| 100.0 * misfire_rate.get(usize::from(c) - 1).copied().unwrap_or(0.0);
+    let n = state_counts.len().max(1) as f64;
+    match v.decided_by {
+        DecidedBy::Nothing => "Verdict: no misfiring or weak cylinder found.".to_string(),
+        DecidedBy::Regulation if names.is_empty() => format!(
+            "Verdict: random misfire across cylinders ({}), no single cylinder stands out.",
+            dtc.unwrap_or("P0300")
+        ),
+        DecidedBy::Regulation => names
+            .iter()
+            .map(|&c| {
+                format!(
+                    "Verdict: cylinder {c} misfires in {:.1} % of its combustions ({}).",
+                    rate(c),
+                    dtc.map_or_else(|| format!("P030{c}"), str::to_string)
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("\n"),
+        DecidedBy::ContinuousMisfire => format!(
+            "Verdict: cylinder {} misfires continuously (dead cylinder: check plug, coil, injector, compression).",
+            list(&names)
+        ),
+        DecidedBy::Counts => names
+            .iter()
+            .map(|&c| {
+                format!(
+                    "Verdict: cylinder {c} misfires in {:.1} % of its combustions (no trouble code yet: the regulation windows need 1000 revolutions).",
+                    rate(c)
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("\n"),
+        DecidedBy::EarlyWarning => format!(
+            "Verdict: early warning, cylinder {} has started to misfire (misfires close together).",
+            list(&names)
+        ),
+        DecidedBy::Chain => names
+            .iter()
+            .map(|&c| {
+                let share = f64::from(state_counts.get(usize::from(c) - 1).copied().unwrap_or(0))
+                    / f64::from(cycles.max(1));
+                if counted {
+                    format!(
+                        "Verdict: cylinder {c} is weak: it loses the most speed in {:.0} % of cycles (even share {:.0} %) without misfiring (check compression, injector, plug).",
+                        100.0 * share,
+                        100.0 / n
+                    )
+                } else {
+                    format!(
+                        "Verdict: cylinder {c} loses the most speed in {:.0} % of cycles (even share {:.0} %): misfiring or weak (the run is too short for per-combustion counts).",
+                        100.0 * share,
+                        100.0 / n
+                    )
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n"),
+    }
+}
+
+fn residual_name(r: &ResidualChoice) -> &'static str {
+    match r {
+        ResidualChoice::TrendFree => "trend-free",
+        ResidualChoice::ModelUniform => "uniform",
+        ResidualChoice::ModelLearned { .. } => "learned",
+        ResidualChoice::ModelFixed(_) => "fixed",
+        ResidualChoice::ConsecutiveDifference => "difference",
     }
 }
 
@@ -489,10 +596,13 @@ pub fn analyze_with_profile<I: IntoIterator<Item = ToothEvent>>(
         p_n.insert(k.to_string(), n_step(&p, k));
     }
     let threshold = cfg.threshold();
-    let suspect: Vec<u8> = (0..n)
+    let thesis_suspects: Vec<u8> = (0..n)
         .filter(|&i| pi[i] > threshold)
         .map(|i| (i + 1) as u8)
         .collect();
+    let evidence = d.evidence();
+    let verdict = crate::verdict::decide(&evidence);
+    let suspect: Vec<u8> = verdict.suspect_cylinders().collect();
     let mut events = Vec::with_capacity(rows.len() * n);
     for (row, t) in rows.iter().zip(&tdcs) {
         let mut ev: Vec<EventRow> = (0..n)
@@ -534,28 +644,37 @@ pub fn analyze_with_profile<I: IntoIterator<Item = ToothEvent>>(
         .or_else(|| codes.first().map(|(c, _)| *c))
         .map(|c| c.as_str().to_string());
     let alarms = d.cusum().alarms();
+    let misfire_rate: Vec<f64> = (0..n)
+        .map(|i| f64::from(flagged[i]) / f64::from(judged[i].max(1)))
+        .collect();
+    let state_counts = mk.state_counts()[..n].to_vec();
+    let counted = judged[..n].iter().any(|&j| j > 0);
+    let words = verdict_words(
+        &verdict,
+        &misfire_rate,
+        &state_counts,
+        mk.cycles(),
+        dtc.as_deref(),
+        counted,
+    );
+    let chain = evidence.chain;
     Ok(Report {
         cylinders: cfg.cylinders,
+        suspect_cylinders: suspect,
+        decided_by: verdict.decided_by,
+        multiple_misfire: verdict.multiple,
+        verdict: words,
         cycles: mk.cycles(),
         complete_cycles: m.complete_cycles(),
         sync_losses: m.sync_losses(),
         syncs: m.syncs(),
         phase_errors: m.phase_errors(),
-        state_counts: mk.state_counts()[..n].to_vec(),
-        transition_counts: f,
-        eigenvalues: eigenvalues(&p),
-        transition_matrix: p,
-        limiting_probability: pi,
-        p_n,
-        largest_diagonal: mk.largest_diagonal().map(|i| i + 1),
-        threshold,
         misfire_counts: flagged[..n].to_vec(),
         judged_events: judged[..n].to_vec(),
-        misfire_rate: (0..n)
-            .map(|i| f64::from(flagged[i]) / f64::from(judged[i].max(1)))
-            .collect(),
+        misfire_rate,
         dtc,
         dtc_codes: codes.iter().map(|(c, _)| c.as_str().to_string()).collect(),
+        continuous_misfire: d.continuous_misfire(),
         early_warning: (0..n)
             .filter(|i| alarms & (1 << i) != 0)
             .map(|i| (i + 1) as u8)
@@ -565,7 +684,24 @@ pub fn analyze_with_profile<I: IntoIterator<Item = ToothEvent>>(
         } else {
             "spread learned in place, no tooth-error correction".into()
         },
-        suspect_cylinders: suspect,
+        thesis: ThesisView {
+            residual: residual_name(&cfg.residual).to_string(),
+            state_counts,
+            transition_counts: f,
+            eigenvalues: eigenvalues(&p),
+            transition_matrix: p,
+            limiting_probability: pi,
+            p_n,
+            largest_diagonal: mk.largest_diagonal().map(|i| i + 1),
+            threshold,
+            suspects: thesis_suspects,
+            significant: (0..n)
+                .filter(|&i| verdict.chain_suspects & (1 << i) != 0)
+                .map(|i| (i + 1) as u8)
+                .collect(),
+            mean_loss_ppm: chain.mean_loss_ppm[..n].to_vec(),
+            tooth_error_allowance_ppm: chain.allowance_ppm,
+        },
         reference,
         events,
         cycle_rows: rows,

@@ -24,15 +24,15 @@ fn healthy_engine_stays_near_uniform() {
     assert!(
         r.suspect_cylinders.is_empty(),
         "{:?}",
-        r.limiting_probability
+        r.thesis.limiting_probability
     );
-    for p in &r.limiting_probability {
-        assert!((p - 0.25).abs() < 0.1, "{:?}", r.limiting_probability);
+    for p in &r.thesis.limiting_probability {
+        assert!((p - 0.25).abs() < 0.1, "{:?}", r.thesis.limiting_probability);
     }
-    let total: u32 = r.state_counts.iter().sum();
+    let total: u32 = r.thesis.state_counts.iter().sum();
     assert_eq!(total, r.cycles);
     assert!(
-        r.summary().contains("No misfiring cylinder"),
+        r.summary().contains("no misfiring or weak cylinder"),
         "{}",
         r.summary()
     );
@@ -63,11 +63,11 @@ fn continuous_misfire_is_isolated_with_every_variant() {
             let r = analyze(s.generate(200), &c).unwrap();
             let what = format!(
                 "{wheel} {peak:?} {residual:?} {shift} {:?}",
-                r.limiting_probability
+                r.thesis.limiting_probability
             );
             assert_eq!(r.suspect_cylinders, vec![3], "{what}");
-            assert_eq!(r.largest_diagonal, Some(3), "{what}");
-            assert!(r.limiting_probability[2] > 0.9, "{what}");
+            assert_eq!(r.thesis.largest_diagonal, Some(3), "{what}");
+            assert!(r.thesis.limiting_probability[2] > 0.9, "{what}");
         }
     }
 }
@@ -80,8 +80,14 @@ fn tdc_aligned_windows_blame_the_next_cylinder_in_this_model() {
     s.gains[2] = 0.0;
     let mut c = cfg(&s);
     c.window_shift_deg = 0.0;
+    c.residual = ResidualChoice::ModelUniform;
     let r = analyze(s.generate(100), &c).unwrap();
-    assert_eq!(r.suspect_cylinders, vec![4]);
+    assert_eq!(r.thesis.suspects, vec![4]);
+    // The trend-free state compares each window with the one before it: the lagging trough
+    // still loses most against cylinder 3's own window, and the verdict names 3.
+    c.residual = ResidualChoice::TrendFree;
+    let r = analyze(s.generate(100), &c).unwrap();
+    assert_eq!(r.suspect_cylinders, vec![3], "{}", r.verdict);
 }
 
 #[test]
@@ -95,7 +101,7 @@ fn reference_learned_on_a_healthy_run_then_fixed() {
     assert!(
         r.suspect_cylinders.is_empty(),
         "{:?}",
-        r.limiting_probability
+        r.thesis.limiting_probability
     );
     let mut faulty = Synth::new(4, &[1, 3, 4, 2], Wheel::W36_1, 1000.0);
     faulty.gains[0] = 0.7; // a weak cylinder 1
@@ -113,7 +119,7 @@ fn reference_learned_on_a_healthy_run_then_fixed() {
         r2.suspect_cylinders,
         vec![1],
         "{:?}",
-        r2.limiting_probability
+        r2.thesis.limiting_probability
     );
 }
 
@@ -125,7 +131,7 @@ fn random_misfire_rises_with_the_rate() {
         s.misfire_prob[0] = rate;
         s.seed = 3;
         let r = analyze(s.generate(500), &cfg(&s)).unwrap();
-        let p1 = r.limiting_probability[0];
+        let p1 = r.thesis.limiting_probability[0];
         assert!(p1 > last, "rate {rate}: {p1} <= {last}");
         last = p1;
     }
@@ -147,12 +153,12 @@ fn six_cylinders_phase_from_igniters_and_double_fault_splits() {
     c.residual = ResidualChoice::ConsecutiveDifference;
     let r = analyze(s.generate(300), &c).unwrap();
     assert_eq!(
-        r.suspect_cylinders,
+        r.thesis.suspects,
         vec![5, 6],
         "{:?}",
-        r.limiting_probability
+        r.thesis.limiting_probability
     );
-    assert!((r.limiting_probability[4] - r.limiting_probability[5]).abs() < 0.2);
+    assert!((r.thesis.limiting_probability[4] - r.thesis.limiting_probability[5]).abs() < 0.2);
     assert_eq!(r.phase_errors, 0);
     // Without cam and with igniters ignored: no phase, said so.
     let mut c = cfg(&s);
@@ -173,9 +179,9 @@ fn double_fault_of_consecutive_cylinders_splits_like_table_7_4() {
     let r = analyze(s.generate(300), &c).unwrap();
     // Both faulty cylinders share nearly all of the probability; the split is uneven here
     // (about 0.72 / 0.25: cylinder 3's drop is measured from cylinder 1's already low peak).
-    let pi = &r.limiting_probability;
+    let pi = &r.thesis.limiting_probability;
     assert!(pi[0] + pi[2] > 0.95 && pi[0] > 0.2 && pi[2] > 0.2, "{pi:?}");
-    assert!(r.suspect_cylinders.contains(&1));
+    assert!(r.thesis.suspects.contains(&1));
 }
 
 #[test]
@@ -249,26 +255,30 @@ fn events_rows_are_per_combustion_and_in_time_order() {
             .all(|e| e.cylinder == 2)
     );
     let text = r.summary();
-    assert!(text.contains("Cylinder 2 is losing power"), "{text}");
+    assert!(text.contains("cylinder 2 loses the most speed"), "{text}");
     assert!(text.contains("Fewer than 400 cycles"), "{text}");
     let mut out = Vec::new();
     misfire::report::write_events_csv(&mut out, &r.events).unwrap();
     let text = String::from_utf8(out).unwrap();
     assert!(text.starts_with("tdc_time_us,cylinder,metric,misfire\n"));
     let json = serde_json::to_value(&r).unwrap();
+    for key in ["cycles", "sync_losses", "suspect_cylinders", "decided_by", "verdict"] {
+        assert!(json.get(key).is_some(), "{key}");
+    }
+    assert_eq!(json["decided_by"], "chain");
     for key in [
-        "cycles",
-        "sync_losses",
         "state_counts",
         "transition_counts",
         "transition_matrix",
         "limiting_probability",
         "p_n",
-        "suspect_cylinders",
+        "suspects",
+        "significant",
     ] {
-        assert!(json.get(key).is_some(), "{key}");
+        assert!(json["thesis"].get(key).is_some(), "{key}");
     }
-    assert!(json["p_n"].get("2").is_some() && json["p_n"].get("10").is_some());
+    let p_n = &json["thesis"]["p_n"];
+    assert!(p_n.get("2").is_some() && p_n.get("10").is_some());
 }
 
 #[test]
@@ -330,10 +340,10 @@ fn a_spurious_cam_edge_is_a_phase_error_not_a_wrong_cycle() {
     );
     assert_eq!(r.suspect_cylinders, vec![2]);
     assert_eq!(
-        r.state_counts[0] + r.state_counts[2] + r.state_counts[3],
+        r.thesis.state_counts[0] + r.thesis.state_counts[2] + r.thesis.state_counts[3],
         0,
         "{:?}",
-        r.state_counts
+        r.thesis.state_counts
     );
 }
 

@@ -188,7 +188,7 @@ pub fn summary(r: &Report, cfg: &AnalyzeConfig) -> String {
     s.push('\n');
     s.push_str("Cylinder  weakest-stroke share  \n");
     for i in 0..n {
-        let p = r.limiting_probability.get(i).copied().unwrap_or(0.0);
+        let p = r.thesis.limiting_probability.get(i).copied().unwrap_or(0.0);
         let bar = "#".repeat((p * 40.0).round() as usize);
         s.push_str(&format!(
             "   {:>2}        {:>5.1} %   {bar}\n",
@@ -199,7 +199,7 @@ pub fn summary(r: &Report, cfg: &AnalyzeConfig) -> String {
     s.push_str(&format!(
         "\n(A healthy engine shares about {:.0} % per cylinder; above {:.0} % a cylinder is flagged.)\n",
         even * 100.0,
-        r.threshold * 100.0
+        r.thesis.threshold * 100.0
     ));
     s.push_str(&format!(
         "\nPer-combustion misfire counts ({}):\n",
@@ -229,7 +229,7 @@ pub fn summary(r: &Report, cfg: &AnalyzeConfig) -> String {
         s.push_str("Verdict: no misfiring cylinder found.\n");
     } else {
         for &c in &r.suspect_cylinders {
-            let p = r.limiting_probability[usize::from(c) - 1];
+            let p = r.thesis.limiting_probability[usize::from(c) - 1];
             let how = if p > 0.8 {
                 "almost every cycle: a dead cylinder (check plug, coil, injector, compression)"
             } else if p > 0.5 {

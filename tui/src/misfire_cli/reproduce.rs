@@ -214,7 +214,7 @@ fn run_table(
     let out = simulate(&c.config(&s.faults, seed), cycles).map_err(|e| anyhow!("{e}"))?;
     let r = analyze(out.events.iter().copied(), &c.analyze_config())
         .map_err(|e| anyhow!("{}: {}: {e}", c.name, s.label))?;
-    Ok((r.limiting_probability, r.cycles, r.sync_losses))
+    Ok((r.thesis.limiting_probability, r.cycles, r.sync_losses))
 }
 
 /// ROC points of a score per (run, cylinder) instance, like `misfire::analysis::roc`.
@@ -296,7 +296,7 @@ fn roc(c: &Condition, a: &ReproduceArgs) -> anyhow::Result<RocResult> {
                 baseline.push((*s, faulty.contains(&((cyl + 1) as u8))));
             }
             runs.push(LabelledRun {
-                transition_counts: r.transition_counts,
+                transition_counts: r.thesis.transition_counts,
                 faulty,
             });
         }
