@@ -270,13 +270,14 @@ impl Default for SensorConfig {
 
 /// The dynamometer-like speed governor on the flywheel: load torque =
 /// model feed-forward (mean net engine torque at the current manifold pressure − J·dω*/dt)
-/// + PI on the flywheel's 720° mean speed (updated once per engine cycle), through a
-/// first-order actuator lag.
+/// + PI on the flywheel's sliding 720° mean speed (updated every firing interval), through a
+/// first-order actuator lag. The PI integrator starts at the mean torque the faults are
+/// expected to lose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Governor {
     /// Crossover of the speed loop, Hz (`Kp = J·2π f`, integral zero at `f/4`), limited to
-    /// 1/20 of the engine-cycle rate at which the loop samples (0.33 Hz at 800 rpm).
-    /// Default 1.0.
+    /// 1/6 of the engine-cycle rate (the speed is a sliding 720° mean, updated every 720/N
+    /// degrees: 1.1 Hz at 800 rpm). Default 1.0.
     pub bandwidth_hz: f64,
     /// Actuator (load torque) time constant, s. Default 0.02.
     pub actuator_time_constant_s: f64,

@@ -291,18 +291,32 @@ pub fn simulate(cfg: &SimConfig) -> Result<Run, ConfigError> {
         work: 0.0,
     };
     let j_tot = eng.total_inertia_kgm2();
-    // PI gains for the current target speed: crossover limited to 1/20 of the cycle rate.
+    // PI gains for the current target speed: crossover limited to 1/6 of the cycle rate.
     let gains = |rpm: f64| {
-        let om_c = TAU * op.governor.bandwidth_hz.min(rpm / 120.0 / 20.0);
+        let om_c = TAU * op.governor.bandwidth_hz.min(rpm / 120.0 / 6.0);
         (j_tot * om_c, j_tot * om_c * om_c / 4.0)
     };
     let feed_forward = |t: f64, p_man: f64| {
         let (rpm, rate) = target(&op.speed_points, t);
         eng.mean_net_torque_nm(p_man, rpm * rpm2rad) - j_tot * rate * rpm2rad
     };
-    let mut pi_u = 0.0;
+    // The integrator starts in equilibrium with the expected torque lost to the faults (as
+    // if the engine had been running like this for a while).
     let mut integ = 0.0;
-    let mut t_load = feed_forward(0.0, p_man);
+    {
+        let q = eng.nominal_heat_j(p_man);
+        for f in &cfg.faults {
+            let frac = match f.kind {
+                FaultKind::Continuous => 0.0,
+                FaultKind::Random(p) => 1.0 - p,
+                FaultKind::Weak(x) => x,
+            };
+            integ -= (eng.indicated_work_j(p_man, q) - eng.indicated_work_j(p_man, frac * q))
+                / (4.0 * core::f64::consts::PI);
+        }
+    }
+    let mut pi_u = integ;
+    let mut t_load = feed_forward(0.0, p_man) + pi_u;
     let a_man = if cfg.engine.manifold_time_constant_s > 0.0 {
         1.0 - (-dt / cfg.engine.manifold_time_constant_s).exp()
     } else {
@@ -401,7 +415,12 @@ pub fn simulate(cfg: &SimConfig) -> Result<Run, ConfigError> {
     }
     let cam = sens.cam_angle_deg.to_radians();
     let mut cam_next = cam;
-    let mut fly_next = 2.0 * TAU;
+    let sub_angle = 2.0 * TAU / n as f64;
+    let mut fly_next = sub_angle;
+    let mut marks: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
+    marks.push_back(0.0);
+    let mut last_mark = 0.0;
+    let mut sub = 0usize;
     let mut fly_done: u32 = 0;
     let mut fly_prev_t = 0.0;
     let mut fly_prev_work = 0.0;
@@ -481,37 +500,48 @@ pub fn simulate(cfg: &SimConfig) -> Result<Run, ConfigError> {
                 latch(c, f, cy, p_man, &mut combustions);
             }
         }
-        // Flywheel cycle: governor update and statistics.
+        // Flywheel: every 720/N degrees the governor updates from the speed averaged over
+        // the last 720° (a sliding cycle mean); every N of them close a cycle's statistics.
         let mut finished = false;
         if new.q[1] >= fly_next {
             let te = hermite_cross(t, dt, s.q[1], s.v[1], new.q[1], new.v[1], fly_next);
-            let period = te - fly_prev_t;
-            let om = 2.0 * TAU / period;
-            let (rpm_t, _) = target(&op.speed_points, te - 0.5 * period);
+            if marks.len() > n {
+                marks.pop_front();
+            }
+            let span = te - marks.front().copied().unwrap_or(0.0);
+            let om = marks.len() as f64 * sub_angle / span;
+            marks.push_back(te);
+            let (rpm_t, _) = target(&op.speed_points, te - 0.5 * span);
             let e = om - rpm_t * rpm2rad;
             let (kp, ki) = gains(rpm_t);
-            integ += ki * e * period;
+            integ += ki * e * (te - last_mark);
+            last_mark = te;
             pi_u = integ + kp * e;
-            let frac = (te - t) / dt;
-            let work = s.work + frac * (new.work - s.work);
-            fly_done += 1;
-            if fly_done > cfg.warmup_cycles {
-                cycles_out.push(CycleStat {
-                    end_time_s: te,
-                    mean_rpm: om / rpm2rad,
-                    target_rpm: rpm_t,
-                    load_torque_nm: t_load,
-                    manifold_bar: p_man,
-                    indicated_work_j: work - fly_prev_work,
-                });
+            sub += 1;
+            fly_next += sub_angle;
+            if sub == n {
+                sub = 0;
+                let period = te - fly_prev_t;
+                let frac = (te - t) / dt;
+                let work = s.work + frac * (new.work - s.work);
+                fly_done += 1;
+                if fly_done > cfg.warmup_cycles {
+                    cycles_out.push(CycleStat {
+                        end_time_s: te,
+                        mean_rpm: 2.0 * TAU / period / rpm2rad,
+                        target_rpm: target(&op.speed_points, te - 0.5 * period).0,
+                        load_torque_nm: t_load,
+                        manifold_bar: p_man,
+                        indicated_work_j: work - fly_prev_work,
+                    });
+                }
+                if fly_done == cfg.warmup_cycles {
+                    keep_from = te;
+                }
+                fly_prev_t = te;
+                fly_prev_work = work;
+                finished = fly_done >= total_cycles;
             }
-            if fly_done == cfg.warmup_cycles {
-                keep_from = te;
-            }
-            fly_prev_t = te;
-            fly_prev_work = work;
-            fly_next += 2.0 * TAU;
-            finished = fly_done >= total_cycles;
         }
 
         s = new;
