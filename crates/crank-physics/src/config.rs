@@ -268,11 +268,11 @@ impl Default for SensorConfig {
     }
 }
 
-/// The dynamometer-like speed governor on the flywheel: load torque =
-/// model feed-forward (mean net engine torque at the current manifold pressure − J·dω*/dt)
-/// + PI on the flywheel's sliding 720° mean speed (updated every firing interval), through a
-/// first-order actuator lag. The PI integrator starts at the mean torque the faults are
-/// expected to lose.
+/// The dynamometer-like speed governor on the flywheel. Its load torque is the model
+/// feed-forward (mean net engine torque at the current manifold pressure, minus `J·dω*/dt`)
+/// plus a PI correction on the flywheel's sliding 720° mean speed (updated every firing
+/// interval), through a first-order actuator lag. The PI integrator starts at the mean torque
+/// the faults are expected to lose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Governor {
     /// Crossover of the speed loop, Hz (`Kp = J·2π f`, integral zero at `f/4`), limited to
@@ -300,13 +300,14 @@ pub struct Operation {
     pub speed_points: Vec<(f64, f64)>,
     /// Base load (throttle) 0..1; manifold pressure = min + (max − min)·load. Default 0.3.
     pub load: f64,
-    /// Load (throttle) steps: `(time s, new base load)`.
+    /// Load (throttle) steps: `(time s, new base load)`, in time order.
     pub load_steps: Vec<(f64, f64)>,
     /// Extra load added to the base load per +1000 rpm/s of target ramp (the driver opens the
     /// throttle to accelerate, closes it to decelerate). Default 0.2.
     pub ramp_load_per_krpm_s: f64,
     /// External load-torque steps on the flywheel, not known to the governor's feed-forward
-    /// (an accessory switching on): `(time s, extra torque N·m)`, each replacing the previous.
+    /// (an accessory switching on): `(time s, extra torque N·m)` in time order, each replacing
+    /// the previous.
     pub torque_steps: Vec<(f64, f64)>,
     /// The speed governor.
     pub governor: Governor,

@@ -24,6 +24,14 @@ struct Entry {
     djr: f64,
 }
 
+/// A table cell: the entry at its left node and the change to its right node, so that one
+/// lookup reads one contiguous record.
+#[derive(Clone, Copy, Debug, Default)]
+struct Cell {
+    at: Entry,
+    delta: Entry,
+}
+
 /// Per-cylinder state the equations of motion need (latched once per cycle).
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct CylForce {
@@ -49,7 +57,7 @@ pub(crate) struct State {
 pub struct Engine {
     cfg: EngineConfig,
     kin: SliderCrank,
-    table: Vec<Entry>,
+    table: Vec<Cell>,
     /// `p(φ) = p_in·pa + Q·pb + p_exh·pc` at the table nodes (kept for `p_max` and tests).
     pa: Vec<f64>,
     pb: Vec<f64>,
@@ -239,6 +247,19 @@ impl Engine {
 
         // Angle-mean reciprocating inertia.
         let jr_mean = table[..CELLS].iter().map(|t| t.jr).sum::<f64>() / CELLS as f64;
+        let table: Vec<Cell> = table
+            .windows(2)
+            .map(|w| Cell {
+                at: w[0],
+                delta: Entry {
+                    ta: w[1].ta - w[0].ta,
+                    tb: w[1].tb - w[0].tb,
+                    tc: w[1].tc - w[0].tc,
+                    jr: w[1].jr - w[0].jr,
+                    djr: w[1].djr - w[0].djr,
+                },
+            })
+            .collect();
         let mut mm = [c.nose_inertia_kgm2, 0.0, c.flywheel_inertia_kgm2];
         for &wt in &weight {
             let j = e.throw_inertia_kgm2 + jr_mean;
@@ -446,12 +467,12 @@ impl Engine {
             u -= N * ((u * INV_N) as u64) as f64;
             let i = (u as usize).min(CELLS - 1);
             let fr = u - i as f64;
-            let (a, b) = (&self.table[i], &self.table[i + 1]);
-            let ta = a.ta + fr * (b.ta - a.ta);
-            let tb = a.tb + fr * (b.tb - a.tb);
-            let tc = a.tc + fr * (b.tc - a.tc);
-            let jr = a.jr + fr * (b.jr - a.jr);
-            let djr = a.djr + fr * (b.djr - a.djr);
+            let Cell { at: a, delta: d } = self.table[i];
+            let ta = a.ta + fr * d.ta;
+            let tb = a.tb + fr * d.tb;
+            let tc = a.tc + fr * d.tc;
+            let jr = a.jr + fr * d.jr;
+            let djr = a.djr + fr * d.djr;
             let gas = c.p_in * ta + c.heat * tb + tc;
             let fric = (c.fric0 + self.fric1 * om.abs() + self.fric2 * om * om) * om.signum();
             let f = gas - 0.5 * djr * om * om - fric;

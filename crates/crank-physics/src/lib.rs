@@ -52,9 +52,10 @@
 //!
 //! **Load** ([`Governor`]): a dynamometer-like speed governor on the flywheel. Load torque =
 //! feed-forward (the model's mean net torque at the current manifold pressure and target
-//! speed, minus `J·dω*/dt`) + PI on the flywheel's 720° mean speed, updated once per engine
-//! cycle (crossover 1 Hz), through a 20 ms actuator lag. The speed therefore fluctuates
-//! within a cycle and wanders from cycle to cycle (cycle-to-cycle variation, misfires,
+//! speed, minus `J·dω*/dt`) + PI on the flywheel's sliding 720° mean speed, updated every
+//! firing interval (crossover 1 Hz, at most 1/6 of the cycle rate), through a 20 ms actuator
+//! lag; the integrator starts at the torque the faults are expected to lose. The speed
+//! therefore fluctuates within a cycle and wanders from cycle to cycle (cycle-to-cycle variation, misfires,
 //! [`Operation::torque_steps`] that the feed-forward does not know). Target speeds are
 //! piecewise linear ([`Operation::speed_points`], ramps up to ±1000 rpm/s); the throttle
 //! follows the ramp (+0.2 load per +1000 rpm/s) and [`Operation::load_steps`].

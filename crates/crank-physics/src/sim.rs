@@ -138,11 +138,7 @@ fn target(points: &[(f64, f64)], t: f64) -> (f64, f64) {
 
 /// The latest value of a step schedule at `t` (or `base`).
 fn stepped(base: f64, steps: &[(f64, f64)], t: f64) -> f64 {
-    steps
-        .iter()
-        .filter(|s| s.0 <= t)
-        .last()
-        .map_or(base, |s| s.1)
+    steps.iter().rev().find(|s| s.0 <= t).map_or(base, |s| s.1)
 }
 
 struct CylRun {
@@ -188,6 +184,11 @@ fn validate(cfg: &SimConfig) -> Result<(), ConfigError> {
         "speed_points times strictly increasing",
     )?;
     check((0.0..=1.0).contains(&op.load), "load in [0, 1]")?;
+    check(
+        op.load_steps.windows(2).all(|w| w[1].0 >= w[0].0)
+            && op.torque_steps.windows(2).all(|w| w[1].0 >= w[0].0),
+        "load_steps and torque_steps in time order",
+    )?;
     check(
         op.load_steps.iter().all(|s| (0.0..=1.0).contains(&s.1)),
         "load steps in [0, 1]",
@@ -362,13 +363,8 @@ pub fn simulate(cfg: &SimConfig) -> Result<Run, ConfigError> {
         let fault = match fault_of[usize::from(c.cyl - 1)] {
             None => 1.0,
             Some(FaultKind::Continuous) => 0.0,
-            Some(FaultKind::Random(p)) => {
-                if u < p {
-                    0.0
-                } else {
-                    1.0
-                }
-            }
+            Some(FaultKind::Random(p)) if u < p => 0.0,
+            Some(FaultKind::Random(_)) => 1.0,
             Some(FaultKind::Weak(x)) => x,
         };
         let frac = if fault > 0.0 {
