@@ -227,6 +227,23 @@ pub struct MisfireView {
     /// 1968.2(e)(3) windows and codes), when the view comes from a live monitor.
     #[serde(default)]
     pub regulation: Option<Box<RegulationView>>,
+    /// The one verdict (`misfire::verdict::decide` over the regulation windows, the
+    /// continuous decision, the counts, the CUSUM and the chain), when the view comes from a
+    /// live monitor; older recordings have none.
+    #[serde(default)]
+    pub verdict: Option<VerdictView>,
+}
+
+/// The one verdict of the misfire monitor, as shown and recorded.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct VerdictView {
+    /// The named cylinders (1-based), empty when healthy.
+    pub suspects: Vec<u8>,
+    /// Which view decided (`regulation`, `continuous_misfire`, `counts`, `early_warning`,
+    /// `chain`, `nothing`).
+    pub decided_by: String,
+    /// The verdict in words.
+    pub words: String,
 }
 
 /// Where a misfire code stands in the regulation monitor (CARB 13 CCR 1968.2(e)(3.4.2),

@@ -5,6 +5,7 @@
 #![forbid(unsafe_code)]
 
 pub mod compare;
+pub mod matrix;
 pub mod par;
 pub mod run;
 pub mod scenarios;

@@ -252,9 +252,9 @@ pub fn score_ecu(
         {
             states.push(s);
             out.segments.push(core::array::from_fn(|i| {
-                f64::from(Profile::<4>::apply(
+                f64::from(Profile::<4>::apply_q24(
                     c.segment_speeds[i],
-                    profile.segment_q16[i],
+                    profile.segment_q24[i],
                 )) / 1000.0
             }));
         }

@@ -43,7 +43,7 @@
 //! Integer only, one division per stroke, no allocation (`no_std`).
 
 use crate::config::MAX_CYLINDERS;
-use crate::profile::{Profile, Q16_ONE};
+use crate::profile::{Profile, Q24_ONE};
 
 /// Metrics the robust reference is the median of: two engine cycles' worth (`2 N`).
 const RING: usize = 2 * MAX_CYLINDERS;
@@ -318,8 +318,8 @@ impl<const N: usize> EventClassifier<N> {
     fn metric(&mut self, s: &StrokeObservation) -> Option<i32> {
         let n = usize::from(self.cylinders);
         let ci = usize::from(s.cylinder).checked_sub(1).filter(|&i| i < n)?;
-        let q = self.profile.map_or(Q16_ONE, |p| p.segment_q16[ci]);
-        let w = Profile::<N>::apply(s.segment_speed, q);
+        let q = self.profile.map_or(Q24_ONE, |p| p.segment_q24[ci]);
+        let w = Profile::<N>::apply_q24(s.segment_speed, q);
         let prev = self.prev.replace((s.position, s.end_time_ns, w));
         let follows = matches!(prev, Some((pp, end, _))
             if (usize::from(pp) + 1) % n == usize::from(s.position) && end == s.start_time_ns);

@@ -10,6 +10,10 @@ pub const MAX_CYLINDERS: usize = 12;
 /// Millidegrees in one engine cycle (two crank revolutions).
 pub const CYCLE_MDEG: u32 = 720_000;
 
+/// Where the stroke windows start, millidegrees after each firing TDC, by default (see
+/// [`MonitorConfig::new`]).
+pub const DEFAULT_WINDOW_SHIFT_MDEG: i32 = 40_000;
+
 /// Which value of a stroke is its observation `w_i` (thesis section 6.2.1 / 6.2.7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "std", derive(serde::Serialize))]
@@ -116,16 +120,21 @@ pub struct MonitorConfig<const N: usize> {
 }
 
 impl<const N: usize> MonitorConfig<N> {
-    /// A configuration with the defaults: the thesis's microcontroller peak (longest tooth
-    /// period, section 6.2.7) for the thesis's residuals, the trend-free state
-    /// ([`ResidualKind::TrendFree`]; the thesis's Eq 6.8 / 6.18 stay selectable), phase from
-    /// cam or igniter, firing order `1..=cylinders` until set, and windows shifted by half a
-    /// stroke (`360/N` degrees) after TDC. The shift is not in the thesis: on two independent
-    /// simulated engines (this crate's test generator and `engine-sim`) TDC-aligned windows
-    /// attribute a misfire to the *next* cylinder in firing order, because the crank-speed
-    /// trough lags the TDC; half a stroke puts the trough that follows a cylinder's stroke
-    /// well inside that cylinder's window (checked at idle; the lag grows with speed, see the
-    /// crate's docs).
+    /// A configuration with the defaults: the trend-free state ([`ResidualKind::TrendFree`];
+    /// the thesis's Eq 6.8 / 6.18 stay selectable), the thesis's microcontroller peak (longest
+    /// tooth period, section 6.2.7) for those residuals, phase from cam or igniter, firing
+    /// order `1..=cylinders` until set, and windows that start [`DEFAULT_WINDOW_SHIFT_MDEG`]
+    /// after each firing TDC.
+    ///
+    /// Why 40 degrees: consecutive windows' mean speeds differ by the work done between their
+    /// middles, so a torque impulse at angle `phi` after a TDC is split between the stroke that
+    /// starts there and the one before it, the one before getting `(shift - phi) / window` of
+    /// it. A spark-ignition combustion's torque (cylinder pressure times the slider crank's
+    /// lever, Heywood ch. 2 and 9) has its centroid some 30 to 45 degrees after TDC, so a
+    /// window that starts there leaves nearly all of a cylinder's work, and of a misfire's
+    /// loss, to that cylinder. Half a stroke (the earlier default, not in the thesis either)
+    /// gave the stroke before a misfire about a third of it: on the physical and torsional
+    /// models, the cylinder before a misfiring one was flagged with it.
     pub fn new(cylinders: u8, wheel: Wheel, tdc_offset_mdeg: u32) -> Self {
         let mut firing_order = [0u8; N];
         for (i, f) in firing_order.iter_mut().enumerate() {
@@ -140,7 +149,8 @@ impl<const N: usize> MonitorConfig<N> {
             peak: PeakKind::LongestPeriod,
             residual: ResidualKind::TrendFree,
             phase: PhaseSource::Auto,
-            window_shift_mdeg: (CYCLE_MDEG / 2 / u32::from(cylinders.max(1))) as i32,
+            window_shift_mdeg: DEFAULT_WINDOW_SHIFT_MDEG
+                .min((CYCLE_MDEG / u32::from(cylinders.max(1))) as i32 - 1),
         }
     }
 
@@ -223,7 +233,7 @@ mod tests {
     fn windows_follow_the_firing_order() {
         let mut c =
             MonitorConfig::<4>::new(4, Wheel::W36_1, 90_000).with_firing_order(&[1, 3, 4, 2]);
-        assert_eq!(c.window_shift_mdeg, 90_000);
+        assert_eq!(c.window_shift_mdeg, DEFAULT_WINDOW_SHIFT_MDEG);
         c.window_shift_mdeg = 0;
         assert_eq!(c.validate(), Ok(()));
         assert_eq!(c.tdc_angle_mdeg(0), 90_000);

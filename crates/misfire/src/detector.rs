@@ -172,7 +172,7 @@ impl<const N: usize> Detector<N> {
 
     fn install(&mut self, p: Profile<N>) {
         self.monitor.set_peak_correction(p.peak_q16);
-        self.monitor.set_segment_correction(p.segment_q16);
+        self.monitor.set_segment_correction(p.segment_q24);
         self.corrected = true;
         self.classifier.set_profile(p);
     }

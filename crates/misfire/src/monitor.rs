@@ -107,9 +107,9 @@ pub struct Monitor<const N: usize> {
     starts: [u32; N],
     /// Profile correction of the peaks (Q16, by cylinder number - 1), see [`crate::profile`].
     peak_q16: [u32; N],
-    /// Profile correction of the segment speeds (Q16, by cylinder number - 1), for the
+    /// Profile correction of the segment speeds (Q24, by cylinder number - 1), for the
     /// trend-free state.
-    seg_q16: [u32; N],
+    seg_q24: [u32; N],
     /// Corrected segment speeds of the cycle in progress, by cylinder number - 1.
     seg_corrected: [u32; N],
     /// The first half interval beside an extra tooth (cycle angle, start time, period,
@@ -159,7 +159,7 @@ impl<const N: usize> Monitor<N> {
                 st
             },
             peak_q16: [crate::profile::Q16_ONE; N],
-            seg_q16: [crate::profile::Q16_ONE; N],
+            seg_q24: [crate::profile::Q24_ONE; N],
             seg_corrected: [0; N],
             half: None,
             last_stroke: None,
@@ -182,12 +182,12 @@ impl<const N: usize> Monitor<N> {
         self.peak_q16 = q16;
     }
 
-    /// Applies a learned profile's segment-speed corrections (Q16, by cylinder number - 1) to
+    /// Applies a learned profile's segment-speed corrections (Q24, by cylinder number - 1) to
     /// the trend-free state ([`ResidualKind::TrendFree`]): a tone wheel's tooth-spacing error
     /// makes some windows read fast and others slow, which the state would otherwise pile
     /// onto one cylinder.
-    pub fn set_segment_correction(&mut self, q16: [u32; N]) {
-        self.seg_q16 = q16;
+    pub fn set_segment_correction(&mut self, q24: [u32; N]) {
+        self.seg_q24 = q24;
     }
 
     /// Each cylinder's mean trend-free loss over the cycles whose preceding stroke was seen, ppm of the
@@ -507,7 +507,8 @@ impl<const N: usize> Monitor<N> {
         };
         self.peaks[ci] = crate::profile::Profile::<N>::apply(raw, self.peak_q16[ci]);
         self.segments[ci] = obs.segment_speed;
-        let corrected = crate::profile::Profile::<N>::apply(obs.segment_speed, self.seg_q16[ci]);
+        let corrected =
+            crate::profile::Profile::<N>::apply_q24(obs.segment_speed, self.seg_q24[ci]);
         self.seg_corrected[ci] = corrected;
         self.tdc[ci] = obs.tdc_time_ns;
         if pos == 0 {
@@ -550,7 +551,9 @@ impl<const N: usize> Monitor<N> {
         } else {
             // The trend-free losses, whatever residual gives the state: their means are the
             // chain's evidence of a weak cylinder ([`Self::mean_loss_ppm`]).
-            let losses = self.before.map(|b| trend_free(&self.cfg, b, &self.seg_corrected));
+            let losses = self
+                .before
+                .map(|b| trend_free(&self.cfg, b, &self.seg_corrected));
             if let Some(l) = &losses {
                 for c in 0..n {
                     self.loss_sum[c] = self.loss_sum[c].saturating_add(l[c]);

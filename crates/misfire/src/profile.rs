@@ -5,23 +5,27 @@
 //! angle than its nominal `720/N` degrees, so its mean (segment) speed is biased by a fixed
 //! factor; the peaks (one tooth interval) are biased by that tooth's error. On a healthy engine
 //! every cylinder does the same work, so the learned factor of cylinder `c` is the mean over
-//! the learning cycles of `mean_of_cycle / value_c` (Q16). The same factors absorb any other
+//! the learning cycles of `mean_of_cycle / value_c` (Q24 for the segment speeds: at high speed
+//! a stroke's healthy spread is a few tens of ppm, and Q16's 15 ppm step would itself bias the
+//! trend-free state; Q16 for the peaks). The same factors absorb any other
 //! fixed per-window bias (the engine's own pattern, a window placement error). The learner
 //! then measures, with the corrections applied, the healthy spread of the event metric of
 //! [`crate::classify`] (the starting point of its adaptive threshold).
 
 use crate::monitor::CycleObservation;
 
-/// One in the Q16 fixed point of the corrections.
+/// One in the Q16 fixed point of the peak corrections.
 pub const Q16_ONE: u32 = 1 << 16;
+/// One in the Q24 fixed point of the segment-speed corrections.
+pub const Q24_ONE: u32 = 1 << 24;
 
 /// A learned profile for up to `N` cylinders. All arrays are indexed by cylinder number - 1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Profile<const N: usize> {
     /// Cylinders the profile was learned for.
     pub cylinders: u8,
-    /// Multiplicative correction of each cylinder's segment speed, Q16 (`Q16_ONE` = none).
-    pub segment_q16: [u32; N],
+    /// Multiplicative correction of each cylinder's segment speed, Q24 (`Q24_ONE` = none).
+    pub segment_q24: [u32; N],
     /// Multiplicative correction of each cylinder's thesis peak `w_i`, Q16.
     pub peak_q16: [u32; N],
     /// Mean absolute deviation of the event metric on the learning stretch, ppm of kinetic
@@ -38,7 +42,7 @@ impl<const N: usize> Profile<N> {
     pub fn identity(cylinders: u8, metric_spread_ppm: u32) -> Self {
         Profile {
             cylinders,
-            segment_q16: [Q16_ONE; N],
+            segment_q24: [Q24_ONE; N],
             peak_q16: [Q16_ONE; N],
             metric_spread_ppm,
             speed_mdeg_s: 0,
@@ -52,27 +56,36 @@ impl<const N: usize> Profile<N> {
         u32::try_from(v).unwrap_or(u32::MAX)
     }
 
+    /// `value * q24 / 2^24`, saturating (the segment-speed corrections).
+    pub fn apply_q24(value: u32, q24: u32) -> u32 {
+        let v = (u64::from(value) * u64::from(q24)) >> 24;
+        u32::try_from(v).unwrap_or(u32::MAX)
+    }
+
     /// A profile is usable when every factor is within 0.5 .. 2 (a sanity bound: tooth errors
     /// of a real wheel move a window by far less).
     pub fn is_plausible(&self) -> bool {
         let n = usize::from(self.cylinders).min(N);
         n > 0
-            && self.segment_q16[..n]
+            && self.segment_q24[..n]
                 .iter()
-                .chain(self.peak_q16[..n].iter())
+                .all(|&q| (Q24_ONE / 2..=Q24_ONE * 2).contains(&q))
+            && self.peak_q16[..n]
+                .iter()
                 .all(|&q| (Q16_ONE / 2..=Q16_ONE * 2).contains(&q))
     }
 }
 
-/// Sums the per-cylinder ratios of one cycle into `acc` (Q16); false when the cycle is unusable.
-fn add_ratios<const N: usize>(values: &[u32; N], n: usize, acc: &mut [u64; N]) -> bool {
+/// Sums the per-cylinder ratios of one cycle into `acc` (in `Q<shift>`); false when the cycle
+/// is unusable.
+fn add_ratios<const N: usize>(values: &[u32; N], n: usize, shift: u32, acc: &mut [u64; N]) -> bool {
     let sum: u64 = values[..n].iter().map(|&v| u64::from(v)).sum();
     if n == 0 || values[..n].contains(&0) {
         return false;
     }
     for c in 0..n {
-        // (sum / n) / v_c in Q16
-        acc[c] += (sum << 16) / (n as u64 * u64::from(values[c]));
+        // (sum / n) / v_c in Q<shift>; sum < 12 * 2^32, so sum << 24 < 2^64.
+        acc[c] += (sum << shift) / (n as u64 * u64::from(values[c]));
     }
     true
 }
@@ -126,7 +139,9 @@ impl<const N: usize> ProfileLearner<N> {
         }
         let mut seg = self.seg_acc;
         let mut peak = self.peak_acc;
-        if !add_ratios(&cyc.segment_speeds, n, &mut seg) || !add_ratios(&cyc.peaks, n, &mut peak) {
+        if !add_ratios(&cyc.segment_speeds, n, 24, &mut seg)
+            || !add_ratios(&cyc.peaks, n, 16, &mut peak)
+        {
             return None;
         }
         self.seg_acc = seg;
@@ -140,7 +155,7 @@ impl<const N: usize> ProfileLearner<N> {
         let k = u64::from(self.seen);
         let mut p = Profile::identity(self.cylinders, 0);
         for c in 0..n {
-            p.segment_q16[c] = u32::try_from(self.seg_acc[c] / k).unwrap_or(u32::MAX);
+            p.segment_q24[c] = u32::try_from(self.seg_acc[c] / k).unwrap_or(u32::MAX);
             p.peak_q16[c] = u32::try_from(self.peak_acc[c] / k).unwrap_or(u32::MAX);
         }
         p.speed_mdeg_s = u32::try_from(self.speed_acc / k).unwrap_or(u32::MAX);
@@ -198,7 +213,7 @@ mod tests {
         let base = 5_000_000;
         let seg = [base, base + base / 100, base, base - base / 100];
         let corrected: [u32; 4] =
-            core::array::from_fn(|c| Profile::<4>::apply(seg[c], p.segment_q16[c]));
+            core::array::from_fn(|c| Profile::<4>::apply_q24(seg[c], p.segment_q24[c]));
         for c in 0..4 {
             assert!(
                 (corrected[c] as i64 - base as i64).abs() < 200,

@@ -63,7 +63,7 @@ pub struct AnalyzeConfig {
     /// Decoder ratio tolerance, permille.
     pub tolerance_permille: u32,
     /// Stroke windows start this many degrees after each TDC (see
-    /// [`MonitorConfig::window_shift_mdeg`]); 0 = the thesis's power stroke, default `360/N`.
+    /// [`MonitorConfig::window_shift_mdeg`]); 0 = the thesis's power stroke, default 40.
     pub window_shift_deg: f64,
 }
 
@@ -85,7 +85,21 @@ impl AnalyzeConfig {
             phase: PhaseSource::Auto,
             threshold: None,
             tolerance_permille: crate::decoder::DEFAULT_TOLERANCE_PERMILLE,
+            window_shift_deg: f64::from(
+                MonitorConfig::<MAX_CYLINDERS>::new(cylinders.max(1), wheel, 0).window_shift_mdeg,
+            ) / 1000.0,
+        }
+    }
+
+    /// The thesis's own method, literally (`obdkit misfire reproduce`): Eq 6.7 / 6.8 with the
+    /// uniform reference, the longest tooth period of each stroke (section 6.2.7), and the
+    /// windows half a stroke after TDC under which the thesis's simulated tables were
+    /// reproduced on engine-sim.
+    pub fn thesis(cylinders: u8, firing_order: Vec<u8>, wheel: Wheel, tdc_offset_deg: f64) -> Self {
+        AnalyzeConfig {
+            residual: ResidualChoice::ModelUniform,
             window_shift_deg: 360.0 / f64::from(cylinders.max(1)),
+            ..Self::new(cylinders, firing_order, wheel, tdc_offset_deg)
         }
     }
 
@@ -404,12 +418,7 @@ pub fn verdict_words(
     counted: bool,
 ) -> String {
     let names: Vec<u8> = v.suspect_cylinders().collect();
-    let list = |c: &[u8]| {
-        c.iter()
-            .map(u8::to_string)
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let list = |c: &[u8]| c.iter().map(u8::to_string).collect::<Vec<_>>().join(", ");
     let rate = |c: u8| 100.0 * misfire_rate.get(usize::from(c) - 1).copied().unwrap_or(0.0);
     let n = state_counts.len().max(1) as f64;
     match v.decided_by {
@@ -422,9 +431,9 @@ pub fn verdict_words(
             .iter()
             .map(|&c| {
                 format!(
-                    "Verdict: cylinder {c} misfires in {:.1} % of its combustions ({}).",
+                    "Verdict: cylinder {c} misfires in {:.1} % of its combustions (P03{c:02}{}).",
                     rate(c),
-                    dtc.map_or_else(|| format!("P030{c}"), str::to_string)
+                    if v.multiple { " with P0300" } else { "" }
                 )
             })
             .collect::<Vec<_>>()

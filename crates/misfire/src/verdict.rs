@@ -132,7 +132,9 @@ impl Verdict {
 
     /// The named cylinders, ascending (1-based), as a bit iterator.
     pub fn suspect_cylinders(&self) -> impl Iterator<Item = u8> + '_ {
-        (0..16u8).filter(|c| self.suspects & (1 << c) != 0).map(|c| c + 1)
+        (0..16u8)
+            .filter(|c| self.suspects & (1 << c) != 0)
+            .map(|c| c + 1)
     }
 }
 
@@ -160,7 +162,8 @@ fn significantly_above(x: u32, k: u32, p_num: u128, p_den: u128) -> bool {
 
 /// The counts' test for one cylinder (rule 3).
 pub fn counts_name(misfires: u32, judged: u32) -> bool {
-    misfires >= COUNT_MIN && significantly_above(misfires, judged, FALSE_RATE_PER_10000.into(), 10_000)
+    misfires >= COUNT_MIN
+        && significantly_above(misfires, judged, FALSE_RATE_PER_10000.into(), 10_000)
 }
 
 /// The chain's test for one cylinder (rule 5), `c` 0-based.
@@ -264,7 +267,9 @@ pub fn tooth_error_allowance_ppm<const N: usize>(cfg: &crate::config::MonitorCon
     };
     let pitch_mdeg = u64::from(crate::wheel::REV_MDEG / u32::from(positions.max(1)));
     let window = u64::from(crate::config::CYCLE_MDEG / u32::from(cfg.cylinders.max(1)));
-    let edges = (window / pitch_mdeg.max(1)).saturating_sub(u64::from(missing)).max(2);
+    let edges = (window / pitch_mdeg.max(1))
+        .saturating_sub(u64::from(missing))
+        .max(2);
     // sqrt(sum) in mdeg: p sqrt(n (n^2 - 1) / 12).
     let root = isqrt(edges * (edges * edges - 1) * 1_000_000 / 12); // x1000
     let spread_mdeg = pitch_mdeg * root / 1000;
@@ -328,12 +333,18 @@ mod tests {
         assert_eq!(v.chain_suspects, 0b1);
         // A code decides over the counts; P0300 alone names the counted cylinders.
         k.codes = 0b10;
-        let v = decide(&Evidence { counts: Some(k), ..e });
+        let v = decide(&Evidence {
+            counts: Some(k),
+            ..e
+        });
         assert_eq!((v.suspects, v.decided_by), (0b10, DecidedBy::Regulation));
         k.codes = 0;
         k.multiple = true;
         k.misfires = [0, 0, 0, 3];
-        let v = decide(&Evidence { counts: Some(k), ..e });
+        let v = decide(&Evidence {
+            counts: Some(k),
+            ..e
+        });
         assert_eq!((v.suspects, v.decided_by), (0, DecidedBy::Regulation));
         assert!(v.is_fault());
     }
@@ -371,7 +382,8 @@ mod tests {
 
     #[test]
     fn the_allowance_shrinks_with_finer_wheels() {
-        let a12 = tooth_error_allowance_ppm(&MonitorConfig::<4>::new(4, Wheel::THESIS_12_PLUS_1, 0));
+        let a12 =
+            tooth_error_allowance_ppm(&MonitorConfig::<4>::new(4, Wheel::THESIS_12_PLUS_1, 0));
         let a36 = tooth_error_allowance_ppm(&MonitorConfig::<4>::new(4, Wheel::W36_1, 0));
         let a60 = tooth_error_allowance_ppm(&MonitorConfig::<4>::new(4, Wheel::W60_2, 0));
         assert!(a12 > a36 && a36 > a60, "{a12} {a36} {a60}");

@@ -27,7 +27,11 @@ fn healthy_engine_stays_near_uniform() {
         r.thesis.limiting_probability
     );
     for p in &r.thesis.limiting_probability {
-        assert!((p - 0.25).abs() < 0.1, "{:?}", r.thesis.limiting_probability);
+        assert!(
+            (p - 0.25).abs() < 0.1,
+            "{:?}",
+            r.thesis.limiting_probability
+        );
     }
     let total: u32 = r.thesis.state_counts.iter().sum();
     assert_eq!(total, r.cycles);
@@ -151,6 +155,7 @@ fn six_cylinders_phase_from_igniters_and_double_fault_splits() {
     // A double fault splits with the consecutive-difference residual (Eq 6.18); with the
     // uniform reference the later cylinder takes it all (the speed has not recovered).
     c.residual = ResidualChoice::ConsecutiveDifference;
+    c.window_shift_deg = 60.0;
     let r = analyze(s.generate(300), &c).unwrap();
     assert_eq!(
         r.thesis.suspects,
@@ -176,6 +181,8 @@ fn double_fault_of_consecutive_cylinders_splits_like_table_7_4() {
     s.gains[2] = 0.0;
     let mut c = cfg(&s);
     c.residual = ResidualChoice::ConsecutiveDifference;
+    // The thesis's setting of this comparison (half-stroke windows).
+    c.window_shift_deg = 90.0;
     let r = analyze(s.generate(300), &c).unwrap();
     // Both faulty cylinders share nearly all of the probability; the split is uneven here
     // (about 0.72 / 0.25: cylinder 3's drop is measured from cylinder 1's already low peak).
@@ -262,7 +269,13 @@ fn events_rows_are_per_combustion_and_in_time_order() {
     let text = String::from_utf8(out).unwrap();
     assert!(text.starts_with("tdc_time_us,cylinder,metric,misfire\n"));
     let json = serde_json::to_value(&r).unwrap();
-    for key in ["cycles", "sync_losses", "suspect_cylinders", "decided_by", "verdict"] {
+    for key in [
+        "cycles",
+        "sync_losses",
+        "suspect_cylinders",
+        "decided_by",
+        "verdict",
+    ] {
         assert!(json.get(key).is_some(), "{key}");
     }
     assert_eq!(json["decided_by"], "chain");

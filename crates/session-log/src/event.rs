@@ -249,6 +249,22 @@ pub struct MisfireSnapshot {
     /// the monitor had one (format version 2; absent in version 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub regulation: Option<crate::RegulationSnapshot>,
+    /// The monitor's one verdict (named cylinders, which view decided, the words), if it had
+    /// one (absent in older recordings).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<VerdictSnapshot>,
+}
+
+/// The misfire monitor's one verdict at a snapshot.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct VerdictSnapshot {
+    /// The named cylinders (1-based), empty when healthy.
+    pub suspects: Vec<u8>,
+    /// Which view decided (`regulation`, `continuous_misfire`, `counts`, `early_warning`,
+    /// `chain`, `nothing`).
+    pub decided_by: String,
+    /// The verdict in words.
+    pub words: String,
 }
 
 /// A free-text note (user action, "clear DTCs confirmed", connect progress).

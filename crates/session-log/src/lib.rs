@@ -54,7 +54,7 @@ pub mod regulation;
 pub mod replay;
 
 pub use clock::{Clock, ManualClock, SystemClock};
-pub use event::{Event, Header, MisfireSnapshot};
+pub use event::{Event, Header, MisfireSnapshot, VerdictSnapshot};
 pub use reader::{Exchange, ReadError, Recording, Session, SkippedLine};
 pub use recorder::{Pending, Recorder, RecorderHealth, SessionInfo};
 pub use recording_transport::RecordingTransport;

@@ -94,6 +94,11 @@ pub fn snapshot(v: &crate::vehicle::MisfireView) -> session_log::MisfireSnapshot
             })
             .filter(|c: &Vec<u64>| !c.is_empty()),
         regulation: v.regulation.as_deref().map(regulation_snapshot),
+        verdict: v.verdict.as_ref().map(|d| session_log::VerdictSnapshot {
+            suspects: d.suspects.clone(),
+            decided_by: d.decided_by.clone(),
+            words: d.words.clone(),
+        }),
     }
 }
 
@@ -206,6 +211,11 @@ pub fn view(s: &session_log::MisfireSnapshot) -> crate::vehicle::MisfireView {
             .unwrap_or_default(),
         // Format version 2 records the regulation view; a version-1 recording has none.
         regulation: s.regulation.as_ref().map(|r| Box::new(regulation_view(r))),
+        verdict: s.verdict.as_ref().map(|d| crate::vehicle::VerdictView {
+            suspects: d.suspects.clone(),
+            decided_by: d.decided_by.clone(),
+            words: d.words.clone(),
+        }),
         ..Default::default()
     }
 }

@@ -25,9 +25,13 @@ pub enum PeakArg {
     LongestPeriod,
 }
 
-/// Which residual turns peaks into a state (Eq 6.8 or Eq 6.18).
+/// Which residual gives each cycle's state: the trend-free loss (the default) or the
+/// thesis's literal Eq 6.8 / Eq 6.18.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum ResidualArg {
+    /// Each stroke against the one before it in firing order, across cycles (kinetic-energy
+    /// loss, profile-corrected): a speed trend does not favour any cylinder.
+    TrendFree,
     /// Eq 6.8 with a uniform reference.
     Uniform,
     /// Eq 6.8 with a per-cylinder reference learned over the first 50 cycles.
@@ -71,7 +75,8 @@ pub struct AnalyzeArgs {
     /// Residual (default: the monitor's).
     #[arg(long, value_enum)]
     pub residual: Option<ResidualArg>,
-    /// Limiting-probability threshold above which a cylinder is a suspect (default 1/N + 0.1).
+    /// The thesis's limiting-probability threshold (section 6.2.5; default 1/N + 0.1), shown
+    /// as `thesis.suspects`; the verdict does not depend on it.
     #[arg(long)]
     pub threshold: Option<f64>,
     /// Print one JSON object instead of the summary.
@@ -146,6 +151,7 @@ pub fn settings(
     }
     if let Some(r) = a.residual {
         cfg.residual = match r {
+            ResidualArg::TrendFree => ResidualChoice::TrendFree,
             ResidualArg::Uniform => ResidualChoice::ModelUniform,
             ResidualArg::Learned => ResidualChoice::ModelLearned { cycles: 50 },
             ResidualArg::Difference => ResidualChoice::ConsecutiveDifference,
@@ -186,70 +192,60 @@ pub fn summary(r: &Report, cfg: &AnalyzeConfig) -> String {
         s.push_str("Note: fewer than 100 cycles; the result is not yet reliable (the thesis uses 400-500).\n");
     }
     s.push('\n');
-    s.push_str("Cylinder  weakest-stroke share  \n");
+    s.push_str(
+        "Cylinder  misfires / judged combustions        weakest-stroke share (thesis chain)\n",
+    );
     for i in 0..n {
+        let c = r.misfire_counts.get(i).copied().unwrap_or(0);
+        let j = r.judged_events.get(i).copied().unwrap_or(0);
         let p = r.thesis.limiting_probability.get(i).copied().unwrap_or(0.0);
-        let bar = "#".repeat((p * 40.0).round() as usize);
+        let bar = "#".repeat((p * 20.0).round() as usize);
         s.push_str(&format!(
-            "   {:>2}        {:>5.1} %   {bar}\n",
+            "   {:>2}     {c:>6} of {j:>6} ({:>5.2} %)          {:>5.1} %  {bar}\n",
             i + 1,
+            100.0 * r.misfire_rate.get(i).copied().unwrap_or(0.0),
             p * 100.0
         ));
     }
     s.push_str(&format!(
-        "\n(A healthy engine shares about {:.0} % per cylinder; above {:.0} % a cylinder is flagged.)\n",
-        even * 100.0,
-        r.thesis.threshold * 100.0
-    ));
-    s.push_str(&format!(
-        "\nPer-combustion misfire counts ({}):\n",
+        "(Counts {}; a healthy chain shares about {:.0} % per cylinder, states from the {} residual.)\n",
         if r.profile == "file" {
             "with the engine's learned profile"
         } else {
-            "no profile: learn one on a healthy run with `obdkit misfire learn`"
-        }
+            "without a profile: learn one on a healthy run with `obdkit misfire learn`"
+        },
+        even * 100.0,
+        r.thesis.residual
     ));
-    for i in 0..n {
-        let c = r.misfire_counts.get(i).copied().unwrap_or(0);
-        let j = r.judged_events.get(i).copied().unwrap_or(0);
-        s.push_str(&format!(
-            "   {:>2}        {c:>5} of {j:>6} combustions ({:.2} %)\n",
-            i + 1,
-            100.0 * r.misfire_rate.get(i).copied().unwrap_or(0.0)
-        ));
-    }
     match &r.dtc {
         Some(code) => s.push_str(&format!(
             "Trouble code (regulation windows, 200 / 1000 revolutions): {code}\n"
         )),
         None => s.push_str("Trouble code: none (no 200 / 1000-revolution window exceeded).\n"),
     }
-    s.push('\n');
-    if r.suspect_cylinders.is_empty() {
-        s.push_str("Verdict: no misfiring cylinder found.\n");
-    } else {
-        for &c in &r.suspect_cylinders {
-            let p = r.thesis.limiting_probability[usize::from(c) - 1];
-            let how = if p > 0.8 {
-                "almost every cycle: a dead cylinder (check plug, coil, injector, compression)"
-            } else if p > 0.5 {
-                "most cycles: frequent misfire or a weak cylinder"
-            } else {
-                "more often than the others: occasional misfire or a slightly weak cylinder"
-            };
-            s.push_str(&format!(
-                "Verdict: cylinder {c} is the weakest in {how} ({:.0} % vs {:.0} % expected).\n",
-                p * 100.0,
-                even * 100.0
-            ));
-        }
+    if !r.early_warning.is_empty() {
+        s.push_str(&format!(
+            "Early warning (CUSUM) on cylinder(s) {}.\n",
+            r.early_warning
+                .iter()
+                .map(u8::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
     }
+    s.push('\n');
+    s.push_str(&r.verdict);
+    s.push_str(&format!(
+        " (decided by: {})\n",
+        r.decided_by.as_str().replace('_', " ")
+    ));
     s
 }
 
-/// Runs the command: exit code 0 when no cylinder is flagged, 4 when one is (by the thesis's
-/// limiting probability, or a misfire code from the regulation windows); 1 to 3 are the rest
-/// of obdkit's codes: vehicle error, usage error, refused for safety.
+/// Runs the command: exit code 0 when the verdict names no cylinder and no misfire code is
+/// set, 4 when it does (`misfire::verdict`: the same decision as the text and the JSON's
+/// `suspect_cylinders`); 1 to 3 are the rest of obdkit's codes: vehicle error, usage error,
+/// refused for safety.
 pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
     let bytes =
         std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
@@ -278,11 +274,15 @@ pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
     } else {
         print!("{}", summary(&report, &cfg));
     }
-    Ok(
-        if report.suspect_cylinders.is_empty() && report.dtc.is_none() {
-            0
-        } else {
-            4
-        },
-    )
+    Ok(verdict_exit_code(&report))
+}
+
+/// The exit code of a report: 4 when the verdict found a fault (a cylinder named or a
+/// P0300 set), else 0.
+pub fn verdict_exit_code(report: &Report) -> i32 {
+    if report.suspect_cylinders.is_empty() && !report.multiple_misfire {
+        0
+    } else {
+        4
+    }
 }

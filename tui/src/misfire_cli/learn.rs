@@ -61,9 +61,12 @@ pub fn run(a: &LearnArgs) -> anyhow::Result<i32> {
         "learned over {} cycles at {:.0} rpm: segment corrections {:?}, metric spread {} ppm -> {}",
         p.cycles,
         out.speed_rpm,
-        p.segment_q16[..n]
+        p.segment_q24[..n]
             .iter()
-            .map(|&q| format!("{:+.3} %", (f64::from(q) / 65536.0 - 1.0) * 100.0))
+            .map(|&q| format!(
+                "{:+.3} %",
+                (f64::from(q) / f64::from(misfire::profile::Q24_ONE) - 1.0) * 100.0
+            ))
             .collect::<Vec<_>>(),
         p.metric_spread_ppm,
         a.output.display()

@@ -114,7 +114,7 @@ impl Condition {
         let fo = FiringOrder::parse(self.order)
             .map(|f| f.as_slice().to_vec())
             .unwrap_or_default();
-        AnalyzeConfig::new(4, fo, self.wheel, 90.0)
+        AnalyzeConfig::thesis(4, fo, self.wheel, 90.0)
     }
 }
 
@@ -339,7 +339,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<i32> {
         a.roc_rate,
         a.output.display()
     );
-    let ac = AnalyzeConfig::new(4, vec![1, 2, 3, 4], Wheel::W36_1, 90.0);
+    let ac = AnalyzeConfig::thesis(4, vec![1, 2, 3, 4], Wheel::W36_1, 90.0);
     let _ = writeln!(md, "# Reproduction of the thesis's simulated results\n");
     let _ = writeln!(
         md,
@@ -352,7 +352,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<i32> {
          Table 7.1 parameters, k3 = w^2 and k2 = b w^2 Eq 5.22/5.23), 30 degree combustion pulse, \
          idle governor on, healthy peak-to-peak speed fluctuation 4 % at 800 rpm. Random misfire: \
          each combustion of the faulty cylinder misfires with the given probability (section 7.5.1).\n\
-         - Monitor: `misfire::report::analyze` with the crate's defaults (peak `{:?}`, residual `{:?}`, \
+         - Monitor: `misfire::report::analyze` with the thesis's own settings (`AnalyzeConfig::thesis`: peak `{:?}`, residual `{:?}`, \
          window shift {} deg after TDC, F seeded with ones as in Eq 7.2); the number shown is the \
          limiting probability pi = pi P (Eq 6.17), by cylinder number 1..4.\n\
          - {} engine cycles per scenario, base seed {}.\n",

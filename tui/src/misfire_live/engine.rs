@@ -2,7 +2,7 @@
 //! angle of cylinder 1's TDC (the tooth-event CSV's metadata keys, issue 2).
 
 use misfire::io::event_csv::Metadata;
-use misfire::{MAX_CYLINDERS, MonitorConfig, Reference, ResidualKind, Wheel};
+use misfire::{MAX_CYLINDERS, MonitorConfig, Wheel};
 
 /// Healthy engine cycles the host monitor learns its per-cylinder reference over (Eq 6.8's
 /// reference "tuned on a healthy engine", learned on the first stretch of the stream).
@@ -65,8 +65,8 @@ impl EngineSetup {
         )
     }
 
-    /// The thesis monitor's configuration (chapter 6): the crate defaults, with Eq 6.8's
-    /// per-cylinder reference learned over the first [`LEARN_CYCLES`] cycles.
+    /// The monitor's configuration: the crate defaults (the trend-free state of each cycle,
+    /// `misfire::ResidualKind::TrendFree`, corrected by the profile the detector learns).
     pub fn monitor_config(&self) -> Result<MonitorConfig<MAX_CYLINDERS>, String> {
         if !(0.0..720.0).contains(&self.tdc_offset_deg) {
             return Err(format!(
@@ -74,15 +74,12 @@ impl EngineSetup {
                 self.tdc_offset_deg
             ));
         }
-        let mut c = MonitorConfig::<MAX_CYLINDERS>::new(
+        let c = MonitorConfig::<MAX_CYLINDERS>::new(
             self.cylinders,
             self.wheel,
             (self.tdc_offset_deg * 1000.0).round() as u32 % 720_000,
         )
         .with_firing_order(&self.firing_order);
-        c.residual = ResidualKind::ModelReference(Reference::Learn {
-            cycles: LEARN_CYCLES,
-        });
         c.validate()
             .map_err(|e| format!("engine settings rejected: {e:?}"))?;
         Ok(c)

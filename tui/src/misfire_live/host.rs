@@ -30,7 +30,7 @@ use misfire::regulation::{CATALYST_REVS, EMISSION_REVS, MisfireCode};
 use misfire::{Channel, MAX_CYLINDERS, MarkovCounters, ToothEvent};
 
 use super::engine::EngineSetup;
-use crate::vehicle::{CodeState, CylinderRegulation, MisfireView, RegulationView};
+use crate::vehicle::{CodeState, CylinderRegulation, MisfireView, RegulationView, VerdictView};
 
 /// The judged events counted into the regulation monitor's open window since it last
 /// closed: the same events, in the same order, as `RegulationMonitor::on_event` saw them
@@ -519,6 +519,44 @@ impl HostMonitor {
             warnings,
             ecu_counts: self.ecu_counts.clone(),
             regulation: Some(Box::new(self.regulation())),
+            verdict: Some(self.verdict()),
+        }
+    }
+
+    /// The one verdict now (`misfire::verdict::decide` over every view of the detector), in
+    /// the words `obdkit misfire analyze` prints.
+    pub fn verdict(&self) -> VerdictView {
+        let d = &self.detector;
+        let n = self.cylinders;
+        let v = d.verdict();
+        let (judged, misfires) = d.counts();
+        let rate: Vec<f64> = (0..n)
+            .map(|i| f64::from(misfires[i]) / f64::from(judged[i].max(1)))
+            .collect();
+        let m = d.monitor().markov();
+        let dtc = d
+            .regulation()
+            .codes()
+            .filter(|(_, s)| s.pending || s.confirmed)
+            .map(|(c, _)| c.as_str())
+            .next();
+        let words = if d.learning() {
+            "no verdict yet: learning the engine's profile (assumed healthy)".to_string()
+        } else {
+            misfire::report::verdict_words(
+                &v,
+                &rate,
+                &m.state_counts()[..n],
+                m.cycles(),
+                dtc,
+                judged[..n].iter().any(|&j| j > 0),
+            )
+            .replace("Verdict: ", "")
+        };
+        VerdictView {
+            suspects: v.suspect_cylinders().collect(),
+            decided_by: v.decided_by.as_str().to_string(),
+            words,
         }
     }
 }

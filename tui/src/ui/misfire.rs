@@ -49,7 +49,7 @@ const KEYS: &[(&str, &str)] = &[
     ),
     (
         "verdict",
-        "pi over the threshold and at least 10 misfires counted",
+        "one decision: regulation code, continuous misfire, counts, CUSUM, then the chain",
     ),
     (
         "200 / 1000 rev",
@@ -81,8 +81,17 @@ const CYL_COLOURS: [Color; 8] = [
     Color::LightRed,
 ];
 
-/// The verdict in words: one line per cylinder over the threshold, or the all-clear.
+/// The verdict in words: the monitor's one verdict (`misfire::verdict`, the same decision as
+/// `obdkit misfire analyze`) when the view carries it; for older recordings, one line per
+/// cylinder over the threshold, or the all-clear.
 pub fn verdict(v: &MisfireView) -> Vec<String> {
+    if let Some(d) = &v.verdict {
+        let mut lines: Vec<String> = d.words.lines().map(str::to_string).collect();
+        if d.decided_by != "nothing" {
+            lines.push(format!("(decided by: {})", d.decided_by.replace('_', " ")));
+        }
+        return lines;
+    }
     let over: Vec<String> = v
         .limiting_probability
         .iter()

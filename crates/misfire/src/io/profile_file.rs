@@ -3,10 +3,11 @@
 //! engine geometry it was learned for, so that a profile is never applied to another engine.
 //!
 //! ```text
-//! {"format":"obdkit-misfire-profile/1","cylinders":4,"firing_order":[1,3,4,2],
-//!  "wheel":"36-1","tdc_offset_deg":90.0,"segment_q16":[65521,...],"peak_q16":[...],
+//! {"format":"obdkit-misfire-profile/2","cylinders":4,"firing_order":[1,3,4,2],
+//!  "wheel":"36-1","tdc_offset_deg":90.0,"segment_q24":[16773120,...],"peak_q16":[...],
 //!  "metric_spread_ppm":6063,"speed_rpm":800.1,"cycles":200}
 //! ```
+//! Version 1 files (segment corrections as `segment_q16`) are still read.
 //! Every byte of such a file may be garbage: [`ProfileFile::parse`] returns a typed error.
 
 use core::fmt;
@@ -18,13 +19,15 @@ use std::prelude::rust_2024::*;
 #[allow(unused_imports)]
 use std::{format, vec};
 
-/// The format tag of version 1.
-pub const FORMAT: &str = "obdkit-misfire-profile/1";
+/// The format tag written (version 2: segment corrections in Q24).
+pub const FORMAT: &str = "obdkit-misfire-profile/2";
+/// The format tag of version 1 (segment corrections in Q16), still read.
+pub const FORMAT_V1: &str = "obdkit-misfire-profile/1";
 
 /// A profile as stored.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ProfileFile {
-    /// Always [`FORMAT`].
+    /// [`FORMAT`] (or [`FORMAT_V1`] for a file read from version 1).
     pub format: String,
     /// Cylinders.
     pub cylinders: u8,
@@ -34,7 +37,11 @@ pub struct ProfileFile {
     pub wheel: String,
     /// Cycle angle of cylinder 1's TDC, degrees.
     pub tdc_offset_deg: f64,
-    /// Segment-speed corrections, Q16, by cylinder number.
+    /// Segment-speed corrections, Q24, by cylinder number (version 2).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segment_q24: Vec<u32>,
+    /// Segment-speed corrections, Q16, by cylinder number (version 1 files only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub segment_q16: Vec<u32>,
     /// Peak corrections, Q16, by cylinder number.
     pub peak_q16: Vec<u32>,
@@ -89,7 +96,8 @@ impl ProfileFile {
             firing_order: firing_order.to_vec(),
             wheel: wheel.into(),
             tdc_offset_deg,
-            segment_q16: p.segment_q16[..n].to_vec(),
+            segment_q24: p.segment_q24[..n].to_vec(),
+            segment_q16: Vec::new(),
             peak_q16: p.peak_q16[..n].to_vec(),
             metric_spread_ppm: p.metric_spread_ppm,
             speed_rpm: f64::from(p.speed_mdeg_s) / 6000.0,
@@ -99,16 +107,23 @@ impl ProfileFile {
 
     /// Parses and checks a file's bytes.
     pub fn parse(bytes: &[u8]) -> Result<Self, ProfileError> {
-        let f: ProfileFile =
+        let mut f: ProfileFile =
             serde_json::from_slice(bytes).map_err(|e| ProfileError::Syntax(e.to_string()))?;
-        if f.format != FORMAT {
+        if f.format == FORMAT_V1 && f.segment_q24.is_empty() {
+            // Version 1: the same corrections at 8 bits less resolution.
+            f.segment_q24 = f
+                .segment_q16
+                .iter()
+                .map(|&q| q.saturating_mul(256))
+                .collect();
+        } else if f.format != FORMAT {
             return Err(ProfileError::Format(f.format));
         }
         let n = usize::from(f.cylinders);
         if n == 0 || n > MAX_CYLINDERS {
             return Err(ProfileError::Invalid("cylinders must be 1 to 12"));
         }
-        if f.segment_q16.len() != n || f.peak_q16.len() != n || f.firing_order.len() != n {
+        if f.segment_q24.len() != n || f.peak_q16.len() != n || f.firing_order.len() != n {
             return Err(ProfileError::Invalid(
                 "one correction and one firing-order entry per cylinder",
             ));
@@ -130,8 +145,8 @@ impl ProfileFile {
     /// The profile for a detector of up to `N` cylinders (entries beyond `N` dropped).
     pub fn to_profile<const N: usize>(&self) -> Profile<N> {
         let mut p = Profile::identity(self.cylinders.min(N as u8), self.metric_spread_ppm);
-        for (i, &q) in self.segment_q16.iter().take(N).enumerate() {
-            p.segment_q16[i] = q;
+        for (i, &q) in self.segment_q24.iter().take(N).enumerate() {
+            p.segment_q24[i] = q;
         }
         for (i, &q) in self.peak_q16.iter().take(N).enumerate() {
             p.peak_q16[i] = q;
@@ -168,11 +183,11 @@ impl ProfileFile {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::profile::Q16_ONE;
+    use crate::profile::Q24_ONE;
 
     fn sample() -> ProfileFile {
         let mut p = Profile::<4>::identity(4, 6000);
-        p.segment_q16 = [Q16_ONE - 10, Q16_ONE + 20, Q16_ONE, Q16_ONE - 5];
+        p.segment_q24 = [Q24_ONE - 10, Q24_ONE + 20, Q24_ONE, Q24_ONE - 5];
         p.speed_mdeg_s = 4_800_000;
         p.cycles = 200;
         ProfileFile::new(&p, &[1, 3, 4, 2], "36-1", 90.0)
@@ -184,7 +199,7 @@ mod tests {
         let back = ProfileFile::parse(f.to_json().as_bytes()).unwrap();
         assert_eq!(back, f);
         let p: Profile<4> = back.to_profile();
-        assert_eq!(p.segment_q16[1], Q16_ONE + 20);
+        assert_eq!(p.segment_q24[1], Q24_ONE + 20);
         assert_eq!(p.speed_mdeg_s, 4_800_000);
         assert!(back.check(4, &[1, 3, 4, 2], "36-1", 90.0).is_ok());
         assert_eq!(
@@ -195,6 +210,18 @@ mod tests {
             back.check(4, &[1, 3, 4, 2], "60-2", 90.0),
             Err(ProfileError::Mismatch("wheel"))
         );
+    }
+
+    #[test]
+    fn a_version_1_file_is_read_at_its_resolution() {
+        let v1 = br#"{"format":"obdkit-misfire-profile/1","cylinders":4,"firing_order":[1,3,4,2],
+            "wheel":"36-1","tdc_offset_deg":90.0,"segment_q16":[65526,65556,65536,65531],
+            "peak_q16":[65536,65536,65536,65536],"metric_spread_ppm":6000,"speed_rpm":800.0,
+            "cycles":200}"#;
+        let f = ProfileFile::parse(v1).unwrap();
+        let p: Profile<4> = f.to_profile();
+        assert_eq!(p.segment_q24[1], 65556 * 256);
+        assert!(p.is_plausible());
     }
 
     #[test]
@@ -216,7 +243,7 @@ mod tests {
             Err(ProfileError::Invalid(_))
         ));
         let mut f = sample();
-        f.segment_q16[0] = 3 * Q16_ONE;
+        f.segment_q24[0] = 3 * Q24_ONE;
         assert!(matches!(
             ProfileFile::parse(f.to_json().as_bytes()),
             Err(ProfileError::Invalid(_))

@@ -1,0 +1,376 @@
+//! The verdict matrix: the whole `obdkit misfire learn` + `analyze --profile` path on engines
+//! of three independent models, scored on the one verdict ([`misfire::verdict`]).
+//!
+//! Models: engine-sim's thesis dynamics (chapter 5's switched linear model), engine-sim's
+//! torque balance (rigid crank, slider-crank inertia), and `crank-physics` (a two-mass
+//! torsional crank with Wiebe heat release and a governor, written apart from engine-sim),
+//! with its tone wheel on the crank nose (the torsional mode in the signal) or on the
+//! flywheel. For each case a profile is learned on the healthy engine (same seed: the same
+//! wheel and its tooth errors) over its first cycles, then the case's faults run for
+//! `learn + cycles` cycles and only the cycles after the learning stretch are analysed.
+//!
+//! A case passes when the verdict names exactly the faulty cylinders (none when healthy), the
+//! exit code follows it (4 with a fault, 0 without), and, when healthy, every cylinder's chain
+//! share lies within `1/N ± 0.06` (scaled by `4/N` for other cylinder counts).
+
+use crank_physics::{FaultKind, Location, Operation, SimConfig, Torsion};
+use engine_sim::{CylinderFault, EngineConfig, FiringOrder, Simulator};
+use misfire::report::{AnalyzeConfig, Report, analyze_with_profile, learn_profile};
+use misfire::{Channel, DecidedBy, ToothEvent, Wheel};
+
+/// Which engine model writes the tooth events.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Model {
+    /// engine-sim, the thesis's hybrid model (Eq 5.16).
+    Thesis,
+    /// engine-sim, the physical torque balance (rigid crank).
+    TorqueBalance,
+    /// crank-physics, two-mass torsional crank (first mode 300 Hz), wheel on the crank nose.
+    CrankNose,
+    /// crank-physics, the same crank, wheel on the flywheel.
+    CrankFlywheel,
+}
+
+impl Model {
+    /// A short name for tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Thesis => "thesis",
+            Model::TorqueBalance => "torque-balance",
+            Model::CrankNose => "torsional, nose wheel",
+            Model::CrankFlywheel => "torsional, flywheel wheel",
+        }
+    }
+}
+
+/// One case of the matrix.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Case {
+    /// The engine model.
+    pub model: Model,
+    /// Cylinders (3, 4, 5, 6, 8), with their usual firing order.
+    pub cylinders: u8,
+    /// The tone wheel.
+    pub wheel: Wheel,
+    /// Speed at the start, rpm.
+    pub rpm: f64,
+    /// Speed at the end (a ramp over the analysed stretch when it differs; crank-physics only).
+    pub rpm_end: f64,
+    /// Load, 0..1.
+    pub load: f64,
+    /// Tooth-spacing error, degrees (1 sigma).
+    pub tooth_error_deg: f64,
+    /// Combustion variation, per cent (1 sigma).
+    pub ccv_pct: f64,
+    /// Timer resolution, ns.
+    pub timer_ns: u64,
+    /// Cylinder 1's firing TDC, cycle degrees.
+    pub tdc_offset_deg: f64,
+    /// Faults: cylinder and misfire probability per combustion (1 = continuous).
+    pub faults: Vec<(u8, f64)>,
+    /// Analysed cycles.
+    pub cycles: u32,
+    /// Seed.
+    pub seed: u64,
+    /// The analysis's window shift, degrees after TDC (`None`: the analysis's default).
+    pub window_shift_deg: Option<f64>,
+}
+
+/// Cycles the profile is learned over (the spread takes as many again).
+pub const LEARN_CYCLES: u32 = 200;
+
+impl Case {
+    /// A healthy 4-cylinder 36-1 case at `rpm` on `model` with the matrix's defaults:
+    /// load 0.5, 0.05 deg tooth error, 3 % combustion variation, 0.5 us timer, 2000 cycles.
+    pub fn new(model: Model, rpm: f64) -> Case {
+        Case {
+            model,
+            cylinders: 4,
+            wheel: Wheel::W36_1,
+            rpm,
+            rpm_end: rpm,
+            load: 0.5,
+            tooth_error_deg: 0.05,
+            ccv_pct: 3.0,
+            timer_ns: 500,
+            tdc_offset_deg: 90.0,
+            faults: Vec::new(),
+            cycles: 2000,
+            seed: 1,
+            window_shift_deg: None,
+        }
+    }
+
+    /// The case's firing order.
+    pub fn firing_order(&self) -> Vec<u8> {
+        crank_physics::default_firing_order(self.cylinders)
+    }
+
+    /// The cylinders that misfire.
+    pub fn expected(&self) -> Vec<u8> {
+        let mut v: Vec<u8> = self.faults.iter().map(|f| f.0).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
+    /// A one-line description.
+    pub fn describe(&self) -> String {
+        let speed = if (self.rpm_end - self.rpm).abs() > 1.0 {
+            format!("{:.0}->{:.0} rpm", self.rpm, self.rpm_end)
+        } else {
+            format!("{:.0} rpm", self.rpm)
+        };
+        let faults = if self.faults.is_empty() {
+            "healthy".to_string()
+        } else {
+            self.faults
+                .iter()
+                .map(|(c, p)| format!("cyl {c} {:.0} %", p * 100.0))
+                .collect::<Vec<_>>()
+                .join(" + ")
+        };
+        format!(
+            "{} | {} cyl {} | {speed} load {:.1} | tooth {:.2} deg, ccv {:.0} %, timer {} us, tdc {:.0} | {faults}",
+            self.model.name(),
+            self.cylinders,
+            self.wheel,
+            self.load,
+            self.tooth_error_deg,
+            self.ccv_pct,
+            self.timer_ns as f64 / 1000.0,
+            self.tdc_offset_deg
+        )
+    }
+}
+
+/// What the verdict said on one case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// The case.
+    pub case: Case,
+    /// The named cylinders.
+    pub suspects: Vec<u8>,
+    /// Which view decided.
+    pub decided_by: DecidedBy,
+    /// The code set, if any.
+    pub dtc: Option<String>,
+    /// `obdkit misfire analyze`'s exit code for this report.
+    pub exit_code: i32,
+    /// The chain's state shares.
+    pub shares: Vec<f64>,
+    /// Misfires counted per cylinder.
+    pub misfires: Vec<u32>,
+    /// Combustions judged per cylinder.
+    pub judged: Vec<u32>,
+    /// Whether the case met its goal (module docs).
+    pub pass: bool,
+    /// Why not, when it did not.
+    pub why: String,
+}
+
+/// Drops every event before the `cycle`-th cam edge (the learning stretch of the scored run).
+fn after_cycle(events: &[ToothEvent], cycle: u32) -> Vec<ToothEvent> {
+    let mut cams = 0u32;
+    let mut start = events.len();
+    for (i, e) in events.iter().enumerate() {
+        if e.channel == Channel::Cam {
+            cams += 1;
+            if cams == cycle {
+                start = i;
+                break;
+            }
+        }
+    }
+    events[start..].to_vec()
+}
+
+fn engine_sim_config(c: &Case, faults: &[(u8, f64)]) -> Result<EngineConfig, String> {
+    let order = c
+        .firing_order()
+        .iter()
+        .map(u8::to_string)
+        .collect::<Vec<_>>()
+        .join("-");
+    let fo = FiringOrder::parse(&order).map_err(|e| e.to_string())?;
+    let mut cfg = match c.model {
+        // The thesis's model has no load axis of its own (Table 7.1's power at every speed).
+        Model::Thesis => EngineConfig::new(fo, c.wheel, c.rpm),
+        _ => EngineConfig::torque_balance(fo, c.wheel, c.rpm, c.load),
+    };
+    cfg.sensor.spacing_error_sd_deg = c.tooth_error_deg;
+    cfg.sensor.quantum_ns = c.timer_ns;
+    cfg.noise.cycle_variation = c.ccv_pct / 100.0;
+    cfg.tdc_offset_deg = c.tdc_offset_deg;
+    cfg.seed = c.seed;
+    for &(cyl, p) in faults {
+        cfg.set_fault(
+            cyl,
+            CylinderFault {
+                misfire_probability: p,
+                ..CylinderFault::HEALTHY
+            },
+        );
+    }
+    Ok(cfg)
+}
+
+fn crank_config(c: &Case, faults: &[(u8, f64)], cycles: u32) -> SimConfig {
+    let mut s = SimConfig::new(c.rpm, cycles);
+    s.engine = crank_physics::EngineConfig::with_cylinders(c.cylinders);
+    s.sensor.wheel = c.wheel;
+    s.sensor.location = match c.model {
+        Model::CrankFlywheel => Location::Flywheel,
+        _ => Location::Nose,
+    };
+    s.crank.torsion = Torsion::DEFAULT;
+    s.sensor.tooth_error_deg = c.tooth_error_deg;
+    s.sensor.resolution_ns = c.timer_ns;
+    s.sensor.tdc_offset_deg = c.tdc_offset_deg;
+    s.ccv_sigma_pct = c.ccv_pct;
+    s.seed = c.seed;
+    let mut op = Operation::constant(c.rpm);
+    op.load = c.load;
+    if (c.rpm_end - c.rpm).abs() > 1.0 {
+        // Steady over the learning stretch, then the ramp over the analysed cycles.
+        let t_learn = f64::from(LEARN_CYCLES) * 120.0 / c.rpm;
+        let mean = 0.5 * (c.rpm + c.rpm_end);
+        let t_ramp = f64::from(c.cycles) * 120.0 / mean;
+        op.speed_points = vec![
+            (0.0, c.rpm),
+            (t_learn, c.rpm),
+            (t_learn + t_ramp, c.rpm_end),
+        ];
+    }
+    s.operation = op;
+    for &(cyl, p) in faults {
+        let kind = if p >= 1.0 {
+            FaultKind::Continuous
+        } else {
+            FaultKind::Random(p)
+        };
+        s = s.with_fault(cyl, kind);
+    }
+    s
+}
+
+/// The tooth events of `cycles` cycles of the case with `faults`.
+fn simulate(c: &Case, faults: &[(u8, f64)], cycles: u32) -> Result<Vec<ToothEvent>, String> {
+    match c.model {
+        Model::Thesis | Model::TorqueBalance => {
+            let cfg = engine_sim_config(c, faults)?;
+            let mut sim = Simulator::new(cfg).map_err(|e| e.to_string())?;
+            let mut out = engine_sim::SimOutput::default();
+            sim.run_cycles(u64::from(cycles), &mut out);
+            Ok(out.events)
+        }
+        Model::CrankNose | Model::CrankFlywheel => {
+            let run = crank_physics::simulate(&crank_config(c, faults, cycles))
+                .map_err(|e| format!("{e:?}"))?;
+            Ok(run.events)
+        }
+    }
+}
+
+/// The analysis settings of a case (the defaults of `obdkit misfire analyze`).
+pub fn analyze_config(c: &Case) -> AnalyzeConfig {
+    let mut a = AnalyzeConfig::new(c.cylinders, c.firing_order(), c.wheel, c.tdc_offset_deg);
+    if let Some(s) = c.window_shift_deg {
+        a.window_shift_deg = s;
+    }
+    a
+}
+
+/// Runs one case: learn on the healthy engine, analyse the faulty one, score the verdict.
+pub fn run_case(c: &Case) -> Result<Outcome, String> {
+    let cfg = analyze_config(c);
+    let healthy = simulate(c, &[], 2 * LEARN_CYCLES + 20)?;
+    let profile = learn_profile(healthy, &cfg, LEARN_CYCLES).map_err(|e| e.to_string())?;
+    let all = simulate(c, &c.faults, LEARN_CYCLES + c.cycles)?;
+    let scored = after_cycle(&all, LEARN_CYCLES);
+    let r = analyze_with_profile(scored, &cfg, Some(&profile)).map_err(|e| e.to_string())?;
+    Ok(score(c, &r))
+}
+
+/// Scores a report against the case's truth.
+pub fn score(c: &Case, r: &Report) -> Outcome {
+    let expected = c.expected();
+    let exit_code = if r.suspect_cylinders.is_empty() && !r.multiple_misfire {
+        0
+    } else {
+        4
+    };
+    let total: u32 = r.thesis.state_counts.iter().sum();
+    let shares: Vec<f64> = r
+        .thesis
+        .state_counts
+        .iter()
+        .map(|&s| f64::from(s) / f64::from(total.max(1)))
+        .collect();
+    let n = f64::from(c.cylinders);
+    let tol = 0.06 * 4.0 / n;
+    let mut why = Vec::new();
+    if r.suspect_cylinders != expected {
+        why.push(format!(
+            "named {:?} ({}), expected {:?}",
+            r.suspect_cylinders,
+            r.decided_by.as_str(),
+            expected
+        ));
+    }
+    if exit_code != if expected.is_empty() { 0 } else { 4 } {
+        why.push(format!("exit {exit_code}"));
+    }
+    if expected.is_empty()
+        && let Some(s) = shares.iter().find(|&&s| (s - 1.0 / n).abs() > tol)
+    {
+        why.push(format!("chain share {s:.3} outside 1/N +- {tol:.3}"));
+    }
+    Outcome {
+        case: c.clone(),
+        suspects: r.suspect_cylinders.clone(),
+        decided_by: r.decided_by,
+        dtc: r.dtc.clone(),
+        exit_code,
+        shares,
+        misfires: r.misfire_counts.clone(),
+        judged: r.judged_events.clone(),
+        pass: why.is_empty(),
+        why: why.join("; "),
+    }
+}
+
+/// The outcomes as a markdown table.
+pub fn table(rows: &[Outcome]) -> String {
+    let mut s = String::from(
+        "| case | verdict | decided by | code | chain shares | misfires / judged | result |\n|---|---|---|---|---|---|---|\n",
+    );
+    for o in rows {
+        let shares = o
+            .shares
+            .iter()
+            .map(|x| format!("{x:.2}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        let counts = o
+            .misfires
+            .iter()
+            .zip(&o.judged)
+            .map(|(m, j)| format!("{m}/{j}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        s.push_str(&format!(
+            "| {} | {:?} | {} | {} | {shares} | {counts} | {} |\n",
+            o.case.describe(),
+            o.suspects,
+            o.decided_by.as_str(),
+            o.dtc.as_deref().unwrap_or("-"),
+            if o.pass {
+                "pass".to_string()
+            } else {
+                format!("FAIL: {}", o.why)
+            }
+        ));
+    }
+    s
+}
