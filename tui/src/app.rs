@@ -178,6 +178,8 @@ impl App {
     /// Handle one key press.
     pub fn handle_key(&mut self, key: KeyEvent) -> Vec<Request> {
         if key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c') {
+            // Ctrl-C: quit, and the process exits 130 as an interrupted command does.
+            crate::interrupt::request();
             self.quit = true;
             return Vec::new();
         }

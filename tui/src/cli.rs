@@ -42,7 +42,9 @@ pub const AFTER_HELP: &str = concat!(
     "  1  vehicle or adapter error (no answer, car off, cable wrong, device not supported)\n",
     "  2  usage error (bad option, bad device string, unknown PID)\n",
     "  3  refused for safety (e.g. clearing codes without --yes)\n",
-    "  4  obdkit misfire analyze: a cylinder is flagged"
+    "  4  obdkit misfire analyze: a cylinder is flagged\n",
+    "  5  the output could not be written (closed pipe, disk full)\n",
+    "  130  interrupted (Ctrl-C)"
 );
 
 /// obdkit: OBD-II scan tool with a live per-cylinder misfire monitor.
@@ -78,6 +80,12 @@ pub struct Cli {
     /// it happens; replay it later with --device replay:FILE
     #[arg(long, global = true, value_name = "FILE")]
     pub record: Option<std::path::PathBuf>,
+
+    /// With --device replay:FILE: start the recording again from its beginning after its end
+    /// (`obdkit live` marks each restart in its `gap` column). Without it a replay ends at the
+    /// end of the recording
+    #[arg(long = "loop", global = true)]
+    pub looping: bool,
 
     /// Misfire screen: replay this tooth-event CSV (`obdkit misfire simulate` writes one) at
     /// real speed through the live monitor
@@ -141,13 +149,15 @@ pub struct LiveArgs {
     /// PIDs by hex number (0C) or name (rpm, speed, coolant, load, maf, ...)
     #[arg(required = true, value_name = "PID")]
     pub pids: Vec<Pid>,
-    /// Milliseconds between reads
-    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(10..=3_600_000))]
+    /// Milliseconds between the starts of two reads; 0 = as fast as the link answers (one
+    /// set of up to six PIDs is one request on CAN, SAE J1979 service 01)
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(0..=3_600_000))]
     pub interval: u64,
     /// Stop after this many reads (default: until interrupted)
     #[arg(long)]
     pub count: Option<u64>,
-    /// Print CSV (t_s, then one column per value with its unit) instead of text
+    /// Print CSV (t_s, one column per value with its unit, then `gap`: empty when the row is
+    /// complete, else why values are missing) instead of text
     #[arg(long, conflicts_with = "json")]
     pub csv: bool,
 }
@@ -170,6 +180,18 @@ impl Cli {
             spec,
             sim_protocol: self.sim_protocol,
         })
+    }
+
+    /// Why the command line cannot be run as given, if it cannot: `--record` with a
+    /// `replay:` device (a recording is not recorded again).
+    pub fn record_conflict(&self) -> Option<String> {
+        match (&self.record, self.device_spec()) {
+            (Some(_), Some(DeviceSpec::Replay { file })) => Some(format!(
+                "--record cannot be used with --device replay:{file}: a replay is already a \
+                 recording and is not recorded again (copy the file instead)"
+            )),
+            _ => None,
+        }
     }
 
     /// The Misfire screen's source named on the command line, if any.
@@ -248,7 +270,33 @@ mod tests {
         assert_eq!((l.interval, l.count), (200, Some(3)));
         assert!(parse(&["live"]).is_err());
         assert!(parse(&["live", "revs"]).is_err());
-        assert!(parse(&["live", "rpm", "--interval", "0"]).is_err());
+        let c = parse(&["live", "rpm", "--interval", "0"]).unwrap();
+        let Some(Command::Live(l)) = c.command else {
+            panic!("not live")
+        };
+        assert_eq!(l.interval, 0);
+        assert!(parse(&["live", "rpm", "--interval", "-1"]).is_err());
+    }
+
+    #[test]
+    fn record_with_a_replay_is_refused() {
+        let c = parse(&[
+            "scan",
+            "--device",
+            "replay:a.obdrec",
+            "--record",
+            "b.obdrec",
+        ])
+        .unwrap();
+        let why = c.record_conflict().unwrap();
+        assert!(
+            why.contains("--record") && why.contains("replay:a.obdrec"),
+            "{why}"
+        );
+        let c = parse(&["scan", "--sim", "--record", "b.obdrec"]).unwrap();
+        assert_eq!(c.record_conflict(), None);
+        let c = parse(&["scan", "--device", "replay:a.obdrec", "--loop"]).unwrap();
+        assert!(c.looping && c.record_conflict().is_none());
     }
 
     #[test]

@@ -5,6 +5,10 @@ use std::io::Write;
 use std::thread;
 use std::time::{Duration, Instant};
 
+use crate::output::Checked;
+use crate::pid::Pid;
+use crate::units::Unit;
+
 use serde::Serialize;
 
 use crate::cli::{Cli, Command, DtcArgs, LiveArgs};
@@ -12,7 +16,7 @@ use crate::device::{DeviceError, Target};
 use crate::exit::Exit;
 use crate::export;
 use crate::units::{self, UnitSystem};
-use crate::vehicle::{ClearConfirmation, DtcKind, Vehicle, VehicleError};
+use crate::vehicle::{ClearConfirmation, DtcKind, LiveValue, Vehicle, VehicleError};
 
 /// Opens a device for a headless command (the binary passes [`crate::device::open`]).
 pub type OpenFn<'a> = &'a mut dyn FnMut(&Target) -> Result<Box<dyn Vehicle>, DeviceError>;
@@ -24,14 +28,14 @@ the car will show \"not ready\" for an emissions inspection until it has been dr
 Switch the engine off (ignition on), then run: obdkit dtc --clear --yes";
 
 struct Out<'a> {
-    out: &'a mut dyn Write,
+    out: Checked<'a>,
     err: &'a mut dyn Write,
     json: bool,
 }
 
 impl Out<'_> {
     fn fail(&mut self, exit: Exit, kind: &str, message: &str) -> Exit {
-        if self.json {
+        if self.json && !self.out.failed() {
             let v = serde_json::json!({ "error": { "kind": kind, "message": message } });
             let _ = writeln!(self.out, "{v}");
         }
@@ -50,18 +54,34 @@ impl Out<'_> {
     }
 
     fn vehicle_error(&mut self, e: &VehicleError) -> Exit {
-        let kind = match e {
-            VehicleError::NoResponse(_) => "no_response",
-            VehicleError::Adapter(_) => "adapter",
-            VehicleError::Refused(_) => "refused",
-            VehicleError::NotAvailable(_) => "not_available",
-        };
-        self.fail(Exit::Vehicle, kind, &e.to_string())
+        self.fail(Exit::Vehicle, error_kind(e), &e.to_string())
+    }
+
+    /// A note on stderr (the `live` log's retries and reconnects).
+    fn note(&mut self, message: &str) {
+        let _ = writeln!(self.err, "obdkit: {message}");
+    }
+}
+
+/// The `kind` of a `--json` error object.
+fn error_kind(e: &VehicleError) -> &'static str {
+    match e {
+        VehicleError::NoResponse(_) => "no_response",
+        VehicleError::Adapter(_) => "adapter",
+        VehicleError::Refused(_) => "refused",
+        VehicleError::NotAvailable(_) => "not_available",
+        VehicleError::Disconnected(_) => "disconnected",
+        VehicleError::Ended(_) => "ended",
     }
 }
 
 /// Run one headless command; returns the exit status. Output goes to `out`, diagnostics to
 /// `err`.
+///
+/// Every write to `out` is checked ([`Checked`]): the first failed write (a closed pipe, a
+/// full disk) stops the command with [`Exit::Output`] and a message on `err`, whatever the
+/// command would have returned. Ctrl-C ([`crate::interrupt`]) stops `live` after the row it
+/// is writing, with [`Exit::Interrupted`].
 pub fn run(
     cli: &Cli,
     command: &Command,
@@ -70,10 +90,22 @@ pub fn run(
     err: &mut dyn Write,
 ) -> Exit {
     let mut o = Out {
-        out,
+        out: Checked::new(out),
         err,
         json: cli.json,
     };
+    let exit = command_exit(&mut o, cli, command, open);
+    let _ = o.out.flush();
+    match o.out.failure() {
+        Some(f) if exit != Exit::Interrupted => {
+            let _ = writeln!(o.err, "obdkit: {f}");
+            Exit::Output
+        }
+        _ => exit,
+    }
+}
+
+fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>) -> Exit {
     // Safety first: refuse before touching the car.
     if let Command::Dtc(DtcArgs {
         clear: true,
@@ -92,6 +124,9 @@ pub fn run(
         // `obdkit emulate` is the device itself: the binary runs it through `emulate_cli::run`.
         return o.fail(Exit::Usage, "usage", "obdkit emulate runs without a device");
     }
+    if let Some(why) = cli.record_conflict() {
+        return o.fail(Exit::Usage, "usage", &why);
+    }
     let Some(spec) = cli.target() else {
         return o.fail(
             Exit::Usage,
@@ -105,7 +140,7 @@ pub fn run(
     };
     match command {
         Command::Misfire(_) | Command::Emulate(_) => Exit::Usage,
-        Command::Scan => scan(&mut o, vehicle.as_mut()),
+        Command::Scan => scan(o, vehicle.as_mut()),
         Command::Vin => match vehicle.overview() {
             Err(e) => o.vehicle_error(&e),
             Ok(ov) => match ov.vin {
@@ -121,8 +156,8 @@ pub fn run(
                 }
             },
         },
-        Command::Dtc(args) => dtc(&mut o, vehicle.as_mut(), args),
-        Command::Live(args) => live(&mut o, vehicle.as_mut(), args),
+        Command::Dtc(args) => dtc(o, vehicle.as_mut(), args),
+        Command::Live(args) => Live::new(args).run(o, vehicle, open, &spec),
         Command::Mode06 => match vehicle.mode06() {
             Err(e) => o.vehicle_error(&e),
             Ok(r) if o.json => o.json(&r),
@@ -262,50 +297,302 @@ fn dtc(o: &mut Out<'_>, v: &mut dyn Vehicle, args: &DtcArgs) -> Exit {
     }
 }
 
-fn live(o: &mut Out<'_>, v: &mut dyn Vehicle, args: &LiveArgs) -> Exit {
-    let interval = Duration::from_millis(args.interval);
-    let start = Instant::now();
-    let mut n = 0u64;
-    while args.count.is_none_or(|c| n < c) {
-        let t0 = Instant::now();
-        match v.read_pids(&args.pids) {
-            Err(e) => return o.vehicle_error(&e),
-            Ok(values) => {
-                let t = start.elapsed().as_secs_f64();
-                if args.csv {
-                    if n == 0 {
-                        let cols = values.iter().map(|x| (x.name.clone(), x.unit));
-                        let _ = writeln!(o.out, "{}", export::header(cols, UnitSystem::Metric));
-                    }
-                    let mut line = format!("{t:.3}");
-                    for x in &values {
-                        line.push_str(&format!(",{}", x.value));
-                    }
-                    let _ = writeln!(o.out, "{line}");
-                } else if o.json {
-                    let line = serde_json::json!({ "t_s": t, "values": values });
-                    let _ = writeln!(o.out, "{line}");
-                } else {
-                    let parts: Vec<String> = values
-                        .iter()
-                        .map(|x| {
-                            let (val, sym) = units::display(x.value, x.unit, UnitSystem::Metric);
-                            format!(
-                                "{}={val:.2}{}{sym}",
-                                x.name,
-                                if sym.is_empty() { "" } else { " " }
-                            )
-                        })
-                        .collect();
-                    let _ = writeln!(o.out, "{t:8.3}s  {}", parts.join("  "));
-                }
-                let _ = o.out.flush();
-            }
+/// Retries of a failed read (NO DATA, CAN ERROR, a timeout) before its set is written as a
+/// gap row; they wait [`RETRY_FIRST`], then twice as long each time.
+pub const READ_RETRIES: u32 = 2;
+/// The wait before the first retry of a failed read.
+pub const RETRY_FIRST: Duration = Duration::from_millis(50);
+/// The longest wait between two reads while the bus is silent (the wait doubles from
+/// [`RETRY_FIRST`] up to this, never shorter than `--interval`).
+pub const GAP_BACKOFF_MAX: Duration = Duration::from_secs(2);
+/// A bus silent this long after a good read has the adapter reopened.
+pub const OUTAGE_REOPEN: Duration = Duration::from_secs(10);
+/// Tries to reopen a lost adapter before `live` gives up with [`Exit::Vehicle`]; they wait
+/// [`REOPEN_FIRST`], then twice as long each time.
+pub const REOPEN_TRIES: u32 = 4;
+/// The wait before the first try to reopen a lost adapter.
+pub const REOPEN_FIRST: Duration = Duration::from_millis(250);
+
+/// Sleep `d` in short slices; `false` if Ctrl-C came meanwhile.
+fn pause(d: Duration) -> bool {
+    let end = Instant::now() + d;
+    loop {
+        if crate::interrupt::requested() {
+            return false;
         }
-        n += 1;
-        if args.count.is_none_or(|c| n < c) {
-            thread::sleep(interval.saturating_sub(t0.elapsed()));
+        let now = Instant::now();
+        if now >= end {
+            return true;
+        }
+        thread::sleep((end - now).min(Duration::from_millis(50)));
+    }
+}
+
+/// Why a row has no (or not all) values: the `gap` column's words.
+fn gap_word(e: &VehicleError) -> &'static str {
+    match e {
+        VehicleError::NoResponse(_) => "no_response",
+        VehicleError::Refused(_) => "refused",
+        VehicleError::Disconnected(_) => "adapter_lost",
+        _ => "bus_error",
+    }
+}
+
+/// `obdkit live`: one row per set of PIDs, read as one request where the protocol allows
+/// (`obd_service::Client::read_pids`: up to six PIDs per service 01 request on CAN, SAE
+/// J1979; one per request on the K-line).
+///
+/// The columns are those of the first good read; a read that fails after it is retried
+/// ([`READ_RETRIES`]), then written as a gap row (empty cells, the reason in `gap`) and the
+/// log goes on, slower while the bus is silent ([`GAP_BACKOFF_MAX`]). A lost adapter (or a
+/// bus silent for [`OUTAGE_REOPEN`]) is reopened, [`REOPEN_TRIES`] times at most; only then
+/// does `live` end with [`Exit::Vehicle`]. A failed first read ends it at once, as there is
+/// nothing to log yet.
+struct Live<'a> {
+    args: &'a LiveArgs,
+    /// The columns: (PID, value name, unit) of the first good read.
+    cols: Vec<(Pid, String, Unit)>,
+    start: Instant,
+    rows: u64,
+    /// When the current run of failed reads began, and the first failure's words.
+    outage: Option<(Instant, String)>,
+    last_good: Instant,
+    laps: u64,
+}
+
+impl<'a> Live<'a> {
+    fn new(args: &'a LiveArgs) -> Self {
+        let now = Instant::now();
+        Live {
+            args,
+            cols: Vec::new(),
+            start: now,
+            rows: 0,
+            outage: None,
+            last_good: now,
+            laps: 0,
         }
     }
-    Exit::Ok
+
+    fn more(&self) -> bool {
+        self.args.count.is_none_or(|c| self.rows < c)
+    }
+
+    /// One read with its retries.
+    fn read(&self, v: &mut dyn Vehicle) -> Result<Vec<LiveValue>, VehicleError> {
+        let mut wait = RETRY_FIRST;
+        let mut tries = 0;
+        loop {
+            match v.read_pids(&self.args.pids) {
+                Ok(values) => return Ok(values),
+                Err(e @ (VehicleError::Disconnected(_) | VehicleError::Ended(_))) => return Err(e),
+                Err(VehicleError::NotAvailable(m)) => return Err(VehicleError::NotAvailable(m)),
+                Err(e) if tries >= READ_RETRIES => return Err(e),
+                Err(_) => {
+                    tries += 1;
+                    if !pause(wait) {
+                        return Err(VehicleError::NotAvailable("interrupted".into()));
+                    }
+                    wait *= 2;
+                }
+            }
+        }
+    }
+
+    fn run(
+        mut self,
+        o: &mut Out<'_>,
+        mut vehicle: Box<dyn Vehicle>,
+        open: OpenFn<'_>,
+        spec: &Target,
+    ) -> Exit {
+        crate::interrupt::set_polled();
+        let interval = Duration::from_millis(self.args.interval);
+        let mut backoff = RETRY_FIRST;
+        while self.more() {
+            if crate::interrupt::requested() {
+                return Exit::Interrupted;
+            }
+            let t0 = Instant::now();
+            let read = self.read(vehicle.as_mut());
+            if crate::interrupt::requested() {
+                return Exit::Interrupted;
+            }
+            let mut wait = interval.saturating_sub(t0.elapsed());
+            match read {
+                Ok(values) => {
+                    if self.cols.is_empty() {
+                        self.cols = values
+                            .iter()
+                            .map(|x| (x.pid, x.name.clone(), x.unit))
+                            .collect();
+                    }
+                    let mut gap = if values.len() < self.cols.len() {
+                        "partial"
+                    } else {
+                        ""
+                    };
+                    if let Some((since, _)) = self.outage.take() {
+                        let secs = since.elapsed().as_secs_f64();
+                        o.note(&format!(
+                            "live: values again after a {secs:.1} s gap (rows {} written so far)",
+                            self.rows
+                        ));
+                    }
+                    if let Some(laps) = vehicle.replay_laps() {
+                        if laps > self.laps {
+                            self.laps = laps;
+                            gap = "replay_restart";
+                            o.note("live: the replay started again from the beginning of the recording (--loop)");
+                        }
+                    }
+                    self.last_good = Instant::now();
+                    backoff = RETRY_FIRST;
+                    self.row(o, &values, gap);
+                }
+                Err(e @ VehicleError::Ended(_)) if !self.cols.is_empty() => {
+                    o.note(&format!("live: {e}; {} rows written", self.rows));
+                    return Exit::Ok;
+                }
+                Err(e) if self.cols.is_empty() => return o.vehicle_error(&e),
+                Err(VehicleError::NotAvailable(m)) => {
+                    return o.vehicle_error(&VehicleError::NotAvailable(m));
+                }
+                Err(e) => {
+                    if self.outage.is_none() {
+                        o.note(&format!("live: no values ({e}); retrying"));
+                        self.outage = Some((Instant::now(), e.to_string()));
+                    }
+                    self.row(o, &[], gap_word(&e));
+                    let lost = matches!(e, VehicleError::Disconnected(_))
+                        || self.last_good.elapsed() >= OUTAGE_REOPEN;
+                    if lost {
+                        match self.reopen(o, vehicle, &mut *open, spec, &e) {
+                            Ok(v) => vehicle = v,
+                            Err(exit) => return exit,
+                        }
+                        self.last_good = Instant::now();
+                    }
+                    wait = wait.max(backoff);
+                    backoff = (backoff * 2).min(GAP_BACKOFF_MAX);
+                }
+            }
+            if o.out.failed() {
+                return Exit::Output;
+            }
+            if self.more() && !wait.is_zero() && !pause(wait) {
+                return Exit::Interrupted;
+            }
+        }
+        Exit::Ok
+    }
+
+    /// Reopen the device after `why`: [`REOPEN_TRIES`] tries with a doubling wait.
+    fn reopen(
+        &mut self,
+        o: &mut Out<'_>,
+        old: Box<dyn Vehicle>,
+        open: OpenFn<'_>,
+        spec: &Target,
+        why: &VehicleError,
+    ) -> Result<Box<dyn Vehicle>, Exit> {
+        // The old link lets go of the port before it is opened again.
+        drop(old);
+        let mut wait = REOPEN_FIRST;
+        let mut last = String::new();
+        for n in 1..=REOPEN_TRIES {
+            o.note(&format!(
+                "live: the adapter seems lost ({why}); reconnecting, try {n} of {REOPEN_TRIES}"
+            ));
+            if !pause(wait) {
+                return Err(Exit::Interrupted);
+            }
+            wait *= 2;
+            match open(spec) {
+                Ok(v) => {
+                    o.note(&format!("live: reconnected to {}", spec.spec));
+                    return Ok(v);
+                }
+                Err(e) => {
+                    last = e.to_string();
+                    self.row(o, &[], "reconnecting");
+                    if o.out.failed() {
+                        return Err(Exit::Output);
+                    }
+                }
+            }
+        }
+        Err(o.fail(
+            Exit::Vehicle,
+            "disconnected",
+            &format!(
+                "live: the adapter is gone for good ({why}); {REOPEN_TRIES} tries to reconnect \
+                 failed (last: {last}); {} rows written",
+                self.rows
+            ),
+        ))
+    }
+
+    /// Write one row: `values` in the columns' order (a missing one empty), `gap` the reason
+    /// any are missing (empty when none is).
+    fn row(&mut self, o: &mut Out<'_>, values: &[LiveValue], gap: &str) {
+        if !self.more() {
+            return;
+        }
+        let t = self.start.elapsed().as_secs_f64();
+        let cells: Vec<Option<&LiveValue>> = self
+            .cols
+            .iter()
+            .map(|(pid, name, _)| values.iter().find(|x| x.pid == *pid && &x.name == name))
+            .collect();
+        if self.args.csv {
+            if self.rows == 0 {
+                let cols = self.cols.iter().map(|(_, n, u)| (n.clone(), *u));
+                let _ = writeln!(o.out, "{},gap", export::header(cols, UnitSystem::Metric));
+            }
+            let mut line = format!("{t:.3}");
+            for c in &cells {
+                line.push(',');
+                if let Some(x) = c {
+                    line.push_str(&x.value.to_string());
+                }
+            }
+            line.push(',');
+            line.push_str(gap);
+            let _ = writeln!(o.out, "{line}");
+        } else if o.json {
+            let present: Vec<&LiveValue> = cells.iter().flatten().copied().collect();
+            let line = if gap.is_empty() {
+                serde_json::json!({ "t_s": t, "values": present })
+            } else {
+                serde_json::json!({ "t_s": t, "values": present, "gap": gap })
+            };
+            let _ = writeln!(o.out, "{line}");
+        } else {
+            let parts: Vec<String> = self
+                .cols
+                .iter()
+                .zip(&cells)
+                .map(|((_, name, _), c)| match c {
+                    Some(x) => {
+                        let (val, sym) = units::display(x.value, x.unit, UnitSystem::Metric);
+                        format!(
+                            "{}={val:.2}{}{sym}",
+                            x.name,
+                            if sym.is_empty() { "" } else { " " }
+                        )
+                    }
+                    None => format!("{name}=--"),
+                })
+                .collect();
+            let mark = if gap.is_empty() {
+                String::new()
+            } else {
+                format!("  [gap: {gap}]")
+            };
+            let _ = writeln!(o.out, "{t:8.3}s  {}{mark}", parts.join("  "));
+        }
+        let _ = o.out.flush();
+        self.rows += 1;
+    }
 }

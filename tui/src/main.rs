@@ -9,12 +9,19 @@ use obdkit::exit::Exit;
 fn main() {
     let mut cli = Cli::parse();
     obdkit::device::sim::set_start_offset_s(cli.sim_start.unwrap_or(0));
+    obdkit::device::replay::set_looping(cli.looping);
+    obdkit::interrupt::install();
     let code = match cli.command.take() {
+        None if cli.record_conflict().is_some() => {
+            eprintln!("obdkit: {}", cli.record_conflict().unwrap_or_default());
+            Exit::Usage.code()
+        }
         None => match cli
             .misfire_feed()
             .map_err(std::io::Error::other)
             .and_then(|feed| obdkit::terminal::run(cli.target(), cli.record.clone(), feed))
         {
+            Ok(()) if obdkit::interrupt::requested() => Exit::Interrupted.code(),
             Ok(()) => Exit::Ok.code(),
             Err(e) => {
                 eprintln!("obdkit: terminal error: {e}");
@@ -24,6 +31,10 @@ fn main() {
         // The engine-sim engineer's `obdkit misfire ...` (exit 4: a cylinder is flagged).
         Some(Command::Misfire(args)) => match obdkit::misfire_cli::run(*args) {
             Ok(c) => c,
+            Err(e) if e.downcast_ref::<obdkit::output::OutputError>().is_some() => {
+                eprintln!("obdkit: {e:#}");
+                Exit::Output.code()
+            }
             Err(e) => {
                 eprintln!("obdkit: error: {e:#}");
                 Exit::Usage.code()

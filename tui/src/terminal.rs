@@ -15,7 +15,8 @@ use crate::worker::{Request, Worker};
 /// How long the loop waits for a key before drawing again.
 pub const FRAME: Duration = Duration::from_millis(50);
 
-/// Run the terminal UI until the user quits; connect to `start` first if given, and record
+/// Run the terminal UI until the user quits (or Ctrl-C: [`crate::interrupt::requested`] is
+/// then set and the binary exits 130); connect to `start` first if given, and record
 /// the session to `record` if given.
 /// A Misfire screen source given on the command line (`--misfire-file`, `--misfire-tap`) is
 /// opened at start and the Misfire screen shown.
@@ -50,7 +51,7 @@ pub fn run(
                 worker.send(r);
             }
             terminal.draw(|f| app.render(f))?;
-            if app.quit {
+            if app.quit || crate::interrupt::requested() {
                 return Ok(());
             }
             if event::poll(FRAME)? {

@@ -26,6 +26,11 @@ pub enum VehicleError {
     Refused(String),
     /// This device cannot do this (e.g. misfire data without a crank tap).
     NotAvailable(String),
+    /// The adapter or its link is gone (port closed, USB unplugged, socket reset): reopening
+    /// the device is the only way on.
+    Disconnected(String),
+    /// A recording replayed without looping has no more answers (`replay:FILE`).
+    Ended(String),
 }
 
 impl fmt::Display for VehicleError {
@@ -38,6 +43,10 @@ impl fmt::Display for VehicleError {
             VehicleError::Adapter(m) => write!(f, "adapter error: {m}. Check the cable and port."),
             VehicleError::Refused(m) => write!(f, "the ECU refused the request: {m}"),
             VehicleError::NotAvailable(m) => write!(f, "not available with this device: {m}"),
+            VehicleError::Disconnected(m) => {
+                write!(f, "the adapter is gone ({m}). Check the cable and port.")
+            }
+            VehicleError::Ended(m) => write!(f, "the replay ended: {m}"),
         }
     }
 }
@@ -355,6 +364,11 @@ pub trait Vehicle: Send {
     /// Record a misfire view the screen showed (the session recording's `misfire` events);
     /// devices opened without `--record` ignore it.
     fn record_misfire(&mut self, _view: &MisfireView) {}
+    /// For a replayed recording, how many times it has started again from its beginning
+    /// (`--loop`); `None` for a live device.
+    fn replay_laps(&mut self) -> Option<u64> {
+        None
+    }
     /// The crank and cam tooth events since the last call, for a host-side misfire monitor;
     /// `NotAvailable` unless the device streams its crank (the built-in simulator does).
     fn tooth_events(&mut self) -> Result<Vec<misfire::ToothEvent>, VehicleError> {

@@ -246,10 +246,13 @@ fn live_csv() {
     ]);
     assert_eq!(code, Exit::Ok);
     let lines: Vec<&str> = out.lines().collect();
-    assert_eq!(lines[0], "t_s,Engine speed (rpm),Coolant temperature (°C)");
+    assert_eq!(
+        lines[0],
+        "t_s,Engine speed (rpm),Coolant temperature (°C),gap"
+    );
     assert_eq!(lines.len(), 3);
     assert!(
-        lines[1].ends_with(",810,90") && lines[2].ends_with(",820,90"),
+        lines[1].ends_with(",810,90,") && lines[2].ends_with(",820,90,"),
         "{out}"
     );
 }

@@ -64,9 +64,11 @@ struct Answers {
 }
 
 /// A [`Transport`] that plays back a recording. Each request gets the recorded answers to
-/// the same bytes in recorded order, wrapping round to the first after the last, so live
-/// data keeps moving however long the replay runs. A request that was never recorded gets
-/// [`TransportError::BadRequest`] naming it.
+/// the same bytes in recorded order. After the last one it wraps round to the first (so live
+/// data keeps moving however long the replay runs), counting each wrap in [`Self::laps`]; or,
+/// with [`Self::with_looping`]`(false)`, the replay ends there: that request then gets
+/// [`TransportError::Disconnected`] saying the recording ended, and [`Self::ended`] is set.
+/// A request that was never recorded gets [`TransportError::BadRequest`] naming it.
 pub struct ReplayTransport {
     framing: Framing,
     table: HashMap<Vec<u8>, Answers>,
@@ -74,6 +76,9 @@ pub struct ReplayTransport {
     sleep: Box<dyn FnMut(Duration) + Send>,
     unrecorded: u64,
     served: u64,
+    looping: bool,
+    laps: u64,
+    ended: bool,
 }
 
 impl core::fmt::Debug for ReplayTransport {
@@ -128,6 +133,9 @@ impl ReplayTransport {
             sleep: Box::new(std::thread::sleep),
             unrecorded: 0,
             served: 0,
+            looping: true,
+            laps: 0,
+            ended: false,
         })
     }
 
@@ -135,6 +143,23 @@ impl ReplayTransport {
     pub fn with_sleeper(mut self, sleep: impl FnMut(Duration) + Send + 'static) -> Self {
         self.sleep = Box::new(sleep);
         self
+    }
+
+    /// Wrap round after a request's last recorded answer (`true`, the default) or end the
+    /// replay there (`false`).
+    pub fn with_looping(mut self, looping: bool) -> Self {
+        self.looping = looping;
+        self
+    }
+
+    /// How many times a request's recorded answers have started again from the first.
+    pub fn laps(&self) -> u64 {
+        self.laps
+    }
+
+    /// Whether a request asked for more answers than were recorded, without looping.
+    pub fn ended(&self) -> bool {
+        self.ended
     }
 
     /// Requests answered from the recording so far.
@@ -162,8 +187,20 @@ impl Transport for ReplayTransport {
                 hex::spaced(req)
             )));
         };
+        if entry.next == entry.answers.len() {
+            if !self.looping {
+                self.ended = true;
+                return Err(TransportError::Disconnected(format!(
+                    "end of the recording: all {} recorded answers to {} were replayed",
+                    entry.answers.len(),
+                    hex::spaced(req)
+                )));
+            }
+            entry.next = 0;
+            self.laps += 1;
+        }
         let (latency, outcome) = &entry.answers[entry.next];
-        entry.next = (entry.next + 1) % entry.answers.len();
+        entry.next += 1;
         if let Pacing::RealTime { speed } = self.pacing {
             let wait = latency.div_f64(speed);
             if !wait.is_zero() {
@@ -210,6 +247,30 @@ mod tests {
         assert_eq!(rpm(&mut t), vec![0x41, 0x0C, 0x0F, 0xA0]);
         assert_eq!(t.request(&[0x09, 0x02]), Err(TransportError::NoResponse));
         assert_eq!(t.served(), 4);
+    }
+
+    #[test]
+    fn wraps_are_counted_and_without_looping_the_replay_ends() {
+        let mut t = ReplayTransport::new(&recording(), Pacing::Instant).unwrap();
+        for _ in 0..2 {
+            t.request(&[0x01, 0x0C]).unwrap();
+        }
+        assert_eq!(t.laps(), 0);
+        t.request(&[0x01, 0x0C]).unwrap();
+        assert_eq!(t.laps(), 1);
+        let mut t = ReplayTransport::new(&recording(), Pacing::Instant)
+            .unwrap()
+            .with_looping(false);
+        t.request(&[0x01, 0x0C]).unwrap();
+        t.request(&[0x01, 0x0C]).unwrap();
+        assert!(!t.ended());
+        let e = t.request(&[0x01, 0x0C]).unwrap_err();
+        assert!(
+            matches!(&e, TransportError::Disconnected(m) if m.contains("end of the recording")),
+            "{e:?}"
+        );
+        assert!(t.ended());
+        assert_eq!((t.laps(), t.served()), (0, 2));
     }
 
     #[test]

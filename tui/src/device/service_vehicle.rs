@@ -52,6 +52,8 @@ pub fn vehicle_error(e: ClientError) -> VehicleError {
         ClientError::Transport(TransportError::NoResponse) => {
             VehicleError::NoResponse("no reply within P2".into())
         }
+        ClientError::Transport(TransportError::Disconnected(m)) => VehicleError::Disconnected(m),
+        ClientError::Transport(TransportError::Io(m)) => VehicleError::Disconnected(m),
         ClientError::Transport(t) => VehicleError::Adapter(t.to_string()),
         ClientError::Rejected(_) => VehicleError::Refused(e.to_string()),
         ClientError::Request(r) => VehicleError::Adapter(format!("request not sent: {r}")),

@@ -273,11 +273,14 @@ pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
             .and_then(|_| w.flush())
             .with_context(|| format!("cannot write {}", p.display()))?;
     }
-    if a.json {
-        println!("{}", serde_json::to_string(&report)?);
+    // Through a checked write, not `println!`: a closed pipe or a full disk is an
+    // `OutputError` (exit 5), never a panic or a silent success.
+    let text = if a.json {
+        format!("{}\n", serde_json::to_string(&report)?)
     } else {
-        print!("{}", summary(&report, &cfg));
-    }
+        summary(&report, &cfg)
+    };
+    crate::output::stdout_all(&text)?;
     Ok(
         if report.suspect_cylinders.is_empty() && report.dtc.is_none() {
             0

@@ -208,9 +208,12 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<i32> {
     let mut out = SimOutput::default();
     sim.run_cycles(a.cycles, &mut out);
     let mut w = open(&a.output)?;
-    write_tooth_csv(&mut w, &metadata(a, &cfg), &out.events)
-        .and_then(|_| w.flush())
-        .with_context(|| format!("cannot write {}", a.output.display()))?;
+    if let Err(e) = write_tooth_csv(&mut w, &metadata(a, &cfg), &out.events).and_then(|_| w.flush())
+    {
+        // A failed write (closed pipe, full disk) is an output error (exit 5).
+        let e = crate::output::OutputError::from_io(&e);
+        return Err(anyhow::Error::new(e).context(format!("{}", a.output.display())));
+    }
     if let Some(p) = &a.truth {
         let mut t = open(p)?;
         writeln!(t, "tdc_time_us,cylinder,misfire")?;
