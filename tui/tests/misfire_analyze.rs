@@ -218,3 +218,86 @@ fn reproduce_writes_the_tables() {
         assert!(md.contains(needle), "{needle}");
     }
 }
+
+#[test]
+fn errors_are_in_words_and_bom_or_cr_files_are_read() {
+    let out = tmp("words.csv");
+    let stderr = |r: &std::process::Output| String::from_utf8_lossy(&r.stderr).into_owned();
+    let r = obdkit()
+        .args(["misfire", "simulate", "--wheel", "99999-1", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let e = stderr(&r);
+    assert!(e.contains("--wheel 99999-1: no such tone wheel"), "{e}");
+    assert!(!e.contains("Syntax") && !e.contains("OutOfRange"), "{e}");
+    let r = obdkit()
+        .args(["misfire", "simulate", "--wheel", "36", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(stderr(&r).contains("write N-M"), "{}", stderr(&r));
+    let r = obdkit()
+        .args(["misfire", "simulate", "--cylinders", "0", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(stderr(&r).contains("--cylinders 0"), "{}", stderr(&r));
+
+    simulate(&[], &out);
+    let r = obdkit()
+        .args(["misfire", "analyze", "--cylinders", "0"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let e = stderr(&r);
+    assert!(
+        e.contains("--cylinders 0: the monitor handles engines of 1 to"),
+        "{e}"
+    );
+    assert!(!e.contains("FiringOrder"), "{e}");
+    let r = obdkit()
+        .args(["misfire", "analyze", "--cylinders", "6"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&r);
+    assert!(e.contains("names 4 cylinders but the engine has 6"), "{e}");
+
+    // The same file with a byte order mark, and with lone CR line ends, gives the same report.
+    let want = obdkit()
+        .args(["misfire", "analyze", "--json"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        matches!(want.status.code(), Some(0 | 4)),
+        "{}",
+        stderr(&want)
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    for (name, variant) in [
+        ("bom.csv", format!("\u{feff}{text}")),
+        ("cr.csv", text.replace('\n', "\r")),
+    ] {
+        let p = tmp(name);
+        std::fs::write(&p, variant).unwrap();
+        let got = obdkit()
+            .args(["misfire", "analyze", "--json"])
+            .arg(&p)
+            .output()
+            .unwrap();
+        assert_eq!(
+            got.status.code(),
+            want.status.code(),
+            "{name}: {}",
+            stderr(&got)
+        );
+        assert_eq!(got.stdout, want.stdout, "{name}");
+        let _ = std::fs::remove_file(p);
+    }
+    let _ = std::fs::remove_file(out);
+}

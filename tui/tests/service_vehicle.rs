@@ -151,6 +151,31 @@ fn mode06_misfire_counts_and_verdict() {
     assert!(!r[0].passed());
 }
 
+/// [`Replies`] from an ECU without service 06: it ignores every 06 request.
+struct NoMode06(Replies);
+
+impl Transport for NoMode06 {
+    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+        if req.first() == Some(&0x06) {
+            return Err(TransportError::NoResponse);
+        }
+        self.0.request(req)
+    }
+    fn framing(&self) -> Framing {
+        self.0.framing()
+    }
+}
+
+#[test]
+fn an_ecu_without_service_06_is_named_as_such_not_as_ignition_off() {
+    let mut v = ServiceVehicle::new(NoMode06(Replies { sent: Vec::new() }), Identity::default());
+    let e = v.mode06().unwrap_err();
+    assert!(matches!(e, VehicleError::NotAvailable(_)), "{e:?}");
+    let words = e.to_string();
+    assert!(words.contains("does not support service 06"), "{words}");
+    assert!(!words.contains("ignition"), "{words}");
+}
+
 #[test]
 fn clear_and_errors() {
     let mut v = vehicle();

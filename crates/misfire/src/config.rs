@@ -80,6 +80,31 @@ pub enum ConfigError {
     Reference,
 }
 
+impl core::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ConfigError::Cylinders => {
+                write!(f, "the number of cylinders must be 1 to {MAX_CYLINDERS}")
+            }
+            ConfigError::FiringOrder => f.write_str(
+                "the firing order must name every cylinder 1 to N once, N being the number of \
+                 cylinders (e.g. 1-3-4-2 for 4)",
+            ),
+            ConfigError::TdcOffset => f.write_str(
+                "the TDC offset must be below 720 degrees and the window shift below 720/N \
+                 degrees",
+            ),
+            ConfigError::Wheel => f.write_str(
+                "the tone wheel is not one the decoder can follow (or the tooth tolerance is \
+                 not 1001 to 1999 permille)",
+            ),
+            ConfigError::Reference => f.write_str(
+                "the reference needs at least one learning cycle, or a non-zero fixed value",
+            ),
+        }
+    }
+}
+
 /// Everything the monitor needs to know about the engine and the method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MonitorConfig<const N: usize> {

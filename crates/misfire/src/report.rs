@@ -202,7 +202,7 @@ impl fmt::Display for AnalyzeError {
             AnalyzeError::Missing(k) => {
                 write!(f, "`{k}` is neither in the file's metadata nor given")
             }
-            AnalyzeError::Config(e) => write!(f, "bad setting: {e:?}"),
+            AnalyzeError::Config(e) => write!(f, "bad setting: {e}"),
             AnalyzeError::NoCrankSync => write!(
                 f,
                 "the crank reference was never found: wrong --wheel, or the crank rows are not one tooth each"

@@ -41,6 +41,22 @@ pub enum WheelError {
     OutOfRange,
 }
 
+impl core::fmt::Display for WheelError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            WheelError::Syntax => f.write_str(
+                "not a tone wheel: write N-M (N tooth positions, M missing: 36-1, 60-2) or \
+                 N+1 (N teeth and one extra: 12+1)",
+            ),
+            WheelError::OutOfRange => write!(
+                f,
+                "no such tone wheel: N-M needs 4 to {MAX_POSITIONS} positions and fewer than \
+                 half of them missing, N+1 needs 2 to {MAX_POSITIONS} teeth"
+            ),
+        }
+    }
+}
+
 impl Wheel {
     /// The thesis's wheel: 12 teeth every 30 degrees and one extra tooth.
     pub const THESIS_12_PLUS_1: Wheel = Wheel::ExtraTooth { positions: 12 };
@@ -65,8 +81,13 @@ impl Wheel {
         } else {
             return Err(WheelError::Syntax);
         };
-        let n: u16 = n.trim().parse().map_err(|_| WheelError::Syntax)?;
-        let m: u16 = rest.trim().parse().map_err(|_| WheelError::Syntax)?;
+        // A number too large for a wheel is out of range, not a syntax error.
+        let number = |t: &str| -> Result<u16, WheelError> {
+            let v: u64 = t.trim().parse().map_err(|_| WheelError::Syntax)?;
+            u16::try_from(v).map_err(|_| WheelError::OutOfRange)
+        };
+        let n = number(n)?;
+        let m = number(rest)?;
         let wheel = if extra {
             if m != 1 {
                 return Err(WheelError::OutOfRange);
@@ -187,6 +208,21 @@ mod tests {
         assert_eq!(Wheel::parse("12+2"), Err(WheelError::OutOfRange));
         assert_eq!(Wheel::parse("4-2"), Err(WheelError::OutOfRange));
         assert_eq!(Wheel::parse("x"), Err(WheelError::Syntax));
+        assert_eq!(Wheel::parse("99999-1"), Err(WheelError::OutOfRange));
+        assert_eq!(Wheel::parse("36-99999"), Err(WheelError::OutOfRange));
+        assert_eq!(Wheel::parse("36--1"), Err(WheelError::Syntax));
+    }
+
+    #[test]
+    fn wheel_errors_say_what_is_wrong_in_words() {
+        use std::string::ToString;
+        let e = Wheel::parse("99999-1").unwrap_err().to_string();
+        assert!(
+            e.contains("no such tone wheel") && e.contains("positions"),
+            "{e}"
+        );
+        let e = Wheel::parse("36").unwrap_err().to_string();
+        assert!(e.contains("N-M") && e.contains("36-1"), "{e}");
     }
 
     #[test]

@@ -239,7 +239,25 @@ impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
     }
 
     fn mode06(&mut self) -> Result<Vec<Mode06Result>, VehicleError> {
-        let per_ecu = self.client.mode06().map_err(vehicle_error)?;
+        let per_ecu = match self.client.mode06() {
+            Ok(r) => r,
+            // No answer or a refusal to 06 00 from a car that answers service 01 (SAE J1979
+            // §6.6: service 06 is optional for CAN vehicles' non-continuous monitors) means
+            // the ECU lacks service 06, not that the ignition is off.
+            Err(
+                e @ (ClientError::Rejected(_) | ClientError::Transport(TransportError::NoResponse)),
+            ) => {
+                return Err(if self.client.supported_pids().is_ok() {
+                    VehicleError::NotAvailable(
+                        "the ECU does not support service 06 (on-board monitor test results)"
+                            .into(),
+                    )
+                } else {
+                    vehicle_error(e)
+                });
+            }
+            Err(e) => return Err(vehicle_error(e)),
+        };
         let mut out = Vec::new();
         for e in per_ecu {
             for r in &e.results {

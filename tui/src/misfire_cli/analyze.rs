@@ -114,6 +114,12 @@ pub fn settings(
 ) -> anyhow::Result<AnalyzeConfig> {
     let mut meta = meta.clone();
     if let Some(c) = a.geometry.cylinders {
+        if c == 0 || usize::from(c) > misfire::MAX_CYLINDERS {
+            anyhow::bail!(
+                "--cylinders {c}: the monitor handles engines of 1 to {} cylinders",
+                misfire::MAX_CYLINDERS
+            );
+        }
         meta.cylinders = Some(c);
     }
     if let Some(s) = &a.geometry.firing_order {
@@ -122,7 +128,7 @@ pub fn settings(
         meta.firing_order = Some(fo.as_slice().to_vec());
     }
     if let Some(s) = &a.geometry.wheel {
-        meta.wheel = Some(Wheel::parse(s).map_err(|e| anyhow!("--wheel {s}: {e:?}"))?);
+        meta.wheel = Some(Wheel::parse(s).map_err(|e| anyhow!("--wheel {s}: {e}"))?);
     }
     if let Some(t) = a.geometry.tdc_offset {
         meta.tdc_offset_deg = Some(t);
@@ -132,6 +138,17 @@ pub fn settings(
         && let Some(n) = meta.cylinders
     {
         meta.firing_order = Some((1..=n).collect());
+    }
+    if let (Some(n), Some(order)) = (meta.cylinders, &meta.firing_order) {
+        if order.len() != usize::from(n) {
+            let order: Vec<String> = order.iter().map(u8::to_string).collect();
+            anyhow::bail!(
+                "the firing order {} names {} cylinders but the engine has {n} (check \
+                 --cylinders and --firing-order, or the file's metadata line)",
+                order.join("-"),
+                order.len()
+            );
+        }
     }
     let mut cfg =
         AnalyzeConfig::from_metadata(&meta).map_err(|e| anyhow!("{e} (give it as a flag)"))?;

@@ -129,8 +129,7 @@ pub fn config(a: &SimulateArgs) -> anyhow::Result<EngineConfig> {
             a.cylinders
         );
     }
-    let wheel =
-        Wheel::parse(&a.wheel).map_err(|e| anyhow::anyhow!("--wheel {}: {e:?}", a.wheel))?;
+    let wheel = Wheel::parse(&a.wheel).map_err(|e| anyhow::anyhow!("--wheel {}: {e}", a.wheel))?;
     let mut cfg = EngineConfig::new(order, wheel, a.rpm);
     cfg.load = a.load;
     cfg.seed = a.seed;

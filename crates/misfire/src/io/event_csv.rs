@@ -202,7 +202,13 @@ fn parse_meta(line_no: usize, text: &str, meta: &mut Metadata) -> Result<(), Csv
     Ok(())
 }
 
-/// Parses a whole file.
+/// The lines of `text` ended by LF, CR LF or a lone CR (classic Mac OS line ends).
+fn any_line_ends(text: &str) -> impl Iterator<Item = &str> {
+    text.split('\n')
+        .flat_map(|l| l.strip_suffix('\r').unwrap_or(l).split('\r'))
+}
+
+/// Parses a whole file (UTF-8, an optional byte order mark, LF, CR LF or CR line ends).
 pub fn read_tooth_csv(bytes: &[u8]) -> Result<ToothFile, CsvError> {
     let text = std::str::from_utf8(bytes).map_err(|e| CsvError::NotUtf8 {
         line: 1 + bytes[..e.valid_up_to()]
@@ -210,11 +216,13 @@ pub fn read_tooth_csv(bytes: &[u8]) -> Result<ToothFile, CsvError> {
             .filter(|&&b| b == b'\n')
             .count(),
     })?;
+    // A UTF-8 byte order mark (Windows editors write one) is not part of the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut file = ToothFile::default();
     let mut header_seen = false;
     let mut meta_seen = false;
     let mut last = 0u64;
-    for (i, raw) in text.lines().enumerate() {
+    for (i, raw) in any_line_ends(text).enumerate() {
         let line_no = i + 1;
         let line = raw.trim();
         if line.is_empty() {
@@ -383,6 +391,28 @@ mod tests {
         assert_eq!(
             e("time_us,channel\n99999999999999999999,crank\n"),
             CsvError::BadTime { line: 2 }
+        );
+    }
+
+    #[test]
+    fn a_byte_order_mark_and_any_line_end_are_accepted() {
+        let lf = "# wheel=36-1 cylinders=4\ntime_us,channel\n0.0,crank\n100.5,crank\n200.0,cam\n";
+        let want = read_tooth_csv(lf.as_bytes()).unwrap();
+        assert_eq!(want.events.len(), 3);
+        let crlf = lf.replace('\n', "\r\n");
+        let cr = lf.replace('\n', "\r");
+        let bom = format!("\u{feff}{lf}");
+        let bom_cr = format!("\u{feff}{cr}");
+        for text in [&crlf, &cr, &bom, &bom_cr] {
+            let got = read_tooth_csv(text.as_bytes()).unwrap();
+            assert_eq!(got.events, want.events, "{text:?}");
+            assert_eq!(got.meta, want.meta, "{text:?}");
+        }
+        // Line numbers count lone-CR lines too.
+        let bad = "time_us,channel\r0.0,crank\rnonsense\r";
+        assert_eq!(
+            read_tooth_csv(bad.as_bytes()).unwrap_err(),
+            CsvError::BadRow { line: 3 }
         );
     }
 
