@@ -32,7 +32,7 @@ pub enum Request {
     StartLive {
         /// PIDs to read.
         pids: Vec<Pid>,
-        /// Time between the starts of two reads.
+        /// Time between the starts of two reads; zero reads again as soon as a read is in.
         interval: Duration,
     },
     /// Stop live polling.
@@ -386,7 +386,9 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
                     let now = Instant::now();
                     live = Some(Live {
                         pids,
-                        interval: interval.max(Duration::from_millis(10)),
+                        // Zero is the Live screen's fast mode: the next read as soon as
+                        // the last one is in (requests are still taken between reads).
+                        interval,
                         started: now,
                         next: now,
                         last_done: None,

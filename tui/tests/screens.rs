@@ -250,6 +250,21 @@ fn live_screen_values_gauges_chart() {
     app.handle_key(key('4'));
     let r = app.handle_key(key('s'));
     assert!(matches!(&r[..], [Request::StartLive { pids, .. }] if pids.len() == 2));
+    // `f`: fast mode restarts the reads with no wait between them, `f` again goes back.
+    let r = app.handle_key(key('f'));
+    assert!(
+        matches!(&r[..], [Request::StartLive { interval, .. }] if interval.is_zero()),
+        "{r:?}"
+    );
+    assert!(has(
+        &lines(&app, 120, 36),
+        "fast: as fast as the link answers"
+    ));
+    let r = app.handle_key(key('f'));
+    assert!(
+        matches!(&r[..], [Request::StartLive { interval, .. }] if interval.as_millis() == 250),
+        "{r:?}"
+    );
     for i in 0..40 {
         app.apply(Event::Live {
             at: i as f64 * 0.25,

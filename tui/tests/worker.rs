@@ -80,6 +80,32 @@ fn missing_device_fails_with_the_reason() {
 }
 
 #[test]
+fn fast_live_reads_back_to_back_and_still_serves_requests() {
+    let (w, calls) = scripted();
+    w.send(Request::Connect("sim".parse().unwrap()));
+    until(&w, |e| matches!(e, Event::Overview(_)));
+    w.send(Request::StartLive {
+        pids: vec![Pid(0x0C)],
+        interval: Duration::ZERO,
+    });
+    for _ in 0..50 {
+        until(&w, |e| matches!(e, Event::Live { .. }));
+    }
+    // A request sent while reading back to back is answered.
+    w.send(Request::Mode06);
+    until(&w, |e| matches!(e, Event::Mode06(Ok(_))));
+    w.send(Request::StopLive);
+    let reads = calls
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|c| *c == "read_pids")
+        .count();
+    assert!(reads >= 50, "{reads}");
+    w.shutdown();
+}
+
+#[test]
 fn live_polls_until_stopped() {
     let (w, calls) = scripted();
     w.send(Request::Connect("sim".parse().unwrap()));

@@ -49,6 +49,9 @@ pub struct LiveScreen {
     /// Whether live polling runs.
     pub running: bool,
     interval_ms: u64,
+    /// Fast mode: read as fast as the link answers (no wait between reads); the chart still
+    /// redraws at the terminal's frame rate.
+    fast: bool,
     rate_hz: f64,
     units: UnitSystem,
     series: Vec<Series>,
@@ -63,6 +66,10 @@ const KEYS: &[(&str, &str)] = &[
     ("Space", "choose / drop a PID (up to 8)"),
     ("s", "start / stop reading"),
     ("+ / -", "slower / faster refresh"),
+    (
+        "f",
+        "fast: read as fast as the link answers / back to the interval",
+    ),
     ("u", "metric / imperial units"),
     ("x", "export the history to a CSV file"),
     ("g", "export the chart to an SVG file"),
@@ -77,6 +84,7 @@ impl Default for LiveScreen {
             chosen: vec![Pid(0x0C), Pid(0x05)],
             running: false,
             interval_ms: 250,
+            fast: false,
             rate_hz: 0.0,
             units: UnitSystem::Metric,
             series: Vec::new(),
@@ -135,8 +143,17 @@ impl LiveScreen {
     pub fn start_request(&self) -> Request {
         Request::StartLive {
             pids: self.chosen.clone(),
-            interval: Duration::from_millis(self.interval_ms),
+            interval: if self.fast {
+                Duration::ZERO
+            } else {
+                Duration::from_millis(self.interval_ms)
+            },
         }
+    }
+
+    /// Whether fast mode is on.
+    pub fn fast(&self) -> bool {
+        self.fast
     }
 
     /// One live read from the worker.
@@ -219,7 +236,12 @@ impl LiveScreen {
     }
 
     fn render_values(&self, frame: &mut Frame, area: Rect) {
-        let rate = if self.running {
+        let rate = if self.running && self.fast {
+            format!(
+                "{:.1} reads/s (fast: as fast as the link answers)",
+                self.rate_hz
+            )
+        } else if self.running {
             format!(
                 "{:.1} reads/s (every {} ms asked)",
                 self.rate_hz, self.interval_ms
@@ -439,6 +461,10 @@ impl Screen for LiveScreen {
             }
             KeyCode::Char('-') => {
                 self.interval_ms = (self.interval_ms / 2).max(50);
+                return restart(self);
+            }
+            KeyCode::Char('f') => {
+                self.fast = !self.fast;
                 return restart(self);
             }
             KeyCode::Char('u') => self.units = self.units.toggled(),
