@@ -83,8 +83,10 @@ fn to_dev_full(args: &[&str]) -> (i32, String) {
 
 /// Run `args` with stdout on a pipe whose reader is already gone (EPIPE on the first write).
 fn to_closed_pipe(args: &[&str]) -> (i32, String) {
-    let (reader, writer) = std::io::pipe().unwrap();
-    drop(reader);
+    // The write end of a pipe whose only reader, `true`, has exited without reading.
+    let mut sink = Proc::new("true").stdin(Stdio::piped()).spawn().unwrap();
+    let writer = sink.stdin.take().unwrap();
+    assert!(sink.wait().unwrap().success());
     let child = obdkit()
         .args(args)
         .stdout(writer)
@@ -247,10 +249,7 @@ impl Vehicle for FaultyCar {
     }
 }
 
-fn run_with(
-    args: &[&str],
-    open: &mut dyn FnMut(&Target) -> Result<Box<dyn Vehicle>, DeviceError>,
-) -> (Exit, String, String) {
+fn run_with(args: &[&str], open: obdkit::headless::OpenFn<'_>) -> (Exit, String, String) {
     let cli = Cli::try_parse_from(std::iter::once("obdkit").chain(args.iter().copied())).unwrap();
     let (mut out, mut err) = (Vec::new(), Vec::new());
     let code = obdkit::headless::run(
