@@ -119,6 +119,12 @@ pub fn settings(
 ) -> anyhow::Result<AnalyzeConfig> {
     let mut meta = meta.clone();
     if let Some(c) = a.geometry.cylinders {
+        if c == 0 || usize::from(c) > misfire::MAX_CYLINDERS {
+            anyhow::bail!(
+                "--cylinders {c}: the monitor handles engines of 1 to {} cylinders",
+                misfire::MAX_CYLINDERS
+            );
+        }
         meta.cylinders = Some(c);
     }
     if let Some(s) = &a.geometry.firing_order {
@@ -127,7 +133,7 @@ pub fn settings(
         meta.firing_order = Some(fo.as_slice().to_vec());
     }
     if let Some(s) = &a.geometry.wheel {
-        meta.wheel = Some(Wheel::parse(s).map_err(|e| anyhow!("--wheel {s}: {e:?}"))?);
+        meta.wheel = Some(Wheel::parse(s).map_err(|e| anyhow!("--wheel {s}: {e}"))?);
     }
     if let Some(t) = a.geometry.tdc_offset {
         meta.tdc_offset_deg = Some(t);
@@ -137,6 +143,17 @@ pub fn settings(
         && let Some(n) = meta.cylinders
     {
         meta.firing_order = Some((1..=n).collect());
+    }
+    if let (Some(n), Some(order)) = (meta.cylinders, &meta.firing_order) {
+        if order.len() != usize::from(n) {
+            let order: Vec<String> = order.iter().map(u8::to_string).collect();
+            anyhow::bail!(
+                "the firing order {} names {} cylinders but the engine has {n} (check \
+                 --cylinders and --firing-order, or the file's metadata line)",
+                order.join("-"),
+                order.len()
+            );
+        }
     }
     let mut cfg =
         AnalyzeConfig::from_metadata(&meta).map_err(|e| anyhow!("{e} (give it as a flag)"))?;
@@ -269,11 +286,14 @@ pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
             .and_then(|_| w.flush())
             .with_context(|| format!("cannot write {}", p.display()))?;
     }
-    if a.json {
-        println!("{}", serde_json::to_string(&report)?);
+    // Through a checked write, not `println!`: a closed pipe or a full disk is an
+    // `OutputError` (exit 5), never a panic or a silent success.
+    let text = if a.json {
+        format!("{}\n", serde_json::to_string(&report)?)
     } else {
-        print!("{}", summary(&report, &cfg));
-    }
+        summary(&report, &cfg)
+    };
+    crate::output::stdout_all(&text)?;
     Ok(verdict_exit_code(&report))
 }
 
