@@ -40,6 +40,7 @@ fn main() {
             }
         },
         Some(cmd) => {
+            obdkit::device::elm327::set_progress_to_stderr(true);
             let mut open = obdkit::device::open::opener(cli.record.clone());
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();

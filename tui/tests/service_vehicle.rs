@@ -35,6 +35,8 @@ impl Transport for Replies {
             "01 01" => "41 01 81 07 01 01".to_string(),
             "01 0C 05" => "41 0C 1A F8 05 7B".to_string(),
             "01 0C" => "41 0C 1A F8".to_string(),
+            // Service 09: InfoType 02 (VIN) declared, nothing else.
+            "09 00" => "49 00 40 00 00 00".to_string(),
             "09 02" => format!("49 02 01{vin}"),
             "03" => "43 01 03 03".to_string(),
             "07" => "47 00".to_string(),

@@ -7,12 +7,23 @@ use std::io::{Read, Write};
 use std::net::TcpStream;
 use std::time::{Duration as StdDuration, Instant as StdInstant};
 
-use elm327::blocking::{DriverError, Elm327, transport_error};
+use elm327::blocking::{DriverError, Elm327, ProgressSink, transport_error};
 use elm327::host::Config;
 use elm327::host::baud::{BAUD_ORDER, PROBE, probe_answered, search_baud};
 
 use crate::open_error::OpenError;
+use crate::protocol_cache::ProtocolCache;
 use crate::serial::SerialStream;
+
+/// What a connect may use besides the init settings.
+#[derive(Debug, Default)]
+pub struct ConnectOptions {
+    /// Remember the protocol per adapter and port ([`ProtocolCache`]): tried first, stored
+    /// after a connect that found it by search.
+    pub cache: Option<ProtocolCache>,
+    /// Where the init reports what it is trying.
+    pub progress: Option<ProgressSink>,
+}
 
 /// How long the baud search waits for a probe's reply at one rate.
 pub const PROBE_WINDOW: StdDuration = StdDuration::from_millis(400);
@@ -84,9 +95,38 @@ pub fn find_baud(port: &mut SerialStream) -> Result<u32, OpenError> {
 }
 
 /// Reset and initialise the adapter (ATZ, settings, protocol search, speed-up detection).
-pub fn initialise<L: Read + Write>(mut driver: Elm327<L>) -> Result<Elm327<L>, OpenError> {
+pub fn initialise<L: Read + Write>(driver: Elm327<L>) -> Result<Elm327<L>, OpenError> {
+    initialise_with(driver, "", ConnectOptions::default())
+}
+
+/// [`initialise`] for the adapter on `port`, with `options`: the protocol remembered for
+/// this port is tried first when the adapter's identity is the same, and the protocol
+/// found is remembered.
+pub fn initialise_with<L: Read + Write>(
+    mut driver: Elm327<L>,
+    port: &str,
+    options: ConnectOptions,
+) -> Result<Elm327<L>, OpenError> {
+    let remembered = options.cache.as_ref().and_then(|c| c.lookup(port));
+    if let Some(e) = &remembered {
+        driver.prefer_protocol(&e.identity, e.protocol);
+    }
+    if let Some(p) = options.progress {
+        driver.set_progress(p);
+    }
     match driver.init() {
-        Ok(_) => Ok(driver),
+        Ok(s) => {
+            let (identity, protocol) = (s.identity.to_string(), s.protocol);
+            let same = remembered
+                .as_ref()
+                .is_some_and(|e| e.identity == identity && e.protocol == protocol);
+            if let Some(c) = options.cache.as_ref().filter(|_| !same) {
+                // A speed-up only: a cache that cannot be written costs the next connect
+                // a search, nothing else.
+                let _ = c.store(port, &identity, protocol);
+            }
+            Ok(driver)
+        }
         Err(e @ DriverError::Init(elm327::host::InitError::NoAdapter)) => Err(
             OpenError::NoAdapter(format!("no ELM327 identity after ATZ ({e:?})")),
         ),
@@ -102,20 +142,40 @@ pub fn open_serial(
     baud: Option<u32>,
     cfg: Config,
 ) -> Result<Elm327<SerialStream>, OpenError> {
+    open_serial_with(path, baud, cfg, ConnectOptions::default())
+}
+
+/// [`open_serial`] with a protocol cache and progress reports.
+pub fn open_serial_with(
+    path: &str,
+    baud: Option<u32>,
+    cfg: Config,
+    options: ConnectOptions,
+) -> Result<Elm327<SerialStream>, OpenError> {
     let mut port = SerialStream::open(path, baud.unwrap_or(BAUD_ORDER[0]))?;
     if baud.is_none() {
         find_baud(&mut port)?;
     }
-    initialise(Elm327::new(port, cfg))
+    initialise_with(Elm327::new(port, cfg), path, options)
 }
 
 /// An ELM327 at `host:port` (WiFi adapter, the virtual dongle), initialised with `cfg`.
 pub fn open_tcp(host: &str, port: u16, cfg: Config) -> Result<Elm327<TcpStream>, OpenError> {
+    open_tcp_with(host, port, cfg, ConnectOptions::default())
+}
+
+/// [`open_tcp`] with a protocol cache and progress reports.
+pub fn open_tcp_with(
+    host: &str,
+    port: u16,
+    cfg: Config,
+    options: ConnectOptions,
+) -> Result<Elm327<TcpStream>, OpenError> {
     let s = crate::tcp::connect(host, port, TCP_CONNECT_TIMEOUT).map_err(|e| match e.kind() {
         std::io::ErrorKind::ConnectionRefused | std::io::ErrorKind::TimedOut => {
             OpenError::NoAdapter(format!("{host}:{port}: {e}"))
         }
         _ => OpenError::Io(format!("{host}:{port}: {e}")),
     })?;
-    initialise(Elm327::new(s, cfg))
+    initialise_with(Elm327::new(s, cfg), &format!("{host}:{port}"), options)
 }

@@ -14,6 +14,7 @@ pub mod kkl;
 pub mod kline_link;
 pub mod kline_transport;
 pub mod open_error;
+pub mod protocol_cache;
 pub mod serial;
 pub mod sim;
 pub mod slcan;

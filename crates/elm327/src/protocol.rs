@@ -70,6 +70,23 @@ pub const SEARCH_ORDER: [Protocol; 9] = [
     Protocol::J1850Pwm,
 ];
 
+/// The order the host tries protocols one by one (`AT TP n`, then `01 00`) when the
+/// adapter's automatic search found nothing: cheapest first. A CAN attempt costs one
+/// request and the adapter's timeout; the K-line ones a bus initialisation each (ISO 14230-2
+/// fast init about 0.1 s, ISO 9141-2 / ISO 14230 5-baud init about 2-3 s); SAE J1850 last
+/// (no J1979 vehicle built after 2008 uses it).
+pub const FALLBACK_ORDER: [Protocol; 9] = [
+    Protocol::Can11_500,
+    Protocol::Can29_500,
+    Protocol::Can11_250,
+    Protocol::Can29_250,
+    Protocol::KwpFast,
+    Protocol::Kwp5Baud,
+    Protocol::Iso9141,
+    Protocol::J1850Vpw,
+    Protocol::J1850Pwm,
+];
+
 impl Protocol {
     /// The CAN bit rate of this protocol (ISO 15765-4: 500 or 250 kbit/s; SAE J1939 250;
     /// the user CAN protocols at the ELM327's defaults), or `None` if it is not a CAN protocol.

@@ -339,7 +339,7 @@ fn adapter_busy_at_connect_is_stopped_and_reset() {
     assert_eq!(
         d.stats().resyncs,
         1,
-        "the first ATZ met STOPPED, the link was drained"
+        "the warm start met STOPPED, the link was drained before ATZ"
     );
 }
 

@@ -5,6 +5,11 @@
 
 use std::io::{Read, Write};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use backends::elm327_transport::ConnectOptions;
+use backends::protocol_cache::ProtocolCache;
+use elm327::blocking::ProgressSink;
 
 use elm327::blocking::Elm327;
 use elm327::host::init::Config;
@@ -13,6 +18,26 @@ use super::open::{DeviceError, open_error};
 use super::recording::Link;
 use super::service_vehicle::ServiceVehicle;
 use crate::vehicle::{Identity, Vehicle};
+
+static PROGRESS_TO_STDERR: AtomicBool = AtomicBool::new(false);
+
+/// Print what the adapter's connect is trying on stderr (`obdkit: ...` lines): set by the
+/// headless commands, whose stdout is data; the terminal UI shows its own status instead.
+pub fn set_progress_to_stderr(on: bool) {
+    PROGRESS_TO_STDERR.store(on, Ordering::Relaxed);
+}
+
+/// The connect options every ELM327 open uses: the protocol cache of the user's cache
+/// directory (`backends::protocol_cache`, `$OBDKIT_PROTOCOL_CACHE` to move or disable it)
+/// and, for headless commands, progress on stderr.
+fn connect_options() -> ConnectOptions {
+    ConnectOptions {
+        cache: ProtocolCache::from_env(),
+        progress: PROGRESS_TO_STDERR
+            .load(Ordering::Relaxed)
+            .then(|| ProgressSink(Box::new(|line: &str| eprintln!("obdkit: {line}")))),
+    }
+}
 
 /// The battery voltage in an `AT RV` reply (`12.6V`).
 pub fn parse_volts(reply: &[u8]) -> Option<f64> {
@@ -57,8 +82,9 @@ pub fn open_tcp(
     port: u16,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    let driver = backends::elm327_transport::open_tcp(host, port, Config::default())
-        .map_err(|e| open_error(&format!("elm327+tcp://{host}:{port}"), e))?;
+    let driver =
+        backends::elm327_transport::open_tcp_with(host, port, Config::default(), connect_options())
+            .map_err(|e| open_error(&format!("elm327+tcp://{host}:{port}"), e))?;
     finish(driver, &format!("elm327+tcp://{host}:{port}"), record)
 }
 
@@ -69,8 +95,13 @@ pub fn open_serial(
     baud: Option<u32>,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    let driver = backends::elm327_transport::open_serial(path, baud, Config::default())
-        .map_err(|e| open_error(&format!("elm327:{path}"), e))?;
+    let driver = backends::elm327_transport::open_serial_with(
+        path,
+        baud,
+        Config::default(),
+        connect_options(),
+    )
+    .map_err(|e| open_error(&format!("elm327:{path}"), e))?;
     finish(driver, &format!("elm327:{path}"), record)
 }
 

@@ -63,8 +63,13 @@ pub fn open_error(device: &str, e: backends::open_error::OpenError) -> DeviceErr
         OpenError::NoAdapter(w) => DeviceError::Open(format!(
             "{device}: no adapter answered ({w}). Is it an OBD adapter, and powered by the car?"
         )),
-        OpenError::Vehicle(t) => DeviceError::Open(format!(
+        OpenError::Vehicle(
+            t @ (obd_service::TransportError::NoResponse | obd_service::TransportError::Timeout),
+        ) => DeviceError::Open(format!(
             "{device}: the adapter answered but no ECU did ({t}). Is the ignition on?"
+        )),
+        OpenError::Vehicle(t) => DeviceError::Open(format!(
+            "{device}: the adapter answered, but the vehicle's answer could not be used: {t}"
         )),
         other => DeviceError::Open(format!("{device}: {other}")),
     }

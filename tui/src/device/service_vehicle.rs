@@ -16,10 +16,17 @@ use crate::vehicle::{
 };
 
 /// A vehicle reached through a J1979 transport.
+///
+/// Nothing is asked that the ECUs did not declare (SAE J1979 "supported PIDs" / "supported
+/// InfoTypes"): readiness (PID 01) only from a vehicle whose 01 00 bitmaps list it, the
+/// VIN (InfoType 02) and ECU names (InfoType 0A) only when 09 00 lists them. The
+/// service 01 and 09 bitmaps are read once per session.
 pub struct ServiceVehicle<T: Transport> {
     client: Client<T>,
     identity: Identity,
     recorder: Option<session_log::Recorder>,
+    pids: Option<BTreeMap<svc::EcuId, svc::SupportedSet>>,
+    info_types: Option<BTreeMap<svc::EcuId, svc::SupportedSet>>,
 }
 
 impl<T: Transport> ServiceVehicle<T> {
@@ -30,7 +37,42 @@ impl<T: Transport> ServiceVehicle<T> {
             client: Client::new(transport),
             identity,
             recorder: None,
+            pids: None,
+            info_types: None,
         }
+    }
+
+    /// The service 01 bitmaps per ECU, read on first use (01 00, 01 20, ... while any ECU
+    /// announces the next range). An ECU whose 01 00 bitmap is all zero is listed with an
+    /// empty set.
+    fn pid_sets(&mut self) -> Result<&BTreeMap<svc::EcuId, svc::SupportedSet>, VehicleError> {
+        if self.pids.is_none() {
+            self.pids = Some(self.client.supported_pids().map_err(vehicle_error)?);
+        }
+        Ok(self.pids.get_or_insert_with(BTreeMap::new))
+    }
+
+    /// True when any ECU declares service 01 PID `pid`.
+    fn pid_declared(&mut self, pid: u8) -> Result<bool, VehicleError> {
+        Ok(self.pid_sets()?.values().any(|s| s.contains(pid)))
+    }
+
+    /// True when any ECU declares service 09 InfoType `info` in its 09 00 bitmap; a
+    /// vehicle that does not answer 09 00 declares none (read once).
+    fn info_declared(&mut self, info: u8) -> Result<bool, VehicleError> {
+        if self.info_types.is_none() {
+            let sets = match self.client.supported(0x09) {
+                Ok(s) => s,
+                Err(ClientError::Rejected(_))
+                | Err(ClientError::Transport(TransportError::NoResponse)) => BTreeMap::new(),
+                Err(e) => return Err(vehicle_error(e)),
+            };
+            self.info_types = Some(sets);
+        }
+        Ok(self
+            .info_types
+            .as_ref()
+            .is_some_and(|m| m.values().any(|s| s.contains(info))))
     }
 
     /// Also record the decoded values and misfire snapshots to `recorder` (the transport's
@@ -117,25 +159,42 @@ impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
     }
 
     fn overview(&mut self) -> Result<Overview, VehicleError> {
-        let supported = self.client.supported_pids().map_err(vehicle_error)?;
-        let names: BTreeMap<String, String> = self
-            .client
-            .ecu_names()
-            .map(|v| {
-                v.into_iter()
-                    .map(|e| (e.ecu.to_string(), e.value))
-                    .collect()
-            })
-            .unwrap_or_default();
-        let ecus = supported
-            .keys()
+        let ecu_ids: Vec<svc::EcuId> = self.pid_sets()?.keys().copied().collect();
+        let names: BTreeMap<String, String> = if self.info_declared(svc::vehinfo::ECU_NAME)? {
+            self.client
+                .ecu_names()
+                .map(|v| {
+                    v.into_iter()
+                        .map(|e| (e.ecu.to_string(), e.value))
+                        .collect()
+                })
+                .unwrap_or_default()
+        } else {
+            BTreeMap::new()
+        };
+        let ecus = ecu_ids
+            .iter()
             .map(|id| Ecu {
                 address: id.to_string(),
                 name: names.get(&id.to_string()).cloned(),
             })
             .collect();
-        let vin = self.client.vin().ok().map(|v| v.as_str().to_string());
-        let status = self.client.readiness().map_err(vehicle_error)?;
+        let vin = if self.info_declared(svc::vehinfo::VIN)? {
+            self.client.vin().ok().map(|v| v.as_str().to_string())
+        } else {
+            None
+        };
+        let status = if self.pid_declared(0x01)? {
+            match self.client.readiness() {
+                Ok(s) => s,
+                // Declared but not answered now: reported as not available, not an abort.
+                Err(ClientError::Transport(TransportError::NoResponse))
+                | Err(ClientError::Rejected(_)) => Vec::new(),
+                Err(e) => return Err(vehicle_error(e)),
+            }
+        } else {
+            Vec::new()
+        };
         let mil_on = status.iter().any(|s| s.value.mil == Some(true));
         let dtc_count = status
             .iter()
@@ -210,7 +269,7 @@ impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
     }
 
     fn supported_pids(&mut self) -> Result<Vec<Pid>, VehicleError> {
-        let sets = self.client.supported_pids().map_err(vehicle_error)?;
+        let sets = self.pid_sets()?;
         let all = sets
             .values()
             .fold(svc::SupportedSet::new(), |acc, s| acc.union(s));

@@ -8,7 +8,7 @@ use obd_wire::Duration;
 
 use super::clock::{Clock, StdClock};
 use crate::host::exchange::{Exchange, ExchangeError, Progress};
-use crate::host::init::{Config, Init, InitError, Reply, Step};
+use crate::host::init::{Attempt, Config, Init, InitError, Reply, Step};
 use crate::host::request::{RequestError, command_for};
 use crate::host::session::Session;
 use crate::reply::values::find_identity;
@@ -29,6 +29,32 @@ pub enum DriverError {
     Reply(ReplyError),
     /// The request cannot be sent.
     Request(RequestError),
+}
+
+impl core::fmt::Display for DriverError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            DriverError::Io(k) => write!(f, "I/O error on the adapter link: {k}"),
+            DriverError::Disconnected => f.write_str("the adapter link closed"),
+            DriverError::Exchange(e) => write!(f, "{e}"),
+            DriverError::Init(e) => write!(f, "{e}"),
+            DriverError::Reply(e) => write!(f, "{e}"),
+            DriverError::Request(RequestError::BadLength) => {
+                f.write_str("the request is empty or longer than 7 bytes")
+            }
+        }
+    }
+}
+
+impl std::error::Error for DriverError {}
+
+/// Where init reports what it is trying (one line each, e.g. for stderr).
+pub struct ProgressSink(pub std::boxed::Box<dyn FnMut(&str) + Send>);
+
+impl core::fmt::Debug for ProgressSink {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("ProgressSink")
+    }
 }
 
 /// Counters for benchmarks and diagnostics.
@@ -65,6 +91,8 @@ pub struct Elm327<L, C = StdClock> {
     last_request: Option<Vec<u8>>,
     learned: BTreeMap<Vec<u8>, u8>,
     stats: Stats,
+    preferred: Option<(std::string::String, crate::Protocol)>,
+    progress: Option<ProgressSink>,
 }
 
 /// Requests whose responder count is remembered.
@@ -94,7 +122,22 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
             last_request: None,
             learned: BTreeMap::new(),
             stats: Stats::default(),
+            preferred: None,
+            progress: None,
         }
+    }
+
+    /// Try `protocol` first on the next inits when the adapter's identity line reads
+    /// `identity` (the protocol this adapter found last time); the automatic search and
+    /// the protocol-by-protocol fallback follow when it does not answer.
+    pub fn prefer_protocol(&mut self, identity: &str, protocol: crate::Protocol) {
+        self.preferred = Some((identity.into(), protocol));
+    }
+
+    /// Report what init is trying to `sink`, one line per step (resetting, the automatic
+    /// search, each protocol of the fallback, connected).
+    pub fn set_progress(&mut self, sink: ProgressSink) {
+        self.progress = Some(sink);
     }
 
     /// The session, once initialised.
@@ -296,8 +339,19 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
         self.last_request = None;
         self.learned.clear();
         let mut init = Init::new(self.cfg);
+        if let Some((id, p)) = &self.preferred {
+            init.prefer(id, *p);
+        }
         let mut step = init.step(None, self.clock.now());
+        let mut shown: Option<Attempt> = None;
         loop {
+            let now_trying = init.attempt();
+            if shown != Some(now_trying) && !matches!(step, Step::Done(_)) {
+                shown = Some(now_trying);
+                if let Some(p) = self.progress.as_mut() {
+                    (p.0)(&std::format!("{now_trying}"));
+                }
+            }
             match step {
                 Step::Done(Ok(s)) => {
                     self.session = Some(s);

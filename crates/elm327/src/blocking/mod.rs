@@ -11,5 +11,5 @@ pub mod driver;
 pub mod transport;
 
 pub use clock::{Clock, StdClock};
-pub use driver::{DriverError, Elm327, Stats};
+pub use driver::{DriverError, Elm327, ProgressSink, Stats};
 pub use transport::transport_error;

@@ -35,9 +35,9 @@ pub fn transport_error(e: DriverError) -> TransportError {
         DriverError::Reply(ReplyError::Adapter(a)) => {
             TransportError::Protocol(format!("adapter: {}", a.text()))
         }
-        DriverError::Reply(r) => TransportError::Protocol(format!("unreadable reply: {r:?}")),
+        DriverError::Reply(r) => TransportError::Protocol(format!("unreadable reply: {r}")),
         DriverError::Exchange(ExchangeError::Timeout) => TransportError::Timeout,
-        DriverError::Exchange(x) => TransportError::Protocol(format!("exchange: {x:?}")),
+        DriverError::Exchange(x) => TransportError::Protocol(x.to_string()),
         DriverError::Disconnected => TransportError::Disconnected("link closed".to_string()),
         DriverError::Io(
             kind @ (std::io::ErrorKind::BrokenPipe
@@ -46,13 +46,15 @@ pub fn transport_error(e: DriverError) -> TransportError {
             | std::io::ErrorKind::NotConnected),
         ) => TransportError::Disconnected(kind.to_string()),
         DriverError::Io(kind) => TransportError::Io(kind.to_string()),
-        DriverError::Init(InitError::NoVehicle(_)) => TransportError::NoResponse,
+        DriverError::Init(InitError::NoVehicle(_) | InitError::OutOfTime(_)) => {
+            TransportError::NoResponse
+        }
         DriverError::Init(InitError::NoAdapter) => {
             TransportError::Disconnected("no ELM327 identity after ATZ".to_string())
         }
         DriverError::Init(InitError::Link(ExchangeError::Timeout)) => TransportError::Timeout,
-        DriverError::Init(i) => TransportError::Protocol(format!("adapter init: {i:?}")),
-        DriverError::Request(r) => TransportError::BadRequest(format!("{r:?}")),
+        DriverError::Init(i) => TransportError::Protocol(i.to_string()),
+        DriverError::Request(_) => TransportError::BadRequest(e.to_string()),
     }
 }
 

@@ -214,7 +214,7 @@ impl Interpreter {
         self.mode = Mode::Idle;
         self.line.clear();
         self.out.line(AdapterError::LvReset.text().as_bytes());
-        self.reset(env);
+        self.reset(env, true);
     }
 
     /// The current settings.
@@ -370,10 +370,12 @@ impl Interpreter {
         self.finish();
     }
 
-    fn reset(&mut self, env: &mut impl ObdBus) {
+    /// `AT Z` (`full`: back to the power-on baud rate) or `AT WS` (warm start: the
+    /// ELM327 data sheet's "AT WS does not change the baud rate set by AT BRD").
+    fn reset(&mut self, env: &mut impl ObdBus, full: bool) {
         env.close();
         // A full reset goes back to the power-on rate; the banner comes at that rate.
-        if self.baud != DEFAULT_BAUD {
+        if full && self.baud != DEFAULT_BAUD {
             self.schedule_switch(DEFAULT_BAUD);
         }
         self.settings = Settings::default();
@@ -391,7 +393,8 @@ impl Interpreter {
         use AtCommand as C;
         let s = &mut self.settings;
         match cmd {
-            C::Reset | C::WarmStart => return self.reset(env),
+            C::Reset => return self.reset(env, true),
+            C::WarmStart => return self.reset(env, false),
             C::Defaults => {
                 env.close();
                 self.settings = Settings::default();

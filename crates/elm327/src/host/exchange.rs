@@ -28,6 +28,16 @@ pub enum ExchangeError {
     CommandTooLong,
 }
 
+impl core::fmt::Display for ExchangeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            ExchangeError::Timeout => "no prompt from the adapter in time",
+            ExchangeError::Overflow => "the adapter's reply grew past 4096 bytes without a prompt",
+            ExchangeError::CommandTooLong => "the command line is too long for the adapter",
+        })
+    }
+}
+
 /// The state of an exchange after bytes or time were fed in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Progress {

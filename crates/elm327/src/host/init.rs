@@ -1,13 +1,19 @@
 //! Reset, init, protocol detection and speed-up detection as a sans-IO state machine.
 //!
 //! The sequence (ELM327 data sheet, "Using the ELM327", "Selecting protocols"):
-//! `AT Z` (identity), `AT E0`, `AT L0`, `AT S0`, `AT H1`, `AT SP 0` (or the chosen
-//! protocol), `AT AT1`, `01 00` (the search), `AT DPN` (or `AT DP`); if the search finds
-//! nothing, `AT TP n` + `01 00` for each protocol of [`SEARCH_ORDER`]. Then each speed-up
-//! is tried and kept only if its reply reads the same as without it: the response count
-//! (`01 00 n`), a tuned `AT ST`, several PIDs in one request (`01 00 20`, CAN only, when
-//! PID 0x20 is supported) and the bare-CR repeat. Commands a clone answers `?` fall back
-//! to the behaviour without them.
+//! `AT WS` (warm start: the identity without the power-on LED test; `AT Z` where a clone
+//! refuses it), `AT E0`, `AT L0`, `AT S0`, `AT H1`, `AT SP 0` (or the chosen protocol, or
+//! `AT TP n` for the protocol this adapter found last time, [`Init::prefer`]), `AT AT1`,
+//! `01 00` (the search), `AT DPN` (or `AT DP`). A remembered protocol that no longer
+//! answers is followed by `AT SP 0` and the automatic search. If the search finds nothing
+//! (an error line, no data line at all, or `AT DPN` answering `A0`), `AT TP n` + `01 00`
+//! for each protocol of [`FALLBACK_ORDER`], cheapest first. The whole connect has one
+//! bound ([`Config::connect_timeout`]): every command's timeout is cut to what is left, so
+//! an adapter that stays in `SEARCHING...` costs that bound, not one search per protocol.
+//! Then each speed-up is tried and kept only if its reply reads the same as without it: the
+//! response count (`01 00 n`), a tuned `AT ST`, several PIDs in one request (`01 00 20`,
+//! CAN only, when PID 0x20 is supported) and the bare-CR repeat. Commands a clone answers
+//! `?` fall back to the behaviour without them.
 
 use heapless::{String, Vec};
 use obd_wire::{Duration, Instant};
@@ -16,7 +22,7 @@ use super::exchange::{ExchangeError, MAX_COMMAND, MAX_REPLY, is_ok};
 use super::request::command_for;
 use super::session::{Capabilities, Quirks, Session};
 use crate::at::AtCommand;
-use crate::protocol::{Protocol, SEARCH_ORDER};
+use crate::protocol::{FALLBACK_ORDER, Protocol};
 use crate::reply::values::{find_identity, parse_dp, parse_dpn};
 use crate::reply::{AdapterError, Line, ReplyError, Response, classify, lines, parse_response};
 
@@ -44,6 +50,15 @@ pub struct Config {
     pub command_timeout: Duration,
     /// Time allowed for the first request (the protocol search; K-line inits take seconds).
     pub search_timeout: Duration,
+    /// Time allowed for one `01 00` with a protocol set by hand (`AT TP n`: a CAN attempt
+    /// ends with the adapter's timeout, a K-line one after its bus initialisation).
+    pub try_timeout: Duration,
+    /// The bound on the whole init, reset to the last speed-up test: no command waits past
+    /// it, and the protocol search stops there.
+    pub connect_timeout: Duration,
+    /// Start with `AT WS` (warm start, no LED test) instead of `AT Z`; `AT Z` follows when
+    /// the adapter does not answer it with its identity.
+    pub warm_start: bool,
 }
 
 impl Default for Config {
@@ -59,6 +74,9 @@ impl Default for Config {
             reset_timeout: Duration::from_secs(3),
             command_timeout: Duration::from_secs(2),
             search_timeout: Duration::from_secs(20),
+            try_timeout: Duration::from_secs(6),
+            connect_timeout: Duration::from_secs(30),
+            warm_start: true,
         }
     }
 }
@@ -90,10 +108,94 @@ pub enum InitError {
     Refused,
     /// No protocol answered `01 00`; the last adapter error seen.
     NoVehicle(Option<AdapterError>),
+    /// The connect bound ([`Config::connect_timeout`]) ran out before a protocol answered;
+    /// the last adapter error seen.
+    OutOfTime(Option<AdapterError>),
     /// The protocol could not be read back (`AT DPN` and `AT DP` both unreadable).
     UnknownProtocol,
     /// The `01 00` reply could not be read.
     BadProbe(ReplyError),
+}
+
+impl core::fmt::Display for InitError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let last = |f: &mut core::fmt::Formatter<'_>, e: &Option<AdapterError>| match e {
+            Some(e) => write!(f, " (the adapter's last answer: {})", e.text()),
+            None => Ok(()),
+        };
+        match self {
+            InitError::NoAdapter => {
+                f.write_str("no ELM327 identity after AT WS / AT Z (three tries)")
+            }
+            InitError::Link(e) => write!(f, "a setup command failed: {e}"),
+            InitError::Refused => f.write_str("the adapter refused to set the protocol (AT SP)"),
+            InitError::NoVehicle(e) => {
+                f.write_str(
+                    "no protocol answered 01 00 (automatic search, then each protocol by hand)",
+                )?;
+                last(f, e)
+            }
+            InitError::OutOfTime(e) => {
+                f.write_str("no protocol answered 01 00 before the connect time ran out")?;
+                last(f, e)
+            }
+            InitError::UnknownProtocol => f.write_str(
+                "the adapter did not say which protocol it found (AT DPN and AT DP unreadable)",
+            ),
+            InitError::BadProbe(e) => write!(f, "an ECU answered 01 00, but {e}"),
+        }
+    }
+}
+
+/// What init is trying at the moment (for progress messages).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Attempt {
+    /// Resetting the adapter and setting it up.
+    Reset,
+    /// The protocol this adapter found last time.
+    Remembered(Protocol),
+    /// The protocol given by the user.
+    Given(Protocol),
+    /// The adapter's automatic search (`AT SP 0`).
+    Search,
+    /// One protocol of [`FALLBACK_ORDER`] set by hand: `index` of `of` (from 1).
+    Protocol {
+        /// The protocol tried.
+        protocol: Protocol,
+        /// Its place in the order, from 1.
+        index: u8,
+        /// How many there are.
+        of: u8,
+    },
+    /// A protocol answered: testing the speed-ups.
+    SpeedUps(Protocol),
+}
+
+impl core::fmt::Display for Attempt {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Attempt::Reset => f.write_str("resetting the adapter"),
+            Attempt::Remembered(p) => {
+                write!(
+                    f,
+                    "trying {}, found with this adapter last time",
+                    p.description()
+                )
+            }
+            Attempt::Given(p) => write!(f, "connecting with {}", p.description()),
+            Attempt::Search => f.write_str("the adapter is searching for the vehicle's protocol"),
+            Attempt::Protocol {
+                protocol,
+                index,
+                of,
+            } => write!(
+                f,
+                "the automatic search found nothing; trying {} ({index} of {of})",
+                protocol.description()
+            ),
+            Attempt::SpeedUps(p) => write!(f, "connected with {}", p.description()),
+        }
+    }
 }
 
 /// A completed exchange as the state machine sees it.
@@ -124,6 +226,7 @@ pub enum Step {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Stage {
+    WarmStart,
     Reset,
     Echo,
     Linefeeds,
@@ -132,6 +235,7 @@ enum Stage {
     SetProtocol,
     Adaptive,
     Probe,
+    AutoAgain,
     TryProtocol(usize),
     TryProbe(usize),
     Dpn,
@@ -158,6 +262,28 @@ pub struct Init {
     sent_at: Instant,
     last_error: Option<AdapterError>,
     after_e0: bool,
+    /// The protocol this adapter (by identity) found last time: tried first.
+    preferred: Option<(String<32>, Protocol)>,
+    using_preferred: bool,
+    deadline: Option<Instant>,
+    /// The warm start's reply was out of step (the adapter was busy): drain before `AT Z`.
+    warm_start_dirty: bool,
+}
+
+/// What a `01 00` reply says about the connection: `Ok` when it carries at least one data
+/// line, else the adapter error it printed (`None`: only status lines such as
+/// `SEARCHING...`, or nothing at all, the empty answer some adapters give when their search
+/// found nothing).
+fn probe_outcome(text: &[u8]) -> Result<(), Option<AdapterError>> {
+    let mut data = false;
+    for l in lines(text) {
+        match classify(l) {
+            Line::Error(e) => return Err(Some(e)),
+            Line::Other(_) => data = true,
+            _ => {}
+        }
+    }
+    if data { Ok(()) } else { Err(None) }
 }
 
 fn first_error(text: &[u8]) -> Option<AdapterError> {
@@ -215,7 +341,11 @@ impl Init {
     pub fn new(cfg: Config) -> Self {
         Init {
             cfg,
-            stage: Stage::Reset,
+            stage: if cfg.warm_start {
+                Stage::WarmStart
+            } else {
+                Stage::Reset
+            },
             resets: 0,
             session: Session {
                 identity: String::new(),
@@ -231,7 +361,57 @@ impl Init {
             sent_at: Instant::ZERO,
             last_error: None,
             after_e0: false,
+            preferred: None,
+            using_preferred: false,
+            deadline: None,
+            warm_start_dirty: false,
         }
+    }
+
+    /// Try `protocol` first (`AT TP n`, no search) when the adapter's identity line is
+    /// `identity`: the protocol this adapter found last time. Ignored when
+    /// [`Config::protocol`] is set or the identity differs.
+    pub fn prefer(&mut self, identity: &str, protocol: Protocol) {
+        let mut id = String::new();
+        if id.push_str(identity).is_ok() {
+            self.preferred = Some((id, protocol));
+        }
+    }
+
+    /// What init is doing now.
+    pub fn attempt(&self) -> Attempt {
+        match self.stage {
+            Stage::WarmStart
+            | Stage::Reset
+            | Stage::Echo
+            | Stage::Linefeeds
+            | Stage::Spaces
+            | Stage::Headers => Attempt::Reset,
+            Stage::SetProtocol | Stage::Adaptive | Stage::Probe => {
+                match (self.cfg.protocol, self.using_preferred) {
+                    (Some(p), _) => Attempt::Given(p),
+                    (None, true) => self
+                        .preferred
+                        .as_ref()
+                        .map_or(Attempt::Search, |(_, p)| Attempt::Remembered(*p)),
+                    (None, false) => Attempt::Search,
+                }
+            }
+            Stage::AutoAgain | Stage::Dpn | Stage::Dp => Attempt::Search,
+            Stage::TryProtocol(i) | Stage::TryProbe(i) => Attempt::Protocol {
+                protocol: FALLBACK_ORDER[i],
+                index: i as u8 + 1,
+                of: FALLBACK_ORDER.len() as u8,
+            },
+            _ => Attempt::SpeedUps(self.session.protocol),
+        }
+    }
+
+    fn after_probe_stage(&self) -> bool {
+        matches!(
+            self.stage,
+            Stage::CountSuffix | Stage::Timeout | Stage::MultiPid | Stage::Repeat1 | Stage::Repeat2
+        )
     }
 
     /// Advance with the reply to the last command (`None` on the first call).
@@ -250,12 +430,23 @@ impl Init {
         if self.stage == Stage::Done {
             return Step::Done(Ok(self.session.clone()));
         }
+        let deadline = *self.deadline.get_or_insert(now + self.cfg.connect_timeout);
+        if now >= deadline {
+            self.stage = Stage::Done;
+            if self.after_probe_stage() {
+                // A protocol answered; the speed-ups not yet tested stay off.
+                return Step::Done(Ok(self.session.clone()));
+            }
+            return Step::Done(Err(InitError::OutOfTime(self.last_error)));
+        }
         self.sent_at = now;
         let (command, timeout) = self.command();
+        let left = deadline - now;
+        let timeout = if timeout > left { left } else { timeout };
         Step::Send {
             command,
             timeout,
-            resync: self.stage == Stage::Reset && self.resets > 0,
+            resync: self.stage == Stage::Reset && (self.resets > 0 || self.warm_start_dirty),
         }
     }
 
@@ -269,24 +460,45 @@ impl Init {
             v
         };
         match self.stage {
+            Stage::WarmStart => (at(C::WarmStart), c.reset_timeout),
             Stage::Reset => (at(C::Reset), c.reset_timeout),
             Stage::Echo => (at(C::Echo(false)), t),
             Stage::Linefeeds => (at(C::Linefeeds(false)), t),
             Stage::Spaces => (at(C::Spaces(false)), t),
             Stage::Headers => (at(C::Headers(true)), t),
-            Stage::SetProtocol => (
+            Stage::SetProtocol => match (c.protocol, self.using_preferred, &self.preferred) {
+                (None, true, Some((_, p))) => (
+                    at(C::TryProtocol {
+                        auto: false,
+                        protocol: *p,
+                    }),
+                    t,
+                ),
+                _ => (
+                    at(C::SetProtocol {
+                        auto: c.protocol.is_none(),
+                        protocol: c.protocol,
+                    }),
+                    t,
+                ),
+            },
+            Stage::AutoAgain => (
                 at(C::SetProtocol {
-                    auto: c.protocol.is_none(),
-                    protocol: c.protocol,
+                    auto: true,
+                    protocol: None,
                 }),
                 t,
             ),
             Stage::Adaptive => (at(C::AdaptiveTiming(c.adaptive.unwrap_or(1).min(2))), t),
-            Stage::Probe | Stage::TryProbe(_) => (probe(), c.search_timeout),
+            Stage::Probe if self.using_preferred || c.protocol.is_some() => {
+                (probe(), c.try_timeout)
+            }
+            Stage::Probe => (probe(), c.search_timeout),
+            Stage::TryProbe(_) => (probe(), c.try_timeout),
             Stage::TryProtocol(i) => (
                 at(C::TryProtocol {
                     auto: false,
-                    protocol: SEARCH_ORDER[i],
+                    protocol: FALLBACK_ORDER[i],
                 }),
                 t,
             ),
@@ -382,13 +594,30 @@ impl Init {
         let q = &mut self.session.quirks;
         let caps = &mut self.session.caps;
         match self.stage {
-            Stage::Reset => match reply.ok().and_then(find_identity) {
+            Stage::WarmStart | Stage::Reset => match reply.ok().and_then(find_identity) {
                 Some(id) => {
                     self.session.identity.clear();
                     for &c in id.chip.iter().chain(b" v").chain(id.version) {
                         let _ = self.session.identity.push(c as char);
                     }
+                    self.using_preferred = self.cfg.protocol.is_none()
+                        && self
+                            .preferred
+                            .as_ref()
+                            .is_some_and(|(id, _)| *id == self.session.identity);
                     self.stage = Stage::Echo;
+                }
+                None if self.stage == Stage::WarmStart => {
+                    // Refused (`?` on some clones): the full reset. Any other answer (a
+                    // search interrupted: `STOPPED`, late bytes, nothing) leaves the link
+                    // out of step: drain it first.
+                    let refused_cleanly = reply.is_ok_and(|t| {
+                        let mut it = lines(t);
+                        it.next() == Some(b"?") && it.next().is_none()
+                    });
+                    q.no_warm_start = refused_cleanly;
+                    self.warm_start_dirty = !refused_cleanly;
+                    self.stage = Stage::Reset;
                 }
                 None => {
                     self.resets += 1;
@@ -453,10 +682,10 @@ impl Init {
             }
             Stage::Probe | Stage::TryProbe(_) => {
                 let ok_text = match reply {
-                    Ok(t) => match first_error(t) {
-                        None => Some(t),
-                        Some(e) => {
-                            self.last_error = Some(e);
+                    Ok(t) => match probe_outcome(t) {
+                        Ok(()) => Some(t),
+                        Err(e) => {
+                            self.last_error = e.or(self.last_error);
                             None
                         }
                     },
@@ -466,22 +695,38 @@ impl Init {
                     (Some(t), Stage::Probe) => {
                         self.probe.clear();
                         let _ = self.probe.extend_from_slice(t);
-                        self.stage = Stage::Dpn;
+                        match (self.using_preferred, &self.preferred) {
+                            (true, Some((_, p))) => {
+                                self.session.protocol = *p;
+                                return self.after_probe();
+                            }
+                            _ => self.stage = Stage::Dpn,
+                        }
                     }
                     (Some(t), Stage::TryProbe(i)) => {
                         self.probe.clear();
                         let _ = self.probe.extend_from_slice(t);
-                        self.session.protocol = SEARCH_ORDER[i];
+                        self.session.protocol = FALLBACK_ORDER[i];
                         return self.after_probe();
+                    }
+                    (None, Stage::Probe) if self.using_preferred => {
+                        self.using_preferred = false;
+                        self.stage = Stage::AutoAgain;
                     }
                     (None, Stage::Probe) if self.cfg.protocol.is_none() => {
                         self.stage = Stage::TryProtocol(0)
                     }
-                    (None, Stage::TryProbe(i)) if i + 1 < SEARCH_ORDER.len() => {
+                    (None, Stage::TryProbe(i)) if i + 1 < FALLBACK_ORDER.len() => {
                         self.stage = Stage::TryProtocol(i + 1)
                     }
                     _ => return Err(InitError::NoVehicle(self.last_error)),
                 }
+            }
+            Stage::AutoAgain => {
+                if !is_ok(essential(reply)?) {
+                    return Err(InitError::Refused);
+                }
+                self.stage = Stage::Probe;
             }
             Stage::TryProtocol(i) => {
                 essential(reply)?;
@@ -497,16 +742,20 @@ impl Init {
                         parse_dp(line)
                     }
                 });
-                match report.and_then(|r| r.protocol) {
-                    Some(p) => {
+                match report.map(|r| r.protocol) {
+                    Some(Some(p)) => {
                         self.session.protocol = p;
                         return self.after_probe();
                     }
-                    None if stage == Stage::Dpn => {
+                    // `A0`: searching, nothing found, although 01 00 printed something.
+                    Some(None) if self.cfg.protocol.is_none() => {
+                        self.stage = Stage::TryProtocol(0);
+                    }
+                    _ if stage == Stage::Dpn => {
                         q.no_dpn = true;
                         self.stage = Stage::Dp;
                     }
-                    None => return Err(InitError::UnknownProtocol),
+                    _ => return Err(InitError::UnknownProtocol),
                 }
             }
             Stage::CountSuffix => {

@@ -9,5 +9,5 @@ pub mod request;
 pub mod session;
 
 pub use exchange::{Exchange, ExchangeError, Progress};
-pub use init::{Config, Init, InitError, Step};
+pub use init::{Attempt, Config, Init, InitError, Step};
 pub use session::{Capabilities, Quirks, Session};

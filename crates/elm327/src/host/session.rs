@@ -33,6 +33,8 @@ pub struct Quirks {
     pub no_headers: bool,
     /// `AT DPN` refused: the protocol came from `AT DP` or the `AT TP` loop.
     pub no_dpn: bool,
+    /// `AT WS` (warm start) not answered with the identity: `AT Z` was used.
+    pub no_warm_start: bool,
     /// Setup commands answered `?` (counted).
     pub refused: u8,
 }

@@ -61,6 +61,32 @@ pub enum ReplyError {
     Checksum,
 }
 
+impl core::fmt::Display for ReplyError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ReplyError::Adapter(e) => write!(f, "the adapter answered {}", e.text()),
+            ReplyError::Line(e) => write!(f, "{e}"),
+            ReplyError::Empty => f.write_str("the reply holds no data line"),
+            ReplyError::TooManyMessages => f.write_str("the reply holds more than 16 messages"),
+            ReplyError::MessageTooLong => {
+                f.write_str("a message is longer than announced (or than 512 bytes)")
+            }
+            ReplyError::BadPci => f.write_str(
+                "a CAN frame's ISO 15765-2 PCI byte is not single, first or consecutive frame",
+            ),
+            ReplyError::Sequence => {
+                f.write_str("an ISO 15765-2 consecutive frame is out of sequence")
+            }
+            ReplyError::Incomplete => {
+                f.write_str("a multi-frame message ended before its announced length")
+            }
+            ReplyError::Checksum => f.write_str(
+                "a K-line checksum (ISO 9141-2 / ISO 14230-4) or J1850 CRC does not match",
+            ),
+        }
+    }
+}
+
 impl From<DataError> for ReplyError {
     fn from(e: DataError) -> Self {
         ReplyError::Line(e)

@@ -82,6 +82,17 @@ pub enum DataError {
     Short,
 }
 
+impl core::fmt::Display for DataError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            DataError::NotHex => "a reply line holds characters that are not hex digits",
+            DataError::OddDigits => "a reply line has an odd number of hex digits (half a byte)",
+            DataError::TooLong => "a reply line is longer than any OBD frame",
+            DataError::Short => "a reply line is shorter than its header",
+        })
+    }
+}
+
 type Res<'a, T> = IResult<&'a [u8], T>;
 
 fn spaces(i: &[u8]) -> Res<'_, &[u8]> {
@@ -189,12 +200,28 @@ pub fn parse_data_line(line: &[u8], fmt: &LineFormat) -> Result<DataLine, DataEr
             } else {
                 3
             };
-            if all.len() < start + 2 {
+            if all.len() < start + 1 {
                 return Err(DataError::Short);
             }
+            // ISO 14230-2 §4.1: a format byte with bit 7 set (physical or functional address
+            // mode) carries the data length in its low 6 bits (or, when they are 0, in the
+            // length byte). A line exactly that long has no check byte: some clones print
+            // KWP frames with headers but leave the checksum out.
+            let announced = (format & 0x80 != 0).then(|| {
+                if format & 0x3F != 0 {
+                    (format & 0x3F) as usize
+                } else {
+                    all[3] as usize
+                }
+            });
+            let checked = announced != Some(all.len() - start);
+            if checked && all.len() < start + 2 {
+                return Err(DataError::Short);
+            }
+            let end = if checked { all.len() - 1 } else { all.len() };
             let mut bytes = Vec::new();
             bytes
-                .extend_from_slice(&all[start..all.len() - 1])
+                .extend_from_slice(&all[start..end])
                 .map_err(|_| DataError::TooLong)?;
             Ok(DataLine::Frame {
                 header: Some(Header::NonCan {
@@ -203,7 +230,7 @@ pub fn parse_data_line(line: &[u8], fmt: &LineFormat) -> Result<DataLine, DataEr
                     source,
                 }),
                 bytes,
-                check: all.last().copied(),
+                check: if checked { all.last().copied() } else { None },
             })
         }
     }
@@ -277,6 +304,35 @@ mod tests {
         );
         assert_eq!(&bytes[..], &[0x41, 0x00, 0xBE, 0x3F, 0xA8, 0x13]);
         assert_eq!(check, Some(0xBC));
+    }
+
+    #[test]
+    fn kwp_frame_without_check_byte_is_read_by_its_length() {
+        let fmt = LineFormat {
+            family: Family::NonCan,
+            headers: true,
+            dlc: false,
+        };
+        // Format byte 0x83: three data bytes follow the addresses, and nothing else.
+        let DataLine::Frame { bytes, check, .. } =
+            parse_data_line(b"83 F1 10 41 0D 32", &fmt).unwrap()
+        else {
+            panic!()
+        };
+        assert_eq!((&bytes[..], check), (&[0x41, 0x0D, 0x32][..], None));
+        // The same frame with its checksum keeps it.
+        let DataLine::Frame { bytes, check, .. } =
+            parse_data_line(b"83 F1 10 41 0D 32 04", &fmt).unwrap()
+        else {
+            panic!()
+        };
+        assert_eq!((&bytes[..], check), (&[0x41, 0x0D, 0x32][..], Some(0x04)));
+        // ISO 9141-2 headers (48 6B ..) carry no length: the last byte is the checksum.
+        let DataLine::Frame { check, .. } = parse_data_line(b"48 6B 10 41 0D 32 43", &fmt).unwrap()
+        else {
+            panic!()
+        };
+        assert_eq!(check, Some(0x43));
     }
 
     #[test]
