@@ -4,6 +4,8 @@
 //! few J1979 field extractions the tests check.
 #![forbid(unsafe_code)]
 
+pub mod transcript;
+
 use backends::sim::{self, SimTransport};
 use ecu_sim::{Protocol, Scenario};
 use obd_service::{EcuId, EcuReply, Transport, TransportError};

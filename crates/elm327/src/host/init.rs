@@ -286,6 +286,19 @@ fn probe_outcome(text: &[u8]) -> Result<(), Option<AdapterError>> {
     if data { Ok(()) } else { Err(None) }
 }
 
+/// The adapter error worth reporting after several attempts: one that says what went wrong
+/// (`BUS INIT: ...ERROR`, `CAN ERROR`) over `UNABLE TO CONNECT`, and that over `NO DATA`
+/// (what a protocol the car does not speak answers).
+fn most_telling(old: Option<AdapterError>, new: Option<AdapterError>) -> Option<AdapterError> {
+    let rank = |e: &Option<AdapterError>| match e {
+        None => 0,
+        Some(AdapterError::NoData) => 1,
+        Some(AdapterError::UnableToConnect) => 2,
+        Some(_) => 3,
+    };
+    if rank(&new) > rank(&old) { new } else { old }
+}
+
 fn first_error(text: &[u8]) -> Option<AdapterError> {
     lines(text).find_map(|l| match classify(l) {
         Line::Error(e) => Some(e),
@@ -685,7 +698,7 @@ impl Init {
                     Ok(t) => match probe_outcome(t) {
                         Ok(()) => Some(t),
                         Err(e) => {
-                            self.last_error = e.or(self.last_error);
+                            self.last_error = most_telling(self.last_error, e);
                             None
                         }
                     },

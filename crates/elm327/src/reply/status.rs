@@ -134,6 +134,29 @@ fn whole_error(i: &[u8]) -> Res<'_, AdapterError> {
     terminated(error_message, eof).parse(i)
 }
 
+/// An error message printed without its spaces (`NODATA`, `UNABLETOCONNECT`: clones with
+/// `AT S0` remove the spaces from every line, words included).
+fn squeezed_error(line: &[u8]) -> Option<AdapterError> {
+    use AdapterError as E;
+    const WORDS: [(&[u8], AdapterError); 8] = [
+        (b"NODATA", E::NoData),
+        (b"UNABLETOCONNECT", E::UnableToConnect),
+        (b"CANERROR", E::CanError),
+        (b"BUFFERFULL", E::BufferFull),
+        (b"BUSBUSY", E::BusBusy),
+        (b"BUSERROR", E::BusError),
+        (b"DATAERROR", E::DataError),
+        (b"BUSINIT:...ERROR", E::BusInitError),
+    ];
+    let mut buf = [0u8; 24];
+    let mut n = 0;
+    for &c in line.iter().filter(|c| **c != b' ') {
+        *buf.get_mut(n)? = c;
+        n += 1;
+    }
+    WORDS.iter().find(|(w, _)| *w == &buf[..n]).map(|(_, e)| *e)
+}
+
 /// Trim ASCII spaces and control characters from both ends of a line.
 pub fn trim(line: &[u8]) -> &[u8] {
     let start = line.iter().position(|c| *c > b' ').unwrap_or(line.len());
@@ -175,6 +198,9 @@ pub fn classify(line: &[u8]) -> Line<'_> {
         return Line::Ok;
     }
     if let Ok((_, e)) = whole_error(line) {
+        return Line::Error(e);
+    }
+    if let Some(e) = squeezed_error(line) {
         return Line::Error(e);
     }
     for marker in [&b"<DATA ERROR"[..], &b"<RX ERROR"[..]] {
@@ -234,6 +260,11 @@ mod tests {
             Line::Error(AdapterError::DataErrorMarked)
         );
         assert_eq!(classify(b"NO DATAX"), Line::Other(b"NO DATAX"));
+        assert_eq!(
+            classify(b"SEARCHING...UNABLETOCONNECT"),
+            Line::Error(AdapterError::UnableToConnect)
+        );
+        assert_eq!(classify(b"NODATA"), Line::Error(AdapterError::NoData));
         assert_eq!(classify(b"ERR9"), Line::Other(b"ERR9"));
     }
 }
