@@ -240,7 +240,7 @@ pub struct MisfireView {
     /// continuous decision, the counts, the CUSUM and the chain), when the view comes from a
     /// live monitor; older recordings have none.
     #[serde(default)]
-    pub verdict: Option<VerdictView>,
+    pub verdict: Option<Box<VerdictView>>,
 }
 
 /// The one verdict of the misfire monitor, as shown and recorded.

@@ -56,6 +56,17 @@ fn healthy_simulated_drive_has_no_false_misfires() {
     println!("misfires counted within 0.3 s after a switch to a lower rpm bin: {after_down:?}");
     println!("misfires counted elsewhere: {elsewhere:?}");
     println!("rates: {:?}; cycles {}", v.misfire_rate, v.cycles);
+    // The one verdict (the screen's headline) names nobody.
+    let verdict = v
+        .verdict
+        .clone()
+        .expect("a live monitor's view carries the verdict");
+    assert!(
+        verdict.suspects.is_empty(),
+        "the healthy drive's verdict named {:?}: {}",
+        verdict.suspects,
+        verdict.words
+    );
     // A healthy engine: no cylinder near the 0.5 % emissions rate of the regulation monitor.
     assert!(
         v.misfire_rate.iter().all(|&r| r < 0.002),
@@ -63,4 +74,38 @@ fn healthy_simulated_drive_has_no_false_misfires() {
          within 0.3 s after ecu-sim's crank dropped an rpm bin, {elsewhere:?} elsewhere",
         v.misfire_rate
     );
+}
+
+/// The demo: on the simulated car's misfire3 scenario (cylinder 3 starts to misfire 60 s after
+/// the start, fully by 90 s) the Misfire screen's verdict names cylinder 3 within a minute of
+/// the misfire's start, and never another cylinder.
+#[test]
+fn misfire3_is_named_within_a_minute_and_nothing_else_ever() {
+    let mut car =
+        obdkit::device::sim::open_sim_car(ecu_sim::Scenario::Misfire3, false, None).unwrap();
+    let mut m = HostMonitor::new(&EngineSetup::sim_car(), "sim".into(), Vec::new()).unwrap();
+    let mut first_named = None;
+    for step in 0..1800u32 {
+        car.transport_mut().fast_forward(0.1);
+        for e in car.tooth_events().unwrap() {
+            m.push(e);
+        }
+        let t = f64::from(step + 1) * 0.1;
+        let v = m
+            .view()
+            .verdict
+            .expect("a live monitor's view carries the verdict");
+        assert!(
+            v.suspects.is_empty() || v.suspects == vec![3],
+            "at {t:.1} s the verdict named {:?}: {}",
+            v.suspects,
+            v.words
+        );
+        if v.suspects == vec![3] && first_named.is_none() {
+            first_named = Some(t);
+        }
+    }
+    let t = first_named.expect("cylinder 3 was never named in 180 s");
+    println!("cylinder 3 named at {t:.1} s (misfire from 60 s)");
+    assert!(t <= 120.0, "cylinder 3 named only at {t:.1} s");
 }

@@ -4,7 +4,7 @@
 
 use elm327::Protocol;
 use elm327::dongle::{BusFault, InitStart, Interpreter, ObdBus, RxFrame, TxFrame, TxStatus};
-use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord};
+use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord, VerdictRecord};
 use misfire::ToothEvent;
 use misfire::monitor::Monitor;
 use obd_wire::Instant;
@@ -96,6 +96,9 @@ impl<P, const N: usize, K> TapSource for Env<P, N, K> {
     }
     fn next_cylinder(&mut self) -> Option<CylinderRecord> {
         self.tap.next_cylinder()
+    }
+    fn verdict(&mut self) -> Option<VerdictRecord> {
+        TapSource::verdict(&mut self.tap)
     }
 }
 

@@ -12,7 +12,8 @@
 //!   chain (Eq 6.17, `MarkovCounters::limiting_q30`, in 1/10000) and how many engine cycles
 //!   named that cylinder as the state (Eq 6.9: the cylinder with the largest speed loss).
 //!   Each completed engine cycle makes one fresh set of N records; records already reported are
-//!   not repeated, so `OBKM` answers `NO DATA` until the next cycle completes.
+//!   not repeated, so `OBKM` answers `NO DATA` until the next cycle completes. A report ends
+//!   with the `V` line: the one verdict ([`Tap::verdict`]).
 //!
 //! Per engine cycle the dongle only updates the integer counters (the thesis's section 7.6:
 //! counters and comparisons); the limiting distribution is computed when a report starts,
@@ -20,7 +21,7 @@
 //! about 1.8 M instructions on the Cortex-M3 (measured on the QEMU image), eighteen times the
 //! rest of the cycle's work.
 
-use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord};
+use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord, VerdictRecord};
 use heapless::Deque;
 use misfire::monitor::{Monitor, Output};
 use misfire::{Channel, ToothEvent};
@@ -125,6 +126,28 @@ impl<const N: usize> Tap<N> {
         let _ = self.monitor.handle_timeout(now);
     }
 
+    /// The one verdict (`misfire::verdict::decide`) from the chain alone: the dongle keeps no
+    /// per-event counts and no profile, so the chain may name a cylinder only with a
+    /// significant share and a mean loss above the tooth-error allowance of the wheel.
+    pub fn verdict(&self) -> VerdictRecord {
+        let v = misfire::verdict::decide(&misfire::verdict::Evidence {
+            cylinders: self.monitor.config().cylinders,
+            counts: None,
+            chain: self.monitor.chain_evidence(true, 0),
+        });
+        VerdictRecord {
+            suspects: v.suspects,
+            decided_by: match v.decided_by {
+                misfire::DecidedBy::Nothing => b'N',
+                misfire::DecidedBy::Regulation => b'R',
+                misfire::DecidedBy::ContinuousMisfire => b'C',
+                misfire::DecidedBy::Counts => b'K',
+                misfire::DecidedBy::EarlyWarning => b'E',
+                misfire::DecidedBy::Chain => b'M',
+            },
+        }
+    }
+
     fn refresh(&mut self) {
         let q30 = self.monitor.markov().limiting_q30(LIMIT_ITERATIONS);
         for (p, q) in self.probability.iter_mut().zip(q30.iter()) {
@@ -163,6 +186,10 @@ impl<const N: usize> TapSource for Tap<N> {
             probability: self.probability[i],
             misfires: self.monitor.markov().state_counts()[i],
         })
+    }
+
+    fn verdict(&mut self) -> Option<VerdictRecord> {
+        Some(Tap::verdict(self))
     }
 }
 

@@ -151,6 +151,9 @@ fn misfire_tap_names_cylinder_3() {
         probs[2] > 6_000,
         "continuous misfire dominates the chain: {probs:?}"
     );
+    // The one verdict ends the report: cylinder 3 (bit 2), decided by the chain (the dongle
+    // keeps no per-event counts).
+    assert!(r.contains("V 0004 M"), "{r:?}");
     // Results already reported are not repeated until a new cycle completes.
     assert!(b.command("OBKM").contains("NO DATA"));
 }

@@ -57,7 +57,7 @@ fn tap_line_round_trip(l: TapLine) {
             time: Instant(u64::from(time_low)),
             cylinder,
         },
-        TapLine::Cylinder(_) => return,
+        TapLine::Cylinder(_) | TapLine::Verdict(_) => return,
     };
     assert_eq!(edge_line(&edge), l);
     let mut out = crate::dongle::output::Output::default();

@@ -26,7 +26,11 @@
 //! - `OBKM`: the monitor's latest per-cylinder results, one line each, then the prompt
 //!   (`NO DATA` when there are none): `M c pppp nnnnnnnn`: cylinder (1-based, hex digit),
 //!   misfire probability in 1/10000 (hex), misfires counted (hex).
-//! - `OBKMS`: the same lines streamed as the monitor produces them, until any character.
+//!   After them, `V ssss d`: the monitor's one verdict (misfire::verdict): the named
+//!   cylinders as a bit mask (hex, bit `c - 1`) and which view decided, one letter: `N`
+//!   nothing, `R` regulation code, `C` continuous misfire, `K` counts, `E` early warning,
+//!   `M` the Markov chain (a dongle that runs the chain alone decides with it).
+//! - `OBKMS`: the `M` lines streamed as the monitor produces them, until any character.
 //!
 //! Streams stop with `BUFFER FULL` when the host does not read fast enough: for `OBKT`,
 //! when the output the previous stream tick left in a full buffer has not been taken; the
@@ -74,6 +78,15 @@ pub struct CylinderRecord {
     pub misfires: u32,
 }
 
+/// The monitor's one verdict as the tap reports it (`V` line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VerdictRecord {
+    /// Named cylinders, bit `c - 1`.
+    pub suspects: u16,
+    /// Which view decided: `N`, `R`, `C`, `K`, `E` or `M` (module documentation).
+    pub decided_by: u8,
+}
+
 /// Where the tap's data comes from (the firmware implements it over the misfire monitor).
 pub trait TapSource {
     /// The next tooth event not yet streamed, if any (a source with crank teeth only).
@@ -88,6 +101,10 @@ pub trait TapSource {
     }
     /// The next per-cylinder result not yet reported, if any.
     fn next_cylinder(&mut self) -> Option<CylinderRecord> {
+        None
+    }
+    /// The monitor's verdict, reported after an `OBKM` report's cylinder lines.
+    fn verdict(&mut self) -> Option<VerdictRecord> {
         None
     }
 }
@@ -159,6 +176,8 @@ pub enum TapLine {
     },
     /// `M ...`.
     Cylinder(CylinderRecord),
+    /// `V ...`.
+    Verdict(VerdictRecord),
 }
 
 fn hex_field(f: &[u8], n: usize) -> Option<u32> {
@@ -207,8 +226,30 @@ pub fn parse_tap_line(line: &[u8]) -> Option<TapLine> {
                     misfires,
                 }))
         }
+        b"V" => {
+            let suspects = hex_field(f.next()?, 4)? as u16;
+            let d = f.next()?;
+            let decided_by = match d {
+                [c @ (b'N' | b'R' | b'C' | b'K' | b'E' | b'M')] => *c,
+                _ => return None,
+            };
+            f.next()
+                .is_none()
+                .then_some(TapLine::Verdict(VerdictRecord {
+                    suspects,
+                    decided_by,
+                }))
+        }
         _ => None,
     }
+}
+
+/// Write a verdict line (without the line end).
+pub fn write_verdict(out: &mut crate::dongle::output::Output, r: &VerdictRecord) {
+    out.raw(b"V ");
+    write_hex(out, u32::from(r.suspects), 4);
+    out.raw(b" ");
+    out.raw(&[r.decided_by]);
 }
 
 /// Write a tooth line (without the line end).
@@ -302,6 +343,16 @@ mod tests {
         let n = out.drain_into(&mut buf);
         assert_eq!(&buf[..n], b"M 3 2328 00000011");
         assert_eq!(parse_tap_line(&buf[..n]), Some(TapLine::Cylinder(rec)));
+        assert_eq!(
+            parse_tap_line(b"V 0004 M"),
+            Some(TapLine::Verdict(VerdictRecord {
+                suspects: 4,
+                decided_by: b'M'
+            }))
+        );
+        assert_eq!(parse_tap_line(b"V 0004 X"), None);
+        assert_eq!(parse_tap_line(b"V 004 M"), None);
+        assert_eq!(parse_tap_line(b"V 0004 M 1"), None);
         assert_eq!(
             parse_tap_line(b"T 0001E240 0023"),
             Some(TapLine::Tooth {

@@ -54,8 +54,12 @@ pub struct Case {
     pub wheel: Wheel,
     /// Speed at the start, rpm.
     pub rpm: f64,
-    /// Speed at the end (a ramp over the analysed stretch when it differs; crank-physics only).
+    /// The other end of the speed swing (crank-physics only): when it differs from `rpm`, the
+    /// analysed stretch swings between the two at [`RAMP_RPM_PER_S`], up and down.
     pub rpm_end: f64,
+    /// Load steps during the analysed stretch (crank-physics only): the load alternates between
+    /// `load` and this every 5 s.
+    pub load_step: Option<f64>,
     /// Load, 0..1.
     pub load: f64,
     /// Tooth-spacing error, degrees (1 sigma).
@@ -76,8 +80,11 @@ pub struct Case {
     pub window_shift_deg: Option<f64>,
 }
 
-/// Cycles the profile is learned over (the spread takes as many again).
-pub const LEARN_CYCLES: u32 = 200;
+/// Cycles the profile is learned over (the spread takes as many again): half of a healthy log
+/// of about 1 600 cycles, as `obdkit misfire learn` does by default.
+pub const LEARN_CYCLES: u32 = 800;
+/// Acceleration and deceleration of the speed-swing cases, rpm/s.
+pub const RAMP_RPM_PER_S: f64 = 1000.0;
 
 impl Case {
     /// A healthy 4-cylinder 36-1 case at `rpm` on `model` with the matrix's defaults:
@@ -94,6 +101,7 @@ impl Case {
             ccv_pct: 3.0,
             timer_ns: 500,
             tdc_offset_deg: 90.0,
+            load_step: None,
             faults: Vec::new(),
             cycles: 2000,
             seed: 1,
@@ -116,11 +124,17 @@ impl Case {
 
     /// A one-line description.
     pub fn describe(&self) -> String {
-        let speed = if (self.rpm_end - self.rpm).abs() > 1.0 {
-            format!("{:.0}->{:.0} rpm", self.rpm, self.rpm_end)
+        let mut speed = if (self.rpm_end - self.rpm).abs() > 1.0 {
+            format!(
+                "{:.0}<->{:.0} rpm at {RAMP_RPM_PER_S:.0} rpm/s",
+                self.rpm, self.rpm_end
+            )
         } else {
             format!("{:.0} rpm", self.rpm)
         };
+        if let Some(l) = self.load_step {
+            speed.push_str(&format!(", load steps to {l:.1}"));
+        }
         let faults = if self.faults.is_empty() {
             "healthy".to_string()
         } else {
@@ -163,6 +177,8 @@ pub struct Outcome {
     pub misfires: Vec<u32>,
     /// Combustions judged per cylinder.
     pub judged: Vec<u32>,
+    /// The chain's mean trend-free loss per cylinder, ppm.
+    pub mean_loss_ppm: Vec<i32>,
     /// Whether the case met its goal (module docs).
     pub pass: bool,
     /// Why not, when it did not.
@@ -231,16 +247,33 @@ fn crank_config(c: &Case, faults: &[(u8, f64)], cycles: u32) -> SimConfig {
     s.seed = c.seed;
     let mut op = Operation::constant(c.rpm);
     op.load = c.load;
+    // Steady over the learning stretch (twice, for the healthy log), then the case's speed
+    // swing or load steps over the analysed cycles.
+    let t_learn = f64::from(2 * LEARN_CYCLES + 20) * 120.0 / c.rpm;
+    let t_total = t_learn + f64::from(c.cycles) * 120.0 / c.rpm.min(c.rpm_end) + 10.0;
     if (c.rpm_end - c.rpm).abs() > 1.0 {
-        // Steady over the learning stretch, then the ramp over the analysed cycles.
-        let t_learn = f64::from(LEARN_CYCLES) * 120.0 / c.rpm;
-        let mean = 0.5 * (c.rpm + c.rpm_end);
-        let t_ramp = f64::from(c.cycles) * 120.0 / mean;
-        op.speed_points = vec![
-            (0.0, c.rpm),
-            (t_learn, c.rpm),
-            (t_learn + t_ramp, c.rpm_end),
-        ];
+        let leg = (c.rpm_end - c.rpm).abs() / RAMP_RPM_PER_S;
+        let mut t = t_learn;
+        let mut pts = vec![(0.0, c.rpm), (t, c.rpm)];
+        let mut up = true;
+        while t < t_total {
+            t += leg;
+            pts.push((t, if up { c.rpm_end } else { c.rpm }));
+            // Hold each end for a second.
+            t += 1.0;
+            pts.push((t, if up { c.rpm_end } else { c.rpm }));
+            up = !up;
+        }
+        op.speed_points = pts;
+    }
+    if let Some(l) = c.load_step {
+        let mut t = t_learn;
+        let mut high = true;
+        while t < t_total {
+            op.load_steps.push((t, if high { l } else { c.load }));
+            t += 5.0;
+            high = !high;
+        }
     }
     s.operation = op;
     for &(cyl, p) in faults {
@@ -335,6 +368,7 @@ pub fn score(c: &Case, r: &Report) -> Outcome {
         shares,
         misfires: r.misfire_counts.clone(),
         judged: r.judged_events.clone(),
+        mean_loss_ppm: r.thesis.mean_loss_ppm.clone(),
         pass: why.is_empty(),
         why: why.join("; "),
     }
@@ -373,4 +407,146 @@ pub fn table(rows: &[Outcome]) -> String {
         ));
     }
     s
+}
+
+/// The usual firing orders' cylinder counts the matrix covers.
+pub const CYLINDER_COUNTS: [u8; 5] = [3, 4, 5, 6, 8];
+
+/// The fault patterns of the base grid on `n` cylinders: healthy, one dead cylinder, 50 % and
+/// 10 % random misfire of one cylinder, one cylinder's 4 % (1 % of the engine's combustions
+/// on a four), and two cylinders at 10 % each.
+pub fn fault_patterns(n: u8) -> Vec<Vec<(u8, f64)>> {
+    let last = n.max(2);
+    vec![
+        Vec::new(),
+        vec![(3.min(n), 1.0)],
+        vec![(2, 0.5)],
+        vec![(2, 0.1)],
+        vec![(3.min(n), 0.04)],
+        vec![(1, 0.1), (last, 0.1)],
+    ]
+}
+
+/// The matrix's cases. `full`: every model at 800, 2000, 4000 and 6500 rpm with every fault
+/// pattern; then, on the torque-balance engine and the torsional crank (nose wheel), each
+/// factor varied alone at 3000 rpm (3, 5, 6, 8 cylinders; 12+1 and 60-2 wheels; a 20 us
+/// timer; tooth error 0 and 0.1 deg; combustion variation 0 and 5 %; TDC offsets 0 and 300;
+/// loads 0.2 and 1.0), healthy and with a 10 % misfire; and on the torsional crank speed
+/// swings of 1500 <-> 4500 rpm at 1000 rpm/s and load steps, healthy and misfiring.
+/// Otherwise a quick subset of the same kinds (the test's).
+pub fn cases(full: bool) -> Vec<Case> {
+    let mut v = Vec::new();
+    let models = [
+        Model::Thesis,
+        Model::TorqueBalance,
+        Model::CrankNose,
+        Model::CrankFlywheel,
+    ];
+    let speeds: &[f64] = if full {
+        &[800.0, 2000.0, 4000.0, 6500.0]
+    } else {
+        &[3000.0]
+    };
+    for &m in &models {
+        for &rpm in speeds {
+            let mut h = Case::new(m, rpm);
+            if rpm < 1000.0 {
+                // Idle: light load (the torsional model's governor cannot hold half load at
+                // 800 rpm with a dead cylinder).
+                h.load = 0.3;
+            }
+            let patterns = fault_patterns(4);
+            let patterns: Vec<_> = if full {
+                patterns
+            } else {
+                vec![patterns[0].clone(), patterns[3].clone()]
+            };
+            for f in patterns {
+                v.push(Case {
+                    faults: f,
+                    ..h.clone()
+                });
+            }
+        }
+    }
+    let varied: &[Model] = if full {
+        &[Model::TorqueBalance, Model::CrankNose]
+    } else {
+        &[Model::CrankNose]
+    };
+    for &m in varied {
+        let base = Case::new(m, 3000.0);
+        let mut variants: Vec<Case> = Vec::new();
+        let counts: &[u8] = if full { &[3, 5, 6, 8] } else { &[6] };
+        for &n in counts {
+            variants.push(Case {
+                cylinders: n,
+                ..base.clone()
+            });
+        }
+        if full {
+            for w in [Wheel::THESIS_12_PLUS_1, Wheel::W60_2] {
+                variants.push(Case {
+                    wheel: w,
+                    ..base.clone()
+                });
+            }
+            variants.push(Case {
+                timer_ns: 20_000,
+                ..base.clone()
+            });
+            for t in [0.0, 0.1] {
+                variants.push(Case {
+                    tooth_error_deg: t,
+                    ..base.clone()
+                });
+            }
+            for ccv in [0.0, 5.0] {
+                variants.push(Case {
+                    ccv_pct: ccv,
+                    ..base.clone()
+                });
+            }
+            for tdc in [0.0, 300.0] {
+                variants.push(Case {
+                    tdc_offset_deg: tdc,
+                    ..base.clone()
+                });
+            }
+            for load in [0.2, 1.0] {
+                variants.push(Case {
+                    load,
+                    ..base.clone()
+                });
+            }
+        }
+        for c in variants {
+            let misfiring = vec![(c.cylinders.min(5), 0.1)];
+            v.push(c.clone());
+            v.push(Case {
+                faults: misfiring,
+                ..c
+            });
+        }
+    }
+    let swings = [
+        Case {
+            rpm: 1500.0,
+            rpm_end: 4500.0,
+            ..Case::new(Model::CrankNose, 1500.0)
+        },
+        Case {
+            load: 0.3,
+            load_step: Some(0.8),
+            ..Case::new(Model::CrankNose, 2500.0)
+        },
+    ];
+    for c in swings {
+        v.push(c.clone());
+        v.push(Case {
+            faults: vec![(2, 0.08)],
+            ..c
+        });
+    }
+    v
 }

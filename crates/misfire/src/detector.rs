@@ -266,7 +266,9 @@ impl<const N: usize> Detector<N> {
                 continuous: self.continuous.active(),
                 early_warning: self.cusum.alarms(),
             }),
-            chain: self.monitor.chain_evidence(!self.corrected),
+            chain: self
+                .monitor
+                .chain_evidence(!self.corrected, self.classifier.threshold_ppm() / 16),
         }
     }
 

@@ -190,8 +190,10 @@ impl<const N: usize> Monitor<N> {
         self.seg_q24 = q24;
     }
 
-    /// Each cylinder's mean trend-free loss over the cycles whose preceding stroke was seen, ppm of the
-    /// mean speed (positive = the cylinder loses speed on average; by cylinder number - 1).
+    /// Each cylinder's mean speed loss against the stroke before it in firing order (the
+    /// trend-free comparison, on corrected segment speeds) over the cycles whose preceding
+    /// stroke was seen, ppm of the mean speed (positive = the cylinder loses speed on average;
+    /// by cylinder number - 1).
     /// A weak cylinder shows as a positive mean loss; so does an uncorrected tooth-spacing
     /// error, which [`crate::verdict::tooth_error_allowance_ppm`] bounds.
     pub fn mean_loss_ppm(&self) -> [i32; N] {
@@ -209,11 +211,17 @@ impl<const N: usize> Monitor<N> {
     /// The chain's evidence for [`crate::verdict::decide`]: state counts, cycles and mean
     /// losses (trend-free, whatever residual gives the states), with the tooth-error allowance
     /// when `uncorrected` (no profile corrects the wheel).
-    pub fn chain_evidence(&self, uncorrected: bool) -> crate::verdict::ChainEvidence<N> {
+    /// `min_loss_ppm` is the smallest mean loss that counts as a weak cylinder (0: any).
+    pub fn chain_evidence(
+        &self,
+        uncorrected: bool,
+        min_loss_ppm: u32,
+    ) -> crate::verdict::ChainEvidence<N> {
         crate::verdict::ChainEvidence {
             state_counts: *self.markov.state_counts(),
             cycles: self.markov.cycles(),
             mean_loss_ppm: self.mean_loss_ppm(),
+            min_loss_ppm,
             allowance_ppm: uncorrected
                 .then(|| crate::verdict::tooth_error_allowance_ppm(&self.cfg)),
         }
@@ -554,9 +562,17 @@ impl<const N: usize> Monitor<N> {
             let losses = self
                 .before
                 .map(|b| trend_free(&self.cfg, b, &self.seg_corrected));
-            if let Some(l) = &losses {
-                for c in 0..n {
-                    self.loss_sum[c] = self.loss_sum[c].saturating_add(l[c]);
+            if let Some(mut prev) = self.before {
+                // The mean loss is taken on the speed differences, not the energy form: the
+                // mean of `w_prev^2 - w^2` also holds each window's speed variance, which
+                // differs between cylinders on a ringing crank.
+                for k in 0..n {
+                    let c = usize::from(self.cfg.firing_order[k])
+                        .saturating_sub(1)
+                        .min(N - 1);
+                    let d = i64::from(prev) - i64::from(self.seg_corrected[c]);
+                    self.loss_sum[c] = self.loss_sum[c].saturating_add(d);
+                    prev = self.seg_corrected[c];
                 }
                 let total: u64 = self.seg_corrected[..n].iter().map(|&x| u64::from(x)).sum();
                 self.speed_sum = self.speed_sum.saturating_add(total / n as u64);

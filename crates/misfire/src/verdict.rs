@@ -14,10 +14,14 @@
 //! | 2 | continuous misfire | the continuous decision holds on it |
 //! | 3 | counts | at least [`COUNT_MIN`] misfires and a misfire rate whose lower confidence bound (z = 3.3) is above [`FALSE_RATE_PER_10000`] |
 //! | 4 | early warning | its CUSUM alarmed and it has at least [`COUNT_MIN`] misfires |
-//! | 5 | chain | no view above named anything, the chain has [`CHAIN_MIN_CYCLES`] cycles, the cylinder's state share has a lower confidence bound (z = 3.3) above `1/N +` [`CHAIN_MARGIN_PERMILLE`], and its mean trend-free loss is positive (above the tooth-error allowance when no profile corrects the wheel): a weak cylinder |
+//! | 5 | chain | no view above named anything, the chain has [`CHAIN_MIN_CYCLES`] cycles, the cylinder's state share has a lower confidence bound (z = 3.3) above `1/N +` [`CHAIN_MARGIN_PERMILLE`], and its mean loss against the stroke before it is above a sixteenth of the classifier's threshold (and above the tooth-error allowance when no profile corrects the wheel): a weak cylinder |
 //!
 //! The first view in that order that names a cylinder decides; the chain never overrides
-//! the counts. On the dongle, which keeps only the chain's integer counters, the same
+//! the counts. A cylinder that view names is kept only if it has at least a fifth
+//! ([`SPILL_RATIO`]) of the misfires of the cylinder that misfires most: a heavy misfire
+//! disturbs the crank (its recovery, a governor's ringing at idle), and the few flags that
+//! spill onto healthy cylinders then can reach a code of their own under the regulation's
+//! P0300 rule. On the dongle, which keeps only the chain's integer counters, the same
 //! function decides from the chain alone. Integer only (`no_std`).
 
 /// Fewest misfires the counts need to name a cylinder.
@@ -25,6 +29,9 @@ pub const COUNT_MIN: u32 = 5;
 /// The false-flag rate a healthy cylinder may show (per 10 000 judged events): the counts name
 /// a cylinder only when its misfire rate is significantly above it.
 pub const FALSE_RATE_PER_10000: u32 = 20;
+/// A cylinder a view names is kept only with at least `1 / SPILL_RATIO` of the misfires of
+/// the cylinder that misfires most.
+pub const SPILL_RATIO: u32 = 5;
 /// Fewest chain cycles before the chain may name a weak cylinder.
 pub const CHAIN_MIN_CYCLES: u32 = 30;
 /// How far above the even share `1/N` (permille) a weak cylinder's state share must be,
@@ -98,6 +105,11 @@ pub struct ChainEvidence<const N: usize> {
     /// `None` when a profile corrects the wheel; otherwise the mean loss an uncorrected
     /// tooth-spacing error could explain ([`tooth_error_allowance_ppm`]).
     pub allowance_ppm: Option<u32>,
+    /// The smallest mean loss that is a weak cylinder rather than a residual bias, ppm: a
+    /// sixteenth of the per-event classifier's threshold (a misfire loses at least the
+    /// threshold, so this is a cylinder that lost about a sixteenth of a combustion's work on
+    /// average), 0 where there is no classifier.
+    pub min_loss_ppm: u32,
 }
 
 /// Everything [`decide`] weighs.
@@ -175,11 +187,9 @@ pub fn chain_names<const N: usize>(chain: &ChainEvidence<N>, cylinders: u8, c: u
     // Share above 1/N + margin: (1000 + n margin) / (1000 n).
     let p_num = 1000 + n * u128::from(CHAIN_MARGIN_PERMILLE);
     let p_den = 1000 * n;
-    let loss = chain.mean_loss_ppm[c];
-    let loses = match chain.allowance_ppm {
-        None => loss > 0,
-        Some(a) => i64::from(loss) > i64::from(a),
-    };
+    let loss = i64::from(chain.mean_loss_ppm[c]);
+    let floor = i64::from(chain.min_loss_ppm.max(chain.allowance_ppm.unwrap_or(0)));
+    let loses = loss > 0 && loss > floor;
     loses && significantly_above(chain.state_counts[c], chain.cycles, p_num, p_den)
 }
 
@@ -211,9 +221,14 @@ pub fn decide<const N: usize>(e: &Evidence<N>) -> Verdict {
         }
         let mask = if n >= 16 { u16::MAX } else { (1u16 << n) - 1 };
         v.multiple = k.multiple;
+        let top = k.misfires[..n].iter().copied().max().unwrap_or(0);
+        // A cylinder whose misfires are fewer than a fifth of the most-misfiring one's is the
+        // spill-over of that one's disturbance (its recovery, a governor's ringing), not a
+        // misfire of its own.
+        let dominant = |c: usize| k.misfires[c].saturating_mul(SPILL_RATIO) >= top;
         let continuous = k
             .continuous
-            .filter(|&c| c >= 1 && usize::from(c) <= n)
+            .filter(|&c| c >= 1 && usize::from(c) <= n && dominant(usize::from(c) - 1))
             .map_or(0, |c| 1u16 << (c - 1));
         let order = [
             (k.codes & mask, DecidedBy::Regulation),
@@ -223,7 +238,14 @@ pub fn decide<const N: usize>(e: &Evidence<N>) -> Verdict {
             (warned, DecidedBy::EarlyWarning),
         ];
         if let Some(&(s, by)) = order.iter().find(|(s, _)| *s != 0) {
-            v.suspects = s;
+            let kept = (0..n)
+                .filter(|&c| {
+                    s & (1 << c) != 0 && (by == DecidedBy::ContinuousMisfire || dominant(c))
+                })
+                .fold(0u16, |m, c| m | (1 << c));
+            // Nothing left only when every named cylinder has no misfire at all (a code from
+            // an earlier trip): keep the view's answer then.
+            v.suspects = if kept != 0 { kept } else { s };
             v.decided_by = by;
             return v;
         }
@@ -290,6 +312,7 @@ mod tests {
             cycles: states.iter().sum(),
             mean_loss_ppm: loss,
             allowance_ppm: allowance,
+            min_loss_ppm: 0,
         }
     }
 
@@ -350,6 +373,39 @@ mod tests {
     }
 
     #[test]
+    fn spill_over_onto_healthy_cylinders_is_not_named() {
+        // P0300 with every cylinder's code: cylinder 3 misfires at 14 %, the others' flags are
+        // the disturbance it causes.
+        let mut k = counts([11, 16, 137, 9]);
+        k.codes = 0b1111;
+        k.multiple = true;
+        let e = Evidence {
+            cylinders: 4,
+            counts: Some(k),
+            chain: chain([250, 250, 250, 250], [0; 4], None),
+        };
+        let v = decide(&e);
+        assert_eq!((v.suspects, v.decided_by), (0b100, DecidedBy::Regulation));
+        // Two cylinders misfiring alike are both named.
+        k.misfires = [60, 0, 0, 55];
+        k.codes = 0b1001;
+        let v = decide(&Evidence {
+            counts: Some(k),
+            ..e
+        });
+        assert_eq!(v.suspects, 0b1001);
+        // A continuous decision on a cylinder with a fraction of another's misfires is
+        // spill-over too: the counts decide.
+        k = counts([2, 0, 90, 3]);
+        k.continuous = Some(4);
+        let v = decide(&Evidence {
+            counts: Some(k),
+            ..e
+        });
+        assert_eq!((v.suspects, v.decided_by), (0b100, DecidedBy::Counts));
+    }
+
+    #[test]
     fn a_few_false_flags_are_not_significant_but_a_four_percent_misfire_is() {
         assert!(!counts_name(4, 2000));
         assert!(!counts_name(6, 20_000));
@@ -367,6 +423,12 @@ mod tests {
         assert!(!chain_names(&c, 4, 0));
         // Without a profile, a loss inside the tooth-error allowance is not a weak cylinder.
         let c = chain([400, 200, 200, 200], [900, -300, -300, -300], Some(1500));
+        assert!(!chain_names(&c, 4, 0));
+        // A residual bias of a few ppm, far below the classifier's threshold, is not a weak
+        // cylinder however significant its share.
+        let mut c = chain([700, 100, 100, 100], [8, -3, -3, -2], None);
+        assert!(chain_names(&c, 4, 0));
+        c.min_loss_ppm = 30;
         assert!(!chain_names(&c, 4, 0));
         let e = Evidence {
             cylinders: 4,

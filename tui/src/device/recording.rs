@@ -211,10 +211,12 @@ pub fn view(s: &session_log::MisfireSnapshot) -> crate::vehicle::MisfireView {
             .unwrap_or_default(),
         // Format version 2 records the regulation view; a version-1 recording has none.
         regulation: s.regulation.as_ref().map(|r| Box::new(regulation_view(r))),
-        verdict: s.verdict.as_ref().map(|d| crate::vehicle::VerdictView {
-            suspects: d.suspects.clone(),
-            decided_by: d.decided_by.clone(),
-            words: d.words.clone(),
+        verdict: s.verdict.as_ref().map(|d| {
+            Box::new(crate::vehicle::VerdictView {
+                suspects: d.suspects.clone(),
+                decided_by: d.decided_by.clone(),
+                words: d.words.clone(),
+            })
         }),
         ..Default::default()
     }

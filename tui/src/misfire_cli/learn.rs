@@ -21,9 +21,11 @@ pub struct LearnArgs {
     /// The engine's geometry.
     #[command(flatten)]
     pub geometry: GeometryArgs,
-    /// Cycles for the corrections (as many again follow for the metric spread).
-    #[arg(long, default_value_t = 200)]
-    pub cycles: u32,
+    /// Cycles for the corrections (as many again follow for the metric spread); default: half
+    /// of the file's engine cycles (at least 50), so a longer healthy log gives finer
+    /// corrections.
+    #[arg(long)]
+    pub cycles: Option<u32>,
     /// Where to write the profile (JSON).
     #[arg(short = 'o', long)]
     pub output: PathBuf,
@@ -46,7 +48,10 @@ pub fn run(a: &LearnArgs) -> anyhow::Result<i32> {
         profile: None,
     };
     let cfg = settings(&as_analyze, &file.meta)?;
-    let p = learn_profile(file.events.iter().copied(), &cfg, a.cycles)
+    let cycles = a
+        .cycles
+        .unwrap_or_else(|| default_cycles(&file.events, cfg.cylinders));
+    let p = learn_profile(file.events.iter().copied(), &cfg, cycles)
         .map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
     let out = ProfileFile::new(
         &p,
@@ -72,4 +77,22 @@ pub fn run(a: &LearnArgs) -> anyhow::Result<i32> {
         a.output.display()
     );
     Ok(0)
+}
+
+/// Half of a tooth file's engine cycles (cam edges, or igniter pulses per cylinder), leaving
+/// room for the sync and phase to be found, and at least 50.
+fn default_cycles(events: &[misfire::ToothEvent], cylinders: u8) -> u32 {
+    let cams = events
+        .iter()
+        .filter(|e| e.channel == misfire::Channel::Cam)
+        .count();
+    let ign = events
+        .iter()
+        .filter(|e| matches!(e.channel, misfire::Channel::Ignition(_)))
+        .count()
+        / usize::from(cylinders.max(1));
+    let cycles = cams.max(ign);
+    u32::try_from(cycles.saturating_sub(8) / 2)
+        .unwrap_or(u32::MAX)
+        .max(50)
 }

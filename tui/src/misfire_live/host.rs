@@ -329,7 +329,7 @@ impl HostMonitor {
             TapLine::Tooth { time_low, tooth } => self.push_tap_tooth(time_low, tooth),
             TapLine::Cam { time_low, edge } => self.push_tap_cam(time_low, edge),
             TapLine::Ignition { time_low, cylinder } => self.push_tap_ignition(time_low, cylinder),
-            TapLine::Cylinder(_) => {}
+            TapLine::Cylinder(_) | TapLine::Verdict(_) => {}
         }
     }
 
@@ -519,7 +519,7 @@ impl HostMonitor {
             warnings,
             ecu_counts: self.ecu_counts.clone(),
             regulation: Some(Box::new(self.regulation())),
-            verdict: Some(self.verdict()),
+            verdict: Some(Box::new(self.verdict())),
         }
     }
 

@@ -140,11 +140,11 @@ pub fn misfire() -> MisfireView {
         threshold: 0.4,
         warnings: vec!["early warning: cylinder 3 CUSUM alarm at cycle 412".into()],
         ecu_counts: vec![Some(0), None, Some(37), Some(0)],
-        verdict: Some(obdkit::vehicle::VerdictView {
+        verdict: Some(Box::new(obdkit::vehicle::VerdictView {
             suspects: vec![3],
             decided_by: "regulation".into(),
             words: "cylinder 3 misfires in 31.0 % of its combustions (P0303).".into(),
-        }),
+        })),
         regulation: Some(Box::new(RegulationView {
             cylinders: (0..4)
                 .map(|i| CylinderRegulation {

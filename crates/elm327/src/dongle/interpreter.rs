@@ -13,7 +13,7 @@ use crate::hex::{digit_value, nibble};
 use crate::protocol::{Family, Protocol, SEARCH_ORDER};
 use crate::reply::assemble::{j1850_crc, sum_check};
 use crate::reply::status::AdapterError;
-use crate::tap::{TAP_IDENTITY, TapCommand, TapSource, write_cylinder, write_edge};
+use crate::tap::{TAP_IDENTITY, TapCommand, TapSource, write_cylinder, write_edge, write_verdict};
 
 /// The version line `AT Z`, `AT WS` and `AT I` print: the string apps look for.
 pub const IDENTITY: &str = "ELM327 v1.5";
@@ -527,6 +527,10 @@ impl Interpreter {
                     write_cylinder(&mut self.out, &r);
                     self.out.eol();
                     any = true;
+                }
+                if any && let Some(v) = env.verdict() {
+                    write_verdict(&mut self.out, &v);
+                    self.out.eol();
                 }
                 if !any {
                     self.out.line(AdapterError::NoData.text().as_bytes());
