@@ -331,10 +331,15 @@ pub(crate) fn calibrate(seed: u64, p: Point) -> Option<Calib> {
     })
 }
 
+/// The simulated ECU's own monitor: the thesis's Eq 6.8 with the calibrated reference, on
+/// windows half a stroke after TDC. The car's engine is engine-sim's thesis model, whose
+/// crank-speed trough lags the TDC by about that much (its Eq 5.16 is a resonant second-order
+/// response, not an energy balance), and the flag rules below are calibrated on it.
 fn monitor_config(reference: Reference<CYLINDERS>) -> MonitorConfig<CYLINDERS> {
     let mut c = MonitorConfig::new(CYLINDERS as u8, WHEEL, (TDC_OFFSET_DEG * 1000.0) as u32)
         .with_firing_order(&FIRING_ORDER);
     c.residual = ResidualKind::ModelReference(reference);
+    c.window_shift_mdeg = (misfire::config::CYCLE_MDEG / 2 / CYLINDERS as u32) as i32;
     c
 }
 

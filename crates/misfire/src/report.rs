@@ -249,8 +249,8 @@ pub struct EventRow {
     pub cylinder: u8,
     /// The cycle's residual for this cylinder, deg/s (positive = lost speed).
     pub metric: f64,
-    /// The thesis's per-event judgement: this cylinder was the cycle's state (Eq 6.9) and is
-    /// one of the run's suspect cylinders (the threshold decision).
+    /// Counted as a misfire: the per-event classifier flagged it, or its cylinder was in
+    /// continuous misfire and it lost speed (the events behind [`Report::misfire_counts`]).
     pub misfire: bool,
     /// Part 2's per-event classifier ([`crate::classify`]): its metric, ppm of kinetic energy
     /// (`None` when the event was not judged).
@@ -543,24 +543,103 @@ pub fn learn_profile<I: IntoIterator<Item = ToothEvent>>(
 
 /// [`analyze`] with the part-2 detector using `profile` (learned by [`learn_profile`], checked
 /// by the caller to fit the engine): the thesis's peaks are corrected by it, and the
-/// classifier, regulation windows and CUSUM run alongside.
+/// classifier, regulation windows and CUSUM run alongside. The report keeps every event and
+/// cycle row ([`Report::events`], [`Report::cycle_rows`]); [`analyze_stream`] keeps none.
 pub fn analyze_with_profile<I: IntoIterator<Item = ToothEvent>>(
     events: I,
     cfg: &AnalyzeConfig,
     profile: Option<&Profile<MAX_CYLINDERS>>,
 ) -> Result<Report, AnalyzeError> {
+    let mut rows = Vec::new();
+    let mut r = analyze_inner(events, cfg, profile, &mut |e| rows.push(*e), true)?;
+    r.events = rows;
+    Ok(r)
+}
+
+/// [`analyze_with_profile`] in bounded memory, for files of any length: each event row goes to
+/// `on_event` as soon as it is counted (about two engine cycles after its combustion), and no
+/// row is kept in the report.
+pub fn analyze_stream<I: IntoIterator<Item = ToothEvent>>(
+    events: I,
+    cfg: &AnalyzeConfig,
+    profile: Option<&Profile<MAX_CYLINDERS>>,
+    on_event: &mut dyn FnMut(&EventRow),
+) -> Result<Report, AnalyzeError> {
+    analyze_inner(events, cfg, profile, on_event, false)
+}
+
+/// A cycle whose event rows wait for their combustions to be counted.
+struct PendingCycle {
+    residual: Vec<f64>,
+    tdc_ns: Vec<u64>,
+}
+
+fn event_rows(
+    c: &PendingCycle,
+    verdicts: &BTreeMap<(u8, u64), crate::classify::EventVerdict>,
+    counted: &BTreeMap<(u8, u64), bool>,
+) -> Vec<EventRow> {
+    let mut ev: Vec<EventRow> = (0..c.tdc_ns.len())
+        .map(|i| {
+            let key = ((i + 1) as u8, c.tdc_ns[i]);
+            let judged = verdicts.get(&key).filter(|v| !v.suspended);
+            EventRow {
+                tdc_time_us: c.tdc_ns[i] as f64 / 1000.0,
+                cylinder: (i + 1) as u8,
+                metric: c.residual[i],
+                misfire: counted.get(&key).copied().unwrap_or(false),
+                event_metric_ppm: judged.map(|v| v.metric_ppm),
+                event_deviation_ppm: judged.map(|v| v.deviation_ppm),
+                event_misfire: judged.is_some_and(|v| v.misfire),
+                event_suspended: judged.is_none(),
+            }
+        })
+        .collect();
+    ev.sort_by(|a, b| a.tdc_time_us.total_cmp(&b.tdc_time_us));
+    ev
+}
+
+fn analyze_inner<I: IntoIterator<Item = ToothEvent>>(
+    events: I,
+    cfg: &AnalyzeConfig,
+    profile: Option<&Profile<MAX_CYLINDERS>>,
+    on_event: &mut dyn FnMut(&EventRow),
+    keep_cycles: bool,
+) -> Result<Report, AnalyzeError> {
     let mut d = detector_for(cfg, profile)?;
+    // Per-event results by (cylinder, TDC time), kept only until their cycle's rows are out.
     let mut verdicts: BTreeMap<(u8, u64), crate::classify::EventVerdict> = BTreeMap::new();
+    let mut counted: BTreeMap<(u8, u64), bool> = BTreeMap::new();
+    let mut pending: std::collections::VecDeque<PendingCycle> = Default::default();
     let n = usize::from(cfg.cylinders);
     let mut ever_synced = false;
     let mut ever_phased = false;
     let mut rows: Vec<CycleRow> = Vec::new();
-    let mut tdcs: Vec<Vec<u64>> = Vec::new();
     let deg = |x: f64| x / 1000.0;
+    // A cycle's rows go out once the cycle after next has ended: its events are counted by then
+    // (the detector holds a judged event at most `MAX_HOLD_CYCLES` cycles).
+    let flush = |pending: &mut std::collections::VecDeque<PendingCycle>,
+                 verdicts: &mut BTreeMap<(u8, u64), crate::classify::EventVerdict>,
+                 counted: &mut BTreeMap<(u8, u64), bool>,
+                 on_event: &mut dyn FnMut(&EventRow),
+                 keep: usize| {
+        while pending.len() > keep {
+            let Some(c) = pending.pop_front() else { break };
+            for r in event_rows(&c, verdicts, counted) {
+                on_event(&r);
+            }
+            let last = c.tdc_ns.iter().copied().max().unwrap_or(0);
+            verdicts.retain(|k, _| k.1 > last);
+            counted.retain(|k, _| k.1 > last);
+        }
+    };
     for ev in events {
         let dout = d.handle(ev);
         if let Some(v) = dout.verdict {
             verdicts.insert((v.cylinder, v.tdc_time_ns), v);
+        }
+        if let (Some((cyl, misfire)), Some(t)) = (dout.committed, dout.committed_tdc_ns) {
+            counted.insert((cyl, t), misfire);
         }
         let out = dout.monitor;
         let m = d.monitor();
@@ -571,18 +650,41 @@ pub fn analyze_with_profile<I: IntoIterator<Item = ToothEvent>>(
         if let Some(c) = out.cycle
             && let Some(state) = c.state
         {
-            rows.push(CycleRow {
-                state,
-                peaks: c.peaks[..n].iter().map(|&x| deg(f64::from(x))).collect(),
-                residual: c.residual[..n].iter().map(|&x| deg(x as f64)).collect(),
-                segment_speeds: c.segment_speeds[..n]
-                    .iter()
-                    .map(|&x| deg(f64::from(x)))
-                    .collect(),
+            let residual: Vec<f64> = c.residual[..n].iter().map(|&x| deg(x as f64)).collect();
+            if keep_cycles {
+                rows.push(CycleRow {
+                    state,
+                    peaks: c.peaks[..n].iter().map(|&x| deg(f64::from(x))).collect(),
+                    residual: residual.clone(),
+                    segment_speeds: c.segment_speeds[..n]
+                        .iter()
+                        .map(|&x| deg(f64::from(x)))
+                        .collect(),
+                });
+            }
+            pending.push_back(PendingCycle {
+                residual,
+                tdc_ns: c.tdc_time_ns[..n].to_vec(),
             });
-            tdcs.push(c.tdc_time_ns[..n].to_vec());
+            flush(
+                &mut pending,
+                &mut verdicts,
+                &mut counted,
+                on_event,
+                usize::from(crate::detector::MAX_HOLD_CYCLES) + 1,
+            );
+        }
+        // Results of strokes outside any cycle that produced a state (after a sync loss) are
+        // not kept beyond a few cycles' worth.
+        let cap = 8 * n.max(1) * (usize::from(crate::detector::MAX_HOLD_CYCLES) + 2);
+        while verdicts.len() > cap {
+            verdicts.pop_first();
+        }
+        while counted.len() > cap {
+            counted.pop_first();
         }
     }
+    flush(&mut pending, &mut verdicts, &mut counted, on_event, 0);
     let m = d.monitor();
     if !ever_synced {
         return Err(AnalyzeError::NoCrankSync);
@@ -612,27 +714,7 @@ pub fn analyze_with_profile<I: IntoIterator<Item = ToothEvent>>(
     let evidence = d.evidence();
     let verdict = crate::verdict::decide(&evidence);
     let suspect: Vec<u8> = verdict.suspect_cylinders().collect();
-    let mut events = Vec::with_capacity(rows.len() * n);
-    for (row, t) in rows.iter().zip(&tdcs) {
-        let mut ev: Vec<EventRow> = (0..n)
-            .map(|i| {
-                let v = verdicts.get(&((i + 1) as u8, t[i]));
-                let judged = v.filter(|v| !v.suspended);
-                EventRow {
-                    tdc_time_us: t[i] as f64 / 1000.0,
-                    cylinder: (i + 1) as u8,
-                    metric: row.residual[i],
-                    misfire: row.state as usize == i + 1 && suspect.contains(&row.state),
-                    event_metric_ppm: judged.map(|v| v.metric_ppm),
-                    event_deviation_ppm: judged.map(|v| v.deviation_ppm),
-                    event_misfire: judged.is_some_and(|v| v.misfire),
-                    event_suspended: judged.is_none(),
-                }
-            })
-            .collect();
-        ev.sort_by(|a, b| a.tdc_time_us.total_cmp(&b.tdc_time_us));
-        events.extend(ev);
-    }
+    let events: Vec<EventRow> = Vec::new();
     let reference = match cfg.residual {
         ResidualChoice::ModelUniform | ResidualChoice::ConsecutiveDifference => Vec::new(),
         _ => m.reference()[..n]
@@ -736,49 +818,67 @@ pub fn learn_reference<I: IntoIterator<Item = ToothEvent>>(
     Ok(r.reference)
 }
 
-/// Writes the `--events` file: `tdc_time_us,cylinder,metric,misfire` (issue 2's interface,
-/// the thesis's judgement).
-pub fn write_events_csv<W: std::io::Write>(w: &mut W, rows: &[EventRow]) -> std::io::Result<()> {
-    writeln!(w, "tdc_time_us,cylinder,metric,misfire")?;
-    for r in rows {
+/// The `--events` file's header line: `tdc_time_us,cylinder,metric,misfire`, and with
+/// `detail` the per-event classifier's columns
+/// `event_metric_ppm,event_deviation_ppm,event_misfire,event_suspended`.
+pub fn write_events_header<W: std::io::Write>(w: &mut W, detail: bool) -> std::io::Result<()> {
+    if detail {
         writeln!(
             w,
-            "{:.3},{},{:.3},{}",
-            r.tdc_time_us,
-            r.cylinder,
-            r.metric,
-            u8::from(r.misfire)
-        )?;
+            "tdc_time_us,cylinder,metric,misfire,event_metric_ppm,event_deviation_ppm,event_misfire,event_suspended"
+        )
+    } else {
+        writeln!(w, "tdc_time_us,cylinder,metric,misfire")
     }
-    Ok(())
 }
 
-/// Writes the `--events` file with part 2's per-event flags appended (`--events-detail`):
-/// issue 2's four columns, then `event_metric_ppm,event_deviation_ppm,event_misfire,
-/// event_suspended` from the per-event classifier (the two ppm columns are empty when the
-/// event was not judged).
-pub fn write_events_detail_csv<W: std::io::Write>(
+/// One row of the `--events` file (see [`write_events_header`]; the two ppm columns are empty
+/// when the event was not judged).
+pub fn write_event_row<W: std::io::Write>(
     w: &mut W,
-    rows: &[EventRow],
+    r: &EventRow,
+    detail: bool,
 ) -> std::io::Result<()> {
-    writeln!(
+    write!(
         w,
-        "tdc_time_us,cylinder,metric,misfire,event_metric_ppm,event_deviation_ppm,event_misfire,event_suspended"
+        "{:.3},{},{:.3},{}",
+        r.tdc_time_us,
+        r.cylinder,
+        r.metric,
+        u8::from(r.misfire)
     )?;
-    let opt = |x: Option<i32>| x.map_or(String::new(), |v| v.to_string());
-    for r in rows {
-        writeln!(
+    if detail {
+        let opt = |x: Option<i32>| x.map_or(String::new(), |v| v.to_string());
+        write!(
             w,
-            "{:.3},{},{:.3},{},{},{},{},{}",
-            r.tdc_time_us,
-            r.cylinder,
-            r.metric,
-            u8::from(r.misfire),
+            ",{},{},{},{}",
             opt(r.event_metric_ppm),
             opt(r.event_deviation_ppm),
             u8::from(r.event_misfire),
             u8::from(r.event_suspended)
         )?;
+    }
+    writeln!(w)
+}
+
+/// Writes the `--events` file: `tdc_time_us,cylinder,metric,misfire`, one row per combustion:
+/// the cycle's residual for that cylinder and whether the event was counted as a misfire.
+pub fn write_events_csv<W: std::io::Write>(w: &mut W, rows: &[EventRow]) -> std::io::Result<()> {
+    write_events_header(w, false)?;
+    for r in rows {
+        write_event_row(w, r, false)?;
+    }
+    Ok(())
+}
+
+/// Writes the `--events` file with part 2's per-event flags appended (`--events-detail`).
+pub fn write_events_detail_csv<W: std::io::Write>(
+    w: &mut W,
+    rows: &[EventRow],
+) -> std::io::Result<()> {
+    write_events_header(w, true)?;
+    for r in rows {
+        write_event_row(w, r, true)?;
     }
     Ok(())
 }

@@ -8,12 +8,13 @@ use std::path::PathBuf;
 
 use anyhow::{Context, anyhow};
 use clap::{Args, ValueEnum};
-use misfire::io::event_csv::read_tooth_csv;
 use misfire::io::profile_file::ProfileFile;
+use misfire::io::tooth_reader::ToothReader;
 use misfire::report::{
-    AnalyzeConfig, Report, ResidualChoice, analyze_with_profile, write_events_csv,
-    write_events_detail_csv,
+    AnalyzeConfig, Report, ResidualChoice, analyze_stream, write_event_row, write_events_header,
 };
+
+use crate::output::OutputError;
 use misfire::{PeakKind, Wheel};
 
 /// Which per-stroke value is the observation (thesis 6.2.1 / 6.2.7).
@@ -264,27 +265,52 @@ pub fn summary(r: &Report, cfg: &AnalyzeConfig) -> String {
 /// `suspect_cylinders`); 1 to 3 are the rest of obdkit's codes: vehicle error, usage error,
 /// refused for safety.
 pub fn run(a: &AnalyzeArgs) -> anyhow::Result<i32> {
-    let bytes =
-        std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
-    let file = read_tooth_csv(&bytes).map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
-    let cfg = settings(a, &file.meta)?;
+    // The file is read as a stream (bounded lines, one row at a time) and the event rows are
+    // written as they are counted: memory follows the analysis, not the file.
+    let name = a.file.display();
+    let input = File::open(&a.file).with_context(|| format!("cannot read {name}"))?;
+    let mut reader = ToothReader::new(std::io::BufReader::with_capacity(1 << 16, input))
+        .map_err(|e| anyhow!("{name}: {e}"))?;
+    let cfg = settings(a, reader.meta())?;
+    reader.set_cylinders(cfg.cylinders);
     let profile = match &a.profile {
         Some(p) => Some(load_profile(p, &cfg)?),
         None => None,
     };
-    let report = analyze_with_profile(file.events.iter().copied(), &cfg, profile.as_ref())
-        .map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
-    if let Some(p) = &a.events {
-        let f = File::create(p).with_context(|| format!("cannot create {}", p.display()))?;
-        let mut w = BufWriter::new(f);
-        let written = if a.events_detail {
-            write_events_detail_csv(&mut w, &report.events)
-        } else {
-            write_events_csv(&mut w, &report.events)
-        };
-        written
-            .and_then(|_| w.flush())
-            .with_context(|| format!("cannot write {}", p.display()))?;
+    let mut events_out = match &a.events {
+        Some(p) => {
+            let f = File::create(p).with_context(|| format!("cannot create {}", p.display()))?;
+            let mut w = BufWriter::new(f);
+            write_events_header(&mut w, a.events_detail).map_err(|e| OutputError::from_io(&e))?;
+            Some(w)
+        }
+        None => None,
+    };
+    let mut write_error: Option<std::io::Error> = None;
+    let mut read_error = None;
+    let events = reader.map_while(|r| match r {
+        Ok(e) => Some(e),
+        Err(e) => {
+            read_error = Some(e);
+            None
+        }
+    });
+    let detail = a.events_detail;
+    let report = analyze_stream(events, &cfg, profile.as_ref(), &mut |row| {
+        if let (Some(w), None) = (events_out.as_mut(), write_error.as_ref())
+            && let Err(e) = write_event_row(w, row, detail)
+        {
+            write_error = Some(e);
+        }
+    });
+    if let Some(e) = read_error {
+        anyhow::bail!("{name}: {e}");
+    }
+    let report = report.map_err(|e| anyhow!("{name}: {e}"))?;
+    if let Some(mut w) = events_out {
+        if let Some(e) = write_error.or_else(|| w.flush().err()) {
+            return Err(OutputError::from_io(&e).into());
+        }
     }
     // Through a checked write, not `println!`: a closed pipe or a full disk is an
     // `OutputError` (exit 5), never a panic or a silent success.

@@ -94,6 +94,20 @@ pub enum CsvError {
         /// The line.
         line: usize,
     },
+    /// A line longer than [`crate::io::tooth_reader::MAX_LINE`] bytes (not a tooth file).
+    LineTooLong {
+        /// The line.
+        line: usize,
+    },
+    /// An igniter channel of a cylinder the engine does not have.
+    NoSuchCylinder {
+        /// The line.
+        line: usize,
+        /// The channel as written.
+        name: String,
+        /// The engine's cylinders.
+        cylinders: u8,
+    },
 }
 
 impl fmt::Display for CsvError {
@@ -121,6 +135,19 @@ impl fmt::Display for CsvError {
             CsvError::DecreasingTime { line } => {
                 write!(f, "line {line}: time goes backwards")
             }
+            CsvError::LineTooLong { line } => write!(
+                f,
+                "line {line} is longer than {} bytes: not a tooth-event file",
+                crate::io::tooth_reader::MAX_LINE
+            ),
+            CsvError::NoSuchCylinder {
+                line,
+                name,
+                cylinders,
+            } => write!(
+                f,
+                "line {line}: channel `{name}` names a cylinder the engine does not have (it has {cylinders})"
+            ),
         }
     }
 }
@@ -173,7 +200,8 @@ pub fn channel_name(c: Channel) -> String {
     }
 }
 
-fn parse_meta(line_no: usize, text: &str, meta: &mut Metadata) -> Result<(), CsvError> {
+/// Parses the metadata line's text after `#` into `meta`.
+pub(crate) fn parse_meta(line_no: usize, text: &str, meta: &mut Metadata) -> Result<(), CsvError> {
     for tok in text.split_whitespace() {
         let Some((k, v)) = tok.split_once('=') else {
             continue; // free text in a comment
