@@ -4,11 +4,12 @@
 //! serial-port app opens the printed path) and/or on TCP (`--tcp ADDR`, default
 //! `127.0.0.1:35000` as WiFi adapters use). Apps made for ELM327 adapters connect as
 //! they would to a real one; obdkit's own `--device elm327:PATH` / `elm327+tcp://ADDR`
-//! does too. The tap commands (`OBKI`, `OBKM`, `OBKMS`, `OBKT`) are served as well.
+//! does too. The tap commands (`OBKI`, `OBKM`, `OBKMS`, `OBKT`) are served as well. On
+//! TCP several clients are served at once, each with its own adapter on the one car.
 
 use std::time::{Duration, Instant};
 
-use backends::emulator::{DongleHandle, DongleOptions, spawn_pty, spawn_tcp};
+use backends::emulator::{DongleHandle, DongleOptions, TcpOptions, spawn_pty, spawn_tcp_with};
 use clap::Args;
 use ecu_sim::{Protocol, Scenario};
 
@@ -43,6 +44,12 @@ pub struct EmulateArgs {
     /// Seed of the car's random processes
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// TCP: disconnect a client that has sent nothing for this long
+    #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
+    pub idle_timeout: f64,
+    /// TCP: at most this many clients at once (each has its own adapter on the one car)
+    #[arg(long, default_value_t = 8, value_name = "N")]
+    pub max_clients: usize,
     /// Stop after this many seconds (default: until interrupted)
     #[arg(long, value_name = "SECONDS")]
     pub duration: Option<f64>,
@@ -94,7 +101,12 @@ pub fn run(args: &EmulateArgs) -> Result<(), EmulateError> {
         servers.push(d);
     }
     if let Some(addr) = &args.tcp {
-        let d = spawn_tcp(addr, opts).map_err(|e| EmulateError::Io(format!("tcp {addr}: {e}")))?;
+        let tcp = TcpOptions {
+            idle_timeout: Duration::from_secs_f64(args.idle_timeout.clamp(0.1, 1.0e6)),
+            max_clients: args.max_clients.max(1),
+            ..TcpOptions::default()
+        };
+        let d = spawn_tcp_with(addr, opts, tcp).map_err(|e| EmulateError::Io(format!("tcp {addr}: {e}")))?;
         println!("virtual ELM327 on tcp {} ({what})", d.endpoint);
         servers.push(d);
     }

@@ -27,6 +27,8 @@ fn arguments_parse_with_defaults() {
     assert_eq!(a.protocol, ecu_sim::Protocol::Can11_500);
     assert_eq!(a.scenario, ecu_sim::Scenario::Misfire3);
     assert_eq!(a.baud, 38_400);
+    assert_eq!(a.idle_timeout, 60.0);
+    assert_eq!(a.max_clients, 8);
     let a = parse(&[
         "--pty",
         "--protocol",

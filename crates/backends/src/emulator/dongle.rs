@@ -58,20 +58,157 @@ pub fn byte_time(baud: u32) -> Duration {
 }
 
 /// How long a read waits while idle, and while a request is in progress.
-const IDLE_WAIT: std::time::Duration = std::time::Duration::from_millis(5);
-const BUSY_WAIT: std::time::Duration = std::time::Duration::from_micros(200);
+pub(crate) const IDLE_WAIT: std::time::Duration = std::time::Duration::from_millis(5);
+pub(crate) const BUSY_WAIT: std::time::Duration = std::time::Duration::from_micros(200);
 /// The longest the bus is pumped before input is looked at again.
 const PUMP_SLICE: Duration = Duration::from_millis(2);
 /// Output is written in chunks of this many bytes, each when its last byte has "arrived".
 const CHUNK: usize = 16;
 
-/// The dongle interpreter on the simulated car.
-pub struct VirtualDongle {
-    interp: Interpreter,
-    bus: SimBus,
+/// One client's adapter: the ELM327 interpreter with its settings (echo, headers,
+/// spaces, protocol, timeouts) and the serial timing of its link. The bus it drives is
+/// passed in to every call, so several sessions can take turns on one simulated car.
+pub(crate) struct Session {
+    pub(crate) interp: Interpreter,
     byte_time: Duration,
     tx_free: Instant,
     rx_free: Instant,
+}
+
+impl Session {
+    /// A dongle powered at `now` with serial byte time at `baud`; its power-on banner went
+    /// out to no one (the client opens the link later).
+    pub(crate) fn new(now: Instant, baud: u32) -> Self {
+        let mut interp = Interpreter::new();
+        interp.power_on();
+        let mut sink = [0u8; 64];
+        while interp.read_output(&mut sink) > 0 {}
+        Session {
+            interp,
+            byte_time: byte_time(baud),
+            tx_free: now,
+            rx_free: now,
+        }
+    }
+
+    /// `n` bytes were read from the host: they arrive one byte time after another on the
+    /// serial line; waits (on the bus clock) until the last of them is in.
+    pub(crate) fn arrive(&mut self, n: usize, clock: &dyn ecu_sim::Clock) {
+        self.rx_free = self.rx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
+        clock.wait_until(self.rx_free);
+    }
+
+    /// Bytes from the host to the interpreter (after [`arrive`](Self::arrive)).
+    pub(crate) fn feed(&mut self, input: &[u8], bus: &mut SimBus) {
+        let now = bus.clock().now();
+        // Frames that ended before this input (late answers to a finished request) reach
+        // an interpreter that is not listening, as on the chip.
+        if self.interp.is_idle() {
+            self.run_bus(bus, now);
+        }
+        let now = bus.clock().now();
+        self.interp.receive(input, now, bus);
+    }
+
+    /// Run the bus a little: a slice while a request is in progress, none while idle.
+    pub(crate) fn step(&mut self, bus: &mut SimBus) {
+        let slice = if self.interp.is_idle() {
+            Duration::ZERO
+        } else {
+            PUMP_SLICE
+        };
+        let horizon = bus.clock().now() + slice;
+        self.run_bus(bus, horizon);
+    }
+
+    /// Pump the bus up to `horizon` (or the interpreter's next deadline) and poll. A K-line
+    /// initialisation runs inside the pump a slice at a time; its result goes to the
+    /// interpreter as soon as it is known, and so does the time a held K-line request went
+    /// on the line (before its answers).
+    fn run_bus(&mut self, bus: &mut SimBus, horizon: Instant) {
+        let clock = bus.clock().clone();
+        let until = self.interp.poll_at().map_or(horizon, |t| t.min(horizon));
+        while let Some(ev) = bus.pump(until) {
+            self.deliver(bus, ev);
+            if self.interp.has_output() {
+                break;
+            }
+        }
+        self.report_sent(bus);
+        if let Some(result) = bus.take_init_result() {
+            self.interp.on_bus_init(result, clock.now(), bus);
+        }
+        if let Some(t) = self.interp.poll_at() {
+            let now = clock.now();
+            if now >= t {
+                // Frames that reached the bus before the deadline are the request's, even
+                // when this thread got to them late (the host was busy simulating the car):
+                // deliver them before the timeout ends the request.
+                while self.interp.poll_at() == Some(t) {
+                    let Some(ev) = bus.pump(t) else { break };
+                    self.deliver(bus, ev);
+                }
+                self.interp.poll(now, bus);
+            }
+        }
+    }
+
+    /// One bus event to the interpreter, at the time it reached the bus.
+    fn deliver(&mut self, bus: &mut SimBus, ev: BusEvent) {
+        self.report_sent(bus);
+        match ev {
+            BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, bus),
+            BusEvent::KLine(m, at) => self.interp.on_frame(RxFrame::NonCan(&m), at, bus),
+        }
+    }
+
+    /// A K-line request the bus held went on the line: its response timeout starts then.
+    fn report_sent(&mut self, bus: &mut SimBus) {
+        if let Some(at) = bus.take_request_sent() {
+            self.interp.on_request_sent(at);
+        }
+    }
+
+    /// The interpreter's output to `link`, each chunk when its last byte has "arrived" at
+    /// the serial byte time (waits on `clock`); at most `limit` bytes.
+    pub(crate) fn write_output<L: Write>(
+        &mut self,
+        clock: &dyn ecu_sim::Clock,
+        link: &mut L,
+        limit: usize,
+    ) -> io::Result<()> {
+        let mut out = [0u8; CHUNK];
+        let mut written = 0;
+        loop {
+            while self.interp.has_output() && written < limit {
+                let n = self.interp.read_output(&mut out);
+                if n == 0 {
+                    break;
+                }
+                self.tx_free =
+                    self.tx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
+                clock.wait_until(self.tx_free);
+                link.write_all(&out[..n])?;
+                written += n;
+            }
+            // `AT BRD` / `AT Z`: the bytes before the change are out; later ones go at the
+            // new rate (byte time simulated when the dongle was made with one).
+            let now = clock.now().max(self.tx_free);
+            match self.interp.take_baud_change(now) {
+                Some(rate) if self.byte_time != Duration::ZERO => self.byte_time = byte_time(rate),
+                Some(_) => {}
+                None => break,
+            }
+        }
+        link.flush()
+    }
+}
+
+/// The dongle interpreter on the simulated car.
+pub struct VirtualDongle {
+    session: Session,
+    bus: SimBus,
+    baud: u32,
 }
 
 impl VirtualDongle {
@@ -92,25 +229,26 @@ impl VirtualDongle {
     /// A dongle plugged into `vehicle` (any clock), with serial byte time at `baud`.
     pub fn on_vehicle(vehicle: SimVehicle, baud: u32) -> Self {
         let bus = SimBus::new(vehicle);
-        let now = bus.clock().now();
         // The dongle was powered when it was plugged into the car, long before a client
         // opened the port: its power-on banner went out to no one.
-        let mut interp = Interpreter::new();
-        interp.power_on();
-        let mut sink = [0u8; 64];
-        while interp.read_output(&mut sink) > 0 {}
-        VirtualDongle {
-            interp,
-            bus,
-            byte_time: byte_time(baud),
-            tx_free: now,
-            rx_free: now,
-        }
+        let session = Session::new(bus.clock().now(), baud);
+        VirtualDongle { session, bus, baud }
+    }
+
+    /// The car's bus and the serial baud rate a new client's link starts at (for a server
+    /// that gives every client its own interpreter on this car).
+    pub(crate) fn into_bus(self) -> (SimBus, u32) {
+        (self.bus, self.baud)
     }
 
     /// The interpreter (settings, active protocol).
     pub fn interpreter(&self) -> &Interpreter {
-        &self.interp
+        &self.session.interp
+    }
+
+    /// The simulated car's bus (to inject faults into its ECUs, or inspect it).
+    pub fn bus_mut(&mut self) -> &mut SimBus {
+        &mut self.bus
     }
 
     /// Serve `link` until the peer closes it (`Ok`), `control.stop` is set (`Ok`), or
@@ -125,7 +263,7 @@ impl VirtualDongle {
             if control.brown_out.swap(false, Ordering::SeqCst) {
                 self.brown_out();
             }
-            let busy = !self.interp.is_idle();
+            let busy = !self.session.interp.is_idle();
             if busy != waiting_short {
                 link.set_read_wait(if busy { BUSY_WAIT } else { IDLE_WAIT });
                 waiting_short = busy;
@@ -138,7 +276,7 @@ impl VirtualDongle {
 
     /// A supply brown-out: `LV RESET`, every setting lost.
     pub fn brown_out(&mut self) {
-        self.interp.brown_out(&mut self.bus);
+        self.session.interp.brown_out(&mut self.bus);
     }
 
     /// One round of the serve loop: write pending output, read what the host sent (one
@@ -146,20 +284,12 @@ impl VirtualDongle {
     pub fn turn<L: Read + Write>(&mut self, link: &mut L) -> io::Result<bool> {
         let clock = self.bus.clock().clone();
         let mut inbuf = [0u8; 256];
-        self.write_output(link)?;
+        self.session.write_output(&*clock, link, usize::MAX)?;
         match link.read(&mut inbuf) {
             Ok(0) => return Ok(false),
             Ok(n) => {
-                // The bytes arrive one byte time after another on the serial line.
-                self.rx_free =
-                    self.rx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
-                clock.wait_until(self.rx_free);
-                // Frames that ended before this input (late answers to a finished request)
-                // reach an interpreter that is not listening, as on the chip.
-                if self.interp.is_idle() {
-                    self.run_bus(clock.now());
-                }
-                self.interp.receive(&inbuf[..n], clock.now(), &mut self.bus);
+                self.session.arrive(n, &*clock);
+                self.session.feed(&inbuf[..n], &mut self.bus);
             }
             Err(e)
                 if matches!(
@@ -168,92 +298,13 @@ impl VirtualDongle {
                 ) => {}
             Err(e) => return Err(e),
         }
-        let slice = if self.interp.is_idle() {
-            Duration::ZERO
-        } else {
-            PUMP_SLICE
-        };
-        self.run_bus(clock.now() + slice);
-        self.write_output(link)?;
+        self.session.step(&mut self.bus);
+        self.session.write_output(&*clock, link, usize::MAX)?;
         Ok(true)
-    }
-
-    /// Pump the bus up to `horizon` (or the interpreter's next deadline) and poll. A K-line
-    /// initialisation runs inside the pump a slice at a time; its result goes to the
-    /// interpreter as soon as it is known, and so does the time a held K-line request went
-    /// on the line (before its answers).
-    fn run_bus(&mut self, horizon: Instant) {
-        let clock = self.bus.clock().clone();
-        let until = self.interp.poll_at().map_or(horizon, |t| t.min(horizon));
-        while let Some(ev) = self.bus.pump(until) {
-            self.deliver(ev);
-            if self.interp.has_output() {
-                break;
-            }
-        }
-        self.report_sent();
-        if let Some(result) = self.bus.take_init_result() {
-            self.interp.on_bus_init(result, clock.now(), &mut self.bus);
-        }
-        if let Some(t) = self.interp.poll_at() {
-            let now = clock.now();
-            if now >= t {
-                // Frames that reached the bus before the deadline are the request's, even
-                // when this thread got to them late (the host was busy simulating the car):
-                // deliver them before the timeout ends the request.
-                while self.interp.poll_at() == Some(t) {
-                    let Some(ev) = self.bus.pump(t) else { break };
-                    self.deliver(ev);
-                }
-                self.interp.poll(now, &mut self.bus);
-            }
-        }
-    }
-
-    /// One bus event to the interpreter, at the time it reached the bus.
-    fn deliver(&mut self, ev: BusEvent) {
-        self.report_sent();
-        match ev {
-            BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, &mut self.bus),
-            BusEvent::KLine(m, at) => self.interp.on_frame(RxFrame::NonCan(&m), at, &mut self.bus),
-        }
-    }
-
-    /// A K-line request the bus held went on the line: its response timeout starts then.
-    fn report_sent(&mut self) {
-        if let Some(at) = self.bus.take_request_sent() {
-            self.interp.on_request_sent(at);
-        }
-    }
-
-    fn write_output<L: Write>(&mut self, link: &mut L) -> io::Result<()> {
-        let clock = self.bus.clock().clone();
-        let mut out = [0u8; CHUNK];
-        loop {
-            while self.interp.has_output() {
-                let n = self.interp.read_output(&mut out);
-                if n == 0 {
-                    break;
-                }
-                self.tx_free =
-                    self.tx_free.max(clock.now()) + Duration(self.byte_time.0 * n as u64);
-                clock.wait_until(self.tx_free);
-                link.write_all(&out[..n])?;
-            }
-            // `AT BRD` / `AT Z`: the bytes before the change are out; later ones go at the
-            // new rate (byte time simulated when the dongle was made with one).
-            let now = clock.now().max(self.tx_free);
-            match self.interp.take_baud_change(now) {
-                Some(rate) if self.byte_time != Duration::ZERO => self.byte_time = byte_time(rate),
-                Some(_) => {}
-                None => break,
-            }
-        }
-        link.flush()
     }
 
     /// The host link's rate the dongle works at (38400 until an `AT BRD` handshake).
     pub fn link_rate(&self) -> u32 {
-        self.interp.baud()
+        self.session.interp.baud()
     }
 }

@@ -126,6 +126,39 @@ impl SimBus {
         }
     }
 
+    /// Inject faults into the simulated ECUs (both the CAN bus's and the K-line's).
+    pub fn set_faults(&mut self, faults: ecu_sim::fault::Faults) {
+        self.can.faults = faults.clone();
+        self.kline.faults = faults;
+    }
+
+    /// The client whose request was in progress went away: an initialisation it started is
+    /// stopped (as a character from the host stops it on the chip), and a request still
+    /// held for the line, frames not yet delivered and results not yet taken are dropped.
+    /// An open K-line session stays open for the next client.
+    pub fn abandon(&mut self) {
+        if self.init.is_some() {
+            self.close();
+            return;
+        }
+        self.k.pending = None;
+        self.k.sent = None;
+        self.events.clear();
+        self.init_result = None;
+    }
+
+    /// Run the bus up to the clock's present with no interpreter listening (no client has
+    /// a request in progress): late frames are dropped, the K-line wake-up message keeps
+    /// an open session inside P3max, the car runs on.
+    pub fn idle(&mut self) {
+        let now = self.clock.now();
+        // Each pump returns an event or has run the bus to `now`; the events that reach
+        // `now` are finite, so the loop ends.
+        while self.pump(now).is_some() {}
+        self.k.sent = None;
+        self.init_result = None;
+    }
+
     /// `OBKT` edges dropped because the host read slower than the engine turned.
     pub fn dropped_edges(&self) -> u64 {
         self.dropped_edges
