@@ -137,6 +137,15 @@ impl<L: KLineLink> KLineTransport<L> {
     }
 
     fn ensure_ready(&mut self) -> Result<(), TransportError> {
+        // Bytes that reached the interface while nobody read it (a late answer to an
+        // earlier request, a second ECU's tail) go to the core first, so that it sees the
+        // line busy and waits P3min after them (ISO 9141-2 §7, ISO 14230-2 §6) instead of
+        // reading them as the echo of its next request.
+        let now = self.link.now();
+        while let Some((t, b)) = self.link.recv_byte_at(now)? {
+            self.tester.on_byte(t, b);
+        }
+        while self.tester.poll_event().is_some() {}
         // Let the core notice an expired session or finish a keep-alive in progress.
         let start = self.link.now();
         loop {

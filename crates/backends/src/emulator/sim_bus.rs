@@ -306,6 +306,13 @@ impl SimBus {
 
     fn finish_message(&mut self) {
         let m = core::mem::take(&mut self.k.msg);
+        // A message that ends while a request is still held for the line (P3min after the
+        // last ECU byte, ISO 9141-2 §7) is no answer to that request: it is the tail of an
+        // earlier exchange (a second ECU's answer, a StartCommunication response after
+        // the initialisation), dropped as the chip drops it.
+        if self.k.pending.is_some() {
+            return;
+        }
         if !self.k.discard && m.len() >= 4 {
             self.events.push_back(BusEvent::KLine(m, self.k.last_at));
         }
