@@ -106,7 +106,8 @@ pub fn run(args: &EmulateArgs) -> Result<(), EmulateError> {
             max_clients: args.max_clients.max(1),
             ..TcpOptions::default()
         };
-        let d = spawn_tcp_with(addr, opts, tcp).map_err(|e| EmulateError::Io(format!("tcp {addr}: {e}")))?;
+        let d = spawn_tcp_with(addr, opts, tcp)
+            .map_err(|e| EmulateError::Io(format!("tcp {addr}: {e}")))?;
         println!("virtual ELM327 on tcp {} ({what})", d.endpoint);
         servers.push(d);
     }

@@ -105,7 +105,11 @@ fn lines(a: &str) -> Vec<&str> {
 /// by both ECUs without spaces or headers (after the search line).
 fn check_init(who: &str, answers: &[(String, String)]) {
     let by = |c: &str| &answers.iter().find(|(k, _)| k == c).unwrap().1;
-    assert!(by("ATZ").contains("ELM327 v1.5"), "{who}: ATZ -> {:?}", by("ATZ"));
+    assert!(
+        by("ATZ").contains("ELM327 v1.5"),
+        "{who}: ATZ -> {:?}",
+        by("ATZ")
+    );
     for c in ["ATE0", "ATL0", "ATS0", "ATH0", "ATSP0"] {
         assert!(lines(by(c)).contains(&"OK"), "{who}: {c} -> {:?}", by(c));
     }
@@ -114,9 +118,15 @@ fn check_init(who: &str, answers: &[(String, String)]) {
         .filter(|l| *l != "SEARCHING...")
         .collect();
     assert_eq!(l.len(), 2, "{who}: 0100 -> {:?}", by("0100"));
-    assert!(l.iter().all(|l| l.starts_with("4100") && l.len() == 12), "{who}: {l:?}");
+    assert!(
+        l.iter().all(|l| l.starts_with("4100") && l.len() == 12),
+        "{who}: {l:?}"
+    );
     for (c, a) in answers {
-        assert!(!a.contains("STOPPED") && !a.contains('?'), "{who}: {c} -> {a:?}");
+        assert!(
+            !a.contains("STOPPED") && !a.contains('?'),
+            "{who}: {c} -> {a:?}"
+        );
     }
 }
 
@@ -125,7 +135,10 @@ fn check_pid(who: &str, pid: &str, a: &str) {
     let want = format!("41{pid}");
     let l = lines(a);
     assert!(!l.is_empty(), "{who}: 01{pid} -> {a:?}");
-    assert!(l.iter().all(|l| l.starts_with(&want)), "{who}: 01{pid} -> {a:?}");
+    assert!(
+        l.iter().all(|l| l.starts_with(&want)),
+        "{who}: 01{pid} -> {a:?}"
+    );
 }
 
 #[test]
@@ -199,7 +212,9 @@ fn an_idle_client_is_disconnected_and_frees_its_slot() {
     // Closed by the dongle once idle: end of file, no bytes.
     let t0 = Instant::now();
     let mut buf = [0u8; 16];
-    idle.s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    idle.s
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
     let r = idle.s.read(&mut buf);
     assert!(matches!(r, Ok(0)), "{r:?}");
     assert!(t0.elapsed() < Duration::from_secs(10));

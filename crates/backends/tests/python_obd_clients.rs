@@ -29,7 +29,10 @@ fn venv() -> Result<PathBuf, String> {
         .output()
         .map_err(|e| format!("python3 not runnable: {e}"))?;
     if !made.status.success() {
-        return Err(format!("venv failed: {}", String::from_utf8_lossy(&made.stderr)));
+        return Err(format!(
+            "venv failed: {}",
+            String::from_utf8_lossy(&made.stderr)
+        ));
     }
     let pip = Command::new(dir.join("bin/pip"))
         .args(["install", "-q", "obd"])
@@ -55,7 +58,10 @@ fn four_python_obd_clients_at_once() {
     };
     let d = spawn_tcp("127.0.0.1:0", DongleOptions::default()).unwrap();
     let port = d.addr.unwrap().port().to_string();
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/python_obd_client.py");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/python/python_obd_client.py"
+    );
     let t0 = Instant::now();
     let children: Vec<_> = (0..4)
         .map(|_| {

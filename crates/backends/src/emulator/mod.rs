@@ -11,5 +11,7 @@ pub mod sim_bus;
 pub mod virtual_serial;
 
 pub use dongle::{Control, DongleOptions, VirtualDongle};
-pub use server::{DongleHandle, TcpOptions, spawn_pty, spawn_tcp, spawn_tcp_dongle, spawn_tcp_with};
+pub use server::{
+    DongleHandle, TcpOptions, spawn_pty, spawn_tcp, spawn_tcp_dongle, spawn_tcp_with,
+};
 pub use sim_bus::SimBus;

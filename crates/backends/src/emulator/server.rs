@@ -129,7 +129,11 @@ pub fn spawn_tcp(addr: &str, opts: DongleOptions) -> io::Result<DongleHandle> {
 /// client's input reaches its interpreter). Clients that stay silent past
 /// `tcp.idle_timeout`, or do not read their output within `tcp.drain_timeout`, are
 /// disconnected.
-pub fn spawn_tcp_with(addr: &str, opts: DongleOptions, tcp: TcpOptions) -> io::Result<DongleHandle> {
+pub fn spawn_tcp_with(
+    addr: &str,
+    opts: DongleOptions,
+    tcp: TcpOptions,
+) -> io::Result<DongleHandle> {
     let listener = TcpListener::bind(addr)?;
     // As for the pty: the car is built and driven before the port is handed out.
     serve_tcp(listener, VirtualDongle::new(opts), tcp)
