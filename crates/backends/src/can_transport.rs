@@ -2,10 +2,13 @@
 //! `obd-isotp` tester core ([`obd_isotp::ObdRequest`]): one functional request, each ECU's
 //! response reassembled separately with flow control to its physical ID, P2CAN / P2*CAN
 //! response windows, and a bounded repeat of requests answered "busy, repeat request".
+//! A service 01 request whose responders are known ([`obd_service::Responders`]: from the
+//! supported-PID answers, else the last identical request) ends as soon as they have all
+//! answered instead of waiting P2CAN for ECUs that do not support the PIDs.
 
 use crate::can_link::{CanLink, LinkError};
 use obd_isotp::{Addressing, Config, ObdRequest, Target};
-use obd_service::{EcuId, EcuReply, Framing, Transport, TransportError};
+use obd_service::{EcuId, EcuReply, Framing, Responders, Transport, TransportError};
 use obd_wire::Duration;
 
 /// At most this many ECUs answer one request (ISO 15765-4 §6.3.2: 7E8-7EF).
@@ -26,6 +29,8 @@ pub struct IsoTpTransport<L: CanLink> {
     link: L,
     addressing: Addressing,
     config: Config,
+    responders: Responders,
+    early_finish: bool,
 }
 
 fn describe(e: obd_isotp::Error) -> String {
@@ -43,7 +48,16 @@ impl<L: CanLink> IsoTpTransport<L> {
                 Addressing::Standard11
             },
             config: Config::OBD,
+            responders: Responders::new(),
+            early_finish: true,
         }
+    }
+
+    /// End requests as soon as every expected ECU answered (the default), or always wait
+    /// the whole P2CAN window after the last frame (`false`: the baseline for benchmarks,
+    /// or a vehicle whose ECUs answer PIDs they do not announce).
+    pub fn set_early_finish(&mut self, on: bool) {
+        self.early_finish = on;
     }
 
     /// Set the link to `bitrate` (500 000 / 250 000) and make a transport on it.
@@ -66,6 +80,20 @@ impl<L: CanLink> IsoTpTransport<L> {
         let mut r: ObdRequest<MAX_ECUS, MAX_MESSAGE> =
             ObdRequest::new(self.config, self.addressing, Target::Functional, req)
                 .map_err(|e| TransportError::BadRequest(format!("{e:?}")))?;
+        if self.early_finish {
+            if let Some(ecus) = self.responders.expected(req) {
+                let addrs: Vec<u8> = ecus
+                    .iter()
+                    .filter_map(|e| match e {
+                        EcuId::Can(id) => self.addressing.ecu_of_response(*id),
+                        _ => None,
+                    })
+                    .collect();
+                if addrs.len() == ecus.len() {
+                    r.expect(&addrs);
+                }
+            }
+        }
         let start = self.link.now();
         let mut spins = 0u32;
         loop {
@@ -147,6 +175,7 @@ impl<L: CanLink> Transport for IsoTpTransport<L> {
             }
         }
         replies.sort_by_key(|r| r.ecu);
+        self.responders.observe(req, &replies);
         Ok(replies)
     }
 

@@ -103,6 +103,8 @@ pub struct ObdRequest<const E: usize, const N: usize> {
     sid: u8,
     /// Which slot produced the last frame from `poll` (`None`: the request sender).
     last_tx: Option<usize>,
+    /// ECUs whose final responses end the window early ([`ObdRequest::expect`]).
+    expected: Vec<u8, E>,
 }
 
 impl<const E: usize, const N: usize> ObdRequest<E, N> {
@@ -141,7 +143,38 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
             ignored: 0,
             sid: payload.first().copied().unwrap_or(0),
             last_tx: None,
+            expected: Vec::new(),
         })
+    }
+
+    /// Close the response window as soon as each of `ecus` (addresses as
+    /// [`Addressing::ecu_of_response`] gives them) has sent its final response, no other
+    /// ECU's reception is in progress and none owes an answer after response-pending,
+    /// instead of waiting P2CAN after the last frame for ECUs that may still answer (for a
+    /// caller that knows who answers, e.g. from the supported-PID answers). An expected
+    /// ECU that stays silent costs the usual window; ECUs beyond `E` are not expected.
+    /// An empty list (the default) keeps the full window.
+    pub fn expect(&mut self, ecus: &[u8]) {
+        self.expected.clear();
+        for &e in ecus {
+            if !self.expected.contains(&e) {
+                let _ = self.expected.push(e);
+            }
+        }
+    }
+
+    /// Every expected ECU has its final response and nothing else is under way.
+    fn expected_complete(&self) -> bool {
+        !self.expected.is_empty()
+            && self.expected.iter().all(|e| {
+                self.slots
+                    .iter()
+                    .any(|s| s.ecu == *e && s.state == SlotState::Done)
+            })
+            && self
+                .slots
+                .iter()
+                .all(|s| !s.receiver.is_busy() && s.state != SlotState::Pending)
     }
 
     /// True once the response window has closed (or the request failed).
@@ -236,7 +269,7 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
         }
         if let Phase::Waiting { deadline } = self.phase {
             let busy = self.slots.iter().any(|s| s.receiver.is_busy());
-            if !busy && now >= self.window_end(deadline) {
+            if (!busy && now >= self.window_end(deadline)) || self.expected_complete() {
                 self.phase = Phase::Finished;
             }
         }
@@ -346,11 +379,97 @@ impl<const E: usize, const N: usize> ObdRequest<E, N> {
         }
         slot.receiver.on_frame(now, frame);
         Self::drain_slot(slot, now, self.sid);
-        // Every frame from an ECU keeps the window open for another P2CAN.
+        // Every frame from an ECU keeps the window open for another P2CAN, unless it was
+        // the last one expected.
         if let Phase::Waiting { deadline } = self.phase {
-            self.phase = Phase::Waiting {
-                deadline: deadline.max(now + P2_CAN),
+            self.phase = if self.expected_complete() {
+                Phase::Finished
+            } else {
+                Phase::Waiting {
+                    deadline: deadline.max(now + P2_CAN),
+                }
             };
         }
+    }
+}
+
+#[cfg(test)]
+mod expect_tests {
+    use super::*;
+    use obd_wire::Duration;
+
+    fn frame(id: u16, bytes: &[u8]) -> CanFrame {
+        let mut data = [0xAA; 8];
+        data[..bytes.len()].copy_from_slice(bytes);
+        CanFrame::new(CanId::Standard(id), &data).unwrap()
+    }
+
+    fn at(ms: u64) -> Instant {
+        Instant(1_000_000) + Duration::from_millis(ms)
+    }
+
+    fn sent(expect: &[u8]) -> ObdRequest<8, 64> {
+        let mut r = ObdRequest::new(
+            Config::OBD,
+            Addressing::Standard11,
+            Target::Functional,
+            &[0x01, 0x0C, 0x0D],
+        )
+        .unwrap();
+        r.expect(expect);
+        assert!(r.poll(at(0)).is_some());
+        r
+    }
+
+    #[test]
+    fn the_window_closes_when_every_expected_ecu_answered() {
+        let mut r = sent(&[0, 1]);
+        r.on_frame(at(5), &frame(0x7E8, &[0x04, 0x41, 0x0C, 0x1A, 0xF8]));
+        assert!(!r.is_finished(), "the transmission has not answered yet");
+        r.on_frame(at(9), &frame(0x7E9, &[0x03, 0x41, 0x0D, 0x20]));
+        assert!(r.is_finished());
+        assert_eq!(r.responses().count(), 2);
+    }
+
+    #[test]
+    fn an_unexpected_reception_in_progress_keeps_it_open() {
+        let mut r = sent(&[0]);
+        r.on_frame(at(4), &frame(0x7E9, &[0x10, 0x0A, 0x41, 0x0D, 0x20, 1, 2, 3]));
+        assert!(r.poll(at(4)).is_some(), "flow control to 7E1");
+        r.on_frame(at(5), &frame(0x7E8, &[0x04, 0x41, 0x0C, 0x1A, 0xF8]));
+        assert!(!r.is_finished());
+        r.on_frame(at(6), &frame(0x7E9, &[0x21, 4, 5, 6, 7]));
+        assert!(r.is_finished());
+        assert_eq!(r.responses().count(), 2);
+    }
+
+    #[test]
+    fn a_silent_expected_ecu_costs_the_usual_window() {
+        let mut r = sent(&[0, 1]);
+        r.on_frame(at(5), &frame(0x7E8, &[0x04, 0x41, 0x0C, 0x1A, 0xF8]));
+        let _ = r.poll(at(54));
+        assert!(!r.is_finished());
+        let _ = r.poll(at(55));
+        assert!(r.is_finished());
+    }
+
+    #[test]
+    fn response_pending_keeps_it_open() {
+        let mut r = sent(&[0]);
+        r.on_frame(at(5), &frame(0x7E8, &[0x03, 0x7F, 0x01, 0x78]));
+        assert!(!r.is_finished());
+        r.on_frame(at(900), &frame(0x7E8, &[0x04, 0x41, 0x0C, 0x1A, 0xF8]));
+        assert!(r.is_finished());
+    }
+
+    #[test]
+    fn without_expectations_the_window_runs_to_p2() {
+        let mut r = sent(&[]);
+        r.on_frame(at(5), &frame(0x7E8, &[0x04, 0x41, 0x0C, 0x1A, 0xF8]));
+        r.on_frame(at(9), &frame(0x7E9, &[0x03, 0x41, 0x0D, 0x20]));
+        let _ = r.poll(at(10));
+        assert!(!r.is_finished());
+        let _ = r.poll(at(59));
+        assert!(r.is_finished());
     }
 }

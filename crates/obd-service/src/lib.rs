@@ -75,6 +75,8 @@ pub mod client;
 #[cfg(feature = "std")]
 pub mod describe_user;
 #[cfg(feature = "std")]
+pub mod responders;
+#[cfg(feature = "std")]
 pub mod transport;
 
 pub use bitmap::SupportedSet;
@@ -96,5 +98,7 @@ pub use client::{
 };
 #[cfg(feature = "std")]
 pub use describe_user::DtcDescriptions;
+#[cfg(feature = "std")]
+pub use responders::Responders;
 #[cfg(feature = "std")]
 pub use transport::{EcuId, EcuReply, Transport, TransportError};

@@ -90,6 +90,8 @@ pub struct Elm327<L, C = StdClock> {
     /// The last request line sent (what a bare CR repeats).
     last_request: Option<Vec<u8>>,
     learned: BTreeMap<Vec<u8>, u8>,
+    /// Who answers which service 01 request, from the supported-PID answers.
+    responders: obd_service::Responders,
     stats: Stats,
     preferred: Option<(std::string::String, crate::Protocol)>,
     progress: Option<ProgressSink>,
@@ -121,6 +123,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
             session: None,
             last_request: None,
             learned: BTreeMap::new(),
+            responders: obd_service::Responders::new(),
             stats: Stats::default(),
             preferred: None,
             progress: None,
@@ -338,6 +341,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
         self.session = None;
         self.last_request = None;
         self.learned.clear();
+        self.responders.clear();
         let mut init = Init::new(self.cfg);
         if let Some((id, p)) = &self.preferred {
             init.prefer(id, *p);
@@ -409,7 +413,13 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 .session
                 .as_ref()
                 .ok_or(DriverError::Init(InitError::NoAdapter))?;
-            let learned = self.learned.get(req).copied();
+            // The response count: the ECUs whose supported-PID answers name a PID of the
+            // request, else how many answered it last time.
+            let learned = self
+                .responders
+                .expected_count(req)
+                .map(|n| n.min(15) as u8)
+                .or_else(|| self.learned.get(req).copied());
             let line = command_for(session, req, None, learned).map_err(DriverError::Request)?;
             let cmd = command_for(session, req, self.last_request.as_deref(), learned)
                 .map_err(DriverError::Request)?;
@@ -456,6 +466,17 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                         // exactly them (a PID only the engine ECU has returns at once).
                         self.learned
                             .insert(req.to_vec(), r.messages.len().min(15) as u8);
+                    }
+                    if req.first() == Some(&0x01) {
+                        let seen: Vec<obd_service::EcuReply> = r
+                            .messages
+                            .iter()
+                            .map(|m| obd_service::EcuReply {
+                                ecu: super::transport::ecu_id(m.source),
+                                data: m.data.to_vec(),
+                            })
+                            .collect();
+                        self.responders.observe(req, &seen);
                     }
                     return Ok(r);
                 }

@@ -14,7 +14,8 @@ use super::driver::{DriverError, Elm327};
 use crate::host::{ExchangeError, InitError};
 use crate::reply::{AdapterError, Header, ReplyError, Response};
 
-fn ecu_id(h: Option<Header>) -> EcuId {
+/// The ECU a reply's header names ([`EcuId::Unknown`] without headers).
+pub(crate) fn ecu_id(h: Option<Header>) -> EcuId {
     match h {
         Some(Header::Can(id)) => EcuId::Can(id),
         Some(Header::NonCan { source, .. }) => EcuId::KLine(source),
