@@ -137,6 +137,7 @@ fn clone_quirks_fall_back() {
         refuse_count_suffix: true,
         refuse_bare_cr: true,
         strip_spaces: false,
+        ..CloneQuirks::default()
     };
     let mut d = driver(link, Config::default());
     let s = d.init().unwrap().clone();
@@ -357,4 +358,33 @@ fn multi_pid_detected_without_pid_20() {
             .any(|(_, b, _)| b[..4] == [0x03, 0x01, 0x0C, 0x0D]),
         "tested with PIDs 0C and 0D"
     );
+}
+
+#[test]
+fn a_count_digit_refused_after_several_pids_is_kept_for_single_pids() {
+    let mut link = MemLink::new(can_vehicle());
+    link.quirks.refuse_count_after_multi_pid = true;
+    let mut d = driver(link, Config::default());
+    let s = d.init().unwrap().clone();
+    assert!(s.caps.count_suffix && s.caps.multi_pid && !s.caps.count_suffix_multi);
+    let r = Transport::request(&mut d, &[0x01, 0x0C, 0x0D, 0x05]).unwrap();
+    assert_eq!(r[0].data, vec![0x41, 0x0C, 0x1A, 0xF8, 0x0D, 0x32, 0x05, 0x7B]);
+    let r = Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
+    assert_eq!(r[0].data, vec![0x41, 0x0C, 0x1A, 0xF8]);
+    let lines = &d.link_mut().lines;
+    assert!(lines.iter().any(|l| l == "010C0D05"), "{lines:?}");
+    assert!(lines.iter().any(|l| l == "010C1" || l == "010C2"), "{lines:?}");
+    assert!(!lines.iter().any(|l| l.starts_with("010C0D05") && l.len() == 9));
+}
+
+#[test]
+fn the_count_digit_comes_from_the_supported_pid_answers() {
+    // Two ECUs answer 01 00; the transmission announces no PID 11, so after discovery
+    // the first 01 11 already carries the count 1.
+    let mut d = driver(MemLink::new(can_vehicle()), Config::default());
+    d.init().unwrap();
+    Transport::request(&mut d, &[0x01, 0x00]).unwrap();
+    Transport::request(&mut d, &[0x01, 0x11]).unwrap();
+    let lines = &d.link_mut().lines;
+    assert_eq!(lines.last().map(String::as_str), Some("01111"), "{lines:?}");
 }

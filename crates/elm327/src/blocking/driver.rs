@@ -487,6 +487,9 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                     if let Some(s) = self.session.as_mut() {
                         if used_repeat {
                             s.caps.repeat = false;
+                        } else if req.len() > 2 && s.caps.count_suffix_multi {
+                            // Refused after several PIDs only: keep it for single PIDs.
+                            s.caps.count_suffix_multi = false;
                         } else {
                             s.caps.count_suffix = false;
                         }

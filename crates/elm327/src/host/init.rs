@@ -243,6 +243,9 @@ enum Stage {
     CountSuffix,
     Timeout,
     MultiPid,
+    /// The multi-PID line again without the count digit (some clones and emulators refuse
+    /// the digit after several PIDs but take it after one).
+    MultiPidPlain,
     Repeat1,
     Repeat2,
     Done,
@@ -423,7 +426,12 @@ impl Init {
     fn after_probe_stage(&self) -> bool {
         matches!(
             self.stage,
-            Stage::CountSuffix | Stage::Timeout | Stage::MultiPid | Stage::Repeat1 | Stage::Repeat2
+            Stage::CountSuffix
+                | Stage::Timeout
+                | Stage::MultiPid
+                | Stage::MultiPidPlain
+                | Stage::Repeat1
+                | Stage::Repeat2
         )
     }
 
@@ -523,16 +531,14 @@ impl Init {
                 (v, t)
             }
             Stage::Timeout => (at(C::SetTimeout(self.tuned_timeout())), t),
-            Stage::MultiPid => {
-                let mut s = self.session.clone();
-                s.caps.repeat = false;
+            Stage::MultiPid | Stage::MultiPidPlain => {
                 let mut v: Vec<u8, MAX_COMMAND> = Vec::new();
                 let _ = v.extend_from_slice(b"01");
                 for (pid, _) in self.pid_pair.unwrap_or([(0, 4), (0x20, 4)]) {
                     let _ = v.extend_from_slice(&crate::hex::byte_digits(pid));
                 }
-                if s.caps.count_suffix {
-                    let _ = v.push(crate::hex::nibble(s.ecus));
+                if self.session.caps.count_suffix && self.stage == Stage::MultiPid {
+                    let _ = v.push(crate::hex::nibble(self.session.ecus));
                 }
                 (v, t)
             }
@@ -790,8 +796,9 @@ impl Init {
                 }
                 self.stage = self.after_timing();
             }
-            Stage::MultiPid => {
-                if let Ok(Ok(r)) = reply.map(|t| self.parse(t)) {
+            Stage::MultiPid | Stage::MultiPidPlain => {
+                let parsed = reply.map(|t| self.parse(t));
+                if let Ok(Ok(r)) = &parsed {
                     if let Some([(p1, l1), (p2, l2)]) = self.pid_pair {
                         self.session.caps.multi_pid = r.messages.iter().any(|m| {
                             m.data.len() == 3 + l1 + l2
@@ -800,7 +807,14 @@ impl Init {
                         });
                     }
                 }
-                self.stage = self.after_multi();
+                let with_digit = self.session.caps.count_suffix && self.stage == Stage::MultiPid;
+                self.session.caps.count_suffix_multi = with_digit && self.session.caps.multi_pid;
+                let refused = matches!(parsed, Ok(Err(ReplyError::Adapter(AdapterError::Unknown))));
+                self.stage = if with_digit && refused {
+                    Stage::MultiPidPlain
+                } else {
+                    self.after_multi()
+                };
             }
             Stage::Repeat1 => {
                 essential(reply)?;

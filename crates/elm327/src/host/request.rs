@@ -45,8 +45,15 @@ pub fn command_for(
 }
 
 /// The response count to append for `req`, if the suffix is in use: service 01 (current
-/// data, single-frame answers), `learned` replies or else the ECUs that answered `01 00`.
+/// data), `learned` replies or else the ECUs that answered `01 00`; after several PIDs only
+/// where the adapter takes the digit there too.
 pub fn expected_count(session: &Session, req: &[u8], learned: Option<u8>) -> Option<u8> {
     let n = learned.unwrap_or(session.ecus);
-    (session.caps.count_suffix && req.first() == Some(&0x01) && (1..=15).contains(&n)).then_some(n)
+    let caps = session.caps;
+    let multi = req.len() > 2;
+    (caps.count_suffix
+        && (!multi || caps.count_suffix_multi)
+        && req.first() == Some(&0x01)
+        && (1..=15).contains(&n))
+    .then_some(n)
 }

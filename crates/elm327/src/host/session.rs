@@ -12,6 +12,9 @@ pub struct Capabilities {
     /// The expected-response-count suffix (`01 0C 1`): the adapter returns as soon as that
     /// many responses arrived instead of waiting for its timeout.
     pub count_suffix: bool,
+    /// The count digit is also taken after several PIDs (`01 0C 0D 2`); some clones and
+    /// emulators answer `?` there although they take it after one PID.
+    pub count_suffix_multi: bool,
     /// Several PIDs in one service 01 request (CAN only, SAE J1979 §6.1: up to 6).
     pub multi_pid: bool,
     /// A bare CR repeats the last command.

@@ -323,6 +323,9 @@ pub struct CloneQuirks {
     pub refuse_count_suffix: bool,
     /// A bare CR answered `?`.
     pub refuse_bare_cr: bool,
+    /// A response-count digit after several PIDs answered `?` (one PID and the digit is
+    /// taken), as ELM327-emulator 4.0 does.
+    pub refuse_count_after_multi_pid: bool,
     /// Remove every space from replies (a clone that ignores `AT S1`).
     pub strip_spaces: bool,
 }
@@ -339,6 +342,8 @@ pub struct MemLink {
     /// The link is closed: reads return end of file.
     pub eof: bool,
     pub quirks: CloneQuirks,
+    /// Every command line the host sent (without CR), in order.
+    pub lines: Vec<String>,
 }
 
 impl MemLink {
@@ -351,6 +356,7 @@ impl MemLink {
             cut: false,
             eof: false,
             quirks: CloneQuirks::default(),
+            lines: Vec::new(),
         }
     }
 
@@ -398,7 +404,9 @@ impl MemLink {
             return q.refuse_bare_cr;
         }
         let hex = norm.chars().all(|c| c.is_ascii_hexdigit());
-        q.refuse.iter().any(|r| *r == norm) || (q.refuse_count_suffix && hex && norm.len() % 2 == 1)
+        q.refuse.iter().any(|r| *r == norm)
+            || (q.refuse_count_suffix && hex && norm.len() % 2 == 1)
+            || (q.refuse_count_after_multi_pid && hex && norm.len() % 2 == 1 && norm.len() > 5)
     }
 }
 
@@ -421,6 +429,7 @@ impl Write for MemLink {
             }
             let line = String::from_utf8_lossy(&self.line).into_owned();
             self.line.clear();
+            self.lines.push(line.clone());
             let echo_added = self.quirks.echo_always && !self.dongle.interp.settings().echo;
             if echo_added {
                 self.pending.extend(line.bytes());
