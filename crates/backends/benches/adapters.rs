@@ -10,7 +10,10 @@
 //! the time from the request frame to the end of the last response frame (a tester that
 //! knows how many ECUs answer, and sends flow control at once); on ISO 9141-2 the same
 //! plus the P3min (55 ms) the next request must wait, after a 5-baud init for the connect
-//! time. Run: `cargo bench -p backends --bench adapters` (the table comes first).
+//! time. The table also has obdkit's own stacks on the same simulated buses without an
+//! adapter (`backends::sim`: the ISO-TP tester with and without the early end of a request
+//! once every expected ECU answered, the K-line tester). Run: `cargo bench -p backends
+//! --bench adapters` (the table comes first; `-- summary` prints only the table).
 
 use std::time::Duration as StdDuration;
 
@@ -123,6 +126,23 @@ fn elm_live(p: Protocol, cfg: Config, rounds: u64) -> (Duration, usize) {
     let (mut elm, clock) = virtual_elm327(p, Scenario::Healthy, SEED, BAUD, cfg);
     elm.init().expect("init");
     let mut client = Client::new(&mut elm);
+    let t0 = clock.now();
+    let n = (0..rounds).map(|_| engine_values(&mut client)).sum();
+    (clock.now() - t0, n)
+}
+
+/// obdkit's own stack on the simulated bus (no adapter): virtual time of `rounds` 6-PID
+/// refreshes after a first one (the connect: on K-line the initialisation; on CAN the
+/// request whose answers teach the transport who answers), and the values decoded. `early`:
+/// a CAN request ends once every expected ECU answered (else P2CAN after the last frame).
+fn direct_live(p: Protocol, early: bool, rounds: u64) -> (Duration, usize) {
+    let mut t = backends::sim::open_sim(p, Scenario::Healthy, SEED, false);
+    if let backends::sim::SimTransport::Can(c) = &mut t {
+        c.set_early_finish(early);
+    }
+    let clock = t.clock();
+    let mut client = Client::new(&mut t);
+    let _ = engine_values(&mut client);
     let t0 = clock.now();
     let n = (0..rounds).map(|_| engine_values(&mut client)).sum();
     (clock.now() - t0, n)
@@ -249,7 +269,7 @@ fn bench_live(c: &mut Criterion) {
 
 /// The same figures as one table, with the ratio of each variant to all speed-ups on.
 fn summary(_c: &mut Criterion) {
-    const ROUNDS: u64 = 10;
+    const ROUNDS: u64 = 40;
     let rate = |(d, n): (Duration, usize)| n as f64 / (d.as_micros() as f64 / 1e6);
     let ms = |d: Duration| d.as_micros() as f64 / 1e3;
     println!("\nvirtual dongle at {BAUD} baud, virtual time; ratios against all speed-ups on");
@@ -275,6 +295,25 @@ fn summary(_c: &mut Criterion) {
                 c / base_c,
                 l,
                 l / base_l,
+                100.0 * l / ll
+            );
+        }
+        let stacks: &[(&str, bool)] = if p.is_can() {
+            &[
+                ("obdkit ISO-TP, early end", true),
+                ("obdkit ISO-TP, full P2CAN", false),
+            ]
+        } else {
+            &[("obdkit K-line tester", true)]
+        };
+        let base_d = rate(direct_live(p, true, ROUNDS));
+        for (v, early) in stacks {
+            let l = rate(direct_live(p, *early, ROUNDS));
+            println!(
+                "    {:<28}                             live {:>6.1} PIDs/s ({:>4.2}x, {:>3.0}% of limit)",
+                v,
+                l,
+                l / base_d,
                 100.0 * l / ll
             );
         }
