@@ -368,13 +368,23 @@ fn a_count_digit_refused_after_several_pids_is_kept_for_single_pids() {
     let s = d.init().unwrap().clone();
     assert!(s.caps.count_suffix && s.caps.multi_pid && !s.caps.count_suffix_multi);
     let r = Transport::request(&mut d, &[0x01, 0x0C, 0x0D, 0x05]).unwrap();
-    assert_eq!(r[0].data, vec![0x41, 0x0C, 0x1A, 0xF8, 0x0D, 0x32, 0x05, 0x7B]);
+    assert_eq!(
+        r[0].data,
+        vec![0x41, 0x0C, 0x1A, 0xF8, 0x0D, 0x32, 0x05, 0x7B]
+    );
     let r = Transport::request(&mut d, &[0x01, 0x0C]).unwrap();
     assert_eq!(r[0].data, vec![0x41, 0x0C, 0x1A, 0xF8]);
     let lines = &d.link_mut().lines;
     assert!(lines.iter().any(|l| l == "010C0D05"), "{lines:?}");
-    assert!(lines.iter().any(|l| l == "010C1" || l == "010C2"), "{lines:?}");
-    assert!(!lines.iter().any(|l| l.starts_with("010C0D05") && l.len() == 9));
+    assert!(
+        lines.iter().any(|l| l == "010C1" || l == "010C2"),
+        "{lines:?}"
+    );
+    assert!(
+        !lines
+            .iter()
+            .any(|l| l.starts_with("010C0D05") && l.len() == 9)
+    );
 }
 
 #[test]

@@ -434,7 +434,10 @@ mod expect_tests {
     #[test]
     fn an_unexpected_reception_in_progress_keeps_it_open() {
         let mut r = sent(&[0]);
-        r.on_frame(at(4), &frame(0x7E9, &[0x10, 0x0A, 0x41, 0x0D, 0x20, 1, 2, 3]));
+        r.on_frame(
+            at(4),
+            &frame(0x7E9, &[0x10, 0x0A, 0x41, 0x0D, 0x20, 1, 2, 3]),
+        );
         assert!(r.poll(at(4)).is_some(), "flow control to 7E1");
         r.on_frame(at(5), &frame(0x7E8, &[0x04, 0x41, 0x0C, 0x1A, 0xF8]));
         assert!(!r.is_finished());

@@ -114,12 +114,12 @@ impl Responders {
         if req.first() != Some(&0x01) || req.len() < 2 {
             return None;
         }
-        self.from_discovery(&req[1..])
+        self.by_discovery(&req[1..])
             .or_else(|| self.learned.get(req).cloned())
             .filter(|s| !s.is_empty())
     }
 
-    fn from_discovery(&self, pids: &[u8]) -> Option<BTreeSet<EcuId>> {
+    fn by_discovery(&self, pids: &[u8]) -> Option<BTreeSet<EcuId>> {
         if !self.ranges.values().any(|r| r.known & 1 != 0) {
             return None;
         }
@@ -185,7 +185,10 @@ mod tests {
             Some([ecu(0x7E8), ecu(0x7E9)].into())
         );
         assert_eq!(r.expected(&[0x01, 0x0C]), Some([ecu(0x7E8)].into()));
-        assert_eq!(r.expected(&[0x01, 0x0D]), Some([ecu(0x7E8), ecu(0x7E9)].into()));
+        assert_eq!(
+            r.expected(&[0x01, 0x0D]),
+            Some([ecu(0x7E8), ecu(0x7E9)].into())
+        );
         // PID 21 is in the engine's range 20; the transmission announced no range 20.
         assert_eq!(r.expected(&[0x01, 0x21]), Some([ecu(0x7E8)].into()));
         // Nobody has PID 02: no prediction.
