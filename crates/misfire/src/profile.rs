@@ -100,9 +100,34 @@ pub struct ProfileLearner<const N: usize> {
     seg_acc: [u64; N],
     peak_acc: [u64; N],
     speed_acc: u64,
-    spread_acc: u64,
+    /// Histogram of the absolute metric deviations (log scale, [`SPREAD_BINS`] bins).
+    spread_hist: [u16; SPREAD_BINS],
     spread_n: u32,
     profile: Option<Profile<N>>,
+}
+
+/// Bins of the spread histogram: four per octave from 1 ppm to 2^24 ppm.
+pub const SPREAD_BINS: usize = 96;
+
+/// The histogram bin of `x` ppm: four per octave.
+fn spread_bin(x: u32) -> usize {
+    if x < 4 {
+        return x as usize;
+    }
+    let l = x.ilog2();
+    let frac = (x >> (l - 2)) & 3;
+    ((4 * l + frac) as usize - 4).min(SPREAD_BINS - 1)
+}
+
+/// The middle of bin `k`, ppm.
+fn spread_bin_mid(k: usize) -> u32 {
+    if k < 4 {
+        return k as u32;
+    }
+    let k = k as u32 + 4;
+    let (l, frac) = (k / 4, k % 4);
+    // [2^l (1 + frac/4), 2^l (1 + (frac + 1)/4)): the middle is 2^l (1 + (2 frac + 1) / 8).
+    ((1u64 << l) * u64::from(8 + 2 * frac + 1) / 8).min(u64::from(u32::MAX)) as u32
 }
 
 impl<const N: usize> ProfileLearner<N> {
@@ -115,7 +140,7 @@ impl<const N: usize> ProfileLearner<N> {
             seg_acc: [0; N],
             peak_acc: [0; N],
             speed_acc: 0,
-            spread_acc: 0,
+            spread_hist: [0; SPREAD_BINS],
             spread_n: 0,
             profile: None,
         }
@@ -171,15 +196,33 @@ impl<const N: usize> ProfileLearner<N> {
 
     /// Feeds the absolute deviation of one event metric (ppm) measured with the corrections.
     /// Returns the finished profile after `cycles * cylinders` deviations.
+    ///
+    /// The spread is taken from the lower quartile of the deviations, as the mean absolute
+    /// deviation of a normal distribution with that quartile (`2.505 q25`): a run that is not
+    /// healthy (the spread of `obdkit misfire analyze` without a profile is learned on the run
+    /// itself) still gives the healthy spread while fewer than three quarters of its events are
+    /// misfires and their recoveries. A mean would take the misfires in: with a dead cylinder
+    /// the threshold rose above the misfires themselves, their recoveries were taken for a rough
+    /// road, and nine in ten events went unjudged.
     pub fn add_metric_deviation(&mut self, abs_dev_ppm: u32) -> Option<Profile<N>> {
         let mut p = self.profile?;
-        self.spread_acc += u64::from(abs_dev_ppm);
+        let b = spread_bin(abs_dev_ppm);
+        self.spread_hist[b] = self.spread_hist[b].saturating_add(1);
         self.spread_n += 1;
         if self.spread_n < self.cycles.saturating_mul(u32::from(self.cylinders)) {
             return None;
         }
-        p.metric_spread_ppm =
-            u32::try_from(self.spread_acc / u64::from(self.spread_n)).unwrap_or(u32::MAX);
+        let quarter = self.spread_n.div_ceil(4);
+        let mut seen = 0u32;
+        let mut q25 = 0;
+        for (k, &c) in self.spread_hist.iter().enumerate() {
+            seen += u32::from(c);
+            if seen >= quarter {
+                q25 = spread_bin_mid(k);
+                break;
+            }
+        }
+        p.metric_spread_ppm = (u64::from(q25) * 2505 / 1000).min(u64::from(u32::MAX)) as u32;
         Some(p)
     }
 }
@@ -222,11 +265,29 @@ mod tests {
         }
         assert!(p.is_plausible());
         assert_eq!(p.cycles, 10);
-        // The spread needs cycles * cylinders deviations.
-        for _ in 0..39 {
-            assert!(l.add_metric_deviation(100).is_none());
+        // The spread needs cycles * cylinders deviations; it is read from the lower quartile
+        // (2.505 q25, the mean absolute deviation of a normal law with that quartile), so a
+        // quarter of outliers does not move it.
+        for k in 0..39u32 {
+            let d = if k % 4 == 0 { 50_000 } else { 100 };
+            assert!(l.add_metric_deviation(d).is_none());
         }
-        assert_eq!(l.add_metric_deviation(140).unwrap().metric_spread_ppm, 101);
+        let spread = l.add_metric_deviation(100).unwrap().metric_spread_ppm;
+        assert!((230..=270).contains(&spread), "{spread}");
+    }
+
+    #[test]
+    fn spread_bins_cover_every_value_in_order() {
+        let mut last = 0;
+        for x in [0u32, 1, 3, 4, 5, 7, 8, 100, 1000, 65_535, 1 << 20, u32::MAX] {
+            let b = spread_bin(x);
+            assert!(b >= last && b < SPREAD_BINS, "{x} -> {b}");
+            last = b;
+        }
+        for x in [10u32, 100, 1000, 12_345] {
+            let mid = spread_bin_mid(spread_bin(x));
+            assert!(mid * 10 >= x * 8 && mid * 10 <= x * 12, "{x}: {mid}");
+        }
     }
 
     #[test]
