@@ -107,8 +107,9 @@ fn a_dead_cylinder_is_found_from_the_metadata_alone() {
     assert!(pi[2] > 0.9, "{pi:?}");
     assert!((pi.iter().sum::<f64>() - 1.0).abs() < 1e-9);
 
-    // The events file: one row per combustion of every analysed cycle, cylinder 3 judged
-    // misfiring, the others not, in time order.
+    // The events file: one row per combustion of every analysed cycle, in time order; the
+    // misfire column marks the counted misfires (cylinder 3's, as many as its count; the
+    // spread is learned over the first 200 cycles, so only the cycles after are judged).
     let text = std::fs::read_to_string(&events).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("tdc_time_us,cylinder,metric,misfire"));
@@ -127,7 +128,18 @@ fn a_dead_cylinder_is_found_from_the_metadata_alone() {
             flagged += 1;
         }
     }
-    assert!(flagged as u32 > cycles * 9 / 10);
+    let counts: Vec<u32> = field(&json, "misfire_counts")
+        .trim_matches(['[', ']'])
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let judged: Vec<u32> = field(&json, "judged_events")
+        .trim_matches(['[', ']'])
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(flagged as u32, counts[2], "{counts:?}");
+    assert!(counts[2] * 10 >= judged[2] * 9 && judged[2] > 50, "{counts:?} of {judged:?}");
 }
 
 #[test]

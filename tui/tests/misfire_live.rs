@@ -83,8 +83,8 @@ fn file_replayed_through_the_worker_names_cylinder_3_on_screen() {
     let l = lines(&app, 120, 40);
     capture("misfire-live-file", &l);
     let text = l.join("\n");
-    assert!(text.contains("cylinder 3: misfire likely"), "{text}");
-    assert!(!text.contains("cylinder 1: misfire likely"), "{text}");
+    assert!(text.contains("cylinder 3 misfires"), "{text}");
+    assert!(!text.contains("cylinder 1 misfires"), "{text}");
     assert!(text.contains("threshold 0.35"), "{text}");
     assert!(text.contains("Transition counts F"), "{text}");
     assert!(v.misfire_rate[2] > 0.05, "{:?}", v.misfire_rate);

@@ -371,7 +371,8 @@ fn misfire_screen_verdict_bars_matrix_chart() {
     assert_has(
         &l,
         &[
-            "cylinder 3: misfire likely, 0.65 (threshold 0.40)",
+            "cylinder 3 misfires in 31.0 % of its combustions (P0303).",
+            "(decided by: regulation)",
             "early warning: cylinder 3 CUSUM alarm at cycle 412",
             "engine cycles: 2000",
             "threshold 0.40",
@@ -396,7 +397,7 @@ fn misfire_screen_regulation_view_in_80x24() {
     assert_has(
         &l,
         &[
-            "cylinder 3: misfire likely, 0.65 (threshold 0.40)",
+            "cylinder 3 misfires in 31.0 % of its combustions (P0303).",
             "regulation: P0303 pending; MIL blinking; counting",
             "windows 50/200 and 500/1000 rev",
             "200 rev",
@@ -433,6 +434,15 @@ fn misfire_screen_healthy_and_unavailable() {
     let mut v = common::misfire();
     v.limiting_probability = vec![0.25, 0.26, 0.24, 0.25];
     v.warnings.clear();
+    v.verdict = Some(Box::new(obdkit::vehicle::VerdictView {
+        suspects: Vec::new(),
+        decided_by: "nothing".into(),
+        words: "no misfiring or weak cylinder found.".into(),
+    }));
+    app.apply(Event::Misfire(Ok(v.clone())));
+    assert_has(&lines(&app, 120, 36), &["no misfiring or weak cylinder found."]);
+    // A recording without the verdict (older format) shows the thesis's threshold rule.
+    v.verdict = None;
     app.apply(Event::Misfire(Ok(v)));
     assert_has(
         &lines(&app, 120, 36),

@@ -138,10 +138,10 @@ fn the_dongle_tap_with_its_cam_line_gives_the_misfire_screen_phase_and_cylinder_
     );
     // Cylinder 3 is named on screen, and only it.
     assert!(named(&v), "{v:?}");
-    assert!(text.contains("cylinder 3: misfire likely"), "{text}");
+    assert!(text.contains("cylinder 3 misfires"), "{text}");
     for c in [1, 2, 4] {
         assert!(
-            !text.contains(&format!("cylinder {c}: misfire likely")),
+            !text.contains(&format!("cylinder {c} misfires")),
             "{text}"
         );
     }
