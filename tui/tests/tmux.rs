@@ -208,14 +208,14 @@ fn sim_misfire_screen_names_cylinder_3() {
     t.keys(&["6"]);
     t.wait_all(&["source: simulated car's crank (misfire3)", "q quit"]);
     let s = t.wait_all_within(
-        &["cylinder 3: misfire likely", "(threshold 0.35)", "q quit"],
+        &["cylinder 3 misfires", "(decided by:", "q quit"],
         Duration::from_secs(300),
     );
     capture("tmux-sim-misfire", &s);
     for c in [
-        "cylinder 1: misfire",
-        "cylinder 2: misfire",
-        "cylinder 4: misfire",
+        "cylinder 1 misfires",
+        "cylinder 2 misfires",
+        "cylinder 4 misfires",
     ] {
         assert!(!s.contains(c), "{s}");
     }
@@ -257,7 +257,7 @@ fn replayed_session_fills_the_screens() {
     capture("tmux-replay-live", &s);
     t.keys(&["6"]);
     let s = t.wait_all(&[
-        "cylinder 3: misfire likely, 0.65 (threshold 0.40)",
+        "cylinder 3 misfires in 31.0 % of its combustions (P0303).",
         "Convergence",
         "q quit",
     ]);

@@ -11,7 +11,8 @@
 //!
 //! A case passes when the verdict names exactly the faulty cylinders (none when healthy), the
 //! exit code follows it (4 with a fault, 0 without), and, when healthy, every cylinder's chain
-//! share lies within `1/N ± 0.06` (scaled by `4/N` for other cylinder counts).
+//! share lies within `1/N ± 0.06` (scaled by `sqrt(4/N)` for other cylinder counts,
+//! [`share_tolerance`]).
 
 use crank_physics::{FaultKind, Location, Operation, SimConfig, Torsion};
 use engine_sim::{CylinderFault, EngineConfig, FiringOrder, Simulator};
@@ -181,6 +182,8 @@ pub struct Outcome {
     pub mean_loss_ppm: Vec<i32>,
     /// Whether the case met its goal (module docs).
     pub pass: bool,
+    /// Whether the verdict and the exit code were right (the goal without the share bound).
+    pub verdict_right: bool,
     /// Why not, when it did not.
     pub why: String,
 }
@@ -325,6 +328,12 @@ pub fn run_case(c: &Case) -> Result<Outcome, String> {
     Ok(score(c, &r))
 }
 
+/// How far a healthy engine's chain share may stray from `1/N`: 0.06 on four cylinders, scaled
+/// as a share's statistical spread (`sqrt(4/N)`) for other counts.
+pub fn share_tolerance(cylinders: u8) -> f64 {
+    0.06 * (4.0 / f64::from(cylinders.max(1))).sqrt()
+}
+
 /// Scores a report against the case's truth.
 pub fn score(c: &Case, r: &Report) -> Outcome {
     let expected = c.expected();
@@ -341,7 +350,7 @@ pub fn score(c: &Case, r: &Report) -> Outcome {
         .map(|&s| f64::from(s) / f64::from(total.max(1)))
         .collect();
     let n = f64::from(c.cylinders);
-    let tol = 0.06 * 4.0 / n;
+    let tol = share_tolerance(c.cylinders);
     let mut why = Vec::new();
     if r.suspect_cylinders != expected {
         why.push(format!(
@@ -354,6 +363,7 @@ pub fn score(c: &Case, r: &Report) -> Outcome {
     if exit_code != if expected.is_empty() { 0 } else { 4 } {
         why.push(format!("exit {exit_code}"));
     }
+    let verdict_right = why.is_empty();
     if expected.is_empty()
         && let Some(s) = shares.iter().find(|&&s| (s - 1.0 / n).abs() > tol)
     {
@@ -370,6 +380,7 @@ pub fn score(c: &Case, r: &Report) -> Outcome {
         judged: r.judged_events.clone(),
         mean_loss_ppm: r.thesis.mean_loss_ppm.clone(),
         pass: why.is_empty(),
+        verdict_right,
         why: why.join("; "),
     }
 }

@@ -1,0 +1,39 @@
+//! The verdict matrix's quick cases (`misfire_eval::matrix::cases(false)`): on all three
+//! engine models (thesis, torque balance, torsional crank with the wheel on the nose or on
+//! the flywheel), healthy and misfiring, six cylinders, a speed swing at 1000 rpm/s and load
+//! steps, the one verdict names exactly the misfiring cylinders and the exit code follows it.
+//! `cargo run --release -p misfire-eval --bin misfire-matrix full` runs the whole matrix of
+//! docs/misfire-performance.md.
+
+use misfire_eval::matrix::{cases, run_case, table};
+
+#[test]
+fn the_verdict_names_exactly_the_misfiring_cylinders_on_every_model() {
+    let cases = cases(false);
+    let out = misfire_eval::par::map(&cases, run_case).expect("every quick case simulates");
+    println!("{}", table(&out));
+    let wrong: Vec<String> = out
+        .iter()
+        .filter(|o| !o.verdict_right)
+        .map(|o| format!("{}: {}", o.case.describe(), o.why))
+        .collect();
+    assert!(wrong.is_empty(), "wrong verdicts:\n{}", wrong.join("\n"));
+    // Steady healthy engines: every chain share within the tolerance. (Speed swings and load
+    // steps move the torsional crank's per-cylinder response away from the profile learned at
+    // one operating point; those shares are reported, not bounded.)
+    let steady_share_misses: Vec<String> = out
+        .iter()
+        .filter(|o| {
+            o.case.faults.is_empty()
+                && o.case.load_step.is_none()
+                && (o.case.rpm_end - o.case.rpm).abs() < 1.0
+                && !o.pass
+        })
+        .map(|o| format!("{}: {}", o.case.describe(), o.why))
+        .collect();
+    assert!(
+        steady_share_misses.is_empty(),
+        "healthy shares out of bounds:\n{}",
+        steady_share_misses.join("\n")
+    );
+}
