@@ -188,18 +188,21 @@ fn j1979_6_5_clear_on_every_protocol() {
 }
 
 /// ISO 15765-4 §6.3.2: after a functional request the tester waits P2CAN (50 ms) after
-/// the last response; the simulated ECUs answer within 5-30 ms, so one 01 00 costs
-/// between 50 and 85 ms of bus time. K-line: P3min (55 ms) + request bytes with P4 + P2
-/// (25-35 ms) + two responses + P2max closing window.
+/// the last response; the simulated ECUs answer within 5-30 ms, so the first 01 00 costs
+/// between 50 and 85 ms of bus time. Once every ECU that answered it is known, a repeated
+/// request ends at the last expected answer (`obd_service::Responders`, as an ELM327's
+/// response count does): within the ECUs' 5-30 ms. K-line: P3min (55 ms) + request bytes
+/// with P4 + P2 (25-35 ms) + two responses + P2max closing window.
 #[test]
 fn iso15765_4_and_iso9141_request_timing_on_the_virtual_clock() {
     for p in Protocol::ALL {
         let mut t = open(p, Scenario::Healthy);
-        ask(&mut t, &[0x01, 0x00]); // includes the K-line init
+        let (_, first) = timed(&mut t, |t| ask(t, &[0x01, 0x00])); // with the K-line init
         let (_, d) = timed(&mut t, |t| ask(t, &[0x01, 0x00]));
         let ms = d.as_millis();
         if p.is_can() {
-            assert!((50..=85).contains(&ms), "{p}: {ms} ms");
+            assert!((50..=85).contains(&first.as_millis()), "{p}: first {first:?}");
+            assert!((5..=35).contains(&ms), "{p}: {ms} ms");
         } else {
             assert!((150..=400).contains(&ms), "{p}: {ms} ms");
         }
