@@ -20,7 +20,7 @@ use ecu_sim::{Protocol, Scenario};
     obdkit emulate --tcp 127.0.0.1:35001 --protocol iso9141 --scenario healthy\n  \
     obdkit --device elm327+tcp://127.0.0.1:35000 scan      talk to it from another terminal")]
 pub struct EmulateArgs {
-    /// Serve on a new pseudo-terminal and print its path
+    /// Serve on a new pseudo-terminal and print its path (Linux, macOS; elsewhere use --tcp)
     #[arg(long)]
     pub pty: bool,
     /// Serve on TCP at ADDR (default 127.0.0.1:35000)
@@ -53,6 +53,9 @@ pub struct EmulateArgs {
 pub enum EmulateError {
     /// Neither `--pty` nor `--tcp` was given (a usage error, exit code 2).
     NothingToServe,
+    /// `--pty` on an operating system without pseudo-terminals (Windows): a usage error,
+    /// exit code 2; `--tcp` serves the same dongle there.
+    NoPty,
     /// The pseudo-terminal or the TCP port could not be opened, or a server failed.
     Io(String),
 }
@@ -61,6 +64,10 @@ impl core::fmt::Display for EmulateError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             EmulateError::NothingToServe => f.write_str("give --pty, --tcp [ADDR] or both"),
+            EmulateError::NoPty => f.write_str(
+                "--pty needs pseudo-terminals, which this operating system does not have; \
+                 use --tcp [ADDR] (127.0.0.1:35000 by default) and connect to it as a WiFi adapter",
+            ),
             EmulateError::Io(w) => f.write_str(w),
         }
     }
@@ -73,6 +80,9 @@ impl std::error::Error for EmulateError {}
 pub fn run(args: &EmulateArgs) -> Result<(), EmulateError> {
     if !args.pty && args.tcp.is_none() {
         return Err(EmulateError::NothingToServe);
+    }
+    if args.pty && !cfg!(unix) {
+        return Err(EmulateError::NoPty);
     }
     let opts = DongleOptions {
         protocol: args.protocol,

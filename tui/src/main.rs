@@ -45,7 +45,8 @@ fn main() {
             Err(e) => {
                 eprintln!("obdkit emulate: {e}");
                 match e {
-                    obdkit::emulate_cli::EmulateError::NothingToServe => Exit::Usage.code(),
+                    obdkit::emulate_cli::EmulateError::NothingToServe
+                    | obdkit::emulate_cli::EmulateError::NoPty => Exit::Usage.code(),
                     _ => Exit::Vehicle.code(),
                 }
             }

@@ -40,6 +40,7 @@ pub fn run(
         }
     }
     let mut terminal = ratatui::try_init()?;
+    crate::interrupt::set_terminal_active(true);
     let result = (|| -> io::Result<()> {
         loop {
             for ev in worker.poll() {
@@ -70,6 +71,7 @@ pub fn run(
         }
     })();
     ratatui::restore();
+    crate::interrupt::set_terminal_active(false);
     worker.shutdown();
     result
 }

@@ -49,6 +49,9 @@ pub enum Request {
 }
 
 /// What the worker reports back.
+// A few events a frame go through the channel, so the Misfire view's size (larger on
+// Windows, whose paths and times are wider) is not worth a box on every other event.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum Event {
     /// The worker started a request (shown as the busy indicator).

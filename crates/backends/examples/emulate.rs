@@ -18,7 +18,7 @@ fn main() {
     if let Err(e) = emulate_cli::run(&cli.args) {
         eprintln!("obdkit emulate: {e}");
         std::process::exit(match e {
-            emulate_cli::EmulateError::NothingToServe => 2,
+            emulate_cli::EmulateError::NothingToServe | emulate_cli::EmulateError::NoPty => 2,
             emulate_cli::EmulateError::Io(_) => 1,
         });
     }

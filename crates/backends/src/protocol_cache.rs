@@ -4,11 +4,14 @@
 //! One small text file, one entry a line: `PORT<TAB>IDENTITY<TAB>PROTOCOL` (the port as given
 //! on the command line, the adapter's identity line such as `ELM327 v1.5`, the ELM327 protocol
 //! digit 1-C). At most [`MAX_ENTRIES`] entries, the newest last. The file lives at
-//! `$OBDKIT_PROTOCOL_CACHE` if set (an empty value turns the cache off), else
-//! `$XDG_CACHE_HOME/obdkit/protocols.tsv`, else `~/.cache/obdkit/protocols.tsv`. The cache
+//! `$OBDKIT_PROTOCOL_CACHE` if set (an empty value turns the cache off), else in the OS's
+//! cache directory ([`default_path`]): `%LOCALAPPDATA%\obdkit\protocols.tsv` on Windows,
+//! `~/Library/Caches/obdkit/protocols.tsv` on macOS, `$XDG_CACHE_HOME/obdkit/protocols.tsv`
+//! or `~/.cache/obdkit/protocols.tsv` elsewhere. The cache
 //! is a speed-up only: a file that cannot be read or written is ignored, a line that cannot
 //! be read is dropped.
 
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
 use elm327::Protocol;
@@ -58,20 +61,12 @@ impl ProtocolCache {
     }
 
     /// The cache where the environment puts it (see the module text); `None` when
-    /// `$OBDKIT_PROTOCOL_CACHE` is empty or no home directory is known.
+    /// `$OBDKIT_PROTOCOL_CACHE` is empty or no cache or home directory is known.
     pub fn from_env() -> Option<Self> {
         if let Some(p) = std::env::var_os(ENV) {
             return (!p.is_empty()).then(|| Self::at(p));
         }
-        let base = std::env::var_os("XDG_CACHE_HOME")
-            .filter(|p| !p.is_empty())
-            .map(PathBuf::from)
-            .or_else(|| {
-                std::env::var_os("HOME")
-                    .filter(|p| !p.is_empty())
-                    .map(|h| Path::new(&h).join(".cache"))
-            })?;
-        Some(Self::at(base.join("obdkit").join("protocols.tsv")))
+        default_path(std::env::consts::OS, |k| std::env::var_os(k)).map(Self::at)
     }
 
     /// The file.
@@ -128,9 +123,74 @@ impl ProtocolCache {
     }
 }
 
+/// The cache file's usual place on the OS `os` (a `std::env::consts::OS` value), `var`
+/// reading the environment: `%LOCALAPPDATA%\obdkit\protocols.tsv` on Windows (else under
+/// `%USERPROFILE%\AppData\Local`), `$HOME/Library/Caches/obdkit/protocols.tsv` on macOS,
+/// `$XDG_CACHE_HOME/obdkit/protocols.tsv` (else `$HOME/.cache/...`) on other systems.
+/// `None` when the variables it needs are unset or empty.
+pub fn default_path(os: &str, var: impl Fn(&str) -> Option<OsString>) -> Option<PathBuf> {
+    let get = |k: &str| var(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    let base = match os {
+        "windows" => get("LOCALAPPDATA")
+            .or_else(|| get("USERPROFILE").map(|h| h.join("AppData").join("Local")))?,
+        "macos" => get("HOME")?.join("Library").join("Caches"),
+        _ => get("XDG_CACHE_HOME").or_else(|| get("HOME").map(|h| h.join(".cache")))?,
+    };
+    Some(base.join("obdkit").join("protocols.tsv"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn env(pairs: &[(&str, &str)]) -> impl Fn(&str) -> Option<OsString> {
+        let pairs: Vec<(String, String)> = pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        move |k| {
+            pairs
+                .iter()
+                .find(|(n, _)| n == k)
+                .map(|(_, v)| OsString::from(v))
+        }
+    }
+
+    #[test]
+    fn each_os_has_its_cache_directory() {
+        let tail = |p: &Path| p.join("obdkit").join("protocols.tsv");
+        let win = r"C:\Users\m\AppData\Local";
+        assert_eq!(
+            default_path("windows", env(&[("LOCALAPPDATA", win), ("HOME", "/h")])),
+            Some(tail(Path::new(win)))
+        );
+        assert_eq!(
+            default_path("windows", env(&[("USERPROFILE", r"C:\Users\m")])),
+            Some(tail(
+                &Path::new(r"C:\Users\m").join("AppData").join("Local")
+            ))
+        );
+        assert_eq!(default_path("windows", env(&[("HOME", "/h")])), None);
+        assert_eq!(
+            default_path(
+                "macos",
+                env(&[("HOME", "/Users/m"), ("XDG_CACHE_HOME", "/x")])
+            ),
+            Some(tail(Path::new("/Users/m/Library/Caches")))
+        );
+        assert_eq!(
+            default_path(
+                "linux",
+                env(&[("HOME", "/home/m"), ("XDG_CACHE_HOME", "/x")])
+            ),
+            Some(tail(Path::new("/x")))
+        );
+        assert_eq!(
+            default_path("linux", env(&[("HOME", "/home/m"), ("XDG_CACHE_HOME", "")])),
+            Some(tail(Path::new("/home/m/.cache")))
+        );
+        assert_eq!(default_path("freebsd", env(&[])), None);
+    }
 
     fn temp(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("obdkit-cache-{}-{name}", std::process::id()));

@@ -2,6 +2,12 @@
 //! RFCOMM serial device (`/dev/rfcomm0`, bound with `rfcomm bind`: the same code as a USB
 //! port), and pseudo-terminals (the virtual dongle).
 //!
+//! Port names are the operating system's: `/dev/ttyUSB0`, `/dev/rfcomm0` on Linux;
+//! `/dev/cu.usbserial-1410` on macOS (the call-out device: its `/dev/tty.*` twin is the
+//! dial-in device meant for waiting on a modem's carrier); `COM3` or `\\.\COM12` on Windows
+//! (the `\\.\` form is how Windows names COM10 and above; serialport adds it when missing,
+//! so `COM12` works as well).
+//!
 //! Every read is bounded: a read returns within the port's poll timeout with data, or
 //! `Err(TimedOut)`; a port whose other end is gone (USB unplugged, pseudo-terminal master
 //! closed) reads as end of file (`Ok(0)`), which the drivers report as "disconnected".
@@ -48,11 +54,65 @@ impl core::fmt::Display for SerialError {
 impl std::error::Error for SerialError {}
 
 fn serial_error(path: &str, e: serialport::Error) -> SerialError {
+    let mut message = e.to_string();
+    if let Some(hint) = path_hint(path) {
+        message.push_str(" (");
+        message.push_str(&hint);
+        message.push(')');
+    }
     SerialError {
         path: path.to_string(),
         not_found: e.kind() == serialport::ErrorKind::NoDevice
             || matches!(e.kind(), serialport::ErrorKind::Io(ErrorKind::NotFound)),
-        message: e.to_string(),
+        message,
+    }
+}
+
+/// The number of a Windows COM port name: `COM3`, `com3` and `\\.\COM12` give 3 and 12;
+/// anything else (a Unix device path, `COM`, `COM0`) gives `None`.
+pub fn com_port_number(name: &str) -> Option<u32> {
+    let bare = name.strip_prefix(r"\\.\").unwrap_or(name);
+    let digits = bare.get(..3).filter(|p| p.eq_ignore_ascii_case("COM"))?;
+    let n: u32 = bare[digits.len()..].parse().ok()?;
+    (n > 0 && bare[3..].bytes().all(|b| b.is_ascii_digit())).then_some(n)
+}
+
+/// The macOS call-out device for a dial-in path: `/dev/tty.usbserial-1410` gives
+/// `/dev/cu.usbserial-1410`; other paths give `None`.
+pub fn callout_twin(path: &str) -> Option<String> {
+    path.strip_prefix("/dev/tty.")
+        .filter(|rest| !rest.is_empty())
+        .map(|rest| format!("/dev/cu.{rest}"))
+}
+
+/// Whether the Connect screen offers the port `name` on the OS `os` (a
+/// `std::env::consts::OS` value): on macOS each adapter appears twice and only the call-out
+/// device (`/dev/cu.*`) is offered, not its dial-in twin (`/dev/tty.*`).
+pub fn offered(os: &str, name: &str) -> bool {
+    !(os == "macos" && callout_twin(name).is_some())
+}
+
+/// A hint for a port name that is probably not what the user meant on this OS: a macOS
+/// dial-in device (`/dev/tty.*`, whose call-out twin `/dev/cu.*` is the one to use), a Unix
+/// path on Windows, a COM name elsewhere.
+pub fn path_hint(path: &str) -> Option<String> {
+    hint_for(std::env::consts::OS, path)
+}
+
+fn hint_for(os: &str, path: &str) -> Option<String> {
+    match os {
+        "macos" => callout_twin(path).map(|cu| {
+            format!("on macOS open the call-out device {cu}; {path} is its dial-in twin")
+        }),
+        "windows" if path.starts_with("/dev/") => Some(
+            "Windows names serial ports COM1, COM2, ...: see Device Manager, Ports (COM & LPT)"
+                .into(),
+        ),
+        "windows" => None,
+        _ if com_port_number(path).is_some() => Some(format!(
+            "{path} is a Windows port name; here serial ports are /dev/tty* devices"
+        )),
+        _ => None,
     }
 }
 
@@ -68,7 +128,7 @@ pub fn is_hangup(e: &io::Error) -> bool {
 }
 
 impl SerialStream {
-    /// Open `path` at `baud` 8N1, no flow control, with bounded reads.
+    /// Open `path` (see the module text for each OS's names) at `baud` 8N1, no flow control, with bounded reads.
     pub fn open(path: &str, baud: u32) -> Result<SerialStream, SerialError> {
         let port = serialport::new(path, baud)
             .data_bits(serialport::DataBits::Eight)
@@ -195,4 +255,58 @@ pub fn raise_baud_with<L: Read + Write, C: elm327::blocking::Clock>(
         }
     }
     Ok(current)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn com_port_names() {
+        assert_eq!(com_port_number("COM3"), Some(3));
+        assert_eq!(com_port_number("com7"), Some(7));
+        assert_eq!(com_port_number(r"\\.\COM12"), Some(12));
+        assert_eq!(com_port_number(r"\\.\com256"), Some(256));
+        for not in [
+            "COM",
+            "COM0",
+            "COM3x",
+            "COMx3",
+            "/dev/ttyUSB0",
+            "CO",
+            "",
+            r"\\.\",
+        ] {
+            assert_eq!(com_port_number(not), None, "{not}");
+        }
+    }
+
+    #[test]
+    fn macos_ports_are_call_out_devices() {
+        assert_eq!(
+            callout_twin("/dev/tty.usbserial-1410").as_deref(),
+            Some("/dev/cu.usbserial-1410")
+        );
+        assert_eq!(callout_twin("/dev/tty."), None);
+        assert_eq!(callout_twin("/dev/ttyUSB0"), None);
+        assert_eq!(callout_twin("/dev/cu.OBDII"), None);
+        assert!(!offered("macos", "/dev/tty.OBDII"));
+        assert!(offered("macos", "/dev/cu.OBDII"));
+        assert!(offered("linux", "/dev/ttyUSB0"));
+        let h = hint_for("macos", "/dev/tty.OBDII").unwrap();
+        assert!(h.contains("/dev/cu.OBDII"), "{h}");
+        assert_eq!(hint_for("macos", "/dev/cu.OBDII"), None);
+    }
+
+    #[test]
+    fn hints_for_the_other_os_names() {
+        assert!(
+            hint_for("windows", "/dev/ttyUSB0")
+                .unwrap()
+                .contains("COM1")
+        );
+        assert_eq!(hint_for("windows", "COM3"), None);
+        assert!(hint_for("linux", "COM3").unwrap().contains("Windows"));
+        assert_eq!(hint_for("linux", "/dev/ttyUSB0"), None);
+    }
 }

@@ -60,6 +60,9 @@ fn reply_that_never_ends_times_out() {
 
 #[test]
 fn pty_dongle_gone_is_disconnected() {
+    if common::skip_without_ptys("pty_dongle_gone_is_disconnected") {
+        return;
+    }
     let d = {
         let _g = PTY_LOCK.lock().unwrap();
         spawn_pty(DongleOptions::default()).unwrap()

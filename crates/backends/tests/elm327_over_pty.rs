@@ -13,6 +13,9 @@ use obd_wire::CanId;
 
 #[test]
 fn can29_session_over_pty_with_baud_search() {
+    if common::skip_without_ptys("can29_session_over_pty_with_baud_search") {
+        return;
+    }
     let d = {
         let _g = PTY_LOCK.lock().unwrap();
         spawn_pty(DongleOptions {
@@ -47,6 +50,9 @@ fn can29_session_over_pty_with_baud_search() {
 
 #[test]
 fn kwp_fast_session_over_pty() {
+    if common::skip_without_ptys("kwp_fast_session_over_pty") {
+        return;
+    }
     let d = {
         let _g = PTY_LOCK.lock().unwrap();
         spawn_pty(DongleOptions {

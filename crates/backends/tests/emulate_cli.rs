@@ -53,7 +53,14 @@ fn nothing_to_serve_is_a_usage_error() {
 fn serves_for_the_given_duration() {
     let _g = common::PTY_LOCK.lock().unwrap();
     let a = parse(&["--pty", "--tcp", "127.0.0.1:0", "--duration", "0.3"]).unwrap();
-    run(&a).unwrap();
+    if cfg!(unix) {
+        run(&a).unwrap();
+    } else {
+        // No pseudo-terminals: a usage error that names the way that works.
+        let e = run(&a).unwrap_err();
+        assert!(matches!(e, EmulateError::NoPty), "{e}");
+        assert!(e.to_string().contains("--tcp"), "{e}");
+    }
     // An address that cannot be bound is reported, not a panic.
     let busy = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = busy.local_addr().unwrap().to_string();

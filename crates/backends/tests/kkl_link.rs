@@ -15,11 +15,9 @@ use obd_service::{EcuId, Transport, TransportError};
 
 #[test]
 fn five_baud_address_0x33_is_bit_banged_with_200ms_bits() {
-    let (master, slave) = {
-        let _g = common::PTY_LOCK.lock().unwrap();
-        serialport::TTYPort::pair().unwrap()
+    let Some((master, slave, path)) = common::pty_pair("five_baud_address_0x33") else {
+        return;
     };
-    let path = serialport::SerialPort::name(&slave).unwrap();
     let link = KklLink::open(&path).unwrap();
     let mut t = KLineTransport::new(link, InitMode::FiveBaud);
     // Nobody answers on this pty: no sync byte.
@@ -50,7 +48,9 @@ fn five_baud_address_0x33_is_bit_banged_with_200ms_bits() {
 
 #[test]
 fn kwp_session_through_the_cable_removes_the_echo() {
-    let peer = common::kline_peer::spawn_kwp_fast();
+    let Some(peer) = common::kline_peer::spawn_kwp_fast() else {
+        return;
+    };
     let link = KklLink::open(&peer.path).unwrap();
     let mut t = connect(link, Some(Protocol::KwpFast)).unwrap();
     assert_eq!(t.framing(), obd_service::Framing::KLine);
@@ -70,11 +70,9 @@ fn kwp_session_through_the_cable_removes_the_echo() {
 
 #[test]
 fn kkl_refuses_a_can_protocol() {
-    let (master, slave) = {
-        let _g = common::PTY_LOCK.lock().unwrap();
-        serialport::TTYPort::pair().unwrap()
+    let Some((master, slave, path)) = common::pty_pair("kkl_refuses_a_can_protocol") else {
+        return;
     };
-    let path = serialport::SerialPort::name(&slave).unwrap();
     let link = KklLink::open(&path).unwrap();
     let e = connect(link, Some(Protocol::Can11_500)).err().unwrap();
     assert!(matches!(e, OpenError::Unsupported(_)), "{e:?}");

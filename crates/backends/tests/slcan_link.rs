@@ -14,7 +14,9 @@ use obd_wire::{CanFrame, CanId, Duration};
 
 #[test]
 fn link_exchanges_frames_with_the_simulated_bus() {
-    let peer = common::slcan_peer::spawn(Protocol::Can11_500);
+    let Some(peer) = common::slcan_peer::spawn(Protocol::Can11_500) else {
+        return;
+    };
     let port = SerialStream::open(&peer.path, 115_200).unwrap();
     let mut l = SlcanLink::open(port, 500_000).unwrap();
     assert_eq!(l.status().unwrap(), 0);
@@ -36,7 +38,9 @@ fn link_exchanges_frames_with_the_simulated_bus() {
 
 #[test]
 fn slcan_device_detects_29_bit_250k_and_reads_vin() {
-    let peer = common::slcan_peer::spawn(Protocol::Can29_250);
+    let Some(peer) = common::slcan_peer::spawn(Protocol::Can29_250) else {
+        return;
+    };
     let spec: DeviceSpec = format!("slcan:{}", peer.path).parse().unwrap();
     let mut t = open(&spec, &OpenOptions::default()).unwrap();
     let vin = t.request(&[0x09, 0x02]).unwrap();
@@ -52,11 +56,9 @@ fn slcan_device_detects_29_bit_250k_and_reads_vin() {
 #[test]
 fn no_adapter_on_the_port_is_a_typed_error() {
     // A pseudo-terminal with nobody on the other side: no SLCAN reply.
-    let (master, slave) = {
-        let _g = common::PTY_LOCK.lock().unwrap();
-        serialport::TTYPort::pair().unwrap()
+    let Some((master, slave, path)) = common::pty_pair("no_adapter_on_the_port") else {
+        return;
     };
-    let path = serialport::SerialPort::name(&slave).unwrap();
     let spec: DeviceSpec = format!("slcan:{path}").parse().unwrap();
     let e = open(&spec, &OpenOptions::default()).err().unwrap();
     assert!(

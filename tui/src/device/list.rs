@@ -1,6 +1,8 @@
 //! The devices the Connect screen offers: serial ports found on this machine
-//! (`serialport::available_ports`), plus the kinds that cannot be enumerated (TCP, SocketCAN,
-//! SLCAN, KKL) with their usual defaults, and the built-in simulator.
+//! (`serialport::available_ports`: `/dev/ttyUSB0` on Linux, `/dev/cu.*` on macOS, `COM3`
+//! on Windows, each with its USB product or Bluetooth kind where the OS tells it), plus the
+//! kinds that cannot be enumerated (TCP, SocketCAN on Linux, SLCAN, KKL) with their usual
+//! defaults, and the built-in simulator.
 
 use super::{DEFAULT_SIM_SCENARIO, DeviceSpec};
 
@@ -14,8 +16,12 @@ pub struct DeviceChoice {
 }
 
 /// SocketCAN interfaces on this machine (`/sys/class/net/*/type` = 280, ARPHRD_CAN), or
-/// `can0` when none is found (the usual name once a CAN adapter is set up).
+/// `can0` when none is found (the usual name once a CAN adapter is set up); none on other
+/// systems than Linux, which have no SocketCAN.
 pub fn socketcan_choices() -> Vec<DeviceChoice> {
+    if !cfg!(target_os = "linux") {
+        return Vec::new();
+    }
     let mut names: Vec<String> = std::fs::read_dir("/sys/class/net")
         .into_iter()
         .flatten()
@@ -36,6 +42,18 @@ pub fn socketcan_choices() -> Vec<DeviceChoice> {
         .collect()
 }
 
+/// The usual name of the first USB serial adapter of a kind on this OS, for the fixed
+/// entries: `acm` for CDC-ACM sticks (SLCAN), otherwise a USB-serial bridge (KKL).
+pub fn usual_serial_path(acm: bool) -> &'static str {
+    match (std::env::consts::OS, acm) {
+        ("windows", _) => "COM3",
+        ("macos", true) => "/dev/cu.usbmodem1",
+        ("macos", false) => "/dev/cu.usbserial",
+        (_, true) => "/dev/ttyACM0",
+        (_, false) => "/dev/ttyUSB0",
+    }
+}
+
 /// The fixed entries after the discovered ports: WiFi ELM327 default address, SocketCAN
 /// interfaces, SLCAN and KKL at their usual paths, the simulator (every kind is opened
 /// through `backends::device`).
@@ -50,16 +68,16 @@ pub fn fixed_choices() -> Vec<DeviceChoice> {
     out.extend(socketcan_choices());
     out.extend(vec![
         DeviceChoice {
-            label: "SLCAN USB-CAN stick (/dev/ttyACM0)".into(),
+            label: format!("SLCAN USB-CAN stick ({})", usual_serial_path(true)),
             spec: DeviceSpec::Slcan {
-                path: "/dev/ttyACM0".into(),
+                path: usual_serial_path(true).into(),
                 baud: None,
             },
         },
         DeviceChoice {
-            label: "K-line KKL cable (/dev/ttyUSB0)".into(),
+            label: format!("K-line KKL cable ({})", usual_serial_path(false)),
             spec: DeviceSpec::Kkl {
-                path: "/dev/ttyUSB0".into(),
+                path: usual_serial_path(false).into(),
             },
         },
         DeviceChoice {
@@ -82,40 +100,113 @@ pub fn all_choices() -> (Vec<DeviceChoice>, Option<String>) {
     (choices, note)
 }
 
+/// What the Connect screen says about one serial port: `USB serial COM3 (USB-SERIAL
+/// CH340)` with the USB product (or, without one, the manufacturer) where known; a product
+/// text that ends with the port's own name in brackets, as Windows' device names do, loses
+/// that ending.
+pub fn port_label(p: &serialport::SerialPortInfo) -> String {
+    match &p.port_type {
+        serialport::SerialPortType::UsbPort(u) => {
+            let what = u.product.as_deref().or(u.manufacturer.as_deref());
+            usb_label(&p.port_name, what)
+        }
+        serialport::SerialPortType::BluetoothPort => format!("Bluetooth serial {}", p.port_name),
+        _ => format!("Serial {}", p.port_name),
+    }
+}
+
+/// [`port_label`] of a USB port `name` whose product text is `product`.
+pub fn usb_label(name: &str, product: Option<&str>) -> String {
+    let own = format!("({name})");
+    match product
+        .map(|t| t.trim().strip_suffix(own.as_str()).unwrap_or(t).trim())
+        .filter(|t| !t.is_empty())
+    {
+        Some(t) => format!("USB serial {name} ({t})"),
+        None => format!("USB serial {name}"),
+    }
+}
+
+/// The order ports are listed in: Windows COM ports by number (COM3 before COM10), the
+/// others by name.
+pub fn port_order(a: &str, b: &str) -> std::cmp::Ordering {
+    use backends::serial::com_port_number as com;
+    match (com(a), com(b)) {
+        (Some(x), Some(y)) => x.cmp(&y),
+        _ => a.cmp(b),
+    }
+}
+
 /// Serial ports found on this machine, each offered as an ELM327 (the common case); SLCAN and
 /// KKL cables on the same port are chosen by typing the device string (`e` on the Connect
 /// screen). An enumeration error gives an empty list and the message.
 pub fn serial_choices() -> (Vec<DeviceChoice>, Option<String>) {
     match serialport::available_ports() {
-        Ok(ports) => (
-            ports
+        Ok(mut ports) => {
+            ports.retain(|p| backends::serial::offered(std::env::consts::OS, &p.port_name));
+            ports.sort_by(|a, b| port_order(&a.port_name, &b.port_name));
+            let choices = ports
                 .into_iter()
-                .map(|p| {
-                    let what = match &p.port_type {
-                        serialport::SerialPortType::UsbPort(u) => format!(
-                            "USB serial {}{}",
-                            p.port_name,
-                            u.product
-                                .as_deref()
-                                .map(|s| format!(" ({s})"))
-                                .unwrap_or_default()
-                        ),
-                        serialport::SerialPortType::BluetoothPort => {
-                            format!("Bluetooth serial {}", p.port_name)
-                        }
-                        _ => format!("Serial {}", p.port_name),
-                    };
-                    DeviceChoice {
-                        label: format!("ELM327 on {what}"),
-                        spec: DeviceSpec::Elm327Serial {
-                            path: p.port_name,
-                            baud: None,
-                        },
-                    }
+                .map(|p| DeviceChoice {
+                    label: format!("ELM327 on {}", port_label(&p)),
+                    spec: DeviceSpec::Elm327Serial {
+                        path: p.port_name,
+                        baud: None,
+                    },
                 })
-                .collect(),
-            None,
-        ),
+                .collect();
+            (choices, None)
+        }
         Err(e) => (Vec::new(), Some(format!("cannot list serial ports: {e}"))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn usb_labels_name_the_product_once() {
+        assert_eq!(
+            usb_label("COM3", Some("USB-SERIAL CH340 (COM3)")),
+            "USB serial COM3 (USB-SERIAL CH340)"
+        );
+        assert_eq!(
+            usb_label("/dev/ttyUSB0", Some("FT232R USB UART")),
+            "USB serial /dev/ttyUSB0 (FT232R USB UART)"
+        );
+        assert_eq!(usb_label("COM4", Some(" (COM4)")), "USB serial COM4");
+        assert_eq!(usb_label("COM4", None), "USB serial COM4");
+    }
+
+    #[test]
+    fn com_ports_sort_by_number() {
+        let mut v = vec!["COM10", "COM3", r"\\.\COM12", "COM1"];
+        v.sort_by(|a, b| port_order(a, b));
+        assert_eq!(v, vec!["COM1", "COM3", "COM10", r"\\.\COM12"]);
+        let mut v = vec!["/dev/ttyUSB1", "/dev/rfcomm0", "/dev/ttyUSB0"];
+        v.sort_by(|a, b| port_order(a, b));
+        assert_eq!(v, vec!["/dev/rfcomm0", "/dev/ttyUSB0", "/dev/ttyUSB1"]);
+    }
+
+    #[test]
+    fn fixed_choices_use_this_os_names() {
+        let c = fixed_choices();
+        let socketcan = c
+            .iter()
+            .any(|c| matches!(c.spec, DeviceSpec::SocketCan { .. }));
+        assert_eq!(socketcan, cfg!(target_os = "linux"));
+        let kkl = c
+            .iter()
+            .find_map(|c| match &c.spec {
+                DeviceSpec::Kkl { path } => Some(path.clone()),
+                _ => None,
+            })
+            .unwrap();
+        if cfg!(windows) {
+            assert_eq!(kkl, "COM3");
+        } else {
+            assert!(kkl.starts_with("/dev/"), "{kkl}");
+        }
     }
 }

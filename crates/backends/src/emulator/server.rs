@@ -7,10 +7,7 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::thread::JoinHandle;
 
-use serialport::SerialPort;
-
 use super::dongle::{Control, DongleOptions, VirtualDongle};
-use crate::serial::SerialStream;
 
 /// A running virtual dongle.
 pub struct DongleHandle {
@@ -60,7 +57,10 @@ impl Drop for DongleHandle {
 
 /// Serve a virtual dongle on a new pseudo-terminal; the handle's `endpoint` is the path
 /// a client opens (`/dev/pts/N`). The pseudo-terminal lives until the dongle stops.
+#[cfg(unix)]
 pub fn spawn_pty(opts: DongleOptions) -> io::Result<DongleHandle> {
+    use crate::serial::SerialStream;
+    use serialport::SerialPort;
     let (master, slave) = serialport::TTYPort::pair().map_err(io::Error::other)?;
     let path = slave
         .name()
@@ -86,6 +86,16 @@ pub fn spawn_pty(opts: DongleOptions) -> io::Result<DongleHandle> {
         control,
         thread: Some(thread),
     })
+}
+
+/// Pseudo-terminals exist only on Unix: elsewhere this fails with
+/// `ErrorKind::Unsupported`, naming TCP ([`spawn_tcp`]) as the way to serve the dongle.
+#[cfg(not(unix))]
+pub fn spawn_pty(_opts: DongleOptions) -> io::Result<DongleHandle> {
+    Err(io::Error::new(
+        io::ErrorKind::Unsupported,
+        "this operating system has no pseudo-terminals; serve the dongle on TCP (--tcp) instead",
+    ))
 }
 
 /// Serve a virtual dongle on TCP at `addr` (port 0: any free port; see the handle's

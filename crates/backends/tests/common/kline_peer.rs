@@ -36,20 +36,16 @@ impl Drop for KLinePeer {
     }
 }
 
-/// Start a peer for a KWP2000 fast-init car; returns once its ECU is awake.
-pub fn spawn_kwp_fast() -> KLinePeer {
-    let (master, slave) = {
-        let _g = super::PTY_LOCK.lock().unwrap();
-        serialport::TTYPort::pair().unwrap()
-    };
-    let path = serialport::SerialPort::name(&slave).unwrap();
+/// Start a peer (`None` where the OS has no pseudo-terminals: the test skips) for a KWP2000 fast-init car; returns once its ECU is awake.
+pub fn spawn_kwp_fast() -> Option<KLinePeer> {
+    let (master, slave, path) = super::pty_pair("kline_peer")?;
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
     let p = path.clone();
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
     let thread = std::thread::spawn(move || {
         let _keep = slave;
-        let mut io = SerialStream::from_port(Box::new(master), &p);
+        let mut io = SerialStream::from_port(master, &p);
         let _ = io.set_poll_timeout(std::time::Duration::from_micros(300));
         let v = SimVehicle::with_clock(
             Protocol::KwpFast,
@@ -98,9 +94,9 @@ pub fn spawn_kwp_fast() -> KLinePeer {
         Some(true),
         "peer could not wake its ECU"
     );
-    KLinePeer {
+    Some(KLinePeer {
         path,
         stop,
         thread: Some(thread),
-    }
+    })
 }

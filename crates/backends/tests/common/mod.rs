@@ -14,6 +14,38 @@ use std::time::Duration;
 /// this lock while they do.
 pub static PTY_LOCK: Mutex<()> = Mutex::new(());
 
+/// True (with the reason printed) where the OS has no pseudo-terminals: the calling test
+/// `test` then returns early as skipped.
+pub fn skip_without_ptys(test: &str) -> bool {
+    if cfg!(unix) {
+        return false;
+    }
+    eprintln!("SKIPPED {test}: this OS has no pseudo-terminals");
+    true
+}
+
+/// One end of a pseudo-terminal pair.
+pub type Port = Box<dyn serialport::SerialPort>;
+
+/// A new pseudo-terminal pair (master, slave) and the slave's path, made under
+/// [`PTY_LOCK`]; `None` (the reason printed) where the OS has none.
+pub fn pty_pair(test: &str) -> Option<(Port, Port, String)> {
+    if skip_without_ptys(test) {
+        return None;
+    }
+    #[cfg(unix)]
+    {
+        let (master, slave) = {
+            let _g = PTY_LOCK.lock().unwrap();
+            serialport::TTYPort::pair().unwrap()
+        };
+        let path = serialport::SerialPort::name(&slave).unwrap();
+        Some((Box::new(master), Box::new(slave), path))
+    }
+    #[cfg(not(unix))]
+    None
+}
+
 /// What the proxy does once the client has sent a line containing the trigger text.
 #[derive(Clone, Copy, Debug)]
 pub enum Misbehave {

@@ -29,19 +29,15 @@ impl Drop for SlcanPeer {
     }
 }
 
-/// Start a peer bridged to a car speaking `protocol`.
-pub fn spawn(protocol: Protocol) -> SlcanPeer {
-    let (master, slave) = {
-        let _g = super::PTY_LOCK.lock().unwrap();
-        serialport::TTYPort::pair().unwrap()
-    };
-    let path = serialport::SerialPort::name(&slave).unwrap();
+/// Start a peer (`None` where the OS has no pseudo-terminals: the test skips) bridged to a car speaking `protocol`.
+pub fn spawn(protocol: Protocol) -> Option<SlcanPeer> {
+    let (master, slave, path) = super::pty_pair("slcan_peer")?;
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
     let p = path.clone();
     let thread = std::thread::spawn(move || {
         let _keep = slave;
-        let mut io = SerialStream::from_port(Box::new(master), &p);
+        let mut io = SerialStream::from_port(master, &p);
         let _ = io.set_poll_timeout(std::time::Duration::from_millis(1));
         let v = SimVehicle::with_clock(protocol, Scenario::Healthy, 5, Arc::new(RealClock::new()));
         let (mut can, _k) = v.into_buses();
@@ -115,9 +111,9 @@ pub fn spawn(protocol: Protocol) -> SlcanPeer {
             }
         }
     });
-    SlcanPeer {
+    Some(SlcanPeer {
         path,
         stop,
         thread: Some(thread),
-    }
+    })
 }
