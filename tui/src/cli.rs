@@ -15,6 +15,7 @@ pub const AFTER_HELP: &str = concat!(
     "  obdkit --misfire-file run.csv               Misfire screen (6) from a tooth file at real speed\n",
     "  obdkit                                      terminal UI; pick the adapter on the Connect screen\n",
     "  obdkit --device elm327:/dev/ttyUSB0 scan    protocol, ECUs, VIN, MIL, DTC count\n",
+    "  obdkit --device elm327:COM3 scan            the same on Windows (COM10 and up also as \\\\.\\COM12)\n",
     "  obdkit dtc --pending --permanent --device elm327+tcp://192.168.0.10:35000\n",
     "  obdkit dtc --clear --yes --device socketcan:can0\n",
     "  obdkit live rpm coolant 0D --interval 200 --count 50 --json --sim\n",
@@ -24,9 +25,13 @@ pub const AFTER_HELP: &str = concat!(
     "  obdkit misfire analyze run.csv --cylinders 4 --wheel 36-1   misfire from a tooth file\n",
     "  obdkit --device elm327:/dev/ttyUSB0 --record visit.obdrec   record a session\n",
     "  obdkit --device replay:visit.obdrec                          look at it again later\n",
+    "  obdkit completions bash > ~/.local/share/bash-completion/completions/obdkit\n",
+    "  obdkit manpage > obdkit.1                   the manual page (man ./obdkit.1)\n",
     "\n",
     "Devices (--device):\n",
-    "  elm327:/dev/ttyUSB0[@38400]   ELM327 on USB / Bluetooth serial (baud searched if omitted)\n",
+    "  elm327:/dev/ttyUSB0[@38400]   ELM327 on USB / Bluetooth serial (baud searched if omitted);\n",
+    "                                macOS /dev/cu.usbserial-1410 (the cu. device, not tty.),\n",
+    "                                Windows COM3\n",
     "  elm327+tcp://HOST:PORT        ELM327 WiFi adapter\n",
     "  socketcan:can0                Linux SocketCAN interface\n",
     "  slcan:/dev/ttyACM0[@BAUD]     SLCAN (Lawicel) USB-CAN stick\n",
@@ -51,7 +56,7 @@ pub const AFTER_HELP: &str = concat!(
 ///
 /// Without a subcommand, opens the terminal UI.
 #[derive(Debug, Parser)]
-#[command(name = "obdkit", version, about, long_about = None, after_help = AFTER_HELP)]
+#[command(name = "obdkit", version = crate::install::VERSION, about, long_about = None, after_help = AFTER_HELP)]
 pub struct Cli {
     /// The adapter (see "Devices" below); headless commands need it unless --sim is given
     #[arg(long, global = true, value_name = "DEVICE")]
@@ -124,6 +129,10 @@ pub enum Command {
     Misfire(Box<crate::misfire_cli::MisfireArgs>),
     /// Run a virtual ELM327 dongle on the simulated car (pseudo-terminal and/or TCP)
     Emulate(crate::emulate_cli::EmulateArgs),
+    /// Print a shell completion script (bash, zsh, fish, powershell, elvish)
+    Completions(crate::install::CompletionsArgs),
+    /// Print the manual page obdkit(1) in roff (or write every page with --dir DIR)
+    Manpage(crate::install::ManpageArgs),
 }
 
 /// `obdkit dtc`.

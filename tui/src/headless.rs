@@ -124,6 +124,14 @@ fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>)
         // `obdkit emulate` is the device itself: the binary runs it through `emulate_cli::run`.
         return o.fail(Exit::Usage, "usage", "obdkit emulate runs without a device");
     }
+    if let Command::Completions(_) | Command::Manpage(_) = command {
+        // Generated from the command line alone: the binary runs them through `install`.
+        return o.fail(
+            Exit::Usage,
+            "usage",
+            "obdkit completions and manpage run without a device",
+        );
+    }
     if let Some(why) = cli.record_conflict() {
         return o.fail(Exit::Usage, "usage", &why);
     }
@@ -139,7 +147,10 @@ fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>)
         Err(e) => return o.fail(Exit::Vehicle, "device", &e.to_string()),
     };
     match command {
-        Command::Misfire(_) | Command::Emulate(_) => Exit::Usage,
+        Command::Misfire(_)
+        | Command::Emulate(_)
+        | Command::Completions(_)
+        | Command::Manpage(_) => Exit::Usage,
         Command::Scan => scan(o, vehicle.as_mut()),
         Command::Vin => match vehicle.overview() {
             Err(e) => o.vehicle_error(&e),

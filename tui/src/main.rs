@@ -51,6 +51,13 @@ fn main() {
                 }
             }
         },
+        Some(Command::Completions(args)) => install_output(obdkit::install::run_completions(
+            &args,
+            &mut std::io::stdout(),
+        )),
+        Some(Command::Manpage(args)) => {
+            install_output(obdkit::install::run_manpage(&args, &mut std::io::stdout()))
+        }
         Some(cmd) => {
             obdkit::device::elm327::set_progress_to_stderr(true);
             let mut open = obdkit::device::open::opener(cli.record.clone());
@@ -67,4 +74,16 @@ fn main() {
         }
     };
     std::process::exit(code);
+}
+
+/// The exit code of `obdkit completions` / `manpage`: 0, or 5 with the reason when the
+/// output could not be written.
+fn install_output(r: std::io::Result<()>) -> i32 {
+    match r {
+        Ok(()) => Exit::Ok.code(),
+        Err(e) => {
+            eprintln!("obdkit: {e}");
+            Exit::Output.code()
+        }
+    }
 }

@@ -3,7 +3,7 @@
 //!
 //! | spec | adapter | transport |
 //! |---|---|---|
-//! | `elm327:/dev/ttyUSB0[@38400]` | ELM327 on a serial port (USB, Bluetooth SPP `/dev/rfcomm0`); no `@BAUD`: baud search | [`crate::elm327_transport`] |
+//! | `elm327:/dev/ttyUSB0[@38400]` | ELM327 on a serial port (USB, Bluetooth SPP `/dev/rfcomm0`; `/dev/cu.*` on macOS; `COM3`, `\\.\COM12` on Windows); no `@BAUD`: baud search | [`crate::elm327_transport`] |
 //! | `elm327+tcp://HOST:PORT` | WiFi ELM327 (`192.168.0.10:35000`), the virtual dongle | [`crate::elm327_transport`] |
 //! | `socketcan:can0` | Linux SocketCAN interface (bit rate set with `ip link`) | ISO-TP over [`crate::socketcan_link`] |
 //! | `slcan:/dev/ttyACM0[@BAUD]` | Lawicel SLCAN USB-CAN stick (CANable, USBtin); `@BAUD` is the serial rate | ISO-TP over [`crate::slcan`] |
@@ -319,6 +319,41 @@ mod tests {
         );
         assert_eq!(p("elm327"), Err(SpecError::MissingTarget("elm327")));
         assert_eq!(p("elm327:@9600"), Err(SpecError::MissingTarget("elm327")));
+    }
+
+    #[test]
+    fn windows_com_ports() {
+        assert_eq!(
+            p("elm327:COM3"),
+            Ok(DeviceSpec::Elm327Serial {
+                path: "COM3".into(),
+                baud: None
+            })
+        );
+        assert_eq!(
+            p(r"elm327:\\.\COM12@38400"),
+            Ok(DeviceSpec::Elm327Serial {
+                path: r"\\.\COM12".into(),
+                baud: Some(38_400)
+            })
+        );
+        assert_eq!(
+            p("slcan:COM4@115200"),
+            Ok(DeviceSpec::Slcan {
+                path: "COM4".into(),
+                baud: Some(115_200)
+            })
+        );
+        assert_eq!(
+            p("kkl:com5"),
+            Ok(DeviceSpec::Kkl {
+                path: "com5".into()
+            })
+        );
+        for s in ["elm327:COM3", r"elm327:\\.\COM12@38400", "kkl:COM5"] {
+            assert_eq!(p(s).unwrap().to_string(), s);
+        }
+        assert_eq!(crate::serial::com_port_number(r"\\.\COM12"), Some(12));
     }
 
     #[test]
