@@ -85,7 +85,7 @@ fn missing_device_exits_1_with_the_reason() {
     let (code, _, err) = bin(&["scan", "--device", "socketcan:obdkit-no-can"]);
     assert_eq!(code, 1);
     assert!(
-        err.contains("socketcan:obdkit-no-can") && err.contains("not found"),
+        err.contains("socketcan:obdkit-no-can") && err.contains(socketcan_missing()),
         "{err}"
     );
     // --json before or after the subcommand gives the same JSON error object.
@@ -335,4 +335,14 @@ fn sim_protocol_flag_opens_the_simulated_car_on_that_protocol() {
         "{out}"
     );
     assert!(out.contains("VIN       1"), "{out}");
+}
+
+/// What opening a SocketCAN interface that does not exist says: "not found" on Linux, and
+/// that SocketCAN is Linux's elsewhere.
+fn socketcan_missing() -> &'static str {
+    if cfg!(target_os = "linux") {
+        "not found"
+    } else {
+        "Linux only"
+    }
 }

@@ -66,6 +66,19 @@ fn head_2(args: &[&str]) -> (Vec<String>, i32, String) {
     (lines, code, err)
 }
 
+/// True (the reason printed) when `test` cannot run here because `needs` is missing.
+fn skip_without(ok: bool, test: &str, needs: &str) -> bool {
+    if !ok {
+        eprintln!("SKIPPED {test}: needs {needs}, which this OS does not have");
+    }
+    !ok
+}
+
+/// Whether this OS has `/dev/full` (Linux, FreeBSD; not macOS or Windows).
+fn have_dev_full() -> bool {
+    std::path::Path::new("/dev/full").exists()
+}
+
 /// Run `args` with stdout on `/dev/full` (every write fails with ENOSPC).
 fn to_dev_full(args: &[&str]) -> (i32, String) {
     let full = std::fs::OpenOptions::new()
@@ -112,6 +125,13 @@ fn live_stops_with_exit_5_when_the_reader_closes_the_pipe() {
 
 #[test]
 fn every_command_fails_with_exit_5_on_a_full_disk_or_a_closed_pipe() {
+    if skip_without(
+        have_dev_full(),
+        "every_command_fails_with_exit_5_on_a_full_disk_or_a_closed_pipe",
+        "/dev/full",
+    ) {
+        return;
+    }
     for args in [
         &[
             "live",
@@ -152,6 +172,13 @@ fn every_command_fails_with_exit_5_on_a_full_disk_or_a_closed_pipe() {
 
 #[test]
 fn misfire_analyze_fails_with_exit_5_on_a_full_disk() {
+    if skip_without(
+        have_dev_full(),
+        "misfire_analyze_fails_with_exit_5_on_a_full_disk",
+        "/dev/full",
+    ) {
+        return;
+    }
     let file = common::misfire3_file("analyze-full");
     let f = file.to_str().unwrap();
     for args in [
@@ -169,6 +196,13 @@ fn misfire_analyze_fails_with_exit_5_on_a_full_disk() {
 
 #[test]
 fn ctrl_c_ends_live_with_exit_130_and_whole_rows() {
+    if skip_without(
+        cfg!(unix),
+        "ctrl_c_ends_live_with_exit_130_and_whole_rows",
+        "kill -INT",
+    ) {
+        return;
+    }
     let mut child = obdkit()
         .args(["live", "rpm", "--sim", "--csv", "--interval", "20"])
         .stdout(Stdio::piped())

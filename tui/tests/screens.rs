@@ -73,18 +73,26 @@ fn connect_screen_idle() {
         l[0],
         " 1 Connect | 2 Overview | 3 Trouble codes | 4 Live data | 5 Mode 06 | 6 Misfire"
     );
-    assert_has(
-        &l,
-        &[
-            "> WiFi ELM327 (TCP 192.168.0.10:35000)",
-            "SocketCAN can0",
-            "SLCAN USB-CAN stick (/dev/ttyACM0)",
-            "K-line KKL cable (/dev/ttyUSB0)",
-            "Built-in simulator (misfire3",
-            "Choose the adapter and press Enter.",
-            " not connected  ? help  q quit",
-        ],
+    let slcan = format!(
+        "SLCAN USB-CAN stick ({})",
+        obdkit::device::list::usual_serial_path(true)
     );
+    let kkl = format!(
+        "K-line KKL cable ({})",
+        obdkit::device::list::usual_serial_path(false)
+    );
+    let mut want = vec![
+        "> WiFi ELM327 (TCP 192.168.0.10:35000)",
+        slcan.as_str(),
+        kkl.as_str(),
+        "Built-in simulator (misfire3",
+        "Choose the adapter and press Enter.",
+        " not connected  ? help  q quit",
+    ];
+    if cfg!(target_os = "linux") {
+        want.push("SocketCAN can0");
+    }
+    assert_has(&l, &want);
 }
 
 #[test]

@@ -70,7 +70,7 @@ fn missing_device_fails_with_the_reason() {
         unreachable!()
     };
     assert!(
-        m.contains("socketcan:obdkit-no-can") && m.contains("not found"),
+        m.contains("socketcan:obdkit-no-can") && m.contains(socketcan_missing()),
         "{m}"
     );
     // Requests before a connection are answered, not ignored.
@@ -234,4 +234,14 @@ fn device_crank_as_misfire_source_needs_a_connected_simulator() {
     let e = got.expect("no answer").unwrap_err();
     assert!(e.contains("not connected"), "{e}");
     w.shutdown();
+}
+
+/// What opening a SocketCAN interface that does not exist says: "not found" on Linux, and
+/// that SocketCAN is Linux's elsewhere.
+fn socketcan_missing() -> &'static str {
+    if cfg!(target_os = "linux") {
+        "not found"
+    } else {
+        "Linux only"
+    }
 }

@@ -1,15 +1,25 @@
 //! SocketCAN: frame conversion both ways, and the link on a real interface where the
 //! kernel has one. This machine's kernel has no CAN (no vcan, `AF_CAN` refused): the
 //! interface tests detect that and print that they skipped; the open path is still
-//! checked to fail with a typed error.
-#![cfg(target_os = "linux")]
+//! checked to fail with a typed error. Other systems than Linux have no SocketCAN: there the
+//! link tests say they skipped and the open path must say "Linux only".
 
+#[cfg(target_os = "linux")]
 use backends::can_link::{CanLink, LinkError};
 use backends::device::{DeviceSpec, OpenOptions, open};
 use backends::open_error::OpenError;
+#[cfg(target_os = "linux")]
 use backends::socketcan_link::{SocketCanLink, from_socketcan, to_socketcan};
+#[cfg(target_os = "linux")]
 use obd_wire::{CanFrame, CanId, Duration};
 
+#[cfg(not(target_os = "linux"))]
+#[test]
+fn socketcan_link_tests_need_linux() {
+    eprintln!("SKIPPED: SocketCAN exists on Linux only; the link tests cannot run here");
+}
+
+#[cfg(target_os = "linux")]
 #[test]
 fn frames_convert_both_ways() {
     for f in [
@@ -22,11 +32,13 @@ fn frames_convert_both_ways() {
     }
 }
 
+#[cfg(target_os = "linux")]
 /// `vcan0` if the kernel has CAN and the interface exists; otherwise why not.
 fn vcan() -> Result<SocketCanLink, LinkError> {
     SocketCanLink::open("vcan0")
 }
 
+#[cfg(target_os = "linux")]
 #[test]
 fn link_on_vcan0_or_skip() {
     match vcan() {
@@ -45,6 +57,9 @@ fn link_on_vcan0_or_skip() {
 fn open_without_can_is_a_typed_error() {
     let spec: DeviceSpec = "socketcan:obdkit-nocan0".parse().unwrap();
     match open(&spec, &OpenOptions::default()) {
+        Err(OpenError::Unsupported(w)) if !cfg!(target_os = "linux") => {
+            assert!(w.contains("Linux only"), "{w}");
+        }
         Err(OpenError::Unsupported(w)) => eprintln!("SKIPPED (kernel has no CAN): {w}"),
         Err(OpenError::NotFound(w)) => eprintln!("no such interface, as expected: {w}"),
         Err(other) => panic!("unexpected error {other:?}"),
