@@ -45,11 +45,19 @@ fn main() {
             Err(e) => {
                 eprintln!("obdkit emulate: {e}");
                 match e {
-                    obdkit::emulate_cli::EmulateError::NothingToServe => Exit::Usage.code(),
+                    obdkit::emulate_cli::EmulateError::NothingToServe
+                    | obdkit::emulate_cli::EmulateError::NoPty => Exit::Usage.code(),
                     _ => Exit::Vehicle.code(),
                 }
             }
         },
+        Some(Command::Completions(args)) => install_output(obdkit::install::run_completions(
+            &args,
+            &mut std::io::stdout(),
+        )),
+        Some(Command::Manpage(args)) => {
+            install_output(obdkit::install::run_manpage(&args, &mut std::io::stdout()))
+        }
         Some(cmd) => {
             obdkit::device::elm327::set_progress_to_stderr(true);
             let mut open = obdkit::device::open::opener(cli.record.clone());
@@ -66,4 +74,16 @@ fn main() {
         }
     };
     std::process::exit(code);
+}
+
+/// The exit code of `obdkit completions` / `manpage`: 0, or 5 with the reason when the
+/// output could not be written.
+fn install_output(r: std::io::Result<()>) -> i32 {
+    match r {
+        Ok(()) => Exit::Ok.code(),
+        Err(e) => {
+            eprintln!("obdkit: {e}");
+            Exit::Output.code()
+        }
+    }
 }

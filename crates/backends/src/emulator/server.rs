@@ -9,12 +9,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
-use serialport::SerialPort;
-
 use super::dongle::{BUSY_WAIT, Control, DongleOptions, IDLE_WAIT, Session, VirtualDongle};
 use super::link::DongleLink;
 use super::sim_bus::SimBus;
-use crate::serial::SerialStream;
 
 /// A running virtual dongle.
 pub struct DongleHandle {
@@ -64,7 +61,10 @@ impl Drop for DongleHandle {
 
 /// Serve a virtual dongle on a new pseudo-terminal; the handle's `endpoint` is the path
 /// a client opens (`/dev/pts/N`). The pseudo-terminal lives until the dongle stops.
+#[cfg(unix)]
 pub fn spawn_pty(opts: DongleOptions) -> io::Result<DongleHandle> {
+    use crate::serial::SerialStream;
+    use serialport::SerialPort;
     let (master, slave) = serialport::TTYPort::pair().map_err(io::Error::other)?;
     let path = slave
         .name()
@@ -113,6 +113,16 @@ impl Default for TcpOptions {
             max_clients: 8,
         }
     }
+}
+
+/// Pseudo-terminals exist only on Unix: elsewhere this fails with
+/// `ErrorKind::Unsupported`, naming TCP ([`spawn_tcp`]) as the way to serve the dongle.
+#[cfg(not(unix))]
+pub fn spawn_pty(_opts: DongleOptions) -> io::Result<DongleHandle> {
+    Err(io::Error::new(
+        io::ErrorKind::Unsupported,
+        "this operating system has no pseudo-terminals; serve the dongle on TCP (--tcp) instead",
+    ))
 }
 
 /// Serve a virtual dongle on TCP at `addr` (port 0: any free port; see the handle's
