@@ -146,7 +146,7 @@ impl Case {
                 .join(" + ")
         };
         format!(
-            "{} | {} cyl {} | {speed} load {:.1} | tooth {:.2} deg, ccv {:.0} %, timer {} us, tdc {:.0} | {faults}",
+            "{}; {} cyl {}; {speed} load {:.1}; tooth {:.2} deg, ccv {:.0} %, timer {} us, tdc {:.0}; {faults}",
             self.model.name(),
             self.cylinders,
             self.wheel,
