@@ -149,6 +149,21 @@ fn bad_flags_give_a_clear_error_not_a_panic() {
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("--firing-order"));
+    // The cylinder counts `misfire analyze` takes, and no others.
+    for n in ["0", "13"] {
+        let r = obdkit()
+            .args(["misfire", "simulate", "--cylinders", n])
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(r.status.code(), Some(2), "--cylinders {n}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            err.contains("the monitor handles 1 to 12 cylinders"),
+            "{err}"
+        );
+    }
     let r = obdkit()
         .args(["misfire", "simulate", "--wheel", "36+5"])
         .arg("-o")

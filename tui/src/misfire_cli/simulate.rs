@@ -117,6 +117,14 @@ fn cyl_value(s: &str, what: &str, n: u8) -> anyhow::Result<(u8, f64)> {
 
 /// Builds the simulator configuration from the flags.
 pub fn config(a: &SimulateArgs) -> anyhow::Result<EngineConfig> {
+    // The same range `misfire analyze` takes: a file written here can always be analysed.
+    if !(1..=misfire::MAX_CYLINDERS as u8).contains(&a.cylinders) {
+        bail!(
+            "--cylinders {}: the monitor handles 1 to {} cylinders",
+            a.cylinders,
+            misfire::MAX_CYLINDERS
+        );
+    }
     let order = match &a.firing_order {
         Some(s) => FiringOrder::parse(s).map_err(|e| anyhow::anyhow!("--firing-order {s}: {e}"))?,
         None => FiringOrder::common(a.cylinders)
