@@ -322,16 +322,19 @@ fn headless_commands_on_the_simulated_car() {
     assert_eq!(code, 0, "{err}");
 }
 
-/// `--sim-protocol` reaches the simulated car: `obdkit scan --sim --sim-protocol kwp-fast`
-/// through the product's opener talks ISO 14230-4 (fast init) to it.
+/// `--sim-protocol` reaches the simulated car: `obdkit scan --sim --sim-protocol can29-250`
+/// through the product's opener talks ISO 15765-4 with 29-bit identifiers at 250 kbit/s to
+/// it. (A K-line protocol on the real-time clock missed its P2 windows when this binary's
+/// tests ran beside the others on two cores; the K-line protocols are checked on the virtual
+/// clock in protocol-tests and through the TUI in the tmux tests.)
 #[test]
 fn sim_protocol_flag_opens_the_simulated_car_on_that_protocol() {
     let _turn = real_time_turn();
     let mut open = obdkit::device::open::opener(None);
-    let (code, out, err) = run_with(&["scan", "--sim", "--sim-protocol", "kwp-fast"], &mut open);
+    let (code, out, err) = run_with(&["scan", "--sim", "--sim-protocol", "can29-250"], &mut open);
     assert_eq!(code, Exit::Ok, "{out}{err}");
     assert!(
-        out.contains("protocol  ISO 14230-4 KWP FAST (simulated)"),
+        out.contains("protocol  ISO 15765-4 CAN 29/250 (simulated)"),
         "{out}"
     );
     assert!(out.contains("VIN       1"), "{out}");
