@@ -14,7 +14,7 @@
 //! | 05 O2 monitoring | [`request::o2_monitoring`] | [`o2::o2_result`] |
 //! | 06 monitor results | [`request::on_board_monitoring`] | [`mode06::can_results`], [`mode06::kline_result`] |
 //! | 08 control | [`request::control`] | [`clear::check_control_response`] |
-//! | 09 vehicle info | [`request::vehicle_info`] | [`vehinfo`] |
+//! | 09 vehicle info | [`request::vehicle_info`] | [`vehinfo`]; offline VIN decoding in [`vin`] |
 //!
 //! The `std` feature (default) adds the [`Transport`] trait every backend implements, the
 //! [`Client`] that drives it, user DTC description files and serde `Serialize` on the
@@ -59,6 +59,8 @@ pub mod error;
 pub mod framing;
 #[doc(hidden)]
 pub mod fuzzing;
+#[cfg(feature = "std")]
+pub mod inspection;
 pub mod mode06;
 pub mod monitor;
 pub mod nrc;
@@ -69,6 +71,7 @@ pub mod scaling;
 pub mod sid;
 pub mod unit;
 pub mod vehinfo;
+pub mod vin;
 
 #[cfg(feature = "std")]
 pub mod client;

@@ -56,6 +56,44 @@ pub enum Monitor {
 }
 
 impl Monitor {
+    /// Every monitor, in PID 01 bit order (spark layout, then the compression-only ones).
+    pub const ALL: [Monitor; 16] = [
+        Monitor::Misfire,
+        Monitor::FuelSystem,
+        Monitor::Components,
+        Monitor::Catalyst,
+        Monitor::HeatedCatalyst,
+        Monitor::EvapSystem,
+        Monitor::SecondaryAir,
+        Monitor::AcRefrigerant,
+        Monitor::O2Sensor,
+        Monitor::O2SensorHeater,
+        Monitor::EgrVvt,
+        Monitor::NmhcCatalyst,
+        Monitor::NoxAftertreatment,
+        Monitor::BoostPressure,
+        Monitor::ExhaustGasSensor,
+        Monitor::PmFilter,
+    ];
+
+    /// The monitor whose [`Monitor::name`] this is.
+    pub fn from_name(name: &str) -> Option<Monitor> {
+        Monitor::ALL
+            .into_iter()
+            .find(|m| m.name().eq_ignore_ascii_case(name))
+    }
+
+    /// True for the three monitors PID 01 byte B reports (misfire, fuel system,
+    /// comprehensive components), which run continuously while the engine runs; the
+    /// others run once per drive cycle when their enable conditions are met. Inspection rules
+    /// (40 CFR 85.2222) allow a number of the latter not to be ready.
+    pub const fn is_continuous(self) -> bool {
+        matches!(
+            self,
+            Monitor::Misfire | Monitor::FuelSystem | Monitor::Components
+        )
+    }
+
     /// A short English name.
     pub const fn name(self) -> &'static str {
         match self {

@@ -134,26 +134,10 @@ impl Vin {
         core::str::from_utf8(&self.0).unwrap_or("")
     }
 
-    /// True if character 9 is the North American check digit of the other 16 (49 CFR 565).
-    /// VINs from elsewhere need not satisfy it.
+    /// True if character 9 is the North American check digit of the other 16 (49 CFR 565.15;
+    /// [`crate::vin`] decodes the rest). VINs from elsewhere need not satisfy it.
     pub fn check_digit_ok(&self) -> bool {
-        const WEIGHTS: [u32; 17] = [8, 7, 6, 5, 4, 3, 2, 10, 0, 9, 8, 7, 6, 5, 4, 3, 2];
-        let value = |c: u8| -> u32 {
-            match c {
-                b'0'..=b'9' => u32::from(c - b'0'),
-                b'A'..=b'H' => u32::from(c - b'A') + 1,
-                b'J'..=b'N' => u32::from(c - b'J') + 1,
-                b'P' => 7,
-                b'R'..=b'Z' => u32::from(c - b'R') + 9,
-                _ => 0,
-            }
-        };
-        let sum: u32 = self.0.iter().zip(WEIGHTS).map(|(&c, w)| value(c) * w).sum();
-        let check = match sum % 11 {
-            10 => b'X',
-            d => b'0' + d as u8,
-        };
-        self.0[8] == check
+        crate::vin::check_digit(&self.0) == Some(self.0[8])
     }
 }
 
