@@ -201,7 +201,10 @@ fn iso15765_4_and_iso9141_request_timing_on_the_virtual_clock() {
         let (_, d) = timed(&mut t, |t| ask(t, &[0x01, 0x00]));
         let ms = d.as_millis();
         if p.is_can() {
-            assert!((50..=85).contains(&first.as_millis()), "{p}: first {first:?}");
+            assert!(
+                (50..=85).contains(&first.as_millis()),
+                "{p}: first {first:?}"
+            );
             assert!((5..=35).contains(&ms), "{p}: {ms} ms");
         } else {
             assert!((150..=400).contains(&ms), "{p}: {ms} ms");

@@ -114,8 +114,11 @@ pub enum Command {
     Dtc(DtcArgs),
     /// Print live values of service 01 PIDs
     Live(LiveArgs),
-    /// Print the vehicle identification number
+    /// Print the vehicle identification number, decoded offline: manufacturer and country
+    /// (ISO 3780 WMI), model year and check digit (49 CFR 565.15)
     Vin,
+    /// Would the car pass an OBD emissions inspection, and why (exit 0 pass, 4 would fail)
+    Inspect(InspectArgs),
     /// Print service 06 on-board monitor results (min / max, pass / fail)
     Mode06,
     /// Print the freeze frames (service 02)
@@ -124,6 +127,17 @@ pub enum Command {
     Misfire(Box<crate::misfire_cli::MisfireArgs>),
     /// Run a virtual ELM327 dongle on the simulated car (pseudo-terminal and/or TCP)
     Emulate(crate::emulate_cli::EmulateArgs),
+}
+
+/// `obdkit inspect`.
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// A rules file (JSON) for an inspection programme other than the US EPA default (40 CFR
+    /// 85.2207 / 85.2222): name, first_model_year, mil_on_fails, stored_codes_fail,
+    /// count_continuous, accept_this_drive_cycle, spark and compression bands of
+    /// {from, to, max_not_ready}
+    #[arg(long, value_name = "FILE")]
+    pub rules: Option<std::path::PathBuf>,
 }
 
 /// `obdkit dtc`.

@@ -11,8 +11,11 @@ pub enum Exit {
     Usage = 2,
     /// 3: refused for the car's safety (e.g. `dtc --clear` without `--yes`).
     Refused = 3,
+    /// 4: a check found a fault: `obdkit inspect` says the car would fail (also `obdkit
+    /// misfire analyze`'s "a cylinder is flagged").
+    Fault = 4,
     /// 5: the output could not be written (a closed pipe, a full disk): the command stopped
-    /// at the first failed write. (4 is `obdkit misfire analyze`'s "a cylinder is flagged".)
+    /// at the first failed write.
     Output = 5,
     /// 130: interrupted by Ctrl-C (SIGINT), the shell convention 128 + signal 2.
     Interrupted = 130,
@@ -31,6 +34,6 @@ pub const EXIT_CODES_HELP: &str = "Exit codes:
   1  vehicle or adapter error (no answer, car off, cable wrong, device not supported)
   2  usage error (bad option, bad device string, unknown PID)
   3  refused for safety (e.g. clearing codes without --yes)
-  4  obdkit misfire analyze: a cylinder is flagged
+  4  obdkit inspect: the car would fail; obdkit misfire analyze: a cylinder is flagged
   5  the output could not be written (closed pipe, disk full)
   130  interrupted (Ctrl-C)";

@@ -1,4 +1,4 @@
-//! The headless commands (`scan`, `dtc`, `live`, `vin`, `mode06`, `freeze`) for scripts and
+//! The headless commands (`scan`, `dtc`, `live`, `vin`, `inspect`, `mode06`, `freeze`) for scripts and
 //! workshop logs: text for people, `--json` for programs, exit codes from [`Exit`].
 
 use std::io::Write;
@@ -11,10 +11,11 @@ use crate::units::Unit;
 
 use serde::Serialize;
 
-use crate::cli::{Cli, Command, DtcArgs, LiveArgs};
+use crate::cli::{Cli, Command, DtcArgs, InspectArgs, LiveArgs};
 use crate::device::{DeviceError, Target};
 use crate::exit::Exit;
 use crate::export;
+use crate::inspect;
 use crate::units::{self, UnitSystem};
 use crate::vehicle::{ClearConfirmation, DtcKind, LiveValue, Vehicle, VehicleError};
 
@@ -143,19 +144,66 @@ fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>)
         Command::Scan => scan(o, vehicle.as_mut()),
         Command::Vin => match vehicle.overview() {
             Err(e) => o.vehicle_error(&e),
-            Ok(ov) => match ov.vin {
+            Ok(ov) => match inspect::decode_vin(&ov) {
                 None => o.fail(
                     Exit::Vehicle,
                     "not_available",
                     "the car did not report a VIN",
                 ),
-                Some(vin) if o.json => o.json(&serde_json::json!({ "vin": vin })),
-                Some(vin) => {
-                    let _ = writeln!(o.out, "{vin}");
+                Some(decoded) if o.json => {
+                    let vin = ov.vin.clone().unwrap_or_default();
+                    match decoded {
+                        Ok(info) => {
+                            let problems: Vec<String> =
+                                info.problems.iter().map(|p| p.to_string()).collect();
+                            o.json(&serde_json::json!({
+                                "vin": vin,
+                                "decoded": info,
+                                "plausible": info.plausible(),
+                                "problems_text": problems,
+                            }))
+                        }
+                        Err(e) => o.json(&serde_json::json!({
+                            "vin": vin,
+                            "decoded": null,
+                            "plausible": false,
+                            "problems_text": [e.to_string()],
+                        })),
+                    }
+                }
+                Some(decoded) => {
+                    let _ = writeln!(o.out, "{}", ov.vin.as_deref().unwrap_or(""));
+                    match &decoded {
+                        Ok(v) => {
+                            let _ = writeln!(
+                                o.out,
+                                "manufacturer  {}",
+                                v.manufacturer.unwrap_or("(WMI not in the table)")
+                            );
+                            let _ = writeln!(
+                                o.out,
+                                "country       {}",
+                                v.country.unwrap_or("(not in the ISO 3780 ranges known)")
+                            );
+                            let _ = writeln!(o.out, "region        {}", v.region);
+                            let year = v.model_year.map_or("unknown".to_string(), |y| {
+                                format!("{} (or {})", y.year, y.alternative)
+                            });
+                            let _ = writeln!(o.out, "model year    {year}");
+                            let _ = writeln!(o.out, "check digit   {}", v.check_digit.describe());
+                            for p in &v.problems {
+                                let _ = writeln!(o.out, "problem       {p}");
+                            }
+                        }
+                        Err(e) => {
+                            let _ = writeln!(o.out, "problem       {e}");
+                        }
+                    }
                     Exit::Ok
                 }
             },
         },
+        Command::Inspect(args) => inspect_cmd(o, vehicle.as_mut(), args),
         Command::Dtc(args) => dtc(o, vehicle.as_mut(), args),
         Command::Live(args) => Live::new(args).run(o, vehicle, open, &spec),
         Command::Mode06 => match vehicle.mode06() {
@@ -218,8 +266,16 @@ fn scan(o: &mut Out<'_>, v: &mut dyn Vehicle) -> Exit {
         Ok(ov) => ov,
         Err(e) => return o.vehicle_error(&e),
     };
+    let decoded = inspect::decode_vin(&ov);
+    let verdict = inspect::verdict(&ov, &obd_service::inspection::RuleSet::us_epa(), Vec::new());
     if o.json {
-        return o.json(&serde_json::json!({ "adapter": id, "overview": ov }));
+        let vin = decoded.as_ref().and_then(|d| d.as_ref().ok());
+        return o.json(&serde_json::json!({
+            "adapter": id,
+            "overview": ov,
+            "vin_decoded": vin,
+            "inspection": verdict,
+        }));
     }
     let w = &mut o.out;
     let _ = writeln!(w, "adapter   {}", id.adapter);
@@ -234,6 +290,9 @@ fn scan(o: &mut Out<'_>, v: &mut dyn Vehicle) -> Exit {
         "VIN       {}",
         ov.vin.as_deref().unwrap_or("(not reported)")
     );
+    if let Some(d) = &decoded {
+        let _ = writeln!(w, "          {}", inspect::vin_line(d));
+    }
     let _ = writeln!(w, "MIL       {}", if ov.mil_on { "ON" } else { "off" });
     let _ = writeln!(w, "DTCs      {}", ov.dtc_count);
     for r in ov.readiness.iter().filter(|r| r.supported) {
@@ -244,7 +303,61 @@ fn scan(o: &mut Out<'_>, v: &mut dyn Vehicle) -> Exit {
             if r.complete { "complete" } else { "NOT READY" }
         );
     }
+    let _ = writeln!(w, "inspect   {}", verdict.summary());
     Exit::Ok
+}
+
+/// `obdkit inspect`: the verdict under the EPA rules or `--rules FILE`; exit 4 when the car
+/// would fail.
+fn inspect_cmd(o: &mut Out<'_>, v: &mut dyn Vehicle, args: &InspectArgs) -> Exit {
+    let rules = match &args.rules {
+        None => obd_service::inspection::RuleSet::us_epa(),
+        Some(path) => match inspect::load_rules(path) {
+            Ok(r) => r,
+            Err(e) => return o.fail(Exit::Usage, "usage", &e.to_string()),
+        },
+    };
+    let ov = match v.overview() {
+        Ok(ov) => ov,
+        Err(e) => return o.vehicle_error(&e),
+    };
+    // The stored codes name what set the MIL; a car that does not answer service 03 is judged
+    // on the PID 01 count alone.
+    let codes: Vec<String> = match v.dtcs(&[DtcKind::Stored]) {
+        Ok(list) => list
+            .iter()
+            .flat_map(|e| e.codes.iter().map(|c| c.code.clone()))
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    let verdict = inspect::verdict(&ov, &rules, codes);
+    let exit = match verdict.outcome {
+        obd_service::inspection::Outcome::Fail => Exit::Fault,
+        _ => Exit::Ok,
+    };
+    if o.json {
+        let e = o.json(&verdict);
+        return if e == Exit::Ok { exit } else { e };
+    }
+    let w = &mut o.out;
+    let _ = writeln!(w, "rules       {}", verdict.rules);
+    let _ = writeln!(
+        w,
+        "VIN         {}",
+        ov.vin.as_deref().unwrap_or("(not reported)")
+    );
+    let _ = writeln!(
+        w,
+        "model year  {}",
+        verdict
+            .model_year
+            .map_or("unknown".to_string(), |y| y.to_string())
+    );
+    let _ = writeln!(w, "verdict     {}", verdict.outcome.words());
+    for f in &verdict.findings {
+        let _ = writeln!(w, "  {} {}", if f.fails { "FAIL" } else { "  ok" }, f.text);
+    }
+    exit
 }
 
 fn dtc(o: &mut Out<'_>, v: &mut dyn Vehicle, args: &DtcArgs) -> Exit {

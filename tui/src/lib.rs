@@ -12,6 +12,7 @@ pub mod export;
 pub mod fuzzing;
 pub mod headless;
 pub mod history;
+pub mod inspect;
 pub mod interrupt;
 pub mod misfire_cli;
 pub mod misfire_live;

@@ -99,6 +99,12 @@ pub struct Overview {
     pub dtc_count: u8,
     /// Readiness monitors (PID 01 bytes B-D).
     pub readiness: Vec<Readiness>,
+    /// Compression ignition (PID 01 byte B bit 3): bytes C-D name the diesel monitors.
+    #[serde(default)]
+    pub compression_ignition: bool,
+    /// Monitor status this drive cycle (PID 41), empty when the car does not support it.
+    #[serde(default)]
+    pub drive_cycle: Vec<Readiness>,
 }
 
 /// Which DTC list (services 03, 07, 0A of SAE J1979).

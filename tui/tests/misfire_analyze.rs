@@ -139,7 +139,10 @@ fn a_dead_cylinder_is_found_from_the_metadata_alone() {
         .map(|x| x.parse().unwrap())
         .collect();
     assert_eq!(flagged as u32, counts[2], "{counts:?}");
-    assert!(counts[2] * 10 >= judged[2] * 9 && judged[2] > 50, "{counts:?} of {judged:?}");
+    assert!(
+        counts[2] * 10 >= judged[2] * 9 && judged[2] > 50,
+        "{counts:?} of {judged:?}"
+    );
 }
 
 #[test]

@@ -440,7 +440,10 @@ fn misfire_screen_healthy_and_unavailable() {
         words: "no misfiring or weak cylinder found.".into(),
     }));
     app.apply(Event::Misfire(Ok(v.clone())));
-    assert_has(&lines(&app, 120, 36), &["no misfiring or weak cylinder found."]);
+    assert_has(
+        &lines(&app, 120, 36),
+        &["no misfiring or weak cylinder found."],
+    );
     // A recording without the verdict (older format) shows the thesis's threshold rule.
     v.verdict = None;
     app.apply(Event::Misfire(Ok(v)));

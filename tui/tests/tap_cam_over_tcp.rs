@@ -140,10 +140,7 @@ fn the_dongle_tap_with_its_cam_line_gives_the_misfire_screen_phase_and_cylinder_
     assert!(named(&v), "{v:?}");
     assert!(text.contains("cylinder 3 misfires"), "{text}");
     for c in [1, 2, 4] {
-        assert!(
-            !text.contains(&format!("cylinder {c} misfires")),
-            "{text}"
-        );
+        assert!(!text.contains(&format!("cylinder {c} misfires")), "{text}");
     }
     // Never confirmed in one driving cycle; the screen says confirmation needs the next one.
     assert!(!text.contains("P0303 confirmed"), "{text}");

@@ -255,7 +255,7 @@ pub struct Verdict {
 }
 
 impl Verdict {
-    /// One line: the verdict and its failing reasons (or the first reason).
+    /// One line: the verdict and its failing reasons (all reasons when none fails).
     pub fn summary(&self) -> String {
         let fails: Vec<&str> = self
             .findings
@@ -264,10 +264,8 @@ impl Verdict {
             .map(|f| f.text.as_str())
             .collect();
         let why = if fails.is_empty() {
-            self.findings
-                .first()
-                .map(|f| f.text.clone())
-                .unwrap_or_default()
+            let all: Vec<&str> = self.findings.iter().map(|f| f.text.as_str()).collect();
+            all.join("; ")
         } else {
             fails.join("; ")
         };

@@ -147,6 +147,18 @@ fn values(pid: u8, data: &svc::PidData) -> Vec<LiveValue> {
     }
 }
 
+/// The monitors of a decoded PID 01 or 41 as the screens list them.
+fn readiness_list(s: &svc::MonitorStatus) -> Vec<Readiness> {
+    s.monitors
+        .iter()
+        .map(|m| Readiness {
+            name: m.monitor.name().to_string(),
+            supported: m.state != svc::MonitorState::NotAvailable,
+            complete: m.state == svc::MonitorState::Complete,
+        })
+        .collect()
+}
+
 fn their_kind(k: DtcKind) -> svc::DtcKind {
     match k {
         DtcKind::Stored => svc::DtcKind::Stored,
@@ -205,18 +217,28 @@ impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
         // Readiness of the first ECU that reports it (the engine ECU answers first on CAN).
         let readiness = status
             .first()
-            .map(|s| {
-                s.value
-                    .monitors
-                    .iter()
-                    .map(|m| Readiness {
-                        name: m.monitor.name().to_string(),
-                        supported: m.state != svc::MonitorState::NotAvailable,
-                        complete: m.state == svc::MonitorState::Complete,
-                    })
-                    .collect()
-            })
+            .map(|s| readiness_list(&s.value))
             .unwrap_or_default();
+        let compression_ignition = status
+            .first()
+            .is_some_and(|s| s.value.ignition == svc::Ignition::Compression);
+        // PID 41 (this drive cycle), where declared; its absence is not an error.
+        let drive_cycle = if self.pid_declared(0x41)? {
+            match self.client.read_pids(&[0x41]) {
+                Ok(readings) => readings
+                    .into_iter()
+                    .find_map(|r| match r.data {
+                        svc::PidData::Monitors(m) => Some(readiness_list(&m)),
+                        _ => None,
+                    })
+                    .unwrap_or_default(),
+                Err(ClientError::Transport(TransportError::NoResponse))
+                | Err(ClientError::Rejected(_)) => Vec::new(),
+                Err(e) => return Err(vehicle_error(e)),
+            }
+        } else {
+            Vec::new()
+        };
         Ok(Overview {
             vin,
             protocol: self.identity.protocol.clone(),
@@ -224,6 +246,8 @@ impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
             mil_on,
             dtc_count,
             readiness,
+            compression_ignition,
+            drive_cycle,
         })
     }
 

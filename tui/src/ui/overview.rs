@@ -1,5 +1,6 @@
-//! Overview screen: VIN, protocol, ECUs, MIL state, DTC count and readiness monitors
-//! (SAE J1979 service 01 PID 01, service 09).
+//! Overview screen: VIN (decoded offline: manufacturer, country, model year, check digit),
+//! protocol, ECUs, MIL state, DTC count, the emissions inspection verdict (US EPA rules) and
+//! the readiness monitors (SAE J1979 service 01 PID 01, service 09).
 
 use crossterm::event::{KeyCode, KeyEvent};
 use ratatui::Frame;
@@ -10,6 +11,7 @@ use ratatui::widgets::{Block, Paragraph, Row, Table};
 
 use super::Screen;
 use super::common::{error_panel, header, loading, not_connected};
+use crate::inspect;
 use crate::vehicle::Overview;
 use crate::worker::Request;
 
@@ -36,7 +38,7 @@ impl Screen for OverviewScreen {
             Some(Ok(ov)) => ov,
         };
         let [top, bottom] =
-            Layout::vertical([Constraint::Length(8), Constraint::Min(3)]).areas(area);
+            Layout::vertical([Constraint::Length(9), Constraint::Min(3)]).areas(area);
         let ecus: Vec<String> = ov
             .ecus
             .iter()
@@ -50,11 +52,19 @@ impl Screen for OverviewScreen {
         } else {
             Span::styled("off", Style::new().fg(Color::Green))
         };
+        let verdict = inspect::verdict(ov, &obd_service::inspection::RuleSet::us_epa(), Vec::new());
+        let verdict_colour = match verdict.outcome {
+            obd_service::inspection::Outcome::Pass => Color::Green,
+            obd_service::inspection::Outcome::Fail => Color::Red,
+            obd_service::inspection::Outcome::NotSubject => Color::DarkGray,
+        };
+        let vin_detail = inspect::decode_vin(ov).map_or(String::new(), |d| inspect::vin_line(&d));
         let lines = vec![
             Line::from(format!(
                 "VIN        {}",
                 ov.vin.as_deref().unwrap_or("(not reported)")
             )),
+            Line::from(format!("           {vin_detail}")),
             Line::from(format!("Protocol   {}", ov.protocol)),
             Line::from(format!("ECUs       {}", ecus.join(", "))),
             Line::from(vec![Span::raw("MIL        "), mil]),
@@ -62,6 +72,11 @@ impl Screen for OverviewScreen {
                 "DTCs       {} confirmed (see screen 3)",
                 ov.dtc_count
             )),
+            Line::from(vec![
+                Span::raw("Inspection "),
+                Span::styled(verdict.summary(), Style::new().fg(verdict_colour)),
+                Span::styled("  (US EPA rules)", Style::new().fg(Color::DarkGray)),
+            ]),
         ];
         frame.render_widget(
             Paragraph::new(lines).block(Block::bordered().title(title)),

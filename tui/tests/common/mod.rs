@@ -49,6 +49,8 @@ pub fn overview() -> Overview {
                 complete: false,
             },
         ],
+        compression_ignition: false,
+        drive_cycle: Vec::new(),
     }
 }
 
