@@ -19,7 +19,9 @@ pub const AFTER_HELP: &str = concat!(
     "  obdkit dtc --clear --yes --device socketcan:can0\n",
     "  obdkit live rpm coolant 0D --interval 200 --count 50 --json --sim\n",
     "  obdkit live rpm maf --csv --device elm327:/dev/ttyUSB0 > drive.csv\n",
-    "  obdkit vin --device kkl:/dev/ttyUSB0\n",
+    "  obdkit vin --device kkl:/dev/ttyUSB0         VIN decoded: maker, country, model year\n",
+    "  obdkit inspect --sim --sim-start 600        would it pass an emissions inspection (exit 4: no)\n",
+    "  obdkit inspect --rules state.json --json    under another programme's rules file\n",
     "  obdkit emulate --tcp                        virtual ELM327 on 127.0.0.1:35000 (simulated car)\n",
     "  obdkit misfire analyze run.csv --cylinders 4 --wheel 36-1   misfire from a tooth file\n",
     "  obdkit --device elm327:/dev/ttyUSB0 --record visit.obdrec   record a session\n",
@@ -42,7 +44,7 @@ pub const AFTER_HELP: &str = concat!(
     "  1  vehicle or adapter error (no answer, car off, cable wrong, device not supported)\n",
     "  2  usage error (bad option, bad device string, unknown PID)\n",
     "  3  refused for safety (e.g. clearing codes without --yes)\n",
-    "  4  obdkit misfire analyze: a cylinder is flagged\n",
+    "  4  obdkit inspect: the car would fail; obdkit misfire analyze: a cylinder is flagged\n",
     "  5  the output could not be written (closed pipe, disk full)\n",
     "  130  interrupted (Ctrl-C)"
 );

@@ -213,7 +213,14 @@ fn live_counts_and_json_lines() {
 #[test]
 fn vin_mode06_freeze() {
     let (code, out, _) = run(&["vin", "--sim"]);
-    assert_eq!((code, out.as_str()), (Exit::Ok, "1HGCM82633A004352\n"));
+    // The VIN on the first line, then what it decodes to offline.
+    assert_eq!(
+        (code, out.lines().next()),
+        (Exit::Ok, Some("1HGCM82633A004352"))
+    );
+    assert!(out.contains("manufacturer  Honda\n"), "{out}");
+    assert!(out.contains("model year    2003 (or 2033)\n"), "{out}");
+    assert!(out.contains("check digit   valid\n"), "{out}");
     let (_, out, _) = run(&["mode06", "--sim"]);
     assert!(
         out.contains("A4   0B   Misfire cylinder 3 (avg 10 cycles)"),
@@ -292,7 +299,7 @@ fn headless_commands_on_the_simulated_car() {
         .to_string();
     assert_eq!(vin.len(), 17, "{out}");
     let (code, out, _) = bin(&["vin", "--device", "sim:healthy"]);
-    assert_eq!((code, out.trim()), (0, vin.as_str()));
+    assert_eq!((code, out.lines().next()), (0, Some(vin.as_str())));
     let (code, out, err) = bin(&[
         "--json",
         "live",
