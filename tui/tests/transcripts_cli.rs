@@ -65,7 +65,15 @@ fn vin_exits_0_when_the_car_has_no_pid_01() {
     let (dev, rx) = serve("can11-vin-porsche");
     let c = cache("vin");
     let (code, out, err) = obdkit(&["vin", "--device", &dev], &c);
-    assert_eq!((code, out.trim()), (0, "WP0ZZZ99ZTS392124"), "{err}");
+    assert_eq!(
+        (code, out.lines().next()),
+        (0, Some("WP0ZZZ99ZTS392124")),
+        "{err}"
+    );
+    // Decoded offline: a German Porsche whose position 9 is a filler, not a check digit.
+    assert!(out.contains("manufacturer  Porsche\n"), "{out}");
+    assert!(out.contains("country       Germany\n"), "{out}");
+    assert!(out.contains("check digit   not used by this region\n"), "{out}");
     assert!(!asked(&rx).contains(&"0101".to_string()));
 }
 
