@@ -165,6 +165,9 @@ fn overview_screen() {
             "complete",
             "NOT READY",
             "not on this car",
+            // The VIN decoded offline, and the inspection verdict under the EPA rules.
+            "Honda, United States, model year 2003, check digit valid",
+            "Inspection would FAIL: MIL commanded on with 1 stored code(s)",
         ],
     );
 }

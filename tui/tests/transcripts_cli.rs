@@ -73,7 +73,10 @@ fn vin_exits_0_when_the_car_has_no_pid_01() {
     // Decoded offline: a German Porsche whose position 9 is a filler, not a check digit.
     assert!(out.contains("manufacturer  Porsche\n"), "{out}");
     assert!(out.contains("country       Germany\n"), "{out}");
-    assert!(out.contains("check digit   not used by this region\n"), "{out}");
+    assert!(
+        out.contains("check digit   not used by this region\n"),
+        "{out}"
+    );
     assert!(!asked(&rx).contains(&"0101".to_string()));
 }
 

@@ -7,7 +7,7 @@ use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Style};
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Paragraph, Row, Table};
+use ratatui::widgets::{Block, Paragraph, Row, Table, Wrap};
 
 use super::Screen;
 use super::common::{error_panel, header, loading, not_connected};
@@ -38,7 +38,8 @@ impl Screen for OverviewScreen {
             Some(Ok(ov)) => ov,
         };
         let [top, bottom] =
-            Layout::vertical([Constraint::Length(9), Constraint::Min(3)]).areas(area);
+            // One spare line: the inspection verdict wraps when its reasons are long.
+            Layout::vertical([Constraint::Length(10), Constraint::Min(3)]).areas(area);
         let ecus: Vec<String> = ov
             .ecus
             .iter()
@@ -79,7 +80,9 @@ impl Screen for OverviewScreen {
             ]),
         ];
         frame.render_widget(
-            Paragraph::new(lines).block(Block::bordered().title(title)),
+            Paragraph::new(lines)
+                .wrap(Wrap { trim: false })
+                .block(Block::bordered().title(title)),
             top,
         );
         let rows: Vec<Row> = ov
