@@ -132,3 +132,57 @@ fn scan_has_the_decoded_vin_and_the_verdict() {
     assert_eq!(v["inspection"]["outcome"], "fail");
     assert_eq!(v["vin_decoded"]["region"], "North America");
 }
+
+#[test]
+fn k_line_car_gets_the_same_verdict() {
+    let (code, out, err) = obdkit(&[
+        "--sim",
+        "--sim-protocol",
+        "iso9141",
+        "--sim-start",
+        "600",
+        "inspect",
+        "--json",
+    ]);
+    assert_eq!(code, 4, "{out}{err}");
+    let v = json(&out);
+    assert_eq!(v["outcome"], "fail");
+    assert_eq!(v["model_year"], 2020);
+    assert!(
+        v["findings"][0]["text"]
+            .as_str()
+            .unwrap()
+            .contains("(P0303)"),
+        "{v}"
+    );
+}
+
+/// Through the virtual ELM327 dongle (`obdkit emulate --tcp`) and the ELM327 driver.
+#[test]
+fn verdict_through_the_virtual_elm327() {
+    let port = 36_000 + (std::process::id() % 2000) as u16;
+    let addr = format!("127.0.0.1:{port}");
+    let mut dongle = Command::new(env!("CARGO_BIN_EXE_obdkit"))
+        .args(["emulate", "--tcp", &addr, "--driven", "600"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("start obdkit emulate");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while std::net::TcpStream::connect(&addr).is_err() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "emulate did not listen"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let dev = format!("elm327+tcp://{addr}");
+    let (code, out, err) = obdkit(&["--device", &dev, "inspect"]);
+    let _ = dongle.kill();
+    let _ = dongle.wait();
+    assert_eq!(code, 4, "{out}{err}");
+    assert!(
+        out.contains("FAIL MIL commanded on with 1 stored code(s) (P0303)"),
+        "{out}"
+    );
+}
