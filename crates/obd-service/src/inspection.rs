@@ -358,7 +358,8 @@ pub fn judge(rules: &RuleSet, model_year: Option<u16>, readings: &Readings) -> V
     } else {
         format!(" ({})", readings.stored_codes.join(", "))
     };
-    let count = readings.dtc_count.max(readings.stored_codes.len() as u8);
+    let listed = u8::try_from(readings.stored_codes.len()).unwrap_or(u8::MAX);
+    let count = readings.dtc_count.max(listed);
     if mil_on {
         findings.push(Finding {
             fails: rules.mil_on_fails,
