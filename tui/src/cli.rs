@@ -20,7 +20,9 @@ pub const AFTER_HELP: &str = concat!(
     "  obdkit dtc --clear --yes --device socketcan:can0\n",
     "  obdkit live rpm coolant 0D --interval 200 --count 50 --json --sim\n",
     "  obdkit live rpm maf --csv --device elm327:/dev/ttyUSB0 > drive.csv\n",
-    "  obdkit vin --device kkl:/dev/ttyUSB0\n",
+    "  obdkit vin --device kkl:/dev/ttyUSB0         VIN decoded: maker, country, model year\n",
+    "  obdkit inspect --sim --sim-start 600        would it pass an emissions inspection (exit 4: no)\n",
+    "  obdkit inspect --rules state.json --json    under another programme's rules file\n",
     "  obdkit emulate --tcp                        virtual ELM327 on 127.0.0.1:35000 (simulated car)\n",
     "  obdkit misfire analyze run.csv --cylinders 4 --wheel 36-1   misfire from a tooth file\n",
     "  obdkit --device elm327:/dev/ttyUSB0 --record visit.obdrec   record a session\n",
@@ -47,7 +49,7 @@ pub const AFTER_HELP: &str = concat!(
     "  1  vehicle or adapter error (no answer, car off, cable wrong, device not supported)\n",
     "  2  usage error (bad option, bad device string, unknown PID)\n",
     "  3  refused for safety (e.g. clearing codes without --yes)\n",
-    "  4  obdkit misfire analyze: a cylinder is flagged\n",
+    "  4  obdkit inspect: the car would fail; obdkit misfire analyze: a cylinder is flagged\n",
     "  5  the output could not be written (closed pipe, disk full)\n",
     "  130  interrupted (Ctrl-C)"
 );
@@ -119,8 +121,11 @@ pub enum Command {
     Dtc(DtcArgs),
     /// Print live values of service 01 PIDs
     Live(LiveArgs),
-    /// Print the vehicle identification number
+    /// Print the vehicle identification number, decoded offline: manufacturer and country
+    /// (ISO 3780 WMI), model year and check digit (49 CFR 565.15)
     Vin,
+    /// Would the car pass an OBD emissions inspection, and why (exit 0 pass, 4 would fail)
+    Inspect(InspectArgs),
     /// Print service 06 on-board monitor results (min / max, pass / fail)
     Mode06,
     /// Print the freeze frames (service 02)
@@ -133,6 +138,17 @@ pub enum Command {
     Completions(crate::install::CompletionsArgs),
     /// Print the manual page obdkit(1) in roff (or write every page with --dir DIR)
     Manpage(crate::install::ManpageArgs),
+}
+
+/// `obdkit inspect`.
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// A rules file (JSON) for an inspection programme other than the US EPA default (40 CFR
+    /// 85.2207 / 85.2222): name, first_model_year, mil_on_fails, stored_codes_fail,
+    /// count_continuous, accept_this_drive_cycle, spark and compression bands of
+    /// {from, to, max_not_ready}
+    #[arg(long, value_name = "FILE")]
+    pub rules: Option<std::path::PathBuf>,
 }
 
 /// `obdkit dtc`.
