@@ -1,42 +1,13 @@
-//! Vehicle identification numbers: 17 characters with the check digit in position 9, as
-//! ISO 3779 and 49 CFR 565.15 define it (transliteration table and weights).
+//! Vehicle identification numbers for the simulated cars: 17 characters with the check
+//! digit in position 9 (ISO 3779, 49 CFR 565.15; the transliteration and the check digit are
+//! obd-service's, the decoder's own).
 
 use crate::rng::SimRng;
 
 /// The characters a VIN may contain (ISO 3779: no I, O or Q).
 const ALPHABET: &[u8] = b"ABCDEFGHJKLMNPRSTUVWXYZ0123456789";
 
-/// Position weights of 49 CFR 565.15(c), positions 1-17.
-const WEIGHTS: [u32; 17] = [8, 7, 6, 5, 4, 3, 2, 10, 0, 9, 8, 7, 6, 5, 4, 3, 2];
-
-/// The transliterated value of a VIN character (49 CFR 565.15(b)), `None` if not allowed.
-pub fn transliterate(c: u8) -> Option<u32> {
-    Some(match c {
-        b'0'..=b'9' => (c - b'0') as u32,
-        b'A' | b'J' => 1,
-        b'B' | b'K' | b'S' => 2,
-        b'C' | b'L' | b'T' => 3,
-        b'D' | b'M' | b'U' => 4,
-        b'E' | b'N' | b'V' => 5,
-        b'F' | b'W' => 6,
-        b'G' | b'P' | b'X' => 7,
-        b'H' | b'Y' => 8,
-        b'R' | b'Z' => 9,
-        _ => return None,
-    })
-}
-
-/// The check digit (`0`-`9` or `X`) for a 17-character VIN; position 9 is ignored.
-pub fn check_digit(vin: &[u8; 17]) -> Option<u8> {
-    let mut sum = 0;
-    for (i, &c) in vin.iter().enumerate() {
-        sum += transliterate(c)? * WEIGHTS[i];
-    }
-    Some(match sum % 11 {
-        10 => b'X',
-        d => b'0' + d as u8,
-    })
-}
+pub use obd_service::vin::{check_digit, transliterate};
 
 /// True if `vin` is 17 allowed characters with a correct check digit.
 pub fn is_valid(vin: &[u8]) -> bool {

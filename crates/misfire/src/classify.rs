@@ -175,7 +175,7 @@ pub struct EventClassifier<const N: usize> {
 }
 
 /// Integer square root (floor), for the noise model.
-fn isqrt(x: u64) -> u64 {
+pub(crate) fn isqrt(x: u64) -> u64 {
     if x < 2 {
         return x;
     }

@@ -24,6 +24,8 @@
 //! P0300 rule. On the dongle, which keeps only the chain's integer counters, the same
 //! function decides from the chain alone. Integer only (`no_std`).
 
+use crate::classify::isqrt;
+
 /// Fewest misfires the counts need to name a cylinder.
 pub const COUNT_MIN: u32 = 5;
 /// The false-flag rate a healthy cylinder may show (per 10 000 judged events): the counts name
@@ -259,21 +261,6 @@ pub fn decide<const N: usize>(e: &Evidence<N>) -> Verdict {
         v.decided_by = DecidedBy::Chain;
     }
     v
-}
-
-/// Integer square root (floor).
-fn isqrt(x: u64) -> u64 {
-    if x < 2 {
-        return x;
-    }
-    let mut r = 1u64 << (x.ilog2() / 2 + 1);
-    loop {
-        let n = (r + x / r) / 2;
-        if n >= r {
-            return r;
-        }
-        r = n;
-    }
 }
 
 /// The mean trend-free loss (ppm) that an uncorrected tone wheel's tooth-spacing error of

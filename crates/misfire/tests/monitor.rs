@@ -253,8 +253,29 @@ fn events_rows_are_per_combustion_and_in_time_order() {
     // TDC spacing is 180 deg at ~800 rpm: ~37.5 ms.
     let dt = r.events[1].tdc_time_us - r.events[0].tdc_time_us;
     assert!((dt - 37_500.0).abs() < 2_000.0, "{dt}");
+    // The misfire column is the counted misfires: none in 50 cycles without a profile (the
+    // classifier learns its spread over the first 200), so the verdict comes from the chain.
     let flagged = r.events.iter().filter(|e| e.misfire).count();
-    assert!(flagged as f64 > 0.9 * r.cycles as f64);
+    assert_eq!(flagged as u32, r.misfire_counts.iter().sum::<u32>());
+    assert_eq!(r.decided_by, misfire::DecidedBy::Chain);
+    // A longer run: every counted misfire is cylinder 2's, and nearly all of its judged
+    // combustions are counted (the first few before the continuous decision holds are not).
+    let long = analyze(s.generate(320), &cfg(&s)).unwrap();
+    let counted: Vec<_> = long.events.iter().filter(|e| e.misfire).collect();
+    assert_eq!(
+        counted.len() as u32,
+        long.misfire_counts[1],
+        "{:?}",
+        long.misfire_counts
+    );
+    assert!(long.judged_events[1] > 50, "{:?}", long.judged_events);
+    assert!(
+        f64::from(long.misfire_counts[1]) > 0.75 * f64::from(long.judged_events[1]),
+        "{:?} of {:?}",
+        long.misfire_counts,
+        long.judged_events
+    );
+    assert_eq!(long.suspect_cylinders, vec![2], "{}", long.verdict);
     assert!(
         r.events
             .iter()

@@ -230,67 +230,13 @@ pub(crate) fn parse_meta(line_no: usize, text: &str, meta: &mut Metadata) -> Res
     Ok(())
 }
 
-/// The lines of `text` ended by LF, CR LF or a lone CR (classic Mac OS line ends).
-fn any_line_ends(text: &str) -> impl Iterator<Item = &str> {
-    text.split('\n')
-        .flat_map(|l| l.strip_suffix('\r').unwrap_or(l).split('\r'))
-}
-
-/// Parses a whole file (UTF-8, an optional byte order mark, LF, CR LF or CR line ends).
+/// Parses a whole file (UTF-8, an optional byte order mark, LF, CR LF or CR line ends): the
+/// streaming reader ([`crate::io::tooth_reader::ToothReader`]) run to the end.
 pub fn read_tooth_csv(bytes: &[u8]) -> Result<ToothFile, CsvError> {
-    let text = std::str::from_utf8(bytes).map_err(|e| CsvError::NotUtf8 {
-        line: 1 + bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count(),
-    })?;
-    // A UTF-8 byte order mark (Windows editors write one) is not part of the header.
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut file = ToothFile::default();
-    let mut header_seen = false;
-    let mut meta_seen = false;
-    let mut last = 0u64;
-    for (i, raw) in any_line_ends(text).enumerate() {
-        let line_no = i + 1;
-        let line = raw.trim();
-        if line.is_empty() {
-            continue;
-        }
-        if let Some(c) = line.strip_prefix('#') {
-            if !header_seen && !meta_seen {
-                parse_meta(line_no, c, &mut file.meta)?;
-                meta_seen = true;
-            }
-            continue;
-        }
-        if !header_seen {
-            let mut f = line.split(',').map(str::trim);
-            if f.next() != Some("time_us") || f.next() != Some("channel") || f.next().is_some() {
-                return Err(CsvError::MissingHeader { line: line_no });
-            }
-            header_seen = true;
-            continue;
-        }
-        let mut f = line.split(',');
-        let (Some(t), Some(c), None) = (f.next(), f.next(), f.next()) else {
-            return Err(CsvError::BadRow { line: line_no });
-        };
-        let time_ns = parse_time_us(t).ok_or(CsvError::BadTime { line: line_no })?;
-        let c = c.trim();
-        let channel = parse_channel(c).ok_or_else(|| CsvError::BadChannel {
-            line: line_no,
-            name: c.chars().take(40).collect(),
-        })?;
-        if time_ns < last {
-            return Err(CsvError::DecreasingTime { line: line_no });
-        }
-        last = time_ns;
-        file.events.push(ToothEvent { time_ns, channel });
-    }
-    if !header_seen {
-        return Err(CsvError::Empty);
-    }
-    Ok(file)
+    let r = crate::io::tooth_reader::ToothReader::new(bytes)?;
+    let meta = r.meta().clone();
+    let events = r.collect::<Result<Vec<_>, _>>()?;
+    Ok(ToothFile { meta, events })
 }
 
 /// Writes `meta` (as the metadata line, when it has any key) and `events` in the same format.
