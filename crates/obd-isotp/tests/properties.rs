@@ -75,15 +75,18 @@ proptest! {
         }
     }
 
-    /// Any bytes fed to the PCI parser: no panic, and what parses re-emits to the same
-    /// header and data.
+    /// Any bytes fed to the PCI parser: no panic, and what parses re-emits to a frame that
+    /// parses to the same header and data. (Not always the same bytes: a single frame whose
+    /// length is escaped (SF_DL = 0, ISO 15765-2:2016 9.6.2.1) with a payload that fits the
+    /// classic form is re-emitted in the classic form.)
     #[test]
     fn parser_round_trips_what_it_accepts(bytes in proptest::collection::vec(any::<u8>(), 0..=64)) {
         let view = Frame::new_unchecked(&bytes[..]);
         if let Ok(repr) = Repr::parse(&view) {
             let mut out = [0u8; 64];
             let n = repr.emit(&mut out).unwrap();
-            prop_assert_eq!(&out[..n], &bytes[..n]);
+            let again = Repr::parse(&Frame::new_unchecked(&out[..n]));
+            prop_assert_eq!(again, Ok(repr));
         }
     }
 
