@@ -779,18 +779,6 @@ fn run_cell(fault: Fault, path: Path, p: Protocol) -> Outcome {
 /// fix shows up (remove the entry) as much as a new failure does.
 const KNOWN_FAILURES: &[(Fault, Path, Scope, &str)] = &[
     (
-        Fault::Drop,
-        Path::Elm327,
-        Scope::All,
-        "the response count learned from the faulted request (one ECU) is sent with the next `01 00`, so the adapter stops after the first of two answers",
-    ),
-    (
-        Fault::DelayPastP2,
-        Path::Elm327,
-        Scope::All,
-        "as for drop: the learned response count loses the second ECU's answer afterwards",
-    ),
-    (
         Fault::Pending78,
         Path::Elm327,
         Scope::All,
