@@ -333,8 +333,12 @@ fn connect_screen_picks_the_simulated_car_on_iso9141() {
         }
         assert!(Instant::now() < deadline, "P0303 never appeared:\n{s}");
         std::thread::sleep(Duration::from_secs(5));
-        // Read the codes again (the screen reads them once when shown).
-        t.keys(&["r"]);
+        // Read the codes again (the screen reads them once when shown), but not while a read
+        // is under way: on ISO 9141-2 one read of every code kind and the freeze frames takes
+        // several seconds, and a new request every 5 s would keep restarting it.
+        if !t.screen().contains("Reading from the vehicle") {
+            t.keys(&["r"]);
+        }
     }
     t.keys(&["q"]);
 }
