@@ -22,17 +22,7 @@ fn real_time_turn() -> std::sync::MutexGuard<'static, ()> {
     REAL_TIME.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn bin(args: &[&str]) -> (i32, String, String) {
-    let out = Proc::new(env!("CARGO_BIN_EXE_obdkit"))
-        .args(args)
-        .output()
-        .expect("run obdkit");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::run_obdkit as bin;
 
 #[test]
 fn help_lists_examples_devices_and_exit_codes() {

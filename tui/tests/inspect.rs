@@ -4,19 +4,11 @@
 //! changes the verdict.
 #![allow(missing_docs)]
 
+mod common;
+
 use std::process::Command;
 
-fn obdkit(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_obdkit"))
-        .args(args)
-        .output()
-        .expect("run obdkit");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::run_obdkit as obdkit;
 
 fn json(text: &str) -> serde_json::Value {
     serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text}"))

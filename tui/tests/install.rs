@@ -2,7 +2,7 @@
 //! give non-empty output that names obdkit's subcommands, from the real binary.
 #![allow(missing_docs)]
 
-use std::process::Command as Proc;
+mod common;
 
 const SUBCOMMANDS: [&str; 10] = [
     "scan",
@@ -17,17 +17,7 @@ const SUBCOMMANDS: [&str; 10] = [
     "manpage",
 ];
 
-fn bin(args: &[&str]) -> (i32, String, String) {
-    let out = Proc::new(env!("CARGO_BIN_EXE_obdkit"))
-        .args(args)
-        .output()
-        .expect("run obdkit");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::run_obdkit as bin;
 
 #[test]
 fn version_names_the_commit_or_unknown() {

@@ -332,3 +332,17 @@ pub fn misfire3_file(tag: &str) -> std::path::PathBuf {
     write_tooth_csv(&mut f, &meta, &events).unwrap();
     path
 }
+
+/// Runs the built `obdkit` binary with `args`: its exit code (-1 when killed by a signal),
+/// standard output and standard error.
+pub fn run_obdkit(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_obdkit"))
+        .args(args)
+        .output()
+        .expect("run obdkit");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
