@@ -1,4 +1,4 @@
-//! The detectors compared on the same 1000-revolution windows (issue 3, item 4): the thesis's
+//! The detectors compared on the same 1000-revolution windows: the thesis's
 //! limiting probability (Eq 6.17 on the window's ones-seeded F), its largest-diagonal shortcut
 //! (section 6.2.7), the part-1 baseline (template correlation, section 3.3.2 / 7.6), and the new
 //! per-event classifier's counts; ROC curves over healthy and misfiring windows.

@@ -1,4 +1,4 @@
-//! Evaluation of misfire part 2 (issue 3) on the engine simulator: profile learning, the
+//! Evaluation of misfire part 2 on the engine simulator: profile learning, the
 //! per-event classifier against ground truth, the regulation windows, the CUSUM early warning
 //! and the thesis's views on the same runs; [`performance`] is the
 //! comparison run `misfire-performance` writes to `docs/misfire-performance.md`, [`matrix`]

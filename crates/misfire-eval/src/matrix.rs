@@ -339,12 +339,18 @@ pub fn learn_case(c: &Case) -> Result<misfire::Profile<{ misfire::MAX_CYLINDERS 
     learn_profile(healthy, &cfg, LEARN_CYCLES).map_err(|e| e.to_string())
 }
 
+/// The tooth events `run_case` analyses: the case's faulty engine after its first
+/// [`LEARN_CYCLES`] cycles.
+pub fn analysed_events(c: &Case) -> Result<Vec<ToothEvent>, String> {
+    let all = simulate(c, &c.faults, LEARN_CYCLES + c.cycles, false)?;
+    Ok(after_cycle(&all, LEARN_CYCLES))
+}
+
 /// Runs one case: learn on the healthy engine, analyse the faulty one, score the verdict.
 pub fn run_case(c: &Case) -> Result<Outcome, String> {
     let cfg = analyze_config(c);
     let profile = learn_case(c)?;
-    let all = simulate(c, &c.faults, LEARN_CYCLES + c.cycles, false)?;
-    let scored = after_cycle(&all, LEARN_CYCLES);
+    let scored = analysed_events(c)?;
     let r = analyze_with_profile(scored, &cfg, Some(&profile)).map_err(|e| e.to_string())?;
     Ok(score(c, &r))
 }
@@ -446,7 +452,8 @@ pub const CYLINDER_COUNTS: [u8; 5] = [3, 4, 5, 6, 8];
 
 /// The fault patterns of the base grid on `n` cylinders: healthy, one dead cylinder, 50 % and
 /// 10 % random misfire of one cylinder, one cylinder's 4 % (1 % of the engine's combustions
-/// on a four), and two cylinders at 10 % each.
+/// on a four), two cylinders at 10 % each, and the same two dead (a wasted-spark coil that
+/// fires cylinders 1 and 4 of a four).
 pub fn fault_patterns(n: u8) -> Vec<Vec<(u8, f64)>> {
     let last = n.max(2);
     vec![
@@ -456,6 +463,7 @@ pub fn fault_patterns(n: u8) -> Vec<Vec<(u8, f64)>> {
         vec![(2, 0.1)],
         vec![(3.min(n), 0.04)],
         vec![(1, 0.1), (last, 0.1)],
+        vec![(1, 1.0), (last, 1.0)],
     ]
 }
 
@@ -491,7 +499,11 @@ pub fn cases(full: bool) -> Vec<Case> {
             let patterns: Vec<_> = if full {
                 patterns
             } else {
-                vec![patterns[0].clone(), patterns[3].clone()]
+                vec![
+                    patterns[0].clone(),
+                    patterns[3].clone(),
+                    patterns[6].clone(),
+                ]
             };
             for f in patterns {
                 v.push(Case {
@@ -500,6 +512,14 @@ pub fn cases(full: bool) -> Vec<Case> {
                 });
             }
         }
+    }
+    if !full {
+        // The torsional crank's mode rings through the next window at high speed (the wheel
+        // on the nose): a misfire must not also name the next cylinder in firing order.
+        v.push(Case {
+            faults: fault_patterns(4)[3].clone(),
+            ..Case::new(Model::CrankNose, 6500.0)
+        });
     }
     let varied: &[Model] = if full {
         &[Model::TorqueBalance, Model::CrankNose]

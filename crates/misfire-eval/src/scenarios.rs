@@ -1,4 +1,4 @@
-//! The simulated engines of the goals of issue 3: 4 cylinders, 36-1 wheel (and a 60-2 row),
+//! The simulated engines of the detection goals: 4 cylinders, 36-1 wheel (and a 60-2 row),
 //! 3 % cycle-to-cycle variation, 0.05 degree tooth error, 0.5 us timer, on either of
 //! `engine-sim`'s dynamics.
 

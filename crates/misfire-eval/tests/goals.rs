@@ -1,4 +1,4 @@
-//! Issue 3's goals on the engine simulator (4 cylinders, 36-1, 3 % cycle-to-cycle variation,
+//! The detection goals on the engine simulator (4 cylinders, 36-1, 3 % cycle-to-cycle variation,
 //! 0.05 degree tooth error, 0.5 us timer), at idle where the debug build is fast enough; the
 //! speed sweep is in `docs/misfire-performance.md` (`misfire-performance`).
 

@@ -1,4 +1,4 @@
-//! Issue 3's hard cases at idle (the speed sweep is in `docs/misfire-performance.md`).
+//! The hard cases at idle (the speed sweep is in `docs/misfire-performance.md`).
 
 use engine_sim::CylinderFault;
 use misfire::ToothEvent;

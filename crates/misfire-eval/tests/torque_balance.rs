@@ -1,4 +1,4 @@
-//! Issue 3's goals on the torque-balance engine (`engine_sim::Dynamics::TorqueBalance`, 2.0 l
+//! The detection goals on the torque-balance engine (`engine_sim::Dynamics::TorqueBalance`, 2.0 l
 //! four, 3 % cycle-to-cycle variation, 0.05 degree tooth error, 0.5 us timer), short runs; the
 //! full tables are in `docs/misfire-performance.md` (`misfire-performance`).
 

@@ -1,7 +1,8 @@
 //! The verdict matrix's quick cases (`misfire_eval::matrix::cases(false)`): on all three
 //! engine models (thesis, torque balance, torsional crank with the wheel on the nose or on
 //! the flywheel), healthy and misfiring, six cylinders, a speed swing at 1000 rpm/s and load
-//! steps, the one verdict names exactly the misfiring cylinders and the exit code follows it.
+//! steps, two dead cylinders, the torsional crank at 6500 rpm, the one verdict names exactly the
+//! misfiring cylinders and the exit code follows it.
 //! `cargo run --release -p misfire-eval --bin misfire-matrix full` runs the whole matrix of
 //! docs/misfire-performance.md.
 

@@ -1,5 +1,5 @@
 //! A whole event stream through the monitor, summarised for the CLI
-//! (`obdkit misfire analyze FILE ... [--json] [--events]`, issue 2): the Markov counters, the
+//! (`obdkit misfire analyze FILE ... [--json] [--events]`): the Markov counters, the
 //! transition matrix (Eq 6.15), the limiting probability (Eq 6.17), `p(n)` for n = 2 and 10
 //! (Eq 6.16), eigenvalues, the data-based decision (section 6.2.7), the threshold decision
 //! (section 6.2.5) and one row per combustion event. Every per-cylinder array is indexed by
@@ -115,8 +115,8 @@ impl AnalyzeConfig {
         Ok(Self::new(cylinders, firing_order, wheel, tdc))
     }
 
-    /// Flags over metadata (issue 2: "metadata comment keys are defaults; flags override
-    /// them"): each `Some` argument wins over the file's key; a setting in neither gives
+    /// Flags over metadata (metadata comment keys are defaults; flags override
+    /// them): each `Some` argument wins over the file's key; a setting in neither gives
     /// `Err(Missing(key))`.
     pub fn resolve(
         meta: &Metadata,

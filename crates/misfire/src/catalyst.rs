@@ -1,4 +1,4 @@
-//! Catalyst-damage misfire rate over engine speed and load (issue 3, item 4): CARB 13 CCR
+//! Catalyst-damage misfire rate over engine speed and load: CARB 13 CCR
 //! 1968.2(e)(3.2.1) asks the manufacturer to determine "the percentage of misfire evaluated in
 //! 200 revolution increments ... that would cause catalyst damage" for each speed and load in
 //! the operating range; a manufacturer stores it as a table over speed and load. The lower the

@@ -1,4 +1,4 @@
-//! Per-combustion-event misfire classifier (issue 3, item 1).
+//! Per-combustion-event misfire classifier.
 //!
 //! Each power stroke the monitor closes ([`StrokeObservation`], the window of cylinder `c`)
 //! gets a metric: the relative kinetic-energy change from the previous stroke's window to this
@@ -18,11 +18,28 @@
 //! load: the metric shrinks as `1 / w^2` at high speed, and so does its spread from combustion
 //! variation. The four strokes after a flagged one (the crank's recovery, when their positive
 //! deviation stays below 60 % of the flagged loss) neither update the spread nor count as
-//! rough road, and the stroke right after a flagged one is flagged only if
-//! it lost at least half as much as that one (at higher speed part of a misfire's loss spills
-//! into the next window).
+//! rough road.
 //!
-//! Noise floor (issue 3, part 2): the segment speeds are least-squares fits through every
+//! Spill into the next window: at higher speed, and on a crank whose torsional mode rings
+//! through the next window (a tone wheel on the crank nose), part of a misfire's loss shows in
+//! the following stroke's window too, as a fixed fraction `r` of it (a linear system: the
+//! stroke after a misfire reads `d' = m' + r d`). The classifier learns `r`, for each
+//! cylinder's window into the next (the torsional mode's phase differs along the crank), as
+//! the running median of `d' / d` over the strokes that follow an isolated flag (one whose
+//! cylinder was not flagged the cycle before: a cylinder that misfires every cycle may have a
+//! dead neighbour, whose own loss is no spill), within 0..1.5 in steps of 1/64 (with the
+//! torsional mode's lag the next window can lose more than the misfire's own), and judges that stroke on its own part, `d' - r d`: a second misfire right after
+//! the first still shows as `m'`, the spill alone as nothing.
+//!
+//! Size of a misfire: a missing combustion removes one stroke's whole work, so the metric of a
+//! misfire is of the same size every time at a given operating point, and it scales as
+//! `1 / w^2` (the work over the crank's kinetic energy). The classifier tracks a decaying peak
+//! of the candidate losses (below the threshold), normalised by `w^2`, and flags only a loss
+//! of at least a quarter of it: without combustion variation the spread,
+//! and so the threshold, falls to the timer's noise, and the crank's ringing after a misfire
+//! (a governor's or a load's answer, a few per cent of the misfire's loss) would cross it.
+//!
+//! Noise floor: the segment speeds are least-squares fits through every
 //! tooth edge of a window ([`crate::stroke`]), and the threshold never falls below `k` times
 //! the metric's quantisation noise predicted from the timer's resolution `q`: a window of
 //! duration `T` fitted through `n` edges has a relative speed error of about
@@ -31,7 +48,7 @@
 //! signal falls as `1 / w^2`): the threshold follows speed at once, not only through the
 //! running spread.
 //!
-//! Rough road (random load torque, issue 3 item 5): a load step also moves the metric, but in
+//! Rough road (random load torque): a load step also moves the metric, but in
 //! both directions; a large *positive* deviation that does not follow a flagged misfire (the
 //! recovery stroke) cannot come from a misfire, and neither can several mid-sized deviations
 //! of either sign within two engine cycles (the dispersion of the metric across all cylinders:
@@ -49,6 +66,16 @@ use crate::profile::{Profile, Q24_ONE};
 const RING: usize = 2 * MAX_CYLINDERS;
 /// Strokes after a loss that count as its recovery.
 const RECOVERY_STROKES: u8 = 6;
+/// The spill ratio `r` in Q8 (module docs) before any misfire was seen: one half.
+const SPILL_START_Q8: u16 = 128;
+/// The spill ratio's step per observation, Q8 (1/64).
+const SPILL_STEP_Q8: u16 = 4;
+/// A next stroke that lost this share of the flagged one's loss or more (Q8, 1.6) lost it on
+/// its own.
+const SPILL_OWN_Q8: u16 = 410;
+/// The largest spill ratio, Q8 (1.5: with the torsional mode's lag, the next window can lose
+/// more than the misfire's own).
+const SPILL_MAX_Q8: u16 = 384;
 use crate::stroke::StrokeObservation;
 
 /// Tuning of the classifier.
@@ -117,6 +144,10 @@ pub struct EventVerdict {
     pub threshold_ppm: u32,
     /// Judged a misfire.
     pub misfire: bool,
+    /// The loss (the deviation, less the previous flagged stroke's spill) is at least a quarter
+    /// of the size of a misfire at this speed (module docs, "Size of a misfire"); true while
+    /// no misfire-sized loss was seen yet. A loss that is not cannot be a missing combustion.
+    pub misfire_sized: bool,
     /// Not judged (no profile yet, too few consecutive strokes, or rough road): regulation
     /// counters must not count it.
     pub suspended: bool,
@@ -157,6 +188,21 @@ pub struct EventClassifier<const N: usize> {
     since_flag: u8,
     /// Deviation of the last flagged stroke, ppm.
     last_flag_dev: i64,
+    /// Cylinder index of the last flagged stroke.
+    last_flag_ci: u8,
+    /// By cylinder index (bit): its last stroke was flagged.
+    flag_bits: u16,
+    /// The last flagged stroke's cylinder was not flagged one cycle before it.
+    last_flag_isolated: bool,
+    /// By cylinder index (bit): its last stroke rebounded by more than 60 % of the loss of the
+    /// stroke just before it.
+    rebounds: u16,
+    /// The learned spill ratio into the next window, Q8, by the flagged stroke's cylinder
+    /// index (module docs).
+    spill_q8: [u16; N],
+    /// Decaying peak of the candidate losses times `w^2` (ppm deg^2/s^2), 0 before the
+    /// first candidate (module docs, "Size of a misfire").
+    misfire_size: u64,
     /// Strokes since the last loss of half a threshold or more (flagged or not), saturating.
     since_loss: u8,
     /// Deviation of that loss, ppm.
@@ -241,6 +287,12 @@ impl<const N: usize> EventClassifier<N> {
             rough_hold: 0,
             since_flag: u8::MAX,
             last_flag_dev: 0,
+            last_flag_ci: 0,
+            rebounds: 0,
+            flag_bits: 0,
+            last_flag_isolated: false,
+            spill_q8: [SPILL_START_Q8; N],
+            misfire_size: 0,
             since_loss: u8::MAX,
             loss_dev: 0,
             pending: None,
@@ -308,6 +360,8 @@ impl<const N: usize> EventClassifier<N> {
         self.since_loss = u8::MAX;
         self.pending = None;
         self.excursions = 0;
+        self.rebounds = 0;
+        self.flag_bits = 0;
         if self.profile.is_some() {
             self.gate = Gate::Filling;
         }
@@ -371,6 +425,7 @@ impl<const N: usize> EventClassifier<N> {
             deviation_ppm: 0,
             threshold_ppm: self.threshold_ppm(),
             misfire: false,
+            misfire_sized: true,
             suspended: true,
         };
         if self.profile.is_none() {
@@ -398,7 +453,22 @@ impl<const N: usize> EventClassifier<N> {
         // the simulators about a third each for the next two, and an idle governor makes it
         // ring for longer); a positive deviation larger than 60 % of the loss is no recovery
         // but a load change.
-        let recovery = self.since_loss < RECOVERY_STROKES && dev * 10 <= -self.loss_dev * 6;
+        //
+        // Engine-synchronous rebounds: with two dead cylinders of four the strokes after them
+        // win back the whole loss in one stroke, every cycle. A rebound after a loss, of up to
+        // one and a half times it, that the same cylinder also showed one cycle ago is such a
+        // pattern, not a rough road (a road does not repeat with the engine's cycle).
+        let rebound =
+            self.since_loss < RECOVERY_STROKES && dev > 0 && dev * 10 > -self.loss_dev * 6;
+        let bit = 1u16 << (ci % 16);
+        let periodic = rebound && self.rebounds & bit != 0 && dev * 10 <= -self.loss_dev * 15;
+        self.rebounds = if rebound {
+            self.rebounds | bit
+        } else {
+            self.rebounds & !bit
+        };
+        let recovery =
+            self.since_loss < RECOVERY_STROKES && (dev * 10 <= -self.loss_dev * 6 || periodic);
         let next_to_flag = self.since_flag == 0;
         self.since_flag = self.since_flag.saturating_add(1);
         self.since_loss = self.since_loss.saturating_add(1);
@@ -429,15 +499,31 @@ impl<const N: usize> EventClassifier<N> {
         {
             self.rough_hold = hold;
         }
-        // At higher speed part of a misfire's speed loss shows in the next window: the stroke
-        // right after a flagged one is a misfire only if it lost at least half as much again.
-        let misfire_like = dev < -thr && (!next_to_flag || 2 * dev < self.last_flag_dev);
+        // The stroke right after a flagged one is judged on its own part of the loss, without
+        // the spill of the flagged one (module docs).
+        let own = if next_to_flag {
+            self.learn_spill(dev);
+            let r = self.spill_q8.get(usize::from(self.last_flag_ci)).copied();
+            dev - (i64::from(r.unwrap_or(0)) * self.last_flag_dev) / 256
+        } else {
+            dev
+        };
+        v.misfire_sized = self.misfire_sized(own, own < -thr);
+        let misfire_like = own < -thr && v.misfire_sized;
+        let bit = 1u16 << (ci % 16);
         if misfire_like {
             // Also while suspended: the strokes after a misfire-like loss are its recovery, so
             // a continuous misfire's own pattern does not keep the rough-road rule engaged.
             self.since_flag = 0;
             self.last_flag_dev = dev;
+            self.last_flag_ci = ci as u8;
+            self.last_flag_isolated = self.flag_bits & bit == 0;
         }
+        self.flag_bits = if misfire_like {
+            self.flag_bits | bit
+        } else {
+            self.flag_bits & !bit
+        };
         if self.external_rough {
             self.gate = Gate::RoughRoad;
             return v;
@@ -465,6 +551,65 @@ impl<const N: usize> EventClassifier<N> {
         v
     }
 
+    /// One observation of the spill ratio: `dev` is the deviation of the stroke after a
+    /// flagged one (deviation `last_flag_dev < 0`); the running median moves one step
+    /// towards `dev / last_flag_dev`, within 0..1.5. Only an isolated flag teaches it (its
+    /// cylinder was not flagged one cycle before): a cylinder that misfires every cycle may
+    /// have a dead neighbour, whose own loss would be learned as spill; and a next stroke that
+    /// lost 1.6 times the flagged one's loss or more lost it on its own.
+    fn learn_spill(&mut self, dev: i64) {
+        let lost = -dev;
+        let flagged = -self.last_flag_dev;
+        let Some(r) = self.spill_q8.get_mut(usize::from(self.last_flag_ci)) else {
+            return;
+        };
+        if !self.last_flag_isolated
+            || flagged <= 0
+            || 256 * lost >= i64::from(SPILL_OWN_Q8) * flagged
+        {
+            return;
+        }
+        if 256 * lost > i64::from(*r) * flagged {
+            *r = (*r + SPILL_STEP_Q8).min(SPILL_MAX_Q8);
+        } else {
+            *r = r.saturating_sub(SPILL_STEP_Q8);
+        }
+    }
+
+    /// The learned spill ratio from `cylinder`'s window into the next one, 1/256 (module
+    /// docs); `None` for a cylinder the engine does not have.
+    pub fn spill_q8(&self, cylinder: u8) -> Option<u16> {
+        let i = usize::from(cylinder).checked_sub(1)?;
+        (i < usize::from(self.cylinders)).then(|| self.spill_q8[i])
+    }
+
+    /// Whether a loss `own` (ppm) is at least a quarter of the tracked size of a misfire at
+    /// this stroke's speed (module docs). A `candidate` (a loss beyond the threshold) also
+    /// updates the tracked size, a decaying peak of the candidates' losses times `w^2` (starting at the
+    /// first one): a larger candidate raises it (at most to twice what it was, so one outlier
+    /// cannot hide the misfires after it), every smaller one lowers it by 1/64.
+    fn misfire_sized(&mut self, own: i64, candidate: bool) -> bool {
+        let w = self.prev.map_or(0, |(_, _, w)| u64::from(w / 1000));
+        let x = if own < 0 {
+            own.unsigned_abs()
+                .min(1 << 24)
+                .saturating_mul(w.saturating_mul(w))
+        } else {
+            0
+        };
+        let m = self.misfire_size;
+        if candidate {
+            self.misfire_size = if m == 0 {
+                x
+            } else if x > m {
+                x.min(m.saturating_mul(2)).max(m.saturating_add(1))
+            } else {
+                m - (m >> 6).max(1).min(m)
+            };
+        }
+        m == 0 || x.saturating_mul(4) >= m
+    }
+
     /// A healthy event: the median of |d| moves one step towards it, the cylinder's baseline
     /// follows its reference-relative metric.
     fn learn_healthy(&mut self, a16: u64, ci: usize, r16: i64) {
@@ -484,7 +629,9 @@ impl<const N: usize> EventClassifier<N> {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
+    use std::vec::Vec;
 
     fn stroke(k: u64, n: u8, speed: u32) -> StrokeObservation {
         StrokeObservation {
@@ -549,6 +696,108 @@ mod tests {
         }
         // The first misfire (k = 2) falls in the first cycle, before a median is known.
         assert_eq!(flagged, 9);
+    }
+
+    /// Runs strokes whose speed level drops by `loss[k]` ppm (of the level) at stroke `k`, on
+    /// top of a small fixed noise pattern; returns the flagged strokes.
+    fn flags_of(c: &mut EventClassifier<4>, losses: &[(u64, u32)], strokes: u64) -> Vec<u64> {
+        let mut level = 4_800_000u64;
+        let mut out = Vec::new();
+        for k in 0..strokes {
+            for &(at, ppm) in losses {
+                if at == k {
+                    level -= level * u64::from(ppm) / 1_000_000;
+                }
+            }
+            let s = level as u32 + ((k * 7919) % 5) as u32 * 100;
+            if c.on_stroke(&stroke(k, 4, s)).misfire {
+                out.push(k);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_misfire_spilling_into_the_next_window_flags_one_stroke_and_two_in_a_row_flag_two() {
+        let cfg = ClassifierConfig {
+            rough_activity_x10: 0,
+            ..ClassifierConfig::default()
+        };
+        let mut c = EventClassifier::<4>::new(4, cfg);
+        c.set_profile(Profile::identity(4, 300));
+        // Cylinder 3 (position 2) misfires every 10th cycle: its window loses 0.5 % of the
+        // speed, the next window (cylinder 4) 0.3 % more (60 % of the loss spills into it,
+        // more than the one half a fixed rule would allow).
+        let mut losses = Vec::new();
+        for i in 1..40u64 {
+            losses.push((i * 40 + 2, 5_000));
+            losses.push((i * 40 + 3, 3_000));
+        }
+        // Then cylinders 3 and 4 both misfire, once: 0.5 % each plus the spill.
+        losses.push((1_642, 5_000));
+        losses.push((1_643, 3_000 + 5_000));
+        let flags = flags_of(&mut c, &losses, 1_700);
+        let spill_flags: Vec<_> = flags
+            .iter()
+            .filter(|&&k| k % 40 == 3 && k < 1_600)
+            .collect();
+        assert!(
+            spill_flags.iter().all(|&&k| k < 200),
+            "spill flagged after learning: {spill_flags:?} (r = {:?}/256)",
+            c.spill_q8(3)
+        );
+        let r = c.spill_q8(3).unwrap_or(0);
+        assert!((140..=170).contains(&r), "{r}");
+        let misfires = flags.iter().filter(|&&k| k % 40 == 2 && k < 1_600).count();
+        assert_eq!(misfires, 39, "{flags:?}");
+        assert!(
+            flags.contains(&1_642) && flags.contains(&1_643),
+            "{flags:?}"
+        );
+    }
+
+    #[test]
+    fn two_dead_cylinders_are_flagged_every_cycle_and_their_rebounds_are_no_rough_road() {
+        let mut c = EventClassifier::<4>::new(4, ClassifierConfig::default());
+        c.set_profile(Profile::identity(4, 300));
+        // Cylinders 1 and 3 (positions 0 and 2) dead: their windows 1 % slow, and the strokes
+        // after them win the whole loss back at once.
+        let mut flagged = [0u32; 4];
+        let mut judged = 0;
+        for k in 0..400u64 {
+            let s = 4_800_000 - if k % 2 == 0 { 48_000 } else { 0 } + ((k * 7919) % 5) as u32 * 100;
+            let v = c.on_stroke(&stroke(k, 4, s));
+            // The first cycles' rebounds are not yet known to repeat: a rough-road hold.
+            if k >= 80 {
+                judged += u32::from(!v.suspended);
+                flagged[usize::from(v.cylinder) - 1] += u32::from(v.misfire);
+            }
+        }
+        assert_eq!(judged, 320, "{:?}", c.gate());
+        assert_eq!(flagged, [80, 0, 80, 0]);
+    }
+
+    #[test]
+    fn without_combustion_variation_the_ringing_after_a_misfire_is_not_one() {
+        let cfg = ClassifierConfig {
+            rough_activity_x10: 0,
+            rough_x10: 0,
+            ..ClassifierConfig::default()
+        };
+        let mut c = EventClassifier::<4>::new(4, cfg);
+        c.set_profile(Profile::identity(4, 30));
+        // A 2 % misfire of cylinder 3 every 10th cycle, and the crank's answer: the strokes two
+        // and three later lose 0.1 % each (a twentieth of the misfire, far above the spread of
+        // an engine without combustion variation).
+        let mut losses = Vec::new();
+        for i in 1..40u64 {
+            losses.push((i * 40 + 2, 20_000));
+            losses.push((i * 40 + 4, 1_000));
+            losses.push((i * 40 + 5, 1_000));
+        }
+        let flags = flags_of(&mut c, &losses, 1_600);
+        assert!(flags.iter().all(|k| k % 40 == 2), "{flags:?}");
+        assert_eq!(flags.len(), 39, "{flags:?}");
     }
 
     #[test]

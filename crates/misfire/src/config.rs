@@ -227,7 +227,7 @@ impl<const N: usize> MonitorConfig<N> {
     }
 
     /// Cycle angle (mdeg) of the firing TDC of the cylinder at firing position `k`:
-    /// `tdc_offset + k * 720 / cylinders` (issue 2, "Angles").
+    /// `tdc_offset + k * 720 / cylinders`.
     pub fn tdc_angle_mdeg(&self, k: usize) -> u32 {
         let n = u64::from(self.cylinders.max(1));
         let a = u64::from(self.tdc_offset_mdeg) + (k as u64) * u64::from(CYCLE_MDEG) / n;

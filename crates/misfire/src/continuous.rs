@@ -1,4 +1,4 @@
-//! Continuous misfire of one cylinder (issue 3: isolated within 20 engine cycles at any
+//! Continuous misfire of one cylinder (isolated within 20 engine cycles at any
 //! speed), decided from two views over the last [`SPAN`] judged events of each cylinder:
 //!
 //! - **Classifier flags**: the cylinder was flagged in at least half of its last [`SPAN`]

@@ -1,4 +1,4 @@
-//! Sequential early warning (issue 3, item 4): a per-cylinder Bernoulli CUSUM on the event
+//! Sequential early warning: a per-cylinder Bernoulli CUSUM on the event
 //! flags of [`crate::classify`] (Page 1954; the Bernoulli form of Reynolds & Stoumbos 1999).
 //!
 //! Each judged event of cylinder `c` moves its statistic `S_c = max(0, S_c + x)` with

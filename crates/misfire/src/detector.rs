@@ -1,4 +1,4 @@
-//! The part-2 detector (issue 3): the thesis's [`Monitor`] plus profile learning, the
+//! The part-2 detector: the thesis's [`Monitor`] plus profile learning, the
 //! per-event classifier, the regulation state machine and the per-cylinder CUSUM, fed one
 //! tooth event at a time (sans-IO, `no_std`, no allocation).
 //!
@@ -104,8 +104,9 @@ const HOLD: usize = MAX_HOLD_CYCLES as usize * crate::config::MAX_CYLINDERS;
 struct Held {
     cylinder: u8,
     misfire: bool,
-    /// The event lost speed (deviation below a quarter of the threshold's loss): in continuous
-    /// misfire such an event counts as a misfire even when it did not pass the threshold.
+    /// The event lost speed (deviation below a quarter of the threshold's loss, and of a
+    /// misfire's size, [`EventVerdict::misfire_sized`]): in continuous misfire such an event
+    /// counts as a misfire even when it did not pass the threshold.
     loss: bool,
     tdc_ns: u64,
 }
@@ -449,7 +450,7 @@ impl<const N: usize> Detector<N> {
                 self.hold[tail] = Held {
                     cylinder: v.cylinder,
                     misfire: v.misfire,
-                    loss: i64::from(v.deviation_ppm) < -quarter,
+                    loss: i64::from(v.deviation_ppm) < -quarter && v.misfire_sized,
                     tdc_ns: v.tdc_time_ns,
                 };
                 self.hold_len += 1;

@@ -9,7 +9,7 @@
 //!   index from the wheel's reference), [`phase`] (720-degree phase from cam or igniter),
 //!   [`stroke`] (per-cylinder windows and peaks), [`residual`] (Eq 6.8 / 6.18, Eq 6.9),
 //!   [`markov`] (F, counts, decisions), tied together by [`monitor::Monitor`].
-//! - Part 2 (issue 3, `no_std` too): [`profile`] (tooth-spacing / window corrections learned
+//! - Detection (`no_std` too): [`profile`] (tooth-spacing / window corrections learned
 //!   on a healthy stretch), [`classify`] (per-combustion-event misfire flags), [`regulation`]
 //!   (200 / 1000-revolution windows, P030n / P0300, pending / confirmed / MIL, Mode 06),
 //!   [`cusum`] (per-cylinder sequential early warning), tied together by

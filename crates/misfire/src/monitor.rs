@@ -177,7 +177,7 @@ impl<const N: usize> Monitor<N> {
     }
 
     /// Applies a learned profile's peak corrections (Q16, by cylinder number - 1) to every
-    /// later cycle's peaks before the residual (issue 3, item 2): the thesis's states then no
+    /// later cycle's peaks before the residual: the thesis's states then no
     /// longer pile onto the cylinders a tooth-spacing error favours.
     pub fn set_peak_correction(&mut self, q16: [u32; N]) {
         self.peak_q16 = q16;

@@ -1,5 +1,5 @@
 //! The 720-degree phase: which of the two crank revolutions of an engine cycle the crank is
-//! in (issue 2, "Angles"; thesis section 7.3.1.2: the reference tooth or the igniter signal
+//! in (thesis section 7.3.1.2: the reference tooth or the igniter signal
 //! fixes which cylinder each tooth belongs to).
 //!
 //! - Cam: cycle angle 0 is the first reference tooth after a cam edge. A later cam edge whose

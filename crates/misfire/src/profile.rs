@@ -1,4 +1,4 @@
-//! Profile correction (issue 3, item 2): per-cylinder corrections of the segment speeds and of
+//! Profile correction: per-cylinder corrections of the segment speeds and of
 //! the thesis's per-stroke peaks, learned on a healthy (or fuel-cut) stretch.
 //!
 //! A tone wheel's tooth-spacing error makes each stroke window span a slightly different true

@@ -1,4 +1,4 @@
-//! Regulation-grade misfire counting and codes (issue 3, item 3): misfire counts and rates per
+//! Regulation-grade misfire counting and codes: misfire counts and rates per
 //! cylinder over 200-revolution (catalyst damage) and 1000-revolution (emissions) windows as
 //! CARB 13 CCR 1968.2(e)(3) and 40 CFR 86.1806 judge them, the P030n / P0300 choice, and the
 //! pending / confirmed / MIL life cycle of the codes, with the SAE J1979 Mode 06 misfire

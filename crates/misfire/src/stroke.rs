@@ -5,7 +5,7 @@
 //! nominal angles, and one division per stroke turns them into speeds.
 //!
 //! The stroke's mean (segment) speed is the least-squares slope of angle over time through
-//! *every* tooth edge of the window (issue 3, part 2: the classifier's noise floor), not the
+//! *every* tooth edge of the window (the classifier's noise floor), not the
 //! window angle over the time between two interpolated boundary crossings: each edge's
 //! timestamp carries the timer's quantisation error (uniform, `q / sqrt 12`), and the slope of a
 //! fit through `n` edges spread over the window has a relative error `sqrt(12 / n)` times

@@ -1,4 +1,4 @@
-//! Property tests of part 2 (issue 3): the detector, classifier and regulation machine never
+//! Property tests of part 2: the detector, classifier and regulation machine never
 //! panic on arbitrary input and keep their invariants.
 
 use misfire::regulation::{CodeSet, RegulationConfig, RegulationMonitor};

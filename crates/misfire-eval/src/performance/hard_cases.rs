@@ -1,6 +1,6 @@
 use super::*;
 
-/// Issue 3's hard cases.
+/// The hard cases at idle and low speed.
 pub(super) fn run(ctx: &mut Ctx) -> Result<(), String> {
     let cycles = match (ctx.quick, ctx.model) {
         (true, _) => 1020,

@@ -1,4 +1,4 @@
-//! The tooth-event CSV (issue 2, "Tooth-event CSV"):
+//! The tooth-event CSV:
 //!
 //! ```text
 //! # wheel=36-1 cylinders=4 firing_order=1-3-4-2 tdc_offset_deg=90   (optional metadata line)

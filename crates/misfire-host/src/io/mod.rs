@@ -1,4 +1,4 @@
-//! Readers and writers (`std`): the tooth-event CSV interchange format of issue 2
+//! Readers and writers (`std`): the tooth-event CSV interchange format
 //! ([`event_csv`]), raw sensor waveforms from WAV or `time_s,volts` CSV ([`waveform`]), and
 //! the hysteresis comparator that turns a waveform into edges ([`edges`]), and the persisted
 //! part-2 profile ([`profile_file`]); [`tooth_reader`] reads the tooth-event CSV as a stream

@@ -1,4 +1,4 @@
-//! The persisted [`Profile`] (issue 3, item 2): `obdkit misfire learn ... -o profile.json`
+//! The persisted [`Profile`]: `obdkit misfire learn ... -o profile.json`
 //! writes it, `obdkit misfire analyze ... --profile profile.json` reads it. JSON, with the
 //! engine geometry it was learned for, so that a profile is never applied to another engine.
 //!
