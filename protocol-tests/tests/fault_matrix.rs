@@ -580,7 +580,7 @@ impl Tester {
 
     fn set_car_faults(&mut self, f: Faults) {
         match self {
-            Tester::Elm(t) => t.link_mut().inner.dongle_mut().bus_mut().set_faults(f),
+            Tester::Elm(t) => t.link_mut().inner.dongle_mut().set_faults(f),
             Tester::Can(t) => t.link_mut().inner.faults = f,
             Tester::KLine(t) => t.link_mut().inner.faults = f,
         }

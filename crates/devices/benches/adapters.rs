@@ -18,7 +18,7 @@
 use std::time::Duration as StdDuration;
 
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
-use devices::emulator::kline_init::five_baud_init;
+use devices::emulator::sim_ports::{SharedBuses, SimKLinePort};
 use devices::emulator::virtual_serial::virtual_elm327;
 use ecu_sim::can_bus::SimCan;
 use ecu_sim::kline_bus::SimKLine;
@@ -201,26 +201,36 @@ fn bus(p: Protocol) -> (SimCan, SimKLine) {
     SimVehicle::new(p, Scenario::Healthy, SEED).into_buses()
 }
 
+/// The car's buses after the ISO 9141-2 5-baud init as the dongle performs it (its K-line
+/// bus on the `obd_kline` tester core, through the simulated line), and when it started.
+fn five_baud_init(p: Protocol) -> (SharedBuses, obd_wire::Instant) {
+    let (buses, clock) = SharedBuses::new(SimVehicle::new(p, Scenario::Healthy, SEED));
+    let t0 = clock.now();
+    let mut kline = dongle::KLineObdBus::new(SimKLinePort::new(buses.clone(), clock));
+    dongle::sim::kline_drive::run_init(&mut kline, elm327::Protocol::Iso9141).expect("5-baud init");
+    (buses, t0)
+}
+
 /// Bus-limit connect time: CAN one `01 00` exchange; ISO 9141-2 5-baud init + one.
 fn limit_connect(p: Protocol) -> Duration {
-    let (mut can, mut k) = bus(p);
     if p.is_can() {
+        let (mut can, _) = bus(p);
         can.set_tester_bitrate(500_000);
         return can_exchange(&mut can, &[0x01, 0x00]);
     }
-    let t0 = k.clock().now();
-    five_baud_init(&mut k).expect("5-baud init");
+    let (buses, t0) = five_baud_init(p);
+    let k = &mut buses.lock().kline;
     let mut last = k.clock().now();
-    let _ = kline_exchange(&mut k, &[0x01, 0x00], &mut last);
+    let _ = kline_exchange(k, &[0x01, 0x00], &mut last);
     last - t0
 }
 
 /// Bus-limit time of `rounds` 6-PID refreshes (CAN: one request with 6 PIDs; K-line:
 /// one request per PID, as SAE J1979 allows only one there).
 fn limit_live(p: Protocol, rounds: u64) -> Duration {
-    let (mut can, mut k) = bus(p);
     let mut total = Duration::ZERO;
     if p.is_can() {
+        let (mut can, _) = bus(p);
         can.set_tester_bitrate(500_000);
         let mut req = vec![0x01];
         req.extend_from_slice(&PIDS);
@@ -228,11 +238,12 @@ fn limit_live(p: Protocol, rounds: u64) -> Duration {
             total = total + can_exchange(&mut can, &req);
         }
     } else {
-        five_baud_init(&mut k).expect("5-baud init");
+        let (buses, _) = five_baud_init(p);
+        let k = &mut buses.lock().kline;
         let mut last = k.clock().now();
         for _ in 0..rounds {
             for pid in PIDS {
-                total = total + kline_exchange(&mut k, &[0x01, pid], &mut last);
+                total = total + kline_exchange(k, &[0x01, pid], &mut last);
             }
         }
     }

@@ -16,23 +16,61 @@ use crate::kline_port::{KLinePort, NoKLine};
 use crate::tap::Tap;
 
 /// What the interpreter talks to: the CAN bus, the K-line (if the board has one) and the
-/// misfire tap.
+/// misfire tap (`T`: the dongle's own [`Tap`] on a board; any [`AppTap`] elsewhere, e.g. a
+/// simulated engine on the host).
 #[derive(Debug)]
-pub struct Env<P, const N: usize, K = NoKLine> {
+pub struct Env<P, K = NoKLine, T = NoTap> {
     /// The vehicle bus.
     pub bus: CanObdBus<P>,
     /// The K-line (ELM327 protocols 3-5), on boards that have one.
     pub kline: Option<KLineObdBus<K>>,
     /// The misfire tap.
-    pub tap: Tap<N>,
+    pub tap: T,
 }
+
+/// A misfire tap the application serves through the interpreter's `OBK` commands
+/// ([`TapSource`]), with the timeouts of its monitor, if it runs one.
+pub trait AppTap: TapSource {
+    /// When the tap's monitor wants [`on_timeout`](Self::on_timeout), if ever.
+    fn poll_at(&self) -> Option<Instant> {
+        None
+    }
+    /// The monitor's timeout is due at `now` (e.g. the engine stopped turning).
+    fn on_timeout(&mut self, now: Instant) {
+        let _ = now;
+    }
+}
+
+impl<const N: usize> AppTap for Tap<N> {
+    fn poll_at(&self) -> Option<Instant> {
+        self.monitor().poll_at()
+    }
+    fn on_timeout(&mut self, now: Instant) {
+        Tap::on_timeout(self, now);
+    }
+}
+
+/// No misfire tap: every `OBK` record request answers `NO DATA`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoTap;
+
+impl TapSource for NoTap {
+    fn next_tooth(&mut self) -> Option<ToothRecord> {
+        None
+    }
+    fn next_cylinder(&mut self) -> Option<CylinderRecord> {
+        None
+    }
+}
+
+impl AppTap for NoTap {}
 
 /// The CAN and K-line buses as one [`ObdBus`]: each ELM327 protocol goes to the bus that
 /// carries it (J1850 answers `Unsupported`), so the interpreter's search order
 /// (`elm327::protocol::SEARCH_ORDER`: CAN 6-9, then K-line 3-5) tries CAN first. Only one
 /// bus is active at a time: a K-line initialisation puts the CAN transceiver in standby
 /// first, and opening CAN releases the K-line.
-impl<P: CanPort, const N: usize, K: KLinePort> ObdBus for Env<P, N, K> {
+impl<P: CanPort, K: KLinePort, T> ObdBus for Env<P, K, T> {
     fn transmit(
         &mut self,
         protocol: Protocol,
@@ -87,7 +125,7 @@ impl<P: CanPort, const N: usize, K: KLinePort> ObdBus for Env<P, N, K> {
     }
 }
 
-impl<P, const N: usize, K> TapSource for Env<P, N, K> {
+impl<P, K, T: TapSource> TapSource for Env<P, K, T> {
     fn next_tooth(&mut self) -> Option<ToothRecord> {
         self.tap.next_tooth()
     }
@@ -98,7 +136,64 @@ impl<P, const N: usize, K> TapSource for Env<P, N, K> {
         self.tap.next_cylinder()
     }
     fn verdict(&mut self) -> Option<VerdictRecord> {
-        TapSource::verdict(&mut self.tap)
+        self.tap.verdict()
+    }
+}
+
+impl<P: CanPort, K: KLinePort, T: AppTap> Env<P, K, T> {
+    /// The application's main-loop body for `interp` (the dongle's interpreter, or one of
+    /// several sharing these buses): moves received CAN frames and K-line frames into it,
+    /// hands it a K-line initialisation's result, the time its queued request went on the
+    /// line, an ECU's response-pending (ISO 14230-3 NRC 0x78) and an exchange's failure,
+    /// and runs its and the tap's timeouts. Returns when to be called next at the latest
+    /// (new host bytes, frames or edges may come sooner).
+    pub fn poll(&mut self, interp: &mut Interpreter, now: Instant) -> Option<Instant> {
+        for _ in 0..FRAMES_PER_POLL {
+            let Some(f) = self.bus.port_mut().receive(now) else {
+                break;
+            };
+            interp.on_frame(RxFrame::Can(f), now, self);
+        }
+        let mut kline_at = None;
+        if let Some(k) = &mut self.kline {
+            kline_at = k.service(now);
+            // A K-line initialisation ended: the interpreter sends its request now.
+            if let Some(result) = k.take_init_result() {
+                interp.on_bus_init(result, now, self);
+            }
+        }
+        // The queued K-line request went on the line: its response timeout starts.
+        if let Some(at) = self.kline.as_mut().and_then(|k| k.take_request_sent()) {
+            interp.on_request_sent(at);
+        }
+        // An ECU asked for more time (`7F sid 78`): the response timer becomes P2*max.
+        if let Some(at) = self.kline.as_mut().and_then(|k| k.take_response_pending()) {
+            interp.on_response_pending(at);
+        }
+        for _ in 0..crate::kline_bus::RX_FRAMES {
+            let Some(f) = self.kline.as_mut().and_then(|k| k.next_frame()) else {
+                break;
+            };
+            interp.on_frame(RxFrame::NonCan(&f), now, self);
+        }
+        if let Some(fault) = self.kline.as_mut().and_then(|k| k.take_request_failure()) {
+            interp.on_request_failed(fault, now, self);
+        }
+        if interp.poll_at().is_some_and(|t| t <= now) {
+            interp.poll(now, self);
+        }
+        if self.tap.poll_at().is_some_and(|t| t <= now) {
+            self.tap.on_timeout(now);
+        }
+        [
+            interp.poll_at(),
+            self.bus.port().poll_at(),
+            self.tap.poll_at(),
+            kline_at,
+        ]
+        .into_iter()
+        .flatten()
+        .min()
     }
 }
 
@@ -107,7 +202,7 @@ impl<P, const N: usize, K> TapSource for Env<P, N, K> {
 #[derive(Debug)]
 pub struct Dongle<P, const N: usize, K = NoKLine> {
     interp: Interpreter,
-    env: Env<P, N, K>,
+    env: Env<P, K, Tap<N>>,
 }
 
 /// Received CAN frames handled per [`Dongle::poll`] call, so one call stays short.
@@ -150,66 +245,17 @@ impl<P: CanPort, const N: usize, K: KLinePort> Dongle<P, N, K> {
         let _ = self.env.tap.on_event(ev);
     }
 
-    /// Moves received frames into the interpreter and runs its timeouts. Returns when to be
-    /// called next at the latest (new host bytes, frames or edges may come sooner).
+    /// Moves received frames into the interpreter and runs its timeouts ([`Env::poll`]).
+    /// Returns when to be called next at the latest (new host bytes, frames or edges may
+    /// come sooner).
     pub fn poll(&mut self, now: Instant) -> Option<Instant> {
-        for _ in 0..FRAMES_PER_POLL {
-            let Some(f) = self.env.bus.port_mut().receive(now) else {
-                break;
-            };
-            self.interp.on_frame(RxFrame::Can(f), now, &mut self.env);
-        }
-        let mut kline_at = None;
-        if let Some(k) = &mut self.env.kline {
-            kline_at = k.service(now);
-            // A K-line initialisation ended: the interpreter sends its request now.
-            if let Some(result) = k.take_init_result() {
-                self.interp.on_bus_init(result, now, &mut self.env);
-            }
-        }
-        // The queued K-line request went on the line: its response timeout starts.
-        if let Some(at) = self.env.kline.as_mut().and_then(|k| k.take_request_sent()) {
-            self.interp.on_request_sent(at);
-        }
-        // An ECU asked for more time (`7F sid 78`): the response timer becomes P2*max.
-        if let Some(at) = self
-            .env
-            .kline
-            .as_mut()
-            .and_then(|k| k.take_response_pending())
-        {
-            self.interp.on_response_pending(at);
-        }
-        for _ in 0..crate::kline_bus::RX_FRAMES {
-            let Some(f) = self.env.kline.as_mut().and_then(|k| k.next_frame()) else {
-                break;
-            };
-            self.interp
-                .on_frame(RxFrame::NonCan(&f), now, &mut self.env);
-        }
-        if let Some(fault) = self
-            .env
-            .kline
-            .as_mut()
-            .and_then(|k| k.take_request_failure())
-        {
-            self.interp.on_request_failed(fault, now, &mut self.env);
-        }
-        if self.interp.poll_at().is_some_and(|t| t <= now) {
-            self.interp.poll(now, &mut self.env);
-        }
-        if self.env.tap.monitor().poll_at().is_some_and(|t| t <= now) {
-            self.env.tap.on_timeout(now);
-        }
-        [
-            self.interp.poll_at(),
-            self.env.bus.port().poll_at(),
-            self.env.tap.monitor().poll_at(),
-            kline_at,
-        ]
-        .into_iter()
-        .flatten()
-        .min()
+        self.env.poll(&mut self.interp, now)
+    }
+
+    /// A supply brown-out (ELM327 data sheet, low-voltage reset): `LV RESET`, every
+    /// setting back to its default.
+    pub fn brown_out(&mut self) {
+        self.interp.brown_out(&mut self.env);
     }
 
     /// Output for the host link; returns how many bytes were written into `buf`.

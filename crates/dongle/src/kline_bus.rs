@@ -286,7 +286,7 @@ impl<K: KLinePort> KLineObdBus<K> {
     fn perform(&mut self, a: LineAction, now: Instant) {
         match a {
             LineAction::SetBaud(b) => self.port.set_baud(b),
-            LineAction::Drive { level, .. } => self.port.drive(level),
+            LineAction::Drive { level, duration } => self.port.drive(level, duration),
             LineAction::Release => self.port.release(),
             LineAction::Send(b) => {
                 self.port.send(b);

@@ -8,7 +8,7 @@
 //! never times a pattern itself.
 
 use obd_kline::LineLevel;
-use obd_wire::Instant;
+use obd_wire::{Duration, Instant};
 
 /// A K-line transceiver on a UART with GPIO control of its TX pin (L9637D on USART2 of the
 /// STM32F103 board, the simulated line in host tests).
@@ -20,8 +20,10 @@ pub trait KLinePort {
     fn set_baud(&mut self, baud: u32);
     /// Take the TX pin from the UART and drive the line to `level` as a GPIO until the next
     /// `drive` or [`release`](Self::release): one run of the 5-baud address
-    /// (ISO 9141-2 §5.2.2) or half of the fast-init wake-up (ISO 14230-2 §5.2.4.2.3).
-    fn drive(&mut self, level: LineLevel);
+    /// (ISO 9141-2 §5.2.2) or half of the fast-init wake-up (ISO 14230-2 §5.2.4.2.3). The
+    /// tester holds the level for `hold` (it asks to be polled then); a port that times its
+    /// own edges may place the next one `hold` after this one, however late it is called.
+    fn drive(&mut self, level: LineLevel, hold: Duration);
     /// Give the TX pin back to the UART: the line returns to the idle (recessive high) level
     /// through its pull-up.
     fn release(&mut self);
@@ -47,7 +49,7 @@ impl KLinePort for NoKLine {
     fn set_baud(&mut self, _baud: u32) {
         match *self {}
     }
-    fn drive(&mut self, _level: LineLevel) {
+    fn drive(&mut self, _level: LineLevel, _hold: Duration) {
         match *self {}
     }
     fn release(&mut self) {

@@ -20,7 +20,7 @@ use cortex_m::interrupt::Mutex;
 use dongle::KLinePort;
 use heapless::spsc::{Consumer, Producer, Queue};
 use obd_kline::LineLevel;
-use obd_wire::Instant;
+use obd_wire::{Duration, Instant};
 use stm32f1xx_hal::pac::{self, interrupt};
 use stm32f1xx_hal::serial::Tx;
 
@@ -106,7 +106,8 @@ impl KLinePort for UsartKLine {
         });
     }
 
-    fn drive(&mut self, level: LineLevel) {
+    /// The pin changes now; the tester polls again when `_hold` has passed.
+    fn drive(&mut self, level: LineLevel, _hold: Duration) {
         let g = gpioa();
         match level {
             LineLevel::High => {

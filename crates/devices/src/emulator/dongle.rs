@@ -1,16 +1,17 @@
-//! One virtual dongle: interpreter, simulated vehicle, and the serial timing between the
-//! host and the dongle (ELM327 data sheet: 38400 baud by default, 10 bit times per byte).
+//! One virtual dongle: the dongle application (`crates/dongle`) on the simulated vehicle
+//! ([`CarEnv`]), and the serial timing between the host and the dongle (ELM327 data sheet:
+//! 38400 baud by default, 10 bit times per byte).
 
 use std::io::{self, ErrorKind, Read, Write};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use ecu_sim::{Protocol, RealClock, Scenario, SimVehicle};
-use elm327::dongle::{Interpreter, RxFrame};
+use elm327::dongle::Interpreter;
 use obd_wire::{Duration, Instant};
 
+use super::car_env::CarEnv;
 use super::link::DongleLink;
-use super::sim_bus::{BusEvent, SimBus};
 
 /// How the virtual dongle and its car are set up.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,74 +100,31 @@ impl Session {
     }
 
     /// Bytes from the host to the interpreter (after [`arrive`](Self::arrive)).
-    pub(crate) fn feed(&mut self, input: &[u8], bus: &mut SimBus) {
-        let now = bus.clock().now();
+    pub(crate) fn feed(&mut self, input: &[u8], car: &mut CarEnv) {
+        let now = car.clock().now();
         // Frames that ended before this input (late answers to a finished request) reach
         // an interpreter that is not listening, as on the chip.
         if self.interp.is_idle() {
-            self.run_bus(bus, now);
+            car.run(&mut self.interp, now);
         }
-        let now = bus.clock().now();
-        self.interp.receive(input, now, bus);
+        let now = car.clock().now();
+        self.interp.receive(input, now, car.env_mut());
     }
 
-    /// Run the bus a little: a slice while a request is in progress, none while idle.
-    pub(crate) fn step(&mut self, bus: &mut SimBus) {
+    /// Run the car a little: a slice while a request is in progress, none while idle.
+    pub(crate) fn step(&mut self, car: &mut CarEnv) {
         let slice = if self.interp.is_idle() {
             Duration::ZERO
         } else {
             PUMP_SLICE
         };
-        let horizon = bus.clock().now() + slice;
-        self.run_bus(bus, horizon);
+        let horizon = car.clock().now() + slice;
+        car.run(&mut self.interp, horizon);
     }
 
-    /// Pump the bus up to `horizon` (or the interpreter's next deadline) and poll. A K-line
-    /// initialisation runs inside the pump a slice at a time; its result goes to the
-    /// interpreter as soon as it is known, and so does the time a held K-line request went
-    /// on the line (before its answers).
-    fn run_bus(&mut self, bus: &mut SimBus, horizon: Instant) {
-        let clock = bus.clock().clone();
-        let until = self.interp.poll_at().map_or(horizon, |t| t.min(horizon));
-        while let Some(ev) = bus.pump(until) {
-            self.deliver(bus, ev);
-            if self.interp.has_output() {
-                break;
-            }
-        }
-        self.report_sent(bus);
-        if let Some(result) = bus.take_init_result() {
-            self.interp.on_bus_init(result, clock.now(), bus);
-        }
-        if let Some(t) = self.interp.poll_at() {
-            let now = clock.now();
-            if now >= t {
-                // Frames that reached the bus before the deadline are the request's, even
-                // when this thread got to them late (the host was busy simulating the car):
-                // deliver them before the timeout ends the request.
-                while self.interp.poll_at() == Some(t) {
-                    let Some(ev) = bus.pump(t) else { break };
-                    self.deliver(bus, ev);
-                }
-                self.interp.poll(now, bus);
-            }
-        }
-    }
-
-    /// One bus event to the interpreter, at the time it reached the bus.
-    fn deliver(&mut self, bus: &mut SimBus, ev: BusEvent) {
-        self.report_sent(bus);
-        match ev {
-            BusEvent::Can(f, at) => self.interp.on_frame(RxFrame::Can(f), at, bus),
-            BusEvent::KLine(m, at) => self.interp.on_frame(RxFrame::NonCan(&m), at, bus),
-        }
-    }
-
-    /// A K-line request the bus held went on the line: its response timeout starts then.
-    fn report_sent(&mut self, bus: &mut SimBus) {
-        if let Some(at) = bus.take_request_sent() {
-            self.interp.on_request_sent(at);
-        }
+    /// A supply brown-out: `LV RESET`, every setting lost.
+    pub(crate) fn brown_out(&mut self, car: &mut CarEnv) {
+        self.interp.brown_out(car.env_mut());
     }
 
     /// The interpreter's output to `link`, each chunk when its last byte has "arrived" at
@@ -204,10 +162,10 @@ impl Session {
     }
 }
 
-/// The dongle interpreter on the simulated car.
+/// The dongle application on the simulated car.
 pub struct VirtualDongle {
     session: Session,
-    bus: SimBus,
+    car: CarEnv,
     baud: u32,
 }
 
@@ -228,17 +186,17 @@ impl VirtualDongle {
 
     /// A dongle plugged into `vehicle` (any clock), with serial byte time at `baud`.
     pub fn on_vehicle(vehicle: SimVehicle, baud: u32) -> Self {
-        let bus = SimBus::new(vehicle);
+        let car = CarEnv::new(vehicle);
         // The dongle was powered when it was plugged into the car, long before a client
         // opened the port: its power-on banner went out to no one.
-        let session = Session::new(bus.clock().now(), baud);
-        VirtualDongle { session, bus, baud }
+        let session = Session::new(car.clock().now(), baud);
+        VirtualDongle { session, car, baud }
     }
 
-    /// The car's bus and the serial baud rate a new client's link starts at (for a server
-    /// that gives every client its own interpreter on this car).
-    pub(crate) fn into_bus(self) -> (SimBus, u32) {
-        (self.bus, self.baud)
+    /// The car and the serial baud rate a new client's link starts at (for a server that
+    /// gives every client its own interpreter on this car).
+    pub(crate) fn into_car(self) -> (CarEnv, u32) {
+        (self.car, self.baud)
     }
 
     /// The interpreter (settings, active protocol).
@@ -246,9 +204,15 @@ impl VirtualDongle {
         &self.session.interp
     }
 
-    /// The simulated car's bus (to inject faults into its ECUs, or inspect it).
-    pub fn bus_mut(&mut self) -> &mut SimBus {
-        &mut self.bus
+    /// The dongle application on the simulated car (to inject faults into its ECUs, or
+    /// inspect it).
+    pub fn car_mut(&mut self) -> &mut CarEnv {
+        &mut self.car
+    }
+
+    /// Inject faults into the simulated ECUs (both the CAN bus's and the K-line's).
+    pub fn set_faults(&mut self, faults: ecu_sim::fault::Faults) {
+        self.car.set_faults(faults);
     }
 
     /// Serve `link` until the peer closes it (`Ok`), `control.stop` is set (`Ok`), or
@@ -276,20 +240,20 @@ impl VirtualDongle {
 
     /// A supply brown-out: `LV RESET`, every setting lost.
     pub fn brown_out(&mut self) {
-        self.session.interp.brown_out(&mut self.bus);
+        self.session.brown_out(&mut self.car);
     }
 
     /// One round of the serve loop: write pending output, read what the host sent (one
     /// read of the link), run the bus a little. `Ok(false)` once the peer closed the link.
     pub fn turn<L: Read + Write>(&mut self, link: &mut L) -> io::Result<bool> {
-        let clock = self.bus.clock().clone();
+        let clock = self.car.clock().clone();
         let mut inbuf = [0u8; 256];
         self.session.write_output(&*clock, link, usize::MAX)?;
         match link.read(&mut inbuf) {
             Ok(0) => return Ok(false),
             Ok(n) => {
                 self.session.arrive(n, &*clock);
-                self.session.feed(&inbuf[..n], &mut self.bus);
+                self.session.feed(&inbuf[..n], &mut self.car);
             }
             Err(e)
                 if matches!(
@@ -298,7 +262,7 @@ impl VirtualDongle {
                 ) => {}
             Err(e) => return Err(e),
         }
-        self.session.step(&mut self.bus);
+        self.session.step(&mut self.car);
         self.session.write_output(&*clock, link, usize::MAX)?;
         Ok(true)
     }

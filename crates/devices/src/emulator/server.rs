@@ -9,9 +9,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
+use super::car_env::CarEnv;
 use super::dongle::{BUSY_WAIT, Control, DongleOptions, IDLE_WAIT, Session, VirtualDongle};
 use super::link::DongleLink;
-use super::sim_bus::SimBus;
 
 /// A running virtual dongle.
 pub struct DongleHandle {
@@ -165,8 +165,8 @@ fn serve_tcp(
     let local = listener.local_addr()?;
     let control = Arc::new(Control::default());
     let c = control.clone();
-    let (bus, baud) = dongle.into_bus();
-    let shared = Arc::new(SharedBus::new(bus));
+    let (car, baud) = dongle.into_car();
+    let shared = Arc::new(SharedBus::new(car));
     let thread = std::thread::Builder::new()
         .name("virtual-dongle-tcp".into())
         .spawn(move || {
@@ -240,7 +240,7 @@ struct SharedBus {
 }
 
 struct BusTurns {
-    bus: SimBus,
+    bus: CarEnv,
     /// The client whose request runs on the bus.
     owner: Option<u64>,
     /// Clients waiting for the bus, first come first served.
@@ -248,7 +248,7 @@ struct BusTurns {
 }
 
 impl SharedBus {
-    fn new(bus: SimBus) -> Self {
+    fn new(bus: CarEnv) -> Self {
         let clock = bus.clock().clone();
         SharedBus {
             state: Mutex::new(BusTurns {
@@ -406,7 +406,7 @@ fn serve_client(
             let mut st = shared.lock();
             if st.take(id) {
                 if brown_out.swap(false, Ordering::SeqCst) {
-                    session.interp.brown_out(&mut st.bus);
+                    session.brown_out(&mut st.bus);
                 }
                 if !inbox.is_empty() {
                     session.feed(&inbox, &mut st.bus);

@@ -160,7 +160,7 @@ impl<const E: usize> KLinePort for SimKLine<E> {
         self.baud = Some(baud);
     }
 
-    fn drive(&mut self, level: LineLevel) {
+    fn drive(&mut self, level: LineLevel, _hold: Duration) {
         self.drives = self.drives.saturating_add(1);
         if level != self.level {
             self.level = level;

@@ -55,7 +55,7 @@ impl KLinePort for ReplayLine<'_> {
         self.now
     }
     fn set_baud(&mut self, _baud: u32) {}
-    fn drive(&mut self, _level: LineLevel) {}
+    fn drive(&mut self, _level: LineLevel, _hold: Duration) {}
     fn release(&mut self) {}
     fn send(&mut self, byte: u8) {
         self.last_sent = byte;

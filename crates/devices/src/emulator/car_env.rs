@@ -1,0 +1,141 @@
+//! The dongle application (`dongle::app::Env`: the ELM327 interpreter's CAN bus, K-line bus
+//! with the `obd_kline` tester core, and misfire tap) on the simulated car's ports
+//! ([`super::sim_ports`], [`super::sim_tap`]), and the host's main loop around it: poll the
+//! application, then wait on the car's clock until its next deadline, a received frame or
+//! byte, or the caller's horizon, the way the firmware's loop sleeps until its next interrupt.
+//!
+//! One environment can serve several interpreters in turn (the TCP server gives each client
+//! its own adapter on one car): the interpreter is passed to every call.
+
+use std::sync::Arc;
+
+use dongle::KLineObdBus;
+use dongle::app::Env;
+use dongle::can_bus::CanObdBus;
+use ecu_sim::{Clock, SimVehicle};
+use elm327::dongle::{Interpreter, ObdBus};
+use obd_wire::{Duration, Instant};
+
+use super::sim_ports::{SharedBuses, SimCanPort, SimKLinePort};
+use super::sim_tap::SimTap;
+
+/// The dongle application's environment on the simulated car.
+pub type SimEnv = Env<SimCanPort, SimKLinePort, SimTap>;
+
+/// Polls of the application one [`CarEnv::run`] may take (each waits on the clock at least
+/// 1 µs unless something is delivered); only bounds a bug.
+const MAX_POLLS: usize = 1_000_000;
+
+/// The dongle application plugged into a simulated car.
+pub struct CarEnv {
+    env: SimEnv,
+    buses: SharedBuses,
+    clock: Arc<dyn Clock>,
+}
+
+impl CarEnv {
+    /// The application on `vehicle`'s buses (CAN and K-line), with its tap on the engine.
+    pub fn new(vehicle: SimVehicle) -> Self {
+        let (buses, clock) = SharedBuses::new(vehicle);
+        let env = Env {
+            bus: CanObdBus::new(SimCanPort::new(buses.clone())),
+            kline: Some(KLineObdBus::new(SimKLinePort::new(
+                buses.clone(),
+                clock.clone(),
+            ))),
+            tap: SimTap::new(buses.clone(), clock.clone()),
+        };
+        CarEnv { env, buses, clock }
+    }
+
+    /// The clock the car (and so the dongle) runs on.
+    pub fn clock(&self) -> &Arc<dyn Clock> {
+        &self.clock
+    }
+
+    /// The application's environment (the interpreter's `ObdBus` and `TapSource`).
+    pub fn env_mut(&mut self) -> &mut SimEnv {
+        &mut self.env
+    }
+
+    /// The car's buses (to inspect them).
+    pub fn buses(&self) -> &SharedBuses {
+        &self.buses
+    }
+
+    /// Inject faults into the simulated ECUs (both the CAN bus's and the K-line's).
+    pub fn set_faults(&mut self, faults: ecu_sim::fault::Faults) {
+        let mut b = self.buses.lock();
+        b.can.faults = faults.clone();
+        b.kline.faults = faults;
+    }
+
+    /// `OBKT` edges dropped because the host read slower than the engine turned.
+    pub fn dropped_edges(&self) -> u64 {
+        self.env.tap.dropped_edges()
+    }
+
+    /// True while a K-line initialisation runs or a K-line session is open: the line is
+    /// where the next thing happens.
+    fn kline_active(&self) -> bool {
+        self.env
+            .kline
+            .as_ref()
+            .is_some_and(|k| k.initialising() || k.session().is_some() || k.exchanging())
+    }
+
+    /// Waits on the car's clock until `until`, or until the active bus received something.
+    fn wait(&mut self, until: Instant) {
+        if self.kline_active() {
+            if let Some(k) = self.env.kline.as_mut() {
+                dongle::KLinePort::wait_until(k.port_mut(), until);
+            }
+        } else {
+            self.env.bus.port_mut().wait_until(until);
+        }
+    }
+
+    /// Runs the application for `interp` up to `horizon` on the car's clock: polls it, and
+    /// between polls waits for its next deadline, a frame or byte from the car, or the
+    /// horizon. Returns early once `interp` has output for the host (to be written at the
+    /// serial byte time before it goes on). With `horizon` now, polls once.
+    pub fn run(&mut self, interp: &mut Interpreter, horizon: Instant) {
+        for _ in 0..MAX_POLLS {
+            let now = self.clock.now();
+            let next = self.env.poll(interp, now);
+            if interp.has_output() || now >= horizon {
+                return;
+            }
+            let until = next.map_or(horizon, |t| t.min(horizon));
+            self.wait(until.max(now + Duration(1)));
+        }
+    }
+
+    /// Runs the car up to the clock's present with no interpreter listening (no client has
+    /// a request in progress): late frames are dropped, the K-line tester keeps an open
+    /// session inside P3max (ISO 14230-4 §6.3 keep-alive), the car runs on.
+    pub fn idle(&mut self) {
+        let mut deaf = Interpreter::new();
+        let now = self.clock.now();
+        self.env.poll(&mut deaf, now);
+        while deaf.read_output(&mut [0u8; 64]) > 0 {}
+    }
+
+    /// The client whose request was in progress went away: an initialisation it started is
+    /// stopped (as a character from the host stops it on the chip); the answers still to
+    /// come to its request are dropped by the next [`idle`](Self::idle). An open K-line
+    /// session stays open for the next client.
+    pub fn abandon(&mut self) {
+        if self.env.kline.as_ref().is_some_and(|k| k.initialising()) {
+            self.env.close();
+            return;
+        }
+        if let Some(k) = self.env.kline.as_mut() {
+            let _ = k.take_request_sent();
+            let _ = k.take_init_result();
+            let _ = k.take_request_failure();
+            let _ = k.take_response_pending();
+            while k.next_frame().is_some() {}
+        }
+    }
+}
