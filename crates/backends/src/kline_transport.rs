@@ -202,7 +202,10 @@ impl<L: KLineLink> Transport for KLineTransport<L> {
                     }
                     Event::Error(obd_kline::LinkError::NoResponse) => {}
                     Event::Error(e) => return Err(link_error(e)),
-                    Event::Connected { .. } | Event::ResponsePending { .. } => {}
+                    Event::Connected { .. }
+                    | Event::ResponsePending { .. }
+                    | Event::BusyRepeat { .. }
+                    | Event::BadFrame { .. } => {}
                 }
             }
             if self.link.now() - start > STEP_LIMIT {

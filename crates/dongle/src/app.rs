@@ -149,10 +149,10 @@ impl<P: CanPort, K: KLinePort, T: AppTap> Env<P, K, T> {
     /// (new host bytes, frames or edges may come sooner).
     pub fn poll(&mut self, interp: &mut Interpreter, now: Instant) -> Option<Instant> {
         for _ in 0..FRAMES_PER_POLL {
-            let Some(f) = self.bus.port_mut().receive(now) else {
+            let Some((at, f)) = self.bus.port_mut().receive_at(now) else {
                 break;
             };
-            interp.on_frame(RxFrame::Can(f), now, self);
+            interp.on_frame(RxFrame::Can(f), at.min(now), self);
         }
         let mut kline_at = None;
         if let Some(k) = &mut self.kline {
@@ -166,15 +166,16 @@ impl<P: CanPort, K: KLinePort, T: AppTap> Env<P, K, T> {
         if let Some(at) = self.kline.as_mut().and_then(|k| k.take_request_sent()) {
             interp.on_request_sent(at);
         }
-        // An ECU asked for more time (`7F sid 78`): the response timer becomes P2*max.
-        if let Some(at) = self.kline.as_mut().and_then(|k| k.take_response_pending()) {
-            interp.on_response_pending(at);
-        }
         for _ in 0..crate::kline_bus::RX_FRAMES {
             let Some(f) = self.kline.as_mut().and_then(|k| k.next_frame()) else {
                 break;
             };
             interp.on_frame(RxFrame::NonCan(&f), now, self);
+        }
+        // An ECU asked for more time (`7F sid 78`, or `7F sid 21` before the repeat): the
+        // response timer becomes P2*max (after the frames: another ECU's answer restarts it).
+        if let Some(at) = self.kline.as_mut().and_then(|k| k.take_response_pending()) {
+            interp.on_response_pending(at);
         }
         if let Some(fault) = self.kline.as_mut().and_then(|k| k.take_request_failure()) {
             interp.on_request_failed(fault, now, self);

@@ -26,6 +26,14 @@ pub trait CanPort {
     fn transmit(&mut self, frame: &CanFrame, now: Instant) -> Result<(), CanFault>;
     /// The next received frame, if one is waiting.
     fn receive(&mut self, now: Instant) -> Option<CanFrame>;
+    /// The next received frame with the time its transmission ended, if one is waiting. The
+    /// default stamps it `now`; a controller that time-stamps its frames (a simulated bus,
+    /// a timestamping CAN controller) gives the frame's own time, so the interpreter's
+    /// response timers (ELM327 `AT ST`, ISO 15765-4 P2) run from the frame, not from when
+    /// the main loop got to it.
+    fn receive_at(&mut self, now: Instant) -> Option<(Instant, CanFrame)> {
+        self.receive(now).map(|f| (now, f))
+    }
     /// When the port wants to be asked again (a simulated peer's reply time), if ever.
     fn poll_at(&self) -> Option<Instant> {
         None

@@ -130,17 +130,27 @@ pub struct KLineObdBus<K> {
     sent: Option<Instant>,
     /// Why the exchange failed, until taken.
     failure: Option<BusFault>,
-    /// When an ECU last answered `7F sid 78` to the running exchange, not yet reported.
+    /// When an ECU last answered `7F sid 78` or `7F sid 21` to the running exchange, not yet
+    /// reported.
     pending: Option<Instant>,
+    /// ECUs that answered `7F sid 78` / `7F sid 21` and have not answered since, and when
+    /// the last of those frames came: until they answer, `pending` is reported again after
+    /// every other ECU's answer (whose frame restarts the interpreter's shorter timer).
+    waiting: (Vec<u8, 8>, Instant),
 }
 
 /// The interpreter's request in the tester.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct Exchange {
     /// Bytes of the framed request (header, data, checksum).
     len: usize,
     /// Request bytes the tester has sent (a busy-repeat sends them again).
     sent: usize,
+    /// ECUs whose answers the interpreter has had in this exchange.
+    answered: Vec<u8, 8>,
+    /// ECUs that had answered before the request was repeated (after `7F sid 21`): their
+    /// answers to the repeat are the same again, and not shown twice.
+    earlier: Vec<u8, 8>,
 }
 
 impl<K> core::fmt::Debug for KLineObdBus<K> {
@@ -170,6 +180,7 @@ impl<K: KLinePort> KLineObdBus<K> {
             sent: None,
             pending: None,
             failure: None,
+            waiting: (Vec::new(), Instant::ZERO),
         }
     }
 
@@ -179,9 +190,10 @@ impl<K: KLinePort> KLineObdBus<K> {
         self.sent.take()
     }
 
-    /// When an ECU last said "response pending" (`7F sid 78`, ISO 14230-3) to the running
-    /// exchange, once (for `Interpreter::on_response_pending`: the answer may now take up to
-    /// P2*max).
+    /// When an ECU last said "response pending" (`7F sid 78`, ISO 14230-3 §4.4) or "busy,
+    /// repeat request" (`7F sid 21`: the tester repeats the request) to the running exchange,
+    /// once (for `Interpreter::on_response_pending`: the answer may now take up to P2*max).
+    /// Reported again after each other ECU's answer while that ECU has not answered.
     pub fn take_response_pending(&mut self) -> Option<Instant> {
         self.pending.take()
     }
@@ -309,6 +321,9 @@ impl<K: KLinePort> KLineObdBus<K> {
         match &mut self.exchange {
             Some(x) => {
                 x.sent += 1;
+                if x.sent % x.len == 0 && x.sent > x.len {
+                    x.earlier = x.answered.clone();
+                }
                 if x.sent % x.len == 0 && self.next.is_none() {
                     self.sent = Some(now);
                 }
@@ -336,7 +351,13 @@ impl<K: KLinePort> KLineObdBus<K> {
             RequestError::Busy => BusFault::Busy,
             RequestError::Frame(_) => BusFault::Unsupported,
         })?;
-        self.exchange = Some(Exchange { len, sent: 0 });
+        self.exchange = Some(Exchange {
+            len,
+            sent: 0,
+            answered: Vec::new(),
+            earlier: Vec::new(),
+        });
+        self.waiting.0.clear();
         Ok(())
     }
 
@@ -379,7 +400,34 @@ impl<K: KLinePort> KLineObdBus<K> {
                     self.exchange = None;
                     return;
                 }
-                Event::ResponsePending { .. } if self.next.is_none() => {
+                Event::Response { source, .. } if self.next.is_none() => {
+                    if let Some(x) = self.exchange.as_mut() {
+                        if x.earlier.contains(source) {
+                            return;
+                        }
+                        if !x.answered.contains(source) {
+                            let _ = x.answered.push(*source);
+                        }
+                    }
+                }
+                // A frame with a bad checksum goes to the interpreter as it was on the line
+                // (the ELM327 shows it with `<DATA ERROR`).
+                Event::BadFrame { bytes } if self.next.is_none() => {
+                    let kept = Vec::from_slice(bytes)
+                        .ok()
+                        .is_some_and(|f| self.frames.push_back(f).is_ok());
+                    if !kept {
+                        self.dropped = self.dropped.saturating_add(1);
+                    }
+                    return;
+                }
+                Event::ResponsePending { source, .. } | Event::BusyRepeat { source, .. }
+                    if self.next.is_none() =>
+                {
+                    if !self.waiting.0.contains(source) {
+                        let _ = self.waiting.0.push(*source);
+                    }
+                    self.waiting.1 = now;
                     self.pending = Some(now);
                     return;
                 }
@@ -412,7 +460,13 @@ impl<K: KLinePort> KLineObdBus<K> {
                 });
             }
             (Event::Error(_), Some(_)) => self.init_failed(now),
-            (Event::Response { source, data }, _) => self.keep(source, &data),
+            (Event::Response { source, data }, _) => {
+                self.keep(source, &data);
+                self.waiting.0.retain(|s| *s != source);
+                if !self.waiting.0.is_empty() {
+                    self.pending = Some(self.waiting.1);
+                }
+            }
             _ => {}
         }
     }
@@ -519,6 +573,8 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
         self.keep_alive_left = 0;
         self.sent = None;
         self.failure = None;
+        self.pending = None;
+        self.waiting.0.clear();
         self.tester.disconnect();
         self.port.release();
         self.frames.clear();

@@ -113,6 +113,23 @@ pub enum Event {
         /// The service identifier the ECU is still working on.
         sid: u8,
     },
+    /// An ECU answered `7F sid 21` (ISO 14230-3 busy, repeat request): the tester sends the
+    /// request again after P3 (at most `busy_retries` times, SAE J1979 §6.2). Reported so a
+    /// shell with its own response timer (an ELM327 interpreter) can wait for the repeat.
+    BusyRepeat {
+        /// The ECU's source address.
+        source: u8,
+        /// The service identifier the ECU was too busy for.
+        sid: u8,
+    },
+    /// A response that does not decode (bad checksum, ISO 9141-2 §6 / ISO 14230-2 §4.3, or a
+    /// bad header) as it was on the line; an [`Event::Error`] with the reason follows.
+    /// Reported so a shell that shows such frames (an ELM327 interpreter: `<DATA ERROR`)
+    /// can.
+    BadFrame {
+        /// The frame's bytes, header and checksum included.
+        bytes: heapless::Vec<u8, MAX_FRAME>,
+    },
     /// The P2 window after the last response passed in silence: the request is over.
     RequestDone {
         /// How many response frames were reported.
@@ -638,9 +655,22 @@ impl Tester {
         let end = self.asm.last_byte();
         *deadline = end + P2_MAX + BYTE_TIME + TICK;
         match decode(self.asm.bytes()) {
-            Err(e) => self.push_event(Event::Error(LinkError::Frame(e))),
+            Err(e) => {
+                if !*keep_alive {
+                    let mut bytes = heapless::Vec::new();
+                    let _ = bytes.extend_from_slice(self.asm.bytes());
+                    self.push_event(Event::BadFrame { bytes });
+                }
+                self.push_event(Event::Error(LinkError::Frame(e)));
+            }
             Ok(f) => match *f.data {
-                [NEGATIVE_RESPONSE, sid, NRC_BUSY_REPEAT] => *busy = Some(sid),
+                [NEGATIVE_RESPONSE, sid, NRC_BUSY_REPEAT] => {
+                    *busy = Some(sid);
+                    if !*keep_alive {
+                        let source = f.header.source().unwrap_or(0);
+                        self.push_event(Event::BusyRepeat { source, sid });
+                    }
+                }
                 [NEGATIVE_RESPONSE, sid, NRC_RESPONSE_PENDING] => {
                     let source = f.header.source().unwrap_or(0);
                     if !waiting.sources.contains(&source) {

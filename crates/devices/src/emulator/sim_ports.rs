@@ -57,8 +57,9 @@ impl SharedBuses {
 /// The simulated CAN bus as the dongle's CAN controller.
 pub struct SimCanPort {
     buses: SharedBuses,
-    /// A frame [`wait_until`](Self::wait_until) received, for the next `receive`.
-    rx: Option<CanFrame>,
+    /// A frame [`wait_until`](Self::wait_until) received, for the next `receive`, with the
+    /// end of its transmission.
+    rx: Option<(Instant, CanFrame)>,
 }
 
 impl SimCanPort {
@@ -77,7 +78,7 @@ impl SimCanPort {
         let mut b = self.buses.lock();
         if let Some(r) = b.can.recv(deadline) {
             b.can.clock().wait_until(r.at);
-            self.rx = Some(r.frame);
+            self.rx = Some((r.at, r.frame));
         }
     }
 }
@@ -101,10 +102,20 @@ impl CanPort for SimCanPort {
     }
 
     fn receive(&mut self, now: Instant) -> Option<CanFrame> {
-        if let Some(f) = self.rx.take() {
-            return Some(f);
+        self.receive_at(now).map(|(_, f)| f)
+    }
+
+    /// The frame with the end of its transmission: frames that ended while the host wrote
+    /// its serial output keep their own time.
+    fn receive_at(&mut self, now: Instant) -> Option<(Instant, CanFrame)> {
+        if let Some(r) = self.rx.take() {
+            return Some(r);
         }
-        self.buses.lock().can.recv(now).map(|r| r.frame)
+        self.buses
+            .lock()
+            .can
+            .recv(now)
+            .map(|r| (r.at.min(now), r.frame))
     }
 
     fn supply_millivolts(&mut self) -> Option<u32> {
