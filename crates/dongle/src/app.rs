@@ -1,6 +1,8 @@
 //! The dongle's main loop body: one [`Dongle`] owns the interpreter, the CAN side, the
 //! K-line side (on boards that have one) and the tap, and the board shell calls it with
-//! whatever happened (host bytes, tooth events, time).
+//! whatever happened (host bytes, tooth events, time). The body itself is [`Env::poll`],
+//! which serves any interpreter, so a host that gives several clients their own adapter on
+//! one car (the virtual dongle's TCP server) runs the same application code.
 
 use elm327::Protocol;
 use elm327::dongle::{BusFault, InitStart, Interpreter, ObdBus, RxFrame, TxFrame, TxStatus};

@@ -4,8 +4,9 @@
 //! (its own echo included), and the clock the board keeps.
 //!
 //! The port performs the `obd_kline::LineAction`s the tester core returns; the tester
-//! decides *when* (it asks to be polled at the end of every drive or byte), so the port
-//! never times a pattern itself.
+//! decides *when* (it asks to be polled at the end of every drive or byte). A port may also
+//! place each level change `hold` after the previous one on its own time base (a timer-driven
+//! pin, a simulated line), so that a late poll does not stretch the pattern.
 
 use obd_kline::LineLevel;
 use obd_wire::{Duration, Instant};

@@ -139,3 +139,100 @@ impl CarEnv {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ecu_sim::{Protocol as SimProtocol, Scenario};
+
+    fn plugged(p: SimProtocol) -> (CarEnv, Interpreter) {
+        let car = CarEnv::new(SimVehicle::new(p, Scenario::Healthy, 3));
+        let mut interp = Interpreter::new();
+        interp.power_on();
+        while interp.read_output(&mut [0u8; 64]) > 0 {}
+        (car, interp)
+    }
+
+    /// Sends `cmd` and runs the car until the prompt, waiting `late` on the clock before
+    /// each round (a host thread busy elsewhere); the reply.
+    fn ask_late(car: &mut CarEnv, interp: &mut Interpreter, cmd: &str, late: Duration) -> String {
+        let now = car.clock().now();
+        interp.receive(cmd.as_bytes(), now, car.env_mut());
+        let mut out = Vec::new();
+        for _ in 0..100_000 {
+            let mut buf = [0u8; 64];
+            let n = interp.read_output(&mut buf);
+            out.extend_from_slice(&buf[..n]);
+            if out.ends_with(b">") {
+                return String::from_utf8_lossy(&out).into_owned();
+            }
+            let clock = car.clock().clone();
+            if late == Duration::ZERO {
+                car.run(interp, clock.now() + Duration::from_millis(2));
+            } else {
+                // One poll every `late`.
+                clock.wait_until(clock.now() + late);
+                car.run(interp, clock.now());
+            }
+        }
+        panic!("no prompt: {:?}", String::from_utf8_lossy(&out));
+    }
+
+    fn ask(car: &mut CarEnv, interp: &mut Interpreter, cmd: &str) -> String {
+        ask_late(car, interp, cmd, Duration::ZERO)
+    }
+
+    #[test]
+    fn kline_request_after_init_is_answered_by_both_ecus() {
+        let (mut car, mut interp) = plugged(SimProtocol::Iso9141_2);
+        assert!(ask(&mut car, &mut interp, "ATH1\r").contains("OK"));
+        ask(&mut car, &mut interp, "ATSP3\r");
+        let out = ask(&mut car, &mut interp, "0100\r");
+        assert!(out.contains("48 6B 10 41 00"), "{out:?}");
+        assert!(out.contains("48 6B 18 41 00"), "{out:?}");
+    }
+
+    #[test]
+    fn can_request_is_answered_at_the_right_bitrate_only() {
+        let (mut car, mut interp) = plugged(SimProtocol::Can11_500);
+        ask(&mut car, &mut interp, "ATSP8\r"); // ISO 15765-4 CAN 11/250
+        let out = ask(&mut car, &mut interp, "0100\r");
+        assert!(
+            out.contains("NO DATA") || out.contains("CAN ERROR"),
+            "{out:?}"
+        );
+        ask(&mut car, &mut interp, "ATSP6\r"); // ISO 15765-4 CAN 11/500
+        let out = ask(&mut car, &mut interp, "0100\r");
+        assert_eq!(out.matches("41 00").count(), 2, "{out:?}");
+    }
+
+    #[test]
+    fn kline_session_is_kept_alive_between_requests() {
+        let (mut car, mut interp) = plugged(SimProtocol::Iso9141_2);
+        ask(&mut car, &mut interp, "ATSP3\r");
+        assert!(ask(&mut car, &mut interp, "0100\r").contains("41 00"));
+        // 12 s without a request: the tester's keep-alive keeps the ECU inside P3max, and
+        // its answers are not shown.
+        let now = car.clock().now();
+        car.run(&mut interp, now + Duration::from_secs(12));
+        assert!(!interp.has_output());
+        assert!(car.buses().lock().kline.session_active());
+        let out = ask(&mut car, &mut interp, "010C\r");
+        assert!(
+            out.contains("41 0C") && !out.contains("BUS INIT"),
+            "{out:?}"
+        );
+    }
+
+    #[test]
+    fn fast_init_wake_up_is_timed_on_the_line_when_the_host_comes_late() {
+        // TiniL must hold 25 ms ± 1 ms (ISO 14230-2 §5.2.4.2.3): a host that polls only
+        // every 7 ms (so 3 ms late for the wake-up's edge) still wakes the ECU, because the
+        // line times its own edges.
+        let (mut car, mut interp) = plugged(SimProtocol::KwpFast);
+        ask(&mut car, &mut interp, "ATSP5\r");
+        let late = Duration::from_millis(7);
+        let out = ask_late(&mut car, &mut interp, "0100\r", late);
+        assert!(out.contains("41 00"), "{out:?}");
+    }
+}
