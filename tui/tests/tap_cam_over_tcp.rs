@@ -28,7 +28,7 @@ use ratatui::backend::TestBackend;
 
 /// Five times real time. (Faster, a pause of the loaded test machine's dongle thread of a
 /// few hundred ms is seconds on the car's clock: the emulator then starts a fresh stream,
-/// `devices::emulator::sim_bus::STREAM_GAP`, and the host rightly sees an engine stop.)
+/// `devices::emulator::sim_tap::STREAM_GAP`, and the host rightly sees an engine stop.)
 const SPEED: u64 = 5;
 
 /// A clock that runs [`SPEED`] times faster than the wall clock and sleeps for real.

@@ -5,7 +5,8 @@
 //!   opens a real adapter through `backends` or the simulated car through [`sim`];
 //! - [`sim`]: the real tester stacks (`backends`' ISO-TP and K-line transports, protocol
 //!   detection) on the simulated car's buses, through the links of [`sim_link`];
-//! - [`emulator`]: the virtual ELM327 dongle of `obdkit emulate`, served on a
+//! - [`emulator`]: the virtual ELM327 dongle of `obdkit emulate`: the firmware's dongle
+//!   application (`crates/dongle`) with the simulated car as its hardware, served on a
 //!   pseudo-terminal or TCP.
 #![forbid(unsafe_code)]
 

@@ -40,6 +40,7 @@ pub mod five_baud;
 pub mod frame;
 pub mod protocol;
 pub mod tester;
+pub mod tester_event;
 pub mod timing;
 pub mod tx;
 pub mod virtual_line;
