@@ -6,7 +6,7 @@
 use crate::action::{LineAction, LineLevel};
 use crate::assembler::{Assembled, FrameAssembler};
 use crate::five_baud::runs;
-use crate::frame::{FrameError, Header, MAX_DATA, MAX_FRAME, OBD_FUNCTIONAL_ADDRESS, decode};
+use crate::frame::{FrameError, Header, MAX_FRAME, OBD_FUNCTIONAL_ADDRESS, decode};
 use crate::protocol::{InitMode, KWP_KEY_BYTE_2, Protocol, classify_key_bytes};
 use crate::timing::*;
 use crate::tx::{Echo, Transmitter};
