@@ -61,14 +61,15 @@ pub fn byte_time(baud: u32) -> Duration {
 /// How long a read waits while idle, and while a request is in progress.
 pub(crate) const IDLE_WAIT: std::time::Duration = std::time::Duration::from_millis(5);
 pub(crate) const BUSY_WAIT: std::time::Duration = std::time::Duration::from_micros(200);
-/// The longest the bus is pumped before input is looked at again.
+/// The longest the car is run before input is looked at again.
 const PUMP_SLICE: Duration = Duration::from_millis(2);
 /// Output is written in chunks of this many bytes, each when its last byte has "arrived".
 const CHUNK: usize = 16;
 
 /// One client's adapter: the ELM327 interpreter with its settings (echo, headers,
-/// spaces, protocol, timeouts) and the serial timing of its link. The bus it drives is
-/// passed in to every call, so several sessions can take turns on one simulated car.
+/// spaces, protocol, timeouts) and the serial timing of its link. The dongle application on
+/// the car ([`CarEnv`]) is passed in to every call, so several sessions can take turns on
+/// one simulated car.
 pub(crate) struct Session {
     pub(crate) interp: Interpreter,
     byte_time: Duration,
