@@ -155,6 +155,64 @@ fn missing_echo_times_out() {
     assert_eq!(events(&mut t), [Event::Error(LinkError::EchoTimeout)]);
 }
 
+/// Sends the request `01 00` after connecting (each echo back one byte time after its
+/// byte), then the ECU's `answer` bytes 1 ms apart; runs past the P2 window and returns
+/// the events of the exchange.
+fn exchange(answer: &[u8]) -> Vec<Event> {
+    let mut t = Tester::default();
+    let mut now = connect_iso9141(&mut t);
+    events(&mut t);
+    t.request(&[0x01, 0x00]).unwrap();
+    let mut sent = 0;
+    while sent < 6 {
+        let d = t.next_deadline().expect("the request is due");
+        now = d.max(now);
+        while let Some(a) = t.poll(now) {
+            if let LineAction::Send(b) = a {
+                now += BYTE_TIME;
+                t.on_byte(now, b);
+                sent += 1;
+            }
+        }
+    }
+    now += Duration::from_millis(30);
+    for &b in answer {
+        t.on_byte(now, b);
+        now += Duration::from_millis(1);
+    }
+    run_to(&mut t, now, now + Duration::from_millis(200));
+    events(&mut t)
+}
+
+/// ISO 14230-3 §4.4: `7F sid 21` (busy, repeat request) is reported, not shown as an answer.
+#[test]
+fn busy_repeat_is_reported() {
+    let ev = exchange(&[0x48, 0x6B, 0x10, 0x7F, 0x01, 0x21, 0x64]);
+    assert_eq!(
+        ev.first(),
+        Some(&Event::BusyRepeat {
+            source: 0x10,
+            sid: 0x01
+        }),
+        "{ev:?}"
+    );
+    assert!(
+        !ev.iter().any(|e| matches!(e, Event::Response { .. })),
+        "{ev:?}"
+    );
+}
+
+/// ISO 9141-2 §6: a response with a bad checksum is reported with its bytes, then its error.
+#[test]
+fn bad_frame_is_reported_with_its_bytes() {
+    let bad = [0x48, 0x6B, 0x10, 0x41, 0x00, 0xBE, 0x3F, 0xB8, 0x13, 0x00];
+    let ev = exchange(&bad);
+    assert!(
+        matches!(&ev[..], [Event::BadFrame { bytes }, Event::Error(LinkError::Frame(_)), ..] if bytes[..] == bad),
+        "{ev:?}"
+    );
+}
+
 /// ISO 14230-2 §5.2.4.2: a negative StartCommunication response `7F 81 xx` is reported.
 #[test]
 fn start_communication_rejected() {
