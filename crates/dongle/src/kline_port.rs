@@ -4,11 +4,12 @@
 //! (its own echo included), and the clock the board keeps.
 //!
 //! The port performs the `obd_kline::LineAction`s the tester core returns; the tester
-//! decides *when* (it asks to be polled at the end of every drive or byte), so the port
-//! never times a pattern itself.
+//! decides *when* (it asks to be polled at the end of every drive or byte). A port may also
+//! place each level change `hold` after the previous one on its own time base (a timer-driven
+//! pin, a simulated line), so that a late poll does not stretch the pattern.
 
 use obd_kline::LineLevel;
-use obd_wire::Instant;
+use obd_wire::{Duration, Instant};
 
 /// A K-line transceiver on a UART with GPIO control of its TX pin (L9637D on USART2 of the
 /// STM32F103 board, the simulated line in host tests).
@@ -20,8 +21,10 @@ pub trait KLinePort {
     fn set_baud(&mut self, baud: u32);
     /// Take the TX pin from the UART and drive the line to `level` as a GPIO until the next
     /// `drive` or [`release`](Self::release): one run of the 5-baud address
-    /// (ISO 9141-2 §5.2.2) or half of the fast-init wake-up (ISO 14230-2 §5.2.4.2.3).
-    fn drive(&mut self, level: LineLevel);
+    /// (ISO 9141-2 §5.2.2) or half of the fast-init wake-up (ISO 14230-2 §5.2.4.2.3). The
+    /// tester holds the level for `hold` (it asks to be polled then); a port that times its
+    /// own edges may place the next one `hold` after this one, however late it is called.
+    fn drive(&mut self, level: LineLevel, hold: Duration);
     /// Give the TX pin back to the UART: the line returns to the idle (recessive high) level
     /// through its pull-up.
     fn release(&mut self);
@@ -47,7 +50,7 @@ impl KLinePort for NoKLine {
     fn set_baud(&mut self, _baud: u32) {
         match *self {}
     }
-    fn drive(&mut self, _level: LineLevel) {
+    fn drive(&mut self, _level: LineLevel, _hold: Duration) {
         match *self {}
     }
     fn release(&mut self) {
