@@ -28,6 +28,8 @@ use obd_service::{Client, EcuId, Transport};
 use obd_wire::{CanFrame, CanId, Duration};
 
 const BAUD: u32 = 38_400;
+/// The serial rate of the fast row: 500 kbaud (`AT BRD 08`).
+const FAST_BAUD: u32 = 500_000;
 const PIDS: [u8; 6] = [0x0C, 0x0D, 0x05, 0x04, 0x11, 0x0F];
 const SEED: u64 = 11;
 const PROTOCOLS: [(Protocol, &str); 2] = [
@@ -127,7 +129,12 @@ fn engine_values(c: &mut Client<impl Transport>) -> usize {
 /// Virtual time of `rounds` 6-PID refreshes on an initialised adapter, and the values
 /// decoded.
 fn elm_live(p: Protocol, cfg: Config, rounds: u64) -> (Duration, usize) {
-    let (mut elm, clock) = virtual_elm327(p, Scenario::Healthy, SEED, BAUD, cfg);
+    elm_live_at(p, cfg, rounds, BAUD)
+}
+
+/// [`elm_live`] with the serial link at `baud` (the rate `AT BRD` raises a USB adapter to).
+fn elm_live_at(p: Protocol, cfg: Config, rounds: u64, baud: u32) -> (Duration, usize) {
+    let (mut elm, clock) = virtual_elm327(p, Scenario::Healthy, SEED, baud, cfg);
     elm.init().expect("init");
     let mut client = Client::new(&mut elm);
     let t0 = clock.now();
@@ -319,6 +326,16 @@ fn summary(_c: &mut Criterion) {
                 100.0 * l / ll
             );
         }
+        // The serial link's share: the same driver and dongle with the link at 500 kbaud
+        // (`AT BRD 08`, as `backends::serial::raise_baud` sets it for the misfire tap).
+        let fast = rate(elm_live_at(p, Config::default(), ROUNDS, FAST_BAUD));
+        println!(
+            "    {:<28}                             live {:>6.1} PIDs/s ({:>4.2}x, {:>3.0}% of limit)",
+            format!("elm327 all, {} kbaud", FAST_BAUD / 1000),
+            fast,
+            fast / base_l,
+            100.0 * fast / ll
+        );
         let stacks: &[(&str, bool)] = if p.is_can() {
             &[
                 ("obdkit ISO-TP, early end", true),
