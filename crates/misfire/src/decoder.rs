@@ -90,6 +90,8 @@ enum State {
 #[derive(Clone, Debug)]
 pub struct ToothDecoder {
     wheel: Wheel,
+    /// `wheel.teeth()`, kept (the per-edge path reads it).
+    teeth: u16,
     tolerance_permille: u32,
     last_time_ns: u64,
     state: State,
@@ -118,6 +120,7 @@ impl ToothDecoder {
         }
         Ok(ToothDecoder {
             wheel,
+            teeth: wheel.teeth(),
             tolerance_permille,
             last_time_ns: 0,
             state: State::Idle,
@@ -192,8 +195,16 @@ impl ToothDecoder {
         }
     }
 
+    #[inline]
     fn ratio_ok(&self, period: u32, interval: u32, prev_period: u32, prev_interval: u32) -> bool {
         // period / interval ≈ prev_period / prev_interval, within the tolerance.
+        let t = self.tolerance_permille;
+        if interval == prev_interval {
+            // Two intervals of one angle (every regular tooth): the angles cancel, and the
+            // comparison is 32 x 32 -> 64 bits.
+            let (p, q) = (u64::from(period), u64::from(prev_period));
+            return p * 1000 <= q * u64::from(t) && q * 1000 <= p * u64::from(t);
+        }
         let x = u64::from(period) * u64::from(prev_interval);
         let y = u64::from(prev_period) * u64::from(interval);
         let t = u64::from(self.tolerance_permille);
@@ -241,7 +252,7 @@ impl ToothDecoder {
             return d;
         };
         self.last_time_ns = time_ns;
-        let teeth = self.wheel.teeth();
+        let teeth = self.teeth;
         match self.state {
             State::Idle => Decoded::Searching,
             State::Searching { last_period } => self.acquire(period, last_period, time_ns),
@@ -318,8 +329,22 @@ impl ToothDecoder {
         self.wheel.interval_mdeg(i).unwrap_or(1)
     }
 
+    /// `wheel.tooth_angle_mdeg(i)` for `i < teeth` (the per-edge path: one 32-bit division,
+    /// no range checks; `i * REV_MDEG` fits in 32 bits for every valid wheel).
+    #[inline]
     fn angle(&self, i: u16) -> u32 {
-        self.wheel.tooth_angle_mdeg(i).unwrap_or(0)
+        let rev = crate::wheel::REV_MDEG;
+        match self.wheel {
+            Wheel::MissingTooth { positions, .. } => u32::from(i) * rev / u32::from(positions),
+            Wheel::ExtraTooth { positions } => {
+                let pitch = rev / u32::from(positions);
+                if i == 0 {
+                    0
+                } else {
+                    pitch / 2 + (u32::from(i) - 1) * pitch
+                }
+            }
+        }
     }
 }
 
@@ -348,6 +373,26 @@ mod tests {
             }
         }
         (n, last)
+    }
+
+    #[test]
+    fn the_per_edge_angle_is_the_wheels() {
+        let max = crate::wheel::MAX_POSITIONS;
+        for positions in 2..=max {
+            let mut wheels = std::vec![Wheel::ExtraTooth { positions }];
+            for missing in 1..positions {
+                wheels.push(Wheel::MissingTooth { positions, missing });
+            }
+            for w in wheels {
+                let Ok(d) = ToothDecoder::new(w) else {
+                    continue;
+                };
+                assert_eq!(d.teeth, w.teeth());
+                for i in 0..w.teeth() {
+                    assert_eq!(Some(d.angle(i)), w.tooth_angle_mdeg(i), "{w} tooth {i}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -34,6 +34,7 @@ pub mod cusum;
 pub mod decoder;
 pub mod detector;
 pub mod event;
+mod fastdiv;
 pub mod markov;
 pub mod monitor;
 pub mod phase;

@@ -11,6 +11,7 @@ use crate::config::{
 };
 use crate::decoder::{Decoded, SyncLossReason, ToothDecoder};
 use crate::event::{Channel, ToothEvent};
+use crate::fastdiv::{div_i64_u32, div_u64_u32};
 use crate::markov::MarkovCounters;
 use crate::phase::{PhaseChange, PhaseTracker};
 use crate::residual::{residual, state_of, trend_free};
@@ -60,12 +61,14 @@ pub struct Output<const N: usize> {
     pub cycle: Option<CycleObservation<N>>,
 }
 
-impl<const N: usize> Output<N> {
-    const NONE: Self = Output {
-        sync: None,
-        stroke: None,
-        cycle: None,
-    };
+/// What one edge does inside the monitor: the sync event, whether a stroke ended (its
+/// observation is kept in the monitor until [`Monitor::handle`] copies it out) and the slot for
+/// a cycle that ended (in the caller's frame). The per-tooth path never writes a whole
+/// [`Output`]: a consumer's `Output` is written with three tags on most edges.
+struct Step<'a, const N: usize> {
+    sync: Option<SyncEvent>,
+    stroke: bool,
+    cycle: &'a mut Option<CycleObservation<N>>,
 }
 
 /// Where the monitor is.
@@ -124,6 +127,8 @@ pub struct Monitor<const N: usize> {
     /// cycle's mean corrected segment speed (mdeg/s), for [`Self::mean_loss_ppm`].
     loss_sum: [i64; N],
     speed_sum: u64,
+    /// The stroke that ended at the last edge that ended one (copied out by `handle`).
+    stroke_obs: Option<StrokeObservation>,
 }
 
 impl<const N: usize> Monitor<N> {
@@ -167,6 +172,7 @@ impl<const N: usize> Monitor<N> {
             before: None,
             loss_sum: [0; N],
             speed_sum: 0,
+            stroke_obs: None,
             pitch_mdeg: match cfg.wheel {
                 crate::wheel::Wheel::MissingTooth { positions, .. }
                 | crate::wheel::Wheel::ExtraTooth { positions } => {
@@ -305,20 +311,52 @@ impl<const N: usize> Monitor<N> {
                 self.drop_all();
                 Output {
                     sync: Some(SyncEvent::Lost(reason)),
-                    ..Output::NONE
+                    stroke: None,
+                    cycle: None,
                 }
             }
-            _ => Output::NONE,
+            _ => Output {
+                sync: None,
+                stroke: None,
+                cycle: None,
+            },
         }
     }
 
     /// Feeds one edge.
+    #[inline(always)]
     pub fn handle(&mut self, ev: ToothEvent) -> Output<N> {
-        // One `Output` written in place: returning it through each layer would copy its
-        // ~180 bytes twice per tooth (a measurable share of the per-tooth cost on an M3).
-        let mut out = Output::NONE;
+        // The `Output` (about 160 bytes for four cylinders) is made here, in the caller's frame,
+        // from the few bytes the per-edge work reports ([`Step`]): three tags on most edges,
+        // the observations copied only when a stroke or a cycle ended. (Written in place
+        // through a pointer, or returned from a function that is not inlined, the whole
+        // `Output` would be copied once more per edge.)
+        let mut cycle = None;
+        let mut step = Step {
+            sync: None,
+            stroke: false,
+            cycle: &mut cycle,
+        };
+        self.step(ev, &mut step);
+        let (sync, stroke) = (step.sync, step.stroke);
+        let mut out = Output {
+            sync,
+            stroke: None,
+            cycle: None,
+        };
+        if stroke {
+            out.stroke = self.stroke_obs;
+        }
+        if cycle.is_some() {
+            out.cycle = cycle;
+        }
+        out
+    }
+
+    #[inline(never)]
+    fn step(&mut self, ev: ToothEvent, out: &mut Step<'_, N>) {
         match ev.channel {
-            Channel::Crank => self.on_crank(ev.time_ns, &mut out),
+            Channel::Crank => self.on_crank(ev.time_ns, out),
             Channel::Cam => {
                 if self.cfg.phase != PhaseSource::Ignition {
                     self.phase.on_cam();
@@ -326,7 +364,6 @@ impl<const N: usize> Monitor<N> {
             }
             Channel::Ignition(c) => out.sync = self.on_ignition(c),
         }
-        out
     }
 
     fn drop_cycle(&mut self) {
@@ -370,7 +407,7 @@ impl<const N: usize> Monitor<N> {
         sync
     }
 
-    fn on_crank(&mut self, time_ns: u64, out: &mut Output<N>) {
+    fn on_crank(&mut self, time_ns: u64, out: &mut Step<'_, N>) {
         let prev_time = self.decoder.last_time_ns();
         let tooth = match self.decoder.on_edge(time_ns) {
             Decoded::Searching => return,
@@ -418,7 +455,7 @@ impl<const N: usize> Monitor<N> {
         t_prev: u64,
         period: u32,
         interval: u32,
-        out: &mut Output<N>,
+        out: &mut Step<'_, N>,
     ) {
         let pitch = self.pitch_mdeg.max(1);
         if interval == pitch {
@@ -429,7 +466,7 @@ impl<const N: usize> Monitor<N> {
             let k = (interval / pitch).max(1);
             let (mut c, mut t) = (c_prev, t_prev);
             for j in 1..=k {
-                let end = t_prev + u64::from(period) * u64::from(j) / u64::from(k);
+                let end = t_prev + div_u64_u32(u64::from(period) * u64::from(j), k);
                 let p = u32::try_from(end - t).unwrap_or(u32::MAX);
                 self.on_interval(c, t, p, pitch, false, out);
                 c = wrap_cycle(c + pitch);
@@ -445,6 +482,9 @@ impl<const N: usize> Monitor<N> {
         }
     }
 
+    /// One whole-pitch interval: into the stroke in progress (the per-tooth path, inlined), or
+    /// across a window boundary ([`Self::on_boundary`], once per stroke).
+    #[inline(always)]
     fn on_interval(
         &mut self,
         c_prev: u32,
@@ -452,7 +492,7 @@ impl<const N: usize> Monitor<N> {
         period: u32,
         interval: u32,
         regular: bool,
-        out: &mut Output<N>,
+        out: &mut Step<'_, N>,
     ) {
         // Per-tooth path: 32-bit arithmetic only (a 64-bit division is a library call on a
         // Cortex-M3); angles are below 2 * 720 000 mdeg, so wrapping is a compare-subtract.
@@ -469,13 +509,34 @@ impl<const N: usize> Monitor<N> {
             s.add(period, interval, rel, regular, t_prev + u64::from(period));
             return;
         }
+        self.on_boundary(
+            c_prev, t_prev, period, interval, regular, out, k, tdc_k, rel,
+        );
+    }
+
+    /// An interval whose midpoint starts window `k` (TDC `tdc_k`, relative angle `rel`): closes
+    /// the stroke in progress and starts the next.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn on_boundary(
+        &mut self,
+        c_prev: u32,
+        t_prev: u64,
+        period: u32,
+        interval: u32,
+        regular: bool,
+        out: &mut Step<'_, N>,
+        k: usize,
+        tdc_k: u32,
+        rel: u32,
+    ) {
         // A window boundary (TDC of firing position k) inside or near this interval.
         let mut d = i64::from(wrap_cycle(tdc_k + CYCLE_MDEG - c_prev));
         if d > i64::from(CYCLE_MDEG / 2) {
             d -= i64::from(CYCLE_MDEG);
         }
         let t_cross = (t_prev as i64)
-            .saturating_add(i64::from(period) * d / i64::from(interval.max(1)))
+            .saturating_add(div_i64_u32(i64::from(period) * d, interval.max(1)))
             .max(0) as u64;
         let n = usize::from(self.cfg.cylinders);
         if let Some(s) = self.stroke.take() {
@@ -501,7 +562,7 @@ impl<const N: usize> Monitor<N> {
         }
     }
 
-    fn finish_stroke(&mut self, s: &StrokeAcc, end_ns: u64, out: &mut Output<N>) {
+    fn finish_stroke(&mut self, s: &StrokeAcc, end_ns: u64, out: &mut Step<'_, N>) {
         let n = usize::from(self.cfg.cylinders);
         let pos = usize::from(s.position);
         let cyl = self.cfg.firing_order[pos];
@@ -511,10 +572,11 @@ impl<const N: usize> Monitor<N> {
         let shift = i64::from(self.cfg.window_shift_mdeg);
         if shift != 0 {
             let dur = end_ns.saturating_sub(s.start_ns) as i64;
-            let back = shift.saturating_mul(dur) / i64::from(window);
+            let back = div_i64_u32(shift.saturating_mul(dur), window.max(1));
             obs.tdc_time_ns = (s.start_ns as i64).saturating_sub(back).max(0) as u64;
         }
-        out.stroke = Some(obs);
+        self.stroke_obs = Some(obs);
+        out.stroke = true;
         let ci = usize::from(cyl) - 1;
         let raw = match self.cfg.peak {
             PeakKind::MaxSpeed => obs.max_speed,
@@ -546,7 +608,7 @@ impl<const N: usize> Monitor<N> {
         if pos == n - 1 {
             let all = if n >= 16 { u16::MAX } else { (1u16 << n) - 1 };
             if self.mask == all {
-                out.cycle = Some(self.finish_cycle());
+                *out.cycle = Some(self.finish_cycle());
             }
             self.mask = 0;
         }
@@ -621,13 +683,12 @@ impl<const N: usize> Monitor<N> {
     }
 }
 
-/// `a mod 720 000` for `a < 3 * 720 000` without a division.
-#[inline]
-fn wrap_cycle(mut a: u32) -> u32 {
-    while a >= CYCLE_MDEG {
-        a -= CYCLE_MDEG;
-    }
-    a
+/// `a mod 720 000` for `a < 2 * 720 000` (every caller: a cycle angle plus at most one
+/// cycle): one compare-subtract.
+#[inline(always)]
+fn wrap_cycle(a: u32) -> u32 {
+    debug_assert!(a < 2 * CYCLE_MDEG, "{a}");
+    if a >= CYCLE_MDEG { a - CYCLE_MDEG } else { a }
 }
 
 #[cfg(test)]

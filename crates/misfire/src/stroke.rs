@@ -20,7 +20,7 @@ pub fn speed_mdeg_per_s(interval_mdeg: u32, period_ns: u64) -> u32 {
     if period_ns == 0 {
         return u32::MAX;
     }
-    let s = u64::from(interval_mdeg) * 1_000_000_000 / period_ns;
+    let s = crate::fastdiv::div_u64(u64::from(interval_mdeg) * 1_000_000_000, period_ns);
     u32::try_from(s).unwrap_or(u32::MAX)
 }
 
@@ -85,6 +85,7 @@ struct Fit {
 }
 
 impl Fit {
+    #[inline(always)]
     fn add(&mut self, angle_mdeg: u32, time_ns: u64) {
         if self.n == 0 {
             self.t0_ns = time_ns;
@@ -116,11 +117,15 @@ impl Fit {
         );
         let num = n.checked_mul(sat)?.checked_sub(sa.checked_mul(st)?)?;
         let den = n.checked_mul(stt)?.checked_sub(st.checked_mul(st)?)?;
-        let den = den / 4000;
         if den <= 0 || num <= 0 {
             return None;
         }
-        let v = num.checked_mul(15_625)? / den;
+        // Both positive from here: the unsigned divisions are the signed ones.
+        let den = crate::fastdiv::div_u64_u32(den as u64, 4000);
+        if den == 0 {
+            return None;
+        }
+        let v = crate::fastdiv::div_u64(num.checked_mul(15_625)? as u64, den);
         u32::try_from(v).ok()
     }
 }
@@ -146,6 +151,7 @@ impl StrokeAcc {
     /// because a real sensor's edge timing around them is biased.
     /// `edge_ns` is the time of the interval's closing edge (it joins the window's speed fit at
     /// the angle `rel + interval / 2`).
+    #[inline(always)]
     pub fn add(
         &mut self,
         period_ns: u32,

@@ -49,7 +49,11 @@ pub fn measure(cfg: MonitorConfig<4>, table: &'static [u16]) -> Option<Cost> {
     let t0 = ticks();
     for _ in 0..events {
         let ev = player.next_event()?;
-        core::hint::black_box(monitor.handle(ev));
+        // The output stays observable through a reference: `black_box` by value would add a
+        // copy of the whole `Output` (about 160 bytes) into its argument, which no consumer
+        // of `handle` makes.
+        let out = monitor.handle(ev);
+        core::hint::black_box(&out);
     }
     let handle_ticks = ticks() - t0;
 
