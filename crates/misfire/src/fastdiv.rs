@@ -112,6 +112,14 @@ pub(crate) fn div_i64_u32(n: i64, d: u32) -> i64 {
     if n < 0 { q.wrapping_neg() } else { q }
 }
 
+/// `n / d` for `d > 0` (Rust's truncating signed division), exact.
+#[inline]
+pub(crate) fn div_i64(n: i64, d: i64) -> i64 {
+    debug_assert!(d > 0);
+    let q = div_u64(n.unsigned_abs(), d as u64) as i64;
+    if n < 0 { q.wrapping_neg() } else { q }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -174,6 +182,13 @@ mod tests {
         fn u64_by_small_u64_is_exact(n in any::<u64>(), d in 1u64..(1 << 40)) {
             prop_assert_eq!(div_u64_soft(n, d), n / d);
             prop_assert_eq!(div_u64(n, d), n / d);
+        }
+
+        #[test]
+        fn i64_by_i64_truncates_like_the_operator(n in any::<i64>(), d in 1i64..) {
+            prop_assert_eq!(div_i64(n, d), n / d);
+            let q = div_u64_soft(n.unsigned_abs(), d as u64) as i64;
+            prop_assert_eq!(if n < 0 { q.wrapping_neg() } else { q }, n / d);
         }
 
         #[test]

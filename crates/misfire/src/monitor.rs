@@ -652,7 +652,7 @@ impl<const N: usize> Monitor<N> {
                     prev = self.seg_corrected[c];
                 }
                 let total: u64 = self.seg_corrected[..n].iter().map(|&x| u64::from(x)).sum();
-                self.speed_sum = self.speed_sum.saturating_add(total / n as u64);
+                self.speed_sum = self.speed_sum.saturating_add(div_u64_u32(total, n as u32));
             }
             let r_state = if self.cfg.residual == ResidualKind::TrendFree {
                 losses

@@ -67,14 +67,15 @@ pub fn residual<const N: usize>(
 /// from the previous stroke's window to this one, `(w_prev^2 - w^2) / (2 w_mean)`, i.e. the
 /// speed difference `w_prev - w` weighted by `(w_prev + w) / (2 w_mean)` so that strokes of one
 /// cycle compare on one energy scale. `w_mean` is the cycle's mean segment speed. Integer:
-/// two 32 x 32 -> 64-bit multiplies and one 64-bit division.
+/// two 32 x 32 -> 64-bit multiplies and one 64-bit division (on the 32-bit hardware divide:
+/// `crate::fastdiv`).
 pub fn energy_loss(w_prev: u32, w: u32, w_mean: u32) -> i64 {
     // Speeds above i32::MAX mdeg/s (358 000 rpm) are not an engine's; clamped, the product
     // fits in 64 bits.
     let a = i64::from(w_prev.min(i32::MAX as u32));
     let b = i64::from(w.min(i32::MAX as u32));
     let num = (a - b) * (a + b);
-    num / (2 * i64::from(w_mean.max(1)))
+    crate::fastdiv::div_i64(num, 2 * i64::from(w_mean.max(1)))
 }
 
 /// The trend-free residual of one cycle ([`ResidualKind::TrendFree`]): each cylinder's
@@ -87,7 +88,8 @@ pub fn trend_free<const N: usize>(cfg: &MonitorConfig<N>, before: u32, seg: &[u3
     if n == 0 {
         return r;
     }
-    let mean = (seg[..n].iter().map(|&x| u64::from(x)).sum::<u64>() / n as u64) as u32;
+    let sum = seg[..n].iter().map(|&x| u64::from(x)).sum::<u64>();
+    let mean = crate::fastdiv::div_u64_u32(sum, n as u32) as u32;
     let mut prev = before;
     for k in 0..n {
         let this = usize::from(cfg.firing_order[k]).saturating_sub(1);
