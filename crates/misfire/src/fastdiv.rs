@@ -94,10 +94,7 @@ fn div_u64_soft(n: u64, d: u64) -> u64 {
     let v1 = ((d << s) >> 32) as u32;
     let u1 = n >> 1;
     let q1 = div_2by1((u1 >> 32) as u32, u1 as u32, v1);
-    let mut q0 = (u64::from(q1) << s) >> 31;
-    if q0 != 0 {
-        q0 -= 1;
-    }
+    let mut q0 = ((u64::from(q1) << s) >> 31).saturating_sub(1);
     if n - q0 * d >= d {
         q0 += 1;
     }

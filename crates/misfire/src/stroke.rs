@@ -103,7 +103,8 @@ impl Fit {
     }
 
     /// The slope in mdeg/s, `None` with fewer than three edges, a degenerate fit or sums out
-    /// of range. One 64-bit division (`mdeg / 16 ns -> mdeg / s` is `* 15625 * 4000`).
+    /// of range. Two 64-bit divisions, exact on the 32-bit hardware divide (`crate::fastdiv`;
+    /// `mdeg / 16 ns -> mdeg / s` is `* 15625 * 4000`).
     fn speed(&self) -> Option<u32> {
         if self.n < 3 {
             return None;

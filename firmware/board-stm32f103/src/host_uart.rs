@@ -77,7 +77,7 @@ impl HostLink {
 
     /// True when every queued reply byte has left the wire (ring empty, USART1 TC set).
     pub fn tx_idle(&self) -> bool {
-        self.tx.len() == 0 && usart1().sr().read().tc().bit_is_set()
+        self.tx.is_empty() && usart1().sr().read().tc().bit_is_set()
     }
 
     /// Sets USART1 to `baud` with `pclk2_hz` on APB2 (RM0008 §27.3.4: BRR = f_PCLK2 / baud,

@@ -140,10 +140,11 @@ fn main() -> ! {
             host.write(&outbuf[..k]);
         }
         // `AT BRD`: once the bytes before the rate change are on the wire, switch USART1.
-        if !app.has_output() && host.tx_idle() {
-            if let Some(baud) = app.take_baud_change(clock::now()) {
-                host.set_baud(pclk2, baud);
-            }
+        if !app.has_output()
+            && host.tx_idle()
+            && let Some(baud) = app.take_baud_change(clock::now())
+        {
+            host.set_baud(pclk2, baud);
         }
         // Sleep until an interrupt (host byte, K-line byte, edge, or TIM2's 7.28 ms
         // update) unless something is due within a millisecond or work is waiting. During a

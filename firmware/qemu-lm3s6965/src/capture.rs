@@ -7,9 +7,9 @@
 //! `static_mut_refs` error; clippy's `deref_addrof` suggestion would reintroduce it.
 #![allow(clippy::deref_addrof)]
 
-use heapless::spsc::{Consumer, Producer, Queue};
 use dongle::crank_queue::{self, Overruns};
 use dongle::sim::crank::CrankPlayer;
+use heapless::spsc::{Consumer, Producer, Queue};
 use misfire::ToothEvent;
 
 /// Queue slots: 64 edges is 90 ms of a 36-1 wheel at 800 rpm, 5 ms at 6000 rpm.
@@ -36,7 +36,9 @@ pub fn init(player: CrankPlayer, start_ns: u64) -> Consumer<'static, ToothEvent>
 /// From the SysTick exception: enqueue the edges due by `now_ns`.
 pub fn on_tick(now_ns: u64) {
     // SAFETY: only this exception handler accesses ISR after `init`.
-    let Some((producer, player, start)) = (unsafe { &mut *(&raw mut ISR) }) else { return };
+    let Some((producer, player, start)) = (unsafe { &mut *(&raw mut ISR) }) else {
+        return;
+    };
     while let Some(t) = player.next_time_ns() {
         if *start + t > now_ns {
             break;

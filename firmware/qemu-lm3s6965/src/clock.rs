@@ -4,7 +4,7 @@
 
 use core::sync::atomic::{AtomicU32, Ordering};
 
-use cortex_m::peripheral::{syst::SystClkSource, SYST};
+use cortex_m::peripheral::{SYST, syst::SystClkSource};
 use obd_wire::Instant;
 
 /// SysTick counts per second.
@@ -26,7 +26,10 @@ pub fn start(mut syst: SYST) {
 /// Called from the SysTick exception: one more period.
 pub fn on_wrap() {
     // Only the exception writes WRAPS; load + store is race-free on a single core.
-    WRAPS.store(WRAPS.load(Ordering::Relaxed).wrapping_add(1), Ordering::Relaxed);
+    WRAPS.store(
+        WRAPS.load(Ordering::Relaxed).wrapping_add(1),
+        Ordering::Relaxed,
+    );
 }
 
 /// Raw 64-bit tick count (monotonic).

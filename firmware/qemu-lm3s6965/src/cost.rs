@@ -63,5 +63,12 @@ pub fn measure(cfg: MonitorConfig<4>, table: &'static [u16]) -> Option<Cost> {
         core::hint::black_box(monitor.markov().limiting_q30(LIMIT_ITERATIONS));
     }
     let limit_ticks = ticks() - t0;
-    Some(Cost { cal_insns: 2 * u64::from(CAL_ITERS), cal_ticks, events, cycles, handle_ticks, limit_ticks })
+    Some(Cost {
+        cal_insns: 2 * u64::from(CAL_ITERS),
+        cal_ticks,
+        events,
+        cycles,
+        handle_ticks,
+        limit_ticks,
+    })
 }

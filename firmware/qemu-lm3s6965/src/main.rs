@@ -85,10 +85,10 @@ fn main() -> ! {
             let _ = host.write_all(&outbuf[..k]);
         }
         // `AT BRD`: the output before the rate change is written; switch once it is out.
-        if !dongle.has_output() {
-            if let Some(baud) = dongle.take_baud_change(now) {
-                host.set_baud(baud);
-            }
+        if !dongle.has_output()
+            && let Some(baud) = dongle.take_baud_change(now)
+        {
+            host.set_baud(baud);
         }
         if n == 0 {
             // Sleep until the next SysTick (100 us) or UART activity.
