@@ -8,7 +8,9 @@
 
 use crate::can_link::{CanLink, LinkError};
 use obd_isotp::{Addressing, Config, ObdRequest, Target};
-use obd_service::{EcuId, EcuReply, Framing, Responders, Transport, TransportError};
+use obd_service::{
+    EcuId, EcuReply, Framing, PhysicalTarget, Responders, Transport, TransportError,
+};
 use obd_wire::Duration;
 
 /// At most this many ECUs answer one request (ISO 15765-4 §6.3.2: 7E8-7EF).
@@ -77,10 +79,14 @@ impl<L: CanLink> IsoTpTransport<L> {
     }
 
     fn once(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+        self.exchange(Target::Functional, req)
+    }
+
+    fn exchange(&mut self, target: Target, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
         let mut r: ObdRequest<MAX_ECUS, MAX_MESSAGE> =
-            ObdRequest::new(self.config, self.addressing, Target::Functional, req)
+            ObdRequest::new(self.config, self.addressing, target, req)
                 .map_err(|e| TransportError::BadRequest(format!("{e:?}")))?;
-        if self.early_finish {
+        if self.early_finish && target == Target::Functional {
             if let Some(ecus) = self.responders.expected(req) {
                 let addrs: Vec<u8> = ecus
                     .iter()
@@ -181,5 +187,36 @@ impl<L: CanLink> Transport for IsoTpTransport<L> {
 
     fn framing(&self) -> Framing {
         Framing::Can
+    }
+
+    /// One ECU by its ISO 15765-4 physical identifier (7E0 + n, or 18DAxxF1): ISO-TP with
+    /// flow control to the same identifier, P2CAN / P2*CAN as for functional requests, the
+    /// busy-repeat of the functional path.
+    fn request_physical(
+        &mut self,
+        target: PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        let ecu = match (target, self.addressing) {
+            (PhysicalTarget::Can11(i), Addressing::Standard11) if i < 8 => i,
+            (PhysicalTarget::Can29(a), Addressing::Extended29) => a,
+            _ => {
+                return Err(TransportError::BadRequest(format!(
+                    "{target:?} is not an address of this bus ({:?})",
+                    self.addressing
+                )));
+            }
+        };
+        let Some(&sid) = req.first() else {
+            return Err(TransportError::BadRequest("empty request".into()));
+        };
+        let mut replies = self.exchange(Target::Physical(ecu), req)?;
+        let mut tries = 0;
+        while tries < BUSY_RETRIES && replies.iter().any(|r| is_busy(r, sid)) {
+            tries += 1;
+            self.wait(BUSY_DELAY)?;
+            replies = self.exchange(Target::Physical(ecu), req)?;
+        }
+        Ok(replies)
     }
 }

@@ -69,6 +69,17 @@ impl<C: CanLink, K: KLineLink> Transport for DetectedTransport<C, K> {
             DetectedTransport::KLine(..) => Framing::KLine,
         }
     }
+
+    fn request_physical(
+        &mut self,
+        target: obd_service::PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        match self {
+            DetectedTransport::Can(t, _) => t.request_physical(target, req),
+            DetectedTransport::KLine(t, _) => t.request_physical(target, req),
+        }
+    }
 }
 
 /// A successful detection.

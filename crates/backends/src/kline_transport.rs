@@ -7,7 +7,7 @@
 use crate::can_link::LinkError;
 use crate::kline_link::KLineLink;
 use obd_kline::{Event, InitMode, LineAction, LineLevel, Protocol, RequestError, Tester};
-use obd_service::{EcuId, EcuReply, Framing, Transport, TransportError};
+use obd_service::{EcuId, EcuReply, Framing, PhysicalTarget, Transport, TransportError};
 use obd_wire::Duration;
 use std::collections::VecDeque;
 
@@ -171,14 +171,27 @@ impl<L: KLineLink> KLineTransport<L> {
     }
 }
 
-impl<L: KLineLink> Transport for KLineTransport<L> {
-    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+impl<L: KLineLink> KLineTransport<L> {
+    fn exchange(
+        &mut self,
+        target: Option<u8>,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
         if req.is_empty() {
             return Err(TransportError::BadRequest("empty request".into()));
         }
         self.ensure_ready()?;
-        match self.tester.request(req) {
+        let queued = match target {
+            None => self.tester.request(req),
+            Some(t) => self.tester.request_to(t, req),
+        };
+        match queued {
             Ok(()) => {}
+            Err(RequestError::NoPhysicalAddressing) => {
+                return Err(TransportError::BadRequest(
+                    "ISO 9141-2 has no physical addressing (KWP2000 only)".into(),
+                ));
+            }
             Err(RequestError::Frame(e)) => {
                 return Err(TransportError::BadRequest(format!("{e:?}")));
             }
@@ -190,10 +203,14 @@ impl<L: KLineLink> Transport for KLineTransport<L> {
             self.step()?;
             while let Some(ev) = self.events.pop_front() {
                 match ev {
-                    Event::Response { source, data } => replies.push(EcuReply {
-                        ecu: EcuId::KLine(source),
-                        data: data.to_vec(),
-                    }),
+                    Event::Response { source, data } => {
+                        if target.is_none_or(|t| t == source) {
+                            replies.push(EcuReply {
+                                ecu: EcuId::KLine(source),
+                                data: data.to_vec(),
+                            });
+                        }
+                    }
                     Event::RequestDone { .. } => {
                         if replies.is_empty() {
                             return Err(TransportError::NoResponse);
@@ -210,8 +227,29 @@ impl<L: KLineLink> Transport for KLineTransport<L> {
             }
         }
     }
+}
+
+impl<L: KLineLink> Transport for KLineTransport<L> {
+    fn request(&mut self, req: &[u8]) -> Result<Vec<EcuReply>, TransportError> {
+        self.exchange(None, req)
+    }
 
     fn framing(&self) -> Framing {
         Framing::KLine
+    }
+
+    /// One KWP2000 ECU by its address: the ISO 14230-2 physical header `8x addr F1` in the
+    /// open session; only that ECU's messages are returned.
+    fn request_physical(
+        &mut self,
+        target: PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        match target {
+            PhysicalTarget::KLine(a) => self.exchange(Some(a), req),
+            other => Err(TransportError::BadRequest(format!(
+                "{other:?} is not a K-line address"
+            ))),
+        }
     }
 }

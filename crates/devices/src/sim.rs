@@ -46,6 +46,15 @@ impl SimTransport {
         }
     }
 
+    /// Every request the simulated ECUs have received so far (what the read-only tests
+    /// of the all-modules scan check).
+    pub fn received_requests(&mut self) -> Vec<ecu_sim::can_bus::ReceivedRequest> {
+        match self {
+            SimTransport::Can(t) => t.link_mut().received_requests().to_vec(),
+            SimTransport::KLine(t) => t.link_mut().received_requests().to_vec(),
+        }
+    }
+
     /// The clock the buses run on.
     pub fn clock(&mut self) -> Arc<dyn Clock> {
         match self {
@@ -66,6 +75,17 @@ impl Transport for SimTransport {
         match self {
             SimTransport::Can(_) => Framing::Can,
             SimTransport::KLine(_) => Framing::KLine,
+        }
+    }
+
+    fn request_physical(
+        &mut self,
+        target: obd_service::PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        match self {
+            SimTransport::Can(t) => t.request_physical(target, req),
+            SimTransport::KLine(t) => t.request_physical(target, req),
         }
     }
 }

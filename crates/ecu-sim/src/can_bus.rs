@@ -69,6 +69,18 @@ pub struct SimCan {
     tester_tx: VecDeque<(Instant, CanFrame)>,
     rx: VecDeque<Received>,
     frames_on_bus: u64,
+    received: Vec<ReceivedRequest>,
+}
+
+/// One request as a simulated ECU received it (the record the read-only tests check).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ReceivedRequest {
+    /// The ECU.
+    pub ecu: EcuKind,
+    /// Functional or physical.
+    pub addressing: crate::server::Addressing,
+    /// The request bytes, service ID first.
+    pub data: Vec<u8>,
 }
 
 impl SimCan {
@@ -84,8 +96,12 @@ impl SimCan {
             protocol,
             vehicle_bitrate: rate,
             tester_bitrate: rate.max(500_000),
-            ecus: EcuKind::ALL.iter().map(|k| CanEcu::new(*k, ext)).collect(),
-            fault_state: vec![FaultState::default(); 2],
+            ecus: EcuKind::MODULES
+                .iter()
+                .map(|k| CanEcu::new(*k, ext))
+                .collect(),
+            fault_state: vec![FaultState::default(); EcuKind::MODULES.len()],
+            received: Vec::new(),
             faults: Faults::default(),
             rng: SimRng::new(seed ^ 0xCA_11),
             busy_until: Instant::ZERO,
@@ -127,6 +143,12 @@ impl SimCan {
         self.car_offset_s += secs;
         let t = self.clock.now().as_micros() as f64 / 1e6 + self.car_offset_s;
         self.car.advance_to(t);
+    }
+
+    /// Every request the ECUs have received so far, in order (each functional request once
+    /// per ECU).
+    pub fn received_requests(&self) -> &[ReceivedRequest] {
+        &self.received
     }
 
     /// Frames transmitted on the bus so far.
@@ -250,6 +272,11 @@ impl SimCan {
         for i in 0..self.ecus.len() {
             if let Some(req) = self.ecus[i].on_frame(frame, end) {
                 let kind = self.ecus[i].kind;
+                self.received.push(ReceivedRequest {
+                    ecu: kind,
+                    addressing: req.addressing,
+                    data: req.data.clone(),
+                });
                 let ready = end + response_time(&mut self.rng, kind);
                 let inc = Incoming {
                     ecu: kind,

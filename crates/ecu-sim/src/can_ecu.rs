@@ -97,7 +97,7 @@ impl CanEcu {
             kind_index(kind)
         };
         let endpoint = EcuEndpoint::new(config, addressing, n)
-            .expect("indices 0-1 and addresses 0x10/0x18 have OBD identifiers");
+            .expect("indices 0-5 and every 29-bit address have OBD identifiers");
         CanEcu {
             kind,
             ids: CanIds::of(kind, extended),
@@ -204,10 +204,7 @@ impl CanEcu {
 }
 
 fn kind_index(kind: EcuKind) -> u8 {
-    match kind {
-        EcuKind::Engine => 0,
-        EcuKind::Transmission => 1,
-    }
+    kind.can11_index()
 }
 
 /// Apply frame faults to an outgoing frame: `None` if dropped, else possibly corrupted.

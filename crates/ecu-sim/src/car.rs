@@ -57,6 +57,8 @@ pub struct Car {
     pub engine_id: EcuIdentity,
     /// Transmission ECU identity.
     pub trans_id: EcuIdentity,
+    /// The ABS, airbag and body modules' memories (ISO 14229-1 DTCs).
+    pub modules: crate::modules::Modules,
     since_clear_km: f64,
     since_clear_s: f64,
     mil_km: f64,
@@ -102,6 +104,7 @@ impl Car {
                 cvns: vec![0x7C3D_9E11],
                 name: ("TCM".into(), "TransmissionCtl".into()),
             },
+            modules: crate::modules::Modules::default(),
             since_clear_km: 0.0,
             since_clear_s: 0.0,
             mil_km: 0.0,

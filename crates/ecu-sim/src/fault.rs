@@ -6,7 +6,7 @@ use obd_wire::Duration;
 /// Faults applied by the simulated vehicle. The default injects nothing.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Faults {
-    /// Only this ECU misbehaves (`None`: every ECU).
+    /// Only this ECU misbehaves (`None`: the engine and the transmission).
     pub target: Option<EcuKind>,
     /// Probability that a frame (CAN) or response message (K-line) the ECU sends is lost.
     pub drop_rate: f64,
@@ -26,9 +26,10 @@ pub struct Faults {
 }
 
 impl Faults {
-    /// True if the faults apply to `ecu`.
+    /// True if the faults apply to `ecu`: the targeted one, or (no target) the two
+    /// emission ECUs, so that the J1979 fault tests keep their meaning.
     pub fn applies(&self, ecu: EcuKind) -> bool {
-        self.target.is_none_or(|t| t == ecu)
+        self.target.map_or(ecu.is_obd(), |t| t == ecu)
     }
 }
 

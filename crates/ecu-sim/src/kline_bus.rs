@@ -60,11 +60,12 @@ pub struct SimKLine {
     protocol: Protocol,
     /// Faults injected by the ECUs.
     pub faults: Faults,
-    fault_state: [FaultState; 2],
+    fault_state: Vec<FaultState>,
     rng: SimRng,
     tester_baud: u32,
     ecus: Vec<(EcuKind, EcuResponder)>,
-    backlog: [VecDeque<(Vec<u8>, Duration)>; 2],
+    backlog: Vec<VecDeque<(Vec<u8>, Duration)>>,
+    received: Vec<crate::can_bus::ReceivedRequest>,
     now: Instant,
     line_free: Instant,
     tester_low: bool,
@@ -77,13 +78,16 @@ impl SimKLine {
     /// CAN protocol the K-line is present but no ECU listens on it.
     pub fn new(clock: Arc<dyn Clock>, car: Car, protocol: Protocol, seed: u64) -> Self {
         let ecus = match obd_kline::Protocol::of(protocol) {
-            Some(kp) => EcuKind::ALL
+            Some(kp) => EcuKind::MODULES
                 .iter()
                 .map(|&k| {
                     let mut c = EcuConfig::new(kp, k.address());
                     // The engine answers the 5-baud init; the transmission listens for the
                     // inverted address and joins the session (ISO 9141-2 §5.2.3).
                     c.answers_init = k == EcuKind::Engine;
+                    // ABS, airbag and body join the OBD session without answering its
+                    // StartCommunication, and answer physical KWP2000 requests only.
+                    c.joins_silently = !k.is_obd();
                     if k == EcuKind::Transmission {
                         c.timing.p2 = c.timing.p2 + TRANSMISSION_LAG;
                     }
@@ -98,11 +102,12 @@ impl SimKLine {
             car_offset_s: 0.0,
             protocol,
             faults: Faults::default(),
-            fault_state: Default::default(),
+            fault_state: vec![FaultState::default(); EcuKind::MODULES.len()],
             rng: SimRng::new(seed ^ 0x1A_14E),
             tester_baud: BAUD,
             ecus,
-            backlog: Default::default(),
+            backlog: vec![VecDeque::new(); EcuKind::MODULES.len()],
+            received: Vec::new(),
             now: Instant::ZERO,
             line_free: Instant::ZERO,
             tester_low: false,
@@ -131,6 +136,11 @@ impl SimKLine {
         self.car_offset_s += secs;
         let t = self.clock.now().as_micros() as f64 / 1e6 + self.car_offset_s;
         self.car.advance_to(t);
+    }
+
+    /// Every request the ECUs have received so far, in order.
+    pub fn received_requests(&self) -> &[crate::can_bus::ReceivedRequest] {
+        &self.received
     }
 
     /// True while the engine ECU has a session open.
@@ -356,12 +366,22 @@ impl SimKLine {
         if kind == EcuKind::Transmission {
             p2 = p2 + TRANSMISSION_LAG;
         }
+        // ISO 9141-2 and the OBD KWP header C2 33 F1 are functional; physical KWP
+        // requests (`8x addr F1`) reach only their target, which the core filters.
+        let addressing = if self.ecus[i].1.last_request_physical() {
+            Addressing::Physical
+        } else {
+            Addressing::Functional
+        };
+        self.received.push(crate::can_bus::ReceivedRequest {
+            ecu: kind,
+            addressing,
+            data: data.to_vec(),
+        });
         let inc = Incoming {
             ecu: kind,
             framing: Framing::KLine,
-            // ISO 9141-2 and the OBD KWP header C2 33 F1 are functional; physical KWP
-            // requests reach only their target, which the core filters.
-            addressing: Addressing::Functional,
+            addressing,
             req: data,
             ready: at + p2,
         };

@@ -31,12 +31,14 @@ pub mod fault;
 pub mod fuzzing;
 pub mod kline_bus;
 pub mod misfire_counter;
+pub mod modules;
 pub mod readiness;
 pub mod responder;
 pub mod rng;
 pub mod scenario;
 pub mod server;
 pub mod sim_vehicle;
+pub mod uds;
 pub mod vehicle;
 pub mod vin;
 

@@ -52,7 +52,15 @@ pub fn plan(
             return vec![(ready, vec![0x7F, req[0], 0x21])];
         }
     }
-    let answers = server::serve(car, ecu, framing, addressing, req);
+    let answers = match crate::uds::serve(car, ecu, framing, addressing, req) {
+        Some(a) => a,
+        None if ecu.is_obd() => server::serve(car, ecu, framing, addressing, req),
+        // A module without SAE J1979: silent to functional requests, NRC 0x11 physically.
+        None => match (addressing, req.first()) {
+            (Addressing::Physical, Some(&sid)) => vec![vec![0x7F, sid, 0x11]],
+            _ => Vec::new(),
+        },
+    };
     if answers.is_empty() {
         return Vec::new();
     }
@@ -79,5 +87,6 @@ pub fn response_time(rng: &mut SimRng, ecu: EcuKind) -> Duration {
     match ecu {
         EcuKind::Engine => Duration(rng.range_u64(5_000, 15_000)),
         EcuKind::Transmission => Duration(rng.range_u64(10_000, 30_000)),
+        EcuKind::Abs | EcuKind::Airbag | EcuKind::Body => Duration(rng.range_u64(3_000, 20_000)),
     }
 }

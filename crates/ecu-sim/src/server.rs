@@ -18,25 +18,58 @@ pub enum EcuKind {
     Engine,
     /// Transmission control module: CAN 7E1/7E9 (29-bit 0x18), K-line address 0x18.
     Transmission,
+    /// ABS module (no SAE J1979 services): CAN 7E3/7EB (29-bit 0x28), K-line 0x28.
+    Abs,
+    /// Airbag module (no SAE J1979 services): CAN 7E4/7EC (29-bit 0x58), K-line 0x58.
+    Airbag,
+    /// Body control module (no SAE J1979 services): CAN 7E5/7ED (29-bit 0x40), K-line 0x40.
+    Body,
 }
 
 impl EcuKind {
-    /// Both ECUs, engine first (it answers first on K-line).
+    /// The two emission-related ECUs (SAE J1979), engine first (it answers first on
+    /// K-line).
     pub const ALL: [EcuKind; 2] = [EcuKind::Engine, EcuKind::Transmission];
+
+    /// Every module of the car: the emission ECUs, then ABS, airbag and body (which answer
+    /// only the ISO 14229-1 / ISO 14230-3 services of [`crate::uds`]).
+    pub const MODULES: [EcuKind; 5] = [
+        EcuKind::Engine,
+        EcuKind::Transmission,
+        EcuKind::Abs,
+        EcuKind::Airbag,
+        EcuKind::Body,
+    ];
+
+    /// True for the ECUs that answer SAE J1979 (engine, transmission).
+    pub const fn is_obd(self) -> bool {
+        matches!(self, EcuKind::Engine | EcuKind::Transmission)
+    }
 
     /// The node address (29-bit CAN `18DAF1xx` source, K-line header source byte).
     pub const fn address(self) -> u8 {
         match self {
             EcuKind::Engine => 0x10,
             EcuKind::Transmission => 0x18,
+            EcuKind::Abs => 0x28,
+            EcuKind::Airbag => 0x58,
+            EcuKind::Body => 0x40,
         }
     }
 
     /// 11-bit physical request ID (ISO 15765-4 Table 5: 7E0 + n).
     pub const fn can11_request(self) -> u16 {
+        0x7E0 + self.can11_index() as u16
+    }
+
+    /// The 11-bit index n of 7E0 + n.
+    pub const fn can11_index(self) -> u8 {
         match self {
-            EcuKind::Engine => 0x7E0,
-            EcuKind::Transmission => 0x7E1,
+            EcuKind::Engine => 0,
+            EcuKind::Transmission => 1,
+            EcuKind::Abs => 3,
+            EcuKind::Airbag => 4,
+            EcuKind::Body => 5,
         }
     }
 
@@ -168,6 +201,7 @@ fn pid_data(car: &Car, ecu: EcuKind, pid: u8, s: &Snapshot) -> Option<Vec<u8>> {
     let pids = match ecu {
         EcuKind::Engine => ENGINE_PIDS,
         EcuKind::Transmission => TRANS_PIDS,
+        EcuKind::Abs | EcuKind::Airbag | EcuKind::Body => return None,
     };
     if is_range_pid(pid) {
         return bitmap(pid, pids).map(|b| b.to_vec());
@@ -485,6 +519,7 @@ fn service09(car: &Car, ecu: EcuKind, framing: Framing, args: &[u8]) -> Result<V
     let id = match ecu {
         EcuKind::Engine => &car.engine_id,
         EcuKind::Transmission => &car.trans_id,
+        EcuKind::Abs | EcuKind::Airbag | EcuKind::Body => return Err(0x11),
     };
     let has_vin = ecu == EcuKind::Engine;
     let [info] = args else {

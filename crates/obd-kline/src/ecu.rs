@@ -38,6 +38,10 @@ pub struct EcuConfig {
     /// Fault injection: answer StartCommunication with `7F 81 code` instead of the key
     /// bytes (ISO 14230-2 §5.2.4.2), and stay without a session.
     pub refuse_start_communication: Option<u8>,
+    /// A module that is not an OBD ECU: it opens its session when it hears the functional
+    /// StartCommunication (fast init) without answering it, and then answers only what is
+    /// addressed to it (ISO 14230-2 physical headers).
+    pub joins_silently: bool,
 }
 
 impl EcuConfig {
@@ -53,6 +57,7 @@ impl EcuConfig {
             answers_init: true,
             timing: EcuTiming::default(),
             refuse_start_communication: None,
+            joins_silently: false,
         }
     }
 }
@@ -129,6 +134,7 @@ pub struct EcuResponder {
     last_activity: Instant,
     events: heapless::Deque<EcuEvent, 8>,
     silent: bool,
+    last_physical: bool,
 }
 
 impl EcuResponder {
@@ -143,7 +149,14 @@ impl EcuResponder {
             last_activity: Instant::ZERO,
             events: heapless::Deque::new(),
             silent: false,
+            last_physical: false,
         }
+    }
+
+    /// True if the last [`EcuEvent::Request`] came with a physical header to this ECU
+    /// (ISO 14230-2 §4.1, address mode `10`); false for the functional OBD headers.
+    pub fn last_request_physical(&self) -> bool {
+        self.last_physical
     }
 
     /// Its configuration.
@@ -347,8 +360,18 @@ impl EcuResponder {
                 let mut d: heapless::Vec<u8, MAX_DATA> = heapless::Vec::new();
                 let _ = d.extend_from_slice(data);
                 self.queue.clear();
+                self.last_physical = matches!(
+                    header,
+                    Header::Kwp {
+                        addressing: KwpAddressing::Physical { .. },
+                        ..
+                    }
+                );
                 if matches!(self.state, State::AwaitStartComm) {
-                    if d.as_slice() == [START_COMMUNICATION] {
+                    if d.as_slice() == [START_COMMUNICATION] && self.config.joins_silently {
+                        self.state = State::Session;
+                        self.push_event(EcuEvent::Connected);
+                    } else if d.as_slice() == [START_COMMUNICATION] {
                         if let Some(code) = self.config.refuse_start_communication {
                             let _ = self.respond_negative(START_COMMUNICATION, code);
                             self.asm.clear();

@@ -83,6 +83,9 @@ pub enum RequestError {
     Busy,
     /// The data does not fit the protocol's frame.
     Frame(FrameError),
+    /// Physical addressing asked of an ISO 9141-2 session, whose header has no target
+    /// address (ISO 9141-2 §6: `68 6A F1` only).
+    NoPhysicalAddressing,
 }
 
 /// What the tester reports to the layer above.
@@ -305,6 +308,32 @@ impl Tester {
             return Err(RequestError::Busy);
         }
         self.request = frame_request(protocol, data).map_err(RequestError::Frame)?;
+        self.request_pending = true;
+        self.retries_left = self.timing.busy_retries;
+        Ok(())
+    }
+
+    /// Queues one request to one ECU with the ISO 14230-2 §4.1 physical header
+    /// `8x target F1` (KWP2000 sessions only; every ECU of the session hears it, only
+    /// `target` answers). Sent once P3 has passed since the last response.
+    pub fn request_to(&mut self, target: u8, data: &[u8]) -> Result<(), RequestError> {
+        let protocol = self.protocol.ok_or(RequestError::NotConnected)?;
+        if !protocol.is_kwp() {
+            return Err(RequestError::NoPhysicalAddressing);
+        }
+        if !self.is_ready() {
+            return Err(RequestError::Busy);
+        }
+        let header = crate::frame::Header::Kwp {
+            addressing: crate::frame::KwpAddressing::Physical {
+                target,
+                source: crate::frame::TESTER_ADDRESS,
+            },
+            length_byte: false,
+        };
+        self.request = crate::frame::Frame { header, data }
+            .to_vec()
+            .map_err(RequestError::Frame)?;
         self.request_pending = true;
         self.retries_left = self.timing.busy_retries;
         Ok(())

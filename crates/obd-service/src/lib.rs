@@ -105,4 +105,6 @@ pub use describe_user::DtcDescriptions;
 #[cfg(feature = "std")]
 pub use responders::Responders;
 #[cfg(feature = "std")]
-pub use transport::{EcuId, EcuReply, Transport, TransportError};
+pub use transport::{
+    EcuId, EcuReply, PHYSICAL_UNSUPPORTED, PhysicalTarget, Transport, TransportError,
+};

@@ -158,6 +158,44 @@ impl From<std::io::Error> for TransportError {
     }
 }
 
+/// One ECU addressed physically, for the diagnostic services beyond SAE J1979 (the
+/// all-modules scan): ISO 15765-4 §6.3.2 physical CAN identifiers, ISO 14230-2 physical
+/// K-line headers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PhysicalTarget {
+    /// 11-bit CAN: requests on 7E0 + index, answers on 7E8 + index (index 0-7).
+    Can11(u8),
+    /// 29-bit CAN normal fixed addressing: requests on 18DA<address>F1, answers on
+    /// 18DAF1<address>.
+    Can29(u8),
+    /// K-line (ISO 14230-2): a physical header `8x <address> F1`.
+    KLine(u8),
+}
+
+impl PhysicalTarget {
+    /// The ECU id its answers carry (7E8 + index, 18DAF1xx, the K-line address).
+    pub fn ecu_id(self) -> EcuId {
+        match self {
+            PhysicalTarget::Can11(i) => EcuId::Can(CanId::Standard(0x7E8 + (i & 7) as u16)),
+            PhysicalTarget::Can29(a) => EcuId::Can(CanId::Extended(0x18DA_F100 | a as u32)),
+            PhysicalTarget::KLine(a) => EcuId::KLine(a),
+        }
+    }
+
+    /// The request address in the form workshops write it: `7E3`, `18DA28F1`, `28`.
+    pub fn request_label(self) -> String {
+        match self {
+            PhysicalTarget::Can11(i) => std::format!("{:03X}", 0x7E0 + (i & 7) as u16),
+            PhysicalTarget::Can29(a) => std::format!("18DA{a:02X}F1"),
+            PhysicalTarget::KLine(a) => std::format!("{a:02X}"),
+        }
+    }
+}
+
+/// What a transport answers to [`Transport::request_physical`] when it cannot address one
+/// ECU (replays, adapters without header control).
+pub const PHYSICAL_UNSUPPORTED: &str = "this adapter cannot address one ECU physically";
+
 /// A link to the vehicle that carries SAE J1979 requests: implemented by every backend
 /// (ELM327, SocketCAN + ISO-TP, K-line adapter, the simulator, replay files).
 pub trait Transport {
@@ -167,6 +205,20 @@ pub trait Transport {
 
     /// Which framing the replies use (CAN count-byte forms vs K-line groups).
     fn framing(&self) -> Framing;
+
+    /// Send one diagnostic request to one ECU physically and return its answers (the
+    /// ECU's final answer; response-pending `7F xx 78` waited out within P2*). The
+    /// transport restores its functional OBD set-up afterwards. `NoResponse` if nothing
+    /// answered within P2. The default: [`TransportError::BadRequest`] with
+    /// [`PHYSICAL_UNSUPPORTED`].
+    fn request_physical(
+        &mut self,
+        target: PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        let _ = (target, req);
+        Err(TransportError::BadRequest(PHYSICAL_UNSUPPORTED.into()))
+    }
 }
 
 impl<T: Transport + ?Sized> Transport for &mut T {
@@ -176,6 +228,13 @@ impl<T: Transport + ?Sized> Transport for &mut T {
     fn framing(&self) -> Framing {
         (**self).framing()
     }
+    fn request_physical(
+        &mut self,
+        target: PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        (**self).request_physical(target, req)
+    }
 }
 
 impl<T: Transport + ?Sized> Transport for std::boxed::Box<T> {
@@ -184,6 +243,13 @@ impl<T: Transport + ?Sized> Transport for std::boxed::Box<T> {
     }
     fn framing(&self) -> Framing {
         (**self).framing()
+    }
+    fn request_physical(
+        &mut self,
+        target: PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        (**self).request_physical(target, req)
     }
 }
 

@@ -105,9 +105,18 @@ mod tests {
         assert_eq!(d.failure_type_text(), "circuit short to battery");
         assert_eq!(d.to_u32(), 0x40_35_12);
         assert_eq!(UdsDtc::from_bytes(d.to_bytes()), d);
-        assert_eq!(UdsDtc::from_bytes([0x90, 0x01, 0x13]).to_string(), "B1001-13");
-        assert_eq!(UdsDtc::from_bytes([0xC1, 0x00, 0x87]).to_string(), "U0100-87");
+        assert_eq!(
+            UdsDtc::from_bytes([0x90, 0x01, 0x13]).to_string(),
+            "B1001-13"
+        );
+        assert_eq!(
+            UdsDtc::from_bytes([0xC1, 0x00, 0x87]).to_string(),
+            "U0100-87"
+        );
         assert_eq!(failure_type_text(0x1A), "electrical circuit failure");
-        assert_eq!(failure_type_text(0xF3), "manufacturer specific failure type");
+        assert_eq!(
+            failure_type_text(0xF3),
+            "manufacturer specific failure type"
+        );
     }
 }

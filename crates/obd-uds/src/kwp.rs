@@ -163,7 +163,10 @@ mod tests {
     fn kwp_identification_and_codes() {
         assert_eq!(&read_ecu_identification(0x90)[..], &[0x1A, 0x90]);
         assert_eq!(&dtcs_by_status_request()[..], &[0x18, 0x02, 0xFF, 0x00]);
-        assert_eq!(ecu_identification(&[0x5A, 0x97, b'A', b'B'], 0x97), Ok(&b"AB"[..]));
+        assert_eq!(
+            ecu_identification(&[0x5A, 0x97, b'A', b'B'], 0x97),
+            Ok(&b"AB"[..])
+        );
         assert!(ecu_identification(&[0x5A, 0x90], 0x97).is_err());
         assert!(ecu_identification(&[0x5A], 0x97).is_err());
         assert!(matches!(

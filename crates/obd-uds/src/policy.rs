@@ -52,7 +52,10 @@ impl core::fmt::Display for Forbidden {
             Forbidden::Empty => f.write_str("empty request"),
             Forbidden::Service(s) => write!(f, "service {s:02X} is not read-only: never sent"),
             Forbidden::SubFunction { sid, sub } => {
-                write!(f, "service {sid:02X} sub-function {sub:02X} is not read-only")
+                write!(
+                    f,
+                    "service {sid:02X} sub-function {sub:02X} is not read-only"
+                )
             }
             Forbidden::ClearNotConfirmed => {
                 f.write_str("clearing codes needs the typed confirmation")
@@ -117,7 +120,7 @@ pub const fn is_forbidden_service(s: u8) -> bool {
             | sid::WRITE_MEMORY_BY_ADDRESS
             | sid::CONTROL_DTC_SETTING
             | 0x3B // KWP2000 WriteDataByLocalIdentifier (ISO 14230-3)
-            | 0x31 // KWP2000 StartRoutineByLocalIdentifier
+            | 0x30 // KWP2000 InputOutputControlByLocalIdentifier
             | 0x38 // KWP2000 StartRoutineByAddress
     )
 }
@@ -149,7 +152,10 @@ mod tests {
         assert!(check(&[0x10], None).is_err());
         assert!(check(&[0x19, 0x14], None).is_err());
         assert!(check(&[0x3E, 0x02], None).is_err());
-        assert_eq!(check(&[0x14, 0xFF, 0xFF, 0xFF], None), Err(Forbidden::ClearNotConfirmed));
+        assert_eq!(
+            check(&[0x14, 0xFF, 0xFF, 0xFF], None),
+            Err(Forbidden::ClearNotConfirmed)
+        );
         for s in 0..=255u8 {
             if is_forbidden_service(s) {
                 assert!(check(&[s, 0x01, 0x00], None).is_err(), "{s:02X}");

@@ -183,7 +183,10 @@ mod tests {
 
     #[test]
     fn did_answers_and_refusals() {
-        assert_eq!(did_data(&[0x62, 0xF1, 0x90, b'W', b'0'], 0xF190), Ok(&b"W0"[..]));
+        assert_eq!(
+            did_data(&[0x62, 0xF1, 0x90, b'W', b'0'], 0xF190),
+            Ok(&b"W0"[..])
+        );
         assert_eq!(
             did_data(&[0x62, 0xF1, 0x87, b'1'], 0xF190),
             Err(UdsError::WrongEcho {
@@ -214,13 +217,18 @@ mod tests {
         ));
         assert_eq!(check_tester_present(&[0x7E, 0x00]), Ok(()));
         assert!(check_tester_present(&[0x7E]).is_err());
-        assert_eq!(check_default_session(&[0x50, 0x01, 0, 0x32, 1, 0xF4]), Ok(()));
+        assert_eq!(
+            check_default_session(&[0x50, 0x01, 0, 0x32, 1, 0xF4]),
+            Ok(())
+        );
         assert_eq!(check_clear(&[0x54]), Ok(()));
     }
 
     #[test]
     fn dtc_lists_decode() {
-        let msg = [0x59, 0x02, 0xFF, 0x40, 0x35, 0x12, 0x2F, 0x90, 0x01, 0x13, 0x24];
+        let msg = [
+            0x59, 0x02, 0xFF, 0x40, 0x35, 0x12, 0x2F, 0x90, 0x01, 0x13, 0x24,
+        ];
         let l = dtcs_by_status(&msg).unwrap();
         assert_eq!(l.availability, DtcStatus(0xFF));
         assert_eq!(l.len(), 2);
@@ -238,7 +246,9 @@ mod tests {
     #[test]
     fn snapshot_and_extended_records() {
         let d = UdsDtc::from_bytes([0x40, 0x35, 0x12]);
-        let msg = [0x59, 0x04, 0x40, 0x35, 0x12, 0x2F, 0x01, 0x01, 0xDD, 0x01, 0x00, 0x2A];
+        let msg = [
+            0x59, 0x04, 0x40, 0x35, 0x12, 0x2F, 0x01, 0x01, 0xDD, 0x01, 0x00, 0x2A,
+        ];
         let s = snapshot(&msg, d).unwrap();
         assert_eq!(s.status, DtcStatus(0x2F));
         assert_eq!(s.first_snapshot(), Some((1, 1, 0xDD01)));

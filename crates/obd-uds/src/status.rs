@@ -11,9 +11,15 @@ pub const BITS: [(&str, &str); 8] = [
     ("testFailedThisOperationCycle", "failed this drive"),
     ("pendingDTC", "pending"),
     ("confirmedDTC", "confirmed (stored)"),
-    ("testNotCompletedSinceLastClear", "test not run since clearing"),
+    (
+        "testNotCompletedSinceLastClear",
+        "test not run since clearing",
+    ),
     ("testFailedSinceLastClear", "failed since clearing"),
-    ("testNotCompletedThisOperationCycle", "test not run this drive"),
+    (
+        "testNotCompletedThisOperationCycle",
+        "test not run this drive",
+    ),
     ("warningIndicatorRequested", "warning lamp on"),
 ];
 

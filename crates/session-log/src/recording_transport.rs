@@ -48,6 +48,14 @@ impl<T: Transport> Transport for RecordingTransport<T> {
     fn framing(&self) -> Framing {
         self.inner.framing()
     }
+
+    fn request_physical(
+        &mut self,
+        target: obd_service::PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        self.inner.request_physical(target, req)
+    }
 }
 
 #[cfg(test)]

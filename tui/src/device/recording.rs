@@ -66,6 +66,17 @@ impl<T: Transport> Transport for Link<T> {
             Link::Recorded(t) => t.framing(),
         }
     }
+
+    fn request_physical(
+        &mut self,
+        target: obd_service::PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        match self {
+            Link::Plain(t) => t.request_physical(target, req),
+            Link::Recorded(t) => t.request_physical(target, req),
+        }
+    }
 }
 
 /// A misfire view as the recording's snapshot event (docs/session-recording.md `misfire`).
