@@ -65,6 +65,9 @@ pub struct SimCan {
     /// Faults injected by the ECUs.
     pub faults: Faults,
     rng: SimRng,
+    /// The non-OBD modules' response times, apart from `rng` so that adding modules left
+    /// the engine's and transmission's timing draws as they were.
+    module_rng: SimRng,
     busy_until: Instant,
     tester_tx: VecDeque<(Instant, CanFrame)>,
     rx: VecDeque<Received>,
@@ -104,6 +107,7 @@ impl SimCan {
             received: Vec::new(),
             faults: Faults::default(),
             rng: SimRng::new(seed ^ 0xCA_11),
+            module_rng: SimRng::new(seed ^ 0x0D_11),
             busy_until: Instant::ZERO,
             tester_tx: VecDeque::new(),
             rx: VecDeque::new(),
@@ -277,7 +281,12 @@ impl SimCan {
                     addressing: req.addressing,
                     data: req.data.clone(),
                 });
-                let ready = end + response_time(&mut self.rng, kind);
+                let rng = if kind.is_obd() {
+                    &mut self.rng
+                } else {
+                    &mut self.module_rng
+                };
+                let ready = end + response_time(rng, kind);
                 let inc = Incoming {
                     ecu: kind,
                     framing: Framing::Can,

@@ -62,6 +62,8 @@ pub struct SimKLine {
     pub faults: Faults,
     fault_state: Vec<FaultState>,
     rng: SimRng,
+    /// The non-OBD modules' P2 draws, apart from `rng` (see `SimCan`).
+    module_rng: SimRng,
     tester_baud: u32,
     ecus: Vec<(EcuKind, EcuResponder)>,
     backlog: Vec<VecDeque<(Vec<u8>, Duration)>>,
@@ -104,6 +106,7 @@ impl SimKLine {
             faults: Faults::default(),
             fault_state: vec![FaultState::default(); EcuKind::MODULES.len()],
             rng: SimRng::new(seed ^ 0x1A_14E),
+            module_rng: SimRng::new(seed ^ 0x0D_14E),
             tester_baud: BAUD,
             ecus,
             backlog: vec![VecDeque::new(); EcuKind::MODULES.len()],
@@ -362,7 +365,12 @@ impl SimKLine {
         let kind = self.ecus[i].0;
         let t = at.as_micros() as f64 / 1e6 + self.car_offset_s;
         self.car.advance_to(t);
-        let mut p2 = Duration(self.rng.range_u64(25_000, 35_000));
+        let rng = if kind.is_obd() {
+            &mut self.rng
+        } else {
+            &mut self.module_rng
+        };
+        let mut p2 = Duration(rng.range_u64(25_000, 35_000));
         if kind == EcuKind::Transmission {
             p2 = p2 + TRANSMISSION_LAG;
         }

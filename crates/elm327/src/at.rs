@@ -106,6 +106,9 @@ pub enum AtCommand {
     CanFlowControl(bool),
     /// `SH ...`: set the request header.
     SetHeader(HeaderBytes),
+    /// `CP hh`: the priority bits (28-24) of 29-bit CAN headers set with a 6-digit `SH`
+    /// (ELM327 data sheet, "CP hh"; default 18, values 00-1F).
+    CanPriority(u8),
     /// `CRA` (reset) / `CRA hhh` / `CRA hhhhhhhh`: CAN receive address.
     CanReceiveAddress(Option<AddressFilter>),
     /// `FC SH ...`: flow control header.
@@ -289,6 +292,9 @@ fn protocol_cmds(i: &[u8]) -> Res<'_, AtCommand> {
         value(AtCommand::DescribeProtocolNumber, t("DPN")),
         value(AtCommand::DescribeProtocol, t("DP")),
         map(preceded(t("SH"), header), AtCommand::SetHeader),
+        map_opt(preceded(t("CP"), byte), |v| {
+            (v <= 0x1F).then_some(AtCommand::CanPriority(v))
+        }),
         map(preceded(t("ST"), byte), AtCommand::SetTimeout),
         alt((
             map_opt(preceded(t("BRD"), byte), |v| {
@@ -394,6 +400,7 @@ impl AtCommand {
                 s.write_str("SH")?;
                 write_header(s, h)
             }
+            C::CanPriority(v) => write!(s, "CP{v:02X}"),
             C::CanReceiveAddress(None) => s.write_str("CRA"),
             C::CanReceiveAddress(Some(f)) => {
                 s.write_str("CRA")?;

@@ -219,6 +219,12 @@ pub trait Transport {
         let _ = (target, req);
         Err(TransportError::BadRequest(PHYSICAL_UNSUPPORTED.into()))
     }
+
+    /// Restore the functional OBD set-up after physical requests (an adapter whose headers
+    /// were pointed at one ECU); a no-op for transports that keep no such state.
+    fn end_physical(&mut self) -> Result<(), TransportError> {
+        Ok(())
+    }
 }
 
 impl<T: Transport + ?Sized> Transport for &mut T {
@@ -235,6 +241,9 @@ impl<T: Transport + ?Sized> Transport for &mut T {
     ) -> Result<Vec<EcuReply>, TransportError> {
         (**self).request_physical(target, req)
     }
+    fn end_physical(&mut self) -> Result<(), TransportError> {
+        (**self).end_physical()
+    }
 }
 
 impl<T: Transport + ?Sized> Transport for std::boxed::Box<T> {
@@ -250,6 +259,9 @@ impl<T: Transport + ?Sized> Transport for std::boxed::Box<T> {
         req: &[u8],
     ) -> Result<Vec<EcuReply>, TransportError> {
         (**self).request_physical(target, req)
+    }
+    fn end_physical(&mut self) -> Result<(), TransportError> {
+        (**self).end_physical()
     }
 }
 

@@ -56,6 +56,10 @@ impl<T: Transport> Transport for RecordingTransport<T> {
     ) -> Result<Vec<EcuReply>, TransportError> {
         self.inner.request_physical(target, req)
     }
+
+    fn end_physical(&mut self) -> Result<(), TransportError> {
+        self.inner.end_physical()
+    }
 }
 
 #[cfg(test)]

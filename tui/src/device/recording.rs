@@ -77,6 +77,13 @@ impl<T: Transport> Transport for Link<T> {
             Link::Recorded(t) => t.request_physical(target, req),
         }
     }
+
+    fn end_physical(&mut self) -> Result<(), TransportError> {
+        match self {
+            Link::Plain(t) => t.end_physical(),
+            Link::Recorded(t) => t.end_physical(),
+        }
+    }
 }
 
 /// A misfire view as the recording's snapshot event (docs/session-recording.md `misfire`).

@@ -93,10 +93,13 @@ pub struct Elm327<L, C = StdClock> {
     link: L,
     clock: C,
     x: Exchange,
-    cfg: Config,
+    pub(super) cfg: Config,
     session: Option<Session>,
     /// The last request line sent (what a bare CR repeats).
-    last_request: Option<Vec<u8>>,
+    pub(super) last_request: Option<Vec<u8>>,
+    /// The ECU the adapter's headers are set to (`AT SH` / `AT CRA` / `AT FC`), if not the
+    /// functional OBD set-up ([`super::physical`]).
+    pub(super) physical: Option<obd_service::PhysicalTarget>,
     learned: BTreeMap<Vec<u8>, u8>,
     /// Who answers which service 01 request, from the supported-PID answers.
     responders: obd_service::Responders,
@@ -143,6 +146,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
             cfg,
             session: None,
             last_request: None,
+            physical: None,
             learned: BTreeMap::new(),
             responders: obd_service::Responders::new(),
             stats: Stats::default(),
@@ -372,6 +376,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
 
     /// Reset and initialise the adapter, detect the protocol and the speed-ups.
     pub fn init(&mut self) -> Result<&Session, DriverError> {
+        self.physical = None;
         self.session = None;
         self.last_request = None;
         self.learned.clear();

@@ -8,6 +8,7 @@
 
 pub mod clock;
 pub mod driver;
+pub mod physical;
 pub mod transport;
 
 pub use clock::{Clock, StdClock};

@@ -109,6 +109,7 @@ impl<L: Read + Write, C: Clock> Transport for Elm327<L, C> {
         if self.session().is_none() {
             self.init().map_err(transport_error)?;
         }
+        Elm327::end_physical(self)?;
         let multi = req.first() == Some(&0x01) && req.len() > 2;
         if multi
             && !self
@@ -133,5 +134,18 @@ impl<L: Read + Write, C: Clock> Transport for Elm327<L, C> {
             Some(false) => Framing::KLine,
             _ => Framing::Can,
         }
+    }
+
+    /// One ECU by its header ([`super::physical`]).
+    fn request_physical(
+        &mut self,
+        target: obd_service::PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        Elm327::request_physical(self, target, req)
+    }
+
+    fn end_physical(&mut self) -> Result<(), TransportError> {
+        Elm327::end_physical(self)
     }
 }

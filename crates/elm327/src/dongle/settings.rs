@@ -9,6 +9,8 @@ use crate::protocol::Protocol;
 
 /// The default `AT ST` value: 0x32 × 4 ms = 200 ms.
 pub const DEFAULT_TIMEOUT: u8 = 0x32;
+/// The `AT CP` default: 18 (ISO 15765-4 29-bit OBD identifiers start 18).
+pub const DEFAULT_CAN_PRIORITY: u8 = 0x18;
 /// The `AT BRT` default: 0F × 5 ms = 75 ms (ELM327 data sheet, "BRT hh").
 pub const DEFAULT_BAUD_TIMEOUT: u8 = 0x0F;
 
@@ -47,6 +49,8 @@ pub struct Settings {
     pub adaptive: u8,
     /// `SH`: the request header, `None` = the protocol's default.
     pub header: Option<HeaderBytes>,
+    /// `CP`: the priority bits of a 29-bit header given with 6 `SH` digits (default 18).
+    pub can_priority: u8,
     /// `CRA`: receive filter, `None` = the J1979 response addresses.
     pub receive_filter: Option<AddressFilter>,
     /// `FC SH`: flow control header for `FC SM 1`.
@@ -76,6 +80,7 @@ impl Default for Settings {
             baud_timeout: DEFAULT_BAUD_TIMEOUT,
             adaptive: 1,
             header: None,
+            can_priority: DEFAULT_CAN_PRIORITY,
             receive_filter: None,
             fc_header: None,
             fc_data: Vec::new(),

@@ -94,6 +94,7 @@ impl Interpreter {
             C::CanAutoFormat(v) => s.caf = v,
             C::CanFlowControl(v) => s.cfc = v,
             C::SetHeader(h) => s.header = Some(h),
+            C::CanPriority(p) => s.can_priority = p,
             C::CanReceiveAddress(f) => s.receive_filter = f,
             C::FlowControlHeader(h) => s.fc_header = Some(h),
             C::FlowControlData(d) => s.fc_data = d,

@@ -168,7 +168,7 @@ impl Interpreter {
             }
         };
         let id = match (s.fc_mode, s.fc_header) {
-            (1, Some(h)) => header_id(protocol, h).unwrap_or(auto_id),
+            (1, Some(h)) => header_id(protocol, h, s.can_priority).unwrap_or(auto_id),
             _ => auto_id,
         };
         let mut data = [0u8; 8];

@@ -297,13 +297,14 @@ impl Interpreter {
     }
 }
 
-/// The CAN ID an `AT SH` / `AT FC SH` header means on `protocol`.
-pub(super) fn header_id(protocol: Protocol, h: HeaderBytes) -> Option<CanId> {
+/// The CAN ID an `AT SH` / `AT FC SH` header means on `protocol`; `priority` is the
+/// `AT CP` value that tops a 6-digit header on 29-bit CAN.
+pub(super) fn header_id(protocol: Protocol, h: HeaderBytes, priority: u8) -> Option<CanId> {
     match (protocol.family(), h.digits) {
         (Family::Can11, 3) => CanId::standard(h.value as u16),
         (Family::Can29, 8) => CanId::extended(h.value),
-        // 6 digits on 29-bit CAN: the priority byte stays at its default 0x18 (AT CP).
-        (Family::Can29, 6) => CanId::extended(0x1800_0000 | h.value),
+        // 6 digits on 29-bit CAN: bits 28-24 from AT CP (default 0x18).
+        (Family::Can29, 6) => CanId::extended(((priority as u32 & 0x1F) << 24) | h.value),
         _ => None,
     }
 }
@@ -318,7 +319,7 @@ pub(super) fn request_frame<'a>(
     match protocol.family() {
         Family::Can11 | Family::Can29 => {
             let id = match s.header {
-                Some(h) => header_id(protocol, h)?,
+                Some(h) => header_id(protocol, h, s.can_priority)?,
                 None if protocol.family() == Family::Can11 => CanId::Standard(0x7DF),
                 None => CanId::Extended(0x18DB_33F1),
             };
@@ -335,6 +336,15 @@ pub(super) fn request_frame<'a>(
         }
         Family::NonCan => {
             let header: [u8; 3] = match s.header {
+                // ISO 14230-2 §4.1 format byte: the adapter puts the data length in its low
+                // six bits (physical `80 tt F1` goes out as `8n tt F1`, the default
+                // `C1 33 F1` as `Cn 33 F1`), as the ELM327 data sheet describes for KWP.
+                Some(HeaderBytes { digits: 6, value })
+                    if matches!(protocol, Protocol::Kwp5Baud | Protocol::KwpFast) =>
+                {
+                    let b = value.to_be_bytes();
+                    [(b[1] & 0xC0) | (data.len() as u8 & 0x3F), b[2], b[3]]
+                }
                 Some(HeaderBytes { digits: 6, value }) => {
                     let b = value.to_be_bytes();
                     [b[1], b[2], b[3]]
