@@ -16,6 +16,7 @@ use crate::ui::dtc::DtcScreen;
 use crate::ui::live::LiveScreen;
 use crate::ui::misfire::MisfireScreen;
 use crate::ui::mode06::Mode06Screen;
+use crate::ui::modules::ModulesScreen;
 use crate::ui::overview::OverviewScreen;
 use crate::ui::{chrome, help};
 use crate::vehicle::Mode06Result;
@@ -36,16 +37,19 @@ pub enum Tab {
     Mode06,
     /// 6: the misfire monitor.
     Misfire,
+    /// 7: the all-modules scan (read-only, opt-in).
+    Modules,
 }
 
 /// Every tab, in order.
-pub const TABS: [Tab; 6] = [
+pub const TABS: [Tab; 7] = [
     Tab::Connect,
     Tab::Overview,
     Tab::Dtc,
     Tab::Live,
     Tab::Mode06,
     Tab::Misfire,
+    Tab::Modules,
 ];
 
 impl Tab {
@@ -58,6 +62,7 @@ impl Tab {
             Tab::Live => "Live data",
             Tab::Mode06 => "Mode 06",
             Tab::Misfire => "Misfire",
+            Tab::Modules => "Modules",
         }
     }
 
@@ -89,6 +94,8 @@ pub struct App {
     pub mode06: Mode06Screen,
     /// Screen 6.
     pub misfire: MisfireScreen,
+    /// Screen 7.
+    pub modules: ModulesScreen,
     connected: bool,
     busy: Option<(&'static str, Instant)>,
     now: Instant,
@@ -111,6 +118,7 @@ impl App {
             live: LiveScreen::default(),
             mode06: Mode06Screen::default(),
             misfire: MisfireScreen::default(),
+            modules: ModulesScreen::default(),
             connected: false,
             busy: None,
             now,
@@ -137,6 +145,7 @@ impl App {
             Tab::Live => &self.live,
             Tab::Mode06 => &self.mode06,
             Tab::Misfire => &self.misfire,
+            Tab::Modules => &self.modules,
         }
     }
 
@@ -148,6 +157,7 @@ impl App {
             Tab::Live => &mut self.live,
             Tab::Mode06 => &mut self.mode06,
             Tab::Misfire => &mut self.misfire,
+            Tab::Modules => &mut self.modules,
         }
     }
 
@@ -209,7 +219,7 @@ impl App {
             }
             KeyCode::Tab => self.select(TABS[(self.tab.index() + 1) % TABS.len()]),
             KeyCode::BackTab => self.select(TABS[(self.tab.index() + TABS.len() - 1) % TABS.len()]),
-            KeyCode::Char(c @ '1'..='6') => self.select(TABS[(c as u8 - b'1') as usize]),
+            KeyCode::Char(c @ '1'..='7') => self.select(TABS[(c as u8 - b'1') as usize]),
             _ => {
                 let out = self.screen_mut().handle_key(key);
                 self.note_misfire_choice(&out);
@@ -231,7 +241,9 @@ impl App {
         self.live.connected = c;
         self.mode06.connected = c;
         self.misfire.connected = c;
+        self.modules.connected = c;
         if !c {
+            self.modules.scanning = false;
             self.live.running = false;
         }
     }
@@ -250,6 +262,7 @@ impl App {
                 self.dtc.connected = true;
                 self.mode06.data = None;
                 self.misfire.data = None;
+                self.modules.data = None;
                 // The screen on show (chosen while connecting, or before a reconnect) reads
                 // what it needs now: its data was dropped with the old connection.
                 let mut out = vec![Request::SupportedPids];
@@ -312,6 +325,7 @@ impl App {
                 out.push(Request::Overview);
                 return out;
             }
+            Event::Modules(r) => self.modules.set(r.map_err(|e| e.to_string())),
             Event::NotConnected => self.set_connected(false),
             Event::MisfireSource(r) => match r {
                 Ok(src) => {

@@ -131,6 +131,11 @@ pub enum Command {
     Mode06,
     /// Print the freeze frames (service 02)
     Freeze,
+    /// Scan every module (engine, transmission, ABS, airbag, body, ...) with read-only
+    /// ISO 14229-1 (UDS) services on CAN and ISO 14230-3 (KWP2000) on the K-line:
+    /// identification (VIN, part and serial number, software version) and trouble codes
+    /// with their status
+    Modules,
     /// Write a visit report: one printable, self-contained HTML page with the car, the
     /// inspection verdict, every code, freeze frames, Mode 06, readiness, a live-data chart
     /// and the misfire view (read-only)

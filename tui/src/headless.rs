@@ -254,6 +254,14 @@ fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>)
                 Exit::Ok
             }
         },
+        Command::Modules => match vehicle.modules() {
+            Err(e) => o.vehicle_error(&e),
+            Ok(r) if o.json => o.json(&r),
+            Ok(r) => {
+                let _ = write!(o.out, "{}", crate::modules_text::text(&r));
+                Exit::Ok
+            }
+        },
         Command::Freeze => match vehicle.freeze_frames() {
             Err(e) => o.vehicle_error(&e),
             Ok(f) if o.json => o.json(&f),

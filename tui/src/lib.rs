@@ -19,6 +19,7 @@ pub mod install;
 pub mod interrupt;
 pub mod misfire_cli;
 pub mod misfire_live;
+pub mod modules_text;
 pub mod output;
 pub mod pid;
 pub mod report;

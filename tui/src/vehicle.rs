@@ -419,6 +419,15 @@ pub trait Vehicle: Send {
     fn clear_dtcs(&mut self, confirmation: ClearConfirmation) -> Result<(), VehicleError>;
     /// The misfire monitor's current view, or `NotAvailable` when the device has no crank tap.
     fn misfire(&mut self) -> Result<MisfireView, VehicleError>;
+    /// The all-modules scan (read-only ISO 14229-1 / ISO 14230-3 services to every ECU
+    /// that answers, [`obd_uds::scan`]); `NotAvailable` for devices that cannot address
+    /// one ECU (a replay).
+    fn modules(&mut self) -> Result<obd_uds::scan::ScanReport, VehicleError> {
+        Err(VehicleError::NotAvailable(
+            "this device cannot address one module (the all-modules scan needs a live adapter)"
+                .into(),
+        ))
+    }
     /// Record a misfire view the screen showed (the session recording's `misfire` events);
     /// devices opened without `--record` ignore it.
     fn record_misfire(&mut self, _view: &MisfireView) {}

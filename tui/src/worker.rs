@@ -41,6 +41,8 @@ pub enum Request {
     Mode06,
     /// Read the misfire monitor's view.
     Misfire,
+    /// The all-modules scan (read-only, opt-in from the Modules screen).
+    Modules,
     /// Clear codes (service 04) with the user's confirmation.
     Clear(ClearConfirmation),
     /// Feed the Misfire screen from this source (a tooth file, the dongle's tap) instead of
@@ -90,6 +92,8 @@ pub enum Event {
     Misfire(Result<MisfireView, VehicleError>),
     /// Result of [`Request::Clear`].
     Cleared(Result<(), VehicleError>),
+    /// Result of [`Request::Modules`].
+    Modules(Result<obd_uds::scan::ScanReport, VehicleError>),
     /// A request that needs a connection came while disconnected.
     NotConnected,
     /// The Misfire screen's live source started (its description), or stopped (`None`).
@@ -448,6 +452,10 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
                     Request::Clear(c) => {
                         send(Event::Busy("clearing trouble codes"));
                         Event::Cleared(v.clear_dtcs(c))
+                    }
+                    Request::Modules => {
+                        send(Event::Busy("scanning every module (read-only)"));
+                        Event::Modules(v.modules())
                     }
                     Request::Connect(_)
                     | Request::OpenMisfire(_)

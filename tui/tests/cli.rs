@@ -349,3 +349,30 @@ fn socketcan_missing() -> &'static str {
         "Linux only"
     }
 }
+
+/// `obdkit modules` on the simulated car (real binary, real clock): every module with its
+/// codes as text, and the same as JSON.
+#[test]
+fn modules_text_and_json_on_the_simulated_car() {
+    let _turn = real_time_turn();
+    let (code, out, err) = bin(&["modules", "--device", "sim:healthy"]);
+    assert_eq!(code, 0, "{err}");
+    for s in [
+        "scanned       CAN 11-bit, physical 7E0-7E7",
+        "ABS ESP — UDS at 7E3, answers on 7EB",
+        "C0035-1C  confirmed  Left front wheel speed sensor circuit",
+        "B0001-13",
+        "serial number     - (request out of range (NRC 31))",
+    ] {
+        assert!(out.contains(s), "{s:?} missing in:\n{out}");
+    }
+    let (code, out, err) = bin(&["--json", "modules", "--device", "sim:healthy"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let modules = v["modules"].as_array().unwrap();
+    assert_eq!(modules.len(), 5, "{out}");
+    assert_eq!(modules[2]["ecu"], "7EB");
+    assert_eq!(modules[2]["dtcs"][0]["code"], "C0035-1C");
+    assert_eq!(modules[2]["dtcs"][0]["status"], 0x2F);
+    assert!(v["refused"].as_array().unwrap().is_empty());
+}

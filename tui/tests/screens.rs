@@ -71,7 +71,7 @@ fn connect_screen_idle() {
     capture("connect-idle", &l);
     assert_eq!(
         l[0],
-        " 1 Connect | 2 Overview | 3 Trouble codes | 4 Live data | 5 Mode 06 | 6 Misfire"
+        " 1 Connect | 2 Overview | 3 Trouble codes | 4 Live data | 5 Mode 06 | 6 Misfire | 7 Modules"
     );
     let slcan = format!(
         "SLCAN USB-CAN stick ({})",
@@ -483,7 +483,7 @@ fn help_overlay_and_navigation() {
         &l,
         &[
             "Help",
-            "1-6",
+            "1-7",
             "Tab / Shift-Tab",
             "q",
             "Enter",
@@ -496,6 +496,8 @@ fn help_overlay_and_navigation() {
     app.handle_key(code(KeyCode::Tab));
     assert_eq!(app.tab, Tab::Overview);
     app.handle_key(code(KeyCode::BackTab));
+    app.handle_key(code(KeyCode::BackTab));
+    assert_eq!(app.tab, Tab::Modules);
     app.handle_key(code(KeyCode::BackTab));
     assert_eq!(app.tab, Tab::Misfire);
     app.handle_key(key('q'));
@@ -524,7 +526,8 @@ fn every_screen_renders_at_tiny_and_large_sizes() {
     app.apply(Event::Dtcs(Ok(common::dtcs()), Ok(common::freeze())));
     app.apply(Event::Mode06(Ok(common::mode06())));
     app.apply(Event::Misfire(Ok(common::misfire())));
-    for c in ['1', '2', '3', '4', '5', '6'] {
+    app.apply(Event::Modules(Ok(modules_report())));
+    for c in ['1', '2', '3', '4', '5', '6', '7'] {
         app.handle_key(key(c));
         for (w, h) in [(1, 1), (20, 5), (40, 12), (80, 24), (200, 60)] {
             let _ = lines(&app, w, h);
@@ -725,4 +728,66 @@ fn a_screen_chosen_while_connecting_reads_its_data_once_connected() {
         "the codes are read once connected: {follow:?}"
     );
     assert_eq!(app.tab, Tab::Dtc);
+}
+
+/// The all-modules scan of the simulated car (CAN 11-bit), as the worker hands it over.
+fn modules_report() -> obd_uds::scan::ScanReport {
+    let mut t = devices::sim::open_sim(
+        ecu_sim::Protocol::Can11_500,
+        ecu_sim::Scenario::Healthy,
+        3,
+        false,
+    );
+    obd_uds::scan::scan(&mut t)
+}
+
+#[test]
+fn modules_screen_is_opt_in_and_shows_every_module() {
+    let mut app = connected_app();
+    // Opening the screen reads nothing: the scan starts only on `s`.
+    assert!(app.handle_key(key('7')).is_empty());
+    let l = lines(&app, 110, 30);
+    assert_has(
+        &l,
+        &["Modules (read-only)", "Press s to scan", "Nothing is"],
+    );
+    let r = app.handle_key(key('s'));
+    assert!(matches!(&r[..], [Request::Modules]));
+    assert_has(&lines(&app, 110, 30), &["Reading from the vehicle"]);
+    app.apply(Event::Modules(Ok(modules_report())));
+    app.handle_key(code(KeyCode::Down));
+    app.handle_key(code(KeyCode::Down));
+    let l = lines(&app, 120, 30);
+    capture("modules", &l);
+    assert_has(
+        &l,
+        &[
+            "5 found",
+            "7E3",
+            "ABS ESP",
+            "SRS ACU",
+            "BCM",
+            "OBDK-ABS-2210",
+            "C0035-1C",
+            "confirmed",
+            "Left front wheel speed sensor circuit",
+            "failing now",
+        ],
+    );
+    // The body module: its refused DIDs with the NRC in words.
+    app.handle_key(code(KeyCode::Down));
+    app.handle_key(code(KeyCode::Down));
+    let l = lines(&app, 120, 30);
+    assert_has(
+        &l,
+        &["request out of range (NRC 31)", "No trouble codes stored."],
+    );
+    // A failed scan says why and how to retry.
+    app.apply(Event::Modules(Err(VehicleError::NotAvailable(
+        "no adapter".into(),
+    ))));
+    assert_has(
+        &lines(&app, 110, 20),
+        &["no adapter", "Press r to try again"],
+    );
 }

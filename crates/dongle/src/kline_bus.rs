@@ -68,7 +68,21 @@ pub fn kline_protocol(p: Protocol) -> Option<obd_kline::Protocol> {
 /// The request data in an interpreter frame, if its header is the SAE J1979 functional one
 /// the tester core sends (ISO 9141-2 `68 6A F1`, ISO 14230-4 `Cx 33 F1`).
 pub fn request_data(protocol: obd_kline::Protocol, frame: &[u8]) -> Option<&[u8]> {
+    request_target(protocol, frame).and_then(|(t, d)| t.is_none().then_some(d))
+}
+
+/// [`request_data`] that also takes ISO 14230-2 §4.1 physical KWP2000 headers `8n tt F1`
+/// (`AT SH 80 tt F1`, the all-modules scan): `(Some(tt), data)` for those, `(None, data)`
+/// for the J1979 functional header.
+pub fn request_target(protocol: obd_kline::Protocol, frame: &[u8]) -> Option<(Option<u8>, &[u8])> {
     let (h, data) = (frame.get(..3)?, frame.get(3..)?);
+    if protocol.is_kwp()
+        && h[0] & 0xC0 == 0x80
+        && usize::from(h[0] & 0x3F) == data.len()
+        && h[2] == TESTER_ADDRESS
+    {
+        return Some((Some(h[1]), data));
+    }
     let ok = if protocol.is_kwp() {
         h[0] & 0xC0 == 0xC0
             && usize::from(h[0] & 0x3F) == data.len()
@@ -81,7 +95,7 @@ pub fn request_data(protocol: obd_kline::Protocol, frame: &[u8]) -> Option<&[u8]
             TESTER_ADDRESS,
         ]
     };
-    ok.then_some(data)
+    ok.then_some((None, data))
 }
 
 /// A response frame as it was on the line: the ISO 9141-2 §6 header `48 6B src` or the
@@ -123,7 +137,7 @@ pub struct KLineObdBus<K> {
     /// The interpreter's request the tester is sending or collecting answers for.
     exchange: Option<Exchange>,
     /// A request that waits for `exchange` to end (the interpreter gave up on that one).
-    next: Option<(obd_kline::Protocol, Vec<u8, MAX_TX_DATA>)>,
+    next: Option<(obd_kline::Protocol, Option<u8>, Vec<u8, MAX_TX_DATA>)>,
     /// Bytes of a keep-alive request the tester has still to send.
     keep_alive_left: usize,
     /// When the request's last byte went out, until taken.
@@ -249,11 +263,11 @@ impl<K: KLinePort> KLineObdBus<K> {
             self.exchange_failed(BusFault::InitFailed);
         }
         if self.exchange.is_none()
-            && let Some((want, data)) = self.next.take()
+            && let Some((want, target, data)) = self.next.take()
         {
             if self.tester.protocol() != Some(want) {
                 self.failure = Some(BusFault::InitFailed);
-            } else if let Err(f) = self.start_exchange(&data) {
+            } else if let Err(f) = self.start_exchange(target, &data) {
                 self.failure = Some(f);
             }
             // The request may be due at once (P3 passed long ago).
@@ -326,15 +340,19 @@ impl<K: KLinePort> KLineObdBus<K> {
     }
 
     /// Hands `data` to the tester as the interpreter's request.
-    fn start_exchange(&mut self, data: &[u8]) -> Result<(), BusFault> {
+    fn start_exchange(&mut self, target: Option<u8>, data: &[u8]) -> Result<(), BusFault> {
         let protocol = self.tester.protocol().ok_or(BusFault::InitFailed)?;
         let len = frame_request(protocol, data)
             .map_err(|_| BusFault::Unsupported)?
             .len();
-        self.tester.request(data).map_err(|e| match e {
+        let queued = match target {
+            None => self.tester.request(data),
+            Some(t) => self.tester.request_to(t, data),
+        };
+        queued.map_err(|e| match e {
             RequestError::NotConnected => BusFault::InitFailed,
             RequestError::Busy => BusFault::Busy,
-            RequestError::Frame(_) => BusFault::Unsupported,
+            RequestError::Frame(_) | RequestError::NoPhysicalAddressing => BusFault::Unsupported,
         })?;
         self.exchange = Some(Exchange { len, sent: 0 });
         Ok(())
@@ -474,8 +492,9 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
         let TxFrame::NonCan(bytes) = frame else {
             return Err(BusFault::Unsupported);
         };
-        // Only the J1979 functional header: the tester core frames requests itself.
-        let data = request_data(want, bytes).ok_or(BusFault::Unsupported)?;
+        // The J1979 functional header, or a KWP2000 physical one: the tester core frames
+        // requests itself.
+        let (target, data) = request_target(want, bytes).ok_or(BusFault::Unsupported)?;
         // No session for `want` (never initialised, or lost since the last request: the
         // keep-alive went unanswered): the interpreter initialises it again
         // (`ObdBus::start_init`), without blocking here.
@@ -487,11 +506,11 @@ impl<K: KLinePort> ObdBus for KLineObdBus<K> {
         if self.exchange.is_some() {
             // The previous exchange still collects: this request goes out after it.
             let data = Vec::from_slice(data).map_err(|_| BusFault::Unsupported)?;
-            self.next = Some((want, data));
+            self.next = Some((want, target, data));
             return Ok(TxStatus::Queued);
         }
         self.next = None;
-        self.start_exchange(data)?;
+        self.start_exchange(target, data)?;
         Ok(TxStatus::Queued)
     }
 

@@ -4,7 +4,7 @@
 //! overview, DTC, freeze frame, PID and Mode 06 methods) with [`delegate_j1979!`].
 
 /// Inside an `impl Vehicle for X`: the J1979 read methods (identity, overview, dtcs,
-/// freeze_frames, supported_pids, read_pids, mode06) handed to the field named `$inner`.
+/// freeze_frames, supported_pids, read_pids, mode06, modules) handed to the field named `$inner`.
 /// The methods a device does its own way (clearing, misfire, tooth events) stay written out.
 macro_rules! delegate_j1979 {
     ($inner:ident) => {
@@ -40,6 +40,9 @@ macro_rules! delegate_j1979 {
             &mut self,
         ) -> Result<Vec<$crate::vehicle::Mode06Result>, $crate::vehicle::VehicleError> {
             self.$inner.mode06()
+        }
+        fn modules(&mut self) -> Result<obd_uds::scan::ScanReport, $crate::vehicle::VehicleError> {
+            self.$inner.modules()
         }
     };
 }

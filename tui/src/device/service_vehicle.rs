@@ -410,4 +410,13 @@ impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
                 .into(),
         ))
     }
+
+    /// The all-modules scan on this transport, the functional OBD set-up restored after.
+    fn modules(&mut self) -> Result<obd_uds::scan::ScanReport, VehicleError> {
+        let t = self.client.transport_mut();
+        let report = obd_uds::scan::scan(t);
+        t.end_physical()
+            .map_err(|e| vehicle_error(ClientError::Transport(e)))?;
+        Ok(report)
+    }
 }

@@ -10,7 +10,7 @@ use super::common::{centered, header};
 
 /// Keys that work on every screen.
 pub const GLOBAL_KEYS: &[(&str, &str)] = &[
-    ("1-6", "go to screen"),
+    ("1-7", "go to screen"),
     ("Tab / Shift-Tab", "next / previous screen"),
     ("?", "show / hide this help"),
     ("q", "quit"),

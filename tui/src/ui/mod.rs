@@ -10,6 +10,7 @@ pub mod help;
 pub mod live;
 pub mod misfire;
 pub mod mode06;
+pub mod modules;
 pub mod overview;
 
 use crossterm::event::KeyEvent;
