@@ -162,6 +162,10 @@ pub struct ReportArgs {
     /// Milliseconds between two live-data reads
     #[arg(long, default_value_t = 250, value_name = "MS")]
     pub interval: u64,
+    /// Also scan every module (ABS, airbag, body, ...) with read-only ISO 14229-1 /
+    /// ISO 14230-3 services and list their codes (as `obdkit modules`)
+    #[arg(long)]
+    pub modules: bool,
 }
 
 /// `obdkit inspect`.

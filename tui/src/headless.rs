@@ -359,7 +359,12 @@ fn report_cmd(
         tool,
     );
     let page = match report {
-        Ok(r) => crate::report::html::render(&r),
+        Ok(mut r) => {
+            if args.modules {
+                r.modules = Some(v.modules().map_err(|e| e.to_string()));
+            }
+            crate::report::html::render(&r)
+        }
         Err(e) => return o.vehicle_error(&e),
     };
     match &args.output {

@@ -53,6 +53,30 @@ fn the_simulated_cars_report_names_the_car_the_verdict_and_the_code() {
 }
 
 #[test]
+fn the_report_lists_every_modules_codes_with_modules() {
+    let out = temp("modules.html");
+    let page = report(&["--device", "sim:healthy"], &out);
+    assert!(!page.contains("All modules"), "the scan is opt-in");
+    let mut all = vec!["--device", "sim:healthy", "report", "--modules"];
+    let out_s = out.to_str().unwrap().to_string();
+    all.extend(["--samples", "2", "--interval", "50", "-o", &out_s]);
+    let (code, stdout, stderr) = run_obdkit(&all);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let page = std::fs::read_to_string(&out).unwrap();
+    for needle in [
+        "All modules (ABS, airbag, body, ...)",
+        "ABS ESP (7E3)",
+        "OBDK-ABS-2210",
+        "C0035-1C",
+        "Left front wheel speed sensor circuit: circuit voltage out of range",
+        "B0001-13",
+    ] {
+        assert!(page.contains(needle), "{needle:?} missing");
+    }
+    let _ = std::fs::remove_file(out);
+}
+
+#[test]
 fn a_recording_of_the_visit_makes_the_same_report() {
     let rec = temp("visit.obdrec");
     let (a, b) = (temp("live.html"), temp("replay.html"));

@@ -71,6 +71,9 @@ pub fn render(r: &VisitReport) -> String {
     car(&mut h, r, &vin);
     inspection(&mut h, r);
     codes(&mut h, r);
+    if let Some(m) = &r.modules {
+        super::modules_html::section(&mut h, m);
+    }
     freeze(&mut h, r);
     readiness(&mut h, r);
     mode06(&mut h, r);
@@ -81,6 +84,10 @@ pub fn render(r: &VisitReport) -> String {
          Made by obdkit from SAE J1979 services 01, 02, 03, 06, 07, 09 and 0A.</p>\n</body></html>\n",
     );
     h
+}
+
+pub(super) fn unavailable_text(h: &mut String, why: &str) {
+    unavailable(h, why);
 }
 
 fn capitalised(s: &str) -> String {

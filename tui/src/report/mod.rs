@@ -6,6 +6,7 @@
 //! makes the same page.
 
 pub mod html;
+pub mod modules_html;
 
 use std::time::{Duration, Instant};
 
@@ -67,6 +68,8 @@ pub struct VisitReport {
     pub live: Result<LiveSeries, String>,
     /// The misfire monitor's view, or why there is none.
     pub misfire: Result<MisfireView, String>,
+    /// The all-modules scan (`obdkit report --modules`), when it was asked for.
+    pub modules: Option<Result<obd_uds::scan::ScanReport, String>>,
 }
 
 /// Now as `YYYY-MM-DD HH:MM UTC` (from session-log's RFC 3339 clock text).
@@ -139,6 +142,7 @@ pub fn collect(
         mode06,
         live,
         misfire,
+        modules: None,
     })
 }
 
