@@ -454,7 +454,7 @@ fn run(mut opener: Opener, rx: Receiver<Request>, tx: Sender<Event>) {
                         Event::Cleared(v.clear_dtcs(c))
                     }
                     Request::Modules => {
-                        send(Event::Busy("scanning every module (read-only)"));
+                        send(Event::Busy(crate::ui::chrome::MODULE_SCAN_BUSY));
                         Event::Modules(v.modules())
                     }
                     Request::Connect(_)

@@ -80,8 +80,11 @@ impl SimKLine {
     /// CAN protocol the K-line is present but no ECU listens on it.
     pub fn new(clock: Arc<dyn Clock>, car: Car, protocol: Protocol, seed: u64) -> Self {
         let ecus = match obd_kline::Protocol::of(protocol) {
+            // ABS, airbag and body only where they can be reached: KWP2000's physical
+            // headers (ISO 9141-2 has none, and fewer nodes keep the real-time line light).
             Some(kp) => EcuKind::MODULES
                 .iter()
+                .filter(|k| k.is_obd() || kp.is_kwp())
                 .map(|&k| {
                     let mut c = EcuConfig::new(kp, k.address());
                     // The engine answers the 5-baud init; the transmission listens for the
