@@ -135,7 +135,7 @@ pub enum Command {
     /// ISO 14229-1 (UDS) services on CAN and ISO 14230-3 (KWP2000) on the K-line:
     /// identification (VIN, part and serial number, software version) and trouble codes
     /// with their status
-    Modules,
+    Modules(ModulesArgs),
     /// Write a visit report: one printable, self-contained HTML page with the car, the
     /// inspection verdict, every code, freeze frames, Mode 06, readiness, a live-data chart
     /// and the misfire view (read-only)
@@ -148,6 +148,19 @@ pub enum Command {
     Completions(crate::install::CompletionsArgs),
     /// Print the manual page obdkit(1) in roff (or write every page with --dir DIR)
     Manpage(crate::install::ManpageArgs),
+}
+
+/// `obdkit modules`.
+#[derive(Debug, Args)]
+pub struct ModulesArgs {
+    /// Clear the codes of one module (ISO 14229-1 / ISO 14230-3 ClearDiagnosticInformation)
+    /// instead of scanning: its request address as the scan prints it (7E3, 18DA28F1, or a
+    /// K-line address such as 28); needs --yes
+    #[arg(long, value_name = "ADDRESS")]
+    pub clear: Option<String>,
+    /// Confirm --clear (the module's codes and their freeze frames are erased)
+    #[arg(long)]
+    pub yes: bool,
 }
 
 /// `obdkit report`.

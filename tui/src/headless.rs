@@ -254,7 +254,8 @@ fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>)
                 Exit::Ok
             }
         },
-        Command::Modules => match vehicle.modules() {
+        Command::Modules(args) if args.clear.is_some() => clear_module(o, vehicle.as_mut(), args),
+        Command::Modules(_) => match vehicle.modules() {
             Err(e) => o.vehicle_error(&e),
             Ok(r) if o.json => o.json(&r),
             Ok(r) => {
@@ -340,6 +341,39 @@ fn scan(o: &mut Out<'_>, v: &mut dyn Vehicle) -> Exit {
 
 /// `obdkit inspect`: the verdict under the EPA rules or `--rules FILE`; exit 4 when the car
 /// would fail.
+/// Why `modules --clear` refuses without `--yes` (printed, exit 3).
+pub const MODULE_CLEAR_REFUSAL: &str = "refusing to clear a module's codes without --yes.
+Clearing (ClearDiagnosticInformation) erases the module's stored codes and their freeze
+frames. Then run: obdkit modules --clear ADDRESS --yes";
+
+fn clear_module(o: &mut Out<'_>, v: &mut dyn Vehicle, args: &crate::cli::ModulesArgs) -> Exit {
+    let Some(addr) = args.clear.as_deref() else {
+        return Exit::Ok;
+    };
+    let Some(target) = crate::modules_text::parse_address(addr) else {
+        return o.fail(
+            Exit::Usage,
+            "usage",
+            &format!("{addr:?} is not a module address (7E0-7E7, 18DAxxF1 or a K-line address xx)"),
+        );
+    };
+    let Some(confirmation) = ClearConfirmation::from_cli_flag(args.yes) else {
+        return o.fail(Exit::Refused, "refused", MODULE_CLEAR_REFUSAL);
+    };
+    match v.clear_module(target, confirmation) {
+        Err(e) => o.vehicle_error(&e),
+        Ok(()) if o.json => o.json(&serde_json::json!({ "cleared": target.request_label() })),
+        Ok(()) => {
+            let _ = writeln!(
+                o.out,
+                "codes of the module at {} cleared",
+                target.request_label()
+            );
+            Exit::Ok
+        }
+    }
+}
+
 fn report_cmd(
     o: &mut Out<'_>,
     v: &mut (dyn Vehicle + 'static),

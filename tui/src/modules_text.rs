@@ -6,6 +6,23 @@ use std::fmt::Write;
 
 use obd_uds::scan::ScanReport;
 
+/// A module address as the scan prints it: `7E0`-`7E7` (11-bit CAN), `18DAxxF1` (29-bit),
+/// `xx` (K-line).
+pub fn parse_address(s: &str) -> Option<obd_service::PhysicalTarget> {
+    use obd_service::PhysicalTarget as P;
+    let s = s.trim().to_ascii_uppercase();
+    if !s.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return None;
+    }
+    let v = u32::from_str_radix(&s, 16).ok()?;
+    match s.len() {
+        2 => Some(P::KLine(v as u8)),
+        3 if (0x7E0..=0x7E7).contains(&v) => Some(P::Can11((v - 0x7E0) as u8)),
+        8 if v & 0xFFFF_00FF == 0x18DA_00F1 => Some(P::Can29((v >> 8) as u8)),
+        _ => None,
+    }
+}
+
 /// The report as the lines `obdkit modules` prints.
 pub fn text(r: &ScanReport) -> String {
     let mut s = String::new();

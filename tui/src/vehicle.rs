@@ -428,6 +428,18 @@ pub trait Vehicle: Send {
                 .into(),
         ))
     }
+    /// Clear one module's codes (ISO 14229-1 §11.2 / ISO 14230-3 ClearDiagnosticInformation);
+    /// needs the user's confirmation, as service 04 does.
+    fn clear_module(
+        &mut self,
+        target: obd_service::PhysicalTarget,
+        confirmation: ClearConfirmation,
+    ) -> Result<(), VehicleError> {
+        let _ = (target, confirmation);
+        Err(VehicleError::NotAvailable(
+            "this device cannot address one module".into(),
+        ))
+    }
     /// Record a misfire view the screen showed (the session recording's `misfire` events);
     /// devices opened without `--record` ignore it.
     fn record_misfire(&mut self, _view: &MisfireView) {}

@@ -376,3 +376,45 @@ fn modules_text_and_json_on_the_simulated_car() {
     assert_eq!(modules[2]["dtcs"][0]["status"], 0x2F);
     assert!(v["refused"].as_array().unwrap().is_empty());
 }
+
+/// `obdkit modules --clear ADDRESS` refuses without --yes (exit 3, as `dtc --clear`), names a
+/// bad address (exit 2), and clears with --yes.
+#[test]
+fn clearing_a_module_needs_yes() {
+    let _turn = real_time_turn();
+    let (code, _, err) = bin(&["modules", "--clear", "7E3", "--device", "sim:healthy"]);
+    assert_eq!(code, 3, "{err}");
+    assert!(
+        err.contains("refusing to clear a module's codes without --yes"),
+        "{err}"
+    );
+    let (code, _, err) = bin(&[
+        "modules",
+        "--clear",
+        "7F3",
+        "--yes",
+        "--device",
+        "sim:healthy",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    let (code, out, err) = bin(&[
+        "modules",
+        "--clear",
+        "7E3",
+        "--yes",
+        "--device",
+        "sim:healthy",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("codes of the module at 7E3 cleared"), "{out}");
+    // Nobody at 7E6: no answer, exit 1.
+    let (code, _, err) = bin(&[
+        "modules",
+        "--clear",
+        "7E6",
+        "--yes",
+        "--device",
+        "sim:healthy",
+    ]);
+    assert_eq!(code, 1, "{err}");
+}

@@ -411,6 +411,38 @@ impl<T: Transport + Send> Vehicle for ServiceVehicle<T> {
         ))
     }
 
+    /// ClearDiagnosticInformation to one module: our confirmation becomes obd-service's,
+    /// then obd-uds's `ClearToken` (the policy lets 0x14 out only with it).
+    fn clear_module(
+        &mut self,
+        target: svc::PhysicalTarget,
+        _confirmation: ClearConfirmation,
+    ) -> Result<(), VehicleError> {
+        let Some(theirs) = svc::ClearConfirmation::from_typed_answer(svc::ClearConfirmation::WORD)
+        else {
+            return Err(VehicleError::Refused("not confirmed".into()));
+        };
+        let token = obd_uds::ClearToken::from_confirmation(&theirs);
+        let t = self.client.transport_mut();
+        let answer = obd_uds::scan::Scanner::new(&mut *t).clear(target, &token);
+        t.end_physical()
+            .map_err(|e| vehicle_error(ClientError::Transport(e)))?;
+        use obd_uds::scan::Answer;
+        match answer {
+            Answer::Positive(_) => Ok(()),
+            Answer::Negative(n) => Err(VehicleError::Refused(format!(
+                "the module refused: {} (NRC {:02X})",
+                obd_uds::nrc::text(n.nrc.to_byte()),
+                n.nrc.to_byte()
+            ))),
+            Answer::Silent => Err(VehicleError::NoResponse(format!(
+                "no module at {}",
+                target.request_label()
+            ))),
+            Answer::Failed(e) => Err(VehicleError::Adapter(e)),
+        }
+    }
+
     /// The all-modules scan on this transport, the functional OBD set-up restored after.
     fn modules(&mut self) -> Result<obd_uds::scan::ScanReport, VehicleError> {
         let t = self.client.transport_mut();

@@ -106,6 +106,13 @@ impl Vehicle for SimCar {
     fn clear_dtcs(&mut self, c: ClearConfirmation) -> Result<(), VehicleError> {
         self.inner.clear_dtcs(c)
     }
+    fn clear_module(
+        &mut self,
+        target: obd_service::PhysicalTarget,
+        c: ClearConfirmation,
+    ) -> Result<(), VehicleError> {
+        self.inner.clear_module(target, c)
+    }
     fn misfire(&mut self) -> Result<MisfireView, VehicleError> {
         self.inner.misfire()
     }
