@@ -8,7 +8,17 @@ mod common;
 
 use std::process::Command;
 
-use common::run_obdkit as obdkit;
+use common::run_obdkit;
+
+/// The tests take turns on the real-time simulated car: the ISO 9141-2 one missed its K-line
+/// timing (a frame cut after one byte) when eight such cars ran at once on a loaded 2-core
+/// machine, as the cli tests found before (they take turns too).
+static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn obdkit(args: &[&str]) -> (i32, String, String) {
+    let _turn = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    run_obdkit(args)
+}
 
 fn json(text: &str) -> serde_json::Value {
     serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text}"))
