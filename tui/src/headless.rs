@@ -28,6 +28,8 @@ Clearing (service 04) also erases the freeze frames and resets every readiness m
 the car will show \"not ready\" for an emissions inspection until it has been driven.
 Switch the engine off (ignition on), then run: obdkit dtc --clear --yes";
 
+mod modules_cmd;
+
 struct Out<'a> {
     out: Checked<'a>,
     err: &'a mut dyn Write,
@@ -254,15 +256,7 @@ fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>)
                 Exit::Ok
             }
         },
-        Command::Modules(args) if args.clear.is_some() => clear_module(o, vehicle.as_mut(), args),
-        Command::Modules(_) => match vehicle.modules() {
-            Err(e) => o.vehicle_error(&e),
-            Ok(r) if o.json => o.json(&r),
-            Ok(r) => {
-                let _ = write!(o.out, "{}", crate::modules_text::text(&r));
-                Exit::Ok
-            }
-        },
+        Command::Modules(args) => modules_cmd::run(o, vehicle.as_mut(), args),
         Command::Freeze => match vehicle.freeze_frames() {
             Err(e) => o.vehicle_error(&e),
             Ok(f) if o.json => o.json(&f),
@@ -341,39 +335,6 @@ fn scan(o: &mut Out<'_>, v: &mut dyn Vehicle) -> Exit {
 
 /// `obdkit inspect`: the verdict under the EPA rules or `--rules FILE`; exit 4 when the car
 /// would fail.
-/// Why `modules --clear` refuses without `--yes` (printed, exit 3).
-pub const MODULE_CLEAR_REFUSAL: &str = "refusing to clear a module's codes without --yes.
-Clearing (ClearDiagnosticInformation) erases the module's stored codes and their freeze
-frames. Then run: obdkit modules --clear ADDRESS --yes";
-
-fn clear_module(o: &mut Out<'_>, v: &mut dyn Vehicle, args: &crate::cli::ModulesArgs) -> Exit {
-    let Some(addr) = args.clear.as_deref() else {
-        return Exit::Ok;
-    };
-    let Some(target) = crate::modules_text::parse_address(addr) else {
-        return o.fail(
-            Exit::Usage,
-            "usage",
-            &format!("{addr:?} is not a module address (7E0-7E7, 18DAxxF1 or a K-line address xx)"),
-        );
-    };
-    let Some(confirmation) = ClearConfirmation::from_cli_flag(args.yes) else {
-        return o.fail(Exit::Refused, "refused", MODULE_CLEAR_REFUSAL);
-    };
-    match v.clear_module(target, confirmation) {
-        Err(e) => o.vehicle_error(&e),
-        Ok(()) if o.json => o.json(&serde_json::json!({ "cleared": target.request_label() })),
-        Ok(()) => {
-            let _ = writeln!(
-                o.out,
-                "codes of the module at {} cleared",
-                target.request_label()
-            );
-            Exit::Ok
-        }
-    }
-}
-
 fn report_cmd(
     o: &mut Out<'_>,
     v: &mut (dyn Vehicle + 'static),
