@@ -131,6 +131,11 @@ pub enum Command {
     Mode06,
     /// Print the freeze frames (service 02)
     Freeze,
+    /// Scan every module (engine, transmission, ABS, airbag, body, ...) with read-only
+    /// ISO 14229-1 (UDS) services on CAN and ISO 14230-3 (KWP2000) on the K-line:
+    /// identification (VIN, part and serial number, software version) and trouble codes
+    /// with their status
+    Modules(ModulesArgs),
     /// Write a visit report: one printable, self-contained HTML page with the car, the
     /// inspection verdict, every code, freeze frames, Mode 06, readiness, a live-data chart
     /// and the misfire view (read-only)
@@ -145,6 +150,19 @@ pub enum Command {
     Manpage(crate::install::ManpageArgs),
 }
 
+/// `obdkit modules`.
+#[derive(Debug, Args)]
+pub struct ModulesArgs {
+    /// Clear the codes of one module (ISO 14229-1 / ISO 14230-3 ClearDiagnosticInformation)
+    /// instead of scanning: its request address as the scan prints it (7E3, 18DA28F1, or a
+    /// K-line address such as 28); needs --yes
+    #[arg(long, value_name = "ADDRESS")]
+    pub clear: Option<String>,
+    /// Confirm --clear (the module's codes and their freeze frames are erased)
+    #[arg(long)]
+    pub yes: bool,
+}
+
 /// `obdkit report`.
 #[derive(Debug, Args)]
 pub struct ReportArgs {
@@ -157,6 +175,10 @@ pub struct ReportArgs {
     /// Milliseconds between two live-data reads
     #[arg(long, default_value_t = 250, value_name = "MS")]
     pub interval: u64,
+    /// Also scan every module (ABS, airbag, body, ...) with read-only ISO 14229-1 /
+    /// ISO 14230-3 services and list their codes (as `obdkit modules`)
+    #[arg(long)]
+    pub modules: bool,
 }
 
 /// `obdkit inspect`.

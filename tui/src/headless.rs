@@ -28,6 +28,8 @@ Clearing (service 04) also erases the freeze frames and resets every readiness m
 the car will show \"not ready\" for an emissions inspection until it has been driven.
 Switch the engine off (ignition on), then run: obdkit dtc --clear --yes";
 
+mod modules_cmd;
+
 struct Out<'a> {
     out: Checked<'a>,
     err: &'a mut dyn Write,
@@ -254,6 +256,7 @@ fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>)
                 Exit::Ok
             }
         },
+        Command::Modules(args) => modules_cmd::run(o, vehicle.as_mut(), args),
         Command::Freeze => match vehicle.freeze_frames() {
             Err(e) => o.vehicle_error(&e),
             Ok(f) if o.json => o.json(&f),
@@ -351,7 +354,12 @@ fn report_cmd(
         tool,
     );
     let page = match report {
-        Ok(r) => crate::report::html::render(&r),
+        Ok(mut r) => {
+            if args.modules {
+                r.modules = Some(v.modules().map_err(|e| e.to_string()));
+            }
+            crate::report::html::render(&r)
+        }
         Err(e) => return o.vehicle_error(&e),
     };
     match &args.output {

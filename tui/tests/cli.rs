@@ -349,3 +349,72 @@ fn socketcan_missing() -> &'static str {
         "Linux only"
     }
 }
+
+/// `obdkit modules` on the simulated car (real binary, real clock): every module with its
+/// codes as text, and the same as JSON.
+#[test]
+fn modules_text_and_json_on_the_simulated_car() {
+    let _turn = real_time_turn();
+    let (code, out, err) = bin(&["modules", "--device", "sim:healthy"]);
+    assert_eq!(code, 0, "{err}");
+    for s in [
+        "scanned       CAN 11-bit, physical 7E0-7E7",
+        "ABS ESP — UDS at 7E3, answers on 7EB",
+        "C0035-1C  confirmed  Left front wheel speed sensor circuit",
+        "B0001-13",
+        "serial number     - (request out of range (NRC 31))",
+    ] {
+        assert!(out.contains(s), "{s:?} missing in:\n{out}");
+    }
+    let (code, out, err) = bin(&["--json", "modules", "--device", "sim:healthy"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let modules = v["modules"].as_array().unwrap();
+    assert_eq!(modules.len(), 5, "{out}");
+    assert_eq!(modules[2]["ecu"], "7EB");
+    assert_eq!(modules[2]["dtcs"][0]["code"], "C0035-1C");
+    assert_eq!(modules[2]["dtcs"][0]["status"], 0x2F);
+    assert!(v["refused"].as_array().unwrap().is_empty());
+}
+
+/// `obdkit modules --clear ADDRESS` refuses without --yes (exit 3, as `dtc --clear`), names a
+/// bad address (exit 2), and clears with --yes.
+#[test]
+fn clearing_a_module_needs_yes() {
+    let _turn = real_time_turn();
+    let (code, _, err) = bin(&["modules", "--clear", "7E3", "--device", "sim:healthy"]);
+    assert_eq!(code, 3, "{err}");
+    assert!(
+        err.contains("refusing to clear a module's codes without --yes"),
+        "{err}"
+    );
+    let (code, _, err) = bin(&[
+        "modules",
+        "--clear",
+        "7F3",
+        "--yes",
+        "--device",
+        "sim:healthy",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    let (code, out, err) = bin(&[
+        "modules",
+        "--clear",
+        "7E3",
+        "--yes",
+        "--device",
+        "sim:healthy",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("codes of the module at 7E3 cleared"), "{out}");
+    // Nobody at 7E6: no answer, exit 1.
+    let (code, _, err) = bin(&[
+        "modules",
+        "--clear",
+        "7E6",
+        "--yes",
+        "--device",
+        "sim:healthy",
+    ]);
+    assert_eq!(code, 1, "{err}");
+}

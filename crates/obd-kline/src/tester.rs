@@ -207,6 +207,32 @@ impl Tester {
         Ok(())
     }
 
+    /// Queues one request to one ECU with the ISO 14230-2 §4.1 physical header
+    /// `8x target F1` (KWP2000 sessions only; every ECU of the session hears it, only
+    /// `target` answers). Sent once P3 has passed since the last response.
+    pub fn request_to(&mut self, target: u8, data: &[u8]) -> Result<(), RequestError> {
+        let protocol = self.protocol.ok_or(RequestError::NotConnected)?;
+        if !protocol.is_kwp() {
+            return Err(RequestError::NoPhysicalAddressing);
+        }
+        if !self.is_ready() {
+            return Err(RequestError::Busy);
+        }
+        let header = crate::frame::Header::Kwp {
+            addressing: crate::frame::KwpAddressing::Physical {
+                target,
+                source: crate::frame::TESTER_ADDRESS,
+            },
+            length_byte: false,
+        };
+        self.request = crate::frame::Frame { header, data }
+            .to_vec()
+            .map_err(RequestError::Frame)?;
+        self.request_pending = true;
+        self.retries_left = self.timing.busy_retries;
+        Ok(())
+    }
+
     /// The next event, if any.
     pub fn poll_event(&mut self) -> Option<Event> {
         self.events.pop_front()

@@ -75,6 +75,9 @@ pub enum RequestError {
     Busy,
     /// The data does not fit the protocol's frame.
     Frame(FrameError),
+    /// Physical addressing asked of an ISO 9141-2 session, whose header has no target
+    /// address (ISO 9141-2 §6: `68 6A F1` only).
+    NoPhysicalAddressing,
 }
 
 /// What the tester reports to the layer above.

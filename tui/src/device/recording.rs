@@ -66,6 +66,24 @@ impl<T: Transport> Transport for Link<T> {
             Link::Recorded(t) => t.framing(),
         }
     }
+
+    fn request_physical(
+        &mut self,
+        target: obd_service::PhysicalTarget,
+        req: &[u8],
+    ) -> Result<Vec<EcuReply>, TransportError> {
+        match self {
+            Link::Plain(t) => t.request_physical(target, req),
+            Link::Recorded(t) => t.request_physical(target, req),
+        }
+    }
+
+    fn end_physical(&mut self) -> Result<(), TransportError> {
+        match self {
+            Link::Plain(t) => t.end_physical(),
+            Link::Recorded(t) => t.end_physical(),
+        }
+    }
 }
 
 /// A misfire view as the recording's snapshot event (docs/session-recording.md `misfire`).
