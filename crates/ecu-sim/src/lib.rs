@@ -12,6 +12,8 @@
 //! - [`fault::Faults`] injects dropped/corrupted/late frames, wrong sequence numbers,
 //!   response-pending, busy-repeat and an ECU that stops answering.
 //!
+//! - [`truck`]: a heavy-duty truck's SAE J1939 engine ECU on its own 29-bit 250 kbit/s bus.
+//!
 //! `devices::sim::open` puts the real tester stacks on top and returns an
 //! `obd_service::Transport`; `docs/conformance-vehicle.md` lists what is tested.
 #![forbid(unsafe_code)]
@@ -37,6 +39,7 @@ pub mod rng;
 pub mod scenario;
 pub mod server;
 pub mod sim_vehicle;
+pub mod truck;
 pub mod vehicle;
 pub mod vin;
 
