@@ -15,4 +15,5 @@ pub mod emulator;
 pub mod fuzzing;
 pub mod sim;
 pub mod sim_link;
+pub mod sim_truck;
 pub mod spec;
