@@ -4,7 +4,6 @@
 use clap::{Args, Parser, Subcommand};
 
 use crate::device::{DeviceSpec, Target};
-use crate::pid::Pid;
 
 /// The text after `obdkit --help`: examples, device syntax and the exit codes
 /// (the exit-code part equals [`crate::exit::EXIT_CODES_HELP`], checked by a test).
@@ -42,7 +41,7 @@ pub const AFTER_HELP: &str = concat!(
     "  sim[:SCENARIO]                built-in simulated vehicle (default scenario misfire3;\n",
     "                                scenarios healthy, misfire3, lean, o2; --sim-protocol picks\n",
     "                                can11-500 (default), can29-500, can11-250, can29-250,\n",
-    "                                kwp-fast, kwp-5baud or iso9141)\n",
+    "                                kwp-fast, kwp-5baud or iso9141; j1939: a J1939 truck)\n",
     "  replay:FILE                   a session recorded with --record FILE\n",
     "\n",
     "Exit codes:\n",
@@ -70,9 +69,11 @@ pub struct Cli {
     pub sim: bool,
 
     /// The protocol the simulated car speaks (with --sim or --device sim:...): can11-500
-    /// (default), can29-500, can11-250, can29-250, kwp-fast, kwp-5baud, iso9141
+    /// (default), can29-500, can11-250, can29-250, kwp-fast, kwp-5baud, iso9141; or j1939:
+    /// a heavy-duty truck instead (scan, dtc, live; healthy = a few codes, any other
+    /// scenario = 40 active codes)
     #[arg(long, global = true, value_name = "PROTOCOL")]
-    pub sim_protocol: Option<obd_wire::Protocol>,
+    pub sim_protocol: Option<crate::device::sim_protocol::SimProtocol>,
 
     /// Start the simulated car this many seconds into its drive, as a car that arrives at the
     /// shop after being driven (the scenario's codes already set: misfire3 has P0303 pending
@@ -190,9 +191,11 @@ pub struct DtcArgs {
 /// `obdkit live`.
 #[derive(Debug, Args)]
 pub struct LiveArgs {
-    /// PIDs by hex number (0C) or name (rpm, speed, coolant, load, maf, ...)
+    /// PIDs by hex number (0C) or name (rpm, speed, coolant, load, maf, ...); on a J1939
+    /// truck parameters by name (engine-speed, coolant, oil-temp, hours, distance, trip,
+    /// fuel-rate, fuel-economy, average-economy, throttle, torque), SPN or the PID names
     #[arg(required = true, value_name = "PID")]
-    pub pids: Vec<Pid>,
+    pub pids: Vec<crate::truck::LiveItem>,
     /// Milliseconds between the starts of two reads; 0 = as fast as the link answers (one
     /// set of up to six PIDs is one request on CAN, SAE J1979 service 01)
     #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(0..=3_600_000))]
@@ -222,8 +225,20 @@ impl Cli {
     pub fn target(&self) -> Option<Target> {
         self.device_spec().map(|spec| Target {
             spec,
-            sim_protocol: self.sim_protocol,
+            sim_protocol: self.sim_protocol.and_then(|p| p.obd()),
         })
+    }
+
+    /// The simulated truck's scenario, when the device is the simulator and
+    /// `--sim-protocol j1939` chose the truck.
+    pub fn j1939_truck(&self) -> Option<ecu_sim::Scenario> {
+        match (self.device_spec(), self.sim_protocol) {
+            (
+                Some(DeviceSpec::Sim { scenario }),
+                Some(crate::device::sim_protocol::SimProtocol::J1939),
+            ) => Some(scenario),
+            _ => None,
+        }
     }
 
     /// Why the command line cannot be run as given, if it cannot: `--record` with a
@@ -254,6 +269,7 @@ impl Cli {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pid::Pid;
     use clap::CommandFactory;
 
     fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
@@ -310,7 +326,10 @@ mod tests {
         let Some(Command::Live(l)) = c.command else {
             panic!("not live")
         };
-        assert_eq!(l.pids, vec![Pid(0x0C), Pid(0x0D), Pid(0x05)]);
+        assert_eq!(
+            crate::truck::live_item::obd_pids(&l.pids),
+            Ok(vec![Pid(0x0C), Pid(0x0D), Pid(0x05)])
+        );
         assert_eq!((l.interval, l.count), (200, Some(3)));
         assert!(parse(&["live"]).is_err());
         assert!(parse(&["live", "revs"]).is_err());

@@ -19,6 +19,8 @@ use crate::inspect;
 use crate::units::{self, UnitSystem};
 use crate::vehicle::{ClearConfirmation, DtcKind, LiveValue, Vehicle, VehicleError};
 
+pub mod j1939;
+
 /// Opens a device for a headless command (the binary passes [`crate::device::open`]).
 pub type OpenFn<'a> = &'a mut dyn FnMut(&Target) -> Result<Box<dyn Vehicle>, DeviceError>;
 
@@ -136,6 +138,9 @@ fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>)
     if let Some(why) = cli.record_conflict() {
         return o.fail(Exit::Usage, "usage", &why);
     }
+    if let Some(scenario) = cli.j1939_truck() {
+        return j1939::run_sim(o, command, scenario);
+    }
     let Some(spec) = cli.target() else {
         return o.fail(
             Exit::Usage,
@@ -217,7 +222,10 @@ fn command_exit(o: &mut Out<'_>, cli: &Cli, command: &Command, open: OpenFn<'_>)
         Command::Inspect(args) => inspect_cmd(o, vehicle.as_mut(), args),
         Command::Report(args) => report_cmd(o, vehicle.as_mut(), args, &spec),
         Command::Dtc(args) => dtc(o, vehicle.as_mut(), args),
-        Command::Live(args) => Live::new(args).run(o, vehicle, open, &spec),
+        Command::Live(args) => match crate::truck::live_item::obd_pids(&args.pids) {
+            Ok(pids) => Live::new(args, pids).run(o, vehicle, open, &spec),
+            Err(why) => o.fail(Exit::Usage, "usage", &why),
+        },
         Command::Mode06 => match vehicle.mode06() {
             Err(e) => o.vehicle_error(&e),
             Ok(r) if o.json => o.json(&r),
@@ -527,6 +535,8 @@ fn gap_word(e: &VehicleError) -> &'static str {
 /// nothing to log yet.
 struct Live<'a> {
     args: &'a LiveArgs,
+    /// The PIDs to read (the car's half of `args.pids`).
+    pids: Vec<Pid>,
     /// The columns: (PID, value name, unit) of the first good read.
     cols: Vec<(Pid, String, Unit)>,
     start: Instant,
@@ -538,10 +548,11 @@ struct Live<'a> {
 }
 
 impl<'a> Live<'a> {
-    fn new(args: &'a LiveArgs) -> Self {
+    fn new(args: &'a LiveArgs, pids: Vec<Pid>) -> Self {
         let now = Instant::now();
         Live {
             args,
+            pids,
             cols: Vec::new(),
             start: now,
             rows: 0,
@@ -560,7 +571,7 @@ impl<'a> Live<'a> {
         let mut wait = RETRY_FIRST;
         let mut tries = 0;
         loop {
-            match v.read_pids(&self.args.pids) {
+            match v.read_pids(&self.pids) {
                 Ok(values) => return Ok(values),
                 Err(e @ (VehicleError::Disconnected(_) | VehicleError::Ended(_))) => return Err(e),
                 Err(VehicleError::NotAvailable(m)) => return Err(VehicleError::NotAvailable(m)),

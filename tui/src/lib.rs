@@ -24,6 +24,7 @@ pub mod pid;
 pub mod report;
 pub mod svg;
 pub mod terminal;
+pub mod truck;
 pub mod ui;
 pub mod units;
 pub mod vehicle;

@@ -8,6 +8,7 @@ pub mod recording;
 pub mod replay;
 pub mod service_vehicle;
 pub mod sim;
+pub mod sim_protocol;
 pub mod target;
 
 /// The one `--device` syntax, from `devices::spec`.
