@@ -225,7 +225,7 @@ impl Cli {
     pub fn target(&self) -> Option<Target> {
         self.device_spec().map(|spec| Target {
             spec,
-            sim_protocol: self.sim_protocol.and_then(|p| p.obd()),
+            sim_protocol: self.sim_protocol,
         })
     }
 

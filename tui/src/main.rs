@@ -12,13 +12,6 @@ fn main() {
     obdkit::device::replay::set_looping(cli.looping);
     obdkit::interrupt::install();
     let code = match cli.command.take() {
-        None if cli.j1939_truck().is_some() => {
-            eprintln!(
-                "obdkit: the terminal UI does not show J1939 trucks yet; \
-                 run scan, dtc or live with --sim-protocol j1939"
-            );
-            Exit::Usage.code()
-        }
         None if cli.record_conflict().is_some() => {
             eprintln!("obdkit: {}", cli.record_conflict().unwrap_or_default());
             Exit::Usage.code()

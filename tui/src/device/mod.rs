@@ -10,6 +10,7 @@ pub mod service_vehicle;
 pub mod sim;
 pub mod sim_protocol;
 pub mod target;
+pub mod truck;
 
 /// The one `--device` syntax, from `devices::spec`.
 pub use devices::spec::{DEFAULT_SIM_SCENARIO, DeviceSpec, SpecError};

@@ -8,7 +8,7 @@
 //! |---|---|---|
 //! | `elm327:` / `elm327+tcp://` | `backends::elm327_transport` ([`super::elm327`]) | identity and battery voltage read off the adapter |
 //! | `socketcan:` / `slcan:` / `kkl:` | `devices::spec::open` | protocol detected by the backend |
-//! | `sim[:SCENARIO]` | `devices::sim::open_sim` ([`super::sim`]) | any of the seven protocols ([`Target::sim_protocol`]); its crank feeds the Misfire screen |
+//! | `sim[:SCENARIO]` | `devices::sim::open_sim` ([`super::sim`]) | any of the seven protocols ([`Target::sim_protocol`]); its crank feeds the Misfire screen; `@j1939`: the J1939 truck ([`super::truck`], not recorded) |
 //! | `replay:FILE` | `session_log::ReplayTransport` ([`super::replay`]) | a recording made with `--record FILE` |
 //!
 //! Every device's transport can be recorded (`--record`, [`super::recording`]); no device is
@@ -97,14 +97,18 @@ pub fn open_recording(
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
     let spec = &target.spec;
     match spec {
-        DeviceSpec::Sim { scenario } => super::sim::open_sim(
-            *scenario,
-            target
-                .sim_protocol
-                .unwrap_or(super::target::DEFAULT_SIM_PROTOCOL),
-            true,
-            record,
-        ),
+        DeviceSpec::Sim { scenario } => match target.sim_protocol {
+            Some(super::sim_protocol::SimProtocol::J1939) => {
+                super::truck::open_sim_truck(*scenario)
+            }
+            p => super::sim::open_sim(
+                *scenario,
+                p.and_then(|p| p.obd())
+                    .unwrap_or(super::target::DEFAULT_SIM_PROTOCOL),
+                true,
+                record,
+            ),
+        },
         DeviceSpec::Elm327Tcp { host, port } => super::elm327::open_tcp(host, *port, record),
         DeviceSpec::Elm327Serial { path, baud } => super::elm327::open_serial(path, *baud, record),
         DeviceSpec::Replay { file } => ReplayCar::open(

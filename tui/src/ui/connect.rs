@@ -160,6 +160,7 @@ impl ConnectScreen {
             self.sim_scenario = scenario;
             self.sim_protocol = target
                 .sim_protocol
+                .and_then(|p| p.obd())
                 .unwrap_or(crate::device::target::DEFAULT_SIM_PROTOCOL);
         }
         self.device = Some(target.clone());
