@@ -1,5 +1,6 @@
 //! The simulated J1939 truck as a [`Vehicle`], so the terminal UI's Overview, trouble-code
-//! and Live screens show it (`obdkit --sim --sim-protocol j1939`, or `sim:healthy@j1939`).
+//! and Live screens show it (`obdkit --sim --sim-protocol j1939`; as a target string
+//! `sim:healthy@j1939`).
 //! The J1979-shaped screens get the J1939 data in their words: the active codes (DM1) as
 //! "stored", the previously active ones (DM2) as "pending" with "previously active" in
 //! their text, each code as `SPN n FMI m` with the SPN's name, the FMI's words and the
