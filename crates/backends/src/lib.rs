@@ -10,6 +10,7 @@ pub mod elm327_transport;
 #[cfg(any(test, feature = "fuzzing"))]
 #[doc(hidden)]
 pub mod fuzzing;
+pub mod j1939_detect;
 pub mod j1939_tool;
 pub mod kkl;
 pub mod kline_link;

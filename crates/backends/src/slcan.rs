@@ -393,6 +393,23 @@ pub fn open(
     Ok(Box::new(crate::can_connect::connect_can(link, &c)?))
 }
 
+/// [`open`], and when no ISO 15765-4 candidate answers, a J1939 tool session if the bus
+/// carries J1939 traffic at 250 kbit/s ([`crate::j1939_detect`]).
+pub fn open_obd_or_j1939(
+    path: &str,
+    baud: Option<u32>,
+    options: &OpenOptions,
+) -> Result<crate::j1939_detect::Opened, OpenError> {
+    let port = SerialStream::open(path, baud.unwrap_or(DEFAULT_BAUD))?;
+    let c = crate::can_connect::candidates(options.protocol, true);
+    let first = c.first().and_then(|c| c.bitrate).unwrap_or(500_000);
+    let link = SlcanLink::open(port, first).map_err(|e| match e {
+        LinkError::Disconnected(w) => OpenError::NoAdapter(format!("{path}: {w}")),
+        other => OpenError::Io(format!("{path}: {other}")),
+    })?;
+    crate::j1939_detect::open_obd_or_j1939(Box::new(link), &c)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -142,6 +142,34 @@ pub fn open(iface: &str, options: &OpenOptions) -> Result<Box<dyn Transport + Se
     Ok(Box::new(crate::can_connect::connect_can(link, &c)?))
 }
 
+/// [`open`], and when no ISO 15765-4 candidate answers, a J1939 tool session if the bus
+/// carries J1939 traffic at 250 kbit/s ([`crate::j1939_detect`]).
+#[cfg(target_os = "linux")]
+pub fn open_obd_or_j1939(
+    iface: &str,
+    options: &OpenOptions,
+) -> Result<crate::j1939_detect::Opened, OpenError> {
+    use crate::can_link::LinkError;
+    let link = SocketCanLink::open(iface).map_err(|e| match e {
+        LinkError::Unsupported(w) => OpenError::Unsupported(w),
+        LinkError::Disconnected(w) => OpenError::NotFound(w),
+        LinkError::Io(w) => OpenError::Io(w),
+    })?;
+    let c = crate::can_connect::candidates(options.protocol, false);
+    crate::j1939_detect::open_obd_or_j1939(Box::new(link), &c)
+}
+
+/// SocketCAN exists on Linux only.
+#[cfg(not(target_os = "linux"))]
+pub fn open_obd_or_j1939(
+    iface: &str,
+    _options: &OpenOptions,
+) -> Result<crate::j1939_detect::Opened, OpenError> {
+    Err(OpenError::Unsupported(format!(
+        "socketcan:{iface}: SocketCAN exists on Linux only"
+    )))
+}
+
 /// SocketCAN exists on Linux only.
 #[cfg(not(target_os = "linux"))]
 pub fn open(iface: &str, _options: &OpenOptions) -> Result<Box<dyn Transport + Send>, OpenError> {

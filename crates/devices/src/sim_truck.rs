@@ -81,3 +81,42 @@ mod tests {
         assert!(DiagnosticMessage::parse(&dm1).unwrap().is_empty());
     }
 }
+
+#[cfg(test)]
+mod detect_tests {
+    use super::*;
+    use backends::can_connect::candidates;
+    use backends::j1939_detect::{Connected, LISTEN, connect_obd_or_j1939, sample};
+    use obd_wire::Protocol;
+
+    #[test]
+    fn the_obd_search_finds_nothing_on_the_truck_then_j1939_is_detected() {
+        let bus = SimJ1939Bus::new(Arc::new(VirtualClock::new()), TruckScenario::Normal, 1);
+        let c = candidates(None, true);
+        match connect_obd_or_j1939(SimTruckLink(bus), &c) {
+            Ok(Connected::J1939(mut t)) => {
+                let dm1 = t.request(obd_j1939::Pgn::DM1, 0).unwrap();
+                assert!(!dm1.is_empty());
+            }
+            Ok(Connected::Obd(_)) => panic!("the truck answered 01 00"),
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    fn an_obd_car_is_not_taken_for_a_j1939_bus() {
+        for p in [Protocol::Can29_250, Protocol::Can11_250] {
+            let v = ecu_sim::SimVehicle::new(p, Scenario::Healthy, 1);
+            let (can, _) = crate::sim_link::links(v);
+            let mut can = can;
+            let s = sample(&mut can, LISTEN).unwrap();
+            assert!(!s.is_j1939(), "{p}: {s:?}");
+            // And the OBD search finds the car first.
+            let c = candidates(None, true);
+            assert!(matches!(
+                connect_obd_or_j1939(can, &c),
+                Ok(Connected::Obd(_))
+            ));
+        }
+    }
+}

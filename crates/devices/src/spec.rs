@@ -225,6 +225,24 @@ impl fmt::Display for DeviceSpec {
 /// The seed of the simulated car [`open`] builds.
 pub const SIM_SEED: u64 = 1;
 
+/// [`open`] for the raw CAN devices (`socketcan:`, `slcan:`) with the J1939 fallback:
+/// when no ISO 15765-4 ECU answers and the bus carries J1939 traffic at 250 kbit/s, a J1939
+/// tool session (`backends::j1939_detect`). Every other device as [`open`].
+pub fn open_can_or_j1939(
+    spec: &DeviceSpec,
+    options: &OpenOptions,
+) -> Result<backends::j1939_detect::Opened, OpenError> {
+    match spec {
+        DeviceSpec::SocketCan { interface } => {
+            backends::socketcan_link::open_obd_or_j1939(interface, options)
+        }
+        DeviceSpec::Slcan { path, baud } => {
+            backends::slcan::open_obd_or_j1939(path, *baud, options)
+        }
+        other => open(other, options).map(backends::j1939_detect::Opened::Obd),
+    }
+}
+
 /// Open `spec` and connect to the vehicle: the adapter is initialised (and the protocol
 /// detected) before this returns, so a wrong cable or a car that is off fails here with a
 /// typed error. Blocks for seconds at most (a K-line init); call it off the UI thread.

@@ -7,7 +7,7 @@
 //! | kind | opened by | notes |
 //! |---|---|---|
 //! | `elm327:` / `elm327+tcp://` | `backends::elm327_transport` ([`super::elm327`]) | identity and battery voltage read off the adapter |
-//! | `socketcan:` / `slcan:` / `kkl:` | `devices::spec::open` | protocol detected by the backend |
+//! | `socketcan:` / `slcan:` / `kkl:` | `devices::spec::open_can_or_j1939` | protocol detected by the backend; on CAN a J1939 bus when no OBD ECU answers ([`super::truck`]) |
 //! | `sim[:SCENARIO]` | `devices::sim::open_sim` ([`super::sim`]) | any of the seven protocols ([`Target::sim_protocol`]); its crank feeds the Misfire screen; `@j1939`: the J1939 truck ([`super::truck`], not recorded) |
 //! | `replay:FILE` | `session_log::ReplayTransport` ([`super::replay`]) | a recording made with `--record FILE` |
 //!
@@ -118,8 +118,19 @@ pub fn open_recording(
         .map(|v| Box::new(v) as Box<dyn Vehicle>),
         DeviceSpec::SocketCan { .. } | DeviceSpec::Slcan { .. } | DeviceSpec::Kkl { .. } => {
             let device = spec.to_string();
-            let t = devices::spec::open(spec, &backends::device::OpenOptions::default())
-                .map_err(|e| open_error(&device, e))?;
+            let opened =
+                devices::spec::open_can_or_j1939(spec, &backends::device::OpenOptions::default())
+                    .map_err(|e| open_error(&device, e))?;
+            let t = match opened {
+                backends::j1939_detect::Opened::Obd(t) => t,
+                // No OBD answer, J1939 traffic on the bus: a truck (not recorded).
+                backends::j1939_detect::Opened::J1939(tool) => {
+                    return Ok(Box::new(super::truck::TruckVehicle::new(
+                        crate::truck::Truck::new(tool),
+                        format!("J1939 on {device} (detected)"),
+                    )));
+                }
+            };
             let protocol = framing_words(t.framing());
             let adapter = match spec {
                 DeviceSpec::SocketCan { .. } => "SocketCAN interface",
