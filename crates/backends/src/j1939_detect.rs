@@ -71,7 +71,7 @@ pub enum Connected<L: CanLink> {
     /// The first ISO 15765-4 candidate whose ECUs answered `01 00`.
     Obd(IsoTpTransport<L>),
     /// No OBD answer, but the bus carries J1939 traffic at 250 kbit/s.
-    J1939(J1939Tool<L>),
+    J1939(Box<J1939Tool<L>>),
 }
 
 /// Tries each OBD candidate with `01 00` (as [`crate::can_connect::connect_can`]), then, if
@@ -100,7 +100,7 @@ pub fn connect_obd_or_j1939<L: CanLink>(
     let s = sample(&mut link, LISTEN).map_err(|e| OpenError::Io(e.to_string()))?;
     if s.is_j1939() {
         let tool = J1939Tool::new(link).map_err(|e| OpenError::Io(e.to_string()))?;
-        return Ok(Connected::J1939(tool));
+        return Ok(Connected::J1939(Box::new(tool)));
     }
     Err(OpenError::Vehicle(last))
 }
@@ -132,7 +132,7 @@ pub enum Opened {
     /// ISO 15765-4 answered.
     Obd(Box<dyn Transport + Send>),
     /// No OBD answer; the bus carries J1939 traffic.
-    J1939(J1939Tool<BoxedLink>),
+    J1939(Box<J1939Tool<BoxedLink>>),
 }
 
 /// [`connect_obd_or_j1939`] on a boxed link, the OBD transport boxed.

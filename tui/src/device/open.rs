@@ -126,7 +126,7 @@ pub fn open_recording(
                 // No OBD answer, J1939 traffic on the bus: a truck (not recorded).
                 backends::j1939_detect::Opened::J1939(tool) => {
                     return Ok(Box::new(super::truck::TruckVehicle::new(
-                        crate::truck::Truck::new(tool),
+                        crate::truck::Truck::new(*tool),
                         format!("J1939 on {device} (detected)"),
                     )));
                 }
