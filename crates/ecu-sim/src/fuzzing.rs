@@ -1,7 +1,8 @@
 //! One entry point that feeds arbitrary bytes to every parser of the simulated vehicle
 //! (the J1979 server's request decoding, the ECU's ISO-TP frame reception and flow-control
 //! handling, the K-line ECU's header/checksum parsing and init detection). Used by the
-//! fuzz target `fuzz/fuzz_targets/ecu_sim_request.rs` and by a proptest in `cargo test`.
+//! fuzz target `fuzz/fuzz_targets/ecu_sim_request.rs` and by a proptest in `cargo test`;
+//! [`feed_truck`] does the same for the J1939 truck (`fuzz/fuzz_targets/ecu_sim_truck.rs`).
 
 use crate::can_ecu::CanEcu;
 use crate::car::Car;
@@ -89,6 +90,49 @@ mod tests {
             let mut d = vec![sid];
             d.extend(rest);
             feed(&d);
+        }
+
+        #[test]
+        fn arbitrary_frames_never_break_the_truck(
+            data in proptest::collection::vec(any::<u8>(), 0..600)
+        ) {
+            feed_truck(&data);
+        }
+    }
+}
+
+/// Feed `data` to the simulated truck's engine ECU (`crate::truck`) as a stream of frames
+/// (each: a length byte, four identifier bytes, then up to 8 data bytes), polling it in
+/// between; must never panic, and the engine keeps transmitting well-formed J1939 frames.
+pub fn feed_truck(data: &[u8]) {
+    use crate::truck::TruckScenario;
+    use crate::truck::engine::{ENGINE_TP, TruckEngine};
+    let mut e = TruckEngine::new(TruckScenario::ManyCodes, ENGINE_TP, 1);
+    let mut now = Instant(0);
+    let mut rest = data;
+    let mut sent = 0usize;
+    while let Some((&len, tail)) = rest.split_first() {
+        let n = usize::from(len % 9);
+        let Some(id) = tail.get(..4) else {
+            break;
+        };
+        let raw = u32::from_le_bytes([id[0], id[1], id[2], id[3]]);
+        let body = tail.get(4..4 + n).unwrap_or(&tail[4..]);
+        rest = tail.get(4 + n..).unwrap_or(&[]);
+        let cid = if raw & 0x8000_0000 != 0 {
+            CanId::Standard((raw & 0x7FF) as u16)
+        } else {
+            CanId::Extended(raw & 0x1FFF_FFFF)
+        };
+        if let Ok(f) = CanFrame::new(cid, body) {
+            e.on_frame(now, &f);
+        }
+        now += Duration::from_micros(u64::from(len) * 700);
+        while let Some(f) = e.poll(now) {
+            assert!(matches!(f.id(), CanId::Extended(_)), "{f:?}");
+            assert!(f.data().len() <= 8);
+            sent += 1;
+            assert!(sent < 1_000_000, "the engine floods the bus");
         }
     }
 }
