@@ -71,36 +71,6 @@ pub fn feed(data: &[u8]) {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use proptest::prelude::*;
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(300))]
-        #[test]
-        fn arbitrary_bytes_never_panic(data in proptest::collection::vec(any::<u8>(), 0..64)) {
-            feed(&data);
-        }
-
-        #[test]
-        fn arbitrary_j1979_requests_get_well_formed_answers(
-            sid in 0u8..0x10, rest in proptest::collection::vec(any::<u8>(), 0..8)
-        ) {
-            let mut d = vec![sid];
-            d.extend(rest);
-            feed(&d);
-        }
-
-        #[test]
-        fn arbitrary_frames_never_break_the_truck(
-            data in proptest::collection::vec(any::<u8>(), 0..600)
-        ) {
-            feed_truck(&data);
-        }
-    }
-}
-
 /// Feed `data` to the simulated truck's engine ECU (`crate::truck`) as a stream of frames
 /// (each: a length byte, four identifier bytes, then up to 8 data bytes), polling it in
 /// between; must never panic, and the engine keeps transmitting well-formed J1939 frames.
@@ -133,6 +103,36 @@ pub fn feed_truck(data: &[u8]) {
             assert!(f.data().len() <= 8);
             sent += 1;
             assert!(sent < 1_000_000, "the engine floods the bus");
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        #[test]
+        fn arbitrary_bytes_never_panic(data in proptest::collection::vec(any::<u8>(), 0..64)) {
+            feed(&data);
+        }
+
+        #[test]
+        fn arbitrary_j1979_requests_get_well_formed_answers(
+            sid in 0u8..0x10, rest in proptest::collection::vec(any::<u8>(), 0..8)
+        ) {
+            let mut d = vec![sid];
+            d.extend(rest);
+            feed(&d);
+        }
+
+        #[test]
+        fn arbitrary_frames_never_break_the_truck(
+            data in proptest::collection::vec(any::<u8>(), 0..600)
+        ) {
+            feed_truck(&data);
         }
     }
 }
