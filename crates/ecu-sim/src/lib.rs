@@ -40,8 +40,8 @@ pub mod rng;
 pub mod scenario;
 pub mod server;
 pub mod sim_vehicle;
-pub mod uds;
 pub mod truck;
+pub mod uds;
 pub mod vehicle;
 pub mod vin;
 
