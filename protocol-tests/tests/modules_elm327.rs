@@ -113,7 +113,6 @@ fn can29_through_the_virtual_dongle() {
 }
 
 #[test]
-#[ignore = "known defect: on the virtual dongle that runs crates/dongle's application, only the body module (0x40) answers a physical KWP2000 request through the ELM327 (the others give NO DATA); the direct K-line path (modules_scan) finds all five"]
 fn kwp2000_through_the_virtual_dongle() {
     let (rep, text, reqs) = run(Protocol::KwpFast);
     assert_eq!(rep.modules.len(), 5, "{rep:#?}");

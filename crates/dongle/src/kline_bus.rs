@@ -40,9 +40,11 @@ use obd_wire::{Duration, Instant};
 
 use crate::kline_port::KLinePort;
 
-/// Data bytes kept per response frame (SAE J1979 §5.2: a K-line OBD message carries at most
-/// 7; ISO 14230-4 allows more, up to this bound). Longer frames are dropped and counted.
-pub const MAX_RX_DATA: usize = 16;
+/// Data bytes kept per response frame: 63, the most an ISO 14230-2 §4.1 format byte's length
+/// field carries (SAE J1979 §5.2 keeps a K-line OBD message to 7; a KWP2000 module's
+/// identification, such as `5A 90` and a 17-character VIN, needs 19). Longer frames (a
+/// separate length byte) are dropped and counted.
+pub const MAX_RX_DATA: usize = 63;
 /// A rebuilt response frame: 3 or 4 header bytes, data, checksum.
 pub const MAX_RX_FRAME: usize = 4 + MAX_RX_DATA + 1;
 /// Response frames held between a request and the interpreter taking them.
