@@ -10,14 +10,14 @@ use obd_service::EcuId;
 
 use super::transport::ecu_id;
 use super::{Clock, RealClock};
-use crate::host::exchange::{Exchange, ExchangeError, Progress};
+use crate::host::exchange::{Exchange, ExchangeError, Progress, same_command};
 use crate::host::init::{Attempt, Config, Init, InitError, Reply, Step};
 use crate::host::request::{RequestError, command_for};
 use crate::host::session::Session;
 use crate::reply::values::find_identity;
 use crate::reply::{
-    AdapterError, Interim, Line, Message, ReplyError, Response, classify, interim, lines,
-    parse_response,
+    AdapterError, Interim, Line, Message, ReplyError, Response, classify, fits_command, interim,
+    lines, parse_response,
 };
 
 /// Why a driver call failed.
@@ -80,6 +80,10 @@ pub struct Stats {
     pub stale_messages: u32,
     /// Requests repeated for an ECU that answered "busy" or "response pending".
     pub interim_rounds: u32,
+    /// Replies dropped because they were not the command's (the empty reply of a stray
+    /// prompt, a reply to an earlier command or for another PID), the next prompt then
+    /// waited for within the same deadline.
+    pub foreign_replies: u32,
 }
 
 /// How long the link must be quiet for a drain to end, and the most a drain takes.
@@ -108,6 +112,10 @@ pub struct Elm327<L, C = RealClock> {
     progress: Option<ProgressSink>,
     /// The service of the OBD request being exchanged (for "response pending" lines).
     awaiting: Option<u8>,
+    /// The command line sent before the current one (its echo marks its late reply).
+    previous: Vec<u8>,
+    /// The command line being exchanged.
+    current: Vec<u8>,
 }
 
 /// Requests whose responder count is remembered.
@@ -153,6 +161,8 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
             preferred: None,
             progress: None,
             awaiting: None,
+            previous: Vec::new(),
+            current: Vec::new(),
         }
     }
 
@@ -198,12 +208,19 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
 
     /// Read and drop everything until the link is quiet for 50 ms (at most 1 s).
     pub fn drain(&mut self) -> Result<(), DriverError> {
+        self.drain_until(false)
+    }
+
+    /// [`Self::drain`]; with `prompt`, the quiet only counts once a prompt came (the
+    /// adapter's answer to the character that stopped it), still at most 1 s.
+    fn drain_until(&mut self, prompt: bool) -> Result<(), DriverError> {
         let start = self.clock.now();
         let mut last = start;
+        let mut prompted = !prompt;
         let mut buf = [0u8; 256];
         loop {
             let now = self.clock.now();
-            if now - last >= QUIET || now - start >= DRAIN_MAX {
+            if (prompted && now - last >= QUIET) || now - start >= DRAIN_MAX {
                 self.x.mark_synced();
                 return Ok(());
             }
@@ -211,6 +228,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 Ok(0) => return Err(DriverError::Disconnected),
                 Ok(n) => {
                     self.stats.bytes_read += n as u64;
+                    prompted |= buf[..n].contains(&crate::reply::PROMPT);
                     self.x.receive(&buf[..n]);
                     last = self.clock.now();
                 }
@@ -222,7 +240,9 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
 
     /// After a timeout the adapter may still be busy and answer late: stop it with one
     /// space (any character stops an ELM327 operation: `STOPPED`; an idle ELM327 ignores
-    /// spaces) and drop everything until the link is quiet.
+    /// spaces) and drop everything until a prompt came and the link is quiet (at most 1 s:
+    /// an adapter that says nothing is not waited for longer). A reply later still is
+    /// recognised as not the next command's and dropped then ([`Self::exchange`]).
     fn resync(&mut self) -> Result<(), DriverError> {
         self.stats.resyncs += 1;
         self.link
@@ -230,7 +250,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
             .and_then(|_| self.link.flush())
             .map_err(|e| DriverError::Io(e.kind()))?;
         self.stats.bytes_written += 1;
-        self.drain()
+        self.drain_until(true)
     }
 
     /// Send one command line (no CR; empty = bare CR) and read its reply up to the prompt.
@@ -238,7 +258,8 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
     pub fn command(&mut self, cmd: &[u8], timeout: Duration) -> Result<Vec<u8>, DriverError> {
         // The adapter's "last command" changes: a bare CR would no longer repeat a request.
         self.last_request = None;
-        self.exchange(cmd, timeout).map(|(r, _)| r)
+        self.exchange(cmd, timeout, &|r| fits_command(cmd, r))
+            .map(|(r, _)| r)
     }
 
     /// The supply voltage at the OBD connector (pin 16) by `AT RV` (ELM327 data sheet,
@@ -252,7 +273,18 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
         Ok(crate::reply::lines(&reply).find_map(crate::reply::values::parse_voltage))
     }
 
-    fn exchange(&mut self, cmd: &[u8], timeout: Duration) -> Result<(Vec<u8>, bool), DriverError> {
+    /// Send `cmd` and read its reply up to the prompt, within `timeout`. A reply that is not
+    /// the command's (`fits` says no: the empty reply of a stray prompt, a late reply to an
+    /// earlier request; or it starts with the echo of the previous command) is dropped and
+    /// the next prompt waited for, within the same deadline; when nothing more comes, the
+    /// dropped reply is returned (the adapter is idle: it may have been the answer after
+    /// all).
+    fn exchange(
+        &mut self,
+        cmd: &[u8],
+        timeout: Duration,
+        fits: &dyn Fn(&[u8]) -> bool,
+    ) -> Result<(Vec<u8>, bool), DriverError> {
         if self.x.desynced() {
             self.resync()?;
         }
@@ -260,6 +292,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
             .x
             .start(cmd, self.clock.now(), timeout)
             .map_err(DriverError::Exchange)?;
+        self.previous = core::mem::replace(&mut self.current, cmd.to_vec());
         self.link
             .write_all(&out)
             .and_then(|_| self.link.flush())
@@ -268,20 +301,33 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
         self.stats.bytes_written += out.len() as u64;
         let mut buf = [0u8; 512];
         let mut scanned = 0;
+        let mut dropped: Option<(Vec<u8>, bool)> = None;
         loop {
             if let Progress::Failed(e) = self.x.poll(self.clock.now()) {
+                if let Some(d) = dropped.take().filter(|_| self.x.received() == 0) {
+                    // Nothing after the dropped reply: the adapter is idle, in step.
+                    self.x.mark_synced();
+                    return Ok(d);
+                }
                 return Err(DriverError::Exchange(e));
             }
             match self.link.read(&mut buf) {
                 Ok(0) => return Err(DriverError::Disconnected),
                 Ok(n) => {
                     self.stats.bytes_read += n as u64;
-                    match self.x.receive(&buf[..n]) {
-                        Progress::Done => {
-                            return Ok((self.x.reply().to_vec(), self.x.echo_seen()));
+                    let mut p = self.x.receive(&buf[..n]);
+                    while p == Progress::Done {
+                        let reply = self.x.reply();
+                        if fits(reply) && !self.echoes_previous(reply) {
+                            return Ok((reply.to_vec(), self.x.echo_seen()));
                         }
-                        Progress::Failed(e) => return Err(DriverError::Exchange(e)),
-                        Progress::Pending => {}
+                        self.stats.foreign_replies += 1;
+                        dropped = Some((reply.to_vec(), self.x.echo_seen()));
+                        scanned = 0;
+                        p = self.x.read_on();
+                    }
+                    if let Progress::Failed(e) = p {
+                        return Err(DriverError::Exchange(e));
                     }
                     if let Some(sid) = self.awaiting {
                         let text = self.x.reply();
@@ -299,6 +345,18 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                 Err(e) => return Err(DriverError::Io(e.kind())),
             }
         }
+    }
+
+    /// True when `reply` (no echo of the current command found in it) starts with the echo
+    /// of the previous, different command: that command's late reply (echo on, `AT E1` or a
+    /// clone that echoes anyway).
+    fn echoes_previous(&self, reply: &[u8]) -> bool {
+        if self.x.echo_seen() || self.previous.is_empty() || self.previous == self.current {
+            return false;
+        }
+        lines(reply)
+            .next()
+            .is_some_and(|first| same_command(first, &self.previous))
     }
 
     /// Reads for up to `limit` or until `done(bytes so far)`; returns what came.
@@ -423,7 +481,7 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
                     if resync {
                         self.resync()?;
                     }
-                    let r = match self.exchange(&command, timeout) {
+                    let r = match self.exchange(&command, timeout, &|r| fits_command(&command, r)) {
                         Ok(r) => Ok(r),
                         Err(DriverError::Exchange(e)) => Err(e),
                         Err(e) => return Err(e),
@@ -615,7 +673,8 @@ impl<L: Read + Write, C: Clock> Elm327<L, C> {
             let used_repeat = cmd.is_empty();
             let used_suffix = crate::host::request::expected_count(session, req, learned).is_some();
             self.awaiting = req.first().copied();
-            let reply = self.exchange(&cmd, self.cfg.command_timeout);
+            let fits = |r: &[u8]| fits_command(&cmd, r) && answers_some(req, r, &fmt);
+            let reply = self.exchange(&cmd, self.cfg.command_timeout, &fits);
             self.awaiting = None;
             let reply = match reply {
                 Ok((r, _)) => r,
@@ -703,6 +762,16 @@ fn shows_response_pending(text: &[u8], sid: u8) -> bool {
 
 fn hex_digit(n: u8) -> u8 {
     b"0123456789ABCDEF"[(n & 0xF) as usize]
+}
+
+/// True when the reply text `reply` can answer `req`: it is no list of messages of which
+/// none [`answers`] it (a late reply to another request or for another PID). Error messages
+/// and replies that do not parse are left to the caller.
+fn answers_some(req: &[u8], reply: &[u8], fmt: &crate::reply::ReplyFormat) -> bool {
+    match parse_response(reply, fmt) {
+        Ok(r) => r.messages.is_empty() || r.messages.iter().any(|m| answers(req, &m.data)),
+        Err(_) => true,
+    }
 }
 
 /// True when `msg` answers `req` (SAE J1979: response SID = request SID + 0x40 and the

@@ -5,6 +5,11 @@
 //! so they are never taken as the next reply; an echo of the command (on with `AT E1`, and
 //! sent anyway by some clones after `AT E0`) is recognised and removed, together with
 //! anything that arrived before it.
+//!
+//! A reply the host finds is not its command's (the empty reply of a stray prompt, the
+//! late reply to an earlier command) is dropped with [`Exchange::read_on`]: the exchange
+//! waits for the next prompt within the same deadline, the bytes that followed the first
+//! prompt kept.
 
 use heapless::Vec;
 use obd_wire::{Duration, Instant};
@@ -16,6 +21,8 @@ use crate::reply::{PROMPT, lines};
 pub const MAX_REPLY: usize = 4096;
 /// The longest command line.
 pub const MAX_COMMAND: usize = 48;
+/// The most bytes kept after a prompt for [`Exchange::read_on`] (one read of the host).
+pub const MAX_CARRY: usize = 512;
 
 /// Why an exchange failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -61,6 +68,8 @@ pub struct Exchange {
     echo_seen: bool,
     stale: usize,
     reply_start: usize,
+    /// What arrived after the prompt in the same chunk (the start of a next reply).
+    carry: Vec<u8, MAX_CARRY>,
 }
 
 impl Exchange {
@@ -85,6 +94,8 @@ impl Exchange {
             .map_err(|_| ExchangeError::CommandTooLong)?;
         out.push(b'\r').map_err(|_| ExchangeError::CommandTooLong)?;
         self.buf.clear();
+        self.stale += self.carry.len();
+        self.carry.clear();
         self.deadline = now + timeout;
         self.waiting = true;
         self.overflowed = false;
@@ -93,7 +104,8 @@ impl Exchange {
         Ok(out)
     }
 
-    /// Feed received bytes. Bytes after the prompt are dropped (nothing may follow it).
+    /// Feed received bytes. Bytes after the prompt are kept for [`Self::read_on`] and
+    /// dropped by the next [`Self::start`] (nothing may follow a prompt).
     pub fn receive(&mut self, bytes: &[u8]) -> Progress {
         if !self.waiting {
             self.stale += bytes.len();
@@ -102,7 +114,11 @@ impl Exchange {
         for (i, &b) in bytes.iter().enumerate() {
             if b == PROMPT {
                 self.waiting = false;
-                self.stale += bytes.len() - i - 1;
+                let rest = &bytes[i + 1..];
+                let keep = rest.len().min(MAX_CARRY - self.carry.len());
+                // Within capacity by `keep`.
+                let _ = self.carry.extend_from_slice(&rest[..keep]);
+                self.stale += rest.len() - keep;
                 if self.overflowed {
                     self.desynced = true;
                     return Progress::Failed(ExchangeError::Overflow);
@@ -119,6 +135,27 @@ impl Exchange {
             }
         }
         Progress::Pending
+    }
+
+    /// Drop the reply just completed (it was not this command's) and wait for the next
+    /// prompt within the same deadline, first feeding in what followed the prompt.
+    pub fn read_on(&mut self) -> Progress {
+        if self.waiting {
+            return Progress::Pending;
+        }
+        self.stale += self.buf.len();
+        self.buf.clear();
+        self.waiting = true;
+        self.overflowed = false;
+        self.echo_seen = false;
+        self.reply_start = 0;
+        let carry = core::mem::take(&mut self.carry);
+        self.receive(&carry)
+    }
+
+    /// Bytes received for the outstanding command so far (echo included).
+    pub fn received(&self) -> usize {
+        self.buf.len()
     }
 
     /// Time passed: fails the exchange when the deadline is reached.
@@ -193,7 +230,7 @@ impl Exchange {
 }
 
 /// Command text equality as the ELM327 reads commands: spaces and case ignored.
-fn same_command(line: &[u8], command: &[u8]) -> bool {
+pub fn same_command(line: &[u8], command: &[u8]) -> bool {
     let mut a = line.iter().filter(|c| **c != b' ' && **c > b' ');
     let mut b = command.iter().filter(|c| **c != b' ');
     loop {
@@ -227,7 +264,39 @@ mod tests {
         assert_eq!(x.receive(b"\r>junk"), Progress::Done);
         assert_eq!(x.reply(), b"41 00 BE 3F A8 13\r\r");
         assert!(x.echo_seen());
+        // What followed the prompt is dropped by the next command.
+        assert_eq!(x.stale_bytes(), 5);
+        x.start(b"010C", Instant(0), Duration::from_secs(1))
+            .unwrap();
         assert_eq!(x.stale_bytes(), 5 + 4);
+    }
+
+    #[test]
+    fn read_on_drops_a_stray_prompts_empty_reply_and_keeps_what_followed() {
+        let mut x = Exchange::new();
+        x.start(b"010C", Instant(0), Duration::from_secs(1))
+            .unwrap();
+        // A stray prompt and the real reply in one chunk (a coalesced notification).
+        assert_eq!(x.receive(b">41 0C 1A F8\r\r>"), Progress::Done);
+        assert_eq!(x.reply(), b"");
+        assert_eq!(x.read_on(), Progress::Done);
+        assert_eq!(x.reply(), b"41 0C 1A F8\r\r");
+        // The reply arriving after the stray prompt in later chunks.
+        x.start(b"010D", Instant(0), Duration::from_secs(1))
+            .unwrap();
+        assert_eq!(x.receive(b"\r>"), Progress::Done);
+        assert_eq!(x.read_on(), Progress::Pending);
+        assert_eq!(x.receive(b"41 0D 32\r\r>"), Progress::Done);
+        assert_eq!(x.reply(), b"41 0D 32\r\r");
+        // The deadline stays the first one.
+        x.start(b"0100", Instant(0), Duration::from_millis(10))
+            .unwrap();
+        assert_eq!(x.receive(b">"), Progress::Done);
+        assert_eq!(x.read_on(), Progress::Pending);
+        assert_eq!(
+            x.poll(Instant(10_000)),
+            Progress::Failed(ExchangeError::Timeout)
+        );
     }
 
     #[test]

@@ -1,12 +1,14 @@
 //! The reply grammar: everything an ELM327 prints between a command and its `>` prompt.
 
 pub mod assemble;
+pub mod belongs;
 pub mod data;
 pub mod interim;
 pub mod status;
 pub mod values;
 
 pub use assemble::{Message, ReplyError, ReplyFormat, Response, parse_response};
+pub use belongs::fits_command;
 pub use data::{DataLine, Header, LineFormat};
 pub use interim::{Interim, interim};
 pub use status::{AdapterError, Line, classify};

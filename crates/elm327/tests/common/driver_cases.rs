@@ -494,3 +494,122 @@ fn two_ecus_without_headers_that_answer_the_same_bytes_are_both_kept() {
     assert_eq!(r.messages.len(), 2, "{:02X?}", r.messages);
     assert!(r.messages.iter().all(|m| m.data[..] == same[..]));
 }
+
+/// After an out-of-step moment, every one of these requests gets its own answer.
+fn every_request_gets_its_own_answer(d: &mut Elm327<Link, VirtualClock>) {
+    for _ in 0..2 {
+        let r = d.request(&[0x01, 0x0D]).unwrap();
+        assert_eq!(&r.messages[0].data[..], &[0x41, 0x0D, 0x32]);
+        let r = d.request(&[0x01, 0x0C]).unwrap();
+        assert_eq!(&r.messages[0].data[..], &[0x41, 0x0C, 0x1A, 0xF8]);
+        let r = Transport::request(d, &[0x09, 0x02]).unwrap();
+        assert_eq!(&r[0].data[3..], VIN);
+        let r = d.request(&[0x03]).unwrap();
+        assert_eq!(&r.messages[0].data[..], &[0x43, 0x01, 0x03, 0x00]);
+        let r = d.request(&[0x01, 0x00]).unwrap();
+        assert_eq!(r.messages.len(), 2, "{:02X?}", r.messages);
+        let mv = d.read_voltage(Duration::from_millis(500)).unwrap();
+        assert!(mv.is_some_and(|mv| mv > 12_000), "{mv:?}");
+    }
+}
+
+/// A driver in session on the two-ECU CAN car, with `quirks`.
+fn in_session(quirks: CloneQuirks) -> Elm327<Link, VirtualClock> {
+    let mut link = MemLink::new(can_vehicle());
+    link.quirks = quirks;
+    let mut d = driver(link, Config::default());
+    d.init().unwrap();
+    d
+}
+
+#[test]
+fn a_stray_prompt_before_a_reply_is_dropped_and_the_driver_stays_in_step() {
+    let mut d = in_session(CloneQuirks::default());
+    d.link_mut().inject = b">".to_vec();
+    let r = d.request(&[0x01, 0x0C]).unwrap();
+    assert_eq!(&r.messages[0].data[..], &[0x41, 0x0C, 0x1A, 0xF8]);
+    assert_eq!(d.stats().foreign_replies, 1);
+    every_request_gets_its_own_answer(&mut d);
+    assert_eq!(d.stats().foreign_replies, 1);
+    assert_eq!(d.stats().resyncs, 0, "no timeout");
+}
+
+#[test]
+fn two_stray_prompts_are_both_dropped() {
+    let mut d = in_session(CloneQuirks::default());
+    d.link_mut().inject = b"\r>\r\r>".to_vec();
+    let r = d.request(&[0x01, 0x0C]).unwrap();
+    assert_eq!(&r.messages[0].data[..], &[0x41, 0x0C, 0x1A, 0xF8]);
+    assert_eq!(d.stats().foreign_replies, 2);
+    every_request_gets_its_own_answer(&mut d);
+    // Before an AT command, and with a clone that echoes every command.
+    let mut d = in_session(CloneQuirks {
+        echo_always: true,
+        ..CloneQuirks::default()
+    });
+    d.link_mut().inject = b">>".to_vec();
+    let mv = d.read_voltage(Duration::from_millis(500)).unwrap();
+    assert!(mv.is_some_and(|mv| mv > 12_000), "{mv:?}");
+    every_request_gets_its_own_answer(&mut d);
+    assert_eq!(d.stats().foreign_replies, 2);
+}
+
+#[test]
+fn a_reply_for_another_pid_is_dropped_and_the_own_one_read() {
+    let mut d = in_session(CloneQuirks::default());
+    // The late answer to an earlier 01 0D, as this session prints it (headers, no spaces).
+    d.link_mut().inject = b"7E803410D32\r\r>".to_vec();
+    let r = d.request(&[0x01, 0x0C]).unwrap();
+    assert_eq!(&r.messages[0].data[..], &[0x41, 0x0C, 0x1A, 0xF8]);
+    assert_eq!(d.stats().foreign_replies, 1);
+    // A late data reply before an AT command, a late OK before a value command.
+    d.link_mut().inject = b"7E803410D32\r\r>".to_vec();
+    assert!(d.command(b"ATH1", Duration::from_millis(500)).is_ok());
+    d.link_mut().inject = b"OK\r\r>".to_vec();
+    let mv = d.read_voltage(Duration::from_millis(500)).unwrap();
+    assert!(mv.is_some_and(|mv| mv > 12_000), "{mv:?}");
+    assert_eq!(d.stats().foreign_replies, 3);
+    every_request_gets_its_own_answer(&mut d);
+    assert_eq!(d.stats().foreign_replies, 3);
+}
+
+#[test]
+fn the_echo_of_the_previous_command_marks_its_late_reply() {
+    let mut d = in_session(CloneQuirks {
+        echo_always: true,
+        ..CloneQuirks::default()
+    });
+    let id = d.command(b"ATI", Duration::from_millis(500)).unwrap();
+    assert!(String::from_utf8_lossy(&id).contains("ELM327"));
+    // ATI's reply again (a repeated notification): text that would fit AT DP.
+    d.link_mut().inject = b"ATI\rELM327 v1.5\r\r>".to_vec();
+    let dp = d.command(b"ATDP", Duration::from_millis(500)).unwrap();
+    assert!(String::from_utf8_lossy(&dp).contains("15765"), "{dp:?}");
+    assert_eq!(d.stats().foreign_replies, 1);
+    every_request_gets_its_own_answer(&mut d);
+}
+
+#[test]
+fn a_late_reply_after_a_timeout_leaves_every_later_request_in_step() {
+    let cfg = Config {
+        command_timeout: Duration::from_millis(100),
+        ..Config::default()
+    };
+    let mut d = driver(MemLink::new(can_vehicle()), cfg);
+    d.init().unwrap();
+    for slow in [150, 400, 1_500] {
+        d.link_mut().dongle.bus.latency = Duration::from_millis(slow);
+        assert_eq!(
+            d.request(&[0x01, 0x0C]).unwrap_err(),
+            DriverError::Exchange(ExchangeError::Timeout),
+            "{slow} ms"
+        );
+        d.link_mut().dongle.bus.latency = Duration::from_millis(8);
+        every_request_gets_its_own_answer(&mut d);
+    }
+    // And the late reply arriving after the drain, before the next request's own.
+    d.link_mut().inject = b"7E803410C1AF8\r\r>".to_vec();
+    let r = d.request(&[0x01, 0x0D]).unwrap();
+    assert_eq!(&r.messages[0].data[..], &[0x41, 0x0D, 0x32]);
+    every_request_gets_its_own_answer(&mut d);
+}

@@ -368,6 +368,9 @@ pub struct MemLink {
     pub quirks: CloneQuirks,
     /// Every command line the host sent (without CR), in order.
     pub lines: Vec<String>,
+    /// Bytes put on the link right after the next command line, before the adapter's
+    /// reply (a stray prompt, a late reply), then cleared.
+    pub inject: Vec<u8>,
 }
 
 impl MemLink {
@@ -381,6 +384,7 @@ impl MemLink {
             eof: false,
             quirks: CloneQuirks::default(),
             lines: Vec::new(),
+            inject: Vec::new(),
         }
     }
 
@@ -454,6 +458,8 @@ impl Write for MemLink {
             let line = String::from_utf8_lossy(&self.line).into_owned();
             self.line.clear();
             self.lines.push(line.clone());
+            let stray = std::mem::take(&mut self.inject);
+            self.pending.extend(stray);
             let echo_added = self.quirks.echo_always && !self.dongle.interp.settings().echo;
             if echo_added {
                 self.pending.extend(line.bytes());
