@@ -333,7 +333,7 @@ impl<T: Transport> Client<T> {
             let answers = self.per_ecu(&req, |msgs| {
                 let mut items = Vec::new();
                 for m in msgs {
-                    for item in pid::current_data(m)? {
+                    for item in pid::current_data_for(m, chunk)? {
                         items.push(item?);
                     }
                 }

@@ -109,6 +109,9 @@ pub struct Init {
 /// `SEARCHING...`, or nothing at all, the empty answer some adapters give when their search
 /// found nothing).
 fn probe_outcome(text: &[u8]) -> Result<(), Option<AdapterError>> {
+    if let Some(e) = crate::reply::status::wrapped_error(text) {
+        return Err(Some(e));
+    }
     let mut data = false;
     for l in lines(text) {
         match classify(l) {

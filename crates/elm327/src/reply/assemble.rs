@@ -251,6 +251,9 @@ pub fn parse_response(reply: &[u8], fmt: &ReplyFormat) -> Result<Response, Reply
         headers: fmt.headers,
         dlc: fmt.dlc,
     };
+    if let Some(e) = super::status::wrapped_error(reply) {
+        return Err(ReplyError::Adapter(e));
+    }
     let pci_visible = family != Family::NonCan && (fmt.headers || !fmt.caf);
     let mut b = Builder {
         resp: Response::default(),

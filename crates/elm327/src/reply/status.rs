@@ -215,9 +215,56 @@ pub fn classify(line: &[u8]) -> Line<'_> {
     Line::Other(line)
 }
 
+/// An error message an adapter cut into several lines (`BUS`, `INIT:`, `...ERROR`, one word
+/// a line, as some non-ELM firmware prints it): the message the lines of `reply` make when
+/// joined with spaces, if they make one (ELM327 data sheet, "Messages"). `None` when a line
+/// is data or the lines are no message together; `SEARCHING...` lines are left out.
+pub fn wrapped_error(reply: &[u8]) -> Option<AdapterError> {
+    let mut joined: heapless::Vec<u8, 64> = heapless::Vec::new();
+    let mut parts = 0;
+    for l in super::lines(reply) {
+        match classify(l) {
+            Line::Searching => continue,
+            Line::Other(t) if !t.iter().all(|b| b.is_ascii_hexdigit() || *b == b' ') => {}
+            _ => return None,
+        }
+        if parts > 0 {
+            joined.push(b' ').ok()?;
+        }
+        joined.extend_from_slice(l).ok()?;
+        parts += 1;
+    }
+    if parts < 2 {
+        return None;
+    }
+    match classify(&joined) {
+        Line::Error(e) => Some(e),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_error_cut_into_lines_is_read_whole() {
+        assert_eq!(
+            wrapped_error(b"BUS\rINIT:\r...ERROR\r"),
+            Some(AdapterError::BusInitError)
+        );
+        assert_eq!(
+            wrapped_error(b"SEARCHING...\rUNABLE TO\rCONNECT\r"),
+            Some(AdapterError::UnableToConnect)
+        );
+        assert_eq!(
+            wrapped_error(b"NO DATA\r"),
+            None,
+            "one line: classify reads it"
+        );
+        assert_eq!(wrapped_error(b"41 0C 1A F8\rDATA\r"), None);
+        assert_eq!(wrapped_error(b"ELM327\rv1.5\r"), None);
+    }
 
     #[test]
     fn every_error_string_is_typed() {

@@ -26,12 +26,29 @@ pub struct PidIter<'a> {
     with_frame: bool,
     offset: usize,
     failed: bool,
+    /// The PIDs asked for (empty: any); the bytes after their answers are padding.
+    requested: &'a [u8],
+    /// PIDs decoded so far.
+    seen: usize,
 }
 
 /// Decode a service 01 response (`41 PID data [PID data]...`).
 pub fn current_data(msg: &[u8]) -> Result<PidIter<'_>, DecodeError> {
     let rest = expect_positive(msg, sid::CURRENT_DATA)?;
     start(rest, false)
+}
+
+/// Decode a service 01 response to a request for `requested`: as [`current_data`], but
+/// the bytes after the answers to the requested PIDs, or from a byte that names no
+/// requested PID on, are padding and end the response (SAE J1979 §6.1: a response holds
+/// only PIDs that were requested; some adapters print a CAN frame's padding bytes too).
+pub fn current_data_for<'a>(
+    msg: &'a [u8],
+    requested: &'a [u8],
+) -> Result<PidIter<'a>, DecodeError> {
+    let mut it = current_data(msg)?;
+    it.requested = requested;
+    Ok(it)
 }
 
 /// Decode a service 02 response (`42 PID FRAME data [PID FRAME data]...`).
@@ -52,6 +69,8 @@ fn start(rest: &[u8], with_frame: bool) -> Result<PidIter<'_>, DecodeError> {
         with_frame,
         offset: 1,
         failed: false,
+        requested: &[],
+        seen: 0,
     })
 }
 
@@ -62,10 +81,18 @@ impl Iterator for PidIter<'_> {
         if self.failed || self.rest.is_empty() {
             return None;
         }
+        if self.seen > 0
+            && !self.requested.is_empty()
+            && (self.seen >= self.requested.len() || !self.requested.contains(&self.rest[0]))
+        {
+            // Padding after the answers.
+            return None;
+        }
         let result = self.step();
         if result.is_err() {
             self.failed = true;
         }
+        self.seen += 1;
         Some(result)
     }
 }
@@ -114,5 +141,41 @@ impl PidIter<'_> {
         self.rest = &self.rest[total..];
         self.offset += total;
         Ok(PidItem { pid, frame, data })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pids(it: PidIter<'_>) -> Result<heapless::Vec<u8, 8>, DecodeError> {
+        let mut out = heapless::Vec::new();
+        for item in it {
+            let _ = out.push(item?.pid);
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn padding_after_the_requested_pids_ends_the_response() {
+        // 01 0C answered with the frame's three padding bytes printed.
+        let msg = [0x41, 0x0C, 0x0B, 0xB1, 0x00, 0x00, 0x00];
+        assert!(
+            pids(current_data(&msg).unwrap()).is_err(),
+            "00 read as PID 00"
+        );
+        assert_eq!(
+            pids(current_data_for(&msg, &[0x0C]).unwrap()).unwrap(),
+            [0x0C]
+        );
+        // Several PIDs, one of them not supported, then padding (0x55 or 0xAA).
+        let msg = [0x41, 0x0D, 0x32, 0x05, 0x7B, 0x55];
+        assert_eq!(
+            pids(current_data_for(&msg, &[0x0C, 0x0D, 0x05]).unwrap()).unwrap(),
+            [0x0D, 0x05]
+        );
+        // A requested PID that is short is still an error.
+        let msg = [0x41, 0x0C, 0x0B];
+        assert!(pids(current_data_for(&msg, &[0x0C]).unwrap()).is_err());
     }
 }

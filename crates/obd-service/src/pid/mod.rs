@@ -7,7 +7,7 @@ pub mod states;
 mod table;
 
 pub use data::{MAX_RAW, PidData, Value, Values};
-pub use iter::{PidItem, PidIter, current_data, freeze_frame_data};
+pub use iter::{PidItem, PidIter, current_data, current_data_for, freeze_frame_data};
 pub use table::PIDS;
 
 use crate::unit::Unit;

@@ -1,0 +1,117 @@
+//! The second part of the transcript corpus (`protocol-tests/transcripts/*.txt`): real
+//! adapters and cars from public reports, each replayed by the fake adapter
+//! (`protocol_tests::transcript::ReplayAdapter`) to the real ELM327 host driver and J1979
+//! client on a virtual clock; what each must decode to is written by hand from its bytes.
+#![allow(missing_docs)]
+
+use elm327::blocking::{DriverError, Elm327};
+use elm327::host::{Config, InitError, Session};
+use elm327::reply::AdapterError;
+use obd_service::{Client, EcuId, PidData};
+use protocol_tests::transcript::{ReplayAdapter, Transcript};
+
+type VClock = obd_wire::clock::VirtualClock;
+type Driver = Elm327<ReplayAdapter, VClock>;
+
+fn driver(name: &str) -> Driver {
+    Elm327::with_clock(
+        ReplayAdapter::new(Transcript::corpus(name)),
+        Config::default(),
+        VClock::default(),
+    )
+}
+
+fn client(name: &str) -> (Client<Driver>, Session) {
+    let mut d = driver(name);
+    let s = d.init().unwrap_or_else(|e| panic!("{name}: {e}")).clone();
+    (Client::new(d), s)
+}
+
+fn value(c: &mut Client<Driver>, pid: u8) -> f32 {
+    let r = c.read_pids(&[pid]).unwrap();
+    match &r.first().unwrap().data {
+        PidData::Values(v) => v[0].value,
+        other => panic!("{other:?}"),
+    }
+}
+
+fn connect_error(name: &str) -> DriverError {
+    driver(name).init().unwrap_err()
+}
+
+#[test]
+fn a_kline_init_that_never_succeeds_names_the_bus_init_error() {
+    for name in [
+        "kwp-bus-init-error-orangepi",
+        "obduart-split-bus-init-freematics",
+    ] {
+        let e = connect_error(name);
+        assert_eq!(
+            e,
+            DriverError::Init(InitError::NoVehicle(Some(AdapterError::BusInitError))),
+            "{name}"
+        );
+        assert!(e.to_string().contains("BUS INIT"), "{name}: {e}");
+    }
+}
+
+#[test]
+fn unable_to_connect_on_a_v2_1_clone_ends_in_a_named_error() {
+    // The adapter's own search says UNABLE TO CONNECT; the protocol-by-protocol fallback
+    // then meets BUS INIT: ...ERROR on the K-line protocols, the more telling of the two.
+    let e = connect_error("unable-to-connect-v21-rfcomm");
+    assert!(
+        matches!(e, DriverError::Init(InitError::NoVehicle(Some(_)))),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn a_multi_frame_vin_behind_an_echo_decodes() {
+    let (mut c, s) = client("can11-echo-vin-kotlin");
+    assert!(s.quirks.echo_despite_e0);
+    assert_eq!(c.vin().unwrap().as_str(), "WF0DABCDEFGH01234");
+}
+
+#[test]
+fn a_kline_mode_09_bitmap_after_its_message_number_decodes() {
+    let (mut c, _) = client("kline-mode09-message-count-audi");
+    let info = c.supported(0x09).unwrap();
+    let s = &info[&EcuId::Unknown];
+    for i in 1..=4 {
+        assert!(s.contains(i), "InfoType {i:02X}: {s:?}");
+    }
+    for i in 5..=0x0C {
+        assert!(!s.contains(i), "InfoType {i:02X} is not announced: {s:?}");
+    }
+}
+
+#[test]
+fn padding_bytes_after_a_pid_are_not_a_second_pid() {
+    let (mut c, _) = client("can11-padding-bytes-elmduino");
+    assert_eq!(value(&mut c, 0x0C), 748.25);
+}
+
+#[test]
+fn two_ecus_of_a_clio_without_headers() {
+    let (mut c, s) = client("can11-two-ecus-clio");
+    assert_eq!(s.ecus, 2);
+    let sets = c.supported_pids().unwrap();
+    let all = &sets[&EcuId::Unknown];
+    assert!(all.contains(0x01) && all.contains(0x0C) && all.contains(0x1C));
+    let r = c.readiness().unwrap();
+    assert!(!r.is_empty());
+    assert!(
+        r.iter()
+            .all(|s| s.value.mil == Some(false) && s.value.dtc_count == Some(0))
+    );
+}
+
+#[test]
+fn an_adapter_that_echoes_despite_e0_reads_the_values() {
+    let (mut c, s) = client("echo-clone-obd-java");
+    assert!(s.quirks.echo_despite_e0);
+    assert_eq!(value(&mut c, 0x07), 0.0);
+    assert_eq!(value(&mut c, 0x1F), 0.0);
+    assert!((value(&mut c, 0x11) - 16.86).abs() < 0.01);
+}
