@@ -8,6 +8,7 @@
 
 pub mod driver;
 pub mod physical;
+mod replies;
 pub mod transport;
 
 pub use driver::{DriverError, Elm327, ProgressSink, Stats, is_idle};
