@@ -355,6 +355,63 @@ pub fn run_case(c: &Case) -> Result<Outcome, String> {
     Ok(score(c, &r))
 }
 
+/// A profile learned on one healthy engine run, analysed at another operating point of the
+/// same engine (same seed: the same wheel): the mechanic who learns at idle, then drives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransferCase {
+    /// The healthy run the profile is learned on.
+    pub learned_on: Case,
+    /// The analysed run (its faults are scored).
+    pub used_on: Case,
+}
+
+/// Runs a [`TransferCase`]: learn on `learned_on`, analyse `used_on`, score the verdict.
+pub fn run_transfer_case(t: &TransferCase) -> Result<Outcome, String> {
+    let profile = learn_case(&t.learned_on)?;
+    let scored = analysed_events(&t.used_on)?;
+    let r = analyze_with_profile(scored, &analyze_config(&t.used_on), Some(&profile))
+        .map_err(|e| e.to_string())?;
+    Ok(score(&t.used_on, &r))
+}
+
+/// The transfer grid: on every model, profiles learned at 800 rpm (load 0.3) and at 2000 rpm
+/// (load 0.5) analysed at 800, 2000, 3000 and 4000 rpm (other than the learning speed),
+/// healthy, cylinder 2 at 10 % and cylinder 3 dead; 1 500 analysed cycles each.
+pub fn transfer_cases() -> Vec<TransferCase> {
+    let at = |m: Model, rpm: f64| {
+        let mut c = Case::new(m, rpm);
+        if rpm < 1000.0 {
+            c.load = 0.3;
+        }
+        c.cycles = 1500;
+        c
+    };
+    let mut out = Vec::new();
+    for m in [
+        Model::Thesis,
+        Model::TorqueBalance,
+        Model::CrankNose,
+        Model::CrankFlywheel,
+    ] {
+        for learn in [800.0, 2000.0] {
+            for used in [800.0, 2000.0, 3000.0, 4000.0] {
+                if used == learn {
+                    continue;
+                }
+                for faults in [vec![], vec![(2, 0.1)], vec![(3, 1.0)]] {
+                    let mut u = at(m, used);
+                    u.faults = faults;
+                    out.push(TransferCase {
+                        learned_on: at(m, learn),
+                        used_on: u,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
 /// How far a healthy engine's chain share may stray from `1/N`: 0.06 on four cylinders, scaled
 /// as a share's statistical spread (`sqrt(4/N)`) for other counts.
 pub fn share_tolerance(cylinders: u8) -> f64 {

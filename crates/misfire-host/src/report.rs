@@ -313,6 +313,13 @@ pub struct ThesisView {
     /// The mean loss an uncorrected tooth-spacing error could explain (ppm), or null when a
     /// profile corrects the wheel.
     pub tooth_error_allowance_ppm: Option<u32>,
+    /// The smallest mean loss the chain may call a weak cylinder, ppm
+    /// ([`misfire::Detector::chain_loss_floor_ppm`]: the classifier's threshold over 16, the
+    /// mean's noise and the profile's own error, the largest of the three).
+    pub weak_cylinder_floor_ppm: u32,
+    /// The run's speed lies outside the range the profile was learned over
+    /// ([`misfire::Profile::covers_speed`]): the chain names no weak cylinder there.
+    pub outside_profile: bool,
 }
 
 /// The result of [`analyze`].
@@ -719,6 +726,8 @@ fn analyze_inner<I: IntoIterator<Item = ToothEvent>>(
                 .collect(),
             mean_loss_ppm: chain.mean_loss_ppm[..n].to_vec(),
             tooth_error_allowance_ppm: chain.allowance_ppm,
+            weak_cylinder_floor_ppm: chain.min_loss_ppm,
+            outside_profile: chain.outside_profile,
         },
         reference,
         events,

@@ -182,6 +182,9 @@ pub struct EventClassifier<const N: usize> {
     baseline_x16: [i32; N],
     /// Running median absolute deviation, ppm * 16.
     spread_x16: u32,
+    /// The profile's spread still has to be carried to the speed of the first stroke
+    /// ([`Self::set_profile`]).
+    spread_at_learned_speed: bool,
     /// Events left in a rough-road suspension.
     rough_hold: u16,
     /// Strokes since the last flagged one (saturating).
@@ -284,6 +287,7 @@ impl<const N: usize> EventClassifier<N> {
             head: 0,
             baseline_x16: [0; N],
             spread_x16: 0,
+            spread_at_learned_speed: false,
             rough_hold: 0,
             since_flag: u8::MAX,
             last_flag_dev: 0,
@@ -323,8 +327,30 @@ impl<const N: usize> EventClassifier<N> {
         // The profile holds a mean absolute deviation; the median of |d| of a Gaussian is
         // 0.845 of it.
         self.spread_x16 = p.metric_spread_ppm.saturating_mul(16) / 32 * 27;
+        self.spread_at_learned_speed = p.speed_mdeg_s > 0;
         self.profile = Some(p);
         self.gate = Gate::Filling;
+    }
+
+    /// Carries the profile's spread from the speed it was learned at to `speed_mdeg_s`, once,
+    /// at the first stroke after [`Self::set_profile`]: the metric is a stroke's work over
+    /// the crank's kinetic energy, so it and its spread from combustion variation scale as
+    /// `1 / w^2` (module docs). The running spread then follows on its own, but only through
+    /// events it judges healthy: started from a spread learned at 2000 rpm, an engine at
+    /// 800 rpm (six times the spread) put nearly every event past the rough-road rule, which
+    /// judged none of them and so never let the spread grow.
+    fn carry_spread_to(&mut self, speed_mdeg_s: u32) {
+        if !core::mem::take(&mut self.spread_at_learned_speed) || speed_mdeg_s == 0 {
+            return;
+        }
+        let Some(learned) = self.profile.as_ref().map(|p| u64::from(p.speed_mdeg_s)) else {
+            return;
+        };
+        let w = u64::from(speed_mdeg_s);
+        // spread * (learned / w)^2, each ratio in Q16 and bounded to 1/16 .. 16.
+        let r = ((learned << 16) / w).clamp(1 << 12, 1 << 20);
+        let scaled = (((u64::from(self.spread_x16) * r) >> 16) * r) >> 16;
+        self.spread_x16 = u32::try_from(scaled).unwrap_or(u32::MAX).max(1);
     }
 
     /// The profile in use.
@@ -409,6 +435,7 @@ impl<const N: usize> EventClassifier<N> {
 
     /// Judges one stroke (the monitor's [`crate::Output::stroke`]).
     pub fn on_stroke(&mut self, s: &StrokeObservation) -> EventVerdict {
+        self.carry_spread_to(s.segment_speed);
         if self.cfg.timer_resolution_ns > 0 {
             let q = quantisation_noise_ppm(
                 self.cfg.timer_resolution_ns,

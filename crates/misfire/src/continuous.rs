@@ -45,6 +45,8 @@ pub struct ContinuousMisfire<const N: usize> {
     states: [u8; SPAN],
     states_len: u8,
     states_head: u8,
+    /// The least mean loss the thesis view accepts, ppm of the metric (0: none).
+    states_floor_ppm: u32,
     active: Option<u8>,
 }
 
@@ -60,13 +62,26 @@ impl<const N: usize> ContinuousMisfire<N> {
             states: [0; SPAN],
             states_len: 0,
             states_head: 0,
+            states_floor_ppm: 0,
             active: None,
         }
     }
 
+    /// The least mean loss (ppm of the metric) the thesis view accepts besides its
+    /// `-threshold / 8`: what a profile's own error may leave on a healthy cylinder
+    /// ([`crate::Profile::correction_error_bound_ppm`], twice that in the metric). The thesis's
+    /// states follow such an offset in every cycle once the cylinders' spreads are smaller
+    /// than it (a profile learned at idle used at 3000 rpm), so without this floor they and
+    /// the offset alone would call a healthy cylinder dead. Kept across [`Self::reset`].
+    pub fn set_states_floor_ppm(&mut self, floor_ppm: u32) {
+        self.states_floor_ppm = floor_ppm;
+    }
+
     /// Forgets everything (after a sync loss: the histories no longer follow each other).
     pub fn reset(&mut self) {
+        let floor = self.states_floor_ppm;
         *self = Self::new(self.cylinders);
+        self.states_floor_ppm = floor;
     }
 
     /// The cylinder (1-based) in continuous misfire, if any.
@@ -126,6 +141,7 @@ impl<const N: usize> ContinuousMisfire<N> {
             && {
                 let sum: i64 = self.dev[ci].iter().map(|&d| i64::from(d)).sum();
                 sum * 8 < -i64::from(threshold_ppm) * SPAN as i64
+                    && sum < -i64::from(self.states_floor_ppm) * SPAN as i64
             };
         // The flags view may take over from the others; they may not take over from it.
         let held_by_flags = self.active.is_some_and(|a| {
@@ -237,5 +253,27 @@ mod tests {
         c.reset();
         assert_eq!(c.active(), None);
         assert_eq!(c.on_event(9, true, 0, 1000), None);
+    }
+
+    #[test]
+    fn the_thesis_run_needs_a_loss_past_the_profile_error() {
+        // Sixteen cycles of states on cylinder 4 with a mean deviation of -130 (past
+        // -threshold / 8): continuous, unless the profile's error could leave 200 on it.
+        let mut c = ContinuousMisfire::<4>::new(4);
+        c.set_states_floor_ppm(200);
+        for _ in 0..SPAN * 2 {
+            c.on_state(4);
+            assert_eq!(c.on_event(4, false, -130, 1000), None);
+        }
+        c.reset();
+        for k in 0..SPAN {
+            c.on_state(4);
+            let got = c.on_event(4, false, -240, 1000);
+            assert_eq!(
+                got,
+                (k + 1 == SPAN).then_some(4),
+                "{k}: floor kept across reset"
+            );
+        }
     }
 }

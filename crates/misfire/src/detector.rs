@@ -188,6 +188,15 @@ impl<const N: usize> Detector<N> {
         if let Some(op) = self.operating_point {
             self.apply_band(op);
         }
+        self.set_states_floor();
+    }
+
+    /// Gives the continuous decision's thesis view the profile's error bound as its floor
+    /// ([`ContinuousMisfire::set_states_floor_ppm`]; the metric is an energy, twice the
+    /// speed's ppm).
+    fn set_states_floor(&mut self) {
+        let floor = self.profile_error_bound_ppm().saturating_mul(2);
+        self.continuous.set_states_floor_ppm(floor);
     }
 
     /// The operating point of the last complete cycle (its mean segment speed and load proxy,
@@ -302,24 +311,49 @@ impl<const N: usize> Detector<N> {
                 continuous: self.continuous.active(),
                 early_warning: self.cusum.alarms(),
             }),
-            chain: self
-                .monitor
-                .chain_evidence(!self.corrected, self.chain_loss_floor_ppm()),
+            chain: {
+                let mut chain = self
+                    .monitor
+                    .chain_evidence(!self.corrected, self.chain_loss_floor_ppm());
+                chain.outside_profile = self.corrected
+                    && self
+                        .classifier
+                        .profile()
+                        .is_some_and(|p| !p.covers_speed(self.monitor.mean_speed_mdeg_s()));
+                if chain.outside_profile {
+                    chain.allowance_ppm = Some(crate::verdict::tooth_error_allowance_ppm(
+                        self.monitor.config(),
+                    ));
+                }
+                chain
+            },
         }
     }
 
-    /// The smallest mean loss the chain may call a weak cylinder, ppm: a sixteenth of the
-    /// classifier's threshold (about a sixteenth of a combustion's work, where the spread of
-    /// the healthy strokes sets the threshold) and at least 3.3 standard errors of the mean
-    /// loss ([`crate::Monitor::mean_loss_bound_ppm`]). The first keeps a profile learned at
-    /// one operating point from naming a cylinder at another: each segment-speed correction is
-    /// the mean of the learning cycles, so it carries their cycle-to-cycle spread over the
-    /// square root of their number, and a profile learned at idle (where the steps between
-    /// windows vary about 65 times as much as at 2500 rpm on the thesis's model) leaves a
-    /// mean loss of a few hundred ppm on some cylinder at 2500 rpm, which cylinder depending
-    /// on the learning log's draw (`docs/misfire-verdict-matrix.md`).
+    /// The smallest mean loss the chain may call a weak cylinder, ppm of the speed: the
+    /// largest of
+    /// - a sixteenth of the classifier's threshold (about a sixteenth of a combustion's work,
+    ///   where the spread of the healthy strokes sets the threshold);
+    /// - 3.3 standard errors of the mean loss ([`crate::Monitor::mean_loss_bound_ppm`]);
+    /// - when a profile corrects the wheel, what its own error may leave on a healthy cylinder
+    ///   ([`Profile::correction_error_bound_ppm`]): a profile learned at idle and used at
+    ///   2500 rpm leaves a mean loss of a few hundred ppm on some cylinder, which one depending
+    ///   on the learning log's draw (`docs/misfire-verdict-matrix.md`).
     pub fn chain_loss_floor_ppm(&self) -> u32 {
-        (self.classifier.threshold_ppm() / 16).max(self.monitor.mean_loss_bound_ppm())
+        (self.classifier.threshold_ppm() / 16)
+            .max(self.monitor.mean_loss_bound_ppm())
+            .max(self.profile_error_bound_ppm())
+    }
+
+    /// What the profile's own error may leave on a healthy cylinder, ppm of the speed
+    /// ([`Profile::correction_error_bound_ppm`]); 0 while no profile corrects the wheel.
+    pub fn profile_error_bound_ppm(&self) -> u32 {
+        if !self.corrected {
+            return 0;
+        }
+        self.classifier
+            .profile()
+            .map_or(0, Profile::correction_error_bound_ppm)
     }
 
     /// The one verdict now ([`crate::verdict`]).
@@ -425,6 +459,7 @@ impl<const N: usize> Detector<N> {
                 self.install(p);
                 // A spread-only learner keeps the identity corrections: still uncorrected.
                 self.corrected = was || self.learns_corrections;
+                self.set_states_floor();
                 out.learned = Some(p);
             }
             if let Some(op) = op {

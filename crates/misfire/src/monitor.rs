@@ -226,6 +226,15 @@ impl<const N: usize> Monitor<N> {
         out
     }
 
+    /// The mean speed of the chain's cycles, mdeg/s; 0 before any cycle.
+    pub fn mean_speed_mdeg_s(&self) -> u32 {
+        let cycles = u64::from(self.markov.cycles());
+        if cycles == 0 {
+            return 0;
+        }
+        u32::try_from(self.speed_sum / cycles).unwrap_or(u32::MAX)
+    }
+
     /// Three point three standard errors of a cylinder's mean loss (ppm, the largest over the
     /// cylinders): the loss's spread from [`crate::loss_scale`] (a median absolute deviation,
     /// times 1.4826 for one sigma) over the square root of the cycles, in ppm of the mean
@@ -261,6 +270,7 @@ impl<const N: usize> Monitor<N> {
             cycles: self.markov.cycles(),
             mean_loss_ppm: self.mean_loss_ppm(),
             min_loss_ppm,
+            outside_profile: false,
             allowance_ppm: uncorrected
                 .then(|| crate::verdict::tooth_error_allowance_ppm(&self.cfg)),
         }

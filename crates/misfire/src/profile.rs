@@ -264,6 +264,10 @@ pub struct Profile<const N: usize> {
     pub speed_mdeg_s: u32,
     /// Cycles the corrections were averaged over.
     pub cycles: u32,
+    /// One standard error of the segment-speed corrections, ppm of the speed (the largest
+    /// over the cylinders; [`ProfileLearner`] estimates it by batch means); 0 when unknown
+    /// (a profile from a file that predates it, or fewer than [`MIN_ERROR_BATCHES`] batches).
+    pub correction_error_ppm: u32,
     /// Per speed and load band corrections ([`Bands`]), when the learning stretch filled at
     /// least two bands; `segment_q24` is then the global set, used until the first cycle's
     /// operating point is known.
@@ -280,8 +284,64 @@ impl<const N: usize> Profile<N> {
             metric_spread_ppm,
             speed_mdeg_s: 0,
             cycles: 0,
+            correction_error_ppm: 0,
             bands: None,
         }
+    }
+
+    /// Whether the profile was learned near `speed_mdeg_s`: within one speed band of a learned
+    /// band when it has [`Bands`], else within a quarter of its learning speed or one default
+    /// band ([`DEFAULT_SPEED_STEP_MDEG_S`], 500 rpm), whichever is wider; always for a profile
+    /// with no learning speed (the identity). Outside that range the corrections are an
+    /// extrapolation: the per-window pattern a torsionally flexible crank leaves on the
+    /// signal changes with speed (by up to 540 ppm between 800 and 2500 rpm on the torsional
+    /// model with the wheel on the crank nose), so a mean loss there is no evidence of a weak
+    /// cylinder.
+    pub fn covers_speed(&self, speed_mdeg_s: u32) -> bool {
+        if let Some(b) = &self.bands {
+            let op = OperatingPoint {
+                speed_mdeg_s,
+                load_log_q8: 0,
+            };
+            let (i, _) = b.cell_of(op);
+            return (i.saturating_sub(1)..=(i + 1).min(SPEED_BANDS - 1))
+                .any(|k| b.cycles[k].iter().any(|&c| c >= MIN_BAND_CYCLES));
+        }
+        if self.speed_mdeg_s == 0 {
+            return true;
+        }
+        let reach = (self.speed_mdeg_s / 4).max(DEFAULT_SPEED_STEP_MDEG_S);
+        speed_mdeg_s.abs_diff(self.speed_mdeg_s) <= reach
+    }
+
+    /// What a healthy cylinder may still show after this profile's corrections, ppm of the
+    /// speed: 3.3 standard errors of the difference of two corrected windows (`3.3 sqrt 2`
+    /// times [`Self::correction_error_ppm`]; a loss compares a window with the one before
+    /// it). Each correction is the mean of the learning cycles, so it is known only to their
+    /// cycle-to-cycle spread over the square root of their number, and that error is fixed by
+    /// the learning log: averaging more analysed cycles does not remove it. Where the steps
+    /// between windows vary much less than where the profile was learned (a profile learned
+    /// at idle and used at 2500 rpm, where they vary about 65 times less on the thesis's
+    /// model) it is many of their spreads, and it lands on whichever cylinder the learning
+    /// log's draw gave (`docs/misfire-verdict-matrix.md`, "Learned at one speed").
+    ///
+    /// Without a batch estimate (a file that predates it) the error is taken from the
+    /// metric's spread as if the learning cycles were independent: one sigma of a window's
+    /// step is the metric's mean absolute deviation times 1.2533, halved (the metric is an
+    /// energy, twice the relative speed change), over `sqrt(cycles)`. 0 for a profile
+    /// averaged over no cycles.
+    pub fn correction_error_bound_ppm(&self) -> u32 {
+        if self.cycles == 0 {
+            return 0;
+        }
+        if self.correction_error_ppm > 0 {
+            // 3.3 * sqrt 2 = 4.667
+            return u32::try_from(u64::from(self.correction_error_ppm) * 4667 / 1000)
+                .unwrap_or(u32::MAX);
+        }
+        // 3.3 * sqrt 2 * 1.2533 / 2 = 2.925
+        let root = crate::classify::isqrt(u64::from(self.cycles)).max(1);
+        u32::try_from(u64::from(self.metric_spread_ppm) * 2925 / (1000 * root)).unwrap_or(u32::MAX)
     }
 
     /// The segment-speed corrections for a cycle at `op`: the bands' (interpolated) when the
@@ -360,7 +420,39 @@ pub struct ProfileLearner<const N: usize> {
     /// Histogram of the absolute metric deviations (log scale, [`SPREAD_BINS`] bins).
     spread_hist: [u16; SPREAD_BINS],
     spread_n: u32,
+    /// The batch-means estimate of the corrections' error: the current batch's sums of each
+    /// cylinder's ratio (Q24) and its length, then the batches' count, and each cylinder's
+    /// sum and sum of squares of the batch means less one (Q24).
+    batch_acc: [u64; N],
+    batch_len: u32,
+    batches: u32,
+    batch_sum: [i64; N],
+    batch_sq: [u128; N],
     profile: Option<Profile<N>>,
+}
+
+/// Cycles in one batch of the corrections' error estimate (batch means: the cycles of a
+/// healthy engine are not independent, its speed wanders over several of them under the idle
+/// governor, so the spread of single cycles over `sqrt(cycles)` would understate the error of
+/// their mean; the means of batches this long are nearly independent).
+pub const ERROR_BATCH: u32 = 16;
+/// Batches needed before the corrections' error is estimated (fewer leave it unknown, 0).
+pub const MIN_ERROR_BATCHES: u32 = 8;
+
+/// One standard error of the mean of `batches` batch means, from their sum and sum of squares
+/// (Q24), in ppm; 0 with fewer than [`MIN_ERROR_BATCHES`] batches.
+fn batch_error_ppm(batches: u32, sum: i64, sq: u128) -> u32 {
+    if batches < MIN_ERROR_BATCHES {
+        return 0;
+    }
+    let b = i128::from(batches);
+    // Sample variance of the batch means, over b for the variance of their mean:
+    // (b sq - sum^2) / (b^2 (b - 1)).
+    let num = i128::try_from(sq).unwrap_or(i128::MAX).saturating_mul(b)
+        - i128::from(sum) * i128::from(sum);
+    let var = (num.max(0) / (b * b * (b - 1))).min(i128::from(u64::MAX)) as u64;
+    let se_q24 = crate::classify::isqrt(var);
+    u32::try_from((u128::from(se_q24) * 1_000_000) >> 24).unwrap_or(u32::MAX)
 }
 
 /// Bins of the spread histogram: four per octave from 1 ppm to 2^24 ppm.
@@ -403,6 +495,11 @@ impl<const N: usize> ProfileLearner<N> {
             last: None,
             spread_hist: [0; SPREAD_BINS],
             spread_n: 0,
+            batch_acc: [0; N],
+            batch_len: 0,
+            batches: 0,
+            batch_sum: [0; N],
+            batch_sq: [0; N],
             profile: None,
         }
     }
@@ -459,6 +556,18 @@ impl<const N: usize> ProfileLearner<N> {
         for c in 0..n {
             self.seg_acc[c] += seg[c];
             self.peak_acc[c] += peak[c];
+            self.batch_acc[c] += seg[c];
+        }
+        self.batch_len += 1;
+        if self.batch_len == ERROR_BATCH {
+            for c in 0..n {
+                let m = (self.batch_acc[c] / u64::from(ERROR_BATCH)) as i64 - i64::from(Q24_ONE);
+                self.batch_sum[c] += m;
+                self.batch_sq[c] += (i128::from(m) * i128::from(m)) as u128;
+                self.batch_acc[c] = 0;
+            }
+            self.batch_len = 0;
+            self.batches += 1;
         }
         // The bands are learned from the trend-free steps (module docs of
         // `crate::residual::trend_free`): position k's step is `(w_prev - w_k) / mean`, less the
@@ -507,6 +616,10 @@ impl<const N: usize> ProfileLearner<N> {
         }
         p.speed_mdeg_s = u32::try_from(self.speed_acc / k).unwrap_or(u32::MAX);
         p.cycles = self.seen;
+        p.correction_error_ppm = (0..n)
+            .map(|c| batch_error_ppm(self.batches, self.batch_sum[c], self.batch_sq[c]))
+            .max()
+            .unwrap_or(0);
         if let Some(mut g) = self.grid
             && g.learned_cells() >= 2
         {
@@ -533,6 +646,21 @@ impl<const N: usize> ProfileLearner<N> {
                 }
             }
             g.borrow(&p.segment_q24);
+            // Each band is the mean of its own cycles only: its error is about the global
+            // one scaled by the square root of the cycles' ratio, at the least-learned band.
+            let least = g
+                .cycles
+                .iter()
+                .flatten()
+                .copied()
+                .filter(|&c| c >= MIN_BAND_CYCLES)
+                .min()
+                .unwrap_or(self.seen)
+                .max(1);
+            let scale_q8 = crate::classify::isqrt((u64::from(self.seen) << 16) / u64::from(least));
+            p.correction_error_ppm =
+                u32::try_from((u64::from(p.correction_error_ppm) * scale_q8) >> 8)
+                    .unwrap_or(u32::MAX);
             p.bands = Some(g);
         }
         self.profile = Some(p);
@@ -578,205 +706,4 @@ impl<const N: usize> ProfileLearner<N> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn cycle(seg: [u32; 4], peaks: [u32; 4]) -> CycleObservation<4> {
-        CycleObservation {
-            index: 0,
-            peaks,
-            segment_speeds: seg,
-            tdc_time_ns: [0; 4],
-            residual: [0; 4],
-            state: None,
-        }
-    }
-
-    fn banded_learner(speeds_rpm: &[u32], cycles_each: u32) -> Option<Profile<4>> {
-        // Cylinder 2's window reads 1 % fast below 2500 rpm and 1 % slow above it.
-        let total = speeds_rpm.len() as u32 * cycles_each;
-        let mut l = ProfileLearner::<4>::new(4, total);
-        let mut got = None;
-        let mut index = 0;
-        for &rpm in speeds_rpm {
-            // A gap between the stretches: their first cycles have no predecessor.
-            index += 1;
-            for k in 0..cycles_each {
-                let base = rpm * 6000 + 10 * k;
-                let c2 = if rpm < 2500 {
-                    base + base / 100
-                } else {
-                    base - base / 100
-                };
-                let seg = [base, c2, base, base];
-                let op = OperatingPoint {
-                    speed_mdeg_s: base,
-                    load_log_q8: 9000,
-                };
-                let mut cyc = cycle(seg, seg);
-                cyc.index = index;
-                index += 1;
-                got = l.add_cycle_at(&cyc, op).or(got);
-            }
-        }
-        got
-    }
-
-    #[test]
-    fn log2_q8_is_monotone_and_close() {
-        assert_eq!(log2_q8(0), 0);
-        assert_eq!(log2_q8(1), 0);
-        assert_eq!(log2_q8(2), 256);
-        assert_eq!(log2_q8(3), 256 + 128);
-        assert_eq!(log2_q8(1 << 40), 40 * 256);
-        let mut last = 0;
-        for x in (1..100_000u64).step_by(7) {
-            let l = log2_q8(x);
-            assert!(l >= last);
-            last = l;
-            let exact = (x as f64).log2() * 256.0;
-            assert!((f64::from(l) - exact).abs() < 0.09 * 256.0, "{x}");
-        }
-    }
-
-    #[test]
-    fn a_log_at_one_speed_gives_one_band_and_a_swing_gives_bands() {
-        let one = banded_learner(&[1500], 200).unwrap();
-        assert!(one.bands.is_none(), "one band: today's single set");
-        let p = banded_learner(&[1500, 4000], 100).unwrap();
-        let b = p.bands.expect("two bands learned");
-        assert_eq!(b.learned_cells(), 2);
-        let at = |rpm: u32| {
-            p.segment_correction_at(OperatingPoint {
-                speed_mdeg_s: rpm * 6000,
-                load_log_q8: 9000,
-            })
-        };
-        // Each band removes its own bias (centred: a 1 % fast window among four is 0.75 %
-        // above the mean); the global set would be off by 0.75 % either way.
-        let lo = at(1500)[1];
-        let hi = at(4000)[1];
-        assert!(
-            (i64::from(lo) - i64::from(Q24_ONE - Q24_ONE / 400 * 3)).abs() < 4000,
-            "{lo}"
-        );
-        assert!(
-            (i64::from(hi) - i64::from(Q24_ONE + Q24_ONE / 400 * 3)).abs() < 4000,
-            "{hi}"
-        );
-        // Between the learned bands the borrowed ones give a step at the midpoint of the two,
-        // and the interpolation softens it; beyond them the outer band holds.
-        assert_eq!(at(7000)[1], hi);
-        assert_eq!(at(200)[1], lo);
-        let mid = at(2900)[1];
-        assert!(mid > lo && mid < hi, "{lo} {mid} {hi}");
-    }
-
-    #[test]
-    fn bands_select_interpolate_and_borrow() {
-        let mut b = Bands::<2>::centred_on(5000);
-        assert_eq!(b.load_base_q8, 5000 - 2 * DEFAULT_LOAD_STEP_Q8);
-        let op = |rpm: u32, load: u16| OperatingPoint {
-            speed_mdeg_s: rpm * 6000,
-            load_log_q8: load,
-        };
-        // Speed band i spans [500 i, 500 (i + 1)) rpm; load band j is centred on base + j step.
-        assert_eq!(b.cell_of(op(1600, 5000)), (3, 2));
-        assert_eq!(b.cell_of(op(1740, 5000 + 64)), (3, 3));
-        assert_eq!(b.cell_of(op(20_000, 0)), (SPEED_BANDS - 1, 0));
-        b.cycles[3][2] = MIN_BAND_CYCLES;
-        b.segment_q24[3][2] = [Q24_ONE + 1000, Q24_ONE];
-        b.cycles[5][2] = MIN_BAND_CYCLES + 10;
-        b.segment_q24[5][2] = [Q24_ONE + 3000, Q24_ONE];
-        b.cycles[4][2] = MIN_BAND_CYCLES - 1;
-        b.segment_q24[4][2] = [Q24_ONE + 99_999, Q24_ONE];
-        b.borrow(&[Q24_ONE; 2]);
-        // The thin band borrows from the nearest learned one (a tie: the one with more cycles).
-        assert_eq!(b.cycles[4][2], 0);
-        assert_eq!(b.segment_q24[4][2][0], Q24_ONE + 3000);
-        assert_eq!(b.segment_q24[0][0][0], Q24_ONE + 1000);
-        assert_eq!(b.segment_q24[15][4][0], Q24_ONE + 3000);
-        assert_eq!(b.learned_cells(), 2);
-        // At a centre the cell's own factors; between two centres the linear blend.
-        assert_eq!(b.correction_at(op(1750, 5000), 2)[0], Q24_ONE + 1000);
-        let q = b.correction_at(op(2000, 5000), 2)[0];
-        assert_eq!(q, Q24_ONE + 2000);
-        assert!(b.is_plausible(2));
-        // No learned cell at all: the global set everywhere.
-        let mut e = Bands::<2>::centred_on(0);
-        e.borrow(&[Q24_ONE + 7, Q24_ONE - 7]);
-        assert_eq!(
-            e.correction_at(op(3000, 100), 2),
-            [Q24_ONE + 7, Q24_ONE - 7]
-        );
-    }
-
-    #[test]
-    fn the_load_proxy_is_the_mean_energy_swing() {
-        let mut l = LoadProxy::default();
-        l.on_stroke(0, 110, 90, 100);
-        l.on_stroke(1, 130, 70, 100);
-        assert_eq!(l.load_log_q8(), log2_q8(4000));
-        l.on_stroke(0, 101, 99, 100);
-        assert_eq!(l.load_log_q8(), log2_q8(200));
-    }
-
-    #[test]
-    fn a_fixed_window_bias_is_learned_and_removed() {
-        let mut l = ProfileLearner::<4>::new(4, 10);
-        let mut got = None;
-        for k in 0..10u32 {
-            // cylinder 2's window is 1 % long (it reads 1 % fast), cylinder 4's 1 % short.
-            let base = 4_800_000 + 1000 * k;
-            let seg = [base, base + base / 100, base, base - base / 100];
-            got = l.add_cycle(&cycle(seg, seg));
-        }
-        let p = got.expect("learned after 10 cycles");
-        let base = 5_000_000;
-        let seg = [base, base + base / 100, base, base - base / 100];
-        let corrected: [u32; 4] =
-            core::array::from_fn(|c| Profile::<4>::apply_q24(seg[c], p.segment_q24[c]));
-        for c in 0..4 {
-            assert!(
-                (corrected[c] as i64 - base as i64).abs() < 200,
-                "{corrected:?}"
-            );
-        }
-        assert!(p.is_plausible());
-        assert_eq!(p.cycles, 10);
-        // The spread needs cycles * cylinders deviations; it is read from the lower quartile
-        // (2.505 q25, the mean absolute deviation of a normal law with that quartile), so a
-        // quarter of outliers does not move it.
-        for k in 0..39u32 {
-            let d = if k % 4 == 0 { 50_000 } else { 100 };
-            assert!(l.add_metric_deviation(d).is_none());
-        }
-        let spread = l.add_metric_deviation(100).unwrap().metric_spread_ppm;
-        assert!((230..=270).contains(&spread), "{spread}");
-    }
-
-    #[test]
-    fn spread_bins_cover_every_value_in_order() {
-        let mut last = 0;
-        for x in [0u32, 1, 3, 4, 5, 7, 8, 100, 1000, 65_535, 1 << 20, u32::MAX] {
-            let b = spread_bin(x);
-            assert!(b >= last && b < SPREAD_BINS, "{x} -> {b}");
-            last = b;
-        }
-        for x in [10u32, 100, 1000, 12_345] {
-            let mid = spread_bin_mid(spread_bin(x));
-            assert!(mid * 10 >= x * 8 && mid * 10 <= x * 12, "{x}: {mid}");
-        }
-    }
-
-    #[test]
-    fn zero_speeds_are_skipped_and_implausible_profiles_detected() {
-        let mut l = ProfileLearner::<4>::new(4, 1);
-        assert!(l.add_cycle(&cycle([0, 1, 1, 1], [1, 1, 1, 1])).is_none());
-        assert!(l.corrections().is_none());
-        let p = l.add_cycle(&cycle([1, 1, 1, 10], [1, 1, 1, 1])).unwrap();
-        assert!(!p.is_plausible());
-        assert!(Profile::<4>::identity(4, 0).is_plausible());
-        assert!(!Profile::<4>::identity(0, 0).is_plausible());
-    }
-}
+mod tests;

@@ -130,6 +130,17 @@ pub fn verdict(v: &MisfireView) -> Vec<String> {
     }
 }
 
+/// Whether cylinder `i + 1`'s bar is drawn as named: by the one verdict when the view carries
+/// it (the chain's share alone may lean towards a healthy cylinder, for instance on a profile
+/// learned at another speed, and the verdict then names none), else, for older recordings, by
+/// the thesis's threshold on the limiting probability `p`.
+fn named(v: &MisfireView, i: usize, p: Option<f64>) -> bool {
+    match &v.verdict {
+        Some(d) => d.suspects.iter().any(|&c| usize::from(c) == i + 1),
+        None => p.is_some_and(|p| p > v.threshold),
+    }
+}
+
 fn bar(p: f64, width: usize) -> String {
     let n = ((p.clamp(0.0, 1.0)) * width as f64).round() as usize;
     format!("{}{}", "#".repeat(n), ".".repeat(width - n))
@@ -246,7 +257,7 @@ impl MisfireScreen {
         let rows: Vec<Row> = (0..n)
             .map(|i| {
                 let p = v.limiting_probability.get(i).copied();
-                let colour = if p.is_some_and(|p| p > v.threshold) {
+                let colour = if named(v, i, p) {
                     Color::Red
                 } else {
                     Color::Green

@@ -15,6 +15,10 @@
 //!  "bands":{"speed_step_rpm":500.0,"load_base_q8":11000,"load_step_q8":128,
 //!           "cells":[{"speed_band":3,"load_band":2,"cycles":131,"segment_q24":[...]},...]}
 //! ```
+//! A profile learned over enough cycles also stores one standard error of its corrections
+//! (`"correction_error_ppm"`, [`misfire::Profile::correction_error_ppm`]); files without it
+//! are still read.
+//!
 //! Speed band `i` is centred on `(i + 1/2) * speed_step_rpm`, load band `j` on
 //! `load_base_q8 + j * load_step_q8` (log2 of the load proxy in Q8,
 //! [`misfire::profile::OperatingPoint`]). Only learned cells are stored; the others borrow from
@@ -61,9 +65,19 @@ pub struct ProfileFile {
     pub speed_rpm: f64,
     /// Cycles learned over.
     pub cycles: u32,
+    /// One standard error of the corrections, ppm of the speed
+    /// ([`Profile::correction_error_ppm`]); absent (0) in files written before it, whose
+    /// error is then estimated from the metric's spread.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub correction_error_ppm: u32,
     /// Per speed and load band corrections (version 3, when learned).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bands: Option<BandsFile>,
+}
+
+/// Whether an optional count is absent (serde's `skip_serializing_if`).
+fn is_zero(x: &u32) -> bool {
+    *x == 0
 }
 
 /// The stored [`Bands`]: the grid's steps and its learned cells.
@@ -142,6 +156,7 @@ impl ProfileFile {
             metric_spread_ppm: p.metric_spread_ppm,
             speed_rpm: f64::from(p.speed_mdeg_s) / 6000.0,
             cycles: p.cycles,
+            correction_error_ppm: p.correction_error_ppm,
             bands: p.bands.as_ref().and_then(|b| {
                 let mut cells = Vec::new();
                 for i in 0..SPEED_BANDS {
@@ -245,6 +260,7 @@ impl ProfileFile {
         }
         p.speed_mdeg_s = (self.speed_rpm * 6000.0).clamp(0.0, f64::from(u32::MAX)) as u32;
         p.cycles = self.cycles;
+        p.correction_error_ppm = self.correction_error_ppm;
         p.bands = self.bands.as_ref().map(|bf| {
             let mut b = Bands::<N>::centred_on(0);
             b.speed_step_mdeg_s = (bf.speed_step_rpm * 6000.0)
@@ -396,6 +412,26 @@ mod tests {
             ProfileFile::parse(f.to_json().as_bytes()).is_err(),
             "bands need format 3"
         );
+    }
+
+    #[test]
+    fn the_corrections_error_is_kept_and_optional() {
+        let mut p = Profile::<4>::identity(4, 6000);
+        p.cycles = 800;
+        p.correction_error_ppm = 146;
+        let f = ProfileFile::new(&p, &[1, 3, 4, 2], "36-1", 90.0);
+        let json = f.to_json();
+        assert!(json.contains("\"correction_error_ppm\": 146"), "{json}");
+        let back = ProfileFile::parse(json.as_bytes()).unwrap();
+        assert_eq!(back.to_profile::<4>().correction_error_ppm, 146);
+        // A file written before it: 0, and the bound falls back to the metric's spread.
+        let old = sample();
+        assert!(!old.to_json().contains("correction_error_ppm"));
+        let q = ProfileFile::parse(old.to_json().as_bytes())
+            .unwrap()
+            .to_profile::<4>();
+        assert_eq!(q.correction_error_ppm, 0);
+        assert_eq!(q.correction_error_bound_ppm(), 6000 * 2925 / (1000 * 14));
     }
 
     #[test]

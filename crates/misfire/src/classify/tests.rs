@@ -269,3 +269,28 @@ fn a_gap_in_the_strokes_refills_before_judging() {
     }
     assert!(!c.on_stroke(&stroke(30, 4, 4_800_000)).suspended);
 }
+
+#[test]
+fn a_profile_spread_is_carried_to_the_speed_of_the_first_stroke() {
+    // Learned at 2000 rpm (12 000 000 mdeg/s) with a spread of 1000 ppm: at 800 rpm the
+    // metric's spread is (2000 / 800)^2 = 6.25 times as large, so is the threshold.
+    let mut p = crate::profile::Profile::<4>::identity(4, 1000);
+    p.speed_mdeg_s = 12_000_000;
+    let mut at_learned = EventClassifier::<4>::new(4, ClassifierConfig::default());
+    at_learned.set_profile(p);
+    at_learned.on_stroke(&stroke(0, 4, 12_000_000));
+    let mut slower = EventClassifier::<4>::new(4, ClassifierConfig::default());
+    slower.set_profile(p);
+    slower.on_stroke(&stroke(0, 4, 4_800_000));
+    let (t0, t1) = (at_learned.threshold_ppm(), slower.threshold_ppm());
+    assert!(t1 * 100 >= t0 * 600 && t1 * 100 <= t0 * 650, "{t0} -> {t1}");
+    // Once only: the running spread follows from there.
+    let before = slower.threshold_ppm();
+    slower.on_stroke(&stroke(1, 4, 2_400_000));
+    assert!(slower.threshold_ppm() <= before, "not scaled again");
+    // A profile with no learning speed (learned in place) keeps its spread.
+    let mut q = EventClassifier::<4>::new(4, ClassifierConfig::default());
+    q.set_profile(crate::profile::Profile::<4>::identity(4, 1000));
+    q.on_stroke(&stroke(0, 4, 4_800_000));
+    assert_eq!(q.threshold_ppm(), at_learned.threshold_ppm());
+}
