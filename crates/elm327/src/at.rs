@@ -129,6 +129,22 @@ pub enum AtCommand {
     BaudRateDivisor(u8),
     /// `BRT hh`: the `BRD` handshake's timeout, hh × 5 ms (default 0F, 75 ms).
     BaudRateTimeout(u8),
+    /// `DM1`: monitor for SAE J1939 DM1 broadcasts (PGN 65226), following their multi-packet
+    /// transport (ELM327 data sheet, "DM1 [monitor for DM1s]"; protocol A only).
+    MonitorDm1,
+    /// `MP hhhh [n]` / `MP hhhhhh [n]`: monitor for one J1939 PGN, stopping after `count`
+    /// whole messages if given (ELM327 data sheet, "MP hhhh" and "Using J1939": four digits
+    /// assume a 00 first byte, the count is one hex digit).
+    MonitorPgn {
+        /// The PGN (18 bits: the data page bits and PDU format / specific).
+        pgn: u32,
+        /// Messages to get before the prompt, `None` = until stopped.
+        count: Option<u8>,
+    },
+    /// `JE` (true) / `JS` (false): J1939 ELM data format, in which a three-byte PGN request
+    /// is typed most significant byte first and sent reversed, or SAE format, sent as typed
+    /// (ELM327 data sheet, "JE" / "JS" and "Using J1939").
+    J1939ElmFormat(bool),
 }
 
 /// Why a command line is not an AT command obdkit knows.
@@ -311,6 +327,30 @@ fn protocol_cmds(i: &[u8]) -> Res<'_, AtCommand> {
     .parse(i)
 }
 
+/// `MP` with 4 or 6 PGN digits and an optional one-digit message count (the count
+/// makes 5 or 7 digits in the compact, spaceless form).
+fn monitor_pgn(i: &[u8]) -> Res<'_, AtCommand> {
+    map_opt(preceded(t("MP"), hex_digits(4, 7)), |(digits, v)| {
+        let (pgn, count) = match digits {
+            4 | 6 => (v, None),
+            5 | 7 => (v >> 4, Some((v & 0xF) as u8)),
+            _ => return None,
+        };
+        (pgn <= 0x3_FFFF && count != Some(0)).then_some(AtCommand::MonitorPgn { pgn, count })
+    })
+    .parse(i)
+}
+
+fn j1939_cmds(i: &[u8]) -> Res<'_, AtCommand> {
+    alt((
+        value(AtCommand::MonitorDm1, t("DM1")),
+        monitor_pgn,
+        value(AtCommand::J1939ElmFormat(true), t("JE")),
+        value(AtCommand::J1939ElmFormat(false), t("JS")),
+    ))
+    .parse(i)
+}
+
 fn plain(i: &[u8]) -> Res<'_, AtCommand> {
     alt((
         value(AtCommand::WarmStart, t("WS")),
@@ -329,7 +369,7 @@ fn plain(i: &[u8]) -> Res<'_, AtCommand> {
 }
 
 fn command(i: &[u8]) -> Res<'_, AtCommand> {
-    all_consuming(alt((protocol_cmds, settings, plain))).parse(i)
+    all_consuming(alt((j1939_cmds, protocol_cmds, settings, plain))).parse(i)
 }
 
 /// The command line with spaces removed and letters upper-cased, as the ELM327 reads it.
@@ -428,6 +468,20 @@ impl AtCommand {
             C::LowPower => s.write_str("LP"),
             C::BaudRateDivisor(v) => write!(s, "BRD{v:02X}"),
             C::BaudRateTimeout(v) => write!(s, "BRT{v:02X}"),
+            C::MonitorDm1 => s.write_str("DM1"),
+            C::MonitorPgn { pgn, count } => {
+                if pgn >> 16 == 0 {
+                    write!(s, "MP{pgn:04X}")?;
+                } else {
+                    write!(s, "MP{pgn:06X}")?;
+                }
+                match count {
+                    Some(n) => write!(s, "{n:X}"),
+                    None => Ok(()),
+                }
+            }
+            C::J1939ElmFormat(true) => s.write_str("JE"),
+            C::J1939ElmFormat(false) => s.write_str("JS"),
         }
     }
 }
@@ -518,6 +572,52 @@ mod tests {
         assert_eq!(AtCommand::parse(b"ATAT3"), Err(AtError::Unknown));
         assert_eq!(AtCommand::parse(b"ATFCSM3"), Err(AtError::Unknown));
         assert_eq!(AtCommand::parse(&[b'A'; 40]), Err(AtError::TooLong));
+    }
+
+    #[test]
+    fn j1939_commands() {
+        assert_eq!(AtCommand::parse(b"AT DM1"), Ok(AtCommand::MonitorDm1));
+        assert_eq!(
+            AtCommand::parse(b"AT MP FECA"),
+            Ok(AtCommand::MonitorPgn {
+                pgn: 0xFECA,
+                count: None
+            })
+        );
+        assert_eq!(
+            AtCommand::parse(b"AT MP 00FECA 2"),
+            Ok(AtCommand::MonitorPgn {
+                pgn: 0xFECA,
+                count: Some(2)
+            })
+        );
+        assert_eq!(
+            AtCommand::parse(b"ATMPF0041"),
+            Ok(AtCommand::MonitorPgn {
+                pgn: 0xF004,
+                count: Some(1)
+            })
+        );
+        assert_eq!(
+            AtCommand::parse(b"ATJS"),
+            Ok(AtCommand::J1939ElmFormat(false))
+        );
+        assert!(AtCommand::parse(b"ATMPFEC").is_err());
+        assert!(AtCommand::parse(b"ATMP0FECA0").is_err());
+        for c in [
+            AtCommand::MonitorDm1,
+            AtCommand::MonitorPgn {
+                pgn: 0x1FECA,
+                count: Some(0xF),
+            },
+            AtCommand::MonitorPgn {
+                pgn: 0xFEEE,
+                count: None,
+            },
+            AtCommand::J1939ElmFormat(true),
+        ] {
+            assert_eq!(AtCommand::parse(c.encode().as_bytes()), Ok(c));
+        }
     }
 
     #[test]

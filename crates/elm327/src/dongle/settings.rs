@@ -59,6 +59,9 @@ pub struct Settings {
     pub fc_data: Vec<u8, 5>,
     /// `FC SM`: flow control mode 0 (automatic), 1 (user header and data), 2 (user data).
     pub fc_mode: u8,
+    /// `JE` / `JS`: J1939 ELM data format, a typed three-byte PGN request sent reversed
+    /// (default on).
+    pub j1939_elm_format: bool,
 }
 
 impl Default for Settings {
@@ -85,6 +88,7 @@ impl Default for Settings {
             fc_header: None,
             fc_data: Vec::new(),
             fc_mode: 0,
+            j1939_elm_format: true,
         }
     }
 }

@@ -5,7 +5,12 @@
 use super::*;
 
 impl Interpreter {
-    pub(super) fn at_command<E: ObdBus + TapSource>(&mut self, cmd: AtCommand, env: &mut E) {
+    pub(super) fn at_command<E: ObdBus + TapSource>(
+        &mut self,
+        cmd: AtCommand,
+        now: Instant,
+        env: &mut E,
+    ) {
         use AtCommand as C;
         let s = &mut self.settings;
         match cmd {
@@ -106,6 +111,25 @@ impl Interpreter {
                 self.mode = Mode::Monitor;
                 return;
             }
+            C::MonitorDm1 | C::MonitorPgn { .. } => {
+                if self.active.or(s.protocol) != Some(Protocol::J1939) {
+                    // Data sheet: only with a protocol set for J1939 formatting.
+                    return self.error(AdapterError::Unknown);
+                }
+                let (pgn, count) = match cmd {
+                    C::MonitorPgn { pgn, count } => (obd_j1939::Pgn::new(pgn), count),
+                    _ => (Some(obd_j1939::Pgn::DM1), None),
+                };
+                let Some(pgn) = pgn else {
+                    return self.error(AdapterError::Unknown);
+                };
+                if let Err(f) = env.start_init(Protocol::J1939, now) {
+                    return self.error(fault_error(f));
+                }
+                self.mode = Mode::J1939Monitor(j1939::Watch::monitor(pgn), count);
+                return;
+            }
+            C::J1939ElmFormat(v) => s.j1939_elm_format = v,
             C::ProtocolClose => {
                 self.active = None;
                 env.close();

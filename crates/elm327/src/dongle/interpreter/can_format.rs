@@ -15,6 +15,11 @@ fn pci_type(d: &[u8]) -> Option<PciType> {
 impl Interpreter {
     /// A frame arrived on the bus.
     pub fn on_frame<E: ObdBus>(&mut self, frame: RxFrame<'_>, now: Instant, env: &mut E) {
+        if let RxFrame::Can(f) = frame
+            && self.on_j1939_frame(&f, now, env)
+        {
+            return;
+        }
         match &self.mode {
             Mode::Monitor => {
                 if self.out.free() < STREAM_RESERVE {
@@ -55,6 +60,57 @@ impl Interpreter {
                 self.after_frame(complete, pending, source, now);
             }
             _ => {}
+        }
+    }
+
+    /// Protocol A's frames: a J1939 monitor's or a PGN request's (see [`j1939`]). True
+    /// when the frame was the J1939 path's to handle.
+    fn on_j1939_frame<E: ObdBus>(&mut self, f: &CanFrame, now: Instant, env: &mut E) -> bool {
+        let headers = self.settings.headers;
+        match &mut self.mode {
+            Mode::J1939Monitor(w, left) => {
+                let seen = w.on_frame(f);
+                if !seen.show {
+                    return true;
+                }
+                if self.out.free() < STREAM_RESERVE {
+                    self.error(AdapterError::BufferFull);
+                    return true;
+                }
+                let done = seen.complete && left.is_some_and(|n| n <= 1);
+                if seen.complete {
+                    *left = left.map(|n| n.saturating_sub(1));
+                }
+                j1939::print(&mut self.out, f, headers);
+                if done {
+                    self.finish();
+                }
+                true
+            }
+            Mode::Request(r) if r.init.is_none() && r.protocol == Protocol::J1939 => {
+                let Some(w) = r.watch.as_mut() else {
+                    return true;
+                };
+                let seen = w.on_frame(f);
+                let busy = w.in_transfer();
+                if let Some(reply) = seen.reply {
+                    // A CTS or EndOfMsgACK that cannot go out ends in the sender's timeout.
+                    let _ = env.transmit(Protocol::J1939, TxFrame::Can(reply), now);
+                }
+                if !seen.show {
+                    return true;
+                }
+                j1939::print(&mut self.out, f, headers);
+                let source = f.id().raw() & 0xFF;
+                self.after_frame(seen.complete, false, source, now);
+                if busy && let Mode::Request(r) = &mut self.mode {
+                    // A transfer under way: its packets may be T1 (750 ms) apart
+                    // (SAE J1939-21 §5.10.2.4), longer than a short AT ST.
+                    r.deadline = r.deadline.max(now + obd_j1939::tp::T1);
+                }
+                true
+            }
+            _ => false,
         }
     }
 

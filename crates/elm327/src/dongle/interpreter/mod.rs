@@ -18,6 +18,7 @@ use crate::tap::{TAP_IDENTITY, TapCommand, TapSource, write_cylinder, write_edge
 mod at;
 mod baud;
 mod can_format;
+pub mod j1939;
 mod request;
 
 /// The version line `AT Z`, `AT WS` and `AT I` print: the string apps look for.
@@ -95,6 +96,8 @@ struct Request {
     /// with what earlier requests measured, so the first request after a reset waits
     /// `AT ST` for every ECU.
     learned_latency: Option<Duration>,
+    /// Protocol A: the PGN requested and its transport ([`j1939::Watch`]).
+    watch: Option<j1939::Watch>,
 }
 
 /// Where an `AT BRD` handshake is (data sheet, "Using Higher RS232 Baud Rates").
@@ -125,6 +128,8 @@ enum Mode {
     Baud(BaudTry),
     Request(Request),
     Monitor,
+    /// `AT MP` / `AT DM1`: one PGN, `Some(n)` more whole messages before the prompt.
+    J1939Monitor(j1939::Watch, Option<u8>),
     TapTeeth(Instant),
     TapMonitor(Instant),
 }
@@ -259,7 +264,7 @@ impl Interpreter {
             Mode::Request(r) => Some(r.deadline),
             Mode::TapTeeth(t) | Mode::TapMonitor(t) => Some(*t),
             Mode::Baud(t) if t.stage != BaudStage::Switching => Some(t.until),
-            Mode::Idle | Mode::Monitor | Mode::Baud(_) => None,
+            Mode::Idle | Mode::Monitor | Mode::J1939Monitor(..) | Mode::Baud(_) => None,
         }
     }
 
@@ -337,7 +342,7 @@ impl Interpreter {
         }
         if line.starts_with(b"AT") {
             match AtCommand::parse(&line) {
-                Ok(cmd) => self.at_command(cmd, env),
+                Ok(cmd) => self.at_command(cmd, now, env),
                 Err(_) => self.error(AdapterError::Unknown),
             }
         } else if let Some(tap) = TapCommand::parse(&line) {

@@ -27,11 +27,29 @@ impl Interpreter {
                 return self.error(AdapterError::Unknown);
             }
         }
-        let max = if self.settings.caf { 7 } else { 8 };
+        let j1939 = self.active.or(self.settings.protocol) == Some(Protocol::J1939);
+        if j1939 && self.settings.j1939_elm_format && data.len() == 3 {
+            // A PGN typed as printed (`00FECA`) goes on the bus least significant byte
+            // first (data sheet, "Using J1939": the JE format).
+            data.reverse();
+        }
+        let max = if self.settings.caf && !j1939 { 7 } else { 8 };
         if data.is_empty() || data.len() > max || (digits.len() % 2 == 1 && expected.is_none()) {
             return self.error(AdapterError::Unknown);
         }
         let s = &self.settings;
+        let watch = if j1939 {
+            let id = match s.header {
+                Some(h) => header_id(Protocol::J1939, h, s.can_priority).map(|i| i.raw()),
+                None => Some(j1939::DEFAULT_REQUEST_ID),
+            };
+            id.and_then(|id| {
+                let pgn = j1939::requested_pgn(id, &data)?;
+                Some(j1939::Watch::request(pgn, id as u8))
+            })
+        } else {
+            None
+        };
         let (candidates, searching): (Vec<Protocol, 12>, bool) = match (self.active, s.protocol) {
             (Some(p), _) => (Vec::from_slice(&[p]).unwrap_or_default(), false),
             (None, Some(p)) if !s.auto => (Vec::from_slice(&[p]).unwrap_or_default(), false),
@@ -68,6 +86,7 @@ impl Interpreter {
             waiting: Vec::new(),
             pending_until: now,
             learned_latency: self.latency,
+            watch,
         });
         self.try_next(now, env);
     }
@@ -316,6 +335,14 @@ pub(super) fn request_frame<'a>(
     data: &[u8],
     buf: &'a mut Vec<u8, 16>,
 ) -> Option<TxFrame<'a>> {
+    if protocol == Protocol::J1939 {
+        // SAE J1939-21: the bytes as they are, no ISO 15765-2 PCI byte, no padding.
+        let id = match s.header {
+            Some(h) => header_id(protocol, h, s.can_priority)?,
+            None => CanId::Extended(j1939::DEFAULT_REQUEST_ID),
+        };
+        return CanFrame::new(id, data).ok().map(TxFrame::Can);
+    }
     match protocol.family() {
         Family::Can11 | Family::Can29 => {
             let id = match s.header {
