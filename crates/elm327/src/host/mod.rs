@@ -5,6 +5,7 @@
 pub mod baud;
 pub mod exchange;
 pub mod init;
+pub mod j1939;
 pub mod request;
 pub mod session;
 

@@ -1,0 +1,79 @@
+//! The commands the host sends for SAE J1939 through an ELM327 (ELM327 data sheet, "Using
+//! J1939", "SP h", "SH xx yy zz", "MP hhhh", "DM1"): protocol A with headers on, the request
+//! header `EA dd F9` (PGN 59904 to `dd` from the tool at F9, priority 6 from `AT CP 18`), and
+//! the PGN request typed as the data sheet prints PGNs (`00FECA`: the ELM327's JE format
+//! sends the three bytes reversed, SAE J1939-21 §5.4.2).
+
+use core::fmt::Write;
+
+use heapless::String;
+use obd_j1939::{Address, Pgn};
+
+use crate::at::{AtCommand, HeaderBytes};
+use crate::protocol::Protocol;
+
+/// The source address the ELM327 requests come from (its default header `18 EA FF F9`).
+pub const TOOL_ADDRESS: Address = 0xF9;
+/// The response timeout set for J1939 (`AT ST 4B`, 300 ms): above the 200 ms an ECU may take
+/// to answer a request (SAE J1939-21 §5.12.3, Tr) and above the longest BAM packet gap
+/// (200 ms, §5.10.3.5), so a transfer under way is never cut.
+pub const J1939_TIMEOUT: u8 = 0x4B;
+
+/// The commands that put the adapter on protocol A with what the parser needs: headers on,
+/// CAN formatting on (J1939 formatting on protocol A), the J1939 ELM data format, and the
+/// response timeout.
+pub fn setup() -> [AtCommand; 5] {
+    [
+        AtCommand::SetProtocol {
+            auto: false,
+            protocol: Some(Protocol::J1939),
+        },
+        AtCommand::Headers(true),
+        AtCommand::CanAutoFormat(true),
+        AtCommand::J1939ElmFormat(true),
+        AtCommand::SetTimeout(J1939_TIMEOUT),
+    ]
+}
+
+/// `AT SH EA dd F9`: requests go to `destination` (the global address FF for all nodes).
+pub fn request_header(destination: Address) -> AtCommand {
+    AtCommand::SetHeader(HeaderBytes {
+        digits: 6,
+        value: 0xEA << 16 | u32::from(destination) << 8 | u32::from(TOOL_ADDRESS),
+    })
+}
+
+/// The request line for `pgn`: its six hex digits, most significant first (`00FECA`).
+pub fn request_line(pgn: Pgn) -> String<6> {
+    let mut s = String::new();
+    // Six digits always fit.
+    let _ = write!(s, "{:06X}", pgn.raw());
+    s
+}
+
+/// `AT MP hhhh n` (or `hhhhhh` when the data page bits are set): monitor `pgn` until
+/// `count` whole messages came (1-15), or until stopped.
+pub fn monitor(pgn: Pgn, count: Option<u8>) -> AtCommand {
+    AtCommand::MonitorPgn {
+        pgn: pgn.raw(),
+        count: count.map(|n| n.clamp(1, 15)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_commands_as_sent() {
+        let s = setup().map(|c| c.encode());
+        let s: [&str; 5] = core::array::from_fn(|i| s[i].as_str());
+        assert_eq!(s, ["ATSPA", "ATH1", "ATCAF1", "ATJE", "ATST4B"]);
+        assert_eq!(request_header(0x00).encode().as_str(), "ATSHEA00F9");
+        assert_eq!(request_header(0xFF).encode().as_str(), "ATSHEAFFF9");
+        assert_eq!(request_line(Pgn::DM1).as_str(), "00FECA");
+        assert_eq!(request_line(Pgn::EEC1).as_str(), "00F004");
+        assert_eq!(monitor(Pgn::ET1, Some(1)).encode().as_str(), "ATMPFEEE1");
+        assert_eq!(monitor(Pgn::DM1, None).encode().as_str(), "ATMPFECA");
+    }
+}
