@@ -90,8 +90,8 @@ const POLL_WAIT: Duration = Duration::from_millis(1);
 /// An ELM327 adapter on a link.
 #[derive(Debug)]
 pub struct Elm327<L, C = RealClock> {
-    link: L,
-    clock: C,
+    pub(super) link: L,
+    pub(super) clock: C,
     x: Exchange,
     pub(super) cfg: Config,
     session: Option<Session>,

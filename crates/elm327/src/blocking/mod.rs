@@ -7,6 +7,7 @@
 //! is end of file: the link is gone.
 
 pub mod driver;
+pub mod j1939;
 pub mod physical;
 pub mod transport;
 
