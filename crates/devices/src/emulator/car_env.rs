@@ -48,6 +48,30 @@ impl CarEnv {
         CarEnv { env, buses, clock }
     }
 
+    /// The application on the simulated J1939 truck (`ecu_sim::truck`, `scenario` chosen by
+    /// [`TruckScenario::of`](ecu_sim::truck::TruckScenario::of)) on `clock`: its bus in
+    /// place of the CAN bus, no K-line, no crank tap.
+    pub fn truck(
+        scenario: ecu_sim::Scenario,
+        seed: u64,
+        clock: Arc<dyn Clock + Send + Sync>,
+    ) -> Self {
+        let car = SimVehicle::with_clock(ecu_sim::Protocol::Can11_500, scenario, seed, clock);
+        let (buses, clock) = SharedBuses::with_truck(car, |clock| {
+            ecu_sim::truck::SimJ1939Bus::new(
+                clock,
+                ecu_sim::truck::TruckScenario::of(scenario),
+                seed,
+            )
+        });
+        let env = Env {
+            bus: CanObdBus::new(SimCanPort::new(buses.clone())),
+            kline: None,
+            tap: SimTap::new(buses.clone(), clock.clone()),
+        };
+        CarEnv { env, buses, clock }
+    }
+
     /// The clock the car (and so the dongle) runs on.
     pub fn clock(&self) -> &Arc<dyn Clock + Send + Sync> {
         &self.clock

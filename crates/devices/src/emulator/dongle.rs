@@ -26,6 +26,9 @@ pub struct DongleOptions {
     pub baud: u32,
     /// Seconds the car has already been driven when the dongle is plugged in.
     pub driven_s: f64,
+    /// Plug into the simulated J1939 truck (`ecu_sim::truck`, SAE J1939 on 29-bit CAN at
+    /// 250 kbit/s: ELM327 protocol A) instead of the car; `protocol` is then unused.
+    pub truck: bool,
 }
 
 impl Default for DongleOptions {
@@ -36,6 +39,7 @@ impl Default for DongleOptions {
             seed: 1,
             baud: 38_400,
             driven_s: 0.0,
+            truck: false,
         }
     }
 }
@@ -173,6 +177,16 @@ pub struct VirtualDongle {
 impl VirtualDongle {
     /// A dongle plugged into a new simulated car that runs in real time.
     pub fn new(opts: DongleOptions) -> Self {
+        if opts.truck {
+            let clock: Arc<dyn ecu_sim::Clock + Send + Sync> = Arc::new(RealClock::new());
+            let car = CarEnv::truck(opts.scenario, opts.seed, clock);
+            let session = Session::new(car.clock().now(), opts.baud);
+            return VirtualDongle {
+                session,
+                car,
+                baud: opts.baud,
+            };
+        }
         let mut v = SimVehicle::with_clock(
             opts.protocol,
             opts.scenario,

@@ -19,6 +19,7 @@ use dongle::{CanFault, CanPort, KLinePort};
 use ecu_sim::Clock;
 use ecu_sim::can_bus::SimCan;
 use ecu_sim::kline_bus::{KByte, SimKLine};
+use ecu_sim::truck::SimJ1939Bus;
 use obd_kline::LineLevel;
 use obd_wire::{CanFrame, Duration, Instant};
 
@@ -31,6 +32,17 @@ pub struct Buses {
     pub can: SimCan,
     /// Its K-line (ECUs present when the car speaks a K-line protocol).
     pub kline: SimKLine,
+    /// The J1939 truck's bus, which replaces the CAN bus when present.
+    pub truck: Option<SimJ1939Bus>,
+}
+
+impl Buses {
+    fn can_recv(&mut self, deadline: Instant) -> Option<ecu_sim::can_bus::Received> {
+        match &mut self.truck {
+            Some(t) => t.recv(deadline),
+            None => self.can.recv(deadline),
+        }
+    }
 }
 
 /// The car's buses, shared by the dongle's ports and its tap (one thread at a time).
@@ -43,9 +55,24 @@ impl SharedBuses {
         let clock = vehicle.clock().clone();
         let (can, kline) = vehicle.into_buses();
         (
-            SharedBuses(Arc::new(Mutex::new(Buses { can, kline }))),
+            SharedBuses(Arc::new(Mutex::new(Buses {
+                can,
+                kline,
+                truck: None,
+            }))),
             clock,
         )
+    }
+
+    /// The simulated truck's bus in place of `vehicle`'s CAN bus (the two share the
+    /// vehicle's clock); `vehicle`'s K-line stays, without ECUs when it is a CAN car.
+    pub fn with_truck(
+        vehicle: ecu_sim::SimVehicle,
+        truck: impl FnOnce(Arc<dyn Clock + Send + Sync>) -> SimJ1939Bus,
+    ) -> (Self, Arc<dyn Clock + Send + Sync>) {
+        let (buses, clock) = Self::new(vehicle);
+        buses.lock().truck = Some(truck(clock.clone()));
+        (buses, clock)
     }
 
     /// The buses, for one call (a thread that panicked left them usable).
@@ -76,7 +103,7 @@ impl SimCanPort {
             return;
         }
         let mut b = self.buses.lock();
-        if let Some(r) = b.can.recv(deadline) {
+        if let Some(r) = b.can_recv(deadline) {
             b.can.clock().wait_until(r.at);
             self.rx = Some((r.at, r.frame));
         }
@@ -85,7 +112,11 @@ impl SimCanPort {
 
 impl CanPort for SimCanPort {
     fn open(&mut self, bitrate: u32, _now: Instant) -> Result<(), CanFault> {
-        self.buses.lock().can.set_tester_bitrate(bitrate);
+        let mut b = self.buses.lock();
+        match &mut b.truck {
+            Some(t) => t.set_tester_bitrate(bitrate),
+            None => b.can.set_tester_bitrate(bitrate),
+        }
         Ok(())
     }
 
@@ -94,11 +125,12 @@ impl CanPort for SimCanPort {
     }
 
     fn transmit(&mut self, frame: &CanFrame, _now: Instant) -> Result<(), CanFault> {
-        self.buses
-            .lock()
-            .can
-            .send(*frame)
-            .map_err(|_| CanFault::BusError)
+        let mut b = self.buses.lock();
+        match &mut b.truck {
+            Some(t) => t.send(*frame),
+            None => b.can.send(*frame),
+        }
+        .map_err(|_| CanFault::BusError)
     }
 
     fn receive(&mut self, now: Instant) -> Option<CanFrame> {
@@ -113,8 +145,7 @@ impl CanPort for SimCanPort {
         }
         self.buses
             .lock()
-            .can
-            .recv(now)
+            .can_recv(now)
             .map(|r| (r.at.min(now), r.frame))
     }
 

@@ -152,6 +152,10 @@ impl TapSource for SimTap {
     }
 
     fn next_edge(&mut self) -> Option<TapEdge> {
+        if self.buses.lock().truck.is_some() {
+            // The simulated truck has no crank tap.
+            return None;
+        }
         if self.edges.is_empty() {
             self.refill_edges();
         }
@@ -159,6 +163,9 @@ impl TapSource for SimTap {
     }
 
     fn next_cylinder(&mut self) -> Option<CylinderRecord> {
+        if self.buses.lock().truck.is_some() {
+            return None;
+        }
         let cursor = self.tap_cursor;
         let last = self.last_tap_window;
         let (m, pi) = self.misfire();

@@ -275,12 +275,10 @@ impl<L: Read + Write, C: Clock> J1939Session<L, C> {
         let line = commands::request_line(pgn);
         match self.driver.command(line.as_bytes(), REQUEST_TIMEOUT) {
             Ok(r) => Ok(r),
-            Err(DriverError::Exchange(ExchangeError::Timeout)) => {
-                Err(J1939DriverError::NoAnswer {
-                    pgn,
-                    address: destination,
-                })
-            }
+            Err(DriverError::Exchange(ExchangeError::Timeout)) => Err(J1939DriverError::NoAnswer {
+                pgn,
+                address: destination,
+            }),
             Err(e) => Err(e.into()),
         }
     }
@@ -295,8 +293,17 @@ impl<L: Read + Write, C: Clock> J1939Session<L, C> {
                 control: AckControl::AccessDenied,
             }
         })?;
-        let reply = self.send_request(&frame, address)?;
-        answer(parse_reply(&reply), pgn, address)
+        // Once more when nobody answered: the answer may wait behind the node's running
+        // BAM (SAE J1939-21 §5.10.3.5) for longer than the adapter's timeout.
+        let mut result = Err(J1939DriverError::NoAnswer { pgn, address });
+        for _ in 0..2 {
+            let reply = self.send_request(&frame, address)?;
+            result = answer(parse_reply(&reply), pgn, address);
+            if !matches!(result, Err(J1939DriverError::NoAnswer { .. })) {
+                break;
+            }
+        }
+        result
     }
 
     /// Clears the active (DM11, `active`) or previously active (DM3) codes of `address`,
@@ -406,8 +413,7 @@ impl<L: Read + Write, C: Clock> J1939Session<L, C> {
                 return Err(J1939DriverError::Line(e));
             }
         }
-        Ok(p
-            .messages
+        Ok(p.messages
             .into_iter()
             .filter(|m| m.pgn == Pgn::DM1)
             .collect())

@@ -115,7 +115,9 @@ impl Watch {
             };
         }
         if pgn == Pgn::ACKNOWLEDGEMENT {
-            let about = data.get(5..8).and_then(|b| Pgn::from_le_bytes([b[0], b[1], b[2]]));
+            let about = data
+                .get(5..8)
+                .and_then(|b| Pgn::from_le_bytes([b[0], b[1], b[2]]));
             let ours = self.tool.is_some() && about == Some(self.pgn);
             return Seen {
                 show: ours,
@@ -270,7 +272,8 @@ pub fn print(out: &mut Output, f: &CanFrame, headers: bool) {
     let pgn = id.pgn();
     if pgn == Pgn::TP_CM {
         if let Ok(
-            ConnectionManagement::Bam { size, .. } | ConnectionManagement::RequestToSend { size, .. },
+            ConnectionManagement::Bam { size, .. }
+            | ConnectionManagement::RequestToSend { size, .. },
         ) = ConnectionManagement::parse(d)
         {
             out.digits(u32::from(size), 3);
@@ -360,23 +363,39 @@ mod tests {
                 pgn: Pgn::DM1
             }
         );
-        assert!(w.on_frame(&data_frame(0, TOOL_ADDRESS, 1, &[1; 7])).reply.is_none());
+        assert!(
+            w.on_frame(&data_frame(0, TOOL_ADDRESS, 1, &[1; 7]))
+                .reply
+                .is_none()
+        );
         let second = cts_of(w.on_frame(&data_frame(0, TOOL_ADDRESS, 2, &[2; 7])));
         assert!(matches!(
             second,
-            ConnectionManagement::ClearToSend { packets: 2, next: 3, .. }
+            ConnectionManagement::ClearToSend {
+                packets: 2,
+                next: 3,
+                ..
+            }
         ));
         w.on_frame(&data_frame(0, TOOL_ADDRESS, 3, &[3; 7]));
         let third = cts_of(w.on_frame(&data_frame(0, TOOL_ADDRESS, 4, &[4; 7])));
         assert!(matches!(
             third,
-            ConnectionManagement::ClearToSend { packets: 1, next: 5, .. }
+            ConnectionManagement::ClearToSend {
+                packets: 1,
+                next: 5,
+                ..
+            }
         ));
         let end = w.on_frame(&data_frame(0, TOOL_ADDRESS, 5, &[5; 7]));
         assert!(end.complete);
         assert!(matches!(
             cts_of(end),
-            ConnectionManagement::EndOfMsgAck { size: 30, packets: 5, .. }
+            ConnectionManagement::EndOfMsgAck {
+                size: 30,
+                packets: 5,
+                ..
+            }
         ));
         // A monitor does not answer an RTS.
         let mut m = Watch::monitor(Pgn::DM1);
@@ -391,7 +410,8 @@ mod tests {
         );
         assert_eq!(requested_pgn(0x18FECA00, &[0xCA, 0xFE, 0x00]), None);
         assert_eq!(requested_pgn(DEFAULT_REQUEST_ID, &[0xCA, 0xFE]), None);
-        let nack = id(6, 0xE800, 0, Some(GLOBAL)).frame(&[1, 0xFF, 0xFF, 0xFF, 0xF9, 0xCA, 0xFE, 0]);
+        let nack =
+            id(6, 0xE800, 0, Some(GLOBAL)).frame(&[1, 0xFF, 0xFF, 0xFF, 0xF9, 0xCA, 0xFE, 0]);
         let mut w = Watch::request(Pgn::DM1, TOOL_ADDRESS);
         assert!(w.on_frame(&nack).complete);
         assert!(!Watch::monitor(Pgn::DM1).on_frame(&nack).show);

@@ -172,7 +172,10 @@ mod tests {
             Ok(Event::Nothing)
         );
         assert!(a.in_transfer());
-        assert_eq!(a.on_line(b"7 0EBF9 00 01 44 FF 64 00 01 05 6E"), Ok(Event::Nothing));
+        assert_eq!(
+            a.on_line(b"7 0EBF9 00 01 44 FF 64 00 01 05 6E"),
+            Ok(Event::Nothing)
+        );
         let Ok(Event::Message(m)) = a.on_line(b"7 0EBF9 00 02 00 00 01 BE 00 02 01") else {
             panic!()
         };

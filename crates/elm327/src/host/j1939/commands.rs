@@ -2,7 +2,7 @@
 //! J1939", "SP h", "SH xx yy zz", "MP hhhh", "DM1"): protocol A with headers on, the request
 //! header `EA dd F9` (PGN 59904 to `dd` from the tool at F9, priority 6 from `AT CP 18`), and
 //! the PGN request typed as the data sheet prints PGNs (`00FECA`: the ELM327's JE format
-//! sends the three bytes reversed, SAE J1939-21 §5.4.2).
+//! sends the three bytes reversed, SAE J1939-21 §5.4.2) with a response count.
 
 use core::fmt::Write;
 
@@ -14,10 +14,12 @@ use crate::protocol::Protocol;
 
 /// The source address the ELM327 requests come from (its default header `18 EA FF F9`).
 pub const TOOL_ADDRESS: Address = 0xF9;
-/// The response timeout set for J1939 (`AT ST 4B`, 300 ms): above the 200 ms an ECU may take
-/// to answer a request (SAE J1939-21 §5.12.3, Tr) and above the longest BAM packet gap
-/// (200 ms, §5.10.3.5), so a transfer under way is never cut.
-pub const J1939_TIMEOUT: u8 = 0x4B;
+/// The response timeout set for J1939 (`AT ST FF`, 1.02 s, the longest): an ECU answers a
+/// request within Tr = 200 ms (SAE J1939-21 §5.12.3), but an answer that goes out by BAM
+/// waits until the node's running BAM has ended (one BAM per sender at a time, §5.10.3.5; a
+/// 24-packet DM1 at 50 ms takes 1.2 s), and BAM packets may be 200 ms apart. With adaptive
+/// timing (`AT AT1`) the adapter still ends a reply soon after its last frame.
+pub const J1939_TIMEOUT: u8 = 0xFF;
 
 /// The commands that put the adapter on protocol A with what the parser needs: headers on,
 /// CAN formatting on (J1939 formatting on protocol A), the J1939 ELM data format, and the
@@ -43,11 +45,14 @@ pub fn request_header(destination: Address) -> AtCommand {
     })
 }
 
-/// The request line for `pgn`: its six hex digits, most significant first (`00FECA`).
-pub fn request_line(pgn: Pgn) -> String<6> {
+/// The request line for `pgn`: its six hex digits, most significant first (`00FECA`), and
+/// the response count 1 (`00FECA1`: the adapter returns after the first whole answer,
+/// data sheet "Response count"), because a PGN that is also broadcast periodically would
+/// keep a request without a count open for as long as its broadcasts come.
+pub fn request_line(pgn: Pgn) -> String<7> {
     let mut s = String::new();
-    // Six digits always fit.
-    let _ = write!(s, "{:06X}", pgn.raw());
+    // Seven digits always fit.
+    let _ = write!(s, "{:06X}1", pgn.raw());
     s
 }
 
@@ -68,11 +73,11 @@ mod tests {
     fn the_commands_as_sent() {
         let s = setup().map(|c| c.encode());
         let s: [&str; 5] = core::array::from_fn(|i| s[i].as_str());
-        assert_eq!(s, ["ATSPA", "ATH1", "ATCAF1", "ATJE", "ATST4B"]);
+        assert_eq!(s, ["ATSPA", "ATH1", "ATCAF1", "ATJE", "ATSTFF"]);
         assert_eq!(request_header(0x00).encode().as_str(), "ATSHEA00F9");
         assert_eq!(request_header(0xFF).encode().as_str(), "ATSHEAFFF9");
-        assert_eq!(request_line(Pgn::DM1).as_str(), "00FECA");
-        assert_eq!(request_line(Pgn::EEC1).as_str(), "00F004");
+        assert_eq!(request_line(Pgn::DM1).as_str(), "00FECA1");
+        assert_eq!(request_line(Pgn::EEC1).as_str(), "00F0041");
         assert_eq!(monitor(Pgn::ET1, Some(1)).encode().as_str(), "ATMPFEEE1");
         assert_eq!(monitor(Pgn::DM1, None).encode().as_str(), "ATMPFECA");
     }

@@ -146,11 +146,17 @@ mod tests {
     fn garbage_is_typed() {
         assert_eq!(parse_line(b""), Err(LineError::Empty));
         assert_eq!(parse_line(b"   "), Err(LineError::Empty));
-        assert_eq!(parse_line(b"6 0FE"), Err(LineError::Truncated { digits: 4 }));
+        assert_eq!(
+            parse_line(b"6 0FE"),
+            Err(LineError::Truncated { digits: 4 })
+        );
         assert_eq!(parse_line(b"6 0FECA 00 0"), Err(LineError::OddData));
         assert_eq!(parse_line(b"8 0FECA 00"), Err(LineError::Priority(8)));
         assert_eq!(parse_line(b"6 4FECA 00"), Err(LineError::DataPage(4)));
-        assert_eq!(parse_line(b"6 0FECA 00 ZZ"), Err(LineError::NotHex { at: 11 }));
+        assert_eq!(
+            parse_line(b"6 0FECA 00 ZZ"),
+            Err(LineError::NotHex { at: 11 })
+        );
         assert_eq!(
             parse_line(b"6 0FECA 00 00 11 22 33 44 55 66 77 88"),
             Err(LineError::TooLong { bytes: 9 })
