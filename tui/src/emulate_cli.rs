@@ -9,10 +9,10 @@
 
 use std::time::{Duration, Instant};
 
+use crate::device::sim_protocol::SimProtocol;
 use clap::Args;
 use devices::emulator::{DongleHandle, DongleOptions, TcpOptions, spawn_pty, spawn_tcp_with};
 use ecu_sim::Scenario;
-use obd_wire::Protocol;
 
 /// `obdkit emulate` options.
 #[derive(Debug, Clone, Args)]
@@ -20,6 +20,7 @@ use obd_wire::Protocol;
     obdkit emulate --pty                                   prints /dev/pts/N; open it as a serial port\n  \
     obdkit emulate --tcp                                   127.0.0.1:35000, like a WiFi adapter\n  \
     obdkit emulate --tcp 127.0.0.1:35001 --protocol iso9141 --scenario healthy\n  \
+    obdkit emulate --tcp --sim-protocol j1939              the J1939 truck (ELM327 protocol A)\n  \
     obdkit --device elm327+tcp://127.0.0.1:35000 scan      talk to it from another terminal")]
 pub struct EmulateArgs {
     /// Serve on a new pseudo-terminal and print its path (Linux, macOS; elsewhere use --tcp)
@@ -28,10 +29,11 @@ pub struct EmulateArgs {
     /// Serve on TCP at ADDR (default 127.0.0.1:35000)
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:35000")]
     pub tcp: Option<String>,
-    /// Protocol the simulated car speaks: can11-500, can29-500, can11-250, can29-250,
-    /// kwp-fast, kwp-5baud, iso9141
+    /// Protocol the simulated vehicle speaks: can11-500, can29-500, can11-250, can29-250,
+    /// kwp-fast, kwp-5baud, iso9141 (the car), or j1939 (the truck: ELM327 protocol A,
+    /// `AT SP A`, `AT DM1`, `AT MP`); the global `--sim-protocol` chooses it too
     #[arg(long, default_value = "can11-500")]
-    pub protocol: Protocol,
+    pub protocol: SimProtocol,
     /// What is wrong with the car: healthy, misfire3 (cylinder 3 starts to misfire after
     /// 60 s), lean, o2
     #[arg(long, default_value = "misfire3")]
@@ -93,7 +95,8 @@ pub fn run(args: &EmulateArgs) -> Result<(), EmulateError> {
         return Err(EmulateError::NoPty);
     }
     let opts = DongleOptions {
-        protocol: args.protocol,
+        protocol: args.protocol.obd().unwrap_or(obd_wire::Protocol::Can11_500),
+        truck: args.protocol == SimProtocol::J1939,
         scenario: args.scenario,
         seed: args.seed,
         baud: args.baud,

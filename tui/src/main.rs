@@ -40,7 +40,13 @@ fn main() {
                 Exit::Usage.code()
             }
         },
-        Some(Command::Emulate(args)) => match obdkit::emulate_cli::run(&args) {
+        Some(Command::Emulate(mut args)) => match {
+            // `obdkit emulate --sim-protocol j1939` (the global option) as `--protocol j1939`.
+            if let Some(p) = cli.sim_protocol {
+                args.protocol = p;
+            }
+            obdkit::emulate_cli::run(&args)
+        } {
             Ok(()) => Exit::Ok.code(),
             Err(e) => {
                 eprintln!("obdkit emulate: {e}");

@@ -97,10 +97,20 @@ pub fn initialise<L: Read + Write>(driver: Elm327<L>) -> Result<Elm327<L>, OpenE
 /// this port is tried first when the adapter's identity is the same, and the protocol
 /// found is remembered.
 pub fn initialise_with<L: Read + Write>(
-    mut driver: Elm327<L>,
+    driver: Elm327<L>,
     port: &str,
     options: ConnectOptions,
 ) -> Result<Elm327<L>, OpenError> {
+    initialise_keeping(driver, port, options).map_err(|(e, _)| e)
+}
+
+/// [`initialise_with`], the driver handed back with the error (to try SAE J1939 on it,
+/// [`crate::elm327_j1939`]).
+pub fn initialise_keeping<L: Read + Write>(
+    mut driver: Elm327<L>,
+    port: &str,
+    options: ConnectOptions,
+) -> Result<Elm327<L>, (OpenError, Elm327<L>)> {
     let remembered = options.cache.as_ref().and_then(|c| c.lookup(port));
     if let Some(e) = &remembered {
         driver.prefer_protocol(&e.identity, e.protocol);
@@ -121,11 +131,12 @@ pub fn initialise_with<L: Read + Write>(
             }
             Ok(driver)
         }
-        Err(e @ DriverError::Init(elm327::host::InitError::NoAdapter)) => Err(
+        Err(e @ DriverError::Init(elm327::host::InitError::NoAdapter)) => Err((
             OpenError::NoAdapter(format!("no ELM327 identity after ATZ ({e:?})")),
-        ),
-        Err(DriverError::Disconnected) => Err(OpenError::NoAdapter("link closed".into())),
-        Err(e) => Err(OpenError::Vehicle(transport_error(e))),
+            driver,
+        )),
+        Err(DriverError::Disconnected) => Err((OpenError::NoAdapter("link closed".into()), driver)),
+        Err(e) => Err((OpenError::Vehicle(transport_error(e)), driver)),
     }
 }
 
@@ -146,11 +157,16 @@ pub fn open_serial_with(
     cfg: Config,
     options: ConnectOptions,
 ) -> Result<Elm327<SerialStream>, OpenError> {
+    initialise_with(Elm327::new(connect_serial(path, baud)?, cfg), path, options)
+}
+
+/// The serial port `path` at `baud`, or at the rate [`find_baud`] finds.
+pub fn connect_serial(path: &str, baud: Option<u32>) -> Result<SerialStream, OpenError> {
     let mut port = SerialStream::open(path, baud.unwrap_or(BAUD_ORDER[0]))?;
     if baud.is_none() {
         find_baud(&mut port)?;
     }
-    initialise_with(Elm327::new(port, cfg), path, options)
+    Ok(port)
 }
 
 /// An ELM327 at `host:port` (WiFi adapter, the virtual dongle), initialised with `cfg`.
@@ -165,11 +181,16 @@ pub fn open_tcp_with(
     cfg: Config,
     options: ConnectOptions,
 ) -> Result<Elm327<TcpStream>, OpenError> {
-    let s = crate::tcp::connect(host, port, TCP_CONNECT_TIMEOUT).map_err(|e| match e.kind() {
+    let s = connect_tcp(host, port)?;
+    initialise_with(Elm327::new(s, cfg), &format!("{host}:{port}"), options)
+}
+
+/// The TCP connection to an adapter at `host:port`.
+pub fn connect_tcp(host: &str, port: u16) -> Result<TcpStream, OpenError> {
+    crate::tcp::connect(host, port, TCP_CONNECT_TIMEOUT).map_err(|e| match e.kind() {
         std::io::ErrorKind::ConnectionRefused | std::io::ErrorKind::TimedOut => {
             OpenError::NoAdapter(format!("{host}:{port}: {e}"))
         }
         _ => OpenError::Io(format!("{host}:{port}: {e}")),
-    })?;
-    initialise_with(Elm327::new(s, cfg), &format!("{host}:{port}"), options)
+    })
 }

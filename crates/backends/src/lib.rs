@@ -8,6 +8,7 @@ pub mod can_link;
 pub mod can_transport;
 pub mod detect;
 pub mod device;
+pub mod elm327_j1939;
 pub mod elm327_transport;
 #[cfg(any(test, feature = "fuzzing"))]
 #[doc(hidden)]

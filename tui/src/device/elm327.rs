@@ -74,34 +74,55 @@ fn finish<L: Read + Write + Send + 'static>(
     ))
 }
 
-/// Open a WiFi ELM327 (`backends::elm327_transport::open_tcp`: connect, reset, protocol
-/// search).
+/// The adapter initialised: J1979 on an OBD-II vehicle ([`finish`]), or a J1939 truck on
+/// protocol A when no OBD-II protocol answered (`backends::elm327_j1939`; the truck's
+/// session is not recorded, as on the direct CAN path).
+fn open_driver<L: Read + Write + Send + 'static>(
+    driver: Elm327<L>,
+    port: &str,
+    device: &str,
+    record: Option<&Path>,
+) -> Result<Box<dyn Vehicle>, DeviceError> {
+    use backends::elm327_j1939::{ElmOpened, initialise_or_j1939};
+    match initialise_or_j1939(driver, port, connect_options()).map_err(|e| open_error(device, e))? {
+        ElmOpened::Obd(d) => finish(d, device, record),
+        ElmOpened::J1939(session) => Ok(Box::new(super::truck::TruckVehicle::new(
+            crate::truck::Truck::new(crate::truck::ElmTruck::new(*session)),
+            format!("ELM327 on SAE J1939, protocol A ({device}, detected)"),
+        ))),
+    }
+}
+
+/// Open a WiFi ELM327 (connect, reset, protocol search; protocol A when the OBD-II
+/// protocols find nothing).
 pub fn open_tcp(
     host: &str,
     port: u16,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    let driver =
-        backends::elm327_transport::open_tcp_with(host, port, Config::default(), connect_options())
-            .map_err(|e| open_error(&format!("elm327+tcp://{host}:{port}"), e))?;
-    finish(driver, &format!("elm327+tcp://{host}:{port}"), record)
+    let device = format!("elm327+tcp://{host}:{port}");
+    let s =
+        backends::elm327_transport::connect_tcp(host, port).map_err(|e| open_error(&device, e))?;
+    open_driver(
+        Elm327::new(s, Config::default()),
+        &format!("{host}:{port}"),
+        &device,
+        record,
+    )
 }
 
 /// Open an ELM327 on a serial port (USB, or Bluetooth SPP through its serial device); the
-/// baud rate is searched when not given (`backends::elm327_transport::open_serial`).
+/// baud rate is searched when not given (`backends::elm327_transport::connect_serial`);
+/// protocol A when the OBD-II protocols find nothing, as [`open_tcp`].
 pub fn open_serial(
     path: &str,
     baud: Option<u32>,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    let driver = backends::elm327_transport::open_serial_with(
-        path,
-        baud,
-        Config::default(),
-        connect_options(),
-    )
-    .map_err(|e| open_error(&format!("elm327:{path}"), e))?;
-    finish(driver, &format!("elm327:{path}"), record)
+    let device = format!("elm327:{path}");
+    let port = backends::elm327_transport::connect_serial(path, baud)
+        .map_err(|e| open_error(&device, e))?;
+    open_driver(Elm327::new(port, Config::default()), path, &device, record)
 }
 
 /// Open a Bluetooth LE ELM327 (`backends::ble::open`: scan, connect, GATT layout,

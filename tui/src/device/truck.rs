@@ -10,13 +10,10 @@
 //! `obdkit scan`, `dtc` and `live` on the truck print the J1939 view itself
 //! (`crate::headless::j1939`).
 
-use backends::can_link::CanLink;
-use devices::sim_truck::SimTruckLink;
-
 use super::open::DeviceError;
 use crate::pid::Pid;
-use crate::truck::TruckParam;
 use crate::truck::reader::{CodeList, Truck, TruckCodes, vehicle_error};
+use crate::truck::{TruckBus, TruckParam};
 use crate::units::Unit;
 use crate::vehicle::{
     ClearConfirmation, Dtc, DtcKind, Ecu, EcuDtcs, FreezeFrame, Identity, LiveValue, MisfireView,
@@ -30,21 +27,23 @@ const ENGINE: u8 = 0x00;
 pub const TRUCK_PIDS: [u8; 7] = [0x0C, 0x05, 0x5C, 0x5E, 0x11, 0x62, 0xA6];
 
 /// A J1939 truck behind the [`Vehicle`] interface.
-pub struct TruckVehicle<L: CanLink + Send> {
-    truck: Truck<L>,
+pub struct TruckVehicle<B: TruckBus + Send> {
+    truck: Truck<B>,
     adapter: String,
 }
 
 /// Opens the simulated truck for the car scenario `scenario`, in real time.
 pub fn open_sim_truck(scenario: ecu_sim::Scenario) -> Result<Box<dyn Vehicle>, DeviceError> {
     let tool = devices::sim_truck::open_truck(scenario, super::sim::SIM_SEED, true);
-    Ok(Box::new(TruckVehicle::<SimTruckLink>::new(
-        Truck::new(tool),
-        format!(
-            "obdkit built-in simulator (J1939 truck, {})",
-            scenario.name()
+    Ok(Box::new(
+        TruckVehicle::<devices::sim_truck::SimTruckTool>::new(
+            Truck::new(tool),
+            format!(
+                "obdkit built-in simulator (J1939 truck, {})",
+                scenario.name()
+            ),
         ),
-    )))
+    ))
 }
 
 fn code_text(list: CodeList, c: &crate::truck::reader::TruckDtc) -> Dtc {
@@ -80,9 +79,9 @@ fn unit_of(p: TruckParam) -> Unit {
     }
 }
 
-impl<L: CanLink + Send> TruckVehicle<L> {
+impl<B: TruckBus + Send> TruckVehicle<B> {
     /// The truck on `truck`, its adapter named `adapter`.
-    pub fn new(truck: Truck<L>, adapter: String) -> Self {
+    pub fn new(truck: Truck<B>, adapter: String) -> Self {
         TruckVehicle { truck, adapter }
     }
 
@@ -97,7 +96,7 @@ fn not_on_j1939(what: &str) -> VehicleError {
     ))
 }
 
-impl<L: CanLink + Send> Vehicle for TruckVehicle<L> {
+impl<B: TruckBus + Send> Vehicle for TruckVehicle<B> {
     fn identity(&mut self) -> Result<Identity, VehicleError> {
         Ok(Identity {
             adapter: self.adapter.clone(),
@@ -198,7 +197,7 @@ impl<L: CanLink + Send> Vehicle for TruckVehicle<L> {
 mod tests {
     use super::*;
 
-    fn truck(s: ecu_sim::Scenario) -> TruckVehicle<SimTruckLink> {
+    fn truck(s: ecu_sim::Scenario) -> TruckVehicle<devices::sim_truck::SimTruckTool> {
         let tool = devices::sim_truck::open_truck(s, 1, false);
         TruckVehicle::new(Truck::new(tool), "test".into())
     }

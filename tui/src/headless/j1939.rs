@@ -6,14 +6,13 @@
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use backends::can_link::CanLink;
 use obd_j1939::Address;
 
 use super::Out;
 use crate::cli::{Command, DtcArgs, LiveArgs};
 use crate::exit::Exit;
-use crate::truck::TruckParam;
 use crate::truck::reader::{CodeList, Truck, TruckValue, vehicle_error};
+use crate::truck::{TruckBus, TruckParam};
 use crate::vehicle::ClearConfirmation;
 
 /// The engine's source address, which the commands read (engine #1, SAE J1939 appendix B).
@@ -30,12 +29,12 @@ pub(super) fn run_sim(o: &mut Out<'_>, command: &Command, scenario: ecu_sim::Sce
 }
 
 /// Runs `command` on `truck`.
-pub fn run_on<L: CanLink>(
+pub fn run_on<B: TruckBus>(
     out: &mut dyn Write,
     err: &mut dyn Write,
     json: bool,
     command: &Command,
-    truck: Truck<L>,
+    truck: Truck<B>,
 ) -> Exit {
     let mut o = Out {
         out: crate::output::Checked::new(out),
@@ -45,7 +44,12 @@ pub fn run_on<L: CanLink>(
     run(&mut o, command, truck, "J1939 tool")
 }
 
-fn run<L: CanLink>(o: &mut Out<'_>, command: &Command, mut truck: Truck<L>, adapter: &str) -> Exit {
+fn run<B: TruckBus>(
+    o: &mut Out<'_>,
+    command: &Command,
+    mut truck: Truck<B>,
+    adapter: &str,
+) -> Exit {
     match command {
         Command::Scan => scan(o, &mut truck, adapter),
         Command::Dtc(args) => dtc(o, &mut truck, args),
@@ -58,7 +62,7 @@ fn run<L: CanLink>(o: &mut Out<'_>, command: &Command, mut truck: Truck<L>, adap
     }
 }
 
-fn scan<L: CanLink>(o: &mut Out<'_>, t: &mut Truck<L>, adapter: &str) -> Exit {
+fn scan<B: TruckBus>(o: &mut Out<'_>, t: &mut Truck<B>, adapter: &str) -> Exit {
     let ecus = match t.ecus() {
         Ok(e) => e,
         Err(e) => return o.vehicle_error(&vehicle_error(e)),
@@ -102,7 +106,7 @@ fn scan<L: CanLink>(o: &mut Out<'_>, t: &mut Truck<L>, adapter: &str) -> Exit {
     Exit::Ok
 }
 
-fn dtc<L: CanLink>(o: &mut Out<'_>, t: &mut Truck<L>, args: &DtcArgs) -> Exit {
+fn dtc<B: TruckBus>(o: &mut Out<'_>, t: &mut Truck<B>, args: &DtcArgs) -> Exit {
     if args.clear {
         let Some(confirmation) = ClearConfirmation::from_cli_flag(args.yes) else {
             return o.fail(Exit::Refused, "refused", super::CLEAR_REFUSAL);
@@ -151,7 +155,7 @@ fn dtc<L: CanLink>(o: &mut Out<'_>, t: &mut Truck<L>, args: &DtcArgs) -> Exit {
     Exit::Ok
 }
 
-fn live<L: CanLink>(o: &mut Out<'_>, t: &mut Truck<L>, args: &LiveArgs) -> Exit {
+fn live<B: TruckBus>(o: &mut Out<'_>, t: &mut Truck<B>, args: &LiveArgs) -> Exit {
     let mut params: Vec<TruckParam> = Vec::new();
     for item in &args.pids {
         match item.truck() {

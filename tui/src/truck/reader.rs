@@ -3,14 +3,14 @@
 //! parameters of [`TruckParam`], and the DM11 / DM3 clears behind the same
 //! [`ClearConfirmation`] as service 04. Plain, serialisable data, like [`crate::vehicle`].
 
-use backends::can_link::CanLink;
-use backends::j1939_tool::{ClearKind, J1939Error, J1939Tool};
+use backends::j1939_tool::{ClearKind, J1939Error};
 use obd_j1939::dm::{FlashStatus, Lamp, LampStatus, SpnConversion};
 use obd_j1939::params::Param;
 use obd_j1939::{Address, DiagnosticMessage, Pgn};
 use obd_wire::Duration;
 use serde::Serialize;
 
+use super::bus::TruckBus;
 use super::params::TruckParam;
 use crate::vehicle::ClearConfirmation;
 
@@ -195,15 +195,15 @@ pub fn address_role(a: Address) -> Option<&'static str> {
     })
 }
 
-/// A truck behind a J1939 tool session.
-pub struct Truck<L: CanLink> {
-    /// The tool session.
-    pub tool: J1939Tool<L>,
+/// A truck behind a J1939 tool session or an ELM327 on protocol A ([`TruckBus`]).
+pub struct Truck<B: TruckBus> {
+    /// The way to the truck.
+    pub tool: B,
 }
 
-impl<L: CanLink> Truck<L> {
+impl<B: TruckBus> Truck<B> {
     /// The truck on `tool`.
-    pub fn new(tool: J1939Tool<L>) -> Self {
+    pub fn new(tool: B) -> Self {
         Truck { tool }
     }
 
@@ -259,20 +259,15 @@ impl<L: CanLink> Truck<L> {
         params: &[TruckParam],
         address: Address,
     ) -> Result<Vec<TruckValue>, J1939Error> {
-        let start = self.tool.now();
-        let stale = |t: &J1939Tool<L>, p: &TruckParam| {
-            t.latest(address, p.pgn()).is_none_or(|s| {
-                let now = t.now();
-                now.as_micros().saturating_sub(s.at.as_micros()) > FRESH.as_micros()
-            })
-        };
-        let broadcast: Vec<TruckParam> =
-            params.iter().copied().filter(|p| !p.on_request()).collect();
-        if broadcast.iter().any(|p| stale(&self.tool, p)) {
-            self.tool.listen_until(start + BROADCAST_WAIT, |t| {
-                !broadcast.iter().any(|p| stale(t, p))
-            })?;
+        let mut broadcast: Vec<Pgn> = Vec::new();
+        for p in params.iter().filter(|p| !p.on_request()) {
+            if !broadcast.contains(&p.pgn()) {
+                broadcast.push(p.pgn());
+            }
         }
+        let heard = self
+            .tool
+            .broadcasts(&broadcast, address, FRESH, BROADCAST_WAIT)?;
         let mut asked: Vec<(Pgn, Result<Vec<u8>, J1939Error>)> = Vec::new();
         for p in params.iter().filter(|p| p.on_request()) {
             if !asked.iter().any(|(g, _)| *g == p.pgn()) {
@@ -291,10 +286,11 @@ impl<L: CanLink> Truck<L> {
                         .iter()
                         .find(|(g, _)| *g == p.pgn())
                         .and_then(|(_, r)| r.as_ref().ok().cloned())
-                } else if stale(&self.tool, p) {
-                    None
                 } else {
-                    self.tool.latest(address, p.pgn()).map(|s| s.data.clone())
+                    broadcast
+                        .iter()
+                        .position(|g| *g == p.pgn())
+                        .and_then(|i| heard.get(i).cloned().flatten())
                 };
                 let decoded = data.map(|d| p.decode(&d));
                 let (value, status) = match decoded {

@@ -105,8 +105,14 @@ impl Interpreter {
             C::FlowControlData(d) => s.fc_data = d,
             C::FlowControlMode(m) => s.fc_mode = m,
             C::MonitorAll => {
-                if self.active.or(s.protocol).is_none() {
+                let Some(p) = self.active.or(s.protocol) else {
                     return self.error(AdapterError::UnableToConnect);
+                };
+                // Protocol A is a CAN bus to listen on at once (no request opens it first).
+                if p == Protocol::J1939
+                    && let Err(f) = env.start_init(p, now)
+                {
+                    return self.error(fault_error(f));
                 }
                 self.mode = Mode::Monitor;
                 return;

@@ -25,7 +25,9 @@ impl Interpreter {
                 if self.out.free() < STREAM_RESERVE {
                     return self.error(AdapterError::BufferFull);
                 }
+                let j1939 = self.active.or(self.settings.protocol) == Some(Protocol::J1939);
                 match frame {
+                    RxFrame::Can(f) if j1939 => j1939::print(&mut self.out, &f, true),
                     RxFrame::Can(f) => self.print_can(&f, true),
                     RxFrame::NonCan(b) => self.print_non_can(b, true),
                 }
