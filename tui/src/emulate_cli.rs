@@ -58,6 +58,17 @@ pub struct EmulateArgs {
     pub duration: Option<f64>,
 }
 
+impl EmulateArgs {
+    /// The arguments with the global `--sim-protocol`, if given, as `--protocol`
+    /// (`obdkit emulate --sim-protocol j1939`).
+    pub fn with_global(mut self, sim_protocol: Option<SimProtocol>) -> Self {
+        if let Some(p) = sim_protocol {
+            self.protocol = p;
+        }
+        self
+    }
+}
+
 /// Why `obdkit emulate` stopped with an error.
 #[derive(Debug)]
 pub enum EmulateError {

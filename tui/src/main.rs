@@ -40,23 +40,19 @@ fn main() {
                 Exit::Usage.code()
             }
         },
-        Some(Command::Emulate(mut args)) => match {
-            // `obdkit emulate --sim-protocol j1939` (the global option) as `--protocol j1939`.
-            if let Some(p) = cli.sim_protocol {
-                args.protocol = p;
-            }
-            obdkit::emulate_cli::run(&args)
-        } {
-            Ok(()) => Exit::Ok.code(),
-            Err(e) => {
-                eprintln!("obdkit emulate: {e}");
-                match e {
-                    obdkit::emulate_cli::EmulateError::NothingToServe
-                    | obdkit::emulate_cli::EmulateError::NoPty => Exit::Usage.code(),
-                    _ => Exit::Vehicle.code(),
+        Some(Command::Emulate(args)) => {
+            match obdkit::emulate_cli::run(&args.with_global(cli.sim_protocol)) {
+                Ok(()) => Exit::Ok.code(),
+                Err(e) => {
+                    eprintln!("obdkit emulate: {e}");
+                    match e {
+                        obdkit::emulate_cli::EmulateError::NothingToServe
+                        | obdkit::emulate_cli::EmulateError::NoPty => Exit::Usage.code(),
+                        _ => Exit::Vehicle.code(),
+                    }
                 }
             }
-        },
+        }
         Some(Command::Completions(args)) => install_output(obdkit::install::run_completions(
             &args,
             &mut std::io::stdout(),

@@ -21,7 +21,7 @@ pub const LISTEN: Duration = Duration::from_millis(600);
 /// An ELM327 connected: to an OBD-II vehicle, or to a J1939 bus on protocol A.
 pub enum ElmOpened<L> {
     /// The J1979 init found the vehicle.
-    Obd(Elm327<L>),
+    Obd(Box<Elm327<L>>),
     /// No OBD-II answer; protocol A hears J1939 traffic.
     J1939(Box<J1939Session<L>>),
 }
@@ -34,11 +34,11 @@ pub fn initialise_or_j1939<L: Read + Write>(
     options: ConnectOptions,
 ) -> Result<ElmOpened<L>, OpenError> {
     let (obd_error, driver) = match initialise_keeping(driver, port, options) {
-        Ok(d) => return Ok(ElmOpened::Obd(d)),
+        Ok(d) => return Ok(ElmOpened::Obd(Box::new(d))),
         Err((e @ OpenError::Vehicle(_), d)) => (e, d),
         Err((e, _)) => return Err(e),
     };
-    let Ok(mut session) = J1939Session::start(driver) else {
+    let Ok(mut session) = J1939Session::start(*driver) else {
         // An adapter without protocol A: the OBD error stands.
         return Err(obd_error);
     };

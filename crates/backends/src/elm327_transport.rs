@@ -110,7 +110,7 @@ pub fn initialise_keeping<L: Read + Write>(
     mut driver: Elm327<L>,
     port: &str,
     options: ConnectOptions,
-) -> Result<Elm327<L>, (OpenError, Elm327<L>)> {
+) -> Result<Elm327<L>, (OpenError, Box<Elm327<L>>)> {
     let remembered = options.cache.as_ref().and_then(|c| c.lookup(port));
     if let Some(e) = &remembered {
         driver.prefer_protocol(&e.identity, e.protocol);
@@ -133,10 +133,12 @@ pub fn initialise_keeping<L: Read + Write>(
         }
         Err(e @ DriverError::Init(elm327::host::InitError::NoAdapter)) => Err((
             OpenError::NoAdapter(format!("no ELM327 identity after ATZ ({e:?})")),
-            driver,
+            Box::new(driver),
         )),
-        Err(DriverError::Disconnected) => Err((OpenError::NoAdapter("link closed".into()), driver)),
-        Err(e) => Err((OpenError::Vehicle(transport_error(e)), driver)),
+        Err(DriverError::Disconnected) => {
+            Err((OpenError::NoAdapter("link closed".into()), Box::new(driver)))
+        }
+        Err(e) => Err((OpenError::Vehicle(transport_error(e)), Box::new(driver))),
     }
 }
 

@@ -4,6 +4,14 @@
 #[path = "../../../tui/src/emulate_cli.rs"]
 mod emulate_cli;
 
+#[path = "../../../tui/src/device/sim_protocol.rs"]
+pub mod sim_protocol;
+
+/// What `emulate_cli` uses of the binary's crate: the simulated protocol choice.
+mod device {
+    pub use super::sim_protocol;
+}
+
 use clap::Parser;
 
 /// The virtual ELM327 dongle on the simulated car.
@@ -11,11 +19,14 @@ use clap::Parser;
 struct Cli {
     #[command(flatten)]
     args: emulate_cli::EmulateArgs,
+    /// As the binary's global option: the simulated vehicle's protocol, `j1939` the truck
+    #[arg(long, value_name = "PROTOCOL")]
+    sim_protocol: Option<sim_protocol::SimProtocol>,
 }
 
 fn main() {
     let cli = Cli::parse();
-    if let Err(e) = emulate_cli::run(&cli.args) {
+    if let Err(e) = emulate_cli::run(&cli.args.with_global(cli.sim_protocol)) {
         eprintln!("obdkit emulate: {e}");
         std::process::exit(match e {
             emulate_cli::EmulateError::NothingToServe | emulate_cli::EmulateError::NoPty => 2,

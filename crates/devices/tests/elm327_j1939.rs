@@ -147,7 +147,7 @@ fn dm1_bam_line_timing() {
     s.set_read_timeout(Some(std::time::Duration::from_millis(2)))
         .unwrap();
     let mut lines: Vec<(Instant, String)> = Vec::new();
-    let mut ask = |s: &mut std::net::TcpStream, cmd: &str, lines: &mut Vec<(Instant, String)>| {
+    let ask = |s: &mut std::net::TcpStream, cmd: &str, lines: &mut Vec<(Instant, String)>| {
         s.write_all(cmd.as_bytes()).unwrap();
         let end = Instant::now() + std::time::Duration::from_secs(5);
         let mut pending = String::new();

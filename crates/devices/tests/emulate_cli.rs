@@ -7,6 +7,16 @@ mod emulate_cli;
 #[path = "../../backends/tests/common/mod.rs"]
 mod common;
 
+#[path = "../../../tui/src/device/sim_protocol.rs"]
+pub mod sim_protocol;
+
+/// What `emulate_cli` uses of the binary's crate: the simulated protocol choice.
+mod device {
+    pub use super::sim_protocol;
+}
+
+use device::sim_protocol::SimProtocol;
+
 use clap::Parser;
 use emulate_cli::{EmulateArgs, EmulateError, run};
 
@@ -25,7 +35,7 @@ fn arguments_parse_with_defaults() {
     let a = parse(&["--tcp"]).unwrap();
     assert_eq!(a.tcp.as_deref(), Some("127.0.0.1:35000"));
     assert!(!a.pty);
-    assert_eq!(a.protocol, ecu_sim::Protocol::Can11_500);
+    assert_eq!(a.protocol, SimProtocol::Obd(ecu_sim::Protocol::Can11_500));
     assert_eq!(a.scenario, ecu_sim::Scenario::Misfire3);
     assert_eq!(a.baud, 38_400);
     assert_eq!(a.idle_timeout, 60.0);
@@ -41,8 +51,14 @@ fn arguments_parse_with_defaults() {
     ])
     .unwrap();
     assert!(a.pty && a.tcp.is_none());
-    assert_eq!(a.protocol, ecu_sim::Protocol::Iso9141_2);
+    assert_eq!(a.protocol, SimProtocol::Obd(ecu_sim::Protocol::Iso9141_2));
     assert!(parse(&["--tcp", "--protocol", "j1850"]).is_err());
+    let a = parse(&["--tcp", "--protocol", "j1939"]).unwrap();
+    assert_eq!(a.protocol, SimProtocol::J1939);
+    let a = parse(&["--tcp"])
+        .unwrap()
+        .with_global(Some(SimProtocol::J1939));
+    assert_eq!(a.protocol, SimProtocol::J1939);
     assert!(parse(&["--scenario", "flat-tyre"]).is_err());
 }
 

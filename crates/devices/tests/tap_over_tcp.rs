@@ -99,6 +99,7 @@ fn the_virtual_dongle_streams_crank_and_cam_and_the_host_names_cylinder_3() {
             seed: SEED,
             baud: 0,
             driven_s: 85.0,
+            truck: false,
         },
     )
     .expect("bind 127.0.0.1");

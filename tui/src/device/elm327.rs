@@ -85,7 +85,7 @@ fn open_driver<L: Read + Write + Send + 'static>(
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
     use backends::elm327_j1939::{ElmOpened, initialise_or_j1939};
     match initialise_or_j1939(driver, port, connect_options()).map_err(|e| open_error(device, e))? {
-        ElmOpened::Obd(d) => finish(d, device, record),
+        ElmOpened::Obd(d) => finish(*d, device, record),
         ElmOpened::J1939(session) => Ok(Box::new(super::truck::TruckVehicle::new(
             crate::truck::Truck::new(crate::truck::ElmTruck::new(*session)),
             format!("ELM327 on SAE J1939, protocol A ({device}, detected)"),

@@ -63,12 +63,12 @@ impl<L: CanLink> TruckBus for J1939Tool<L> {
         fresh: Duration,
         wait: Duration,
     ) -> Result<Vec<Option<Vec<u8>>>, J1939Error> {
-        fn current<'a, L: CanLink>(
-            t: &'a J1939Tool<L>,
+        fn current<L: CanLink>(
+            t: &J1939Tool<L>,
             address: Address,
             p: Pgn,
             fresh: Duration,
-        ) -> Option<&'a backends::j1939_tool::Seen> {
+        ) -> Option<&backends::j1939_tool::Seen> {
             t.latest(address, p)
                 .filter(|s| age(t.now(), s.at) <= fresh.as_micros())
         }

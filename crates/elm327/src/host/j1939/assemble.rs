@@ -94,7 +94,7 @@ impl Assembler {
                 return Ok(Event::Nothing);
             }
             Line::Error(e) => return Err(ReplyLineError::Adapter(e)),
-            Line::Other(text) if text.is_empty() => return Ok(Event::Nothing),
+            Line::Other(b"") => return Ok(Event::Nothing),
             Line::Other(_) => {}
         }
         let frame = parse_line(line).map_err(ReplyLineError::Line)?;
