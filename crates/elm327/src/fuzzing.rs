@@ -166,3 +166,32 @@ pub fn interpreter(data: &[u8]) {
     }
     assert!(i.poll_at().is_none_or(|t| t > now));
 }
+
+/// The protocol A (SAE J1939) line parser and reply assembler on arbitrary bytes: every
+/// line either fails with a typed error or is a frame of at most 8 bytes that the dongle's
+/// printer (`dongle::interpreter::j1939::print`, headers on) writes back to a line that
+/// parses to the same frame; the assembler never yields more data than the transport
+/// protocol's 1785 bytes.
+pub fn j1939_lines(data: &[u8]) {
+    use crate::dongle::interpreter::j1939::print;
+    use crate::dongle::output::Output;
+    use crate::host::j1939::{Assembler, Event, parse_line};
+
+    let mut a = Assembler::new(0xF9);
+    for line in lines(data) {
+        if let Ok(frame) = parse_line(line) {
+            assert!(frame.data().len() <= 8);
+            assert!(frame.id().is_extended());
+            let mut out = Output::default();
+            print(&mut out, &frame, true);
+            let mut text = [0u8; 96];
+            let n = out.drain_into(&mut text);
+            let again = parse_line(text[..n].strip_suffix(b"\r").unwrap_or(&text[..n]));
+            assert_eq!(again, Ok(frame));
+        }
+        if let Ok(Event::Message(m)) = a.on_line(line) {
+            assert!(m.data.len() <= obd_j1939::tp::MAX_MESSAGE);
+        }
+        while a.next_failure().is_some() {}
+    }
+}

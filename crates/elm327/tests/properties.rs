@@ -58,6 +58,13 @@ proptest! {
     }
 
     #[test]
+    fn j1939_lines_never_panic_and_round_trip(
+        text in "([0-9A-F] ?[0-9A-F]{5} ?[0-9A-F]{2}( [0-9A-F]{2}){0,9}|[0-9A-Z :]{0,30})(\r7 0E[BC]FF 00 [0-9A-F]{2}( [0-9A-F]{2}){7}){0,6}",
+    ) {
+        elm327::fuzzing::j1939_lines(text.as_bytes());
+    }
+
+    #[test]
     fn tap_lines_never_panic_and_round_trip(
         text in "([TCIM] ?[0-9A-Fa-f]{0,9} ?[0-9A-F]{0,5}( [0-9A-F]{1,8})?|[ -~]{0,20})(\r[TCI] [0-9A-F]{8} [0-9A-F]{1,4}){0,4}",
     ) {
