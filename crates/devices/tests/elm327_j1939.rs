@@ -203,3 +203,80 @@ fn dm1_bam_line_timing() {
     );
     d.stop().unwrap();
 }
+
+/// A scripted adapter on 127.0.0.1: `OK` to every AT command, the J1939 lines of `reply`
+/// to anything else (no prompt when it returns `None`: a monitor that never ends), and
+/// `STOPPED` to the space that stops it. The port.
+fn scripted(reply: fn(&str) -> Option<&'static str>) -> u16 {
+    use std::io::{Read, Write};
+    let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = l.local_addr().unwrap().port();
+    std::thread::spawn(move || {
+        let Ok((mut s, _)) = l.accept() else { return };
+        let mut line = Vec::new();
+        let mut b = [0u8; 1];
+        while let Ok(1) = s.read(&mut b) {
+            let out: Option<String> = match b[0] {
+                b'\r' => {
+                    let cmd = String::from_utf8_lossy(&std::mem::take(&mut line)).into_owned();
+                    if cmd.starts_with("AT") && !cmd.starts_with("ATMP") {
+                        Some("OK\r\r>".into())
+                    } else {
+                        reply(&cmd).map(|r| format!("{r}\r\r>"))
+                    }
+                }
+                b' ' if line.is_empty() => Some("\rSTOPPED\r\r>".into()),
+                c => {
+                    line.push(c);
+                    None
+                }
+            };
+            if let Some(o) = out
+                && s.write_all(o.as_bytes()).is_err()
+            {
+                return;
+            }
+        }
+    });
+    port
+}
+
+#[test]
+fn garbled_and_truncated_j1939_lines_are_typed_errors() {
+    use elm327::host::j1939::LineError;
+    let port = scripted(|cmd| match cmd {
+        // DM1's BAM with its last packet cut mid-byte.
+        "00FECA1" => Some(
+            "7 0ECFF 00 20 0E 00 02 FF CA FE 00\r7 0EBFF 00 01 44 FF 64 00 01 05 6E\r7 0EBFF 00 02 00 0",
+        ),
+        // DM2 with a character that is not hex.
+        "00FECB1" => Some("6 0FECB 00 44 FF 6Z 00 01 05 FF FF"),
+        // HOURS with a header cut short.
+        "00FEE51" => Some("6 0FE"),
+        // EEC1: a good line.
+        "00F0041" => Some("3 0F004 00 F0 7D 7D 00 2E 00 F0 FF"),
+        // A monitor that never ends by itself.
+        _ => None,
+    });
+    let mut s = J1939Session::start(driver(port)).unwrap();
+    assert_eq!(
+        s.request(Pgn::DM1, 0),
+        Err(J1939DriverError::Line(LineError::OddData))
+    );
+    assert_eq!(
+        s.request(Pgn::DM2, 0),
+        Err(J1939DriverError::Line(LineError::NotHex { at: 18 }))
+    );
+    assert_eq!(
+        s.request(Pgn::ENGINE_HOURS, 0),
+        Err(J1939DriverError::Line(LineError::Truncated { digits: 4 }))
+    );
+    // A monitor with no end is stopped at its bound, and the session goes on.
+    let start = Instant::now();
+    assert!(matches!(
+        s.broadcast(Pgn::ET1, 0, Duration::from_millis(200)),
+        Err(J1939DriverError::NoAnswer { .. })
+    ));
+    assert!(start.elapsed() < std::time::Duration::from_secs(3));
+    assert_eq!(s.request(Pgn::EEC1, 0).unwrap().len(), 8);
+}
