@@ -20,6 +20,18 @@ pub enum SimProtocol {
 /// The name of the J1939 choice on the command line.
 pub const J1939_NAME: &str = "j1939";
 
+/// Every choice, in the order the Connect screen offers them: the seven OBD-II protocols of
+/// `Protocol::ALL`, then the J1939 truck.
+pub const ALL: [SimProtocol; 8] = {
+    let mut out = [SimProtocol::J1939; 8];
+    let mut i = 0;
+    while i < Protocol::ALL.len() {
+        out[i] = SimProtocol::Obd(Protocol::ALL[i]);
+        i += 1;
+    }
+    out
+};
+
 impl SimProtocol {
     /// The OBD-II protocol, `None` for the truck.
     pub fn obd(self) -> Option<Protocol> {
@@ -80,6 +92,14 @@ impl FromStr for SimProtocol {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_choice_once() {
+        assert_eq!(ALL[7], SimProtocol::J1939);
+        for p in Protocol::ALL {
+            assert_eq!(ALL.iter().filter(|s| **s == SimProtocol::Obd(p)).count(), 1);
+        }
+    }
 
     #[test]
     fn j1939_or_an_obd_protocol() {

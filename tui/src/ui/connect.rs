@@ -14,6 +14,7 @@ use ratatui::widgets::{Block, List, ListItem, ListState, Paragraph, Wrap};
 use super::Screen;
 use super::common::{header, selected};
 use crate::device::list::DeviceChoice;
+use crate::device::sim_protocol::{self, SimProtocol};
 use crate::device::{DeviceSpec, Target};
 use crate::misfire_live::source::FeedSpec;
 use crate::vehicle::Identity;
@@ -68,8 +69,9 @@ pub struct ConnectScreen {
     cursor: usize,
     editing: Option<Edit>,
     edit_error: Option<String>,
-    /// The simulated car's protocol (Left / Right on the simulator row).
-    pub sim_protocol: obd_wire::Protocol,
+    /// The simulated vehicle's protocol (Left / Right on the simulator row): one of the
+    /// car's seven, or the J1939 truck.
+    pub sim_protocol: SimProtocol,
     /// The simulated car's scenario (`s` on the simulator row).
     pub sim_scenario: ecu_sim::Scenario,
     /// The connection state shown on the right.
@@ -97,9 +99,12 @@ const KEYS: &[(&str, &str)] = &[
     ("c", "misfire source: the device's crank"),
 ];
 
-/// The simulated car's protocol in a few words.
-pub fn protocol_words(p: obd_wire::Protocol) -> &'static str {
+/// The simulated vehicle's protocol in a few words.
+pub fn protocol_words(p: SimProtocol) -> &'static str {
     use obd_wire::Protocol as P;
+    let SimProtocol::Obd(p) = p else {
+        return "J1939 truck";
+    };
     match p {
         P::Can11_500 => "CAN 11/500",
         P::Can29_500 => "CAN 29/500",
@@ -137,7 +142,7 @@ impl ConnectScreen {
             cursor: 0,
             editing: None,
             edit_error: None,
-            sim_protocol: crate::device::target::DEFAULT_SIM_PROTOCOL,
+            sim_protocol: SimProtocol::Obd(crate::device::target::DEFAULT_SIM_PROTOCOL),
             sim_scenario: crate::device::DEFAULT_SIM_SCENARIO,
             status: ConnectStatus::Idle,
             device: None,
@@ -158,10 +163,9 @@ impl ConnectScreen {
         }
         if let DeviceSpec::Sim { scenario } = target.spec {
             self.sim_scenario = scenario;
-            self.sim_protocol = target
-                .sim_protocol
-                .and_then(|p| p.obd())
-                .unwrap_or(crate::device::target::DEFAULT_SIM_PROTOCOL);
+            self.sim_protocol = target.sim_protocol.unwrap_or(SimProtocol::Obd(
+                crate::device::target::DEFAULT_SIM_PROTOCOL,
+            ));
         }
         self.device = Some(target.clone());
         self.status = ConnectStatus::Connecting(Vec::new());
@@ -442,10 +446,10 @@ impl Screen for ConnectScreen {
             KeyCode::Home | KeyCode::Char('g') => self.cursor = 0,
             KeyCode::End | KeyCode::Char('G') => self.cursor = self.choices.len().saturating_sub(1),
             KeyCode::Left | KeyCode::Char('h') if self.on_sim_row() => {
-                self.sim_protocol = cycle(&obd_wire::Protocol::ALL, self.sim_protocol, -1)
+                self.sim_protocol = cycle(&sim_protocol::ALL, self.sim_protocol, -1)
             }
             KeyCode::Right | KeyCode::Char('l') if self.on_sim_row() => {
-                self.sim_protocol = cycle(&obd_wire::Protocol::ALL, self.sim_protocol, 1)
+                self.sim_protocol = cycle(&sim_protocol::ALL, self.sim_protocol, 1)
             }
             KeyCode::Char('s') if self.on_sim_row() => {
                 self.sim_scenario = cycle(&ecu_sim::Scenario::ALL, self.sim_scenario, 1)
