@@ -303,9 +303,12 @@ fn connect_screen_picks_the_simulated_car_on_iso9141() {
         return;
     };
     t.wait_all(&["Devices", "Choose the adapter", "q quit"]);
-    // The simulator is the last row; Left from CAN 11/500 wraps to ISO 9141-2.
+    // The simulator is the last row; Left from CAN 11/500 wraps to the J1939 truck, then
+    // ISO 9141-2.
     t.keys(&["End"]);
     t.wait_all(&["> Built-in simulator (misfire3, CAN 11/500)", "Protocol: <"]);
+    t.keys(&["Left"]);
+    t.wait_all(&["Built-in simulator (misfire3, J1939 truck)"]);
     t.keys(&["Left"]);
     t.wait_all(&[
         "Built-in simulator (misfire3, ISO 9141-2)",
