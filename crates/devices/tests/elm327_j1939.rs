@@ -115,6 +115,18 @@ fn live_engine_speed_and_coolant_by_monitor() {
         found.iter().any(|(a, n)| *a == 0 && n.is_some()),
         "{found:?}"
     );
+    // DM11 and DM3 only with the confirmation; the engine acknowledges both and its lists
+    // are empty after.
+    assert_eq!(codes(&s.request(Pgn::DM1, 0).unwrap()), 2);
+    let yes = || obd_j1939::ClearConfirmation::from_command_line(true, true).unwrap();
+    s.clear(true, yes(), 0).unwrap();
+    s.clear(false, yes(), 0).unwrap();
+    assert_eq!(codes(&s.request(Pgn::DM1, 0).unwrap()), 0);
+    assert_eq!(codes(&s.request(Pgn::DM2, 0).unwrap()), 0);
+    assert!(matches!(
+        s.request(Pgn::DM11, 0),
+        Err(J1939DriverError::Refused { .. })
+    ));
     d.stop().unwrap();
 }
 
