@@ -259,11 +259,13 @@ impl<L: Read + Write, C: Clock> J1939Session<L, C> {
     }
 
     /// Sends the request in `frame` (PGN 59904, its three data bytes the PGN least
-    /// significant first) to `destination` and returns the reply's text.
+    /// significant first) to `destination` and returns the reply's text: up to the first
+    /// whole answer, or every answer until the adapter's timeout (`every_answer`).
     fn send_request(
         &mut self,
         frame: &obd_wire::CanFrame,
         destination: Address,
+        every_answer: bool,
     ) -> Result<Vec<u8>, J1939DriverError> {
         self.set_header(destination)?;
         let d = frame.data();
@@ -272,7 +274,11 @@ impl<L: Read + Write, C: Clock> J1939Session<L, C> {
             _ => None,
         }
         .ok_or(J1939DriverError::Line(LineError::Empty))?;
-        let line = commands::request_line(pgn);
+        let line = if every_answer {
+            commands::request_all(pgn)
+        } else {
+            commands::request_line(pgn)
+        };
         match self.driver.command(line.as_bytes(), REQUEST_TIMEOUT) {
             Ok(r) => Ok(r),
             Err(DriverError::Exchange(ExchangeError::Timeout)) => Err(J1939DriverError::NoAnswer {
@@ -297,7 +303,7 @@ impl<L: Read + Write, C: Clock> J1939Session<L, C> {
         // BAM (SAE J1939-21 §5.10.3.5) for longer than the adapter's timeout.
         let mut result = Err(J1939DriverError::NoAnswer { pgn, address });
         for _ in 0..2 {
-            let reply = self.send_request(&frame, address)?;
+            let reply = self.send_request(&frame, address, false)?;
             result = answer(parse_reply(&reply), pgn, address);
             if !matches!(result, Err(J1939DriverError::NoAnswer { .. })) {
                 break;
@@ -325,7 +331,7 @@ impl<L: Read + Write, C: Clock> J1939Session<L, C> {
                 Pgn::DM3,
             )
         };
-        let reply = self.send_request(&frame, address)?;
+        let reply = self.send_request(&frame, address, false)?;
         let p = parse_reply(&reply);
         let ack = p.messages.iter().find_map(|m| {
             let a = Acknowledgement::parse(&m.data).ok()?;
@@ -427,7 +433,7 @@ impl<L: Read + Write, C: Clock> J1939Session<L, C> {
     ) -> Result<Vec<(Address, Option<Name>)>, J1939DriverError> {
         let mut out: Vec<(Address, Option<Name>)> = Vec::new();
         if let Ok(f) = request::request(Pgn::ADDRESS_CLAIMED, TOOL_ADDRESS, GLOBAL)
-            && let Ok(reply) = self.send_request(&f, GLOBAL)
+            && let Ok(reply) = self.send_request(&f, GLOBAL, true)
         {
             for m in parse_reply(&reply).messages {
                 if m.pgn == Pgn::ADDRESS_CLAIMED

@@ -11,6 +11,9 @@
 //! Headers off: single frames show their data only; a multi-packet message shows its byte
 //! count as three hex digits on the announcement's line, then each packet as its two-digit
 //! sequence number, a colon and its seven bytes (data sheet, "Using J1939").
+//!
+//! Data on protocol A that is not a PGN request (three bytes to PGN 59904) goes on the bus
+//! as typed, with the `AT SH` header; its answers are not followed (`NO DATA`).
 
 use heapless::Vec;
 use obd_j1939::id::J1939Id;

@@ -50,9 +50,19 @@ pub fn request_header(destination: Address) -> AtCommand {
 /// data sheet "Response count"), because a PGN that is also broadcast periodically would
 /// keep a request without a count open for as long as its broadcasts come.
 pub fn request_line(pgn: Pgn) -> String<7> {
+    let mut s = request_all(pgn);
+    // Seven characters always fit.
+    let _ = s.push('1');
+    s
+}
+
+/// The request line for `pgn` without a response count (`00EE00`): every answer the
+/// adapter hears until its timeout after the last one, for a PGN nobody broadcasts
+/// unasked (the address claims of every node, SAE J1939-81 §4.4.1).
+pub fn request_all(pgn: Pgn) -> String<7> {
     let mut s = String::new();
-    // Seven digits always fit.
-    let _ = write!(s, "{:06X}1", pgn.raw());
+    // Six digits always fit.
+    let _ = write!(s, "{:06X}", pgn.raw());
     s
 }
 
@@ -78,6 +88,7 @@ mod tests {
         assert_eq!(request_header(0xFF).encode().as_str(), "ATSHEAFFF9");
         assert_eq!(request_line(Pgn::DM1).as_str(), "00FECA1");
         assert_eq!(request_line(Pgn::EEC1).as_str(), "00F0041");
+        assert_eq!(request_all(Pgn::ADDRESS_CLAIMED).as_str(), "00EE00");
         assert_eq!(monitor(Pgn::ET1, Some(1)).encode().as_str(), "ATMPFEEE1");
         assert_eq!(monitor(Pgn::DM1, None).encode().as_str(), "ATMPFECA");
     }
