@@ -25,9 +25,13 @@ fn truck(scenario: ecu_sim::Scenario) -> (DongleHandle, String) {
 }
 
 fn obdkit(args: &[&str]) -> (i32, String, String) {
+    obdkit_with_cache(args, "")
+}
+
+fn obdkit_with_cache(args: &[&str], cache: &str) -> (i32, String, String) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_obdkit"))
         .args(args)
-        .env("OBDKIT_PROTOCOL_CACHE", "")
+        .env("OBDKIT_PROTOCOL_CACHE", cache)
         .output()
         .unwrap();
     (
@@ -74,4 +78,30 @@ fn scan_dtc_and_live_through_an_elm327_on_the_truck() {
     assert_eq!(out.lines().count(), 2, "{out}");
     assert!(out.contains("rpm") && out.contains("°C"), "{out}");
     d.stop().unwrap();
+}
+
+#[test]
+fn a_truck_found_once_is_listened_for_first_next_time() {
+    let _t = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let cache = format!("{}/j1939-protocols.tsv", env!("CARGO_TARGET_TMPDIR"));
+    let _ = std::fs::remove_file(&cache);
+    let (d, dev) = truck(ecu_sim::Scenario::Healthy);
+    let (code, out, err) = obdkit_with_cache(&["scan", "--device", &dev], &cache);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(
+        err.contains("searching for the vehicle's protocol"),
+        "{err}"
+    );
+    let stored = std::fs::read_to_string(&cache).unwrap();
+    assert!(stored.contains("ELM327"), "{stored}");
+    // The second connect: protocol A first, no OBD-II search.
+    let (code, out, err) = obdkit_with_cache(&["scan", "--device", &dev], &cache);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(
+        out.contains("SAE J1939") && out.contains("DTCs      2"),
+        "{out}"
+    );
+    assert!(!err.contains("searching"), "{err}");
+    d.stop().unwrap();
+    let _ = std::fs::remove_file(&cache);
 }

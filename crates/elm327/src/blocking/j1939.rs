@@ -214,22 +214,46 @@ pub struct J1939Session<L, C = RealClock> {
 impl<L: Read + Write, C: Clock> J1939Session<L, C> {
     /// Puts the adapter on protocol A with headers on ([`commands::setup`]); an adapter that
     /// refuses any of it is a [`J1939DriverError::Setup`].
-    pub fn start(mut driver: Elm327<L, C>) -> Result<Self, J1939DriverError> {
+    pub fn start(driver: Elm327<L, C>) -> Result<Self, J1939DriverError> {
+        Self::start_keeping(driver).map_err(|(e, _)| e)
+    }
+
+    /// [`J1939Session::start`], the driver handed back with the error.
+    pub fn start_keeping(
+        mut driver: Elm327<L, C>,
+    ) -> Result<Self, (J1939DriverError, std::boxed::Box<Elm327<L, C>>)> {
         let first = [AtCommand::Echo(false), AtCommand::Linefeeds(false)];
         for cmd in first.iter().chain(commands::setup().iter()) {
             let text = cmd.encode();
-            let reply = driver.command(text.as_bytes(), SETUP_TIMEOUT)?;
+            let reply = match driver.command(text.as_bytes(), SETUP_TIMEOUT) {
+                Ok(r) => r,
+                Err(e) => return Err((e.into(), std::boxed::Box::new(driver))),
+            };
             if !has_ok(&reply) {
-                return Err(J1939DriverError::Setup {
+                let e = J1939DriverError::Setup {
                     command: text.as_str().into(),
                     reply: String::from_utf8_lossy(&reply).into_owned(),
-                });
+                };
+                return Err((e, std::boxed::Box::new(driver)));
             }
         }
         Ok(J1939Session {
             driver,
             header: None,
         })
+    }
+
+    /// The driver back (its adapter still on protocol A: run its init to leave it).
+    pub fn into_driver(self) -> Elm327<L, C> {
+        self.driver
+    }
+
+    /// The adapter's identity line (`AT I`, e.g. `ELM327 v1.5`), if it gives one.
+    pub fn identity(&mut self) -> Option<String> {
+        let reply = self.driver.command(b"ATI", SETUP_TIMEOUT).ok()?;
+        lines(&reply)
+            .find(|l| crate::reply::values::parse_identity(l).is_some())
+            .map(|l| String::from_utf8_lossy(l).into_owned())
     }
 
     /// The driver underneath.
