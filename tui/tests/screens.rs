@@ -578,33 +578,19 @@ fn connect_screen_simulator_protocol_and_scenario() {
         ],
     );
     // Right goes through all seven protocols, the J1939 truck, and back.
-    use obdkit::device::sim_protocol::SimProtocol;
+    use obdkit::device::sim_protocol::{ALL, SimProtocol};
     let mut seen = Vec::new();
     for _ in 0..8 {
         app.handle_key(code(KeyCode::Right));
         seen.push(app.connect.sim_protocol);
         if app.connect.sim_protocol == SimProtocol::J1939 {
-            let l = lines(&app, 100, 24);
-            assert_has(
-                &l,
-                &[
-                    "Built-in simulator (misfire3, J1939 truck)",
-                    "Protocol: < SAE J1939 (CAN 29/250) >",
-                ],
-            );
+            let truck = ["(misfire3, J1939 truck)", "< SAE J1939 (CAN 29/250) >"];
+            assert_has(&lines(&app, 100, 24), &truck);
         }
     }
-    assert_eq!(
-        seen.last(),
-        Some(&SimProtocol::Obd(ecu_sim::Protocol::Can11_500))
-    );
-    for p in ecu_sim::Protocol::ALL {
-        assert!(seen.contains(&SimProtocol::Obd(p)), "{p} never offered");
-    }
-    assert!(
-        seen.contains(&SimProtocol::J1939),
-        "the truck never offered"
-    );
+    let can11 = SimProtocol::Obd(ecu_sim::Protocol::Can11_500);
+    assert_eq!(seen.last(), Some(&can11));
+    assert!(ALL.iter().all(|p| seen.contains(p)), "{seen:?}");
     // Left twice: past the truck to the last OBD protocol.
     app.handle_key(code(KeyCode::Left));
     app.handle_key(code(KeyCode::Left));
