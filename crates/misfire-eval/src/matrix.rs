@@ -577,6 +577,13 @@ pub fn cases(full: bool) -> Vec<Case> {
             faults: fault_patterns(4)[3].clone(),
             ..Case::new(Model::CrankNose, 6500.0)
         });
+        // The thesis's model at 6500 rpm: a dead cylinder's loss drowns in the speed noise
+        // event by event, and only the chain's mean loss names it.
+        v.push(Case {
+            faults: fault_patterns(4)[1].clone(),
+            ..Case::new(Model::Thesis, 6500.0)
+        });
+        v.push(Case::new(Model::Thesis, 6500.0));
     }
     let varied: &[Model] = if full {
         &[Model::TorqueBalance, Model::CrankNose]

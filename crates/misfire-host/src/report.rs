@@ -314,8 +314,8 @@ pub struct ThesisView {
     /// profile corrects the wheel.
     pub tooth_error_allowance_ppm: Option<u32>,
     /// The smallest mean loss the chain may call a weak cylinder, ppm
-    /// ([`misfire::Detector::chain_loss_floor_ppm`]: the classifier's threshold over 16, the
-    /// mean's noise and the profile's own error, the largest of the three).
+    /// ([`misfire::Detector::chain_loss_floor_ppm`]: the largest of the mean's noise, the
+    /// profile's own error and, where the quantisation repeats, the timer's resolution).
     pub weak_cylinder_floor_ppm: u32,
     /// The run's speed lies outside the range the profile was learned over
     /// ([`misfire::Profile::covers_speed`]): the chain names no weak cylinder there.

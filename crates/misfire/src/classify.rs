@@ -377,6 +377,13 @@ impl<const N: usize> EventClassifier<N> {
         (t as u32).max(self.cfg.floor_ppm).max(self.noise_floor_ppm)
     }
 
+    /// The threshold's floor from the timer's resolution at the last stroke, ppm of the
+    /// metric: `noise_floor_x10 / 10` times its predicted quantisation noise (module docs,
+    /// "Noise floor").
+    pub fn noise_floor_ppm(&self) -> u32 {
+        self.noise_floor_ppm
+    }
+
     /// Forget the stroke history (after a sync or phase loss).
     pub fn reset_history(&mut self) {
         self.prev = None;

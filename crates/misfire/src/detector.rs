@@ -331,18 +331,37 @@ impl<const N: usize> Detector<N> {
     }
 
     /// The smallest mean loss the chain may call a weak cylinder, ppm of the speed: the
-    /// largest of
-    /// - a sixteenth of the classifier's threshold (about a sixteenth of a combustion's work,
-    ///   where the spread of the healthy strokes sets the threshold);
+    /// largest of three bounds on what a healthy cylinder may show, each known to the monitor:
     /// - 3.3 standard errors of the mean loss ([`crate::Monitor::mean_loss_bound_ppm`]);
     /// - when a profile corrects the wheel, what its own error may leave on a healthy cylinder
     ///   ([`Profile::correction_error_bound_ppm`]): a profile learned at idle and used at
     ///   2500 rpm leaves a mean loss of a few hundred ppm on some cylinder, which one depending
-    ///   on the learning log's draw (`docs/misfire-verdict-matrix.md`).
+    ///   on the learning log's draw (`docs/misfire-verdict-matrix.md`);
+    /// - the timer's resolution where the quantisation repeats: one sigma of a window's speed
+    ///   quantisation ([`EventClassifier::noise_floor_ppm`] over 16), when the losses vary by
+    ///   less than a quarter of it. Losses that vary less than the timer alone would make them
+    ///   mean that the edges keep their place on the timer's grid from cycle to cycle (an
+    ///   engine without combustion variation), so the quantisation's bias does not average
+    ///   out; otherwise the edges wander across the grid and it does.
+    ///
+    /// A sixteenth of the classifier's threshold, the floor before the profile's error was
+    /// known, kept the thesis's model at 6500 rpm from naming its dead cylinder (mean loss
+    /// 45 ppm above the others, about 45 standard errors).
     pub fn chain_loss_floor_ppm(&self) -> u32 {
-        (self.classifier.threshold_ppm() / 16)
-            .max(self.monitor.mean_loss_bound_ppm())
-            .max(self.profile_error_bound_ppm())
+        let bound = self.monitor.mean_loss_bound_ppm();
+        // One sigma of a window's speed quantisation, ppm of the speed (the noise floor is
+        // `noise_floor_x10 / 10` = 8 sigma of the metric, which is twice the speed's change
+        // of two windows).
+        let quantisation = self.classifier.noise_floor_ppm() / 16;
+        // The losses' own spread, from the bound: 3.3 of it over the root of the cycles.
+        let cycles = u64::from(self.monitor.markov().cycles()).max(1);
+        let spread = u64::from(bound) * crate::classify::isqrt(cycles) * 10 / 33;
+        let resolution = if spread < u64::from(quantisation / 4) {
+            quantisation
+        } else {
+            0
+        };
+        bound.max(self.profile_error_bound_ppm()).max(resolution)
     }
 
     /// What the profile's own error may leave on a healthy cylinder, ppm of the speed

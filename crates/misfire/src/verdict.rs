@@ -14,7 +14,7 @@
 //! | 2 | continuous misfire | the continuous decision holds on it |
 //! | 3 | counts | at least [`COUNT_MIN`] misfires and a misfire rate whose lower confidence bound (z = 3.3) is above [`FALSE_RATE_PER_10000`] |
 //! | 4 | early warning | its CUSUM alarmed and it has at least [`COUNT_MIN`] misfires |
-//! | 5 | chain | no view above named anything, the chain has [`CHAIN_MIN_CYCLES`] cycles, the cylinder's state share has a lower confidence bound (z = 3.3) above `1/N +` [`CHAIN_MARGIN_PERMILLE`], and its mean loss against the stroke before it is above a sixteenth of the classifier's threshold, above 3.3 standard errors of the mean, above what the profile's own error may leave on a healthy cylinder ([`crate::Detector::chain_loss_floor_ppm`]), and above the tooth-error allowance when no profile corrects the wheel or the run is outside the speeds the profile was learned near ([`crate::Profile::covers_speed`]): a weak cylinder |
+//! | 5 | chain | no view above named anything, the chain has [`CHAIN_MIN_CYCLES`] cycles, the cylinder's state share has a lower confidence bound (z = 3.3) above `1/N +` [`CHAIN_MARGIN_PERMILLE`], and its mean loss against the stroke before it is above 3.3 standard errors of the mean, above what the profile's own error may leave on a healthy cylinder and, on an engine whose losses vary less than the timer's resolution, above that resolution ([`crate::Detector::chain_loss_floor_ppm`]), and above the tooth-error allowance when no profile corrects the wheel or the run is outside the speeds the profile was learned near ([`crate::Profile::covers_speed`]): a weak cylinder |
 //!
 //! The first view in that order that names a cylinder decides; the chain never overrides
 //! the counts. A cylinder that view names is kept only if it has at least a fifth
@@ -108,8 +108,7 @@ pub struct ChainEvidence<const N: usize> {
     /// tooth-spacing error could explain ([`tooth_error_allowance_ppm`]).
     pub allowance_ppm: Option<u32>,
     /// The smallest mean loss that is a weak cylinder rather than a residual bias or the
-    /// noise of the mean, ppm ([`crate::Detector::chain_loss_floor_ppm`]: a sixteenth of the
-    /// classifier's threshold, at least 3.3 standard errors of the mean loss); 0 where the
+    /// noise of the mean, ppm ([`crate::Detector::chain_loss_floor_ppm`]); 0 where the
     /// caller does not bound it (the dongle: its chain is uncorrected, and the tooth-error
     /// allowance is far larger).
     pub min_loss_ppm: u32,
