@@ -98,35 +98,17 @@ fn bench(c: &mut Criterion) {
     for i in 0..3600 {
         let t = f64::from(i);
         series.push_sample(
-            SeriesId {
-                ecu: Some(e),
-                pid: Some(0x0C),
-                name: "Engine speed",
-                short: "rpm",
-                unit: "rpm",
-            },
+            SeriesId::pid(e, 0x0C, "Engine speed", "rpm", "rpm"),
             t,
             800.0 + (t / 60.0).sin() * 2000.0,
         );
         series.push_sample(
-            SeriesId {
-                ecu: Some(e),
-                pid: Some(0x0D),
-                name: "Vehicle speed",
-                short: "speed",
-                unit: "km/h",
-            },
+            SeriesId::pid(e, 0x0D, "Vehicle speed", "speed", "km/h"),
             t,
             50.0 + (t / 90.0).cos() * 40.0,
         );
         series.push_sample(
-            SeriesId {
-                ecu: Some(e),
-                pid: Some(0x05),
-                name: "Engine coolant temperature",
-                short: "coolant",
-                unit: "°C",
-            },
+            SeriesId::pid(e, 0x05, "Engine coolant temperature", "coolant", "°C"),
             t,
             20.0 + (t / 40.0).min(70.0),
         );

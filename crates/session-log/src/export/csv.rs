@@ -119,51 +119,18 @@ mod tests {
 
     fn series() -> LiveSeries {
         let e: EcuId = "7E8".parse().unwrap();
+        let rpm = SeriesId::pid(e, 0x0C, "Engine speed", "rpm", "rpm");
+        let coolant = SeriesId::pid(e, 0x05, "Coolant, engine", "coolant", "°C");
+        let note = SeriesId::other("Note \"x\"", "n", "");
         let mut s = LiveSeries::new();
-        s.push_sample(
-            SeriesId {
-                ecu: Some(e),
-                pid: Some(0x0C),
-                name: "Engine speed",
-                short: "rpm",
-                unit: "rpm",
-            },
-            0.5,
-            800.0,
-        );
-        s.push_sample(
-            SeriesId {
-                ecu: Some(e),
-                pid: Some(0x05),
-                name: "Coolant, engine",
-                short: "coolant",
-                unit: "°C",
-            },
-            0.5,
-            90.0,
-        );
-        s.push_sample(
-            SeriesId {
-                ecu: Some(e),
-                pid: Some(0x0C),
-                name: "Engine speed",
-                short: "rpm",
-                unit: "rpm",
-            },
-            1.0,
-            1726.25,
-        );
-        s.push_sample(
-            SeriesId {
-                ecu: None,
-                pid: None,
-                name: "Note \"x\"",
-                short: "n",
-                unit: "",
-            },
-            0.25,
-            f64::NAN,
-        );
+        for (id, t, v) in [
+            (rpm, 0.5, 800.0),
+            (coolant, 0.5, 90.0),
+            (rpm, 1.0, 1726.25),
+            (note, 0.25, f64::NAN),
+        ] {
+            s.push_sample(id, t, v);
+        }
         s
     }
 
@@ -202,24 +169,24 @@ mod tests {
     fn several_ecus_are_named() {
         let mut s = LiveSeries::new();
         s.push_sample(
-            SeriesId {
-                ecu: Some("7E8".parse().unwrap()),
-                pid: Some(0x0D),
-                name: "Vehicle speed",
-                short: "speed",
-                unit: "km/h",
-            },
+            SeriesId::pid(
+                "7E8".parse().unwrap(),
+                0x0D,
+                "Vehicle speed",
+                "speed",
+                "km/h",
+            ),
             0.0,
             50.0,
         );
         s.push_sample(
-            SeriesId {
-                ecu: Some("7E9".parse().unwrap()),
-                pid: Some(0x0D),
-                name: "Vehicle speed",
-                short: "speed",
-                unit: "km/h",
-            },
+            SeriesId::pid(
+                "7E9".parse().unwrap(),
+                0x0D,
+                "Vehicle speed",
+                "speed",
+                "km/h",
+            ),
             0.0,
             51.0,
         );

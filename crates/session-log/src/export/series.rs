@@ -37,6 +37,30 @@ pub struct SeriesId<'a> {
     pub unit: &'a str,
 }
 
+impl<'a> SeriesId<'a> {
+    /// The series of PID `pid` of `ecu`.
+    pub const fn pid(ecu: EcuId, pid: u8, name: &'a str, short: &'a str, unit: &'a str) -> Self {
+        SeriesId {
+            ecu: Some(ecu),
+            pid: Some(pid),
+            name,
+            short,
+            unit,
+        }
+    }
+
+    /// A series that is no ECU's PID (a note, a computed value).
+    pub const fn other(name: &'a str, short: &'a str, unit: &'a str) -> Self {
+        SeriesId {
+            ecu: None,
+            pid: None,
+            name,
+            short,
+            unit,
+        }
+    }
+}
+
 /// A set of series, in the order they first appeared.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LiveSeries {
@@ -92,17 +116,8 @@ impl LiveSeries {
 
     /// Add one decoded PID value (ISO 15031-5 Annex B scaling) at `t_s` seconds.
     pub fn push_value(&mut self, t_s: f64, ecu: EcuId, pid: u8, v: &Value) {
-        self.push_sample(
-            SeriesId {
-                ecu: Some(ecu),
-                pid: Some(pid),
-                name: v.name,
-                short: v.short,
-                unit: v.unit.symbol(),
-            },
-            t_s,
-            f64::from(v.value),
-        );
+        let id = SeriesId::pid(ecu, pid, v.name, v.short, v.unit.symbol());
+        self.push_sample(id, t_s, f64::from(v.value));
     }
 
     /// Add every scalar value of a [`obd_service::Client::read_pids`] result at `t_s`.
@@ -128,17 +143,8 @@ impl LiveSeries {
                     let Ok(pid) = u8::from_str_radix(&v.pid, 16) else {
                         continue;
                     };
-                    out.push_sample(
-                        SeriesId {
-                            ecu: Some(v.ecu),
-                            pid: Some(pid),
-                            name: &v.name,
-                            short: &v.short,
-                            unit: &v.unit,
-                        },
-                        offset + v.t_us as f64 / 1e6,
-                        v.value,
-                    );
+                    let id = SeriesId::pid(v.ecu, pid, &v.name, &v.short, &v.unit);
+                    out.push_sample(id, offset + v.t_us as f64 / 1e6, v.value);
                 }
             }
         }
@@ -154,17 +160,9 @@ impl LiveSeries {
                 if let Event::Misfire(m) = ev {
                     let t = offset + m.t_us as f64 / 1e6;
                     for (i, &p) in m.snapshot.probability.iter().enumerate() {
-                        out.push_sample(
-                            SeriesId {
-                                ecu: None,
-                                pid: None,
-                                name: &format!("Cylinder {} fault probability", i + 1),
-                                short: &format!("p{}", i + 1),
-                                unit: "",
-                            },
-                            t,
-                            p,
-                        );
+                        let name = format!("Cylinder {} fault probability", i + 1);
+                        let short = format!("p{}", i + 1);
+                        out.push_sample(SeriesId::other(&name, &short, ""), t, p);
                     }
                 }
             }

@@ -348,35 +348,17 @@ mod tests {
         for i in 0..20 {
             let t = f64::from(i) * 0.5;
             s.push_sample(
-                SeriesId {
-                    ecu: Some(e),
-                    pid: Some(0x0C),
-                    name: "Engine speed",
-                    short: "rpm",
-                    unit: "rpm",
-                },
+                SeriesId::pid(e, 0x0C, "Engine speed", "rpm", "rpm"),
                 t,
                 800.0 + 100.0 * f64::from(i),
             );
             s.push_sample(
-                SeriesId {
-                    ecu: Some(e),
-                    pid: Some(0x05),
-                    name: "Coolant <temp> & \"more\"",
-                    short: "coolant",
-                    unit: "°C",
-                },
+                SeriesId::pid(e, 0x05, "Coolant <temp> & \"more\"", "coolant", "°C"),
                 t,
                 20.0 + f64::from(i),
             );
             s.push_sample(
-                SeriesId {
-                    ecu: Some(e),
-                    pid: Some(0x0B),
-                    name: "Intake manifold pressure",
-                    short: "map",
-                    unit: "kPa",
-                },
+                SeriesId::pid(e, 0x0B, "Intake manifold pressure", "map", "kPa"),
                 t,
                 35.0,
             );
@@ -452,28 +434,8 @@ mod tests {
         let doc = parse(&doc_text);
         assert_eq!(by_class(&doc, "empty")[0].text(), Some("no data"));
         let mut s = LiveSeries::new();
-        s.push_sample(
-            SeriesId {
-                ecu: None,
-                pid: None,
-                name: "x\u{1}",
-                short: "x",
-                unit: "",
-            },
-            1.0,
-            f64::NAN,
-        );
-        s.push_sample(
-            SeriesId {
-                ecu: None,
-                pid: None,
-                name: "y",
-                short: "y",
-                unit: "",
-            },
-            1.0,
-            5.0,
-        );
+        s.push_sample(SeriesId::other("x\u{1}", "x", ""), 1.0, f64::NAN);
+        s.push_sample(SeriesId::other("y", "y", ""), 1.0, 5.0);
         let text = svg_chart(
             &s,
             &ChartOptions {
