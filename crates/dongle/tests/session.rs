@@ -77,13 +77,7 @@ impl Bench {
 fn misfire_crank(cycles: u64) -> Vec<ToothEvent> {
     let order = FiringOrder::parse("1-3-4-2").expect("firing order");
     let mut cfg = EngineConfig::new(order, Wheel::W36_1, 800.0);
-    cfg.set_fault(
-        3,
-        CylinderFault {
-            misfire_probability: 1.0,
-            gain: 1.0,
-        },
-    );
+    cfg.set_fault(3, CylinderFault::misfiring(1.0));
     cfg.seed = 7;
     engine_sim::simulate(&cfg, cycles).expect("simulate").events
 }

@@ -279,10 +279,7 @@ fn engine_config(seed: u64, p: Point) -> Option<EngineConfig> {
     cfg.seed = seed;
     cfg.set_fault(
         3,
-        CylinderFault {
-            misfire_probability: (f64::from(p.fault) * FAULT_STEP).min(1.0),
-            gain: 1.0,
-        },
+        CylinderFault::misfiring((f64::from(p.fault) * FAULT_STEP).min(1.0)),
     );
     Some(cfg)
 }

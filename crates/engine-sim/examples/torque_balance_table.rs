@@ -64,13 +64,7 @@ fn stalled(out: &SimOutput, w0: f64) -> bool {
 
 fn with_fault(cfg: &EngineConfig, p: f64) -> EngineConfig {
     let mut c = cfg.clone();
-    c.set_fault(
-        1,
-        CylinderFault {
-            misfire_probability: p,
-            gain: 1.0,
-        },
-    );
+    c.set_fault(1, CylinderFault::misfiring(p));
     c
 }
 

@@ -31,6 +31,14 @@ impl CylinderFault {
         misfire_probability: 0.0,
         gain: 1.0,
     };
+
+    /// A cylinder at full gain that misfires with `probability` (1.0: every combustion).
+    pub const fn misfiring(probability: f64) -> Self {
+        CylinderFault {
+            misfire_probability: probability,
+            gain: 1.0,
+        }
+    }
 }
 
 /// Random variation added to the deterministic model.

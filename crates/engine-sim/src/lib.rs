@@ -18,14 +18,14 @@
 //! use misfire::Wheel;
 //!
 //! let mut cfg = EngineConfig::new(FiringOrder::parse("1-3-4-2").unwrap(), Wheel::W36_1, 800.0);
-//! cfg.set_fault(3, CylinderFault { misfire_probability: 1.0, gain: 1.0 });
+//! cfg.set_fault(3, CylinderFault::misfiring(1.0));
 //! let out = simulate(&cfg, 10).unwrap();
 //! assert_eq!(out.events.iter().filter(|e| e.channel == misfire::Channel::Cam).count(), 10);
 //! assert!(out.combustions.iter().filter(|c| c.cylinder == 3).all(|c| c.misfire));
 //!
 //! // The same engine with the physical dynamics at 6000 rpm, light load.
 //! let mut cfg = EngineConfig::torque_balance(FiringOrder::common(4).unwrap(), Wheel::W36_1, 6000.0, 0.2);
-//! cfg.set_fault(3, CylinderFault { misfire_probability: 1.0, gain: 1.0 });
+//! cfg.set_fault(3, CylinderFault::misfiring(1.0));
 //! let out = simulate(&cfg, 10).unwrap();
 //! assert!(out.combustions.iter().filter(|c| c.cylinder == 3).all(|c| c.misfire));
 //! ```

@@ -182,13 +182,7 @@ fn healthy_fluctuation_is_a_few_percent_at_idle_and_falls_with_speed() {
 #[test]
 fn same_seed_same_output_other_seed_other_output() {
     let mut cfg = EngineConfig::new(FiringOrder::common(4).unwrap(), Wheel::W36_1, 900.0);
-    cfg.set_fault(
-        2,
-        CylinderFault {
-            misfire_probability: 0.3,
-            gain: 1.0,
-        },
-    );
+    cfg.set_fault(2, CylinderFault::misfiring(0.3));
     cfg.seed = 11;
     let a = simulate(&cfg, 20).unwrap();
     let b = simulate(&cfg, 20).unwrap();
@@ -219,13 +213,7 @@ fn a_misfire_lowers_the_speed_in_that_cylinders_stroke() {
         ("1-8-4-3-6-5-7-2", Wheel::W36_1, 5),
     ] {
         let mut cfg = quiet(order, wheel, 800.0);
-        cfg.set_fault(
-            bad,
-            CylinderFault {
-                misfire_probability: 1.0,
-                gain: 1.0,
-            },
-        );
+        cfg.set_fault(bad, CylinderFault::misfiring(1.0));
         let out = simulate(&cfg, 40).unwrap();
         assert!(
             out.combustions
@@ -248,13 +236,7 @@ fn a_misfire_lowers_the_speed_in_that_cylinders_stroke() {
 #[test]
 fn random_misfire_happens_at_the_requested_rate_and_each_one_slows_its_stroke() {
     let mut cfg = quiet("1-3-4-2", Wheel::W36_1, 800.0);
-    cfg.set_fault(
-        1,
-        CylinderFault {
-            misfire_probability: 0.3,
-            gain: 1.0,
-        },
-    );
+    cfg.set_fault(1, CylinderFault::misfiring(0.3));
     cfg.seed = 5;
     let out = simulate(&cfg, 400).unwrap();
     let c1: Vec<_> = out.combustions.iter().filter(|c| c.cylinder == 1).collect();
@@ -298,13 +280,7 @@ fn a_weak_cylinder_is_slightly_slower() {
     let others = [d[0], d[2], d[3]];
     assert!(others.iter().all(|&o| d[1] < o), "{d:?}");
     // ... but by much less than a misfire would.
-    cfg.set_fault(
-        2,
-        CylinderFault {
-            misfire_probability: 1.0,
-            gain: 1.0,
-        },
-    );
+    cfg.set_fault(2, CylinderFault::misfiring(1.0));
     let dm = mean_deltas(&stroke_deltas(&simulate(&cfg, 40).unwrap(), 10.0, 20), 4);
     assert!(d[1] > dm[1] / 3.0, "{d:?} {dm:?}");
 }

@@ -186,13 +186,7 @@ fn kinetic_energy_change_of_a_six_cylinder_cycle_is_the_work_of_the_net_torque()
 /// The first misfire of cylinder 1 (random, p = 0.1) in a healthy steady engine: the energy
 /// change of its stroke, the work of one cylinder `W`, and the speed change.
 fn isolated_misfire(mut cfg: EngineConfig) -> (f64, f64, f64, f64) {
-    cfg.set_fault(
-        1,
-        CylinderFault {
-            misfire_probability: 0.1,
-            gain: 1.0,
-        },
-    );
+    cfg.set_fault(1, CylinderFault::misfiring(0.1));
     cfg.seed = 4;
     let (sim, out) = run(&cfg, 80);
     let op = sim.operating_point().unwrap();
@@ -240,13 +234,7 @@ fn continuous_misfire_energy_signal_is_w_and_the_speed_drop_falls_as_one_over_w(
         let (_, w, dw, w_mid) = isolated_misfire(cfg.clone());
         drops.push((rpm * std::f64::consts::TAU / 60.0, dw, w, w_mid));
         // Continuous misfire, settled: the misfiring stroke loses W more than a healthy one.
-        cfg.set_fault(
-            1,
-            CylinderFault {
-                misfire_probability: 1.0,
-                gain: 1.0,
-            },
-        );
+        cfg.set_fault(1, CylinderFault::misfiring(1.0));
         let (sim, out) = run(&cfg, 60);
         let op = sim.operating_point().unwrap();
         let strokes = stroke_energy(&out, op.inertia_at_tdc_kg_m2);
@@ -480,13 +468,7 @@ fn the_governor_restores_the_speed_after_a_dead_cylinder_and_leaves_a_healthy_en
         healthy.iter().all(|s| (s - 1.0).abs() < 1e-6),
         "{healthy:?}"
     );
-    cfg.set_fault(
-        2,
-        CylinderFault {
-            misfire_probability: 1.0,
-            gain: 1.0,
-        },
-    );
+    cfg.set_fault(2, CylinderFault::misfiring(1.0));
     let governed = cycle_speeds(&simulate(&cfg, 80).unwrap(), w0);
     cfg.governor_gain = 0.0;
     let open = cycle_speeds(&simulate(&cfg, 80).unwrap(), w0);

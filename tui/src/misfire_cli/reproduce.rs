@@ -99,13 +99,7 @@ impl Condition {
         cfg.cam_before_deg = self.cam_before;
         cfg.seed = seed;
         for &(c, p) in faults {
-            cfg.set_fault(
-                c,
-                CylinderFault {
-                    misfire_probability: p,
-                    gain: 1.0,
-                },
-            );
+            cfg.set_fault(c, CylinderFault::misfiring(p));
         }
         cfg
     }

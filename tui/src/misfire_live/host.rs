@@ -345,13 +345,7 @@ mod tests {
         }
         if let Some((c, p)) = fault {
             let mut cfg = cfg;
-            cfg.set_fault(
-                c,
-                CylinderFault {
-                    misfire_probability: p,
-                    gain: 1.0,
-                },
-            );
+            cfg.set_fault(c, CylinderFault::misfiring(p));
             Simulator::new(cfg).unwrap().run_cycles(faulty, &mut out);
             let first = out.events.first().map_or(0, |e| e.time_ns);
             for e in out.events {
@@ -375,13 +369,7 @@ mod tests {
             .run_cycles(healthy, &mut out);
         let mut evs = std::mem::take(&mut out.events);
         let mut faulty_cfg = cfg;
-        faulty_cfg.set_fault(
-            3,
-            CylinderFault {
-                misfire_probability: 0.3,
-                gain: 1.0,
-            },
-        );
+        faulty_cfg.set_fault(3, CylinderFault::misfiring(0.3));
         Simulator::new(faulty_cfg)
             .unwrap()
             .run_cycles(faulty, &mut out);

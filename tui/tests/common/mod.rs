@@ -305,13 +305,7 @@ pub fn misfire3_file(tag: &str) -> std::path::PathBuf {
         .run_cycles(500, &mut out);
     let last = out.events.last().unwrap().time_ns;
     let mut faulty = cfg.clone();
-    faulty.set_fault(
-        3,
-        CylinderFault {
-            misfire_probability: 0.3,
-            gain: 1.0,
-        },
-    );
+    faulty.set_fault(3, CylinderFault::misfiring(0.3));
     let mut out2 = SimOutput::default();
     Simulator::new(faulty).unwrap().run_cycles(700, &mut out2);
     let first = out2.events[0].time_ns;
