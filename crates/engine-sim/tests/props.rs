@@ -4,6 +4,17 @@ use engine_sim::{CylinderFault, Dynamics, EngineConfig, FiringOrder, simulate};
 use misfire::{Channel, Wheel};
 use proptest::prelude::*;
 
+/// `cfg` with its first `n` cylinders given the faults (misfire probability, gain).
+fn with_faults(mut cfg: EngineConfig, faults: Vec<(f64, f64)>, n: u8) -> EngineConfig {
+    for (i, (p, g)) in faults.into_iter().take(usize::from(n)).enumerate() {
+        cfg.faults[i] = CylinderFault {
+            misfire_probability: p,
+            gain: g,
+        };
+    }
+    cfg
+}
+
 fn config() -> impl Strategy<Value = EngineConfig> {
     (
         prop::sample::select(vec![3u8, 4, 5, 6, 8]),
@@ -24,13 +35,7 @@ fn config() -> impl Strategy<Value = EngineConfig> {
             cfg.tdc_offset_deg = tdc;
             cfg.cam_before_deg = cam;
             cfg.ignition_advance_deg = Some(12.0);
-            for (i, (p, g)) in faults.into_iter().take(usize::from(n)).enumerate() {
-                cfg.faults[i] = CylinderFault {
-                    misfire_probability: p,
-                    gain: g,
-                };
-            }
-            cfg
+            with_faults(cfg, faults, n)
         })
 }
 
@@ -114,13 +119,7 @@ fn physical_config() -> impl Strategy<Value = EngineConfig> {
             cfg.seed = seed;
             cfg.noise.rough_road = rough;
             cfg.noise.cycle_variation = cv;
-            for (i, (p, g)) in faults.into_iter().take(usize::from(n)).enumerate() {
-                cfg.faults[i] = CylinderFault {
-                    misfire_probability: p,
-                    gain: g,
-                };
-            }
-            cfg
+            with_faults(cfg, faults, n)
         })
 }
 
