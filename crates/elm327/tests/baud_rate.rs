@@ -8,6 +8,9 @@ use elm327::tap::TapSource;
 use elm327::{Protocol, dongle::IDENTITY};
 use obd_wire::{Duration, Instant};
 
+mod common;
+use common::bench::ms;
+
 struct NoBus;
 impl TapSource for NoBus {}
 impl ObdBus for NoBus {
@@ -18,10 +21,6 @@ impl ObdBus for NoBus {
     fn supply_millivolts(&mut self) -> Option<u32> {
         None
     }
-}
-
-fn ms(n: u64) -> Instant {
-    Instant(n * 1_000)
 }
 
 /// The host's side: output read at the rate the interpreter works at, in segments split by

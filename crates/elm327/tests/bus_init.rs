@@ -6,10 +6,18 @@
 
 use elm327::Protocol;
 use elm327::dongle::{
-    BusFault, INIT_DOT_PERIOD, INIT_TIMEOUT, InitStart, Interpreter, ObdBus, RxFrame, TxFrame,
+    BusFault, INIT_DOT_PERIOD, INIT_TIMEOUT, InitStart, ObdBus, RxFrame, TxFrame,
 };
 use elm327::tap::TapSource;
 use obd_wire::Instant;
+
+mod common;
+use common::bench::{Bench, ms, with_checksum};
+
+/// `48 6B 10 41 00 BE 1F B8 10` with its sum check (ISO 9141-2 §6).
+fn pid00_reply() -> Vec<u8> {
+    with_checksum(vec![0x48, 0x6B, 0x10, 0x41, 0x00, 0xBE, 0x1F, 0xB8, 0x10])
+}
 
 /// A K-line-only bus whose initialisations take as long as the test says: `start_init`
 /// records the request and answers `Pending`; CAN protocols are `Unsupported`.
@@ -52,58 +60,9 @@ impl ObdBus for SlowKLine {
     }
 }
 
-fn ms(n: u64) -> Instant {
-    Instant(n * 1_000)
-}
-
-struct Bench {
-    i: Interpreter,
-    bus: SlowKLine,
-}
-
-impl Bench {
-    fn new(protocol: &str) -> Self {
-        let mut b = Bench {
-            i: Interpreter::new(),
-            bus: SlowKLine::default(),
-        };
-        b.input("ATE0\r", ms(0));
-        b.input(&format!("ATSP{protocol}\r"), ms(0));
-        b.take();
-        b
-    }
-    fn input(&mut self, s: &str, t: Instant) {
-        self.i.receive(s.as_bytes(), t, &mut self.bus);
-    }
-    fn take(&mut self) -> String {
-        let mut out = Vec::new();
-        let mut buf = [0u8; 64];
-        loop {
-            let n = self.i.read_output(&mut buf);
-            if n == 0 {
-                return String::from_utf8_lossy(&out).into_owned();
-            }
-            out.extend_from_slice(&buf[..n]);
-        }
-    }
-    /// Polls at every time the interpreter asks for, up to `until`.
-    fn run_until(&mut self, until: Instant) {
-        while let Some(t) = self.i.poll_at().filter(|t| *t <= until) {
-            self.i.poll(t, &mut self.bus);
-        }
-    }
-}
-
-/// `48 6B 10 41 00 BE 1F B8 10` with its sum check (ISO 9141-2 §6).
-fn pid00_reply() -> Vec<u8> {
-    let mut m = vec![0x48, 0x6B, 0x10, 0x41, 0x00, 0xBE, 0x1F, 0xB8, 0x10];
-    m.push(m.iter().fold(0u8, |a, b| a.wrapping_add(*b)));
-    m
-}
-
 #[test]
 fn init_success_prints_dots_then_ok_and_the_response_timeout_starts_after_it() {
-    let mut b = Bench::new("3");
+    let mut b = Bench::new(SlowKLine::default(), "3");
     b.input("0100\r", ms(10));
     // The call returned at once: the init runs on the bus, the request is not sent yet.
     assert_eq!(b.bus.inits, vec![(Protocol::Iso9141, ms(10))]);
@@ -137,7 +96,7 @@ fn init_success_prints_dots_then_ok_and_the_response_timeout_starts_after_it() {
 
 #[test]
 fn init_failure_prints_bus_init_error_and_sends_nothing() {
-    let mut b = Bench::new("4");
+    let mut b = Bench::new(SlowKLine::default(), "4");
     b.input("0100\r", ms(0));
     b.run_until(ms(300));
     b.i.on_bus_init(Err(BusFault::InitFailed), ms(300), &mut b.bus);
@@ -149,7 +108,7 @@ fn init_failure_prints_bus_init_error_and_sends_nothing() {
 
 #[test]
 fn a_character_during_the_init_stops_it() {
-    let mut b = Bench::new("3");
+    let mut b = Bench::new(SlowKLine::default(), "3");
     b.input("0100\r", ms(0));
     b.run_until(ms(1_000));
     let closes = b.bus.closes;
@@ -169,7 +128,7 @@ fn a_character_during_the_init_stops_it() {
 
 #[test]
 fn an_init_the_bus_never_reports_times_out() {
-    let mut b = Bench::new("5");
+    let mut b = Bench::new(SlowKLine::default(), "5");
     b.input("0100\r", ms(0));
     b.run_until(Instant((ms(0) + INIT_TIMEOUT).0 - 1));
     assert_eq!(b.take(), "BUS INIT: ...");
@@ -183,7 +142,7 @@ fn an_init_the_bus_never_reports_times_out() {
 
 #[test]
 fn the_search_waits_for_each_init_silently_and_goes_on_after_a_failure() {
-    let mut b = Bench::new("0");
+    let mut b = Bench::new(SlowKLine::default(), "0");
     b.input("0100\r", ms(0));
     // CAN protocols are unsupported here; the first K-line protocol's init is pending.
     assert_eq!(b.take(), "SEARCHING...\r");
@@ -211,7 +170,7 @@ fn the_search_waits_for_each_init_silently_and_goes_on_after_a_failure() {
 
 #[test]
 fn frames_during_the_init_are_not_taken_as_the_answer() {
-    let mut b = Bench::new("3");
+    let mut b = Bench::new(SlowKLine::default(), "3");
     b.input("0100\r", ms(0));
     b.i.on_frame(RxFrame::NonCan(&pid00_reply()), ms(100), &mut b.bus);
     assert_eq!(b.take(), "BUS INIT: .");
@@ -220,7 +179,7 @@ fn frames_during_the_init_are_not_taken_as_the_answer() {
 
 #[test]
 fn a_session_lost_since_the_last_request_is_initialised_again() {
-    let mut b = Bench::new("3");
+    let mut b = Bench::new(SlowKLine::default(), "3");
     b.input("0100\r", ms(0));
     b.i.on_bus_init(Ok(()), ms(2_500), &mut b.bus);
     b.i.on_frame(RxFrame::NonCan(&pid00_reply()), ms(2_600), &mut b.bus);

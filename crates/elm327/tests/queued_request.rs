@@ -6,11 +6,17 @@
 //! have printed at once; a request the bus never reports ends at `QUEUE_TIMEOUT`.
 
 use elm327::Protocol;
-use elm327::dongle::{
-    BusFault, InitStart, Interpreter, ObdBus, QUEUE_TIMEOUT, RxFrame, TxFrame, TxStatus,
-};
+use elm327::dongle::{BusFault, InitStart, ObdBus, QUEUE_TIMEOUT, RxFrame, TxFrame, TxStatus};
 use elm327::tap::TapSource;
 use obd_wire::{Duration, Instant};
+
+mod common;
+use common::bench::{Bench, ms, with_checksum};
+
+/// The ISO 9141-2 answer `48 6B 10 41 00 BE 1F A8 13` with its sum check byte.
+fn answer() -> Vec<u8> {
+    with_checksum(vec![0x48, 0x6B, 0x10, 0x41, 0x00, 0xBE, 0x1F, 0xA8, 0x13])
+}
 
 /// An ISO 9141-2 bus with an open session that queues every request.
 #[derive(Default)]
@@ -50,63 +56,9 @@ impl ObdBus for QueueingKLine {
     }
 }
 
-fn ms(n: u64) -> Instant {
-    Instant(n * 1_000)
-}
-
-struct Bench {
-    i: Interpreter,
-    bus: QueueingKLine,
-}
-
-impl Bench {
-    fn new() -> Self {
-        let mut b = Bench {
-            i: Interpreter::new(),
-            bus: QueueingKLine::default(),
-        };
-        b.input("ATE0\r", ms(0));
-        b.input("ATSP3\r", ms(0));
-        b.take();
-        b
-    }
-    fn input(&mut self, s: &str, t: Instant) {
-        self.i.receive(s.as_bytes(), t, &mut self.bus);
-    }
-    fn take(&mut self) -> String {
-        let mut out = Vec::new();
-        let mut buf = [0u8; 64];
-        loop {
-            let n = self.i.read_output(&mut buf);
-            if n == 0 {
-                break;
-            }
-            out.extend_from_slice(&buf[..n]);
-        }
-        String::from_utf8(out).expect("ASCII")
-    }
-    /// Polls whenever the interpreter asks, up to `t`.
-    fn run_to(&mut self, t: Instant) {
-        while let Some(at) = self.i.poll_at() {
-            if at > t {
-                break;
-            }
-            self.i.poll(at, &mut self.bus);
-        }
-    }
-}
-
-/// The ISO 9141-2 answer `48 6B 10 41 00 BE 1F A8 13` with its sum check byte.
-fn answer() -> Vec<u8> {
-    let mut a = vec![0x48, 0x6B, 0x10, 0x41, 0x00, 0xBE, 0x1F, 0xA8, 0x13];
-    let sum = a.iter().fold(0u8, |s, b| s.wrapping_add(*b));
-    a.push(sum);
-    a
-}
-
 #[test]
 fn the_response_timeout_starts_when_the_request_is_on_the_line() {
-    let mut b = Bench::new();
+    let mut b = Bench::new(QueueingKLine::default(), "3");
     b.input("0100\r", ms(1_000));
     // BUS INIT with a session already open prints its dots and OK at once.
     assert_eq!(b.take(), "BUS INIT: ...OK\r");
@@ -115,33 +67,33 @@ fn the_response_timeout_starts_when_the_request_is_on_the_line() {
     // Held by the bus: only the queue bound is armed, not the 200 ms response timeout.
     assert_eq!(b.i.poll_at(), Some(ms(1_000) + QUEUE_TIMEOUT));
     // A keep-alive exchange holds the request 350 ms (past the 200 ms AT ST default).
-    b.run_to(ms(1_350));
+    b.run_until(ms(1_350));
     assert_eq!(b.take(), "");
     assert!(!b.i.is_idle());
     b.i.on_request_sent(ms(1_350));
     assert_eq!(b.i.poll_at(), Some(ms(1_350) + Duration::from_millis(200)));
     let a = answer();
     b.i.on_frame(RxFrame::NonCan(&a), ms(1_420), &mut b.bus);
-    b.run_to(ms(2_000));
+    b.run_until(ms(2_000));
     assert_eq!(b.take(), "41 00 BE 1F A8 13\r\r>");
     assert!(b.i.is_idle());
 }
 
 #[test]
 fn an_unanswered_request_is_no_data_one_timeout_after_it_went_out() {
-    let mut b = Bench::new();
+    let mut b = Bench::new(QueueingKLine::default(), "3");
     b.input("0100\r", ms(0));
     b.take();
     b.i.on_request_sent(ms(300));
-    b.run_to(ms(499));
+    b.run_until(ms(499));
     assert!(!b.i.is_idle(), "still waiting at 199 ms after the request");
-    b.run_to(ms(500));
+    b.run_until(ms(500));
     assert_eq!(b.take(), "NO DATA\r\r>");
 }
 
 #[test]
 fn a_resent_request_restarts_the_timeout_until_an_answer_came() {
-    let mut b = Bench::new();
+    let mut b = Bench::new(QueueingKLine::default(), "3");
     b.input("0100\r", ms(0));
     b.take();
     b.i.on_request_sent(ms(100));
@@ -162,7 +114,7 @@ fn a_failure_reported_later_prints_the_same_message() {
         (BusFault::Feedback, "FB ERROR\r\r>"),
         (BusFault::Busy, "BUS BUSY\r\r>"),
     ] {
-        let mut b = Bench::new();
+        let mut b = Bench::new(QueueingKLine::default(), "3");
         b.input("0100\r", ms(0));
         b.take();
         b.i.on_request_sent(ms(60));
@@ -178,13 +130,13 @@ fn a_failure_reported_later_prints_the_same_message() {
 
 #[test]
 fn a_session_lost_while_queued_is_initialised_again_once() {
-    let mut b = Bench::new();
+    let mut b = Bench::new(QueueingKLine::default(), "3");
     b.input("0100\r", ms(0));
     b.take();
     b.i.on_request_sent(ms(60));
     let a = answer();
     b.i.on_frame(RxFrame::NonCan(&a), ms(100), &mut b.bus);
-    b.run_to(ms(400));
+    b.run_until(ms(400));
     assert!(b.take().contains("41 00"));
     assert_eq!(b.i.active_protocol(), Some(Protocol::Iso9141));
     let inits = b.bus.inits;
@@ -198,18 +150,18 @@ fn a_session_lost_while_queued_is_initialised_again_once() {
 
 #[test]
 fn a_request_the_bus_never_reports_ends_at_the_queue_bound() {
-    let mut b = Bench::new();
+    let mut b = Bench::new(QueueingKLine::default(), "3");
     b.input("0100\r", ms(0));
     b.take();
-    b.run_to(Instant(QUEUE_TIMEOUT.0 - 1));
+    b.run_until(Instant(QUEUE_TIMEOUT.0 - 1));
     assert!(!b.i.is_idle());
-    b.run_to(ms(0) + QUEUE_TIMEOUT);
+    b.run_until(ms(0) + QUEUE_TIMEOUT);
     assert_eq!(b.take(), "NO DATA\r\r>");
 }
 
 #[test]
 fn a_character_stops_a_queued_request() {
-    let mut b = Bench::new();
+    let mut b = Bench::new(QueueingKLine::default(), "3");
     b.input("0100\r", ms(0));
     b.take();
     b.input("X", ms(50));

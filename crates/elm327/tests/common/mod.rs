@@ -13,6 +13,7 @@ use elm327::dongle::{BusFault, Interpreter, ObdBus, RxFrame, TxFrame};
 use elm327::tap::TapSource;
 use obd_wire::{CanFrame, CanId, Duration, Instant};
 
+pub mod bench;
 pub mod gatt;
 
 /// One fake ECU: its response address and its fixed answers (request → response).
