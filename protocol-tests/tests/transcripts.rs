@@ -7,43 +7,15 @@
 use std::sync::{Arc, Mutex};
 
 use elm327::Protocol;
-use elm327::blocking::{Clock, DriverError, Elm327, ProgressSink};
-use elm327::host::{Config, InitError, Session};
+use elm327::blocking::{Clock, DriverError, ProgressSink};
+use elm327::host::InitError;
 use elm327::reply::AdapterError;
 use obd_service::{Client, ClientError, DtcKind, EcuId, PidData, TransportError};
 use obd_wire::CanId;
-use protocol_tests::transcript::{ReplayAdapter, Transcript};
+use protocol_tests::transcript::Transcript;
 
-type VClock = obd_wire::clock::VirtualClock;
-
-type Driver = Elm327<ReplayAdapter, VClock>;
-
-fn driver(t: Transcript) -> (Driver, VClock) {
-    let clock = VClock::default();
-    (
-        Elm327::with_clock(ReplayAdapter::new(t), Config::default(), clock.clone()),
-        clock,
-    )
-}
-
-fn connect(name: &str) -> (Driver, Session) {
-    let (mut d, _) = driver(Transcript::corpus(name));
-    let s = d.init().unwrap_or_else(|e| panic!("{name}: {e}")).clone();
-    (d, s)
-}
-
-fn client(name: &str) -> (Client<Driver>, Session) {
-    let (d, s) = connect(name);
-    (Client::new(d), s)
-}
-
-fn value(c: &mut Client<Driver>, pid: u8) -> f32 {
-    let r = c.read_pids(&[pid]).unwrap();
-    match &r.first().unwrap().data {
-        PidData::Values(v) => v[0].value,
-        other => panic!("{other:?}"),
-    }
-}
+mod replay;
+use replay::{client, driver, value};
 
 fn can(id: u16) -> EcuId {
     EcuId::Can(CanId::Standard(id))

@@ -4,40 +4,13 @@
 //! client on a virtual clock; what each must decode to is written by hand from its bytes.
 #![allow(missing_docs)]
 
-use elm327::blocking::{DriverError, Elm327};
-use elm327::host::{Config, InitError, Session};
+use elm327::blocking::DriverError;
+use elm327::host::InitError;
 use elm327::reply::AdapterError;
-use obd_service::{Client, EcuId, PidData};
-use protocol_tests::transcript::{ReplayAdapter, Transcript};
+use obd_service::EcuId;
 
-type VClock = obd_wire::clock::VirtualClock;
-type Driver = Elm327<ReplayAdapter, VClock>;
-
-fn driver(name: &str) -> Driver {
-    Elm327::with_clock(
-        ReplayAdapter::new(Transcript::corpus(name)),
-        Config::default(),
-        VClock::default(),
-    )
-}
-
-fn client(name: &str) -> (Client<Driver>, Session) {
-    let mut d = driver(name);
-    let s = d.init().unwrap_or_else(|e| panic!("{name}: {e}")).clone();
-    (Client::new(d), s)
-}
-
-fn value(c: &mut Client<Driver>, pid: u8) -> f32 {
-    let r = c.read_pids(&[pid]).unwrap();
-    match &r.first().unwrap().data {
-        PidData::Values(v) => v[0].value,
-        other => panic!("{other:?}"),
-    }
-}
-
-fn connect_error(name: &str) -> DriverError {
-    driver(name).init().unwrap_err()
-}
+mod replay;
+use replay::{client, connect_error, value};
 
 #[test]
 fn a_kline_init_that_never_succeeds_names_the_bus_init_error() {
