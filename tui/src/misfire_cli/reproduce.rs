@@ -120,51 +120,30 @@ struct Scenario {
     thesis: [f64; 4],
 }
 
+/// Tables 7.3 and 7.4: (table, thesis, faulted cylinders with their misfire rates, label).
+type TableRow = (&'static str, [f64; 4], &'static [(u8, f64)], &'static str);
+
+#[rustfmt::skip]
+const TABLES_7_3_AND_7_4: [TableRow; 7] = [
+    ("7.3", [0.2695, 0.2192, 0.2527, 0.2586], &[], "no fault"),
+    ("7.3", [0.6032, 0.1293, 0.1244, 0.1431], &[(1, 0.5)], "50 % random misfire, cylinder 1"),
+    ("7.3", [0.1125, 0.6190, 0.1254, 0.1431], &[(2, 0.5)], "50 % random misfire, cylinder 2"),
+    ("7.4", [0.2556, 0.2181, 0.2441, 0.2823], &[], "no fault"),
+    ("7.4", [0.9647, 0.0118, 0.0118, 0.0118], &[(1, 1.0)], "cylinder 1"),
+    ("7.4", [0.0099, 0.9703, 0.0099, 0.0099], &[(2, 1.0)], "cylinder 2"),
+    ("7.4", [0.5088, 0.0118, 0.4676, 0.0118], &[(1, 1.0), (3, 1.0)], "cylinders 1 + 3"),
+];
+
 fn scenarios() -> Vec<Scenario> {
-    let mut v = vec![
-        Scenario {
-            table: "7.3",
-            label: "no fault".into(),
-            faults: vec![],
-            thesis: [0.2695, 0.2192, 0.2527, 0.2586],
-        },
-        Scenario {
-            table: "7.3",
-            label: "50 % random misfire, cylinder 1".into(),
-            faults: vec![(1, 0.5)],
-            thesis: [0.6032, 0.1293, 0.1244, 0.1431],
-        },
-        Scenario {
-            table: "7.3",
-            label: "50 % random misfire, cylinder 2".into(),
-            faults: vec![(2, 0.5)],
-            thesis: [0.1125, 0.6190, 0.1254, 0.1431],
-        },
-        Scenario {
-            table: "7.4",
-            label: "no fault".into(),
-            faults: vec![],
-            thesis: [0.2556, 0.2181, 0.2441, 0.2823],
-        },
-        Scenario {
-            table: "7.4",
-            label: "cylinder 1".into(),
-            faults: vec![(1, 1.0)],
-            thesis: [0.9647, 0.0118, 0.0118, 0.0118],
-        },
-        Scenario {
-            table: "7.4",
-            label: "cylinder 2".into(),
-            faults: vec![(2, 1.0)],
-            thesis: [0.0099, 0.9703, 0.0099, 0.0099],
-        },
-        Scenario {
-            table: "7.4",
-            label: "cylinders 1 + 3".into(),
-            faults: vec![(1, 1.0), (3, 1.0)],
-            thesis: [0.5088, 0.0118, 0.4676, 0.0118],
-        },
-    ];
+    let mut v: Vec<Scenario> = TABLES_7_3_AND_7_4
+        .iter()
+        .map(|&(table, thesis, faults, label)| Scenario {
+            table,
+            label: label.into(),
+            faults: faults.to_vec(),
+            thesis,
+        })
+        .collect();
     let t75 = [
         (1.0, [0.9872, 0.0039, 0.0049, 0.0039]),
         (0.9, [0.8264, 0.0602, 0.0483, 0.0652]),
