@@ -13,15 +13,40 @@ use obdkit::worker::{Event, Request, Worker};
 
 const WAIT: Duration = Duration::from_secs(10);
 
-fn scripted() -> (Worker, std::sync::Arc<std::sync::Mutex<Vec<String>>>) {
-    let (v, calls) = common::ScriptedVehicle::new();
+type Calls = std::sync::Arc<std::sync::Mutex<Vec<String>>>;
+
+/// A worker whose device opens `v` once; a second open fails.
+fn opening_once(v: impl Vehicle + 'static) -> Worker {
     let mut v = Some(v);
-    let w = Worker::spawn(Box::new(move |_spec: &obdkit::device::Target| {
+    Worker::spawn(Box::new(move |_spec: &obdkit::device::Target| {
         v.take()
             .map(|v| Box::new(v) as Box<dyn Vehicle>)
             .ok_or(DeviceError::Open("already opened".into()))
-    }));
+    }))
+}
+
+/// A worker on the scripted vehicle, and the vehicle's calls.
+fn scripted() -> (Worker, Calls) {
+    let (v, calls) = common::ScriptedVehicle::new();
+    (opening_once(v), calls)
+}
+
+/// [`scripted`], connected: its overview has come.
+fn scripted_connected() -> (Worker, Calls) {
+    let (w, calls) = scripted();
+    w.send(Request::Connect("sim".parse().unwrap()));
+    until(&w, |e| matches!(e, Event::Overview(_)));
     (w, calls)
+}
+
+/// How many times the vehicle was asked for PIDs.
+fn pid_reads(calls: &Calls) -> usize {
+    calls
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|c| *c == "read_pids")
+        .count()
 }
 
 /// Wait for the first event matching `f`, collecting the ones before it.
@@ -82,9 +107,7 @@ fn missing_device_fails_with_the_reason() {
 
 #[test]
 fn fast_live_reads_back_to_back_and_still_serves_requests() {
-    let (w, calls) = scripted();
-    w.send(Request::Connect("sim".parse().unwrap()));
-    until(&w, |e| matches!(e, Event::Overview(_)));
+    let (w, calls) = scripted_connected();
     w.send(Request::StartLive {
         pids: vec![Pid(0x0C)],
         interval: Duration::ZERO,
@@ -96,21 +119,14 @@ fn fast_live_reads_back_to_back_and_still_serves_requests() {
     w.send(Request::Mode06);
     until(&w, |e| matches!(e, Event::Mode06(Ok(_))));
     w.send(Request::StopLive);
-    let reads = calls
-        .lock()
-        .unwrap()
-        .iter()
-        .filter(|c| *c == "read_pids")
-        .count();
+    let reads = pid_reads(&calls);
     assert!(reads >= 50, "{reads}");
     w.shutdown();
 }
 
 #[test]
 fn live_polls_until_stopped() {
-    let (w, calls) = scripted();
-    w.send(Request::Connect("sim".parse().unwrap()));
-    until(&w, |e| matches!(e, Event::Overview(_)));
+    let (w, calls) = scripted_connected();
     w.send(Request::StartLive {
         pids: vec![Pid(0x0C), Pid(0x05)],
         interval: Duration::from_millis(10),
@@ -132,21 +148,14 @@ fn live_polls_until_stopped() {
     w.send(Request::Mode06);
     let (ev, _) = until(&w, |e| matches!(e, Event::Mode06(_)));
     assert!(matches!(ev, Event::Mode06(Ok(r)) if r.len() == 4));
-    let reads = calls
-        .lock()
-        .unwrap()
-        .iter()
-        .filter(|c| *c == "read_pids")
-        .count();
-    assert!(reads >= 5);
+    let reads = pid_reads(&calls);
+    assert!(reads >= 5, "{reads}");
     w.shutdown();
 }
 
 #[test]
 fn dtcs_freeze_and_clear() {
-    let (w, calls) = scripted();
-    w.send(Request::Connect("sim".parse().unwrap()));
-    until(&w, |e| matches!(e, Event::Overview(_)));
+    let (w, calls) = scripted_connected();
     w.send(Request::Dtcs);
     let (ev, _) = until(&w, |e| matches!(e, Event::Dtcs(..)));
     let Event::Dtcs(codes, freeze) = ev else {
@@ -163,12 +172,7 @@ fn dtcs_freeze_and_clear() {
 #[test]
 fn a_dead_adapter_never_blocks_the_ui_side() {
     let (_release, hang_rx) = std::sync::mpsc::channel::<()>();
-    let mut v = Some(common::HungVehicle(hang_rx));
-    let w = Worker::spawn(Box::new(move |_s: &obdkit::device::Target| {
-        v.take()
-            .map(|v| Box::new(v) as Box<dyn Vehicle>)
-            .ok_or(DeviceError::Open("x".into()))
-    }));
+    let w = opening_once(common::HungVehicle(hang_rx));
     w.send(Request::Connect("sim".parse().unwrap()));
     // identity answers; overview hangs forever: the worker reports Busy, the UI keeps polling.
     until(&w, |e| matches!(e, Event::Connected(_)));
@@ -225,14 +229,11 @@ fn device_crank_as_misfire_source_needs_a_connected_simulator() {
     use obdkit::misfire_live::source::FeedSpec;
     let w = Worker::spawn(Box::new(obdkit::device::open));
     w.send(Request::OpenMisfire(FeedSpec::Vehicle));
-    let deadline = std::time::Instant::now() + Duration::from_secs(10);
-    let mut got = None;
-    while std::time::Instant::now() < deadline && got.is_none() {
-        if let Some(Event::MisfireSource(r)) = w.recv_timeout(Duration::from_millis(50)) {
-            got = Some(r);
-        }
-    }
-    let e = got.expect("no answer").unwrap_err();
+    let (ev, _) = until(&w, |e| matches!(e, Event::MisfireSource(_)));
+    let Event::MisfireSource(r) = ev else {
+        unreachable!()
+    };
+    let e = r.unwrap_err();
     assert!(e.contains("not connected"), "{e}");
     w.shutdown();
 }
