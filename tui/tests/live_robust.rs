@@ -240,6 +240,23 @@ struct FaultyCar {
     lost_after: Option<u32>,
 }
 
+impl FaultyCar {
+    /// The scripted car, silent during `silent`, gone from read `lost_after`, its reads
+    /// counted in `reads`.
+    fn new(
+        reads: Arc<Mutex<u32>>,
+        silent: Option<(Instant, Instant)>,
+        lost_after: Option<u32>,
+    ) -> Self {
+        FaultyCar {
+            inner: common::ScriptedVehicle::new().0,
+            reads,
+            silent,
+            lost_after,
+        }
+    }
+}
+
 impl Vehicle for FaultyCar {
     fn identity(&mut self) -> Result<Identity, VehicleError> {
         self.inner.identity()
@@ -285,15 +302,11 @@ impl Vehicle for FaultyCar {
 #[test]
 fn a_bus_silent_for_three_seconds_leaves_gap_rows_and_the_log_goes_on() {
     let start = Instant::now();
-    let car = FaultyCar {
-        inner: common::ScriptedVehicle::new().0,
-        reads: Arc::default(),
-        silent: Some((
-            start + Duration::from_millis(500),
-            start + Duration::from_millis(3500),
-        )),
-        lost_after: None,
-    };
+    let silent = (
+        start + Duration::from_millis(500),
+        start + Duration::from_millis(3500),
+    );
+    let car = FaultyCar::new(Arc::default(), Some(silent), None);
     let mut car = Some(car);
     let mut opens = 0;
     let mut open = |_: &Target| -> Result<Box<dyn Vehicle>, DeviceError> {
@@ -351,18 +364,8 @@ fn a_bus_silent_for_three_seconds_leaves_gap_rows_and_the_log_goes_on() {
 fn a_lost_adapter_is_reconnected() {
     let reads = Arc::new(Mutex::new(0));
     let mut cars = vec![
-        FaultyCar {
-            inner: common::ScriptedVehicle::new().0,
-            reads: Arc::default(),
-            silent: None,
-            lost_after: None,
-        },
-        FaultyCar {
-            inner: common::ScriptedVehicle::new().0,
-            reads: reads.clone(),
-            silent: None,
-            lost_after: Some(3),
-        },
+        FaultyCar::new(Arc::default(), None, None),
+        FaultyCar::new(reads.clone(), None, Some(3)),
     ];
     let mut open = |_: &Target| -> Result<Box<dyn Vehicle>, DeviceError> {
         Ok(Box::new(cars.pop().expect("opened twice at most")))
@@ -398,12 +401,7 @@ fn a_lost_adapter_is_reconnected() {
 
 #[test]
 fn an_adapter_gone_for_good_ends_live_with_the_rows_intact() {
-    let car = FaultyCar {
-        inner: common::ScriptedVehicle::new().0,
-        reads: Arc::default(),
-        silent: None,
-        lost_after: Some(5),
-    };
+    let car = FaultyCar::new(Arc::default(), None, Some(5));
     let mut car = Some(car);
     let mut open = |_: &Target| -> Result<Box<dyn Vehicle>, DeviceError> {
         car.take()
