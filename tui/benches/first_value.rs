@@ -11,6 +11,7 @@ mod dongle;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use obdkit::device::DeviceSpec;
 use obdkit::pid::Pid;
 use obdkit::vehicle::Vehicle;
 use obdkit::worker::{Event, Request, Worker};
@@ -27,80 +28,46 @@ fn bench(c: &mut Criterion) {
         rec.overview().unwrap();
         rec.read_pids(&[Pid(0x0C)]).unwrap();
     }
-    let spec: obdkit::device::DeviceSpec = format!("replay:{}", path.display()).parse().unwrap();
+    let spec: DeviceSpec = format!("replay:{}", path.display()).parse().unwrap();
     c.bench_function("connect_to_first_live_value_replay", |b| {
-        b.iter(|| {
-            let w = Worker::spawn(Box::new(obdkit::device::open));
-            w.send(Request::Connect(spec.clone().into()));
-            w.send(Request::StartLive {
-                pids: vec![Pid(0x0C)],
-                interval: Duration::from_millis(100),
-            });
-            loop {
-                match w.recv_timeout(Duration::from_secs(5)) {
-                    Some(Event::Live { values, .. }) => {
-                        assert!(values.is_ok());
-                        break;
-                    }
-                    Some(_) => {}
-                    None => panic!("no live value"),
-                }
-            }
-            w.shutdown();
-        })
+        b.iter(|| first_live_value(spec.clone(), Duration::from_secs(5)))
     });
     let _ = std::fs::remove_file(path);
     // The built-in simulator on its real-time clock (CAN 11/500 bus and ECU timing).
     c.bench_function("connect_to_first_live_value_sim_realtime", |b| {
-        b.iter(|| {
-            let w = Worker::spawn(Box::new(obdkit::device::open));
-            w.send(Request::Connect("sim".parse().unwrap()));
-            w.send(Request::StartLive {
-                pids: vec![Pid(0x0C)],
-                interval: Duration::from_millis(100),
-            });
-            loop {
-                match w.recv_timeout(Duration::from_secs(30)) {
-                    Some(Event::Live { values, .. }) => {
-                        assert!(values.is_ok(), "{values:?}");
-                        break;
-                    }
-                    Some(Event::ConnectFailed(m)) => panic!("{m}"),
-                    Some(_) => {}
-                    None => panic!("no live value"),
-                }
-            }
-            w.shutdown();
-        })
+        b.iter(|| first_live_value("sim".parse().unwrap(), Duration::from_secs(30)))
     });
     // The same through the real ELM327 host driver and the dongle interpreter over local TCP
     // (reset, protocol search, speed-up detection, AT RV, overview, then the first 01 0C).
     c.bench_function("connect_to_first_live_value_elm327_tcp", |b| {
         b.iter(|| {
-            let spec: obdkit::device::DeviceSpec =
-                format!("elm327+tcp://127.0.0.1:{}", dongle::serve())
-                    .parse()
-                    .unwrap();
-            let w = Worker::spawn(Box::new(obdkit::device::open));
-            w.send(Request::Connect(spec.into()));
-            w.send(Request::StartLive {
-                pids: vec![Pid(0x0C)],
-                interval: Duration::from_millis(100),
-            });
-            loop {
-                match w.recv_timeout(Duration::from_secs(30)) {
-                    Some(Event::Live { values, .. }) => {
-                        assert!(values.is_ok(), "{values:?}");
-                        break;
-                    }
-                    Some(Event::ConnectFailed(m)) => panic!("{m}"),
-                    Some(_) => {}
-                    None => panic!("no live value"),
-                }
-            }
-            w.shutdown();
+            let spec = format!("elm327+tcp://127.0.0.1:{}", dongle::serve());
+            first_live_value(spec.parse().unwrap(), Duration::from_secs(30))
         })
     });
+}
+
+/// Connects a worker to `spec`, starts live 01 0C every 100 ms and waits (at most `wait`
+/// between events) for the first live value.
+fn first_live_value(spec: DeviceSpec, wait: Duration) {
+    let w = Worker::spawn(Box::new(obdkit::device::open));
+    w.send(Request::Connect(spec.into()));
+    w.send(Request::StartLive {
+        pids: vec![Pid(0x0C)],
+        interval: Duration::from_millis(100),
+    });
+    loop {
+        match w.recv_timeout(wait) {
+            Some(Event::Live { values, .. }) => {
+                assert!(values.is_ok(), "{values:?}");
+                break;
+            }
+            Some(Event::ConnectFailed(m)) => panic!("{m}"),
+            Some(_) => {}
+            None => panic!("no live value"),
+        }
+    }
+    w.shutdown();
 }
 
 criterion_group!(benches, bench);
