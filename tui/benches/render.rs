@@ -10,42 +10,26 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use obdkit::app::App;
-use obdkit::device::list::fixed_choices;
 use obdkit::history::{DEFAULT_CAPACITY, History, Sample};
 use obdkit::ui::live::MAX_SERIES;
-use obdkit::units::Unit;
 use obdkit::worker::Event;
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 
 fn app() -> App {
-    let mut app = App::new(fixed_choices(), None);
-    app.start_with("sim".parse().unwrap());
-    app.apply(Event::Connected(common::identity()));
-    app.apply(Event::Overview(Ok(common::overview())));
+    let mut app = common::screen::connected_app();
     app.apply(Event::Dtcs(Ok(common::dtcs()), Ok(common::freeze())));
     app.apply(Event::Mode06(Ok(common::mode06())));
     app.apply(Event::Misfire(Ok(common::misfire())));
     // A full history: DEFAULT_CAPACITY samples of two series.
     for i in 0..DEFAULT_CAPACITY {
-        app.apply(Event::Live {
-            at: i as f64 * 0.1,
-            values: Ok(vec![
-                common::value(
-                    0x0C,
-                    "Engine speed",
-                    800.0 + (i % 37) as f64 * 10.0,
-                    Unit::Rpm,
-                ),
-                common::value(
-                    0x05,
-                    "Coolant temperature",
-                    60.0 + i as f64 * 0.05,
-                    Unit::Celsius,
-                ),
-            ]),
-            rate_hz: 10.0,
-        });
+        let (rpm, coolant) = (800.0 + (i % 37) as f64 * 10.0, 60.0 + i as f64 * 0.05);
+        app.apply(common::screen::rpm_and_coolant(
+            i as f64 * 0.1,
+            rpm,
+            coolant,
+            10.0,
+        ));
     }
     app
 }

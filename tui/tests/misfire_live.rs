@@ -4,6 +4,7 @@
 
 mod common;
 use common::capture;
+use common::screen::lines;
 
 use std::time::{Duration, Instant};
 
@@ -12,17 +13,6 @@ use obdkit::device::list::fixed_choices;
 use obdkit::misfire_live::source::FeedSpec;
 use obdkit::vehicle::{MisfireView, Vehicle};
 use obdkit::worker::{Event, Request, Worker};
-use ratatui::Terminal;
-use ratatui::backend::TestBackend;
-
-fn lines(app: &App, w: u16, h: u16) -> Vec<String> {
-    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
-    t.draw(|f| app.render(f)).unwrap();
-    let buf = t.backend().buffer().clone();
-    (0..h)
-        .map(|y| (0..w).map(|x| buf[(x, y)].symbol().to_string()).collect())
-        .collect()
-}
 
 fn no_device() -> Worker {
     Worker::spawn(Box::new(|_spec: &obdkit::device::Target| {

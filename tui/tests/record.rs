@@ -85,20 +85,12 @@ fn recorded_session_replays_exchanges_values_and_misfire() {
 fn screen(view: obdkit::vehicle::MisfireView) -> String {
     use obdkit::app::{App, Tab};
     use obdkit::worker::Event;
-    use ratatui::Terminal;
-    use ratatui::backend::TestBackend;
     let mut app = App::new(obdkit::device::list::fixed_choices(), None);
     app.start_with("sim".parse().unwrap());
     app.apply(Event::Connected(common::identity()));
     let _ = app.select(Tab::Misfire);
     app.apply(Event::Misfire(Ok(view)));
-    let mut t = Terminal::new(TestBackend::new(120, 40)).unwrap();
-    t.draw(|f| app.render(f)).unwrap();
-    let buf = t.backend().buffer().clone();
-    (0..40)
-        .map(|y| (0..120).map(|x| buf[(x, y)].symbol()).collect::<String>())
-        .collect::<Vec<_>>()
-        .join("\n")
+    common::screen::lines(&app, 120, 40).join("\n")
 }
 
 #[test]
@@ -107,7 +99,7 @@ fn a_replayed_session_shows_the_recorded_regulation_view() {
     record_session(&path);
     let mut r = ReplayCar::open(&path, Pacing::Instant).unwrap();
     let text = screen(r.misfire().unwrap());
-    capture("replay-regulation", &text);
+    common::capture_text("replay-regulation", &text);
     assert!(
         text.contains("regulation: P0303 pending; MIL blinking; counting"),
         "{text}"
@@ -189,15 +181,4 @@ fn binary_records_and_replays_scan_and_live() {
     assert_eq!(out.status.code(), Some(1), "{s}");
     assert!(s.contains("error"), "{s}");
     let _ = std::fs::remove_file(path);
-}
-
-/// With `OBDKIT_WRITE_CAPTURES` set, write the screen to `docs/captures/NAME.txt` (the
-/// mechanics' guide's captures).
-fn capture(name: &str, text: &str) {
-    if std::env::var_os("OBDKIT_WRITE_CAPTURES").is_some() {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/captures");
-        std::fs::create_dir_all(dir).unwrap();
-        let trimmed: Vec<&str> = text.lines().map(str::trim_end).collect();
-        std::fs::write(format!("{dir}/{name}.txt"), trimmed.join("\n") + "\n").unwrap();
-    }
 }

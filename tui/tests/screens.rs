@@ -5,29 +5,13 @@
 
 mod common;
 use common::capture;
+use common::screen::{connected_app, rpm_and_coolant, trimmed_lines as lines};
 
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use obdkit::app::{App, Tab};
 use obdkit::device::list::fixed_choices;
 use obdkit::vehicle::VehicleError;
 use obdkit::worker::{Event, Request};
-use ratatui::Terminal;
-use ratatui::backend::TestBackend;
-
-fn lines(app: &App, w: u16, h: u16) -> Vec<String> {
-    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
-    t.draw(|f| app.render(f)).unwrap();
-    let buf = t.backend().buffer().clone();
-    (0..h)
-        .map(|y| {
-            let mut s = String::new();
-            for x in 0..w {
-                s.push_str(buf[(x, y)].symbol());
-            }
-            s.trim_end().to_string()
-        })
-        .collect()
-}
 
 fn has(l: &[String], needle: &str) -> bool {
     l.iter().any(|x| x.contains(needle))
@@ -45,16 +29,6 @@ fn key(c: char) -> KeyEvent {
 
 fn code(c: KeyCode) -> KeyEvent {
     KeyEvent::new(c, KeyModifiers::NONE)
-}
-
-fn connected_app() -> App {
-    let mut app = App::new(fixed_choices(), None);
-    let spec = "sim".parse().unwrap();
-    app.start_with(spec);
-    app.apply(Event::Progress("opening sim:misfire3".into()));
-    app.apply(Event::Connected(common::identity()));
-    app.apply(Event::Overview(Ok(common::overview())));
-    app
 }
 
 #[test]
@@ -270,24 +244,8 @@ fn live_screen_values_gauges_chart() {
         "{r:?}"
     );
     for i in 0..40 {
-        app.apply(Event::Live {
-            at: i as f64 * 0.25,
-            values: Ok(vec![
-                common::value(
-                    0x0C,
-                    "Engine speed",
-                    800.0 + (i % 10) as f64 * 20.0,
-                    obdkit::units::Unit::Rpm,
-                ),
-                common::value(
-                    0x05,
-                    "Coolant temperature",
-                    90.0,
-                    obdkit::units::Unit::Celsius,
-                ),
-            ]),
-            rate_hz: 4.0,
-        });
+        let rpm = 800.0 + (i % 10) as f64 * 20.0;
+        app.apply(rpm_and_coolant(i as f64 * 0.25, rpm, 90.0, 4.0));
     }
     let l = lines(&app, 120, 36);
     capture("live", &l);

@@ -13,6 +13,8 @@
 //! (about 5 000 lines a second at 1600 rpm), which the host must and does keep up with.
 #![allow(missing_docs)]
 
+mod common;
+
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -23,8 +25,6 @@ use obdkit::device::list::fixed_choices;
 use obdkit::misfire_live::source::FeedSpec;
 use obdkit::vehicle::{CodeState, MisfireView};
 use obdkit::worker::{Event, Request, Worker};
-use ratatui::Terminal;
-use ratatui::backend::TestBackend;
 
 /// Five times real time. (Faster, a pause of the loaded test machine's dongle thread of a
 /// few hundred ms is seconds on the car's clock: the emulator then starts a fresh stream,
@@ -46,16 +46,6 @@ impl Clock for Fast {
             std::thread::sleep(Duration::from_micros((deadline.0 - now.0) / SPEED));
         }
     }
-}
-
-fn lines(app: &App, w: u16, h: u16) -> String {
-    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
-    t.draw(|f| app.render(f)).unwrap();
-    let buf = t.backend().buffer().clone();
-    (0..h)
-        .map(|y| (0..w).map(|x| buf[(x, y)].symbol()).collect::<String>())
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 #[test]
@@ -112,8 +102,8 @@ fn the_dongle_tap_with_its_cam_line_gives_the_misfire_screen_phase_and_cylinder_
         }
     }
     let v = last.expect("no misfire view from the tap");
-    let text = lines(&app, 120, 40);
-    capture("misfire-live-tap", &text);
+    let text = common::screen::lines(&app, 120, 40).join("\n");
+    common::capture_text("misfire-live-tap", &text);
     eprintln!(
         "{text}\nfirst phased view at cycle {first_phased:?}; sync losses {}; warnings {:?}; driving cycle {:?}",
         v.sync_losses,
@@ -162,15 +152,4 @@ fn the_dongle_tap_with_its_cam_line_gives_the_misfire_screen_phase_and_cylinder_
     assert_eq!(best, 2, "{:?}", v.misfire_counts);
     w.shutdown();
     server.stop().expect("stop");
-}
-
-/// With `OBDKIT_WRITE_CAPTURES` set, write the screen to `docs/captures/NAME.txt` (the
-/// mechanics' guide's captures).
-fn capture(name: &str, text: &str) {
-    if std::env::var_os("OBDKIT_WRITE_CAPTURES").is_some() {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/captures");
-        std::fs::create_dir_all(dir).unwrap();
-        let trimmed: Vec<&str> = text.lines().map(str::trim_end).collect();
-        std::fs::write(format!("{dir}/{name}.txt"), trimmed.join("\n") + "\n").unwrap();
-    }
 }

@@ -8,6 +8,8 @@ use obdkit::pid::Pid;
 use obdkit::units::Unit;
 use obdkit::vehicle::*;
 
+pub mod screen;
+
 pub fn identity() -> Identity {
     Identity {
         adapter: "ELM327 v1.5".into(),
@@ -384,4 +386,10 @@ pub fn capture(name: &str, lines: &[String]) {
         std::fs::create_dir_all(dir).unwrap();
         std::fs::write(format!("{dir}/{name}.txt"), lines.join("\n") + "\n").unwrap();
     }
+}
+
+/// [`capture`] of a screen's text, its lines' trailing blanks trimmed.
+pub fn capture_text(name: &str, text: &str) {
+    let lines: Vec<String> = text.lines().map(|l| l.trim_end().to_string()).collect();
+    capture(name, &lines);
 }
