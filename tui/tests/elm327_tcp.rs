@@ -4,23 +4,13 @@
 //! replies (test code only).
 #![allow(missing_docs)]
 
+mod common;
 #[path = "common/dongle.rs"]
 mod dongle;
 
+use common::run_obdkit as obdkit;
 use dongle::serve;
 use std::time::Duration as StdDuration;
-
-fn obdkit(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_obdkit"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 #[test]
 fn scan_through_a_wifi_elm327() {

@@ -1,16 +1,19 @@
 //! End-to-end: `obdkit misfire simulate` -> `obdkit misfire analyze` through the real binary.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+use common::obdkit_command as obdkit;
 
-fn obdkit() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_obdkit"))
+use std::path::Path;
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    common::tmp_file("ana", name)
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("obdkit-ana-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+/// The four-cylinder engine over 300 cycles (seed 7), then `extra`, to `out`.
+fn simulate(extra: &[&str], out: &Path) {
+    let base = ["--cycles", "300", "--seed", "7"];
+    let r = common::misfire_simulate(&[&common::FOUR_CYLINDERS_36_1, &base, extra], out);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
 }
 
 /// `obdkit misfire analyze FLAGS FILE`.
@@ -21,27 +24,6 @@ fn analyze(flags: &[&str], file: impl AsRef<std::ffi::OsStr>) -> std::process::O
         .arg(file)
         .output()
         .unwrap()
-}
-
-fn simulate(extra: &[&str], out: &PathBuf) {
-    let r = obdkit()
-        .args([
-            "misfire",
-            "simulate",
-            "--cylinders",
-            "4",
-            "--firing-order",
-            "1-3-4-2",
-        ])
-        .args([
-            "--wheel", "36-1", "--rpm", "800", "--cycles", "300", "--seed", "7",
-        ])
-        .args(extra)
-        .arg("-o")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
 }
 
 /// The value of `"key":` in a flat JSON object, as raw text up to the matching bracket or comma.

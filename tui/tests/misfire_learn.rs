@@ -2,34 +2,19 @@
 //! keys): a profile learned on a healthy run of the engine flags the misfiring cylinder's
 //! combustions of a later run, names its code, and is refused for another engine.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+use common::obdkit_command as obdkit;
 
-fn obdkit() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_obdkit"))
+use std::path::Path;
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    common::tmp_file("misfire-learn", name)
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("obdkit-misfire-learn-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
-}
-
-fn simulate(extra: &[&str], out: &PathBuf) {
-    let o = obdkit()
-        .args([
-            "misfire",
-            "simulate",
-            "--seed",
-            "9",
-            "--cycle-variation",
-            "0.03",
-        ])
-        .args(extra)
-        .arg("-o")
-        .arg(out)
-        .output()
-        .unwrap();
+/// The default engine with seed 9 and 3 % cycle-to-cycle variation, then `extra`, to `out`.
+fn simulate(extra: &[&str], out: &Path) {
+    let base = ["--seed", "9", "--cycle-variation", "0.03"];
+    let o = common::misfire_simulate(&[&base, extra], out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 

@@ -1,33 +1,18 @@
 //! End-to-end: `obdkit misfire simulate` through the real binary.
 
-use std::process::Command;
-
-fn obdkit() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_obdkit"))
-}
+mod common;
+use common::obdkit_command as obdkit;
 
 fn tmp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("obdkit-sim-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp_file("sim", name)
 }
 
+/// The four-cylinder engine over 30 cycles, then `extra`, to `out`.
 fn simulate(extra: &[&str], out: &std::path::Path) -> std::process::Output {
-    obdkit()
-        .args([
-            "misfire",
-            "simulate",
-            "--cylinders",
-            "4",
-            "--firing-order",
-            "1-3-4-2",
-        ])
-        .args(["--wheel", "36-1", "--rpm", "800", "--cycles", "30"])
-        .args(extra)
-        .arg("-o")
-        .arg(out)
-        .output()
-        .unwrap()
+    common::misfire_simulate(
+        &[&common::FOUR_CYLINDERS_36_1, &["--cycles", "30"], extra],
+        out,
+    )
 }
 
 #[test]

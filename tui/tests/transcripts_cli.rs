@@ -4,6 +4,7 @@
 //! remembered protocol.
 #![allow(missing_docs)]
 
+mod common;
 #[path = "../../protocol-tests/src/transcript.rs"]
 #[allow(dead_code)]
 mod transcript;
@@ -20,16 +21,11 @@ fn cache(name: &str) -> std::path::PathBuf {
 }
 
 fn obdkit(args: &[&str], cache: &std::path::Path) -> (i32, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_obdkit"))
+    let cmd = common::obdkit_command()
         .args(args)
         .env("OBDKIT_PROTOCOL_CACHE", cache)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+        .output();
+    common::outcome(cmd.unwrap())
 }
 
 fn serve(name: &str) -> (String, Received) {

@@ -331,18 +331,56 @@ pub fn misfire3_file(tag: &str) -> std::path::PathBuf {
     path
 }
 
-/// Runs the built `obdkit` binary with `args`: its exit code (-1 when killed by a signal),
-/// standard output and standard error.
-pub fn run_obdkit(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_obdkit"))
-        .args(args)
-        .output()
-        .expect("run obdkit");
+/// The built `obdkit` binary as a command, ready for its arguments.
+pub fn obdkit_command() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_obdkit"))
+}
+
+/// A finished run's exit code (-1 when killed by a signal), standard output and standard error.
+pub fn outcome(out: std::process::Output) -> (i32, String, String) {
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// Runs the built `obdkit` binary with `args`: its exit code (-1 when killed by a signal),
+/// standard output and standard error.
+pub fn run_obdkit(args: &[&str]) -> (i32, String, String) {
+    outcome(obdkit_command().args(args).output().expect("run obdkit"))
+}
+
+/// `name` in this test binary's own temporary folder `obdkit-TAG-PID` (made when missing).
+pub fn tmp_file(tag: &str, name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("obdkit-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// The engine the `misfire simulate` tests run: four cylinders firing 1-3-4-2, a 36-1 wheel,
+/// 800 rpm.
+pub const FOUR_CYLINDERS_36_1: [&str; 8] = [
+    "--cylinders",
+    "4",
+    "--firing-order",
+    "1-3-4-2",
+    "--wheel",
+    "36-1",
+    "--rpm",
+    "800",
+];
+
+/// `obdkit misfire simulate ARGS... -o OUT` through the built binary, the arguments given
+/// in groups.
+pub fn misfire_simulate(args: &[&[&str]], out: &std::path::Path) -> std::process::Output {
+    obdkit_command()
+        .args(["misfire", "simulate"])
+        .args(args.iter().flat_map(|group| group.iter()))
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap()
 }
 
 /// `obdkit ARGS` through `headless::run` with this opener; exit code, stdout, stderr.
