@@ -610,6 +610,11 @@ mod tests {
         c
     }
 
+    /// The engine ECU's answers to a functional CAN request.
+    fn obd(c: &mut Car, req: &[u8]) -> Vec<Vec<u8>> {
+        serve(c, Engine, Framing::Can, Functional, req)
+    }
+
     #[test]
     fn bitmaps_match_j1979_layout() {
         assert_eq!(
@@ -619,16 +624,16 @@ mod tests {
         assert_eq!(bitmap(0, &[0x21]), Some([0, 0, 0, 1]));
         assert_eq!(bitmap(0x20, &[0x01]), None);
         let mut c = car();
-        let r = serve(&mut c, Engine, Framing::Can, Functional, &[0x01, 0x00]);
+        let r = obd(&mut c, &[0x01, 0x00]);
         assert_eq!(r[0][..2], [0x41, 0x00]);
         // Every PID announced in 01 00 / 20 / 40 answers; the range chain is consistent.
         for base in [0x00u8, 0x20, 0x40] {
-            let r = serve(&mut c, Engine, Framing::Can, Functional, &[0x01, base]);
+            let r = obd(&mut c, &[0x01, base]);
             let bm = &r[0][2..6];
             for i in 0..32u8 {
                 if bm[(i / 8) as usize] & (0x80 >> (i % 8)) != 0 {
                     let pid = base + i + 1;
-                    let a = serve(&mut c, Engine, Framing::Can, Functional, &[0x01, pid]);
+                    let a = obd(&mut c, &[0x01, pid]);
                     assert_eq!(a.len(), 1, "pid {pid:02X}");
                     assert_eq!(a[0][1], pid);
                 }
@@ -639,7 +644,7 @@ mod tests {
     #[test]
     fn unsupported_is_silent_functionally_and_nrc_physically() {
         let mut c = car();
-        assert!(serve(&mut c, Engine, Framing::Can, Functional, &[0x01, 0x0A]).is_empty());
+        assert!(obd(&mut c, &[0x01, 0x0A]).is_empty());
         assert_eq!(
             serve(&mut c, Engine, Framing::Can, Physical, &[0x01, 0x0A]),
             vec![vec![0x7F, 0x01, 0x31]]
@@ -652,20 +657,14 @@ mod tests {
             serve(&mut c, Engine, Framing::Can, Physical, &[0x22, 0xF1, 0x90]),
             vec![vec![0x7F, 0x22, 0x11]]
         );
-        assert!(serve(&mut c, Engine, Framing::Can, Functional, &[]).is_empty());
+        assert!(obd(&mut c, &[]).is_empty());
     }
 
     #[test]
     fn rpm_and_multi_pid_encode_per_formula() {
         let mut c = car();
         let s = c.snapshot();
-        let r = serve(
-            &mut c,
-            Engine,
-            Framing::Can,
-            Functional,
-            &[0x01, 0x0C, 0x0D, 0x05],
-        );
+        let r = obd(&mut c, &[0x01, 0x0C, 0x0D, 0x05]);
         let m = &r[0];
         assert_eq!(m[1], 0x0C);
         let rpm = u16::from_be_bytes([m[2], m[3]]) as f64 / 4.0;
@@ -690,7 +689,7 @@ mod tests {
     fn vin_on_can_and_kline() {
         let mut c = car();
         let vin = c.vin().to_vec();
-        let r = serve(&mut c, Engine, Framing::Can, Functional, &[0x09, 0x02]);
+        let r = obd(&mut c, &[0x09, 0x02]);
         assert_eq!(r, vec![[vec![0x49, 0x02, 0x01], vin.clone()].concat()]);
         let r = serve(&mut c, Engine, Framing::KLine, Functional, &[0x09, 0x02]);
         assert_eq!(r.len(), 5);
@@ -726,27 +725,21 @@ mod tests {
         c.advance_to(700.0);
         let confirmed = c.confirmed_dtcs();
         assert!(confirmed.contains(&Dtc::p(0x0303)), "{confirmed:?}");
-        let r = serve(&mut c, Engine, Framing::Can, Functional, &[0x03]);
+        let r = obd(&mut c, &[0x03]);
         assert_eq!(r, dtc_messages(0x43, &confirmed, Framing::Can));
         assert_eq!(r[0][1] as usize, confirmed.len());
         let k = serve(&mut c, Engine, Framing::KLine, Functional, &[0x03]);
         assert_eq!(k, dtc_messages(0x43, &confirmed, Framing::KLine));
-        let mil = serve(&mut c, Engine, Framing::Can, Functional, &[0x01, 0x01]);
+        let mil = obd(&mut c, &[0x01, 0x01]);
         assert_eq!(mil[0][2], 0x80 | confirmed.len() as u8);
         // Confirmed codes are no longer pending.
-        let p = serve(&mut c, Engine, Framing::Can, Functional, &[0x07]);
+        let p = obd(&mut c, &[0x07]);
         assert_eq!(p, dtc_messages(0x47, &c.pending_dtcs(), Framing::Can));
         assert!(!c.pending_dtcs().iter().any(|d| confirmed.contains(d)));
-        let ff = serve(
-            &mut c,
-            Engine,
-            Framing::Can,
-            Functional,
-            &[0x02, 0x02, 0x00],
-        );
+        let ff = obd(&mut c, &[0x02, 0x02, 0x00]);
         assert_eq!(ff, vec![vec![0x42, 0x02, 0x00, 0x03, 0x03]]);
         for mid in 0xA1..=0xA5u8 {
-            let m6 = serve(&mut c, Engine, Framing::Can, Functional, &[0x06, mid]);
+            let m6 = obd(&mut c, &[0x06, mid]);
             let [b, t] = c.regulation().mode06(mid).unwrap();
             let mut want = vec![0x46];
             for x in [b, t] {
@@ -757,39 +750,24 @@ mod tests {
             }
             assert_eq!(m6, vec![want], "MID {mid:02X}");
         }
-        let m6 = serve(&mut c, Engine, Framing::Can, Functional, &[0x06, 0xA4]);
+        let m6 = obd(&mut c, &[0x06, 0xA4]);
         let m = &m6[0];
         assert_eq!(&m[..4], &[0x46, 0xA4, 0x0B, 0x24]);
         assert_eq!(&m[10..13], &[0xA4, 0x0C, 0x24]);
         let count3 = u16::from_be_bytes([m[13], m[14]]);
-        let m6c2 = serve(&mut c, Engine, Framing::Can, Functional, &[0x06, 0xA3]);
+        let m6c2 = obd(&mut c, &[0x06, 0xA3]);
         let count2 = u16::from_be_bytes([m6c2[0][13], m6c2[0][14]]);
         assert!(count3 > 20 && count3 > 5 * count2, "{count3} {count2}");
-        assert!(serve(&mut c, Engine, Framing::Can, Functional, &[0x06, 0xA6]).is_empty());
-        assert_eq!(
-            serve(&mut c, Engine, Framing::Can, Functional, &[0x04]),
-            vec![vec![0x44]]
-        );
-        assert_eq!(
-            serve(&mut c, Engine, Framing::Can, Functional, &[0x03]),
-            vec![vec![0x43, 0x00]]
-        );
-        assert_eq!(
-            serve(&mut c, Engine, Framing::Can, Functional, &[0x01, 0x01])[0][2],
-            0x00
-        );
-        let perm = serve(&mut c, Engine, Framing::Can, Functional, &[0x0A]);
+        assert!(obd(&mut c, &[0x06, 0xA6]).is_empty());
+        assert_eq!(obd(&mut c, &[0x04]), vec![vec![0x44]]);
+        assert_eq!(obd(&mut c, &[0x03]), vec![vec![0x43, 0x00]]);
+        assert_eq!(obd(&mut c, &[0x01, 0x01])[0][2], 0x00);
+        let perm = obd(&mut c, &[0x0A]);
         assert!(
             perm[0].chunks(2).skip(1).any(|d| d == [0x03, 0x03]),
             "{perm:02X?}"
         );
-        let ff = serve(
-            &mut c,
-            Engine,
-            Framing::Can,
-            Functional,
-            &[0x02, 0x02, 0x00],
-        );
+        let ff = obd(&mut c, &[0x02, 0x02, 0x00]);
         assert_eq!(ff, vec![vec![0x42, 0x02, 0x00, 0x00, 0x00]]);
     }
 }
