@@ -474,6 +474,20 @@ mod tests {
         }
     }
 
+    /// The tester's fast init (ISO 14230-2): the line low for `low_ms`, high for 25 ms,
+    /// then StartCommunication with its checksum, which it returns.
+    fn fast_init(k: &mut SimKLine, clock: &VirtualClock, low_ms: u64) -> Vec<u8> {
+        k.set_break(true);
+        clock.wait_until(clock.now() + Duration::from_millis(low_ms));
+        k.set_break(false);
+        clock.wait_until(clock.now() + Duration::from_millis(25));
+        let sc = [0xC1, 0x33, 0xF1, 0x81];
+        let mut m = sc.to_vec();
+        m.push(checksum(&sc));
+        k.write(&m);
+        m
+    }
+
     fn read_all(k: &mut SimKLine, clock: &VirtualClock, gap_ms: u64) -> Vec<KByte> {
         let mut v = Vec::new();
         while let Some(b) = k.read(clock.now() + Duration::from_millis(gap_ms)) {
@@ -582,14 +596,7 @@ mod tests {
     fn kwp_fast_init_start_communication() {
         let (clock, mut k) = line(Protocol::KwpFast);
         clock.wait_until(Instant(400_000)); // idle high before the wake-up
-        k.set_break(true);
-        clock.wait_until(clock.now() + Duration::from_millis(25));
-        k.set_break(false);
-        clock.wait_until(clock.now() + Duration::from_millis(25));
-        let sc = [0xC1, 0x33, 0xF1, 0x81];
-        let mut m = sc.to_vec();
-        m.push(checksum(&sc));
-        k.write(&m);
+        let m = fast_init(&mut k, &clock, 25);
         let got: Vec<u8> = read_all(&mut k, &clock, 60)
             .iter()
             .map(|b| b.byte)
@@ -606,14 +613,7 @@ mod tests {
     #[test]
     fn kwp_fast_init_with_bad_pulse_is_ignored() {
         let (clock, mut k) = line(Protocol::KwpFast);
-        k.set_break(true);
-        clock.wait_until(clock.now() + Duration::from_millis(40));
-        k.set_break(false);
-        clock.wait_until(clock.now() + Duration::from_millis(25));
-        let sc = [0xC1, 0x33, 0xF1, 0x81];
-        let mut m = sc.to_vec();
-        m.push(checksum(&sc));
-        k.write(&m);
+        fast_init(&mut k, &clock, 40);
         let got = read_all(&mut k, &clock, 60);
         assert_eq!(got.len(), 5); // echo only
     }
