@@ -408,6 +408,16 @@ impl Simulator {
         }
     }
 
+    /// The speed noise over `d_deg` degrees of crank: a first-order Gauss-Markov process
+    /// (correlation length `speed_noise_corr_deg`) of standard deviation `noise_sd_rad_s`.
+    pub(super) fn advance_speed_noise(&mut self, d_deg: f64) {
+        let sd = self.calibration.noise_sd_rad_s;
+        if sd > 0.0 {
+            let rho = (-d_deg / self.cfg.noise.speed_noise_corr_deg).exp();
+            self.noise = rho * self.noise + (1.0 - rho * rho).sqrt() * sd * self.rng_noise.normal();
+        }
+    }
+
     /// One RK4 step of Eq 5.16 and of `dt/dtheta = 1/w` from `self.theta` to `theta_b`.
     fn step(&mut self, theta_b: f64, out: &mut SimOutput) {
         if self.tb.is_some() {
@@ -416,11 +426,7 @@ impl Simulator {
         }
         let theta_a = self.theta;
         let d_deg = theta_b - theta_a;
-        let sd = self.calibration.noise_sd_rad_s;
-        if sd > 0.0 {
-            let rho = (-d_deg / self.cfg.noise.speed_noise_corr_deg).exp();
-            self.noise = rho * self.noise + (1.0 - rho * rho).sqrt() * sd * self.rng_noise.normal();
-        }
+        self.advance_speed_noise(d_deg);
         let u = if self.pulse_on {
             self.event_gain * self.governor * self.amplitude
         } else {

@@ -181,11 +181,7 @@ impl Simulator {
     pub(super) fn step_torque_balance(&mut self, theta_b: f64, out: &mut SimOutput) {
         let theta_a = self.theta;
         let d_deg = theta_b - theta_a;
-        let sd = self.calibration.noise_sd_rad_s;
-        if sd > 0.0 {
-            let rho = (-d_deg / self.cfg.noise.speed_noise_corr_deg).exp();
-            self.noise = rho * self.noise + (1.0 - rho * rho).sqrt() * sd * self.rng_noise.normal();
-        }
+        self.advance_speed_noise(d_deg);
         let Some(tb) = self.tb.as_ref() else {
             return;
         };
