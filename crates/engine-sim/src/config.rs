@@ -236,13 +236,6 @@ impl EngineConfig {
 
     /// Checks every range; [`crate::Simulator::new`] calls it.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        fn check(ok: bool, field: &'static str, range: &'static str) -> Result<(), ConfigError> {
-            if ok {
-                Ok(())
-            } else {
-                Err(ConfigError::OutOfRange { field, range })
-            }
-        }
         let n = self.cylinders();
         if self.faults.len() != n {
             return Err(ConfigError::FaultCount {
@@ -251,139 +244,87 @@ impl EngineConfig {
             });
         }
         self.wheel.validate().map_err(|_| ConfigError::Wheel)?;
-        let fin = |x: f64| x.is_finite();
-        check(
-            fin(self.rpm) && (50.0..=20_000.0).contains(&self.rpm),
-            "rpm",
-            "50 to 20000",
-        )?;
-        check(
-            fin(self.reference_rpm) && (50.0..=20_000.0).contains(&self.reference_rpm),
-            "reference_rpm",
-            "50 to 20000",
-        )?;
+        #[rustfmt::skip]
+        first_out_of_range(&[
+            (within(self.rpm, 50.0, 20_000.0), "rpm", "50 to 20000"),
+            (within(self.reference_rpm, 50.0, 20_000.0), "reference_rpm", "50 to 20000"),
+        ])?;
         match &self.dynamics {
-            Dynamics::Thesis => check(
-                fin(self.load) && (0.01..=10.0).contains(&self.load),
-                "load",
-                "0.01 to 10",
-            )?,
+            Dynamics::Thesis => {
+                first_out_of_range(&[(within(self.load, 0.01, 10.0), "load", "0.01 to 10")])?
+            }
             Dynamics::TorqueBalance(p) => {
-                check(
-                    fin(self.load) && (0.0..=1.5).contains(&self.load),
-                    "load",
-                    "0 to 1.5 (torque balance)",
-                )?;
-                check(
-                    self.rpm <= 10_000.0,
-                    "rpm",
-                    "at most 10000 (torque balance)",
-                )?;
+                #[rustfmt::skip]
+                first_out_of_range(&[
+                    (within(self.load, 0.0, 1.5), "load", "0 to 1.5 (torque balance)"),
+                    (self.rpm <= 10_000.0, "rpm", "at most 10000 (torque balance)"),
+                ])?;
                 p.validate(self.rpm)?;
             }
         }
-        check(
-            fin(self.tdc_offset_deg) && (0.0..720.0).contains(&self.tdc_offset_deg),
-            "tdc_offset_deg",
-            "in [0, 720)",
-        )?;
-        check(
-            fin(self.cam_before_deg) && self.cam_before_deg > 0.0 && self.cam_before_deg < 360.0,
-            "cam_before_deg",
-            "in (0, 360)",
-        )?;
-        if let Some(a) = self.ignition_advance_deg {
-            check(
-                fin(a) && (0.0..90.0).contains(&a),
-                "ignition_advance_deg",
-                "in [0, 90)",
-            )?;
-        }
-        let m = &self.model;
-        check(fin(m.mass_kg) && m.mass_kg > 0.0, "mass_kg", "> 0")?;
-        check(fin(m.friction_b) && m.friction_b > 0.0, "friction_b", "> 0")?;
-        check(
-            fin(m.friction_c) && m.friction_c >= 0.0,
-            "friction_c",
-            ">= 0",
-        )?;
-        check(
-            fin(m.gamma * m.efficiency * m.power_w) && m.gamma > 0.0 && m.efficiency > 0.0,
-            "gamma, efficiency",
-            "> 0",
-        )?;
-        check(fin(m.power_w) && m.power_w > 0.0, "power_w", "> 0")?;
-        check(fin(m.x_tdc_m) && m.x_tdc_m > 0.0, "x_tdc_m", "> 0")?;
-        check(
-            m.k3_override.is_none_or(|k| fin(k) && k > 0.0),
-            "k3_override",
-            "> 0",
-        )?;
-        check(
-            fin(m.pulse_deg) && m.pulse_deg > 0.0 && m.pulse_deg < self.firing_order.stroke_deg(),
-            "pulse_deg",
-            "> 0 and shorter than one stroke (720 / N)",
-        )?;
+        let fin = |x: f64| x.is_finite();
+        let (m, z, s) = (&self.model, &self.noise, &self.sensor);
+        #[rustfmt::skip]
+        first_out_of_range(&[
+            (fin(self.tdc_offset_deg) && (0.0..720.0).contains(&self.tdc_offset_deg),
+                "tdc_offset_deg", "in [0, 720)"),
+            (fin(self.cam_before_deg) && self.cam_before_deg > 0.0 && self.cam_before_deg < 360.0,
+                "cam_before_deg", "in (0, 360)"),
+            (self.ignition_advance_deg.is_none_or(|a| fin(a) && (0.0..90.0).contains(&a)),
+                "ignition_advance_deg", "in [0, 90)"),
+            (positive(m.mass_kg), "mass_kg", "> 0"),
+            (positive(m.friction_b), "friction_b", "> 0"),
+            (fin(m.friction_c) && m.friction_c >= 0.0, "friction_c", ">= 0"),
+            (fin(m.gamma * m.efficiency * m.power_w) && m.gamma > 0.0 && m.efficiency > 0.0,
+                "gamma, efficiency", "> 0"),
+            (positive(m.power_w), "power_w", "> 0"),
+            (positive(m.x_tdc_m), "x_tdc_m", "> 0"),
+            (m.k3_override.is_none_or(positive), "k3_override", "> 0"),
+            (positive(m.pulse_deg) && m.pulse_deg < self.firing_order.stroke_deg(),
+                "pulse_deg", "> 0 and shorter than one stroke (720 / N)"),
+        ])?;
         for f in &self.faults {
-            check(
-                fin(f.misfire_probability) && (0.0..=1.0).contains(&f.misfire_probability),
-                "misfire probability",
-                "in [0, 1]",
-            )?;
-            check(
-                fin(f.gain) && (0.0..=2.0).contains(&f.gain),
-                "cylinder gain",
-                "in [0, 2]",
-            )?;
+            #[rustfmt::skip]
+            first_out_of_range(&[
+                (within(f.misfire_probability, 0.0, 1.0), "misfire probability", "in [0, 1]"),
+                (within(f.gain, 0.0, 2.0), "cylinder gain", "in [0, 2]"),
+            ])?;
         }
-        let z = &self.noise;
-        check(
-            fin(z.speed_noise) && (0.0..=10.0).contains(&z.speed_noise),
-            "speed_noise",
-            "in [0, 10]",
-        )?;
-        check(
-            fin(z.speed_noise_corr_deg) && z.speed_noise_corr_deg > 0.0,
-            "speed_noise_corr_deg",
-            "> 0",
-        )?;
-        check(
-            fin(z.cycle_variation) && (0.0..=1.0).contains(&z.cycle_variation),
-            "cycle_variation",
-            "in [0, 1]",
-        )?;
-        check(
-            fin(z.rough_road) && (0.0..=10.0).contains(&z.rough_road),
-            "rough_road",
-            "in [0, 10]",
-        )?;
-        let s = &self.sensor;
-        check(
-            fin(s.spacing_error_sd_deg) && (0.0..=1.0).contains(&s.spacing_error_sd_deg),
-            "spacing_error_sd_deg",
-            "in [0, 1]",
-        )?;
-        check(
-            fin(s.jitter_sd_ns) && (0.0..=1e6).contains(&s.jitter_sd_ns),
-            "jitter_sd_ns",
-            "in [0, 1e6]",
-        )?;
-        check(s.quantum_ns <= 1_000_000, "quantum_ns", "at most 1 ms")?;
-        check(
-            fin(self.fluctuation_pp) && self.fluctuation_pp > 0.0 && self.fluctuation_pp <= 0.5,
-            "fluctuation_pp",
-            "in (0, 0.5]",
-        )?;
-        check(
-            fin(self.governor_gain) && (0.0..=2.0).contains(&self.governor_gain),
-            "governor_gain",
-            "in [0, 2]",
-        )?;
-        check(
-            fin(self.max_step_deg) && self.max_step_deg >= 0.01 && self.max_step_deg <= 2.0,
-            "max_step_deg",
-            "in [0.01, 2]",
-        )?;
+        #[rustfmt::skip]
+        first_out_of_range(&[
+            (within(z.speed_noise, 0.0, 10.0), "speed_noise", "in [0, 10]"),
+            (positive(z.speed_noise_corr_deg), "speed_noise_corr_deg", "> 0"),
+            (within(z.cycle_variation, 0.0, 1.0), "cycle_variation", "in [0, 1]"),
+            (within(z.rough_road, 0.0, 10.0), "rough_road", "in [0, 10]"),
+            (within(s.spacing_error_sd_deg, 0.0, 1.0), "spacing_error_sd_deg", "in [0, 1]"),
+            (within(s.jitter_sd_ns, 0.0, 1e6), "jitter_sd_ns", "in [0, 1e6]"),
+            (s.quantum_ns <= 1_000_000, "quantum_ns", "at most 1 ms"),
+            (positive(self.fluctuation_pp) && self.fluctuation_pp <= 0.5,
+                "fluctuation_pp", "in (0, 0.5]"),
+            (within(self.governor_gain, 0.0, 2.0), "governor_gain", "in [0, 2]"),
+            (within(self.max_step_deg, 0.01, 2.0), "max_step_deg", "in [0.01, 2]"),
+        ])?;
         Ok(())
+    }
+}
+
+/// `x` is finite and in `lo..=hi`.
+pub(crate) fn within(x: f64, lo: f64, hi: f64) -> bool {
+    x.is_finite() && x >= lo && x <= hi
+}
+
+/// `x` is finite and above zero.
+pub(crate) fn positive(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}
+
+/// The first check (in order) that failed, as [`ConfigError::OutOfRange`] naming its field
+/// and the range it must be in.
+pub(crate) fn first_out_of_range(
+    checks: &[(bool, &'static str, &'static str)],
+) -> Result<(), ConfigError> {
+    match checks.iter().find(|c| !c.0) {
+        Some(&(_, field, range)) => Err(ConfigError::OutOfRange { field, range }),
+        None => Ok(()),
     }
 }

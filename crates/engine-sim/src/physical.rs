@@ -3,7 +3,7 @@
 //! Barnes-Moss 1975) and the mapping of `EngineConfig::load` onto the indicated mean
 //! effective pressure.
 
-use crate::config::ConfigError;
+use crate::config::{ConfigError, first_out_of_range, within};
 use crate::slider_crank::SliderCrank;
 
 /// Physical parameters of the torque-balance model. Defaults
@@ -99,75 +99,24 @@ impl PhysicalParams {
 
     /// Checks every field, and that full load exceeds friction at `rpm`.
     pub fn validate(&self, rpm: f64) -> Result<(), ConfigError> {
-        fn check(ok: bool, field: &'static str, range: &'static str) -> Result<(), ConfigError> {
-            if ok {
-                Ok(())
-            } else {
-                Err(ConfigError::OutOfRange { field, range })
-            }
-        }
-        let within = |x: f64, lo: f64, hi: f64| x.is_finite() && x >= lo && x <= hi;
-        check(
-            within(self.displacement_m3, 1e-5, 0.1) && self.displacement_m3 > 0.0,
-            "displacement_m3",
-            "in [1e-5, 0.1]",
-        )?;
-        check(
-            within(self.inertia_kg_m2, 1e-3, 100.0),
-            "inertia_kg_m2",
-            "in [0.001, 100]",
-        )?;
-        check(
-            within(self.imep_full_pa, 0.0, 5e6),
-            "imep_full_pa",
-            "in [0, 5e6]",
-        )?;
-        check(
-            within(self.reciprocating_mass_kg, 0.0, 50.0),
-            "reciprocating_mass_kg",
-            "in [0, 50]",
-        )?;
-        check(
-            within(self.crank_radius_m, 1e-3, 1.0),
-            "crank_radius_m",
-            "in [0.001, 1]",
-        )?;
-        check(within(self.rod_ratio, 0.0, 0.6), "rod_ratio", "in [0, 0.6]")?;
-        check(
-            within(self.compression_ratio, 1.0, 30.0),
-            "compression_ratio",
-            "in [1, 30]",
-        )?;
-        check(
-            within(self.polytropic_exponent, 1.0, 1.67),
-            "polytropic_exponent",
-            "in [1, 1.67]",
-        )?;
-        check(
-            within(self.intake_pressure_full_pa, 0.0, 5e5),
-            "intake_pressure_full_pa",
-            "in [0, 5e5]",
-        )?;
-        check(
-            within(self.gas_peak_deg, 1.0, 90.0),
-            "gas_peak_deg",
-            "in [1, 90]",
-        )?;
-        check(
-            self.fmep_pa.iter().all(|&f| within(f, 0.0, 1e6)),
-            "fmep_pa",
-            "each in [0, 1e6]",
-        )?;
-        check(
-            within(self.load_speed_exponent, 0.0, 4.0),
-            "load_speed_exponent",
-            "in [0, 4]",
-        )?;
-        check(
-            self.imep_full_pa >= self.fmep_at_pa(rpm),
-            "imep_full_pa",
-            "at least the friction mep at the requested rpm",
-        )?;
+        #[rustfmt::skip]
+        first_out_of_range(&[
+            (within(self.displacement_m3, 1e-5, 0.1), "displacement_m3", "in [1e-5, 0.1]"),
+            (within(self.inertia_kg_m2, 1e-3, 100.0), "inertia_kg_m2", "in [0.001, 100]"),
+            (within(self.imep_full_pa, 0.0, 5e6), "imep_full_pa", "in [0, 5e6]"),
+            (within(self.reciprocating_mass_kg, 0.0, 50.0), "reciprocating_mass_kg", "in [0, 50]"),
+            (within(self.crank_radius_m, 1e-3, 1.0), "crank_radius_m", "in [0.001, 1]"),
+            (within(self.rod_ratio, 0.0, 0.6), "rod_ratio", "in [0, 0.6]"),
+            (within(self.compression_ratio, 1.0, 30.0), "compression_ratio", "in [1, 30]"),
+            (within(self.polytropic_exponent, 1.0, 1.67), "polytropic_exponent", "in [1, 1.67]"),
+            (within(self.intake_pressure_full_pa, 0.0, 5e5), "intake_pressure_full_pa",
+                "in [0, 5e5]"),
+            (within(self.gas_peak_deg, 1.0, 90.0), "gas_peak_deg", "in [1, 90]"),
+            (self.fmep_pa.iter().all(|&f| within(f, 0.0, 1e6)), "fmep_pa", "each in [0, 1e6]"),
+            (within(self.load_speed_exponent, 0.0, 4.0), "load_speed_exponent", "in [0, 4]"),
+            (self.imep_full_pa >= self.fmep_at_pa(rpm), "imep_full_pa",
+                "at least the friction mep at the requested rpm"),
+        ])?;
         Ok(())
     }
 }
