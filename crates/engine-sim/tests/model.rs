@@ -6,6 +6,9 @@ use engine_sim::{
 };
 use misfire::{Channel, Wheel};
 
+mod common;
+use common::times;
+
 fn quiet(order: &str, wheel: Wheel, rpm: f64) -> EngineConfig {
     let mut cfg = EngineConfig::new(FiringOrder::parse(order).unwrap(), wheel, rpm);
     cfg.noise = NoiseParams::NONE;
@@ -17,14 +20,6 @@ fn wheel_positions(w: Wheel) -> u16 {
     match w {
         Wheel::MissingTooth { positions, .. } | Wheel::ExtraTooth { positions } => positions,
     }
-}
-
-fn times(out: &SimOutput, ch: Channel) -> Vec<u64> {
-    out.events
-        .iter()
-        .filter(|e| e.channel == ch)
-        .map(|e| e.time_ns)
-        .collect()
 }
 
 /// Crank speed (degrees per ns) at time `t` from the tooth interval containing it, on a

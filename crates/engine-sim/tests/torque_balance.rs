@@ -9,6 +9,9 @@ use engine_sim::{
 };
 use misfire::{Channel, Wheel};
 
+mod common;
+use common::times;
+
 const FOUR_PI: f64 = 4.0 * std::f64::consts::PI;
 
 /// A noise-free torque-balance engine with an ideal sensor and the governor off.
@@ -33,14 +36,6 @@ fn run(cfg: &EngineConfig, cycles: u64) -> (Simulator, SimOutput) {
     let mut out = SimOutput::default();
     sim.run_cycles(cycles, &mut out);
     (sim, out)
-}
-
-fn times(out: &SimOutput, ch: Channel) -> Vec<u64> {
-    out.events
-        .iter()
-        .filter(|e| e.channel == ch)
-        .map(|e| e.time_ns)
-        .collect()
 }
 
 /// Kinetic energy change of each stroke (TDC to next TDC): `(stroke's combustion, dK)`.
