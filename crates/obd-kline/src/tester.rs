@@ -238,6 +238,15 @@ impl Tester {
         self.events.pop_front()
     }
 
+    /// The byte of `tx` due by `now`, if any, handed to the line; whether there was one.
+    fn send_due(&mut self, tx: &mut Transmitter, now: Instant) -> bool {
+        let sent = tx.poll(now);
+        if let Some(b) = sent {
+            self.push_action(LineAction::Send(b));
+        }
+        sent.is_some()
+    }
+
     fn push_action(&mut self, a: LineAction) {
         // The queue holds at most two actions between polls, so it never overflows.
         let _ = self.actions.push_back(a);
@@ -395,22 +404,16 @@ impl Tester {
                     self.fail_init(LinkError::EchoTimeout);
                     return true;
                 }
-                let sent = tx.poll(now);
-                if let Some(b) = sent {
-                    self.push_action(LineAction::Send(b));
-                }
-                (State::InvKb2 { kb, protocol, tx }, sent.is_some())
+                let sent = self.send_due(&mut tx, now);
+                (State::InvKb2 { kb, protocol, tx }, sent)
             }
             State::StartComm { mut tx } => {
                 if tx.echo_timed_out(now) {
                     self.fail_init(LinkError::EchoTimeout);
                     return true;
                 }
-                let sent = tx.poll(now);
-                if let Some(b) = sent {
-                    self.push_action(LineAction::Send(b));
-                }
-                (State::StartComm { tx }, sent.is_some())
+                let sent = self.send_due(&mut tx, now);
+                (State::StartComm { tx }, sent)
             }
             State::StartCommResp { deadline } => match self.asm.poll(now) {
                 Assembled::Complete => {
@@ -463,11 +466,8 @@ impl Tester {
                     self.push_event(Event::Error(LinkError::EchoTimeout));
                     (State::Ready { since: now }, true)
                 } else {
-                    let sent = tx.poll(now);
-                    if let Some(b) = sent {
-                        self.push_action(LineAction::Send(b));
-                    }
-                    (State::Sending { tx, keep_alive }, sent.is_some())
+                    let sent = self.send_due(&mut tx, now);
+                    (State::Sending { tx, keep_alive }, sent)
                 }
             }
             State::Collecting {
