@@ -431,30 +431,23 @@ pub fn decode(s: &str, this_year: u16) -> Result<VinInfo, VinError> {
         Some(early) => {
             let late = early + 30;
             let newest = this_year.saturating_add(1);
-            info.model_year = Some(if na {
-                // A letter in position 7 means 2010-2039, unless that year is still to come
-                // (VINs made before 2010 used letters there freely).
-                let (year, alternative) = if vin[6].is_ascii_alphabetic() && late <= newest {
-                    (late, early)
-                } else {
-                    (early, late)
-                };
-                ModelYear {
-                    year,
-                    alternative,
-                    basis: YearBasis::Position7,
-                }
+            // North America: a letter in position 7 means 2010-2039, unless that year is
+            // still to come (VINs made before 2010 used letters there freely). Elsewhere the
+            // more recent candidate, unless it is after next year.
+            let (prefer_late, basis) = if na {
+                (vin[6].is_ascii_alphabetic(), YearBasis::Position7)
             } else {
-                let (year, alternative) = if late <= newest {
-                    (late, early)
-                } else {
-                    (early, late)
-                };
-                ModelYear {
-                    year,
-                    alternative,
-                    basis: YearBasis::MostRecent,
-                }
+                (true, YearBasis::MostRecent)
+            };
+            let (year, alternative) = if prefer_late && late <= newest {
+                (late, early)
+            } else {
+                (early, late)
+            };
+            info.model_year = Some(ModelYear {
+                year,
+                alternative,
+                basis,
             });
         }
     }
