@@ -42,6 +42,13 @@ fn run(p: Protocol) -> (obd_uds::scan::ScanReport, String, Vec<Vec<u8>>) {
     (rep, text, reqs)
 }
 
+/// Every one of `cmds` is in the transcript `text`.
+fn assert_sent(text: &str, cmds: &[&str]) {
+    for cmd in cmds {
+        assert!(text.contains(cmd), "{cmd} not sent");
+    }
+}
+
 fn check_read_only(reqs: &[Vec<u8>]) {
     assert!(!reqs.is_empty());
     for r in reqs {
@@ -57,11 +64,7 @@ fn check_read_only(reqs: &[Vec<u8>]) {
 fn can11_through_the_virtual_dongle() {
     let (rep, text, reqs) = run(Protocol::Can11_500);
     assert_eq!(rep.modules.len(), 5, "{rep:#?}");
-    let abs = rep
-        .modules
-        .iter()
-        .find(|m| m.request_address == "7E3")
-        .unwrap();
+    let abs = rep.module("7E3").unwrap();
     assert_eq!(abs.name.as_deref(), Some("ABS ESP"));
     assert_eq!(
         abs.ident("VIN").map(str::len),
@@ -69,24 +72,21 @@ fn can11_through_the_virtual_dongle() {
         "multi-frame VIN via AT FC"
     );
     assert_eq!(abs.dtcs[0].code, "C0035-1C");
-    let body = rep
-        .modules
-        .iter()
-        .find(|m| m.request_address == "7E5")
-        .unwrap();
+    let body = rep.module("7E5").unwrap();
     assert_eq!(body.ident("software version"), Some("BCM SW 2.0"));
-    for cmd in [
-        "ATSH7E3",
-        "ATCRA7EB",
-        "ATFCSH7E3",
-        "ATFCSD300000",
-        "ATFCSM1",
-        "ATFCSM0",
-        "ATCRA\r",
-        "ATSH7DF",
-    ] {
-        assert!(text.contains(cmd), "{cmd} not sent");
-    }
+    assert_sent(
+        &text,
+        &[
+            "ATSH7E3",
+            "ATCRA7EB",
+            "ATFCSH7E3",
+            "ATFCSD300000",
+            "ATFCSM1",
+            "ATFCSM0",
+            "ATCRA\r",
+            "ATSH7DF",
+        ],
+    );
     check_read_only(&reqs);
 }
 
@@ -94,21 +94,18 @@ fn can11_through_the_virtual_dongle() {
 fn can29_through_the_virtual_dongle() {
     let (rep, text, reqs) = run(Protocol::Can29_500);
     assert_eq!(rep.modules.len(), 5, "{rep:#?}");
-    let airbag = rep
-        .modules
-        .iter()
-        .find(|m| m.request_address == "18DA58F1")
-        .unwrap();
+    let airbag = rep.module("18DA58F1").unwrap();
     assert_eq!(airbag.dtcs[0].code, "B0001-13");
-    for cmd in [
-        "ATCP18",
-        "ATSHDA58F1",
-        "ATCRA18DAF158",
-        "ATFCSH18DA58F1",
-        "ATSHDB33F1",
-    ] {
-        assert!(text.contains(cmd), "{cmd} not sent");
-    }
+    assert_sent(
+        &text,
+        &[
+            "ATCP18",
+            "ATSHDA58F1",
+            "ATCRA18DAF158",
+            "ATFCSH18DA58F1",
+            "ATSHDB33F1",
+        ],
+    );
     check_read_only(&reqs);
 }
 
@@ -116,11 +113,7 @@ fn can29_through_the_virtual_dongle() {
 fn kwp2000_through_the_virtual_dongle() {
     let (rep, text, reqs) = run(Protocol::KwpFast);
     assert_eq!(rep.modules.len(), 5, "{rep:#?}");
-    let abs = rep
-        .modules
-        .iter()
-        .find(|m| m.request_address == "28")
-        .unwrap();
+    let abs = rep.module("28").unwrap();
     assert_eq!(abs.protocol, "KWP2000");
     assert_eq!(abs.dtcs.len(), 2);
     assert!(text.contains("ATSH8028F1") && text.contains("ATSHC133F1"));

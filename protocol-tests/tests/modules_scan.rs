@@ -31,9 +31,7 @@ fn assert_read_only(t: &mut SimTransport) {
 }
 
 fn module<'r>(rep: &'r ScanReport, addr: &str) -> &'r obd_uds::scan::ModuleReport {
-    rep.modules
-        .iter()
-        .find(|m| m.request_address == addr)
+    rep.module(addr)
         .unwrap_or_else(|| panic!("no module at {addr}: {rep:#?}"))
 }
 

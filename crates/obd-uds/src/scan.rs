@@ -135,6 +135,15 @@ pub struct ScanReport {
     pub unavailable: Option<String>,
 }
 
+impl ScanReport {
+    /// The module found at `request_address` (as [`ModuleReport::request_address`] writes it).
+    pub fn module(&self, request_address: &str) -> Option<&ModuleReport> {
+        self.modules
+            .iter()
+            .find(|m| m.request_address == request_address)
+    }
+}
+
 /// Hex bytes separated by spaces.
 pub fn hex(data: &[u8]) -> String {
     data.iter()
