@@ -135,7 +135,15 @@ pub fn detect_with<C: CanLink, K: KLineLink>(
     mut progress: impl FnMut(&Attempt),
 ) -> Result<Detection<C, K>, DetectFailure> {
     let mut attempts = Vec::new();
-    let mut record = |attempts: &mut Vec<Attempt>, a: Attempt| {
+    let mut record = |attempts: &mut Vec<Attempt>,
+                      tried: Protocol,
+                      cost: Duration,
+                      outcome: Result<Protocol, TransportError>| {
+        let a = Attempt {
+            tried,
+            cost,
+            outcome,
+        };
         progress(&a);
         attempts.push(a);
     };
@@ -144,56 +152,31 @@ pub fn detect_with<C: CanLink, K: KLineLink>(
             let t0 = can.now();
             if let Err(e) = can.set_bitrate(rate) {
                 let cost = can.now() - t0;
-                record(
-                    &mut attempts,
-                    Attempt {
-                        tried: p,
-                        cost,
-                        outcome: Err(e.into()),
-                    },
-                );
+                record(&mut attempts, p, cost, Err(e.into()));
                 continue;
             }
             let mut t = IsoTpTransport::new(can, p.is_extended());
             let r = t.request(&[0x01, 0x00]);
             let cost = t.link_mut().now() - t0;
-            match r {
+            let (outcome, answered) = match r {
                 Ok(first_reply)
                     if first_reply
                         .iter()
                         .any(|r| r.data.starts_with(&[0x41, 0x00])) =>
                 {
-                    record(
-                        &mut attempts,
-                        Attempt {
-                            tried: p,
-                            cost,
-                            outcome: Ok(p),
-                        },
-                    );
-                    return Ok(Detection {
-                        protocol: p,
-                        attempts,
-                        first_reply,
-                        transport: DetectedTransport::Can(t, kline),
-                    });
+                    (Ok(p), Some(first_reply))
                 }
-                Ok(_) => record(
-                    &mut attempts,
-                    Attempt {
-                        tried: p,
-                        cost,
-                        outcome: Err(TransportError::NoResponse),
-                    },
-                ),
-                Err(e) => record(
-                    &mut attempts,
-                    Attempt {
-                        tried: p,
-                        cost,
-                        outcome: Err(e),
-                    },
-                ),
+                Ok(_) => (Err(TransportError::NoResponse), None),
+                Err(e) => (Err(e), None),
+            };
+            record(&mut attempts, p, cost, outcome);
+            if let Some(first_reply) = answered {
+                return Ok(Detection {
+                    protocol: p,
+                    attempts,
+                    first_reply,
+                    transport: DetectedTransport::Can(t, kline),
+                });
             }
             can = t.into_link();
         } else {
@@ -208,32 +191,21 @@ pub fn detect_with<C: CanLink, K: KLineLink>(
                 .connect()
                 .and_then(|found| Ok((found, t.request(&[0x01, 0x00])?)));
             let cost = t.link_mut().now() - t0;
-            match r {
+            let (outcome, answered) = match r {
                 Ok((found, first_reply)) => {
                     let found = Protocol::from(found);
-                    record(
-                        &mut attempts,
-                        Attempt {
-                            tried: p,
-                            cost,
-                            outcome: Ok(found),
-                        },
-                    );
-                    return Ok(Detection {
-                        protocol: found,
-                        attempts,
-                        first_reply,
-                        transport: DetectedTransport::KLine(Box::new(t), can),
-                    });
+                    (Ok(found), Some((found, first_reply)))
                 }
-                Err(e) => record(
-                    &mut attempts,
-                    Attempt {
-                        tried: p,
-                        cost,
-                        outcome: Err(e),
-                    },
-                ),
+                Err(e) => (Err(e), None),
+            };
+            record(&mut attempts, p, cost, outcome);
+            if let Some((found, first_reply)) = answered {
+                return Ok(Detection {
+                    protocol: found,
+                    attempts,
+                    first_reply,
+                    transport: DetectedTransport::KLine(Box::new(t), can),
+                });
             }
             kline = t.into_link();
         }
