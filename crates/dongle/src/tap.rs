@@ -33,13 +33,40 @@ pub const TOOTH_BACKLOG: usize = 32;
 /// Power-iteration steps for the limiting distribution (each is N² multiply-adds).
 pub const LIMIT_ITERATIONS: u32 = 64;
 
+/// The running numbers `OBKT` gives crank teeth and cam edges (each wraps at 2^16), and the
+/// stream's edge each capture event becomes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EdgeNumbers {
+    crank: u16,
+    cam: u16,
+}
+
+impl EdgeNumbers {
+    /// The `OBKT` edge of `ev`, numbered after the edges before it.
+    pub fn edge(&mut self, ev: ToothEvent) -> TapEdge {
+        let time = Instant(ev.time_ns / 1_000);
+        match ev.channel {
+            Channel::Crank => {
+                let tooth = self.crank;
+                self.crank = tooth.wrapping_add(1);
+                TapEdge::Crank(ToothRecord { time, tooth })
+            }
+            Channel::Cam => {
+                let tooth = self.cam;
+                self.cam = tooth.wrapping_add(1);
+                TapEdge::Cam(ToothRecord { time, tooth })
+            }
+            Channel::Ignition(cylinder) => TapEdge::Ignition { time, cylinder },
+        }
+    }
+}
+
 /// The monitor and what the tap has still to report.
 #[derive(Debug)]
 pub struct Tap<const N: usize> {
     monitor: Monitor<N>,
     teeth: Deque<TapEdge, TOOTH_BACKLOG>,
-    edges: u16,
-    cams: u16,
+    numbers: EdgeNumbers,
     dropped_teeth: u32,
     dropped_cams: u32,
     probability: [u16; N],
@@ -53,8 +80,7 @@ impl<const N: usize> Tap<N> {
         Tap {
             monitor,
             teeth: Deque::new(),
-            edges: 0,
-            cams: 0,
+            numbers: EdgeNumbers::default(),
             dropped_teeth: 0,
             dropped_cams: 0,
             probability: [0; N],
@@ -86,24 +112,7 @@ impl<const N: usize> Tap<N> {
     /// One edge from the crank / cam capture, in time order (integer path; the limiting
     /// distribution is computed only when a report asks for it).
     pub fn on_event(&mut self, ev: ToothEvent) -> Output<N> {
-        let time = Instant(ev.time_ns / 1_000);
-        let edge = match ev.channel {
-            Channel::Crank => {
-                self.edges = self.edges.wrapping_add(1);
-                TapEdge::Crank(ToothRecord {
-                    time,
-                    tooth: self.edges.wrapping_sub(1),
-                })
-            }
-            Channel::Cam => {
-                self.cams = self.cams.wrapping_add(1);
-                TapEdge::Cam(ToothRecord {
-                    time,
-                    tooth: self.cams.wrapping_sub(1),
-                })
-            }
-            Channel::Ignition(cylinder) => TapEdge::Ignition { time, cylinder },
-        };
+        let edge = self.numbers.edge(ev);
         if self.teeth.is_full()
             && let Some(old) = self.teeth.pop_front()
         {

@@ -7,12 +7,12 @@ use std::collections::VecDeque;
 use std::sync::Arc;
 
 use dongle::app::AppTap;
+use dongle::tap::EdgeNumbers;
 use ecu_sim::Clock;
 use ecu_sim::car::Car;
 use ecu_sim::misfire_counter::MisfireCounter;
 use ecu_sim::vehicle::CYLINDERS;
 use elm327::tap::{CylinderRecord, TapEdge, TapSource, ToothRecord};
-use misfire::Channel;
 use obd_wire::{Duration, Instant};
 
 use super::sim_ports::{Buses, SharedBuses};
@@ -42,8 +42,7 @@ pub struct SimTap {
     last_tap_window: Option<u32>,
     /// The crank's edges not yet streamed by `OBKT`, and their running counters.
     edges: VecDeque<TapEdge>,
-    crank_count: u16,
-    cam_count: u16,
+    numbers: EdgeNumbers,
     /// When the tap last asked for an edge (a longer pause starts a new stream).
     last_edge_pull: Option<Instant>,
     dropped_edges: u64,
@@ -58,8 +57,7 @@ impl SimTap {
             tap_cursor: 0,
             last_tap_window: None,
             edges: VecDeque::new(),
-            crank_count: 0,
-            cam_count: 0,
+            numbers: EdgeNumbers::default(),
             last_edge_pull: None,
             dropped_edges: 0,
         }
@@ -96,24 +94,7 @@ impl SimTap {
             return;
         }
         for ev in events {
-            let time = Instant(ev.time_ns / 1_000);
-            let edge = match ev.channel {
-                Channel::Crank => {
-                    self.crank_count = self.crank_count.wrapping_add(1);
-                    TapEdge::Crank(ToothRecord {
-                        time,
-                        tooth: self.crank_count.wrapping_sub(1),
-                    })
-                }
-                Channel::Cam => {
-                    self.cam_count = self.cam_count.wrapping_add(1);
-                    TapEdge::Cam(ToothRecord {
-                        time,
-                        tooth: self.cam_count.wrapping_sub(1),
-                    })
-                }
-                Channel::Ignition(cylinder) => TapEdge::Ignition { time, cylinder },
-            };
+            let edge = self.numbers.edge(ev);
             if self.edges.len() == TAP_BACKLOG {
                 self.edges.pop_front();
                 self.dropped_edges += 1;
