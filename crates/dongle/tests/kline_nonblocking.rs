@@ -7,28 +7,14 @@
 
 use dongle::crank_queue::{self, Overruns};
 use dongle::sim::kline_line::SimKLine;
-use dongle::{CanFault, CanPort, Dongle, KLinePort};
+use dongle::{Dongle, KLinePort};
 use heapless::spsc::Queue;
 use misfire::{Monitor, MonitorConfig, ToothEvent, Wheel};
 use obd_kline::{EcuConfig, Protocol as K};
-use obd_wire::{CanFrame, Duration, Instant};
+use obd_wire::{Duration, Instant};
 
-/// A CAN bus with no other node: nothing acknowledges (ISO 11898-1 §12 ACK error).
-#[derive(Debug, Default)]
-struct NoCanNode;
-
-impl CanPort for NoCanNode {
-    fn open(&mut self, _bitrate: u32, _now: Instant) -> Result<(), CanFault> {
-        Ok(())
-    }
-    fn close(&mut self) {}
-    fn transmit(&mut self, _frame: &CanFrame, _now: Instant) -> Result<(), CanFault> {
-        Err(CanFault::BusError)
-    }
-    fn receive(&mut self, _now: Instant) -> Option<CanFrame> {
-        None
-    }
-}
+mod common;
+use common::NoCanNode;
 
 /// The board's crank queue size (firmware `CRANK_SLOTS`).
 const CRANK_SLOTS: usize = 128;
@@ -87,7 +73,7 @@ impl Bench {
             line.add_ecu(*e).expect("room for the ECU");
         }
         Bench {
-            dongle: Dongle::with_kline(NoCanNode, line, monitor()),
+            dongle: Dongle::with_kline(NoCanNode::default(), line, monitor()),
             longest_call: Duration::ZERO,
             drained: 0,
         }

@@ -10,26 +10,8 @@ use misfire::{Monitor, MonitorConfig, Wheel};
 use obd_kline::{EcuConfig, Protocol as K};
 use obd_wire::{CanFrame, Duration, Instant};
 
-/// A CAN bus with no other node on it: nothing acknowledges, so every transmission fails
-/// with an error (ISO 11898-1 §12: ACK error), as on a car without CAN.
-#[derive(Debug, Default)]
-struct NoCanNode {
-    opened: u32,
-}
-
-impl CanPort for NoCanNode {
-    fn open(&mut self, _bitrate: u32, _now: Instant) -> Result<(), CanFault> {
-        self.opened += 1;
-        Ok(())
-    }
-    fn close(&mut self) {}
-    fn transmit(&mut self, _frame: &CanFrame, _now: Instant) -> Result<(), CanFault> {
-        Err(CanFault::BusError)
-    }
-    fn receive(&mut self, _now: Instant) -> Option<CanFrame> {
-        None
-    }
-}
+mod common;
+use common::NoCanNode;
 
 /// A CAN controller that queues every frame and never hears an answer (a controller in
 /// automatic retransmission before it reaches error passive): each CAN protocol of the
