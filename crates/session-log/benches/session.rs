@@ -7,6 +7,10 @@
 use std::hint::black_box;
 use std::time::Duration;
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::Shared;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use obd_service::{EcuReply, Framing, Transport};
 use session_log::export::{ChartOptions, LiveSeries, SeriesId, csv_long, csv_wide, svg_chart};
@@ -28,17 +32,6 @@ fn reply(i: u32) -> Result<Vec<EcuReply>, obd_service::TransportError> {
 }
 
 fn recording_bytes(n: u32) -> Vec<u8> {
-    #[derive(Clone, Default)]
-    struct Shared(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
-    impl std::io::Write for Shared {
-        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-            self.0.lock().unwrap().extend_from_slice(b);
-            Ok(b.len())
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
     let out = Shared::default();
     let clock = VirtualClock::new();
     let rec = Recorder::to_writer(out.clone(), &info(), clock.clone(), 0).unwrap();
@@ -47,7 +40,7 @@ fn recording_bytes(n: u32) -> Vec<u8> {
         clock.advance(obd_wire::Duration::from_millis(40));
         rec.response(p, &reply(i));
     }
-    out.0.lock().unwrap().clone()
+    out.bytes()
 }
 
 fn bench(c: &mut Criterion) {

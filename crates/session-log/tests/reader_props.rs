@@ -5,20 +5,9 @@
 use obd_service::{EcuId, EcuReply, Framing, TransportError};
 use proptest::prelude::*;
 use session_log::{Recorder, Recording, SessionInfo, VirtualClock};
-use std::sync::{Arc, Mutex};
 
-#[derive(Clone, Default)]
-struct Shared(Arc<Mutex<Vec<u8>>>);
-
-impl std::io::Write for Shared {
-    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-        self.0.lock().unwrap().extend_from_slice(b);
-        Ok(b.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
+mod common;
+use common::Shared;
 
 fn ecu() -> impl Strategy<Value = EcuId> {
     prop_oneof![
@@ -59,7 +48,7 @@ fn record(exchanges: &Exchanges) -> Vec<u8> {
         rec.response(p, outcome);
         rec.note("é \u{0} ✓");
     }
-    out.0.lock().unwrap().clone()
+    out.bytes()
 }
 
 fn exchanges() -> impl Strategy<Value = Exchanges> {
