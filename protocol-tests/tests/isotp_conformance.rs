@@ -31,6 +31,14 @@ fn rx_events<const N: usize>(r: &mut Receiver<N>) -> Vec<Event> {
     std::iter::from_fn(|| r.next_event()).collect()
 }
 
+/// A sender that took `payload` and put its first frame (or single frame) out at t = 0.
+fn first_frame_sent(config: Config, payload: &[u8]) -> Sender<64> {
+    let mut s = Sender::new(config, ECU_TX);
+    s.send(payload).unwrap();
+    s.poll(t(0)).unwrap();
+    s
+}
+
 fn t(ms: u64) -> Instant {
     Instant(1_000_000) + Duration::from_millis(ms)
 }
@@ -69,9 +77,7 @@ fn iso15765_2_9_7_n_bs_expires_exactly_after_first_frame() {
 /// ISO 15765-2 §9.7 N_Bs also runs after the last CF of a block (BS > 0).
 #[test]
 fn iso15765_2_9_7_n_bs_restarts_after_each_block() {
-    let mut s: Sender<64> = Sender::new(Config::OBD, ECU_TX);
-    s.send(&[1; 30]).unwrap();
-    s.poll(t(0)).unwrap();
+    let mut s = first_frame_sent(Config::OBD, &[1; 30]);
     s.on_frame(t(1), &frame(TESTER_TX, &[0x30, 0x01, 0x00]));
     assert_eq!(s.poll(t(1)).unwrap().data()[0], 0x21);
     assert_eq!(s.next_deadline(), Some(t(1) + N_BS));
@@ -112,9 +118,7 @@ fn iso15765_2_9_7_n_as_expires_without_transmit_confirmation() {
         tx_confirm: true,
         ..Config::OBD
     };
-    let mut s: Sender<64> = Sender::new(config, ECU_TX);
-    s.send(&[1, 2]).unwrap();
-    s.poll(t(0)).unwrap();
+    let mut s = first_frame_sent(config, &[1, 2]);
     assert_eq!(s.next_deadline(), Some(t(0) + N_AS));
     s.poll(just_before(t(0) + N_AS));
     assert_eq!(events(&mut s), []);
@@ -207,9 +211,7 @@ fn iso15765_2_9_6_5_1_wait_frames_are_bounded() {
         max_wait_frames: 3,
         ..Config::OBD
     };
-    let mut s: Sender<64> = Sender::new(config, ECU_TX);
-    s.send(&[1; 20]).unwrap();
-    s.poll(t(0)).unwrap();
+    let mut s = first_frame_sent(config, &[1; 20]);
     for i in 1..=3 {
         s.on_frame(t(50 * i), &frame(TESTER_TX, &[0x31, 0, 0]));
         assert_eq!(s.next_deadline(), Some(t(50 * i) + N_BS));
@@ -224,9 +226,7 @@ fn iso15765_2_9_6_5_1_wait_frames_are_bounded() {
 /// ISO 15765-2 §9.6.5.1: after WAITs, a CTS resumes the transfer.
 #[test]
 fn iso15765_2_9_6_5_1_wait_then_continue() {
-    let mut s: Sender<64> = Sender::new(Config::OBD, ECU_TX);
-    s.send(&[1; 20]).unwrap();
-    s.poll(t(0)).unwrap();
+    let mut s = first_frame_sent(Config::OBD, &[1; 20]);
     s.on_frame(t(70), &frame(TESTER_TX, &[0x31, 0, 0]));
     s.poll(t(100));
     assert_eq!(events(&mut s), []);
@@ -239,9 +239,7 @@ fn iso15765_2_9_6_5_1_wait_then_continue() {
 /// ISO 15765-2 §9.6.5.1: FC.OVFLW aborts the transfer (N_BUFFER_OVFLW).
 #[test]
 fn iso15765_2_9_6_5_1_overflow_aborts_transfer() {
-    let mut s: Sender<64> = Sender::new(Config::OBD, ECU_TX);
-    s.send(&[1; 20]).unwrap();
-    s.poll(t(0)).unwrap();
+    let mut s = first_frame_sent(Config::OBD, &[1; 20]);
     s.on_frame(t(1), &frame(TESTER_TX, &[0x32, 0, 0]));
     assert_eq!(events(&mut s), [Event::Error(Error::PeerOverflow)]);
     assert!(s.poll(t(2)).is_none());
@@ -250,9 +248,7 @@ fn iso15765_2_9_6_5_1_overflow_aborts_transfer() {
 /// ISO 15765-2 §9.6.5.1: a reserved flow status aborts the transfer (N_INVALID_FS).
 #[test]
 fn iso15765_2_9_6_5_1_reserved_flow_status_aborts() {
-    let mut s: Sender<64> = Sender::new(Config::OBD, ECU_TX);
-    s.send(&[1; 20]).unwrap();
-    s.poll(t(0)).unwrap();
+    let mut s = first_frame_sent(Config::OBD, &[1; 20]);
     s.on_frame(t(1), &frame(TESTER_TX, &[0x35, 0, 0]));
     assert_eq!(events(&mut s), [Event::Error(Error::InvalidFlowStatus(5))]);
 }
@@ -268,9 +264,7 @@ fn iso15765_2_9_6_5_4_st_min_spacing_exact() {
         (0x80, Duration::from_millis(127)),
         (0xFA, Duration::from_millis(127)),
     ] {
-        let mut s: Sender<64> = Sender::new(Config::OBD, ECU_TX);
-        s.send(&[1; 27]).unwrap();
-        s.poll(t(0)).unwrap();
+        let mut s = first_frame_sent(Config::OBD, &[1; 27]);
         s.on_frame(t(5), &frame(TESTER_TX, &[0x30, 0, code]));
         assert_eq!(s.poll(t(5)).unwrap().data()[0], 0x21);
         assert_eq!(s.next_deadline(), Some(t(5) + gap), "STmin {code:#04x}");
@@ -285,9 +279,7 @@ fn iso15765_2_9_6_5_4_st_min_spacing_exact() {
 /// and the receiver sends that FC after every second CF.
 #[test]
 fn iso15765_2_9_6_5_3_block_size() {
-    let mut s: Sender<64> = Sender::new(Config::OBD, ECU_TX);
-    s.send(&[9; 34]).unwrap();
-    s.poll(t(0)).unwrap();
+    let mut s = first_frame_sent(Config::OBD, &[9; 34]);
     s.on_frame(t(1), &frame(TESTER_TX, &[0x30, 2, 0]));
     assert!(s.poll(t(1)).is_some());
     assert!(s.poll(t(1)).is_some());
@@ -354,9 +346,7 @@ fn iso15765_2_9_8_3_stray_frames_are_ignored() {
     assert!(!r.is_busy());
     assert!(r.poll(t(0)).is_none());
 
-    let mut s: Sender<64> = Sender::new(Config::OBD, ECU_TX);
-    s.send(&[1; 40]).unwrap();
-    s.poll(t(0)).unwrap();
+    let mut s = first_frame_sent(Config::OBD, &[1; 40]);
     s.on_frame(t(1), &frame(TESTER_TX, &[0x30, 0, 10]));
     s.poll(t(1)).unwrap();
     // Mid-block: another FC is not awaited and must not change STmin.
@@ -370,9 +360,7 @@ fn iso15765_4_short_dlc_frames_are_ignored() {
     let mut r: Receiver<64> = Receiver::new(Config::OBD, TESTER_TX);
     r.on_frame(t(0), &CanFrame::new(ECU_TX, &[0x02, 0x41, 0x00]).unwrap());
     assert_eq!(rx_events(&mut r), []);
-    let mut s: Sender<64> = Sender::new(Config::OBD, ECU_TX);
-    s.send(&[1; 20]).unwrap();
-    s.poll(t(0)).unwrap();
+    let mut s = first_frame_sent(Config::OBD, &[1; 20]);
     s.on_frame(t(1), &CanFrame::new(TESTER_TX, &[0x30, 0, 0]).unwrap());
     assert!(s.poll(t(1)).is_none());
 }
