@@ -126,16 +126,19 @@ impl Sim {
             .map(|(t, _)| t)
     }
 
+    /// Every line action with its time and the party that took it.
+    fn actions(&self) -> impl Iterator<Item = (Instant, Party, LineAction)> + '_ {
+        self.trace.iter().filter_map(|t| match t {
+            Trace::Action { at, party, action } => Some((*at, *party, *action)),
+            _ => None,
+        })
+    }
+
     /// Every `Send` with its start time and sender.
     fn sends(&self) -> Vec<(Instant, Party, u8)> {
-        self.trace
-            .iter()
-            .filter_map(|t| match t {
-                Trace::Action {
-                    at,
-                    party,
-                    action: LineAction::Send(b),
-                } => Some((*at, *party, *b)),
+        self.actions()
+            .filter_map(|(at, party, a)| match a {
+                LineAction::Send(b) => Some((at, party, b)),
                 _ => None,
             })
             .collect()

@@ -10,14 +10,9 @@ fn iso9141_w5_and_5baud_address_0x33_bit_timing() {
     let mut sim = Sim::one(Protocol::Iso9141);
     sim.connect(InitMode::FiveBaud);
     let drives: Vec<(Instant, LineLevel, Duration)> = sim
-        .trace
-        .iter()
-        .filter_map(|t| match t {
-            Trace::Action {
-                at,
-                party: Party::Tester,
-                action: LineAction::Drive { level, duration },
-            } => Some((*at, *level, *duration)),
+        .actions()
+        .filter_map(|(at, party, a)| match (party, a) {
+            (Party::Tester, LineAction::Drive { level, duration }) => Some((at, level, duration)),
             _ => None,
         })
         .collect();
@@ -143,16 +138,11 @@ fn kwp_fast_init_tinil_twup_and_start_communication() {
     let connected = sim.connect(InitMode::Fast);
     use LineLevel::{High, Low};
     let drives: Vec<(Instant, LineAction)> = sim
-        .trace
-        .iter()
-        .filter_map(|t| match t {
-            Trace::Action {
-                at,
-                party: Party::Tester,
-                action: a @ (LineAction::Drive { .. } | LineAction::Release),
-            } => Some((*at, *a)),
-            _ => None,
+        .actions()
+        .filter(|&(_, party, a)| {
+            party == Party::Tester && matches!(a, LineAction::Drive { .. } | LineAction::Release)
         })
+        .map(|(at, _, a)| (at, a))
         .collect();
     assert_eq!(
         drives[1..],
