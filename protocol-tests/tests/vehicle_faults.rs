@@ -2,6 +2,7 @@
 //! typed error or recover as the standards say; never a panic, never a hang (the virtual
 //! clock bounds every wait).
 
+use devices::sim::SimTransport;
 use ecu_sim::fault::Faults;
 use ecu_sim::server::EcuKind;
 use ecu_sim::{Protocol, Scenario};
@@ -19,17 +20,27 @@ fn engine_faults(f: Faults) -> Faults {
     }
 }
 
+/// A tester connected (`01 00` answered) to the healthy car on `p`, whose ECUs then
+/// misbehave as `faults` says.
+fn connected_with(p: Protocol, faults: Faults) -> SimTransport {
+    let mut t = open(p, Scenario::Healthy);
+    ask(&mut t, &[0x01, 0x00]);
+    t.set_faults(faults);
+    t
+}
+
 /// ISO 15765-4 §6.3.2 / ISO 14230-4 P2*: `7F SID 78` (response pending) extends the wait
 /// to P2* (5 s); the final answer is returned, the pending messages are not.
 #[test]
 fn nrc78_response_pending_is_waited_out_on_can_and_kline() {
     for p in CAN.into_iter().chain(KLINE) {
-        let mut t = open(p, Scenario::Healthy);
-        ask(&mut t, &[0x01, 0x00]);
-        t.set_faults(engine_faults(Faults {
-            response_pending: 2,
-            ..Faults::default()
-        }));
+        let mut t = connected_with(
+            p,
+            engine_faults(Faults {
+                response_pending: 2,
+                ..Faults::default()
+            }),
+        );
         let (r, d) = timed(&mut t, |t| ask(t, &[0x09, 0x02]));
         let m = from(&r, engine_id(p));
         assert!(!m.is_empty(), "{p}");
@@ -44,12 +55,13 @@ fn nrc78_response_pending_is_waited_out_on_can_and_kline() {
 #[test]
 fn nrc21_busy_repeat_is_retried_on_can_and_kline() {
     for p in CAN.into_iter().chain(KLINE) {
-        let mut t = open(p, Scenario::Healthy);
-        ask(&mut t, &[0x01, 0x00]);
-        t.set_faults(engine_faults(Faults {
-            busy_repeat: 2,
-            ..Faults::default()
-        }));
+        let mut t = connected_with(
+            p,
+            engine_faults(Faults {
+                busy_repeat: 2,
+                ..Faults::default()
+            }),
+        );
         let r = ask(&mut t, &[0x01, 0x0C]);
         let m = from(&r, engine_id(p));
         assert_eq!(m.len(), 1, "{p}: {m:02X?}");
@@ -81,12 +93,13 @@ fn iso15765_2_wrong_sequence_number_is_a_typed_error() {
 #[test]
 fn late_answers_beyond_p2max_count_as_no_response() {
     for p in CAN.into_iter().chain(KLINE) {
-        let mut t = open(p, Scenario::Healthy);
-        ask(&mut t, &[0x01, 0x00]);
-        t.set_faults(Faults {
-            extra_delay: Duration::from_millis(200),
-            ..Faults::default()
-        });
+        let mut t = connected_with(
+            p,
+            Faults {
+                extra_delay: Duration::from_millis(200),
+                ..Faults::default()
+            },
+        );
         assert_eq!(
             t.request(&[0x09, 0x02]),
             Err(TransportError::NoResponse),
@@ -99,12 +112,13 @@ fn late_answers_beyond_p2max_count_as_no_response() {
 #[test]
 fn dropped_frames_give_no_response() {
     for p in CAN.into_iter().chain(KLINE) {
-        let mut t = open(p, Scenario::Healthy);
-        ask(&mut t, &[0x01, 0x00]);
-        t.set_faults(Faults {
-            drop_rate: 1.0,
-            ..Faults::default()
-        });
+        let mut t = connected_with(
+            p,
+            Faults {
+                drop_rate: 1.0,
+                ..Faults::default()
+            },
+        );
         assert_eq!(
             t.request(&[0x01, 0x0C]),
             Err(TransportError::NoResponse),
@@ -118,13 +132,14 @@ fn dropped_frames_give_no_response() {
 #[test]
 fn random_drops_and_corruption_never_panic_or_hang() {
     for p in CAN.into_iter().chain(KLINE) {
-        let mut t = open(p, Scenario::Healthy);
-        ask(&mut t, &[0x01, 0x00]);
-        t.set_faults(Faults {
-            drop_rate: 0.2,
-            corrupt_rate: 0.2,
-            ..Faults::default()
-        });
+        let mut t = connected_with(
+            p,
+            Faults {
+                drop_rate: 0.2,
+                corrupt_rate: 0.2,
+                ..Faults::default()
+            },
+        );
         let mut ok = 0;
         for i in 0..30u8 {
             let req: &[u8] = if i % 2 == 0 {
