@@ -1,5 +1,6 @@
 //! Small rendering helpers shared by the screens.
 
+use crossterm::event::KeyCode;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Flex, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
@@ -46,6 +47,38 @@ pub fn loading(frame: &mut Frame, area: Rect, title: &str) {
     let p = Paragraph::new("Reading from the vehicle...")
         .block(Block::bordered().title(title.to_string()));
     frame.render_widget(p, area);
+}
+
+/// What a screen shows once connected and read: `data`'s value; else the screen draws
+/// why not (not connected, still reading, the read's error) and this gives `None`.
+pub fn read_or_explain<'a, T>(
+    frame: &mut Frame,
+    area: Rect,
+    title: &str,
+    connected: bool,
+    data: &'a Option<Result<T, String>>,
+) -> Option<&'a T> {
+    if !connected {
+        not_connected(frame, area, title);
+        return None;
+    }
+    match data {
+        None => loading(frame, area, title),
+        Some(Err(e)) => error_panel(frame, area, title, e),
+        Some(Ok(v)) => return Some(v),
+    }
+    None
+}
+
+/// Up / `k` and Down / `j` move `cursor` through a list of `len` rows, staying on it;
+/// whether `code` was one of those keys.
+pub fn move_cursor(cursor: &mut usize, len: usize, code: KeyCode) -> bool {
+    match code {
+        KeyCode::Up | KeyCode::Char('k') => *cursor = cursor.saturating_sub(1),
+        KeyCode::Down | KeyCode::Char('j') => *cursor = (*cursor + 1).min(len.saturating_sub(1)),
+        _ => return false,
+    }
+    true
 }
 
 /// Bold style for headers.

@@ -12,7 +12,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, List, ListItem, ListState, Paragraph, Wrap};
 
 use super::Screen;
-use super::common::{header, selected};
+use super::common::{header, move_cursor, selected};
 use crate::device::list::DeviceChoice;
 use crate::device::{DeviceSpec, Target};
 use crate::misfire_live::source::FeedSpec;
@@ -434,11 +434,10 @@ impl Screen for ConnectScreen {
             }
             return Vec::new();
         }
+        if move_cursor(&mut self.cursor, self.choices.len(), key.code) {
+            return Vec::new();
+        }
         match key.code {
-            KeyCode::Up | KeyCode::Char('k') => self.cursor = self.cursor.saturating_sub(1),
-            KeyCode::Down | KeyCode::Char('j') => {
-                self.cursor = (self.cursor + 1).min((self.choices.len()).saturating_sub(1))
-            }
             KeyCode::Home | KeyCode::Char('g') => self.cursor = 0,
             KeyCode::End | KeyCode::Char('G') => self.cursor = self.choices.len().saturating_sub(1),
             KeyCode::Left | KeyCode::Char('h') if self.on_sim_row() => {

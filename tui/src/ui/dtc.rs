@@ -10,7 +10,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Row, Table, TableState, Wrap};
 
 use super::Screen;
-use super::common::{centered, error_panel, header, loading, not_connected, selected};
+use super::common::{centered, header, move_cursor, read_or_explain, selected};
 use crate::units::UnitSystem;
 use crate::vehicle::{CLEAR_WORD, ClearConfirmation, Dtc, DtcKind, EcuDtcs, FreezeFrame};
 use crate::worker::Request;
@@ -115,13 +115,8 @@ fn kind_style(k: DtcKind) -> Style {
 impl Screen for DtcScreen {
     fn render(&self, frame: &mut Frame, area: Rect) {
         let title = " Trouble codes ";
-        if !self.connected {
-            return not_connected(frame, area, title);
-        }
-        let list = match &self.codes {
-            None => return loading(frame, area, title),
-            Some(Err(e)) => return error_panel(frame, area, title, e),
-            Some(Ok(l)) => l,
+        let Some(list) = read_or_explain(frame, area, title, self.connected, &self.codes) else {
+            return;
         };
         let [msg_area, body] = Layout::vertical([
             Constraint::Length(if self.message.is_some() { 1 } else { 0 }),
@@ -249,11 +244,10 @@ impl Screen for DtcScreen {
             return Vec::new();
         }
         let n = self.rows().len();
+        if move_cursor(&mut self.cursor, n, key.code) {
+            return Vec::new();
+        }
         match key.code {
-            KeyCode::Up | KeyCode::Char('k') => self.cursor = self.cursor.saturating_sub(1),
-            KeyCode::Down | KeyCode::Char('j') => {
-                self.cursor = (self.cursor + 1).min((n).saturating_sub(1))
-            }
             KeyCode::Char('r') => return self.reload(),
             KeyCode::Char('c') => {
                 self.confirm = Some(String::new());

@@ -15,7 +15,7 @@ use ratatui::widgets::{
 };
 
 use super::Screen;
-use super::common::{not_connected, selected};
+use super::common::{move_cursor, not_connected, selected};
 use crate::history::{DEFAULT_CAPACITY, History};
 use crate::pid::{COMMON_PIDS, Pid};
 use crate::units::{Unit, UnitSystem};
@@ -425,11 +425,10 @@ impl Screen for LiveScreen {
                 Vec::new()
             }
         };
+        if move_cursor(&mut self.cursor, self.available.len(), key.code) {
+            return Vec::new();
+        }
         match key.code {
-            KeyCode::Up | KeyCode::Char('k') => self.cursor = self.cursor.saturating_sub(1),
-            KeyCode::Down | KeyCode::Char('j') => {
-                self.cursor = (self.cursor + 1).min((self.available.len()).saturating_sub(1))
-            }
             KeyCode::Char(' ') | KeyCode::Enter => {
                 if let Some(&p) = self.available.get(self.cursor) {
                     if let Some(i) = self.chosen.iter().position(|&c| c == p) {

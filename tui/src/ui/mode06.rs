@@ -10,7 +10,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Row, Table, TableState};
 
 use super::Screen;
-use super::common::{error_panel, header, loading, not_connected, selected};
+use super::common::{header, move_cursor, read_or_explain, selected};
 use crate::vehicle::Mode06Result;
 use crate::worker::Request;
 use obd_service::mode06::Standing;
@@ -77,13 +77,8 @@ pub fn ecu_counts(results: &[Mode06Result], n: usize) -> Vec<Option<u32>> {
 impl Screen for Mode06Screen {
     fn render(&self, frame: &mut Frame, area: Rect) {
         let title = " Mode 06 monitor results ";
-        if !self.connected {
-            return not_connected(frame, area, title);
-        }
-        let results = match &self.data {
-            None => return loading(frame, area, title),
-            Some(Err(e)) => return error_panel(frame, area, title, e),
-            Some(Ok(r)) => r,
+        let Some(results) = read_or_explain(frame, area, title, self.connected, &self.data) else {
+            return;
         };
         let counts = misfire_counts(results);
         let [table_area, mis_area] = Layout::vertical([
@@ -185,16 +180,12 @@ impl Screen for Mode06Screen {
             Some(Ok(r)) => r.len(),
             _ => 0,
         };
-        match key.code {
-            KeyCode::Up | KeyCode::Char('k') => self.cursor = self.cursor.saturating_sub(1),
-            KeyCode::Down | KeyCode::Char('j') => {
-                self.cursor = (self.cursor + 1).min((n).saturating_sub(1))
-            }
-            KeyCode::Char('r') => {
-                self.data = None;
-                return vec![Request::Mode06];
-            }
-            _ => {}
+        if move_cursor(&mut self.cursor, n, key.code) {
+            return Vec::new();
+        }
+        if key.code == KeyCode::Char('r') {
+            self.data = None;
+            return vec![Request::Mode06];
         }
         Vec::new()
     }

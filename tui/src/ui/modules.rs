@@ -11,7 +11,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Row, Table, TableState, Wrap};
 
 use super::Screen;
-use super::common::{error_panel, header, loading, not_connected, selected};
+use super::common::{error_panel, header, loading, move_cursor, not_connected, selected};
 use crate::worker::Request;
 use obd_uds::scan::{ModuleReport, ScanReport};
 
@@ -206,11 +206,10 @@ impl Screen for ModulesScreen {
             return Vec::new();
         }
         let n = self.modules().len();
+        if move_cursor(&mut self.cursor, n, key.code) {
+            return Vec::new();
+        }
         match key.code {
-            KeyCode::Up | KeyCode::Char('k') => self.cursor = self.cursor.saturating_sub(1),
-            KeyCode::Down | KeyCode::Char('j') => {
-                self.cursor = (self.cursor + 1).min(n.saturating_sub(1))
-            }
             KeyCode::Char('s') | KeyCode::Char('r') if !self.scanning => {
                 self.scanning = true;
                 self.data = None;

@@ -10,7 +10,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Row, Table, Wrap};
 
 use super::Screen;
-use super::common::{error_panel, header, loading, not_connected};
+use super::common::{header, read_or_explain};
 use crate::inspect;
 use crate::vehicle::Overview;
 use crate::worker::Request;
@@ -29,13 +29,8 @@ const KEYS: &[(&str, &str)] = &[("r", "read again")];
 impl Screen for OverviewScreen {
     fn render(&self, frame: &mut Frame, area: Rect) {
         let title = " Overview ";
-        if !self.connected {
-            return not_connected(frame, area, title);
-        }
-        let ov = match &self.data {
-            None => return loading(frame, area, title),
-            Some(Err(e)) => return error_panel(frame, area, title, e),
-            Some(Ok(ov)) => ov,
+        let Some(ov) = read_or_explain(frame, area, title, self.connected, &self.data) else {
+            return;
         };
         let [top, bottom] =
             // One spare line: the inspection verdict wraps when its reasons are long.
