@@ -4,6 +4,7 @@
 #![allow(missing_docs)]
 
 mod common;
+use common::capture_raw as capture;
 #[path = "common/dongle.rs"]
 mod dongle;
 
@@ -84,15 +85,6 @@ impl Tmux {
 impl Drop for Tmux {
     fn drop(&mut self) {
         let _ = self.cmd(&["kill-server"]);
-    }
-}
-
-/// With OBDKIT_WRITE_CAPTURES set, keep the screen as docs/captures/NAME.txt.
-fn capture(name: &str, screen: &str) {
-    if std::env::var_os("OBDKIT_WRITE_CAPTURES").is_some() {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/captures");
-        std::fs::create_dir_all(dir).unwrap();
-        std::fs::write(format!("{dir}/{name}.txt"), screen).unwrap();
     }
 }
 

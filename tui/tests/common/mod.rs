@@ -416,14 +416,19 @@ pub fn socketcan_missing() -> &'static str {
     }
 }
 
-/// With `OBDKIT_WRITE_CAPTURES` set, the screen `lines` as `docs/captures/NAME.txt` (the
+/// With `OBDKIT_WRITE_CAPTURES` set, `text` as it is in `docs/captures/NAME.txt` (the
 /// captures the docs show).
-pub fn capture(name: &str, lines: &[String]) {
+pub fn capture_raw(name: &str, text: &str) {
     if std::env::var_os("OBDKIT_WRITE_CAPTURES").is_some() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/captures");
         std::fs::create_dir_all(dir).unwrap();
-        std::fs::write(format!("{dir}/{name}.txt"), lines.join("\n") + "\n").unwrap();
+        std::fs::write(format!("{dir}/{name}.txt"), text).unwrap();
     }
+}
+
+/// [`capture_raw`] of the screen `lines`, one text line each.
+pub fn capture(name: &str, lines: &[String]) {
+    capture_raw(name, &(lines.join("\n") + "\n"));
 }
 
 /// [`capture`] of a screen's text, its lines' trailing blanks trimmed.
