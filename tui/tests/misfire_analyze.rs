@@ -214,26 +214,14 @@ fn reproduce_writes_the_tables() {
 fn errors_are_in_words_and_bom_or_cr_files_are_read() {
     let out = tmp("words.csv");
     let stderr = |r: &std::process::Output| String::from_utf8_lossy(&r.stderr).into_owned();
-    let r = obdkit()
-        .args(["misfire", "simulate", "--wheel", "99999-1", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = common::misfire_simulate(&[&["--wheel", "99999-1"]], &out);
     assert_eq!(r.status.code(), Some(2));
     let e = stderr(&r);
     assert!(e.contains("--wheel 99999-1: no such tone wheel"), "{e}");
     assert!(!e.contains("Syntax") && !e.contains("OutOfRange"), "{e}");
-    let r = obdkit()
-        .args(["misfire", "simulate", "--wheel", "36", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = common::misfire_simulate(&[&["--wheel", "36"]], &out);
     assert!(stderr(&r).contains("write N-M"), "{}", stderr(&r));
-    let r = obdkit()
-        .args(["misfire", "simulate", "--cylinders", "0", "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = common::misfire_simulate(&[&["--cylinders", "0"]], &out);
     assert_eq!(r.status.code(), Some(2));
     assert!(stderr(&r).contains("--cylinders 0"), "{}", stderr(&r));
 

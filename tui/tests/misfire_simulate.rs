@@ -109,19 +109,7 @@ fn bad_flags_give_a_clear_error_not_a_panic() {
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"));
     }
-    let r = obdkit()
-        .args([
-            "misfire",
-            "simulate",
-            "--cylinders",
-            "4",
-            "--firing-order",
-            "1-2-3",
-        ])
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = common::misfire_simulate(&[&["--cylinders", "4", "--firing-order", "1-2-3"]], &out);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("--firing-order"));
     // The cylinder counts `misfire analyze` takes, and no others.
@@ -139,11 +127,6 @@ fn bad_flags_give_a_clear_error_not_a_panic() {
             "{err}"
         );
     }
-    let r = obdkit()
-        .args(["misfire", "simulate", "--wheel", "36+5"])
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = common::misfire_simulate(&[&["--wheel", "36+5"]], &out);
     assert_eq!(r.status.code(), Some(2));
 }
