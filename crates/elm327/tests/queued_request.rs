@@ -13,6 +13,15 @@ use obd_wire::{Duration, Instant};
 mod common;
 use common::bench::{Bench, ms, with_checksum};
 
+/// The interpreter on the queueing bus with `01 00` asked at t = 0 (and its BUS INIT
+/// printed).
+fn requested() -> Bench<QueueingKLine> {
+    let mut b = Bench::new(QueueingKLine::default(), "3");
+    b.input("0100\r", ms(0));
+    b.take();
+    b
+}
+
 /// The ISO 9141-2 answer `48 6B 10 41 00 BE 1F A8 13` with its sum check byte.
 fn answer() -> Vec<u8> {
     with_checksum(vec![0x48, 0x6B, 0x10, 0x41, 0x00, 0xBE, 0x1F, 0xA8, 0x13])
@@ -81,9 +90,7 @@ fn the_response_timeout_starts_when_the_request_is_on_the_line() {
 
 #[test]
 fn an_unanswered_request_is_no_data_one_timeout_after_it_went_out() {
-    let mut b = Bench::new(QueueingKLine::default(), "3");
-    b.input("0100\r", ms(0));
-    b.take();
+    let mut b = requested();
     b.i.on_request_sent(ms(300));
     b.run_until(ms(499));
     assert!(!b.i.is_idle(), "still waiting at 199 ms after the request");
@@ -93,9 +100,7 @@ fn an_unanswered_request_is_no_data_one_timeout_after_it_went_out() {
 
 #[test]
 fn a_resent_request_restarts_the_timeout_until_an_answer_came() {
-    let mut b = Bench::new(QueueingKLine::default(), "3");
-    b.input("0100\r", ms(0));
-    b.take();
+    let mut b = requested();
     b.i.on_request_sent(ms(100));
     // Busy-repeat: the bus sent it again 150 ms later.
     b.i.on_request_sent(ms(250));
@@ -114,9 +119,7 @@ fn a_failure_reported_later_prints_the_same_message() {
         (BusFault::Feedback, "FB ERROR\r\r>"),
         (BusFault::Busy, "BUS BUSY\r\r>"),
     ] {
-        let mut b = Bench::new(QueueingKLine::default(), "3");
-        b.input("0100\r", ms(0));
-        b.take();
+        let mut b = requested();
         b.i.on_request_sent(ms(60));
         b.i.on_request_failed(fault, ms(90), &mut b.bus);
         assert_eq!(b.take(), text);
@@ -130,9 +133,7 @@ fn a_failure_reported_later_prints_the_same_message() {
 
 #[test]
 fn a_session_lost_while_queued_is_initialised_again_once() {
-    let mut b = Bench::new(QueueingKLine::default(), "3");
-    b.input("0100\r", ms(0));
-    b.take();
+    let mut b = requested();
     b.i.on_request_sent(ms(60));
     let a = answer();
     b.i.on_frame(RxFrame::NonCan(&a), ms(100), &mut b.bus);
@@ -150,9 +151,7 @@ fn a_session_lost_while_queued_is_initialised_again_once() {
 
 #[test]
 fn a_request_the_bus_never_reports_ends_at_the_queue_bound() {
-    let mut b = Bench::new(QueueingKLine::default(), "3");
-    b.input("0100\r", ms(0));
-    b.take();
+    let mut b = requested();
     b.run_until(Instant(QUEUE_TIMEOUT.0 - 1));
     assert!(!b.i.is_idle());
     b.run_until(ms(0) + QUEUE_TIMEOUT);
@@ -161,9 +160,7 @@ fn a_request_the_bus_never_reports_ends_at_the_queue_bound() {
 
 #[test]
 fn a_character_stops_a_queued_request() {
-    let mut b = Bench::new(QueueingKLine::default(), "3");
-    b.input("0100\r", ms(0));
-    b.take();
+    let mut b = requested();
     b.input("X", ms(50));
     assert_eq!(b.take(), "STOPPED\r\r>");
     // The answer of the abandoned exchange reaches an idle interpreter: not shown.
