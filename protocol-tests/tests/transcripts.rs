@@ -15,7 +15,7 @@ use obd_wire::CanId;
 use protocol_tests::transcript::Transcript;
 
 mod replay;
-use replay::{client, driver, value};
+use replay::{assert_readiness_clear, client, driver, value};
 
 fn can(id: u16) -> EcuId {
     EcuId::Can(CanId::Standard(id))
@@ -74,12 +74,7 @@ fn two_ecus_recorded_without_headers() {
     let all = &sets[&EcuId::Unknown];
     // 01 60 answers 00 00 00 01: PID 80 announced, and 01 80 is not answered.
     assert!(all.contains(0x0C) && all.contains(0x60) && all.contains(0x80));
-    let r = c.readiness().unwrap();
-    assert!(!r.is_empty());
-    assert!(
-        r.iter()
-            .all(|s| s.value.mil == Some(false) && s.value.dtc_count == Some(0))
-    );
+    assert_readiness_clear(&mut c);
 }
 
 #[test]

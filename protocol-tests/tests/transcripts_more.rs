@@ -10,7 +10,7 @@ use elm327::reply::AdapterError;
 use obd_service::EcuId;
 
 mod replay;
-use replay::{client, connect_error, value};
+use replay::{assert_readiness_clear, client, connect_error, value};
 
 #[test]
 fn a_kline_init_that_never_succeeds_names_the_bus_init_error() {
@@ -72,12 +72,7 @@ fn two_ecus_of_a_clio_without_headers() {
     let sets = c.supported_pids().unwrap();
     let all = &sets[&EcuId::Unknown];
     assert!(all.contains(0x01) && all.contains(0x0C) && all.contains(0x1C));
-    let r = c.readiness().unwrap();
-    assert!(!r.is_empty());
-    assert!(
-        r.iter()
-            .all(|s| s.value.mil == Some(false) && s.value.dtc_count == Some(0))
-    );
+    assert_readiness_clear(&mut c);
 }
 
 #[test]

@@ -49,3 +49,13 @@ pub fn value(c: &mut Client<Driver>, pid: u8) -> f32 {
         other => panic!("{other:?}"),
     }
 }
+
+/// Every ECU reports its readiness with the MIL off and no stored code.
+pub fn assert_readiness_clear(c: &mut Client<Driver>) {
+    let r = c.readiness().unwrap();
+    assert!(!r.is_empty());
+    assert!(
+        r.iter()
+            .all(|s| s.value.mil == Some(false) && s.value.dtc_count == Some(0))
+    );
+}
