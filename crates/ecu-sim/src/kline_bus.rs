@@ -173,22 +173,12 @@ impl SimKLine {
     pub fn set_break(&mut self, low: bool) {
         let now = self.clock.now();
         self.run_until(now, false);
-        if low != self.tester_low {
-            self.tester_low = low;
-            let level = if low { LineLevel::Low } else { LineLevel::High };
-            for (_, e) in self.ecus.iter_mut() {
-                e.on_line_level(now, level);
-            }
-            self.drain_events(now);
-        }
+        self.tester_edge(low, now);
     }
 
-    /// [`SimKLine::set_break`] with the edge at `at` (not after now): the edge as a line
-    /// driver that times its own edges placed it, however late the caller comes. The ECUs
-    /// see the edge at `at`, before anything later on the line is run.
-    pub fn set_break_at(&mut self, low: bool, at: Instant) {
-        let now = self.clock.now();
-        let at = at.min(now);
+    /// The tester's level becomes low (`true`) or high at `at`, if it changes: every ECU
+    /// sees the edge, and what they do about it is run.
+    fn tester_edge(&mut self, low: bool, at: Instant) {
         if low != self.tester_low {
             self.tester_low = low;
             let level = if low { LineLevel::Low } else { LineLevel::High };
@@ -197,6 +187,14 @@ impl SimKLine {
             }
             self.drain_events(at);
         }
+    }
+
+    /// [`SimKLine::set_break`] with the edge at `at` (not after now): the edge as a line
+    /// driver that times its own edges placed it, however late the caller comes. The ECUs
+    /// see the edge at `at`, before anything later on the line is run.
+    pub fn set_break_at(&mut self, low: bool, at: Instant) {
+        let now = self.clock.now();
+        self.tester_edge(low, at.min(now));
         self.run_until(now, false);
     }
 
