@@ -118,6 +118,13 @@ fn iso9141() -> EcuConfig {
     EcuConfig::new(K::Iso9141, 0x10)
 }
 
+/// The dongle on the K-line with one ISO 9141-2 engine ECU, protocol 3 set.
+fn on_iso9141() -> Bench<NoCanNode> {
+    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
+    assert!(b.command("ATSP3").contains("OK"));
+    b
+}
+
 #[test]
 fn atsp3_0100_gives_the_iso9141_ecus_answer_in_elm327_format() {
     let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
@@ -240,8 +247,7 @@ fn no_kline_ecu_fails_the_init_and_the_search_in_bounded_time() {
 
 #[test]
 fn the_keep_alive_holds_the_session_between_requests() {
-    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
-    assert!(b.command("ATSP3").contains("OK"));
+    let mut b = on_iso9141();
     assert!(b.command("0100").contains("41 00"));
     // Longer than P3 max (5 s): without the keep-alive the ECU would drop the session.
     b.idle(Duration::from_secs(12));
@@ -253,8 +259,7 @@ fn the_keep_alive_holds_the_session_between_requests() {
 
 #[test]
 fn a_lost_session_is_initialised_again_on_the_next_request() {
-    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
-    assert!(b.command("ATSP3").contains("OK"));
+    let mut b = on_iso9141();
     assert!(b.command("0100").contains("41 00"));
     b.line().ecu_mut(0).expect("ecu").set_silent(true);
     b.idle(Duration::from_secs(6));
@@ -270,8 +275,7 @@ fn a_lost_session_is_initialised_again_on_the_next_request() {
 
 #[test]
 fn a_character_during_the_kline_init_stops_it_and_releases_the_line() {
-    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
-    assert!(b.command("ATSP3").contains("OK"));
+    let mut b = on_iso9141();
     let now = b.now();
     b.dongle.on_host_bytes(b"0100\r", now);
     // One second into the 5-baud address: the dongle keeps answering its host link.
@@ -296,8 +300,7 @@ fn a_character_during_the_kline_init_stops_it_and_releases_the_line() {
 
 #[test]
 fn an_unanswered_pid_is_no_data() {
-    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
-    assert!(b.command("ATSP3").contains("OK"));
+    let mut b = on_iso9141();
     assert!(b.command("0100").contains("41 00"));
     let out = b.command("0142");
     assert!(out.contains("NO DATA"), "{out:?}");
