@@ -90,40 +90,22 @@ fn iso15765_2_wrong_sequence_number_is_a_typed_error() {
 
 /// ISO 15765-4 §6.3.2 (P2CAN = 50 ms) / ISO 9141-2 §5.3.2 (P2max = 50 ms): an answer later
 /// than P2 max is no answer.
+/// Every frame lost: no ECU answers either, a typed `NoResponse` after one P2 window.
 #[test]
-fn late_answers_beyond_p2max_count_as_no_response() {
-    for p in CAN.into_iter().chain(KLINE) {
-        let mut t = connected_with(
-            p,
-            Faults {
-                extra_delay: Duration::from_millis(200),
-                ..Faults::default()
-            },
-        );
-        assert_eq!(
-            t.request(&[0x09, 0x02]),
-            Err(TransportError::NoResponse),
-            "{p}"
-        );
-    }
-}
-
-/// Every frame lost: no ECU answers, a typed `NoResponse` after one P2 window.
-#[test]
-fn dropped_frames_give_no_response() {
-    for p in CAN.into_iter().chain(KLINE) {
-        let mut t = connected_with(
-            p,
-            Faults {
-                drop_rate: 1.0,
-                ..Faults::default()
-            },
-        );
-        assert_eq!(
-            t.request(&[0x01, 0x0C]),
-            Err(TransportError::NoResponse),
-            "{p}"
-        );
+fn late_answers_beyond_p2max_and_dropped_frames_count_as_no_response() {
+    let late = Faults {
+        extra_delay: Duration::from_millis(200),
+        ..Faults::default()
+    };
+    let dropped = Faults {
+        drop_rate: 1.0,
+        ..Faults::default()
+    };
+    for (faults, req) in [(late, [0x09, 0x02]), (dropped, [0x01, 0x0C])] {
+        for p in CAN.into_iter().chain(KLINE) {
+            let mut t = connected_with(p, faults.clone());
+            assert_eq!(t.request(&req), Err(TransportError::NoResponse), "{p}");
+        }
     }
 }
 
