@@ -1,33 +1,18 @@
 //! End-to-end: `obdkit misfire simulate` through the real binary.
 
-use std::process::Command;
-
-fn obdkit() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_obdkit"))
-}
+mod common;
+use common::obdkit_command as obdkit;
 
 fn tmp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("obdkit-sim-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp_file("sim", name)
 }
 
+/// The four-cylinder engine over 30 cycles, then `extra`, to `out`.
 fn simulate(extra: &[&str], out: &std::path::Path) -> std::process::Output {
-    obdkit()
-        .args([
-            "misfire",
-            "simulate",
-            "--cylinders",
-            "4",
-            "--firing-order",
-            "1-3-4-2",
-        ])
-        .args(["--wheel", "36-1", "--rpm", "800", "--cycles", "30"])
-        .args(extra)
-        .arg("-o")
-        .arg(out)
-        .output()
-        .unwrap()
+    common::misfire_simulate(
+        &[&common::FOUR_CYLINDERS_36_1, &["--cycles", "30"], extra],
+        out,
+    )
 }
 
 #[test]
@@ -124,19 +109,7 @@ fn bad_flags_give_a_clear_error_not_a_panic() {
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"));
     }
-    let r = obdkit()
-        .args([
-            "misfire",
-            "simulate",
-            "--cylinders",
-            "4",
-            "--firing-order",
-            "1-2-3",
-        ])
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = common::misfire_simulate(&[&["--cylinders", "4", "--firing-order", "1-2-3"]], &out);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("--firing-order"));
     // The cylinder counts `misfire analyze` takes, and no others.
@@ -154,11 +127,6 @@ fn bad_flags_give_a_clear_error_not_a_panic() {
             "{err}"
         );
     }
-    let r = obdkit()
-        .args(["misfire", "simulate", "--wheel", "36+5"])
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let r = common::misfire_simulate(&[&["--wheel", "36+5"]], &out);
     assert_eq!(r.status.code(), Some(2));
 }

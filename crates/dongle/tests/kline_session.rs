@@ -10,26 +10,8 @@ use misfire::{Monitor, MonitorConfig, Wheel};
 use obd_kline::{EcuConfig, Protocol as K};
 use obd_wire::{CanFrame, Duration, Instant};
 
-/// A CAN bus with no other node on it: nothing acknowledges, so every transmission fails
-/// with an error (ISO 11898-1 §12: ACK error), as on a car without CAN.
-#[derive(Debug, Default)]
-struct NoCanNode {
-    opened: u32,
-}
-
-impl CanPort for NoCanNode {
-    fn open(&mut self, _bitrate: u32, _now: Instant) -> Result<(), CanFault> {
-        self.opened += 1;
-        Ok(())
-    }
-    fn close(&mut self) {}
-    fn transmit(&mut self, _frame: &CanFrame, _now: Instant) -> Result<(), CanFault> {
-        Err(CanFault::BusError)
-    }
-    fn receive(&mut self, _now: Instant) -> Option<CanFrame> {
-        None
-    }
-}
+mod common;
+use common::NoCanNode;
 
 /// A CAN controller that queues every frame and never hears an answer (a controller in
 /// automatic retransmission before it reaches error passive): each CAN protocol of the
@@ -134,6 +116,13 @@ impl<P: CanPort> Bench<P> {
 
 fn iso9141() -> EcuConfig {
     EcuConfig::new(K::Iso9141, 0x10)
+}
+
+/// The dongle on the K-line with one ISO 9141-2 engine ECU, protocol 3 set.
+fn on_iso9141() -> Bench<NoCanNode> {
+    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
+    assert!(b.command("ATSP3").contains("OK"));
+    b
 }
 
 #[test]
@@ -258,8 +247,7 @@ fn no_kline_ecu_fails_the_init_and_the_search_in_bounded_time() {
 
 #[test]
 fn the_keep_alive_holds_the_session_between_requests() {
-    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
-    assert!(b.command("ATSP3").contains("OK"));
+    let mut b = on_iso9141();
     assert!(b.command("0100").contains("41 00"));
     // Longer than P3 max (5 s): without the keep-alive the ECU would drop the session.
     b.idle(Duration::from_secs(12));
@@ -271,8 +259,7 @@ fn the_keep_alive_holds_the_session_between_requests() {
 
 #[test]
 fn a_lost_session_is_initialised_again_on_the_next_request() {
-    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
-    assert!(b.command("ATSP3").contains("OK"));
+    let mut b = on_iso9141();
     assert!(b.command("0100").contains("41 00"));
     b.line().ecu_mut(0).expect("ecu").set_silent(true);
     b.idle(Duration::from_secs(6));
@@ -288,8 +275,7 @@ fn a_lost_session_is_initialised_again_on_the_next_request() {
 
 #[test]
 fn a_character_during_the_kline_init_stops_it_and_releases_the_line() {
-    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
-    assert!(b.command("ATSP3").contains("OK"));
+    let mut b = on_iso9141();
     let now = b.now();
     b.dongle.on_host_bytes(b"0100\r", now);
     // One second into the 5-baud address: the dongle keeps answering its host link.
@@ -314,8 +300,7 @@ fn a_character_during_the_kline_init_stops_it_and_releases_the_line() {
 
 #[test]
 fn an_unanswered_pid_is_no_data() {
-    let mut b = Bench::new(NoCanNode::default(), &[iso9141()]);
-    assert!(b.command("ATSP3").contains("OK"));
+    let mut b = on_iso9141();
     assert!(b.command("0100").contains("41 00"));
     let out = b.command("0142");
     assert!(out.contains("NO DATA"), "{out:?}");

@@ -173,22 +173,12 @@ impl SimKLine {
     pub fn set_break(&mut self, low: bool) {
         let now = self.clock.now();
         self.run_until(now, false);
-        if low != self.tester_low {
-            self.tester_low = low;
-            let level = if low { LineLevel::Low } else { LineLevel::High };
-            for (_, e) in self.ecus.iter_mut() {
-                e.on_line_level(now, level);
-            }
-            self.drain_events(now);
-        }
+        self.tester_edge(low, now);
     }
 
-    /// [`SimKLine::set_break`] with the edge at `at` (not after now): the edge as a line
-    /// driver that times its own edges placed it, however late the caller comes. The ECUs
-    /// see the edge at `at`, before anything later on the line is run.
-    pub fn set_break_at(&mut self, low: bool, at: Instant) {
-        let now = self.clock.now();
-        let at = at.min(now);
+    /// The tester's level becomes low (`true`) or high at `at`, if it changes: every ECU
+    /// sees the edge, and what they do about it is run.
+    fn tester_edge(&mut self, low: bool, at: Instant) {
         if low != self.tester_low {
             self.tester_low = low;
             let level = if low { LineLevel::Low } else { LineLevel::High };
@@ -197,6 +187,14 @@ impl SimKLine {
             }
             self.drain_events(at);
         }
+    }
+
+    /// [`SimKLine::set_break`] with the edge at `at` (not after now): the edge as a line
+    /// driver that times its own edges placed it, however late the caller comes. The ECUs
+    /// see the edge at `at`, before anything later on the line is run.
+    pub fn set_break_at(&mut self, low: bool, at: Instant) {
+        let now = self.clock.now();
+        self.tester_edge(low, at.min(now));
         self.run_until(now, false);
     }
 
@@ -474,6 +472,20 @@ mod tests {
         }
     }
 
+    /// The tester's fast init (ISO 14230-2): the line low for `low_ms`, high for 25 ms,
+    /// then StartCommunication with its checksum, which it returns.
+    fn fast_init(k: &mut SimKLine, clock: &VirtualClock, low_ms: u64) -> Vec<u8> {
+        k.set_break(true);
+        clock.wait_until(clock.now() + Duration::from_millis(low_ms));
+        k.set_break(false);
+        clock.wait_until(clock.now() + Duration::from_millis(25));
+        let sc = [0xC1, 0x33, 0xF1, 0x81];
+        let mut m = sc.to_vec();
+        m.push(checksum(&sc));
+        k.write(&m);
+        m
+    }
+
     fn read_all(k: &mut SimKLine, clock: &VirtualClock, gap_ms: u64) -> Vec<KByte> {
         let mut v = Vec::new();
         while let Some(b) = k.read(clock.now() + Duration::from_millis(gap_ms)) {
@@ -582,14 +594,7 @@ mod tests {
     fn kwp_fast_init_start_communication() {
         let (clock, mut k) = line(Protocol::KwpFast);
         clock.wait_until(Instant(400_000)); // idle high before the wake-up
-        k.set_break(true);
-        clock.wait_until(clock.now() + Duration::from_millis(25));
-        k.set_break(false);
-        clock.wait_until(clock.now() + Duration::from_millis(25));
-        let sc = [0xC1, 0x33, 0xF1, 0x81];
-        let mut m = sc.to_vec();
-        m.push(checksum(&sc));
-        k.write(&m);
+        let m = fast_init(&mut k, &clock, 25);
         let got: Vec<u8> = read_all(&mut k, &clock, 60)
             .iter()
             .map(|b| b.byte)
@@ -606,14 +611,7 @@ mod tests {
     #[test]
     fn kwp_fast_init_with_bad_pulse_is_ignored() {
         let (clock, mut k) = line(Protocol::KwpFast);
-        k.set_break(true);
-        clock.wait_until(clock.now() + Duration::from_millis(40));
-        k.set_break(false);
-        clock.wait_until(clock.now() + Duration::from_millis(25));
-        let sc = [0xC1, 0x33, 0xF1, 0x81];
-        let mut m = sc.to_vec();
-        m.push(checksum(&sc));
-        k.write(&m);
+        fast_init(&mut k, &clock, 40);
         let got = read_all(&mut k, &clock, 60);
         assert_eq!(got.len(), 5); // echo only
     }

@@ -8,6 +8,8 @@ use obdkit::pid::Pid;
 use obdkit::units::Unit;
 use obdkit::vehicle::*;
 
+pub mod screen;
+
 pub fn identity() -> Identity {
     Identity {
         adapter: "ELM327 v1.5".into(),
@@ -305,13 +307,7 @@ pub fn misfire3_file(tag: &str) -> std::path::PathBuf {
         .run_cycles(500, &mut out);
     let last = out.events.last().unwrap().time_ns;
     let mut faulty = cfg.clone();
-    faulty.set_fault(
-        3,
-        CylinderFault {
-            misfire_probability: 0.3,
-            gain: 1.0,
-        },
-    );
+    faulty.set_fault(3, CylinderFault::misfiring(0.3));
     let mut out2 = SimOutput::default();
     Simulator::new(faulty).unwrap().run_cycles(700, &mut out2);
     let first = out2.events[0].time_ns;
@@ -335,18 +331,56 @@ pub fn misfire3_file(tag: &str) -> std::path::PathBuf {
     path
 }
 
-/// Runs the built `obdkit` binary with `args`: its exit code (-1 when killed by a signal),
-/// standard output and standard error.
-pub fn run_obdkit(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_obdkit"))
-        .args(args)
-        .output()
-        .expect("run obdkit");
+/// The built `obdkit` binary as a command, ready for its arguments.
+pub fn obdkit_command() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_obdkit"))
+}
+
+/// A finished run's exit code (-1 when killed by a signal), standard output and standard error.
+pub fn outcome(out: std::process::Output) -> (i32, String, String) {
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// Runs the built `obdkit` binary with `args`: its exit code (-1 when killed by a signal),
+/// standard output and standard error.
+pub fn run_obdkit(args: &[&str]) -> (i32, String, String) {
+    outcome(obdkit_command().args(args).output().expect("run obdkit"))
+}
+
+/// `name` in this test binary's own temporary folder `obdkit-TAG-PID` (made when missing).
+pub fn tmp_file(tag: &str, name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("obdkit-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// The engine the `misfire simulate` tests run: four cylinders firing 1-3-4-2, a 36-1 wheel,
+/// 800 rpm.
+pub const FOUR_CYLINDERS_36_1: [&str; 8] = [
+    "--cylinders",
+    "4",
+    "--firing-order",
+    "1-3-4-2",
+    "--wheel",
+    "36-1",
+    "--rpm",
+    "800",
+];
+
+/// `obdkit misfire simulate ARGS... -o OUT` through the built binary, the arguments given
+/// in groups.
+pub fn misfire_simulate(args: &[&[&str]], out: &std::path::Path) -> std::process::Output {
+    obdkit_command()
+        .args(["misfire", "simulate"])
+        .args(args.iter().flat_map(|group| group.iter()))
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap()
 }
 
 /// `obdkit ARGS` through `headless::run` with this opener; exit code, stdout, stderr.
@@ -382,12 +416,23 @@ pub fn socketcan_missing() -> &'static str {
     }
 }
 
-/// With `OBDKIT_WRITE_CAPTURES` set, the screen `lines` as `docs/captures/NAME.txt` (the
+/// With `OBDKIT_WRITE_CAPTURES` set, `text` as it is in `docs/captures/NAME.txt` (the
 /// captures the docs show).
-pub fn capture(name: &str, lines: &[String]) {
+pub fn capture_raw(name: &str, text: &str) {
     if std::env::var_os("OBDKIT_WRITE_CAPTURES").is_some() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/captures");
         std::fs::create_dir_all(dir).unwrap();
-        std::fs::write(format!("{dir}/{name}.txt"), lines.join("\n") + "\n").unwrap();
+        std::fs::write(format!("{dir}/{name}.txt"), text).unwrap();
     }
+}
+
+/// [`capture_raw`] of the screen `lines`, one text line each.
+pub fn capture(name: &str, lines: &[String]) {
+    capture_raw(name, &(lines.join("\n") + "\n"));
+}
+
+/// [`capture`] of a screen's text, its lines' trailing blanks trimmed.
+pub fn capture_text(name: &str, text: &str) {
+    let lines: Vec<String> = text.lines().map(|l| l.trim_end().to_string()).collect();
+    capture(name, &lines);
 }
