@@ -127,6 +127,34 @@ pub fn open_gatt<P: GattPeer>(
     initialise_with(Elm327::new(GattLink::new(peer, mtu), cfg), port, options)
 }
 
+/// [`open_gatt`], or the adapter on protocol A when no OBD-II protocol answered and the bus
+/// carries J1939 frames ([`crate::elm327_j1939::initialise_or_j1939`]): a Bluetooth LE
+/// ELM327 on a truck, as on a serial port or WiFi.
+pub fn open_gatt_or_j1939<P: GattPeer>(
+    peer: P,
+    mtu: AttMtu,
+    cfg: Config,
+    port: &str,
+    options: ConnectOptions,
+) -> Result<crate::elm327_j1939::ElmOpened<GattLink<P>>, OpenError> {
+    crate::elm327_j1939::initialise_or_j1939(
+        Elm327::new(GattLink::new(peer, mtu), cfg),
+        port,
+        options,
+    )
+}
+
+/// Open the BLE adapter `target` names as [`open`] does, trying protocol A (SAE J1939) when
+/// the OBD-II protocols find nothing ([`open_gatt_or_j1939`]).
+pub fn open_or_j1939(
+    target: &str,
+    cfg: Config,
+    options: ConnectOptions,
+) -> Result<crate::elm327_j1939::ElmOpened<BleLink>, OpenError> {
+    let (peer, mtu) = connect(&BleTarget::parse(target))?;
+    open_gatt_or_j1939(peer, mtu, cfg, &format!("ble:{target}"), options)
+}
+
 /// Open the BLE adapter `target` names (scan, connect, choose the layout, enable
 /// notifications) and initialise the ELM327 on it.
 pub fn open(

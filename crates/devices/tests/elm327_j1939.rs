@@ -141,6 +141,34 @@ fn the_obd_search_finds_nothing_on_the_truck_then_protocol_a_does() {
     d.stop().unwrap();
 }
 
+/// A Bluetooth LE ELM327 on the truck: the same search, then protocol A, through the GATT
+/// link (an in-memory GATT peer in front of the dongle's TCP socket, ATT MTU 23,
+/// notifications of 1 to 20 bytes).
+#[test]
+fn a_bluetooth_le_adapter_finds_the_truck_on_protocol_a() {
+    use backends::elm327_j1939::ElmOpened;
+    use obd_ble::mem_peer::{Split, StreamPeer};
+    let _t = turn();
+    let d = truck(Scenario::Misfire3);
+    let port = d.addr.unwrap().port();
+    let s = backends::tcp::connect("127.0.0.1", port, std::time::Duration::from_secs(2)).unwrap();
+    let mtu = obd_ble::AttMtu::DEFAULT;
+    let peer = StreamPeer::new(s, mtu, Split::Random(u64::from(port)));
+    let opened = backends::ble::open_gatt_or_j1939(
+        peer,
+        mtu,
+        Config::default(),
+        "gatt-truck",
+        backends::elm327_transport::ConnectOptions::default(),
+    )
+    .unwrap();
+    let ElmOpened::J1939(mut s) = opened else {
+        panic!("the truck was taken for an OBD-II vehicle");
+    };
+    assert_eq!(codes(&s.request(Pgn::DM1, 0).unwrap()), 40);
+    d.stop().unwrap();
+}
+
 /// The figure of docs/j1939.md: one 40-code DM1 BAM read by `AT MP FECA 1` with each line
 /// time-stamped as it arrives over TCP: the packet gaps (SAE J1939-21 §5.10.3.5 allows
 /// 50-200 ms) and the whole transfer. Printed, not asserted (a loaded machine shifts them);

@@ -83,8 +83,19 @@ fn open_driver<L: Read + Write + Send + 'static>(
     device: &str,
     record: Option<&Path>,
 ) -> Result<Box<dyn Vehicle>, DeviceError> {
-    use backends::elm327_j1939::{ElmOpened, initialise_or_j1939};
-    match initialise_or_j1939(driver, port, connect_options()).map_err(|e| open_error(device, e))? {
+    let opened = backends::elm327_j1939::initialise_or_j1939(driver, port, connect_options())
+        .map_err(|e| open_error(device, e))?;
+    vehicle_of(opened, device, record)
+}
+
+/// The vehicle an initialised adapter reaches: an OBD-II one ([`finish`]) or a J1939 truck.
+fn vehicle_of<L: Read + Write + Send + 'static>(
+    opened: backends::elm327_j1939::ElmOpened<L>,
+    device: &str,
+    record: Option<&Path>,
+) -> Result<Box<dyn Vehicle>, DeviceError> {
+    use backends::elm327_j1939::ElmOpened;
+    match opened {
         ElmOpened::Obd(d) => finish(*d, device, record),
         ElmOpened::J1939(session) => Ok(Box::new(super::truck::TruckVehicle::new(
             crate::truck::Truck::new(crate::truck::ElmTruck::new(*session)),
@@ -125,13 +136,14 @@ pub fn open_serial(
     open_driver(Elm327::new(port, Config::default()), path, &device, record)
 }
 
-/// Open a Bluetooth LE ELM327 (`backends::ble::open`: scan, connect, GATT layout,
-/// reset, protocol search); a build without the feature `ble` answers "not supported here".
+/// Open a Bluetooth LE ELM327 (`backends::ble::open_or_j1939`: scan, connect, GATT layout,
+/// reset, protocol search; protocol A when the OBD-II protocols find nothing, as
+/// [`open_tcp`]); a build without the feature `ble` answers "not supported here".
 pub fn open_ble(target: &str, record: Option<&Path>) -> Result<Box<dyn Vehicle>, DeviceError> {
     let device = format!("ble:{target}");
-    let driver = backends::ble::open(target, Config::default(), connect_options())
+    let opened = backends::ble::open_or_j1939(target, Config::default(), connect_options())
         .map_err(|e| open_error(&device, e))?;
-    finish(driver, &device, record)
+    vehicle_of(opened, &device, record)
 }
 
 #[cfg(test)]

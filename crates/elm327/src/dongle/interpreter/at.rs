@@ -37,6 +37,16 @@ impl Interpreter {
             C::Memory(v) => s.memory = v,
             C::AllowLong(v) => s.allow_long = v,
             C::Responses(v) => s.responses = v,
+            C::SetProtocol {
+                protocol: Some(Protocol::J1939),
+                ..
+            }
+            | C::TryProtocol {
+                protocol: Protocol::J1939,
+                ..
+            } if !super::J1939 => {
+                return self.error(AdapterError::Unknown);
+            }
             C::SetProtocol { auto, protocol } => {
                 s.auto = auto;
                 s.protocol = protocol;
@@ -118,7 +128,7 @@ impl Interpreter {
                 return;
             }
             C::MonitorDm1 | C::MonitorPgn { .. } => {
-                if self.active.or(s.protocol) != Some(Protocol::J1939) {
+                if !super::J1939 || self.active.or(s.protocol) != Some(Protocol::J1939) {
                     // Data sheet: only with a protocol set for J1939 formatting.
                     return self.error(AdapterError::Unknown);
                 }

@@ -16,6 +16,7 @@ impl Interpreter {
     /// A frame arrived on the bus.
     pub fn on_frame<E: ObdBus>(&mut self, frame: RxFrame<'_>, now: Instant, env: &mut E) {
         if let RxFrame::Can(f) = frame
+            && super::J1939
             && self.on_j1939_frame(&f, now, env)
         {
             return;
@@ -25,7 +26,8 @@ impl Interpreter {
                 if self.out.free() < STREAM_RESERVE {
                     return self.error(AdapterError::BufferFull);
                 }
-                let j1939 = self.active.or(self.settings.protocol) == Some(Protocol::J1939);
+                let j1939 =
+                    super::J1939 && self.active.or(self.settings.protocol) == Some(Protocol::J1939);
                 match frame {
                     RxFrame::Can(f) if j1939 => j1939::print(&mut self.out, &f, true),
                     RxFrame::Can(f) => self.print_can(&f, true),

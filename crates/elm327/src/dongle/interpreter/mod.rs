@@ -21,6 +21,11 @@ mod can_format;
 pub mod j1939;
 mod request;
 
+/// Whether this build's interpreter speaks protocol A (SAE J1939; cargo feature `j1939`).
+/// Without it `AT SP A`, `AT TP A`, `AT DM1` and `AT MP` answer `?`, and the protocol-A
+/// paths below are never taken (the compiler drops them).
+pub const J1939: bool = cfg!(feature = "j1939");
+
 /// The version line `AT Z`, `AT WS` and `AT I` print: the string apps look for.
 pub const IDENTITY: &str = "ELM327 v1.5";
 /// The device description `AT @1` prints.

@@ -27,7 +27,7 @@ impl Interpreter {
                 return self.error(AdapterError::Unknown);
             }
         }
-        let j1939 = self.active.or(self.settings.protocol) == Some(Protocol::J1939);
+        let j1939 = super::J1939 && self.active.or(self.settings.protocol) == Some(Protocol::J1939);
         if j1939 && self.settings.j1939_elm_format && data.len() == 3 {
             // A PGN typed as printed (`00FECA`) goes on the bus least significant byte
             // first (data sheet, "Using J1939": the JE format).
