@@ -70,13 +70,7 @@ impl core::fmt::Display for J1939Error {
                 address,
                 control,
             } => write!(f, "{address:02X} refused PGN {} ({control:?})", pgn.raw()),
-            J1939Error::Transport(e) => write!(
-                f,
-                "the multi-packet PGN {} from {:02X} failed: {:?}",
-                e.pgn.raw(),
-                e.source,
-                e.error
-            ),
+            J1939Error::Transport(e) => write!(f, "{e}"),
         }
     }
 }

@@ -94,13 +94,7 @@ impl core::fmt::Display for J1939DriverError {
             } => write!(f, "{address:02X} refused PGN {} ({control:?})", pgn.raw()),
             J1939DriverError::Adapter(e) => write!(f, "the adapter answered {}", e.text()),
             J1939DriverError::Line(e) => write!(f, "{e}"),
-            J1939DriverError::Transport(e) => write!(
-                f,
-                "the multi-packet PGN {} from {:02X} failed: {:?}",
-                e.pgn.raw(),
-                e.source,
-                e.error
-            ),
+            J1939DriverError::Transport(e) => write!(f, "{e}"),
         }
     }
 }

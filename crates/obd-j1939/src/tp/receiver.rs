@@ -90,6 +90,20 @@ pub struct RxEvent {
     pub error: RxError,
 }
 
+/// `the multi-packet PGN <pgn> from <source> failed: <error>`, the words every tool's error
+/// gives a failed reception.
+impl core::fmt::Display for RxEvent {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "the multi-packet PGN {} from {:02X} failed: {:?}",
+            self.pgn.raw(),
+            self.source,
+            self.error
+        )
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kind {
     Free,
@@ -454,5 +468,26 @@ impl<const S: usize, const N: usize> TpReceiver<S, N> {
             s.deadline = now + self.config.timeouts.t1;
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod display_tests {
+    extern crate std;
+    use super::*;
+    use std::string::ToString;
+
+    #[test]
+    fn a_failed_reception_says_which_pgn_from_whom_and_why() {
+        let e = RxEvent {
+            source: 0x0A,
+            destination: GLOBAL,
+            pgn: Pgn::DM1,
+            error: RxError::Timeout,
+        };
+        assert_eq!(
+            e.to_string(),
+            "the multi-packet PGN 65226 from 0A failed: Timeout"
+        );
     }
 }
